@@ -1,0 +1,76 @@
+#include "craned/model/linear_model.hpp"
+
+#include <stdexcept>
+#include <unsupported/Eigen/MatrixFunctions>
+
+namespace craned {
+
+LinearModel linearise(const CraneParams& p) {
+  const double M = p.trolley_mass_kg, m = p.payload_mass_kg, l = p.rope_length_m,
+               g = p.gravity_mps2;
+  LinearModel c;
+  c.A.setZero();
+  c.A(kX, kV) = 1.0;
+  c.A(kV, kTheta) = m * g / M;
+  c.A(kTheta, kThetaDot) = 1.0;
+  c.A(kThetaDot, kTheta) = -(M + m) * g / (l * M);
+  c.B << 0.0, 1.0 / M, 0.0, -1.0 / (l * M);
+  return c;
+}
+
+LinearModel discretise_zoh(const LinearModel& c, double period_s) {
+  Eigen::Matrix<double, 5, 5> aug = Eigen::Matrix<double, 5, 5>::Zero();
+  aug.topLeftCorner<4, 4>() = c.A * period_s;
+  aug.topRightCorner<4, 1>() = c.B * period_s;
+  const Eigen::Matrix<double, 5, 5> e = aug.exp();
+  LinearModel d;
+  d.A = e.topLeftCorner<4, 4>();
+  d.B = e.topRightCorner<4, 1>();
+  return d;
+}
+
+LinearModel discrete_model(const CraneParams& p) { return discretise_zoh(linearise(p), p.period_s); }
+
+Prediction predict(const LinearModel& d, int Np, int Nc) {
+  if (Nc < 1 || Np < 1 || Nc > Np) throw std::invalid_argument("predict: need 1 <= Nc <= Np");
+  std::vector<int> blocks(static_cast<std::size_t>(Nc), 1);
+  blocks.back() = Np - Nc + 1;
+  return predict_blocked(d, blocks);
+}
+
+Prediction predict_blocked(const LinearModel& d, const std::vector<int>& block_lengths) {
+  int Np = 0;
+  for (int b : block_lengths) {
+    if (b < 1) throw std::invalid_argument("predict_blocked: block lengths must be >= 1");
+    Np += b;
+  }
+  if (block_lengths.empty()) throw std::invalid_argument("predict_blocked: no moves");
+  const int nu = static_cast<int>(block_lengths.size());
+  Prediction pr;
+  pr.block_lengths = block_lengths;
+  pr.P.resize(4 * Np, 4);
+  pr.Psi = Eigen::MatrixXd::Zero(4 * Np, nu);
+  // move_of[k]: which free move acts during period k (0-based).
+  std::vector<int> move_of;
+  for (int j = 0; j < nu; ++j) move_of.insert(move_of.end(), static_cast<std::size_t>(block_lengths[static_cast<std::size_t>(j)]), j);
+  Matrix4 Ak = Matrix4::Identity();
+  // Impulse responses A^i B, i = 0..Np-1.
+  std::vector<Vector4> AiB(static_cast<std::size_t>(Np));
+  Vector4 v = d.B;
+  for (int i = 0; i < Np; ++i) {
+    AiB[static_cast<std::size_t>(i)] = v;
+    v = d.A * v;
+  }
+  for (int k = 1; k <= Np; ++k) {
+    Ak = d.A * Ak;
+    pr.P.block<4, 4>(4 * (k - 1), 0) = Ak;
+    // s(k) = A^k s0 + sum_{i=0}^{k-1} A^{k-1-i} B u(i)
+    for (int i = 0; i < k; ++i) {
+      pr.Psi.block<4, 1>(4 * (k - 1), move_of[static_cast<std::size_t>(i)]) +=
+          AiB[static_cast<std::size_t>(k - 1 - i)];
+    }
+  }
+  return pr;
+}
+
+}  // namespace craned

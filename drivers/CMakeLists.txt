@@ -1,0 +1,10 @@
+# Driver interfaces (include/) and the drivers themselves.
+add_library(craned_driver_api INTERFACE)
+target_include_directories(craned_driver_api INTERFACE include)
+target_link_libraries(craned_driver_api INTERFACE craned_model)
+
+craned_add_subdirectories(
+  common    # craned_drivers_common: to_string, built-in table, plugin loader
+  sim       # craned_drivers_sim: simulated world, encoder, lidar, drive
+  canopen   # craned_drivers_canopen: SocketCAN, CANopen master, CiA 402 / 406
+  sick)     # craned_drivers_sick: SICK CoLa A scanner

@@ -1,0 +1,6 @@
+# Command-line tools (crane-brake, crane-bench, crane-learn, ...) and simulators.
+if(CRANED_UNIT_TESTS_ONLY)
+  return()
+endif()
+craned_add_subdirectories(crane-brake crane-bench crane-learn crane-scenario crane-limit
+                          crane-monitor crane-cmd crane-drive-sim sick-sim)
