@@ -51,6 +51,16 @@ TEST(ConfigReader, UnknownKeyNamesKeyAndLine) {
   EXPECT_THAT(msg, HasSubstr("t.yaml:2: bogus: unknown key"));
 }
 
+TEST(ConfigReader, DuplicateKeyIsAnError) {
+  EXPECT_THAT(error_of([] { MapReader::from_string("a: 1\nb: 2\na: 3\n", "t.yaml"); }),
+              HasSubstr("t.yaml:3: a: duplicate key"));
+  EXPECT_THAT(error_of([] {
+                auto r = MapReader::from_string("s:\n  k: 1\n  k: 2\n", "t.yaml");
+                r.map("s");
+              }),
+              HasSubstr("t.yaml:3: s.k: duplicate key"));
+}
+
 TEST(ConfigReader, UnknownNestedKeyHasFullPath) {
   auto r = MapReader::from_string("loop:\n  period_s: 0.05\n  prio: 3\n", "t.yaml");
   auto loop = r.map("loop");

@@ -57,6 +57,16 @@ MapReader::MapReader(const YAML::Node& node, std::string source, std::string pat
                       source_ + ":" + std::to_string(line) + ": " + where +
                           " must be a mapping, got " + scalar_text(node_));
   }
+  std::set<std::string> seen;
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    const std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
+    if (!seen.insert(key).second) {
+      const int line = it->first.Mark().line + 1;
+      throw ConfigError(key_path(key), line,
+                        source_ + ":" + std::to_string(line) + ": " + key_path(key) +
+                            ": duplicate key");
+    }
+  }
 }
 
 MapReader MapReader::from_file(const std::string& file) {
