@@ -3,8 +3,11 @@ add_library(craned_driver_api INTERFACE)
 target_include_directories(craned_driver_api INTERFACE include)
 target_link_libraries(craned_driver_api INTERFACE craned_model)
 
+# Order matters: builtin checks which driver libraries exist, so it comes last.
 craned_add_subdirectories(
-  common    # craned_drivers_common: to_string, built-in table, plugin loader
-  sim       # craned_drivers_sim: simulated world, encoder, lidar, drive
-  canopen   # craned_drivers_canopen: SocketCAN, CANopen master, CiA 402 / 406
-  sick)     # craned_drivers_sick: SICK CoLa A scanner
+  common      # craned_drivers_common: to_string, scanner pose, DriverRegistry (table + plugin loader)
+  sim         # craned_drivers_sim: simulated world, encoder, lidar, drive
+  perception  # craned_perception: the nearest obstacle in the payload's corridor, from a scan
+  canopen     # craned_drivers_canopen: SocketCAN, CANopen master, CiA 402 / 406
+  sick        # craned_drivers_sick: SICK CoLa A scanner
+  builtin)    # craned_drivers_builtin: register_builtin_drivers() fills the table

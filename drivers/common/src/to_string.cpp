@@ -1,0 +1,42 @@
+#include "craned/drivers/registry.hpp"
+#include "craned/drivers/types.hpp"
+
+namespace craned::drivers {
+
+const char* to_string(DriveState s) {
+  switch (s) {
+    case DriveState::kDisabled:
+      return "disabled";
+    case DriveState::kEnabling:
+      return "enabling";
+    case DriveState::kEnabled:
+      return "enabled";
+    case DriveState::kQuickStop:
+      return "quick_stop";
+    case DriveState::kFault:
+      return "fault";
+  }
+  return "unknown";
+}
+
+const char* to_string(DriverKind kind) {
+  switch (kind) {
+    case DriverKind::kSwingSensor:
+      return "swing_sensor";
+    case DriverKind::kRangeScanner:
+      return "range_scanner";
+    case DriverKind::kTrolleyDrive:
+      return "trolley_drive";
+  }
+  return "unknown";
+}
+
+std::optional<DriverKind> parse_driver_kind(std::string_view text) {
+  for (DriverKind k :
+       {DriverKind::kSwingSensor, DriverKind::kRangeScanner, DriverKind::kTrolleyDrive}) {
+    if (text == to_string(k)) return k;
+  }
+  return std::nullopt;
+}
+
+}  // namespace craned::drivers

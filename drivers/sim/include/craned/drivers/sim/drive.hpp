@@ -1,0 +1,120 @@
+// Simulated trolley drive (driver type "sim", kind "trolley_drive"). Drives
+// the SimWorld's power stage (Actuator) and reports the trolley's position and
+// velocity. State machine (DriveState):
+//
+//   kDisabled --enable()--> kEnabling --enable_delay_s--> kEnabled
+//   kEnabled  --disable()--> kDisabled            (force 0: the trolley coasts)
+//   kEnabled  --quick_stop()--> kQuickStop --stopped--> kDisabled
+//             (the velocity setpoint ramps from the present velocity to 0 at
+//              quick_stop_decel_mps2; "stopped": setpoint 0 and
+//              |v| <= stop_velocity_mps. Like CiA 402 quick-stop option 2.
+//              With quick_stop_hold: true (option 6) the drive stays in
+//              kQuickStop holding the trolley at rest, so a swinging payload
+//              cannot pull it away, until disable(). Commands and enable() are
+//              ignored during a quick stop.)
+//   any       --fault (injected, overspeed, non-finite command)--> kFault (force 0)
+//   kFault    --fault_reset()--> kDisabled        (then enable() again)
+//
+// activate() enables at once (kEnabled). The drive runs in one mode, set by
+// configuration: in "force" mode command_force() sets the force (clipped to
+// force_limit_n) and command_velocity() is rejected (counted); in "velocity"
+// mode the other way round, with a P velocity loop at every world tick.
+// Commands are ignored unless kEnabled. Every error path ends with the power
+// stage off.
+//
+// Feedback sample k is taken at epoch + k * feedback_period_s (sequence k + 1);
+// force_n is the force the power stage applied.
+//
+// YAML (the driver's mapping; every key optional):
+//   mode: force                    # force | velocity
+//   force_limit_n: <crane.force_max_n>
+//   velocity_limit_mps: <crane.v_max_mps>   # velocity setpoints are clipped to it
+//   velocity_gain_n_per_mps: 400.0 # velocity loop (velocity mode and quick stop)
+//   quick_stop_decel_mps2: 0.3     # with the force limit: (M + m) * 0.3 = 7.5 N for the paper's
+//   crane stop_velocity_mps: 0.01        # the quick stop is complete below this speed
+//   quick_stop_hold: false         # true: hold at rest in kQuickStop instead of disabling
+//   enable_delay_s: 0.02           # time spent in kEnabling
+//   overspeed_mps: <2 * crane.v_max_mps>   # faster than this trips kFault
+//   feedback_period_s: 0.001
+//   position_noise_std_m: 0.0
+//   velocity_noise_std_mps: 0.0
+//   seed: 3
+//
+// One SimDrive per SimWorld: it owns the world's Actuator.
+//
+// Threads: configure/activate/deactivate at start-up and shut-down; every other
+// call is RT (non-blocking, allocation-free).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "craned/drivers/driver.hpp"
+#include "craned/drivers/sim/world.hpp"
+
+namespace craned::drivers::sim {
+
+/// Fault codes of the simulated drive (DriveFeedback::fault_code).
+inline constexpr std::uint32_t kFaultOverspeed = 0x8400;  ///< CiA 402 "velocity speed controller"
+inline constexpr std::uint32_t kFaultCommandNotFinite = 0xFF01;  ///< a NaN/inf command arrived
+
+struct SimDriveConfig {
+  bool velocity_mode = false;
+  double force_limit_n = 10.0;
+  double velocity_limit_mps = 0.3;
+  double velocity_gain_n_per_mps = 400.0;
+  double quick_stop_decel_mps2 = 0.3;
+  double stop_velocity_mps = 0.01;
+  bool quick_stop_hold = false;
+  double enable_delay_s = 0.02;
+  double overspeed_mps = 0.6;
+  double feedback_period_s = 0.001;
+  double position_noise_std_m = 0.0;
+  double velocity_noise_std_mps = 0.0;
+  std::uint64_t seed = 3;
+};
+
+class SimDrive final : public TrolleyDrive {
+ public:
+  explicit SimDrive(std::shared_ptr<SimWorld> world);
+
+  void configure(config::MapReader& params) override;
+  void configure(const SimDriveConfig& config);
+  /// Enables the drive (kEnabled). Fails when not configured.
+  Result activate(TimeNs now) override;
+  /// Always ends disabled, power stage off.
+  void deactivate(TimeNs now) override;
+
+  void enable(TimeNs now) override;
+  void disable(TimeNs now) override;
+  void quick_stop(TimeNs now) override;
+  void fault_reset(TimeNs now) override;
+  void command_force(TimeNs now, double force_n) override;
+  void command_velocity(TimeNs now, double velocity_mps) override;
+  DriveFeedback read(TimeNs now) override;
+
+  /// Test hook: trips the drive now with `code` (kFault, power stage off).
+  void inject_fault(TimeNs now, std::uint32_t code);
+  DriveState state() const { return state_; }
+  /// Commands refused because they were of the other mode.
+  std::uint64_t rejected_commands() const { return rejected_commands_; }
+  const SimDriveConfig& config() const { return config_; }
+
+ private:
+  /// Advances the world to `now` and runs the timed transitions.
+  void update(TimeNs now);
+  void power_off();
+  void trip(std::uint32_t code);
+
+  std::shared_ptr<SimWorld> world_;
+  SimDriveConfig config_;
+  TimeNs period_ns_ = 1;
+  bool configured_ = false;
+  bool active_ = false;
+  DriveState state_ = DriveState::kDisabled;
+  TimeNs enable_requested_at_ = 0;
+  std::uint32_t fault_code_ = 0;
+  std::uint64_t rejected_commands_ = 0;
+};
+
+}  // namespace craned::drivers::sim

@@ -1,0 +1,185 @@
+// The simulated crane hall: the nonlinear trolley-pendulum plant (RK4), the
+// drive's power stage acting on it, walls and obstacles. ONE SimWorld is
+// shared (std::shared_ptr) by the simulated encoder, lidar and trolley drive,
+// so all three see the same crane.
+//
+// Time. The world is advanced lazily: every driver call first runs
+// advance_to(now), which integrates from the last tick to `now` in fixed ticks
+// of tick_s (the drive's servo period), with the force the power stage
+// computes at each tick from the last command. Times are resolved to the tick
+// grid (a query at `now` sees the state at the last tick <= now), so the
+// trajectory depends only on the commands and the ticks they fall in, never on
+// how often the drivers were read: many small advances give bit-for-bit the
+// state of one long advance. Tick 0 is the world's epoch: start(epoch), or the
+// time of the first advance_to(). Obstacle times are seconds after the epoch.
+// Time never goes back: an earlier `now` is ignored.
+//
+// The last history_s of ticks are kept in a fixed-size ring so a sensor can
+// report the state as it was latency_s ago.
+//
+// YAML (the `world:` mapping; every key optional; the crane's own parameters
+// come from `crane:` and are passed to the constructor):
+//
+//   world:
+//     tick_s: 0.001          # integration step and drive servo period, s, (0, 0.01]
+//     history_s: 1.0         # how far back sensors may look, s (>= latency + sample period)
+//     initial_state:         # the crane at the epoch (each key optional, default 0)
+//       x_m: 0.0
+//       v_mps: 0.0
+//       theta_rad: 0.0
+//       theta_dot_radps: 0.0
+//     hall:                  # optional walls all round; a beam inside the hall always ends on one
+//       x_min_m: -2.0
+//       x_max_m: 10.0
+//       y_min_m: -3.0
+//       y_max_m: 3.0
+//     obstacles:             # optional list
+//       - shape: circle      # circle | box (a box is axis-aligned)
+//         x_m: 1.2           # centre at appear_s, world frame: x along the rail, y lateral
+//         y_m: 0.0
+//         width_m: 0.4       # circle: diameter; box: extent in y
+//         length_m: 0.4      # box only: extent in x (default width_m)
+//         vx_mps: 0.0        # constant velocity from appear_s on (a walking person)
+//         vy_mps: 0.0
+//         appear_s: 0.0      # visible from this time after the epoch
+//         disappear_s: 5.0   # optional: gone from this time on
+//
+// Threads: construction, start(), reset(), add_obstacle() at start-up (they
+// allocate). advance_to(), state_at(), cast_ray() and the actuator are RT:
+// allocation-free. Not thread-safe: every sim driver must be called from the
+// same (real-time) thread.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "craned/drivers/types.hpp"
+#include "craned/model/config_reader.hpp"
+#include "craned/model/crane_params.hpp"
+#include "craned/model/plant.hpp"
+#include "craned/model/state.hpp"
+
+namespace craned::drivers::sim {
+
+struct Obstacle {
+  enum class Shape { kCircle, kBox };
+  Shape shape = Shape::kCircle;
+  double x_m = 0.0;  ///< centre at appear_s
+  double y_m = 0.0;
+  double width_m = 0.4;   ///< circle: diameter; box: extent in y
+  double length_m = 0.4;  ///< box: extent in x
+  double vx_mps = 0.0;
+  double vy_mps = 0.0;
+  double appear_s = 0.0;
+  double disappear_s = std::numeric_limits<double>::infinity();
+
+  bool present_at(double t_s) const { return t_s >= appear_s && t_s < disappear_s; }
+  double x_at(double t_s) const { return x_m + vx_mps * (t_s - appear_s); }
+  double y_at(double t_s) const { return y_m + vy_mps * (t_s - appear_s); }
+};
+
+/// Walls of the hall: an axis-aligned rectangle the scanner is inside.
+struct Hall {
+  double x_min_m = 0.0, x_max_m = 0.0, y_min_m = 0.0, y_max_m = 0.0;
+};
+
+struct SimWorldConfig {
+  double tick_s = 0.001;
+  double history_s = 1.0;
+  State initial_state = State::Zero();
+  bool has_hall = false;
+  Hall hall;
+  std::vector<Obstacle> obstacles;
+};
+
+/// Reads the `world:` mapping (strict; calls finish()). Throws config::ConfigError.
+SimWorldConfig read_sim_world_config(config::MapReader& world_section);
+
+/// The drive's power stage and its inner velocity loop, evaluated by the
+/// world at every tick. Written by SimDrive; a test may write it directly.
+struct Actuator {
+  enum class Mode {
+    kOff,        ///< no force: the trolley coasts
+    kForce,      ///< force_n, clipped to +-force_limit_n
+    kVelocity,   ///< P loop on velocity_mps
+    kQuickStop,  ///< P loop on a setpoint ramping to 0 at decel_mps2 (plus the ramp's
+                 ///< feed-forward force), then holding 0
+  };
+  Mode mode = Mode::kOff;
+  double force_n = 0.0;
+  double velocity_mps = 0.0;      ///< kVelocity: setpoint; kQuickStop: the ramp's present setpoint
+  double gain_n_per_mps = 400.0;  ///< velocity loop gain
+  double decel_mps2 = 0.3;        ///< quick-stop ramp
+  double feedforward_mass_kg = 0.0;  ///< the ramp's feed-forward force is this times decel_mps2
+  double force_limit_n = 10.0;
+
+  /// The force for the next tick of `dt_s` at `state` (advances the quick-stop ramp).
+  double force_for(const State& state, double dt_s);
+};
+
+class SimWorld {
+ public:
+  SimWorld(const CraneParams& crane, config::MapReader& world_section);
+  SimWorld(const CraneParams& crane, SimWorldConfig config);
+
+  /// Sets the epoch (tick 0) and puts the crane in its initial state.
+  void start(TimeNs epoch);
+  /// As start(), from `state`.
+  void reset(TimeNs epoch, const State& state);
+  bool started() const { return started_; }
+  TimeNs epoch() const { return epoch_; }
+  /// Adds an obstacle (start-up only: may allocate).
+  void add_obstacle(const Obstacle& o) { config_.obstacles.push_back(o); }
+
+  /// RT. Integrates to the last tick <= now (starts the world at `now` if needed).
+  void advance_to(TimeNs now);
+  /// RT. The state at the last tick <= t. `t` must not be ahead of the last
+  /// advance_to(); a time older than the history gives the oldest state kept
+  /// and counts in history_misses().
+  const State& state_at(TimeNs t) const;
+  /// RT. The force applied during the tick that ended at the last tick <= t, N.
+  double force_at(TimeNs t) const;
+  /// RT. The state at the latest tick.
+  const State& state() const { return state_; }
+  /// Time of the latest tick.
+  TimeNs time() const { return epoch_ + tick_ * tick_ns_; }
+  /// Seconds after the epoch.
+  double seconds_since_epoch(TimeNs t) const { return to_seconds(t - epoch_); }
+
+  /// RT. Distance from (ox, oy) along the direction `angle_rad` (world frame)
+  /// to the first obstacle or wall present at time t_s (seconds after the
+  /// epoch); +inf when the ray hits nothing. 0 when the origin is inside an obstacle.
+  double cast_ray(double ox_m, double oy_m, double angle_rad, double t_s) const;
+
+  Actuator& actuator() { return actuator_; }
+  const Actuator& actuator() const { return actuator_; }
+
+  const CraneParams& crane() const { return plant_.params(); }
+  const NonlinearPlant& plant() const { return plant_; }
+  const SimWorldConfig& config() const { return config_; }
+  double tick_s() const { return config_.tick_s; }
+  double history_s() const { return config_.history_s; }
+  std::uint64_t history_misses() const { return history_misses_; }
+
+ private:
+  struct Entry {
+    State state;
+    double force_n;
+  };
+  std::int64_t tick_index(TimeNs t) const;
+  const Entry& entry_at(TimeNs t) const;
+
+  NonlinearPlant plant_;
+  SimWorldConfig config_;
+  TimeNs tick_ns_;
+  Actuator actuator_;
+  bool started_ = false;
+  TimeNs epoch_ = 0;
+  std::int64_t tick_ = 0;  ///< latest tick
+  State state_;
+  std::vector<Entry> ring_;  ///< sized at construction; entry for tick k at k % size
+  mutable std::uint64_t history_misses_ = 0;
+};
+
+}  // namespace craned::drivers::sim

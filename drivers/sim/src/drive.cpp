@@ -1,0 +1,223 @@
+#include "craned/drivers/sim/drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "craned/drivers/sim/noise.hpp"
+
+namespace craned::drivers::sim {
+namespace {
+constexpr std::uint64_t kPositionStream = 0x706f73;  // "pos"
+constexpr std::uint64_t kVelocityStream = 0x76656c;  // "vel"
+}  // namespace
+
+SimDrive::SimDrive(std::shared_ptr<SimWorld> world) : world_(std::move(world)) {
+  if (!world_) throw std::invalid_argument("SimDrive needs a SimWorld");
+}
+
+void SimDrive::configure(config::MapReader& r) {
+  using config::Range;
+  const CraneParams& crane = world_->crane();
+  SimDriveConfig c;
+  c.velocity_mode = r.choice_or("mode", "force", {"force", "velocity"}) == "velocity";
+  c.force_limit_n = r.number_or("force_limit_n", crane.force_max_n, Range::open_closed(0.0, 1e7));
+  c.velocity_limit_mps =
+      r.number_or("velocity_limit_mps", crane.v_max_mps, Range::open_closed(0.0, 20.0));
+  c.velocity_gain_n_per_mps = r.number_or("velocity_gain_n_per_mps", c.velocity_gain_n_per_mps,
+                                          Range::open_closed(0.0, 1e7));
+  c.quick_stop_decel_mps2 =
+      r.number_or("quick_stop_decel_mps2", c.quick_stop_decel_mps2, Range::open_closed(0.0, 100.0));
+  c.stop_velocity_mps =
+      r.number_or("stop_velocity_mps", c.stop_velocity_mps, Range::open_closed(0.0, 1.0));
+  c.quick_stop_hold = r.boolean_or("quick_stop_hold", c.quick_stop_hold);
+  c.enable_delay_s = r.number_or("enable_delay_s", c.enable_delay_s, Range::closed(0.0, 10.0));
+  c.overspeed_mps =
+      r.number_or("overspeed_mps", 2.0 * crane.v_max_mps, Range::open_closed(0.0, 50.0));
+  c.feedback_period_s =
+      r.number_or("feedback_period_s", c.feedback_period_s, Range::open_closed(0.0, 0.1));
+  c.position_noise_std_m = r.number_or("position_noise_std_m", 0.0, Range::closed(0.0, 1.0));
+  c.velocity_noise_std_mps = r.number_or("velocity_noise_std_mps", 0.0, Range::closed(0.0, 1.0));
+  c.seed = static_cast<std::uint64_t>(
+      r.integer_or("seed", 3, 0, std::numeric_limits<std::int64_t>::max()));
+  if (!(c.overspeed_mps > c.velocity_limit_mps))
+    r.fail("overspeed_mps", "must be above velocity_limit_mps");
+  if (c.feedback_period_s > world_->history_s()) {
+    r.fail("feedback_period_s", "is longer than the simulated world keeps (world.history_s)");
+  }
+  r.finish();
+  configure(c);
+}
+
+void SimDrive::configure(const SimDriveConfig& c) {
+  if (!(c.feedback_period_s > 0.0) || c.feedback_period_s > world_->history_s() ||
+      !(c.overspeed_mps > c.velocity_limit_mps)) {
+    throw std::invalid_argument("SimDrive: feedback period or speed limits out of range");
+  }
+  config_ = c;
+  period_ns_ = std::max<TimeNs>(1, from_seconds(c.feedback_period_s));
+  Actuator& a = world_->actuator();
+  a.gain_n_per_mps = c.velocity_gain_n_per_mps;
+  a.decel_mps2 = c.quick_stop_decel_mps2;
+  a.feedforward_mass_kg = world_->crane().trolley_mass_kg + world_->crane().payload_mass_kg;
+  a.force_limit_n = c.force_limit_n;
+  power_off();
+  configured_ = true;
+}
+
+Result SimDrive::activate(TimeNs now) {
+  if (!configured_) return Result::failure("sim trolley drive: activate() before configure()");
+  world_->advance_to(now);
+  if (state_ == DriveState::kFault) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "sim trolley drive: in fault 0x%04X, needs fault_reset()",
+                  fault_code_);
+    return Result::failure(buf);
+  }
+  active_ = true;
+  state_ = DriveState::kEnabled;
+  Actuator& a = world_->actuator();
+  a.mode = config_.velocity_mode ? Actuator::Mode::kVelocity : Actuator::Mode::kForce;
+  a.force_n = 0.0;
+  a.velocity_mps = 0.0;
+  return Result::success();
+}
+
+void SimDrive::deactivate(TimeNs now) {
+  world_->advance_to(now);
+  if (state_ != DriveState::kFault) state_ = DriveState::kDisabled;
+  power_off();
+  active_ = false;
+}
+
+void SimDrive::power_off() {
+  Actuator& a = world_->actuator();
+  a.mode = Actuator::Mode::kOff;
+  a.force_n = 0.0;
+  a.velocity_mps = 0.0;
+}
+
+void SimDrive::trip(std::uint32_t code) {
+  state_ = DriveState::kFault;
+  fault_code_ = code;
+  power_off();
+}
+
+void SimDrive::update(TimeNs now) {
+  world_->advance_to(now);
+  const double v = world_->state()[kV];
+  Actuator& a = world_->actuator();
+  if (state_ == DriveState::kEnabling &&
+      now - enable_requested_at_ >= from_seconds(config_.enable_delay_s)) {
+    state_ = DriveState::kEnabled;
+    a.mode = config_.velocity_mode ? Actuator::Mode::kVelocity : Actuator::Mode::kForce;
+    a.force_n = 0.0;
+    a.velocity_mps = 0.0;
+  }
+  if (state_ == DriveState::kQuickStop && !config_.quick_stop_hold && a.velocity_mps == 0.0 &&
+      std::abs(v) <= config_.stop_velocity_mps) {
+    state_ = DriveState::kDisabled;
+    power_off();
+  }
+  if ((state_ == DriveState::kEnabled || state_ == DriveState::kQuickStop) &&
+      std::abs(v) > config_.overspeed_mps) {
+    trip(kFaultOverspeed);
+  }
+}
+
+void SimDrive::enable(TimeNs now) {
+  update(now);
+  if (!active_ || state_ != DriveState::kDisabled) return;
+  state_ = DriveState::kEnabling;
+  enable_requested_at_ = now;
+  update(now);  // a zero delay enables at once
+}
+
+void SimDrive::disable(TimeNs now) {
+  update(now);
+  if (state_ != DriveState::kFault) state_ = DriveState::kDisabled;
+  power_off();
+}
+
+void SimDrive::quick_stop(TimeNs now) {
+  update(now);
+  if (state_ == DriveState::kEnabled) {
+    state_ = DriveState::kQuickStop;
+    Actuator& a = world_->actuator();
+    a.mode = Actuator::Mode::kQuickStop;
+    a.velocity_mps = world_->state()[kV];
+    update(now);  // already at rest: done at once
+  } else if (state_ == DriveState::kEnabling) {
+    state_ = DriveState::kDisabled;
+    power_off();
+  }
+}
+
+void SimDrive::fault_reset(TimeNs now) {
+  update(now);
+  if (state_ != DriveState::kFault) return;
+  state_ = DriveState::kDisabled;
+  fault_code_ = 0;
+  power_off();
+}
+
+void SimDrive::inject_fault(TimeNs now, std::uint32_t code) {
+  world_->advance_to(now);
+  trip(code);
+}
+
+void SimDrive::command_force(TimeNs now, double force_n) {
+  update(now);
+  if (!active_ || state_ != DriveState::kEnabled) return;
+  if (config_.velocity_mode) {
+    ++rejected_commands_;
+    return;
+  }
+  if (!std::isfinite(force_n)) {
+    trip(kFaultCommandNotFinite);
+    return;
+  }
+  world_->actuator().force_n = std::clamp(force_n, -config_.force_limit_n, config_.force_limit_n);
+}
+
+void SimDrive::command_velocity(TimeNs now, double velocity_mps) {
+  update(now);
+  if (!active_ || state_ != DriveState::kEnabled) return;
+  if (!config_.velocity_mode) {
+    ++rejected_commands_;
+    return;
+  }
+  if (!std::isfinite(velocity_mps)) {
+    trip(kFaultCommandNotFinite);
+    return;
+  }
+  world_->actuator().velocity_mps =
+      std::clamp(velocity_mps, -config_.velocity_limit_mps, config_.velocity_limit_mps);
+}
+
+DriveFeedback SimDrive::read(TimeNs now) {
+  update(now);
+  DriveFeedback fb;
+  fb.state = state_;
+  fb.fault_code = fault_code_;
+  const std::int64_t k = std::max<TimeNs>(0, now - world_->epoch()) / period_ns_;
+  const TimeNs stamp = world_->epoch() + k * period_ns_;
+  const State& s = world_->state_at(stamp);
+  const auto id = static_cast<std::uint64_t>(k);
+  fb.position_m = s[kX];
+  fb.velocity_mps = s[kV];
+  if (config_.position_noise_std_m > 0.0) {
+    fb.position_m += config_.position_noise_std_m * gaussian(config_.seed, kPositionStream, id);
+  }
+  if (config_.velocity_noise_std_mps > 0.0) {
+    fb.velocity_mps += config_.velocity_noise_std_mps * gaussian(config_.seed, kVelocityStream, id);
+  }
+  fb.force_n = world_->force_at(stamp);
+  fb.header.stamp_ns = stamp;
+  fb.header.sequence = static_cast<std::uint32_t>(k + 1);
+  fb.header.valid = active_;
+  return fb;
+}
+
+}  // namespace craned::drivers::sim
