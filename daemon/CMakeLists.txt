@@ -1,2 +1,2 @@
 # craned itself: configuration, real-time loop, DDS, service integration.
-craned_add_subdirectories(core dds app)
+craned_add_subdirectories(core dds service app)

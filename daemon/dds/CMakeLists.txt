@@ -1,0 +1,38 @@
+# craned on DDS: the IDL (craned.idl -> C types via idlc), the records the
+# real-time loop exchanges with the DDS threads, the command validator, and
+# DdsBridge (publisher + command reader threads). See DEVELOPERS.md.
+find_package(CycloneDDS REQUIRED)
+include(GNUInstallDirs)
+
+# craned.idl -> craned.h / craned.c, compiled into a static library. The
+# project's C++-only warning flags are removed for this C code.
+idlc_generate(TARGET craned_dds_idl_gen FILES craned.idl WARNINGS no-implicit-extensibility)
+add_library(craned_dds_idl STATIC ${CMAKE_CURRENT_BINARY_DIR}/craned.c)
+add_dependencies(craned_dds_idl craned_dds_idl_gen)
+target_include_directories(craned_dds_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(craned_dds_idl PUBLIC CycloneDDS::ddsc)
+get_target_property(_idl_options craned_dds_idl COMPILE_OPTIONS)
+if(_idl_options)
+  list(REMOVE_ITEM _idl_options -Wnon-virtual-dtor -Wold-style-cast)
+  set_target_properties(craned_dds_idl PROPERTIES COMPILE_OPTIONS "${_idl_options}")
+endif()
+
+# Header-only: the records and queues shared with the real-time loop (no DDS).
+add_library(craned_dds_records INTERFACE)
+target_include_directories(craned_dds_records INTERFACE include
+                           ${PROJECT_SOURCE_DIR}/daemon/core/include)
+
+add_library(craned_dds
+  src/records.cpp
+  src/participant.cpp
+  src/command_validator.cpp
+  src/bridge.cpp
+  src/settings.cpp
+  src/json.cpp)
+target_include_directories(craned_dds PUBLIC include)
+target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_model
+                                 CycloneDDS::ddsc spdlog::spdlog Threads::Threads)
+# Where the tools look for the default Cyclone configuration (loopback).
+target_compile_definitions(craned_dds PRIVATE
+  CRANED_SOURCE_DDS_CONFIG="${PROJECT_SOURCE_DIR}/config/cyclonedds.xml"
+  CRANED_INSTALLED_DDS_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/craned/cyclonedds.xml")

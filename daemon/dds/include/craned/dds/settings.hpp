@@ -1,0 +1,38 @@
+// The `dds:` section of craned.yaml, read at start-up (never in the
+// real-time cycle):
+//
+//   dds:
+//     domain_id: 0                   # 0..230
+//     crane_id: crane-1              # key of our samples; 1..31 of [A-Za-z0-9._@:-]
+//     config_file: cyclonedds.xml    # Cyclone DDS configuration; relative to this file
+//     commands:                      # optional
+//       max_per_second: 5            # per sender; STOP and ESTOP are never limited
+//       allowed_senders: []          # empty or absent: any sender
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "craned/dds/bridge.hpp"
+#include "craned/model/config_reader.hpp"
+
+namespace craned::dds {
+
+struct DdsSettings {
+  std::uint32_t domain_id = 0;
+  std::string crane_id = kDefaultCraneId;
+  std::string config_file;  ///< absolute or relative to the working directory
+  std::uint32_t max_per_second = 5;
+  std::vector<std::string> allowed_senders;
+};
+
+/// Reads the mapping (unknown keys, bad ids, a missing config file are
+/// config::ConfigError naming the key and value).
+DdsSettings read_dds_settings(config::MapReader& dds);
+
+/// The bridge configuration: the settings plus the crane's travel limits
+/// (the GOTO targets the validator accepts), m.
+DdsBridgeConfig make_bridge_config(const DdsSettings& settings, double x_min_m, double x_max_m);
+
+}  // namespace craned::dds

@@ -1,0 +1,67 @@
+#include "craned/dds/records.hpp"
+
+namespace craned::dds {
+
+const char* to_string(Mode mode) noexcept {
+  switch (mode) {
+    case Mode::kIdle:
+      return "IDLE";
+    case Mode::kMoving:
+      return "MOVING";
+    case Mode::kBraking:
+      return "BRAKING";
+    case Mode::kHolding:
+      return "HOLDING";
+    case Mode::kFault:
+      return "FAULT";
+    case Mode::kEstop:
+      return "ESTOP";
+  }
+  return "?";
+}
+
+const char* to_string(EventKind kind) noexcept {
+  switch (kind) {
+    case EventKind::kInfo:
+      return "INFO";
+    case EventKind::kStarted:
+      return "STARTED";
+    case EventKind::kStopping:
+      return "STOPPING";
+    case EventKind::kModeChange:
+      return "MODE_CHANGE";
+    case EventKind::kFault:
+      return "FAULT";
+    case EventKind::kFaultCleared:
+      return "FAULT_CLEARED";
+    case EventKind::kBrakeDecision:
+      return "BRAKE_DECISION";
+    case EventKind::kUnavoidable:
+      return "UNAVOIDABLE";
+    case EventKind::kCommandAccepted:
+      return "COMMAND_ACCEPTED";
+    case EventKind::kCommandRejected:
+      return "COMMAND_REJECTED";
+    case EventKind::kOverrun:
+      return "OVERRUN";
+  }
+  return "?";
+}
+
+const char* to_string(CommandKind kind) noexcept {
+  switch (kind) {
+    case CommandKind::kGoto:
+      return "GOTO";
+    case CommandKind::kStop:
+      return "STOP";
+    case CommandKind::kResume:
+      return "RESUME";
+    case CommandKind::kEstop:
+      return "ESTOP";
+    case CommandKind::kReset:
+      return "RESET";
+  }
+  return "?";
+}
+
+}  // namespace craned::dds
