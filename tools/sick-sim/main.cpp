@@ -1,0 +1,450 @@
+// sick-sim: a SICK LMS1xx stand-in on 127.0.0.1 speaking CoLa A (ASCII).
+// It answers the start-up sequence (SetAccessMode, LMCstartmeas, STlms, Run,
+// sEN LMDscandata) and then streams `sSN LMDscandata` telegrams of a small
+// simulated world at the scan frequency. Switches inject the faults the
+// sick_cola driver must survive: split telegrams, garbage between telegrams,
+// silence, disconnects, bad device status, wrong counts.
+//
+//   sick-sim --port 0 --person 3,0          # prints {"event":"listening","port":N}
+//   sick-sim --world world.yaml --split 6 --garbage 20 --disconnect-every 50
+//
+// One client at a time; after a disconnect the next connection is accepted.
+// Single-threaded: poll() on the sockets, a monotonic clock for the scan timer.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <numbers>
+#include <optional>
+#include <random>
+#include <span>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "craned/drivers/sick/cola.hpp"
+#include "craned/model/config_reader.hpp"
+#include "sim_world.hpp"
+
+namespace {
+
+using craned::drivers::sick::Framer;
+using craned::drivers::sick::kEtx;
+using craned::drivers::sick::kStx;
+using craned::drivers::sick::Tokens;
+using craned::sicksim::Circle;
+using craned::sicksim::World;
+using Clock = std::chrono::steady_clock;
+
+volatile std::sig_atomic_t g_quit = 0;
+void on_signal(int) {
+  g_quit = 1;
+}
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+struct Options {
+  int port = 2111;
+  bool verbose = false;
+  double duration_s = 0.0;
+  unsigned seed = 1;
+  int ready_after_polls = 0;
+  int split_pieces = 0;
+  int garbage_bytes = 0;
+  int silence_after = 0;
+  double silence_s = 0.0;
+  int disconnect_every = 0;
+  int bad_status_every = 0;
+  int wrong_count_every = 0;
+};
+
+std::vector<double> split_numbers(const std::string& text, const std::string& what) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw CLI::ValidationError(what, "not a number: '" + item + "' in '" + text + "'");
+    }
+  }
+  return out;
+}
+
+/// Reads the optional world file (strict: unknown keys are errors).
+void read_world_file(const std::string& file, World& world) {
+  using craned::config::MapReader;
+  using craned::config::Range;
+  MapReader root = MapReader::from_file(file);
+  if (root.has("scanner")) {
+    MapReader s = root.map("scanner");
+    auto& m = world.scanner;
+    m.x_m = s.number_or("x_m", m.x_m);
+    m.y_m = s.number_or("y_m", m.y_m);
+    m.yaw_rad = s.number_or("yaw_deg", 0.0, Range::closed(-360, 360)) * kDegToRad;
+    m.frequency_hz = s.number_or("frequency_hz", m.frequency_hz, Range::open_closed(0, 100));
+    m.resolution_deg = s.number_or("resolution_deg", m.resolution_deg, Range::open_closed(0, 10));
+    m.fov_deg = s.number_or("fov_deg", m.fov_deg, Range::open_closed(0, 360));
+    m.range_max_m = s.number_or("range_max_m", m.range_max_m, Range::positive());
+    m.noise_m = s.number_or("noise_m", m.noise_m, Range::non_negative());
+    m.missing_probability =
+        s.number_or("missing_probability", m.missing_probability, Range::closed(0, 1));
+    m.rssi = s.boolean_or("rssi", m.rssi);
+    s.finish();
+  }
+  if (root.has("obstacles")) {
+    for (MapReader& o : root.maps("obstacles")) {
+      Circle c;
+      c.x_m = o.number("x_m");
+      c.y_m = o.number("y_m");
+      c.radius_m = o.number_or("radius_m", c.radius_m, Range::positive());
+      c.vx_mps = o.number_or("vx_mps", 0.0);
+      c.vy_mps = o.number_or("vy_mps", 0.0);
+      o.finish();
+      world.circles.push_back(c);
+    }
+  }
+  root.finish();
+}
+
+/// One client connection and the protocol state on it.
+class Session {
+ public:
+  Session(int fd, const Options& options, std::mt19937& rng)
+      : fd_(fd), options_(options), rng_(rng) {}
+  ~Session() { ::close(fd_); }
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  int fd() const { return fd_; }
+  bool streaming() const { return streaming_; }
+  bool ok() const { return ok_; }
+  int telegrams_sent() const { return telegrams_; }
+
+  /// Reads what the client sent and answers it; false when the client left.
+  bool service(const World& world, std::uint64_t scan_index, std::uint32_t& telegram_counter) {
+    char buf[4096];
+    const ssize_t n = ::recv(fd_, buf, sizeof buf, MSG_DONTWAIT);
+    if (n == 0) return false;
+    if (n < 0) return errno == EAGAIN || errno == EINTR;
+    framer_.feed(
+        std::span<const char>(buf, static_cast<std::size_t>(n)),
+        [&](std::string_view request) { answer(request, world, scan_index, telegram_counter); });
+    return ok_;
+  }
+
+  /// Sends one scan telegram with the configured faults.
+  void send_scan(const std::string& payload) {
+    if (options_.garbage_bytes > 0) {
+      std::uniform_int_distribution<int> byte(0, 255);
+      std::string junk;
+      while (static_cast<int>(junk.size()) < options_.garbage_bytes) {
+        const char c = static_cast<char>(byte(rng_));
+        if (c != kStx) junk.push_back(c);
+      }
+      send_raw(junk);
+    }
+    const std::string frame = std::string(1, kStx) + payload + std::string(1, kEtx);
+    if (options_.split_pieces > 1) {
+      // Random cut points; a short pause after each piece so that the client
+      // really reads a partial telegram.
+      std::uniform_int_distribution<std::size_t> pick(1, frame.size() - 1);
+      std::vector<std::size_t> cuts;
+      for (int i = 1; i < options_.split_pieces; ++i) cuts.push_back(pick(rng_));
+      std::sort(cuts.begin(), cuts.end());
+      cuts.push_back(frame.size());
+      std::size_t from = 0;
+      for (const std::size_t to : cuts) {
+        if (to <= from) continue;
+        send_raw(std::string_view(frame).substr(from, to - from));
+        from = to;
+        if (to != frame.size()) std::this_thread::sleep_for(std::chrono::microseconds(500));
+      }
+    } else {
+      send_raw(frame);
+    }
+    ++telegrams_;
+  }
+
+ private:
+  void send_telegram(const std::string& payload) {
+    send_raw(std::string(1, kStx) + payload + std::string(1, kEtx));
+  }
+
+  void send_raw(std::string_view bytes) {
+    std::size_t sent = 0;
+    while (ok_ && sent < bytes.size()) {
+      const ssize_t n = ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        ok_ = false;  // the client is gone or stuck (SO_SNDTIMEO)
+        return;
+      }
+      sent += static_cast<std::size_t>(n);
+    }
+  }
+
+  void answer(std::string_view request, const World& world, std::uint64_t scan_index,
+              std::uint32_t& telegram_counter) {
+    Tokens t(request);
+    const std::string type(t.next().value_or(""));
+    const std::string name(t.next().value_or(""));
+    const std::string arg1(t.next().value_or(""));
+    const std::string arg2(t.next().value_or(""));
+    if (options_.verbose)
+      std::fprintf(stderr, "sick-sim: <- %.*s\n", static_cast<int>(request.size()), request.data());
+    if (type == "sMN" && name == "SetAccessMode") {
+      send_telegram(arg1 == "03" && arg2 == "F4724744" ? "sAN SetAccessMode 1"
+                                                       : "sAN SetAccessMode 0");
+    } else if (type == "sMN" && name == "LMCstartmeas") {
+      send_telegram("sAN LMCstartmeas 0");
+    } else if (type == "sMN" && name == "LMCstopmeas") {
+      send_telegram("sAN LMCstopmeas 0");
+    } else if (type == "sRN" && name == "STlms") {
+      const bool ready = ready_polls_++ >= options_.ready_after_polls;
+      send_telegram(std::string("sRA STlms ") + (ready ? "7" : "3") +
+                    " 0 8 00:00:00 8 01.01.2026 0 0 0");
+    } else if (type == "sMN" && name == "Run") {
+      send_telegram("sAN Run 1");
+    } else if (type == "sEN" && name == "LMDscandata") {
+      streaming_ = arg1 == "1";
+      send_telegram(std::string("sEA LMDscandata ") + (streaming_ ? "1" : "0"));
+    } else if (type == "sRN" && name == "LMDscandata") {
+      std::mt19937 rng(static_cast<unsigned>(scan_index));
+      const auto ranges = craned::sicksim::simulate_ranges_mm(world, scan_index, rng);
+      send_telegram(craned::sicksim::encode_scandata(
+          world, ranges, ++telegram_counter, static_cast<std::uint32_t>(scan_index), 0, {}, "sRA"));
+    } else {
+      send_telegram("sFA 2");  // unknown method
+    }
+  }
+
+  int fd_;
+  const Options& options_;
+  std::mt19937& rng_;
+  Framer framer_{4096};
+  bool streaming_ = false;
+  bool ok_ = true;
+  int ready_polls_ = 0;
+  int telegrams_ = 0;
+};
+
+int listen_on(int port, int& bound_port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return -1;
+  const int one = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd, 4) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  socklen_t len = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  bound_port = ntohs(addr.sin_port);
+  return fd;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"SICK LMS1xx simulator (CoLa A over TCP on 127.0.0.1)"};
+  Options o;
+  World world;
+  std::string world_file, pose;
+  std::vector<std::string> persons, circles;
+  double frequency_hz = 25.0, resolution_deg = 0.5, fov_deg = 270.0, range_max_m = 20.0;
+  double noise_m = 0.0, missing = 0.0;
+  bool rssi = false;
+  app.add_option("--port", o.port, "TCP port (0: pick a free one)")->check(CLI::Range(0, 65535));
+  app.add_option("--world", world_file,
+                 "YAML world: scanner: {...}, obstacles: [{x_m, y_m, radius_m, vx_mps, vy_mps}]")
+      ->check(CLI::ExistingFile);
+  app.add_option("--person", persons, "a person (circle of 0.25 m) at X,Y m; repeatable");
+  app.add_option("--circle", circles, "a circle X,Y,R[,VX,VY] (m, m/s); repeatable");
+  app.add_option("--pose", pose, "scanner pose X,Y,YAW_DEG in the world");
+  app.add_option("--frequency-hz", frequency_hz, "scan frequency")->check(CLI::Range(0.1, 100.0));
+  app.add_option("--resolution-deg", resolution_deg, "angular step")->check(CLI::Range(0.01, 10.0));
+  app.add_option("--fov-deg", fov_deg, "field of view, centred on the x axis")
+      ->check(CLI::Range(1.0, 360.0));
+  app.add_option("--range-max-m", range_max_m, "no echo beyond")->check(CLI::PositiveNumber);
+  app.add_option("--noise-m", noise_m, "range noise, standard deviation")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--missing", missing, "probability that a return is missing")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--rssi", rssi, "append an RSSI1 channel");
+  app.add_option("--seed", o.seed, "random seed (noise, missing returns, faults)");
+  app.add_option("--ready-after", o.ready_after_polls,
+                 "answer STlms 3 (not ready) to the first N polls")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--split", o.split_pieces, "send each telegram in N random pieces")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--garbage", o.garbage_bytes, "N random bytes before every telegram")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--silence-after", o.silence_after, "after N telegrams stop sending (once)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--silence-s", o.silence_s, "how long the silence lasts")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--disconnect-every", o.disconnect_every, "close the connection every N telegrams")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--bad-status-every", o.bad_status_every,
+                 "device status '0 1' on every N-th telegram (1: all)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--wrong-count-every", o.wrong_count_every,
+                 "announce count+1 on every N-th telegram")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--duration-s", o.duration_s, "exit after this long (0: run until SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--verbose", o.verbose, "log requests and connections to stderr");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (!world_file.empty()) read_world_file(world_file, world);
+    auto& s = world.scanner;
+    if (app.count("--frequency-hz")) s.frequency_hz = frequency_hz;
+    if (app.count("--resolution-deg")) s.resolution_deg = resolution_deg;
+    if (app.count("--fov-deg")) s.fov_deg = fov_deg;
+    if (app.count("--range-max-m")) s.range_max_m = range_max_m;
+    if (app.count("--noise-m")) s.noise_m = noise_m;
+    if (app.count("--missing")) s.missing_probability = missing;
+    if (rssi) s.rssi = true;
+    if (!pose.empty()) {
+      const auto p = split_numbers(pose, "--pose");
+      if (p.size() != 3) throw CLI::ValidationError("--pose", "needs X,Y,YAW_DEG");
+      s.x_m = p[0];
+      s.y_m = p[1];
+      s.yaw_rad = p[2] * kDegToRad;
+    }
+    for (const auto& text : persons) {
+      const auto p = split_numbers(text, "--person");
+      if (p.size() != 2) throw CLI::ValidationError("--person", "needs X,Y");
+      world.circles.push_back({p[0], p[1], 0.25, 0.0, 0.0});
+    }
+    for (const auto& text : circles) {
+      const auto p = split_numbers(text, "--circle");
+      if (p.size() != 3 && p.size() != 5)
+        throw CLI::ValidationError("--circle", "needs X,Y,R[,VX,VY]");
+      if (!(p[2] > 0)) throw CLI::ValidationError("--circle", "radius must be > 0");
+      world.circles.push_back(
+          {p[0], p[1], p[2], p.size() == 5 ? p[3] : 0.0, p.size() == 5 ? p[4] : 0.0});
+    }
+    if (s.beams() > 1441) throw CLI::ValidationError("--fov-deg", "more than 1441 beams");
+  } catch (const CLI::Error& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sick-sim: %s\n", e.what());
+    return 2;
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  ::sigaction(SIGTERM, &sa, nullptr);
+  ::sigaction(SIGINT, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  int port = 0;
+  const int listen_fd = listen_on(o.port, port);
+  if (listen_fd < 0) {
+    std::fprintf(stderr, "sick-sim: cannot listen on 127.0.0.1:%d: %s\n", o.port,
+                 std::strerror(errno));
+    return 1;
+  }
+  std::printf("{\"event\":\"listening\",\"host\":\"127.0.0.1\",\"port\":%d,\"beams\":%d}\n", port,
+              world.scanner.beams());
+  std::fflush(stdout);
+
+  std::mt19937 rng(o.seed);
+  std::optional<Session> client;
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / world.scanner.frequency_hz));
+  const auto started = Clock::now();
+  auto next_scan = started + period;
+  auto silence_until = started;
+  bool silence_done = false;
+  std::uint64_t scan_index = 0;
+  std::uint32_t telegram_counter = 0;
+  std::uint64_t telegrams_total = 0;
+
+  while (!g_quit) {
+    const auto now = Clock::now();
+    if (o.duration_s > 0 && now - started > std::chrono::duration<double>(o.duration_s)) break;
+
+    pollfd fds[2] = {{listen_fd, static_cast<short>(client ? 0 : POLLIN), 0},
+                     {client ? client->fd() : -1, POLLIN, 0}};
+    const auto wait = std::chrono::ceil<std::chrono::milliseconds>(next_scan - now).count();
+    ::poll(fds, 2, static_cast<int>(std::clamp<long long>(wait, 0, 100)));
+
+    if (!client && (fds[0].revents & POLLIN)) {
+      const int fd = ::accept4(listen_fd, nullptr, nullptr, SOCK_CLOEXEC);
+      if (fd >= 0) {
+        const int one = 1;
+        ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+        timeval tv{2, 0};
+        ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+        client.emplace(fd, o, rng);
+        if (o.verbose) std::fprintf(stderr, "sick-sim: client connected\n");
+      }
+    }
+    if (client && (fds[1].revents != 0) && !client->service(world, scan_index, telegram_counter)) {
+      if (o.verbose) std::fprintf(stderr, "sick-sim: client left\n");
+      client.reset();
+    }
+
+    if (Clock::now() < next_scan) continue;
+    // One scan period passed: the scanner measured, whether anyone listens or not.
+    next_scan += period;
+    if (next_scan < Clock::now()) next_scan = Clock::now() + period;  // re-sync after a stall
+    ++scan_index;
+    if (!client || !client->streaming()) continue;
+    if (Clock::now() < silence_until) continue;
+
+    craned::sicksim::TelegramFaults faults;
+    const std::uint64_t k = telegrams_total + 1;
+    faults.bad_status =
+        o.bad_status_every > 0 && k % static_cast<std::uint64_t>(o.bad_status_every) == 0;
+    faults.count_error =
+        o.wrong_count_every > 0 && k % static_cast<std::uint64_t>(o.wrong_count_every) == 0;
+    const auto ranges = craned::sicksim::simulate_ranges_mm(world, scan_index, rng);
+    const auto time_us = static_cast<std::uint32_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - started).count());
+    client->send_scan(craned::sicksim::encode_scandata(world, ranges, ++telegram_counter,
+                                                       static_cast<std::uint32_t>(scan_index),
+                                                       time_us, faults));
+    ++telegrams_total;
+    if (!client->ok()) {
+      client.reset();
+      continue;
+    }
+    if (o.silence_after > 0 && !silence_done &&
+        telegrams_total == static_cast<std::uint64_t>(o.silence_after)) {
+      silence_done = true;
+      silence_until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                         std::chrono::duration<double>(o.silence_s));
+      if (o.verbose) std::fprintf(stderr, "sick-sim: silent for %.3f s\n", o.silence_s);
+    }
+    if (o.disconnect_every > 0 && client->telegrams_sent() % o.disconnect_every == 0) {
+      if (o.verbose) std::fprintf(stderr, "sick-sim: disconnecting\n");
+      client.reset();
+    }
+  }
+  client.reset();
+  ::close(listen_fd);
+  return 0;
+}
