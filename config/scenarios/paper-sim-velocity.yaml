@@ -1,0 +1,27 @@
+# The paper's simulation with the paper's velocity-only predictor (section 5.1.3, Fig. 6/7): the crane moves towards
+# x = 1.8 m with the positioning MPC; a person stands 1.2 m ahead of the start.
+# Payload w = h = 0.1 m, K = 0.8. The paper brakes at 4.55 s at 0.204 m/s and
+# stops at 1.062 m. Run: crane-scenario --scenario config/scenarios/paper-sim.yaml
+scenario:
+  name: paper-sim-velocity
+  crane_config: ../crane.yaml
+  normal: mpc
+  braking: optimal
+  initial_position_m: 0.0
+  target_m: 1.8
+  duration_s: 15.0
+  obstacles:
+    - name: person
+      position_m: 1.2     # the face towards the crane
+      width_m: 0.4
+safe_distance:
+  model: velocity         # the paper's method: x_d(v_rel) only
+  file: ../safe-distance.yaml
+  payload_width_m: 0.1
+  payload_height_m: 0.1
+  expansion_k: 0.8
+  sensor_latency_s: 0.0
+supervisor:
+  auto_resume: false
+  clear_hysteresis_m: 0.2
+  clear_time_s: 2.0

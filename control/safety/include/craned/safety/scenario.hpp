@@ -1,0 +1,131 @@
+// A closed-loop scenario in simulated time: the NONLINEAR plant, a simulated
+// lidar (obstacles with position, velocity, width and appearance time;
+// optional Gaussian noise with a seed and a latency) and SafetyCycle, stepped
+// once per period T. Used by crane-scenario, the scenario tests and the
+// daemon's sim-clock test (which compares its loop against run_scenario).
+//
+// Scenario file (config/scenarios/*.yaml; strict, errors name file:line:key):
+//
+//   scenario:
+//     name: paper-sim
+//     crane_config: ../crane.yaml   # crane + controller sections; relative to this file
+//     normal: mpc                   # mpc | ua
+//     braking: optimal              # optimal | paper | ua
+//     initial_position_m: 0.0
+//     target_m: 1.8                 # goto issued at goto_time_s
+//     goto_time_s: 0.0              # optional, default 0
+//     duration_s: 15.0
+//     obstacles:                    # may be empty: []
+//       - name: person              # optional
+//         position_m: 1.2           # its nearest point (face towards the crane) at appear_s
+//         velocity_mps: 0.0         # optional, +x = away from the crane
+//         width_m: 0.4              # extent along +x beyond position_m
+//         appear_s: 0.0             # optional; before this the lidar does not see it
+//         moves_until_s: 4.0        # optional; it stands still afterwards
+//     sensor:                       # optional
+//       noise_m: 0.0                # standard deviation of the measured distance
+//       seed: 1
+//       latency_s: 0.0              # rounded to whole periods
+//   safe_distance: {...}            # safety_config.hpp; `file` relative to this file
+//   supervisor: {...}
+//
+// Threads: offline (allocates the trace).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "craned/controllers/controllers_config.hpp"
+#include "craned/model/crane_params.hpp"
+#include "craned/safety/learned_model.hpp"
+#include "craned/safety/safety_config.hpp"
+#include "craned/safety/supervisor.hpp"
+
+namespace craned::safety {
+
+struct ObstacleSpec {
+  std::string name;
+  double position_m = 0.0;   ///< nearest point at appear_s
+  double velocity_mps = 0.0;
+  double width_m = 0.3;
+  double appear_s = 0.0;
+  double moves_until_s = std::numeric_limits<double>::infinity();
+  /// Nearest point at time t (valid for t >= appear_s).
+  double near_face_at(double t_s) const;
+};
+
+struct ScenarioSpec {
+  std::string file;           ///< where it was read from
+  std::string name;
+  std::string crane_config;   ///< resolved path
+  std::string normal_kind = "mpc";
+  std::string braking_kind = "optimal";
+  double initial_position_m = 0.0;
+  double target_m = 0.0;
+  double goto_time_s = 0.0;
+  double duration_s = 10.0;
+  std::vector<ObstacleSpec> obstacles;
+  double sensor_noise_m = 0.0;
+  std::uint64_t sensor_seed = 1;
+  double sensor_latency_s = 0.0;
+  SafetySettings safety;
+};
+
+/// Reads a scenario file strictly.
+ScenarioSpec load_scenario(const std::string& file);
+
+struct TraceRow {
+  double t_s = 0.0;
+  State state = State::Zero();
+  double force_n = 0.0;
+  Mode mode = Mode::kIdle;
+  double zone_length_m = 0.0;
+  double x_d_m = 0.0;
+  bool obstacle_present = false;      ///< tracked by the cycle
+  double obstacle_distance_m = 0.0;   ///< filtered
+  double obstacle_velocity_mps = 0.0; ///< filtered
+  double true_distance_m = std::numeric_limits<double>::quiet_NaN();  ///< nearest visible face - x
+  double v_rel_mps = 0.0;
+  double payload_front_m = 0.0;       ///< x + l sin(theta) + w(1+K)/2
+};
+
+/// Figures of one run; NaN where a figure does not apply (no braking).
+struct ScenarioSummary {
+  double brake_time_s = std::numeric_limits<double>::quiet_NaN();        ///< first braking decision
+  double brake_velocity_mps = std::numeric_limits<double>::quiet_NaN();  ///< v at that cycle
+  double zone_length_m = std::numeric_limits<double>::quiet_NaN();       ///< L at that cycle
+  double stop_position_m = std::numeric_limits<double>::quiet_NaN();     ///< x at rest after braking (else at the end)
+  double min_clearance_m = std::numeric_limits<double>::infinity();      ///< obstacle face - expanded payload front edge
+  bool collision = false;                                                ///< min_clearance_m < 0
+  double max_swing_rad = 0.0;
+  double max_swing_braking_rad = 0.0;   ///< from the decision to rest
+  double stop_time_s = std::numeric_limits<double>::quiet_NaN();         ///< decision to rest
+  int unavoidable_events = 0;
+  double impact_speed_mps = std::numeric_limits<double>::quiet_NaN();    ///< of the first unavoidable event
+  Mode final_mode = Mode::kIdle;
+};
+
+struct ScenarioResult {
+  ScenarioSummary summary;
+  std::vector<TraceRow> trace;   ///< one row per period
+  std::vector<Event> events;     ///< every supervisor event, in order
+};
+
+/// Runs with given crane, controllers and model (tests, the daemon's check).
+ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
+                            std::shared_ptr<const ControllersConfig> controllers,
+                            const LearnedModel& model);
+/// Loads the crane config and the learned model named by the spec (fingerprints checked).
+ScenarioResult run_scenario(const ScenarioSpec& spec);
+
+/// The summary as one JSON object with exactly the keys brake_time_s,
+/// brake_velocity_mps, zone_length_m, stop_position_m, min_clearance_m,
+/// collision, max_swing_rad, max_swing_braking_rad, stop_time_s (NaN -> null).
+std::string summary_json(const ScenarioSummary& s);
+/// The trace as CSV with a header line.
+std::string trace_csv(const ScenarioResult& r);
+
+}  // namespace craned::safety

@@ -1,0 +1,156 @@
+// The braking supervisor: which controller drives the trolley, decided once
+// per cycle from the commands, the fault input, the crane's rest state and the
+// nearest obstacle against the danger zone. Pure logic: the caller steps it
+// with the time and every input; it allocates nothing and keeps no clock.
+//
+// Modes and transitions (every one is unit-tested, tests/safety):
+//   IDLE    --goto------------------------------------------------> MOVING
+//   MOVING  --obstacle distance d <= zone length L-----------------> BRAKING (obstacle)
+//           (also raises "unavoidable" with the predicted impact speed
+//            when d < the front reach: the payload would get there anyway)
+//   MOVING  --stop-------------------------------------------------> BRAKING (stop)
+//   MOVING  --the nominal controller arrived------------------------> IDLE
+//   MOVING  --goto: new target, stays MOVING
+//   BRAKING --at rest, braking for an obstacle----------------------> HOLDING
+//   BRAKING --at rest, braking on a stop command---------------------> IDLE
+//   BRAKING --stop: the reason becomes "stop"
+//   HOLDING --clear (no obstacle, or d > L + clear_hysteresis_m) for
+//             clear_time_s AND (auto_resume or a resume command)----> MOVING
+//   HOLDING --stop-------------------------------------------------> IDLE
+//   HOLDING --goto: new target, stays HOLDING
+//   any     --estop command---------------------------------------> ESTOP  (brakes, latched)
+//   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
+//   FAULT   --reset, at rest and the fault input cleared------------> IDLE
+//   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input is set)
+// A command that does not apply in the current mode is rejected with an event.
+// Priority within one cycle: estop > fault > everything else.
+//
+// Threads: real-time cycle.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+namespace craned::safety {
+
+enum class Mode : std::uint8_t { kIdle, kMoving, kBraking, kHolding, kFault, kEstop };
+const char* to_string(Mode m);
+
+enum class Command : std::uint8_t { kNone, kGoto, kStop, kResume, kEstop, kReset };
+const char* to_string(Command c);
+
+enum class EventType : std::uint8_t {
+  kModeChanged,      ///< from -> to
+  kBrakeDecision,    ///< value: obstacle distance d (m), value2: zone length L (m)
+  kUnavoidable,      ///< value: predicted impact speed (m/s), value2: d (m)
+  kArrived,          ///< the nominal controller reached its target
+  kCommandRejected,  ///< command: which one
+};
+const char* to_string(EventType e);
+
+struct Event {
+  EventType type = EventType::kModeChanged;
+  double t_s = 0.0;
+  Mode from = Mode::kIdle;
+  Mode to = Mode::kIdle;
+  Command command = Command::kNone;
+  double value = 0.0;
+  double value2 = 0.0;
+};
+
+/// A fixed-size list of the events of one cycle (no allocation).
+struct EventList {
+  static constexpr int kCapacity = 8;
+  std::array<Event, kCapacity> items{};
+  int count = 0;
+  int dropped = 0;  ///< events that did not fit
+  void push(const Event& e) {
+    if (count < kCapacity) {
+      items[static_cast<std::size_t>(count++)] = e;
+    } else {
+      ++dropped;
+    }
+  }
+  void clear() { count = dropped = 0; }
+  const Event* begin() const { return items.data(); }
+  const Event* end() const { return items.data() + count; }
+};
+
+/// One-shot commands of this cycle (true = issued now).
+struct Commands {
+  bool go_to = false;
+  double target_m = 0.0;  ///< for go_to
+  bool stop = false;
+  bool resume = false;
+  bool estop = false;
+  bool reset = false;
+};
+
+struct SupervisorSettings {
+  bool auto_resume = false;
+  double clear_hysteresis_m = 0.2;
+  double clear_time_s = 2.0;
+};
+
+struct SupervisorInput {
+  double t_s = 0.0;
+  Commands commands;
+  bool fault = false;            ///< the fault input (level)
+  bool at_rest = false;          ///< the measured state is at rest
+  bool arrived = false;          ///< the nominal controller completed its move
+  bool obstacle_present = false;
+  double obstacle_distance_m = 0.0;  ///< d
+  double zone_length_m = 0.0;        ///< L
+  double front_reach_m = 0.0;        ///< unavoidable when d < this
+  double impact_speed_mps = 0.0;     ///< reported with "unavoidable"
+};
+
+/// Which controller drives the trolley this cycle.
+enum class Actuation : std::uint8_t {
+  kNone,     ///< zero force (nothing has run yet)
+  kNominal,  ///< the nominal controller towards target_m
+  kBraking,  ///< the braking controller
+  kHold,     ///< IDLE: keep the last controller that ran (holds the crane where it is)
+};
+
+enum class BrakeReason : std::uint8_t { kNone, kObstacle, kStop, kFault, kEstop };
+
+struct SupervisorOutput {
+  Mode mode = Mode::kIdle;
+  Actuation actuation = Actuation::kNone;
+  bool start_nominal = false;  ///< (re)start the nominal controller this cycle
+  bool start_braking = false;  ///< the braking decision: start the braking controller now
+  bool has_target = false;
+  double target_m = 0.0;
+  BrakeReason reason = BrakeReason::kNone;
+  double clear_for_s = 0.0;    ///< HOLDING: how long the obstacle has been clear
+  EventList events;
+};
+
+class Supervisor {
+ public:
+  explicit Supervisor(const SupervisorSettings& s) : s_(s) {}
+  /// Allocation-free. `out` is overwritten (its events cleared first).
+  void step(const SupervisorInput& in, SupervisorOutput& out);
+  SupervisorOutput step(const SupervisorInput& in) {
+    SupervisorOutput out;
+    step(in, out);
+    return out;
+  }
+  Mode mode() const { return mode_; }
+  const SupervisorSettings& settings() const { return s_; }
+
+ private:
+  void enter(Mode to, const SupervisorInput& in, SupervisorOutput& out);
+  void reject(Command c, const SupervisorInput& in, SupervisorOutput& out);
+  bool obstacle_clear(const SupervisorInput& in) const;
+
+  SupervisorSettings s_;
+  Mode mode_ = Mode::kIdle;
+  BrakeReason reason_ = BrakeReason::kNone;
+  bool has_target_ = false;
+  double target_m_ = 0.0;
+  double clear_since_s_ = -1.0;  // < 0: not clear
+};
+
+}  // namespace craned::safety

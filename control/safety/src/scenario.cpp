@@ -1,0 +1,235 @@
+#include "craned/safety/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+#include "craned/controllers/factory.hpp"
+#include "craned/model/plant.hpp"
+#include "craned/safety/safety_cycle.hpp"
+
+namespace craned::safety {
+
+using config::MapReader;
+using config::Range;
+
+namespace {
+// Clearance, swing and collisions are observed this many times per period.
+constexpr int kObservationsPerPeriod = 10;
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+}  // namespace
+
+double ObstacleSpec::near_face_at(double t_s) const {
+  const double moving = std::max(0.0, std::min(t_s, moves_until_s) - appear_s);
+  return position_m + velocity_mps * moving;
+}
+
+ScenarioSpec load_scenario(const std::string& file) {
+  MapReader root = MapReader::from_file(file);
+  const std::string base = folder_of(file);
+  ScenarioSpec s;
+  s.file = file;
+  {
+    MapReader r = root.map("scenario");
+    s.name = r.string("name");
+    s.crane_config = resolve_path(base, r.string("crane_config"));
+    s.normal_kind = r.choice("normal", {"mpc", "ua"});
+    s.braking_kind = r.choice("braking", {"optimal", "paper", "ua"});
+    s.initial_position_m = r.number("initial_position_m", Range::closed(-1e3, 1e3));
+    s.target_m = r.number("target_m", Range::closed(-1e3, 1e3));
+    s.goto_time_s = r.number_or("goto_time_s", 0.0, Range::non_negative());
+    s.duration_s = r.number("duration_s", Range::open_closed(0.0, 3600.0));
+    for (MapReader& o : r.maps("obstacles")) {
+      ObstacleSpec ob;
+      ob.name = o.string_or("name", "obstacle");
+      ob.position_m = o.number("position_m", Range::closed(-1e3, 1e3));
+      ob.velocity_mps = o.number_or("velocity_mps", 0.0, Range::closed(-10.0, 10.0));
+      ob.width_m = o.number("width_m", Range::positive());
+      ob.appear_s = o.number_or("appear_s", 0.0, Range::non_negative());
+      ob.moves_until_s = o.number_or("moves_until_s", std::numeric_limits<double>::infinity(),
+                                     Range::non_negative());
+      if (o.has("moves_until_s") && ob.moves_until_s < ob.appear_s) {
+        o.fail("moves_until_s", "must be >= appear_s");
+      }
+      o.finish();
+      s.obstacles.push_back(ob);
+    }
+    if (r.has("sensor")) {
+      MapReader n = r.map("sensor");
+      s.sensor_noise_m = n.number_or("noise_m", 0.0, Range::non_negative());
+      s.sensor_seed = static_cast<std::uint64_t>(n.integer_or("seed", 1, 0, INT64_MAX));
+      s.sensor_latency_s = n.number_or("latency_s", 0.0, Range::closed(0.0, 1.0));
+      n.finish();
+    }
+    r.finish();
+  }
+  s.safety = read_safety_settings(root, base);
+  root.finish();
+  return s;
+}
+
+ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
+                            std::shared_ptr<const ControllersConfig> controllers,
+                            const LearnedModel& model) {
+  SafetyCycle cycle(crane, std::move(controllers), spec.normal_kind, spec.braking_kind,
+                    spec.safety, model);
+  const NonlinearPlant plant(crane);
+  const double T = crane.period_s;
+  const double l = crane.rope_length_m;
+  const double half_width =
+      0.5 * spec.safety.safe_distance.payload_width_m * (1.0 + spec.safety.safe_distance.expansion_k);
+  const int lag = static_cast<int>(std::lround(spec.sensor_latency_s / T));
+  const int steps = static_cast<int>(std::ceil(spec.duration_s / T - 1e-9));
+  std::mt19937_64 rng(spec.sensor_seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+
+  // The nearest visible obstacle face ahead of the trolley at time t (NaN: none).
+  auto nearest_face = [&](double t, double x) {
+    double best = std::numeric_limits<double>::quiet_NaN();
+    for (const ObstacleSpec& o : spec.obstacles) {
+      if (t + 1e-9 < o.appear_s) continue;
+      const double face = o.near_face_at(t);
+      if (face + o.width_m <= x) continue;  // already behind the trolley
+      if (std::isnan(best) || face < best) best = face;
+    }
+    return best;
+  };
+
+  ScenarioResult result;
+  result.trace.reserve(static_cast<std::size_t>(steps) + 1);
+  ScenarioSummary& sum = result.summary;
+  State s = make_state(spec.initial_position_m, 0.0, 0.0, 0.0);
+  bool braking = false, stopped = false;
+  double brake_t = 0.0;
+
+  auto observe = [&](double t, const State& st) {
+    sum.max_swing_rad = std::max(sum.max_swing_rad, std::abs(st[kTheta]));
+    if (braking && !stopped) sum.max_swing_braking_rad = std::max(sum.max_swing_braking_rad, std::abs(st[kTheta]));
+    const double front = st[kX] + l * std::sin(st[kTheta]) + half_width;
+    for (const ObstacleSpec& o : spec.obstacles) {
+      if (t + 1e-9 < o.appear_s) continue;
+      const double face = o.near_face_at(t);
+      if (face + o.width_m <= st[kX]) continue;
+      sum.min_clearance_m = std::min(sum.min_clearance_m, face - front);
+    }
+  };
+
+  for (int k = 0; k <= steps; ++k) {
+    const double t = k * T;
+    CycleInput in;
+    in.t_s = t;
+    in.state = s;
+    // The lidar: what was there `lag` periods ago, measured from where the trolley was.
+    const int km = std::max(0, k - lag);
+    const double tm = km * T;
+    const double xm = km < k ? result.trace[static_cast<std::size_t>(km)].state[kX] : s[kX];
+    const double face = nearest_face(tm, xm);
+    if (!std::isnan(face)) {
+      in.obstacle.present = true;
+      in.obstacle.distance_m = face - xm + spec.sensor_noise_m * noise(rng);
+      in.obstacle.stamp_s = tm;
+    }
+    if (std::abs(t - spec.goto_time_s) < 0.5 * T) {
+      in.commands.go_to = true;
+      in.commands.target_m = spec.target_m;
+    }
+    const CycleOutput out = cycle.step(in);
+    for (const Event& e : out.events) {
+      result.events.push_back(e);
+      if (e.type == EventType::kUnavoidable) {
+        if (sum.unavoidable_events++ == 0) sum.impact_speed_mps = e.value;
+      }
+    }
+    if (out.braking_started && !braking) {
+      braking = true;
+      brake_t = t;
+      sum.brake_time_s = t;
+      sum.brake_velocity_mps = s[kV];
+      sum.zone_length_m = out.zone_length_m;
+    }
+    if (braking && !stopped && spec.safety.rest.at_rest(crane, s) && t > brake_t) {
+      stopped = true;
+      sum.stop_time_s = t - brake_t;
+      sum.stop_position_m = s[kX];
+    }
+
+    TraceRow row;
+    row.t_s = t;
+    row.state = s;
+    row.force_n = out.force_n;
+    row.mode = out.mode;
+    row.zone_length_m = out.zone_length_m;
+    row.x_d_m = out.x_d_m;
+    row.obstacle_present = out.obstacle_present;
+    row.obstacle_distance_m = out.obstacle_distance_m;
+    row.obstacle_velocity_mps = out.obstacle_velocity_mps;
+    const double true_face = nearest_face(t, s[kX]);
+    row.true_distance_m = std::isnan(true_face) ? true_face : true_face - s[kX];
+    row.v_rel_mps = out.v_rel_mps;
+    row.payload_front_m = s[kX] + l * std::sin(s[kTheta]) + half_width;
+    result.trace.push_back(row);
+    sum.final_mode = out.mode;
+    if (k == steps) break;
+
+    observe(t, s);
+    for (int j = 1; j <= kObservationsPerPeriod; ++j) {
+      s = plant.step(s, out.force_n, T / kObservationsPerPeriod);
+      observe(t + j * T / kObservationsPerPeriod, s);
+    }
+  }
+  if (braking && !stopped) sum.stop_position_m = s[kX];
+  sum.collision = sum.min_clearance_m < 0.0;
+  return result;
+}
+
+ScenarioResult run_scenario(const ScenarioSpec& spec) {
+  const CraneParams crane = load_crane_params(spec.crane_config);
+  MapReader root = MapReader::from_file(spec.crane_config);
+  std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
+  const ModelFingerprints expected =
+      SafetyCycle::expected_fingerprints(crane, *controllers, spec.normal_kind, spec.braking_kind);
+  const LearnedModel model = load_learned_model(spec.safety.safe_distance.file, &expected);
+  return run_scenario(spec, crane, std::move(controllers), model);
+}
+
+std::string summary_json(const ScenarioSummary& s) {
+  std::ostringstream os;
+  os << "{\"brake_time_s\": " << json_number(s.brake_time_s)
+     << ", \"brake_velocity_mps\": " << json_number(s.brake_velocity_mps)
+     << ", \"zone_length_m\": " << json_number(s.zone_length_m)
+     << ", \"stop_position_m\": " << json_number(s.stop_position_m)
+     << ", \"min_clearance_m\": " << json_number(s.min_clearance_m)
+     << ", \"collision\": " << (s.collision ? "true" : "false")
+     << ", \"max_swing_rad\": " << json_number(s.max_swing_rad)
+     << ", \"max_swing_braking_rad\": " << json_number(s.max_swing_braking_rad)
+     << ", \"stop_time_s\": " << json_number(s.stop_time_s) << "}";
+  return os.str();
+}
+
+std::string trace_csv(const ScenarioResult& r) {
+  std::ostringstream os;
+  os << "t_s,x_m,v_mps,theta_rad,theta_dot_radps,force_n,mode,zone_length_m,x_d_m,"
+        "obstacle_distance_m,obstacle_velocity_mps,true_distance_m,v_rel_mps,payload_front_m\n";
+  char buf[512];
+  for (const TraceRow& row : r.trace) {
+    std::snprintf(buf, sizeof buf, "%.3f,%.6f,%.6f,%.6f,%.6f,%.4f,%s,%.6f,%.6f,%s,%s,%s,%.6f,%.6f\n",
+                  row.t_s, row.state[kX], row.state[kV], row.state[kTheta], row.state[kThetaDot],
+                  row.force_n, to_string(row.mode), row.zone_length_m, row.x_d_m,
+                  row.obstacle_present ? json_number(row.obstacle_distance_m).c_str() : "nan",
+                  row.obstacle_present ? json_number(row.obstacle_velocity_mps).c_str() : "nan",
+                  std::isnan(row.true_distance_m) ? "nan" : json_number(row.true_distance_m).c_str(),
+                  row.v_rel_mps, row.payload_front_m);
+    os << buf;
+  }
+  return os.str();
+}
+
+}  // namespace craned::safety
