@@ -14,12 +14,14 @@
 #include <string>
 
 #include "craned/controllers/controller.hpp"
+#include "craned/controllers/controllers_config.hpp"
 #include "craned/model/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned {
 
-/// All controller settings, parsed and validated (strict) once.
+/// All controller settings, parsed and validated (strict) once; defined in
+/// controllers_config.hpp.
 struct ControllersConfig;
 
 /// Reads the four sections from the root mapping of a configuration

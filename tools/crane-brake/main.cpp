@@ -1,0 +1,135 @@
+// crane-brake: simulates one braking on the nonlinear plant with the chosen
+// braking controller and prints one JSON object with the braking figures.
+//
+//   crane-brake --config config/crane.yaml --v0 0.2 [--theta0 R] [--thetadot0 R]
+//               [--controller optimal|paper|ua] [--csv FILE]
+//
+// The braking decision is at t = 0 with the trolley at x = 0; 20 s are
+// simulated, the force held per period T (craned::simulate_braking).
+// Exit status: 0 on success, 2 for bad arguments or configuration.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "craned/controllers/braking_sim.hpp"
+#include "craned/controllers/factory.hpp"
+#include "craned/model/config_reader.hpp"
+#include "craned/model/crane_params.hpp"
+
+namespace {
+
+double now_us() {
+  using namespace std::chrono;
+  return static_cast<double>(
+             duration_cast<nanoseconds>(steady_clock::now().time_since_epoch()).count()) *
+         1e-3;
+}
+
+[[noreturn]] void usage_error(const std::string& message) {
+  std::fprintf(stderr, "crane-brake: %s\n", message.c_str());
+  std::exit(2);
+}
+
+std::string number_text(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+void require_finite(const char* flag, double v) {
+  if (!std::isfinite(v))
+    usage_error(std::string(flag) + ": must be a finite number, got " + number_text(v));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Simulate one braking of the crane on the nonlinear plant; prints JSON."};
+  std::string config_file;
+  std::string controller_kind = "optimal";
+  std::string csv_file;
+  double v0 = 0.0, theta0 = 0.0, thetadot0 = 0.0;
+  app.add_option("--config", config_file, "YAML configuration (crane: and the controller sections)")
+      ->required();
+  app.add_option("--v0", v0, "trolley velocity at the braking decision, m/s")->required();
+  app.add_option("--theta0", theta0, "swing angle at the braking decision, rad");
+  app.add_option("--thetadot0", thetadot0, "swing rate at the braking decision, rad/s");
+  app.add_option("--controller", controller_kind, "braking controller: optimal, paper or ua");
+  app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  if (controller_kind != "optimal" && controller_kind != "paper" && controller_kind != "ua") {
+    usage_error("--controller: must be one of optimal, paper, ua, got '" + controller_kind + "'");
+  }
+  require_finite("--v0", v0);
+  require_finite("--theta0", theta0);
+  require_finite("--thetadot0", thetadot0);
+
+  craned::CraneParams crane;
+  std::shared_ptr<const craned::ControllersConfig> config;
+  try {
+    auto root = craned::config::MapReader::from_file(config_file);
+    auto section = root.map("crane");
+    crane = craned::read_crane_params(section);
+    config = craned::read_controllers_config(root, crane);
+  } catch (const craned::config::ConfigError& e) {
+    usage_error(std::string("--config ") + config_file + ": " + e.what());
+  }
+
+  if (std::abs(v0) > crane.v_max_mps) {
+    usage_error("--v0: |v0| must be <= v_max = " + number_text(crane.v_max_mps) + " m/s, got " +
+                number_text(v0));
+  }
+  const double amplitude = crane.swing_amplitude_rad(theta0, thetadot0);
+  const double envelope = 0.75 * crane.theta_max_rad;
+  if (amplitude > envelope * (1.0 + 1e-9)) {
+    usage_error("--theta0 " + number_text(theta0) + " --thetadot0 " + number_text(thetadot0) +
+                ": swing amplitude sqrt(theta^2 + l/g theta_dot^2) = " + number_text(amplitude) +
+                " rad is outside the operating envelope (<= 0.75 theta_max = " +
+                number_text(envelope) + " rad)");
+  }
+
+  std::unique_ptr<craned::Controller> controller;
+  try {
+    controller = craned::make_braking_controller(controller_kind, crane, *config);
+  } catch (const std::exception& e) {
+    usage_error(std::string("--controller ") + controller_kind + ": " + e.what());
+  }
+
+  craned::BrakingSimOptions options;
+  options.duration_s = 20.0;
+  options.record_trajectory = !csv_file.empty();
+  options.clock_us = &now_us;
+  const craned::State initial = craned::make_state(0.0, v0, theta0, thetadot0);
+  const craned::BrakingResult r = craned::simulate_braking(crane, *controller, initial, options);
+
+  if (!csv_file.empty()) {
+    std::FILE* f = std::fopen(csv_file.c_str(), "w");
+    if (f == nullptr) usage_error("--csv: cannot write '" + csv_file + "'");
+    std::fprintf(f, "t,x,v,theta,theta_dot,force\n");
+    for (const craned::BrakingSample& s : r.trajectory) {
+      std::fprintf(f, "%.4f,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.t_s, s.state[craned::kX],
+                   s.state[craned::kV], s.state[craned::kTheta], s.state[craned::kThetaDot],
+                   s.force_n);
+    }
+    std::fclose(f);
+  }
+
+  std::printf(
+      "{\"controller\": \"%s\", \"v0\": %s, \"theta0\": %s, \"thetadot0\": %s, "
+      "\"trolley_distance_m\": %.6f, \"payload_reach_m\": %.6f, \"stop_time_s\": %s, "
+      "\"max_swing_rad\": %.6f, \"residual_swing_rad\": %.6f, \"max_force_n\": %.4f, "
+      "\"solve_us_p50\": %.2f, \"solve_us_p99\": %.2f}\n",
+      controller_kind.c_str(), number_text(v0).c_str(), number_text(theta0).c_str(),
+      number_text(thetadot0).c_str(), r.trolley_distance_m, r.payload_reach_m,
+      r.stopped ? number_text(r.stop_time_s).c_str() : "null", r.max_swing_rad,
+      r.residual_swing_rad, r.max_force_n, r.solve_us_p50, r.solve_us_p99);
+  return 0;
+}
