@@ -1,0 +1,251 @@
+#include "craned/drivers/canopen/sim/sim_drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "craned/drivers/canopen/emcy.hpp"
+#include "craned/drivers/canopen/error_frame.hpp"
+#include "craned/drivers/canopen/sdo.hpp"
+
+namespace craned::drivers::canopen::sim {
+
+const char* to_string(DriveFault f) {
+  switch (f) {
+    case DriveFault::kNone:
+      return "none";
+    case DriveFault::kEmcy:
+      return "emcy";
+    case DriveFault::kFaultState:
+      return "fault-state";
+    case DriveFault::kLostHeartbeat:
+      return "lost-heartbeat";
+    case DriveFault::kSilence:
+      return "silence";
+    case DriveFault::kBusOff:
+      return "bus-off";
+  }
+  return "?";
+}
+
+std::optional<DriveFault> parse_drive_fault(const std::string& s) {
+  for (DriveFault f : {DriveFault::kEmcy, DriveFault::kFaultState, DriveFault::kLostHeartbeat,
+                       DriveFault::kSilence, DriveFault::kBusOff}) {
+    if (s == to_string(f)) return f;
+  }
+  return std::nullopt;
+}
+
+SimCia402Drive::SimCia402Drive(CanBus& bus, const SimDriveConfig& config)
+    : SimNode(bus, config.node), cfg_(config) {
+  od_.set(0x1000, 0, 0x00020192);  // CiA 402 servo drive
+  od_.add(kObjControlword, 0, 0, 2, Access::kReadWrite, true);
+  od_.add(kObjStatusword, 0, statusword_for(state_), 2, Access::kRead, true);
+  od_.add(kObjQuickStopOption, 0, 2, 2);
+  od_.add(kObjModeOfOperation, 0, 0, 1, Access::kReadWrite, true);
+  od_.add(kObjModeDisplay, 0, 0, 1, Access::kRead, true);
+  od_.add(kObjPositionActual, 0, 0, 4, Access::kRead, true);
+  od_.add(kObjVelocityActual, 0, 0, 4, Access::kRead, true);
+  od_.add(kObjTargetTorque, 0, 0, 2, Access::kReadWrite, true);
+  od_.add(0x6076, 0, 1000, 4, Access::kRead);  // rated torque, mNm (informative)
+  od_.add(kObjTorqueActual, 0, 0, 2, Access::kRead, true);
+  od_.add(kObjTargetVelocity, 0, 0, 4, Access::kReadWrite, true);
+  od_.add(0x6502, 0, (1U << (kModeCsv - 1)) | (1U << (kModeCst - 1)), 4, Access::kRead);
+  // Factory PDO layout differs from the one the master configures, on purpose:
+  // the master must map what it uses.
+  add_rpdo(1, {0x60400010});
+  add_tpdo(1, {0x60410010}, 255, 0);
+  add_tpdo(2, {0x60640020}, 255, 0);
+}
+
+std::uint32_t SimCia402Drive::check_od_write(std::uint16_t index, std::uint8_t sub,
+                                             std::uint32_t value) {
+  (void)sub;
+  if (index == kObjModeOfOperation) {
+    const auto m = static_cast<std::int8_t>(value);
+    if (m != kModeCsv && m != kModeCst) return kSdoAbortBadValue;
+    if (state_ == Cia402State::kOperationEnabled) return kSdoAbortDeviceState;
+  }
+  if (index == kObjQuickStopOption && value > 8) return kSdoAbortBadValue;
+  return 0;
+}
+
+void SimCia402Drive::on_od_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                                 TimeNs now) {
+  (void)sub;
+  if (index == kObjModeOfOperation) {
+    od_.set(kObjModeDisplay, 0, value & 0xFF);
+    emit(now, "\"event\":\"mode\",\"mode\":" + std::to_string(static_cast<std::int8_t>(value)));
+  }
+}
+
+void SimCia402Drive::set_state(Cia402State s, TimeNs now) {
+  if (s == state_) return;
+  state_ = s;
+  od_.set(kObjStatusword, 0, statusword_for(s));
+  emit(now, std::string("\"event\":\"state\",\"state\":\"") + to_string(s) + "\"");
+  update_force();
+  object_changed(kObjStatusword, now);
+}
+
+void SimCia402Drive::enter_fault(std::uint16_t emcy_code, TimeNs now) {
+  if (emcy_code != 0) {
+    Emcy e;
+    e.code = emcy_code;
+    e.error_register = 0x01;
+    send(make_emcy(node_, e));
+    emcy_fault_ = true;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "\"event\":\"emcy\",\"code\":\"0x%04X\"", emcy_code);
+    emit(now, buf);
+  }
+  set_state(Cia402State::kFault, now);
+}
+
+void SimCia402Drive::apply_controlword(std::uint16_t cw, TimeNs now) {
+  const bool reset_edge = (cw & 0x80) && !(last_cw_ & 0x80);
+  last_cw_ = cw;
+  using S = Cia402State;
+  if (state_ == S::kFault || state_ == S::kFaultReactionActive) {
+    if (reset_edge && state_ == S::kFault) {
+      ++fault_resets_;
+      if (emcy_fault_) {
+        send(make_emcy(node_, Emcy{}));  // error reset
+        emcy_fault_ = false;
+      }
+      emit(now, "\"event\":\"fault-reset\"");
+      set_state(S::kSwitchOnDisabled, now);
+    }
+    return;
+  }
+  if (cw & 0x80) return;  // fault reset outside a fault: no transition
+  const bool voltage = cw & 0x02;
+  const bool qs_inactive = cw & 0x04;
+  if (!voltage) {
+    if (state_ != S::kNotReadyToSwitchOn) set_state(S::kSwitchOnDisabled, now);
+    return;
+  }
+  if (!qs_inactive) {  // quick stop
+    if (state_ == S::kOperationEnabled) {
+      set_state(S::kQuickStopActive, now);
+    } else if (state_ == S::kReadyToSwitchOn || state_ == S::kSwitchedOn) {
+      set_state(S::kSwitchOnDisabled, now);
+    }
+    return;
+  }
+  const std::uint16_t c = cw & 0x0F;
+  if (c == 0x06) {  // shutdown
+    if (state_ == S::kSwitchOnDisabled || state_ == S::kSwitchedOn ||
+        state_ == S::kOperationEnabled) {
+      set_state(S::kReadyToSwitchOn, now);
+    }
+  } else if (c == 0x07) {  // switch on / disable operation
+    if (state_ == S::kReadyToSwitchOn || state_ == S::kOperationEnabled)
+      set_state(S::kSwitchedOn, now);
+  } else if (c == 0x0F) {  // enable operation
+    if (state_ == S::kSwitchedOn) set_state(S::kOperationEnabled, now);
+  }
+}
+
+void SimCia402Drive::on_rpdo(int n, TimeNs now) {
+  if (n != 1) return;
+  apply_controlword(static_cast<std::uint16_t>(od_.get(kObjControlword, 0)), now);
+  update_force();
+}
+
+void SimCia402Drive::on_nmt_change(NmtState from, NmtState to, TimeNs now) {
+  (void)from;
+  if (to == NmtState::kPreOperational && state_ == Cia402State::kNotReadyToSwitchOn) {
+    set_state(Cia402State::kSwitchOnDisabled, now);  // self-test done after boot
+  }
+  // Losing operational while powered: stop like a communication abort (0x6007 = quick stop).
+  if (to != NmtState::kOperational && state_ == Cia402State::kOperationEnabled) {
+    set_state(Cia402State::kQuickStopActive, now);
+  }
+}
+
+void SimCia402Drive::on_consumer_timeout(std::uint8_t producer, TimeNs now) {
+  (void)producer;
+  // The master died: fault (error behaviour 0x1029 would say so).
+  if (state_ != Cia402State::kFault) enter_fault(kEmcyHeartbeat, now);
+}
+
+void SimCia402Drive::inject(DriveFault fault, TimeNs now) {
+  emit(now, std::string("\"event\":\"inject\",\"fault\":\"") + to_string(fault) + "\"");
+  switch (fault) {
+    case DriveFault::kNone:
+      break;
+    case DriveFault::kEmcy:
+      enter_fault(kEmcyOvercurrent, now);
+      break;
+    case DriveFault::kFaultState:
+      enter_fault(0, now);
+      break;
+    case DriveFault::kLostHeartbeat:
+      heartbeat_muted = true;
+      break;
+    case DriveFault::kSilence:
+      silent = true;
+      break;
+    case DriveFault::kBusOff:
+      (void)bus_.send(make_error_frame(kErrBusOff));
+      silent = true;  // off the bus: neither sends nor receives
+      deaf = true;
+      break;
+  }
+}
+
+void SimCia402Drive::clear_comm_faults(TimeNs now) {
+  silent = false;
+  deaf = false;
+  heartbeat_muted = false;
+  emit(now, "\"event\":\"clear\"");
+}
+
+void SimCia402Drive::set_feedback(double position_m, double velocity_mps, TimeNs now) {
+  (void)now;
+  velocity_mps_ = velocity_mps;
+  od_.set(kObjPositionActual, 0,
+          static_cast<std::uint32_t>(cfg_.scaling.position_counts(position_m)));
+  od_.set(kObjVelocityActual, 0,
+          static_cast<std::uint32_t>(cfg_.scaling.velocity_counts_per_s(velocity_mps)));
+  update_force();
+}
+
+void SimCia402Drive::update_force() {
+  using S = Cia402State;
+  double f = 0.0;
+  if (state_ == S::kOperationEnabled) {
+    const auto mode = static_cast<std::int8_t>(od_.get(kObjModeDisplay, 0));
+    if (mode == kModeCst) {
+      f = cfg_.scaling.force_n(static_cast<std::int16_t>(od_.get(kObjTargetTorque, 0)));
+    } else if (mode == kModeCsv) {
+      const double v_ref =
+          cfg_.scaling.velocity_mps(static_cast<std::int32_t>(od_.get(kObjTargetVelocity, 0)));
+      f = std::clamp(cfg_.velocity_gain_n_per_mps * (v_ref - velocity_mps_), -cfg_.max_force_n,
+                     cfg_.max_force_n);
+    }
+  } else if (state_ == S::kQuickStopActive) {
+    f = std::clamp(-cfg_.velocity_gain_n_per_mps * velocity_mps_, -cfg_.max_force_n,
+                   cfg_.max_force_n);
+  } else {
+    // Power stage off: the holding brake.
+    f = std::clamp(-cfg_.brake_gain_n_per_mps * velocity_mps_, -cfg_.max_force_n, cfg_.max_force_n);
+  }
+  force_n_ = f;
+  od_.set(kObjTorqueActual, 0,
+          static_cast<std::uint16_t>(
+              state_ == S::kOperationEnabled ? cfg_.scaling.torque_permille(f, 32767) : 0));
+}
+
+void SimCia402Drive::on_step(TimeNs now) {
+  if (state_ == Cia402State::kNotReadyToSwitchOn && nmt_ != NmtState::kBootUp) {
+    set_state(Cia402State::kSwitchOnDisabled, now);
+  }
+  // Quick stop option 1..3: once stopped, switch on disabled.
+  if (state_ == Cia402State::kQuickStopActive && std::abs(velocity_mps_) < 0.005) {
+    const std::uint32_t option = od_.get(kObjQuickStopOption, 0);
+    if (option >= 1 && option <= 3) set_state(Cia402State::kSwitchOnDisabled, now);
+  }
+}
+
+}  // namespace craned::drivers::canopen::sim

@@ -1,0 +1,424 @@
+// Integration tests on real SocketCAN (vcan0). They need a kernel with CAN,
+// so they run inside the user-mode Linux kernel started by
+// tools/uml/run-uml-tests (ctest: uml_can); the executable is not
+// registered with ctest by itself.
+//
+// 1. The transport: send/receive, exact-id filters, error frames, the
+//    SO_RXQ_OVFL drop counter, per-frame timestamps, draining to EAGAIN.
+// 2. The CiA 402 drive and CiA 406 encoder drivers against crane-drive-sim:
+//    start-up, force moving the simulated trolley, and each injected fault
+//    ending in DriveState::kFault with the drive not enabled.
+//
+// These run in real time (the drivers and the simulator are real processes
+// talking over the kernel), so they poll for a condition with a generous
+// limit; they never assert how long something took.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+
+#include "craned/drivers/canopen/cia402_drive.hpp"
+#include "craned/drivers/canopen/cia406_encoder.hpp"
+#include "craned/drivers/canopen/error_frame.hpp"
+#include "craned/drivers/canopen/factory.hpp"
+#include "craned/drivers/canopen/socketcan.hpp"
+#include "craned/model/config_reader.hpp"
+
+namespace craned::drivers::canopen {
+namespace {
+
+constexpr TimeNs kMs = 1'000'000;
+const char* kIface = "vcan0";
+
+std::string iface() {
+  const char* e = std::getenv("CRANED_CAN_IFACE");
+  return e ? e : kIface;
+}
+
+void sleep_ms(int ms) {
+  timespec ts{ms / 1000, (ms % 1000) * 1'000'000L};
+  clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, nullptr);
+}
+
+std::unique_ptr<SocketCanBus> open_bus(std::span<const std::uint16_t> ids, bool errors = true) {
+  SocketCanOptions o;
+  o.rx_ids = ids;
+  o.error_frames = errors;
+  return SocketCanBus::open(iface(), o);
+}
+
+/// Receives until a frame arrives or `timeout_ms` passed.
+std::optional<CanFrame> receive_one(SocketCanBus& bus, int timeout_ms = 500) {
+  const TimeNs end = monotonic_now_ns() + timeout_ms * kMs;
+  CanFrame f;
+  while (monotonic_now_ns() < end) {
+    const RxStatus st = bus.receive(monotonic_now_ns(), f);
+    if (st == RxStatus::kFrame) return f;
+    if (st == RxStatus::kError) return std::nullopt;
+    bus.wait_readable(10 * kMs);
+  }
+  return std::nullopt;
+}
+
+// ------------------------------------------------------------------ transport
+
+TEST(SocketCanVcan, SendReceiveWithExactIdFilter) {
+  auto tx = open_bus({});
+  const std::uint16_t ids[] = {0x181};
+  auto rx = open_bus(ids);
+  CanFrame wanted = make_frame(0x181, {1, 2, 3, 4, 5, 6, 7, 8});
+  CanFrame rtr = make_frame(0x181, {});
+  rtr.can_id |= kCanRtrFlag;
+  CanFrame ext = make_frame(0x181, {9});
+  ext.can_id |= kCanEffFlag;
+  ASSERT_EQ(tx->send(make_frame(0x182, {0})), TxStatus::kOk);
+  ASSERT_EQ(tx->send(rtr), TxStatus::kOk);
+  ASSERT_EQ(tx->send(ext), TxStatus::kOk);
+  ASSERT_EQ(tx->send(wanted), TxStatus::kOk);
+  const TimeNs before = monotonic_now_ns();
+  const auto got = receive_one(*rx);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->can_id, 0x181U) << "only the exact standard data frame passes the filter";
+  EXPECT_EQ(got->len, 8);
+  EXPECT_EQ(got->data[7], 8);
+  // The stamp is the kernel's receive time put on our clock: not in the future.
+  EXPECT_LE(got->stamp_ns, monotonic_now_ns());
+  EXPECT_GT(got->stamp_ns, before - 1'000 * kMs);
+  CanFrame f;
+  EXPECT_EQ(rx->receive(monotonic_now_ns(), f), RxStatus::kEmpty) << "drained to EAGAIN";
+  EXPECT_EQ(rx->counters().rx_frames, 1U);
+  EXPECT_EQ(tx->counters().tx_frames, 4U);
+}
+
+TEST(SocketCanVcan, StampIsTheKernelReceiveTime) {
+  auto tx = open_bus({});
+  const std::uint16_t ids[] = {0x222};
+  auto rx = open_bus(ids);
+  ASSERT_EQ(tx->send(make_frame(0x222, {1})), TxStatus::kOk);
+  sleep_ms(100);  // the frame waits in the socket queue
+  CanFrame f;
+  const TimeNs now = monotonic_now_ns();
+  ASSERT_EQ(rx->receive(now, f), RxStatus::kFrame);
+  // At least the 100 ms it waited: the stamp is when it arrived, not when we read it.
+  EXPECT_GE(now - f.stamp_ns, 90 * kMs) << "age " << to_seconds(now - f.stamp_ns) << " s";
+}
+
+TEST(SocketCanVcan, WaitReadable) {
+  const std::uint16_t ids[] = {0x333};
+  auto rx = open_bus(ids);
+  auto tx = open_bus({});
+  EXPECT_FALSE(rx->wait_readable(20 * kMs));
+  tx->send(make_frame(0x333, {1}));
+  EXPECT_TRUE(rx->wait_readable(500 * kMs));
+}
+
+TEST(SocketCanVcan, ErrorFramesReachSubscribersOnly) {
+  auto writer = open_bus({});
+  const std::uint16_t ids[] = {0x181};
+  auto with_errors = open_bus(ids, true);
+  auto without = open_bus(ids, false);
+  ASSERT_EQ(writer->send(make_error_frame(kErrBusOff)), TxStatus::kOk);
+  ASSERT_EQ(writer->send(make_error_frame(kErrCrtl, kCrtlRxPassive)), TxStatus::kOk);
+  ASSERT_EQ(writer->send(make_error_frame(kErrRestarted)), TxStatus::kOk);
+  ASSERT_EQ(writer->send(make_error_frame(kErrCrtl, kCrtlRxOverflow)), TxStatus::kOk);
+  ASSERT_EQ(writer->send(make_error_frame(kErrBusError)), TxStatus::kOk);  // not in our mask
+  BusHealth h;
+  for (int i = 0; i < 4; ++i) {
+    const auto f = receive_one(*with_errors);
+    ASSERT_TRUE(f) << "error frame " << i;
+    ASSERT_TRUE(f->is_error());
+    if (i == 0) {
+      EXPECT_TRUE(decode_error_frame(*f)->bus_off);
+      h.on_error_frame(*f);
+      EXPECT_TRUE(h.bus_off());
+      continue;
+    }
+    h.on_error_frame(*f);
+  }
+  EXPECT_FALSE(h.bus_off()) << "restarted";
+  EXPECT_EQ(h.restart_count(), 1U);
+  EXPECT_EQ(h.overflow_count(), 1U);
+  EXPECT_FALSE(receive_one(*with_errors, 100)) << "bus errors are outside the useful mask";
+  EXPECT_FALSE(receive_one(*without, 100)) << "error frames are off unless asked for";
+}
+
+TEST(SocketCanVcan, RxQueueOverflowIsCounted) {
+  const std::uint16_t ids[] = {0x181};
+  auto rx = open_bus(ids);
+  const int small = 1;  // the kernel rounds up to its minimum
+  ASSERT_EQ(setsockopt(rx->fd(), SOL_SOCKET, SO_RCVBUF, &small, sizeof small), 0);
+  auto tx = open_bus({});
+  int sent = 0;
+  for (int i = 0; i < 400; ++i) {
+    if (tx->send(make_frame(0x181, {static_cast<std::uint8_t>(i)})) == TxStatus::kOk) ++sent;
+  }
+  ASSERT_GT(sent, 100);
+  CanFrame f;
+  int received = 0;
+  while (rx->receive(monotonic_now_ns(), f) == RxStatus::kFrame) ++received;
+  EXPECT_LT(received, sent);
+  // The kernel stamps its drop count on each frame it queues: the frames
+  // queued before the drops say 0, the next one after them tells.
+  ASSERT_EQ(tx->send(make_frame(0x181, {0xFF})), TxStatus::kOk);
+  ASSERT_TRUE(receive_one(*rx));
+  EXPECT_GT(rx->counters().rx_dropped, 0U) << "received " << received << " of " << sent;
+  EXPECT_EQ(rx->counters().rx_dropped, static_cast<std::uint64_t>(sent - received));
+}
+
+// ------------------------------------------------------------------ drivers vs. crane-drive-sim
+
+/// crane-drive-sim as a child process: commands on its stdin, events in a file.
+class DriveSim {
+ public:
+  explicit DriveSim(const std::vector<std::string>& extra = {}) {
+    const char* bin_env = std::getenv("CRANED_DRIVE_SIM");
+    const std::string bin =
+        bin_env ? bin_env : std::string(CRANED_BINARY_DIR) + "/bin/crane-drive-sim";
+    static int count = 0;
+    log_ = std::string(std::getenv("CRANED_UML_LOG_DIR") ? std::getenv("CRANED_UML_LOG_DIR")
+                                                         : "/tmp") +
+           "/drive-sim-" + std::to_string(getpid()) + "-" + std::to_string(++count) + ".jsonl";
+    ::unlink(log_.c_str());  // an older run's file must not pass for this one's
+    int in[2];
+    if (pipe(in) != 0) throw std::runtime_error("pipe");
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(in[0], STDIN_FILENO);
+      close(in[1]);
+      const int out = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(out, STDOUT_FILENO);
+      std::vector<std::string> args = {bin,     "--iface",
+                                       iface(), "--drive-node",
+                                       "1",     "--encoder-node",
+                                       "2",     "--drum-radius-m",
+                                       "0.05",  "--gear-ratio",
+                                       "10",    "--rated-torque-nm",
+                                       "0.5",   "--counts-per-motor-rev",
+                                       "4096",  "--encoder-steps",
+                                       "4096",  "--encoder-zero",
+                                       "1000",  "--initial-theta",
+                                       "0.01"};
+      args.insert(args.end(), extra.begin(), extra.end());
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(bin.c_str(), argv.data());
+      _exit(127);
+    }
+    close(in[0]);
+    stdin_ = in[1];
+    // Wait for both nodes' boot-up before talking to them.
+    for (int i = 0; i < 500 && !booted(); ++i) sleep_ms(10);
+  }
+  bool booted() const {
+    const std::string text = log();
+    return text.find("\"node\":2,\"event\":\"boot-up\"") != std::string::npos;
+  }
+  ~DriveSim() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+    if (stdin_ >= 0) close(stdin_);
+  }
+  void command(const std::string& line) {
+    const std::string l = line + "\n";
+    ASSERT_EQ(write(stdin_, l.data(), l.size()), static_cast<ssize_t>(l.size()));
+  }
+  std::string log() const {
+    std::ifstream in(log_);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+  /// The "drive" field of the newest status event, after asking for one.
+  std::string drive_state() {
+    command("status");
+    for (int i = 0; i < 100; ++i) {
+      sleep_ms(10);
+      const std::string text = log();
+      const auto pos = text.rfind("\"event\":\"status\"");
+      if (pos == std::string::npos || pos <= last_status_) continue;
+      last_status_ = pos;
+      const auto d = text.find("\"drive\":\"", pos);
+      if (d == std::string::npos) continue;
+      const auto start = d + 9;
+      return text.substr(start, text.find('"', start) - start);
+    }
+    return "no status";
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int stdin_ = -1;
+  std::string log_;
+  std::size_t last_status_ = 0;
+};
+
+std::string drive_yaml() {
+  return "interface: " + iface() +
+         "\nnode_id: 1\nmode: cst\ndrum_radius_m: 0.05\ngear_ratio: 10\nrated_torque_nm: 0.5\n"
+         "counts_per_motor_rev: 4096\nmax_torque_permille: 2000\n"
+         // UML runs as one process on a shared host; stalls of a good part of a
+         // second were seen under load (the drive then trips on our heartbeat,
+         // as it should). Relaxed timing so that only the injected faults trip.
+         "heartbeat_period_ms: 50\ndrive_consumer_timeout_ms: 1500\ndrive_heartbeat_period_ms: 50\n"
+         "drive_heartbeat_timeout_ms: 1000\nfeedback_period_ms: 10\nfeedback_stale_ms: 1000\n"
+         "sdo_timeout_ms: 1000\nenable_timeout_ms: 3000\n";
+}
+
+std::string encoder_yaml() {
+  return "interface: " + iface() +
+         "\nnode_id: 2\nsteps_per_rev: 4096\nzero_offset_counts: 1000\nmax_rate_radps: 1\n"
+         "cyclic_period_ms: 10\nstale_ms: 1000\nsdo_timeout_ms: 1000\nstart_timeout_ms: 3000\n";
+}
+
+struct DriveOnSim : ::testing::Test {
+  std::unique_ptr<TrolleyDrive> drive = make_cia402_drive();
+
+  void activate(const DriveSim& sim) {
+    ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";
+    auto params = config::MapReader::from_string(drive_yaml(), "uml-drive.yaml");
+    drive->configure(params);
+    const Result r = drive->activate(monotonic_now_ns());
+    ASSERT_TRUE(r.ok) << r.message;
+  }
+  /// Runs 50 ms cycles (read, then `per_cycle`) until `done` or `limit_s` seconds.
+  DriveFeedback run_until(double limit_s, const std::function<bool(const DriveFeedback&)>& done,
+                          const std::function<void(TimeNs)>& per_cycle = nullptr) {
+    const TimeNs end = monotonic_now_ns() + from_seconds(limit_s);
+    DriveFeedback fb;
+    while (monotonic_now_ns() < end) {
+      fb = drive->read(monotonic_now_ns());
+      if (done(fb)) return fb;
+      if (per_cycle) per_cycle(monotonic_now_ns());
+      sleep_ms(50);
+    }
+    return fb;
+  }
+  void expect_fault_and_not_enabled(DriveSim& sim, const char* what) {
+    const DriveFeedback fb =
+        run_until(5.0, [](const DriveFeedback& f) { return f.state == DriveState::kFault; });
+    EXPECT_EQ(fb.state, DriveState::kFault) << what;
+    EXPECT_NE(fb.fault_code, 0U) << what;
+    // Keep cycling: the quick stop / disable goes out while the bus works, and
+    // a drive we cannot reach trips on its own consumer of our heartbeat.
+    std::string s;
+    for (int i = 0; i < 60; ++i) {
+      drive->read(monotonic_now_ns());
+      sleep_ms(50);
+      s = sim.drive_state();
+      if (s != "operation enabled" && s != "quick stop active") break;
+    }
+    EXPECT_NE(s, "operation enabled") << what << ": the drive must not stay enabled";
+    EXPECT_EQ(drive->read(monotonic_now_ns()).state, DriveState::kFault) << what << ": latched";
+    std::printf("[ info ] %s -> fault 0x%08X (%s), sim drive: %s\n", what, fb.fault_code,
+                fault_text(fb.fault_code), s.c_str());
+  }
+};
+
+TEST_F(DriveOnSim, ActivateReachesOperationEnabledAndForceMovesTheTrolley) {
+  DriveSim sim;
+  activate(sim);
+  DriveFeedback fb = drive->read(monotonic_now_ns());
+  EXPECT_EQ(fb.state, DriveState::kEnabled) << fault_text(fb.fault_code);
+  EXPECT_EQ(sim.drive_state(), "operation enabled");
+  const double x0 = fb.position_m;
+  fb = run_until(
+      1.5, [](const DriveFeedback&) { return false; },
+      [&](TimeNs t) { drive->command_force(t, 10.0); });
+  EXPECT_EQ(fb.state, DriveState::kEnabled) << fault_text(fb.fault_code);
+  EXPECT_TRUE(fb.header.valid);
+  EXPECT_GT(fb.velocity_mps, 0.1) << "10 N moves the simulated trolley";
+  EXPECT_GT(fb.position_m - x0, 0.05);
+  EXPECT_NEAR(fb.force_n, 10.0, 0.5);
+  drive->deactivate(monotonic_now_ns());
+  EXPECT_NE(sim.drive_state(), "operation enabled");
+}
+
+TEST_F(DriveOnSim, EncoderReportsTheSwingAngle) {
+  DriveSim sim;
+  ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";
+  auto enc = make_cia406_encoder();
+  auto params = config::MapReader::from_string(encoder_yaml(), "uml-encoder.yaml");
+  enc->configure(params);
+  const Result r = enc->activate(monotonic_now_ns());
+  ASSERT_TRUE(r.ok) << r.message;
+  sleep_ms(50);
+  const SwingSample s = enc->read(monotonic_now_ns());
+  EXPECT_TRUE(s.header.valid);
+  EXPECT_NEAR(s.theta_rad, 0.01, 0.005) << "the sim starts the payload at 0.01 rad";
+  auto& cia406 = dynamic_cast<Cia406Encoder&>(*enc);
+  EXPECT_EQ(cia406.counters().implausible, 0U);
+  sim.command("jump 1.0");
+  // A read may see only the newest sample: the jump shows in the counter
+  // (and in the sample, if no newer one arrived before the read).
+  SwingSample after;
+  for (int i = 0; i < 100 && cia406.counters().implausible == 0; ++i) {
+    sleep_ms(5);
+    after = enc->read(monotonic_now_ns());
+  }
+  EXPECT_EQ(cia406.counters().implausible, 1U) << "1 rad at once is implausible at 1 rad/s (unless the sim stalled > 1 s)";
+  sleep_ms(100);
+  after = enc->read(monotonic_now_ns());
+  EXPECT_TRUE(after.header.valid) << "steady again at the new value";
+  EXPECT_NEAR(after.theta_rad, 1.0, 0.05);
+  enc->deactivate(monotonic_now_ns());
+}
+
+TEST_F(DriveOnSim, Emcy) {
+  DriveSim sim;
+  activate(sim);
+  sim.command("fault emcy");
+  expect_fault_and_not_enabled(sim, "emcy");
+  EXPECT_EQ(drive->read(monotonic_now_ns()).fault_code, 0x2310U);
+}
+
+TEST_F(DriveOnSim, FaultState) {
+  DriveSim sim;
+  activate(sim);
+  sim.command("fault fault-state");
+  expect_fault_and_not_enabled(sim, "fault-state");
+}
+
+TEST_F(DriveOnSim, LostHeartbeat) {
+  DriveSim sim;
+  activate(sim);
+  sim.command("fault lost-heartbeat");
+  expect_fault_and_not_enabled(sim, "lost-heartbeat");
+  EXPECT_EQ(drive->read(monotonic_now_ns()).fault_code, kFaultHeartbeatLost);
+}
+
+TEST_F(DriveOnSim, Silence) {
+  DriveSim sim;
+  activate(sim);
+  sim.command("fault silence");
+  expect_fault_and_not_enabled(sim, "silence");
+}
+
+TEST_F(DriveOnSim, BusOffErrorFrame) {
+  DriveSim sim;
+  activate(sim);
+  sim.command("fault bus-off");
+  expect_fault_and_not_enabled(sim, "bus-off");
+  EXPECT_EQ(drive->read(monotonic_now_ns()).fault_code, kFaultBusOff);
+}
+
+TEST_F(DriveOnSim, FaultAtFromTheCommandLine) {
+  DriveSim sim({"--fault-at", "1.5", "--fault", "emcy"});
+  activate(sim);
+  expect_fault_and_not_enabled(sim, "--fault-at 1.5 --fault emcy");
+}
+
+}  // namespace
+}  // namespace craned::drivers::canopen

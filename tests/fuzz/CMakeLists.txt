@@ -1,0 +1,3 @@
+# libFuzzer targets (clang, -DCRANED_FUZZ=ON); run by tools/fuzz.
+# The CoLa A target is defined in tests/sick/CMakeLists.txt.
+include(${CMAKE_CURRENT_SOURCE_DIR}/can_fuzz.cmake)

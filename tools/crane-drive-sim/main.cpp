@@ -1,0 +1,281 @@
+// crane-drive-sim: a simulated CiA 402 trolley drive and CiA 406 swing
+// encoder on a CAN interface (vcan0 in the tests), coupled to the nonlinear
+// plant stepped in real time: the drive's torque (CST) or velocity loop (CSV)
+// becomes the force on the trolley, the encoder reports theta.
+//
+//   crane-drive-sim --iface vcan0 --drive-node 1 --encoder-node 2
+//       [--fault-at 3.0 --fault emcy|fault-state|lost-heartbeat|silence|bus-off]
+//
+// Commands on stdin, one a line: "fault <kind>", "clear" (ends silence and
+// lost heartbeat), "jump <rad>" (encoder offset), "status", "quit".
+// Every event is printed as one JSON line on stdout:
+//   {"t_s":1.234,"node":1,"event":"state","state":"operation enabled"}
+#include <poll.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+
+#include "craned/drivers/canopen/sdo.hpp"
+#include "craned/drivers/canopen/sim/sim_drive.hpp"
+#include "craned/drivers/canopen/sim/sim_encoder.hpp"
+#include "craned/drivers/canopen/socketcan.hpp"
+#include "craned/model/crane_params.hpp"
+#include "craned/model/plant.hpp"
+
+namespace co = craned::drivers::canopen;
+namespace sim = craned::drivers::canopen::sim;
+using craned::drivers::TimeNs;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) {
+  g_stop = true;
+}
+
+TimeNs g_t0 = 0;
+
+void print_event(TimeNs now, int node, const std::string& fields) {
+  std::printf("{\"t_s\":%.4f,\"node\":%d,%s}\n", craned::drivers::to_seconds(now - g_t0), node,
+              fields.c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Simulated CiA 402 drive and CiA 406 encoder on SocketCAN, coupled to the crane plant"};
+  std::string iface = "vcan0";
+  int drive_node = 1;
+  int encoder_node = 2;
+  std::string crane_file;
+  sim::SimDriveConfig drive_cfg;
+  sim::SimEncoderConfig enc_cfg;
+  double fault_at_s = -1.0;
+  std::string fault_name;
+  double duration_s = 0.0;
+  double initial_theta = 0.0;
+  double status_period_s = 0.0;
+  bool invert_drive = false;
+  app.add_option("--iface", iface, "CAN interface")->capture_default_str();
+  app.add_option("--drive-node", drive_node, "CiA 402 drive node id (0: none)")
+      ->check(CLI::Range(0, 127))
+      ->capture_default_str();
+  app.add_option("--encoder-node", encoder_node, "CiA 406 encoder node id (0: none)")
+      ->check(CLI::Range(0, 127))
+      ->capture_default_str();
+  app.add_option("--crane", crane_file,
+                 "YAML file with a crane: section (default: built-in parameters)");
+  app.add_option("--drum-radius-m", drive_cfg.scaling.drum_radius_m)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--gear-ratio", drive_cfg.scaling.gear_ratio)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--rated-torque-nm", drive_cfg.scaling.rated_torque_nm)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--counts-per-motor-rev", drive_cfg.scaling.counts_per_motor_rev)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_flag("--invert-direction", invert_drive, "positive torque drives the trolley to -x");
+  app.add_option("--max-force-n", drive_cfg.max_force_n, "CSV loop / quick-stop force limit")
+      ->capture_default_str();
+  app.add_option("--encoder-steps", enc_cfg.scaling.steps_per_rev, "steps per revolution")
+      ->capture_default_str();
+  app.add_option("--encoder-zero", enc_cfg.scaling.zero_offset_counts,
+                 "position value at theta = 0")
+      ->capture_default_str();
+  app.add_option("--initial-theta", initial_theta, "initial swing angle, rad")
+      ->capture_default_str();
+  app.add_option("--fault-at", fault_at_s, "inject --fault after this many seconds");
+  app.add_option("--fault", fault_name, "emcy | fault-state | lost-heartbeat | silence | bus-off");
+  app.add_option("--duration", duration_s,
+                 "exit after this many seconds (0: run until quit/SIGTERM)");
+  app.add_option("--status-period", status_period_s,
+                 "print a status event every this many seconds (0: never)");
+  CLI11_PARSE(app, argc, argv);
+
+  std::optional<sim::DriveFault> scheduled;
+  if (!fault_name.empty()) {
+    scheduled = sim::parse_drive_fault(fault_name);
+    if (!scheduled) {
+      std::fprintf(stderr,
+                   "crane-drive-sim: --fault %s: must be one of emcy, fault-state, lost-heartbeat, "
+                   "silence, bus-off\n",
+                   fault_name.c_str());
+      return 2;
+    }
+    if (fault_at_s < 0) fault_at_s = 0;
+  }
+  drive_cfg.node = static_cast<std::uint8_t>(drive_node);
+  drive_cfg.scaling.direction = invert_drive ? -1.0 : 1.0;
+  enc_cfg.node = static_cast<std::uint8_t>(encoder_node);
+  enc_cfg.scaling.total_range = enc_cfg.scaling.steps_per_rev;
+
+  craned::CraneParams params;
+  try {
+    if (!crane_file.empty()) params = craned::load_crane_params(crane_file);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "crane-drive-sim: %s\n", e.what());
+    return 2;
+  }
+
+  std::unique_ptr<co::SocketCanBus> bus;
+  try {
+    co::SocketCanOptions opt;
+    opt.error_frames = false;
+    bus = co::SocketCanBus::open(iface, opt);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "crane-drive-sim: %s\n", e.what());
+    return 1;
+  }
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  g_t0 = co::monotonic_now_ns();
+  std::unique_ptr<sim::SimCia402Drive> drive;
+  std::unique_ptr<sim::SimCia406Encoder> encoder;
+  if (drive_node > 0) {
+    drive = std::make_unique<sim::SimCia402Drive>(*bus, drive_cfg);
+    drive->on_event = [drive_node](TimeNs t, const std::string& f) {
+      print_event(t, drive_node, f);
+    };
+  }
+  if (encoder_node > 0) {
+    encoder = std::make_unique<sim::SimCia406Encoder>(*bus, enc_cfg);
+    encoder->on_event = [encoder_node](TimeNs t, const std::string& f) {
+      print_event(t, encoder_node, f);
+    };
+  }
+
+  craned::NonlinearPlant plant(params);
+  craned::State state = craned::make_state(0.0, 0.0, initial_theta, 0.0);
+  print_event(g_t0, 0, "\"event\":\"start\",\"iface\":\"" + iface + "\"");
+  // The object dictionaries hold the initial state before anything is sent.
+  if (drive) {
+    drive->set_feedback(state[craned::kX], state[craned::kV], g_t0);
+    drive->boot(g_t0);
+  }
+  if (encoder) {
+    encoder->set_angle(state[craned::kTheta], g_t0);
+    encoder->boot(g_t0);
+  }
+
+  constexpr TimeNs kTick = 1'000'000;  // 1 ms
+  TimeNs last = g_t0;
+  TimeNs next_status = g_t0;
+  bool fault_done = !scheduled;
+  bool stdin_open = true;
+  std::string line_buf;
+  const auto status = [&](TimeNs now) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "\"event\":\"status\",\"x_m\":%.5f,\"v_mps\":%.5f,\"theta_rad\":%.5f,\"force_n\":"
+                  "%.4f,\"drive\":\"%s\"",
+                  state[craned::kX], state[craned::kV], state[craned::kTheta],
+                  drive ? drive->trolley_force_n() : 0.0,
+                  drive ? co::to_string(drive->state()) : "none");
+    print_event(now, 0, buf);
+  };
+  const auto command = [&](const std::string& line, TimeNs now) {
+    std::istringstream in(line);
+    std::string word;
+    in >> word;
+    if (word == "fault") {
+      std::string kind;
+      in >> kind;
+      const auto f = sim::parse_drive_fault(kind);
+      if (f && drive) {
+        drive->inject(*f, now);
+      } else {
+        print_event(now, 0, "\"event\":\"error\",\"message\":\"unknown fault '" + kind + "'\"");
+      }
+    } else if (word == "clear") {
+      if (drive) drive->clear_comm_faults(now);
+    } else if (word == "jump") {
+      double rad = 0.0;
+      in >> rad;
+      if (encoder) encoder->set_jump(rad);
+      print_event(now, 0, "\"event\":\"jump\",\"rad\":" + std::to_string(rad));
+    } else if (word == "status") {
+      status(now);
+    } else if (word == "quit") {
+      g_stop = true;
+    } else if (!word.empty()) {
+      print_event(now, 0, "\"event\":\"error\",\"message\":\"unknown command '" + word + "'\"");
+    }
+  };
+
+  while (!g_stop) {
+    TimeNs now = co::monotonic_now_ns();
+    // Wait for a frame, a command, or the next tick.
+    pollfd fds[2] = {{bus->fd(), POLLIN, 0}, {stdin_open ? STDIN_FILENO : -1, POLLIN, 0}};
+    const TimeNs wait = std::max<TimeNs>(0, last + kTick - now);
+    timespec ts{0, static_cast<long>(wait)};
+    (void)::ppoll(fds, 2, &ts, nullptr);
+    now = co::monotonic_now_ns();
+
+    co::CanFrame f;
+    for (int i = 0; i < 1024; ++i) {
+      const co::RxStatus st = bus->receive(now, f);
+      if (st == co::RxStatus::kEmpty) break;
+      if (st == co::RxStatus::kError) {
+        print_event(now, 0, "\"event\":\"error\",\"message\":\"CAN read failed\"");
+        g_stop = true;
+        break;
+      }
+      if (st != co::RxStatus::kFrame) continue;
+      if (drive) drive->on_frame(f, now);
+      if (encoder) encoder->on_frame(f, now);
+    }
+    if (stdin_open && (fds[1].revents & (POLLIN | POLLHUP))) {
+      char buf[256];
+      const ssize_t n = ::read(STDIN_FILENO, buf, sizeof buf);
+      if (n <= 0) {
+        stdin_open = false;
+      } else {
+        line_buf.append(buf, static_cast<std::size_t>(n));
+        for (std::size_t pos; (pos = line_buf.find('\n')) != std::string::npos;) {
+          command(line_buf.substr(0, pos), now);
+          line_buf.erase(0, pos + 1);
+        }
+      }
+    }
+
+    if (now - last >= kTick) {
+      const double dt = std::min(0.05, craned::drivers::to_seconds(now - last));
+      last = now;
+      const double force = drive ? drive->trolley_force_n() : 0.0;
+      state = plant.step(state, force, dt);
+      if (drive) {
+        drive->set_feedback(state[craned::kX], state[craned::kV], now);
+        drive->step(now);
+      }
+      if (encoder) {
+        encoder->set_angle(state[craned::kTheta], now);
+        encoder->step(now);
+      }
+    }
+    if (!fault_done && craned::drivers::to_seconds(now - g_t0) >= fault_at_s) {
+      fault_done = true;
+      if (drive) drive->inject(*scheduled, now);
+    }
+    if (status_period_s > 0 && now >= next_status) {
+      next_status = now + craned::drivers::from_seconds(status_period_s);
+      status(now);
+    }
+    if (duration_s > 0 && craned::drivers::to_seconds(now - g_t0) >= duration_s) break;
+  }
+  status(co::monotonic_now_ns());
+  print_event(co::monotonic_now_ns(), 0, "\"event\":\"exit\"");
+  return 0;
+}
