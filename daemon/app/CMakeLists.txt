@@ -1,0 +1,7 @@
+# craned, the daemon executable (build/bin/craned).
+if(CRANED_UNIT_TESTS_ONLY)
+  return()
+endif()
+add_executable(craned src/main.cpp)
+target_link_libraries(craned PRIVATE craned_daemon_core craned_dds craned_service spdlog::spdlog)
+install(TARGETS craned RUNTIME DESTINATION bin)

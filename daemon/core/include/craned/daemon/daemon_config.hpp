@@ -1,0 +1,126 @@
+// The daemon's configuration (config/craned.yaml), read strictly at start-up:
+// every key is checked for type and range, unknown keys are errors at every
+// level, and each error names file:line, the key path and the value
+// (config::ConfigError). `craned --check-config` runs exactly this reader and
+// build_system() (daemon_system.hpp), and starts nothing.
+//
+// Sections (docs/daemon.md lists every key):
+//
+//   crane:                 craned::read_crane_params
+//   braking_mpc, paper_braking_mpc, positioning_mpc, uniform_acceleration:
+//                          craned::read_controllers_config
+//   safe_distance, supervisor:
+//                          craned::safety::read_safety_settings (the learned
+//                          model file is safe_distance.file)
+//   controllers:           normal: mpc | ua;  braking: optimal | paper | ua
+//   startup:               optional goto_m: a GOTO issued once the drivers are active
+//   drivers:               swing_sensor, range_scanner, trolley_drive; each
+//                          either `type: <built-in>` or `plugin: <path.so>`,
+//                          plus an optional `parameters:` mapping for configure()
+//   world:                 the simulated hall (required when a driver is "sim")
+//   perception:            the obstacle detector (scanner pose, corridor)
+//   estimator:             the swing-rate observer's noise model
+//   loop:                  period, priority, CPU, overrun and staleness limits
+//   travel:                x_min_m, x_max_m (GOTO targets, plausibility)
+//   dds:                   craned::dds::read_dds_settings
+//
+// Threads: start-up only.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "craned/controllers/controllers_config.hpp"
+#include "craned/daemon/sample_monitor.hpp"
+#include "craned/daemon/swing_observer.hpp"
+#include "craned/dds/settings.hpp"
+#include "craned/drivers/registry.hpp"
+#include "craned/drivers/sim/world.hpp"
+#include "craned/model/config_reader.hpp"
+#include "craned/model/crane_params.hpp"
+#include "craned/perception/obstacle_detector.hpp"
+#include "craned/safety/safety_config.hpp"
+
+namespace craned::daemon {
+
+/// Where one driver comes from, and its parameters (validated by the
+/// driver's own configure() in build_system()).
+struct DriverSpec {
+  drivers::DriverKind kind = drivers::DriverKind::kSwingSensor;
+  std::string type;         ///< built-in type name; empty for a plugin
+  std::string plugin_path;  ///< resolved path of the shared object; empty for a built-in
+  YAML::Node parameters;    ///< the `parameters:` mapping (an empty mapping when absent)
+  std::string source;       ///< the configuration file, for messages
+  std::string key_path;     ///< "drivers.swing_sensor"
+  int line = 0;             ///< line of `type:` / `plugin:`
+  bool is_sim() const { return plugin_path.empty() && type == "sim"; }
+};
+
+struct DriversConfig {
+  DriverSpec swing_sensor;
+  DriverSpec range_scanner;
+  DriverSpec trolley_drive;
+  bool any_sim() const {
+    return swing_sensor.is_sim() || range_scanner.is_sim() || trolley_drive.is_sim();
+  }
+};
+
+struct StalenessConfig {
+  FreshnessLimits swing_sensor{60'000'000, 3};
+  FreshnessLimits range_scanner{150'000'000, 4};
+  FreshnessLimits trolley_drive{60'000'000, 3};
+};
+
+/// Values no healthy crane produces; one of them is a fault at once.
+struct PlausibilityConfig {
+  double max_swing_rad = 0.35;       ///< |theta| above this: encoder fault
+  double max_swing_step_rad = 0.05;  ///< change between consecutive fresh samples
+  double max_speed_mps = 0.6;        ///< |v| above this: drive feedback fault
+  double travel_margin_m = 0.2;      ///< x outside the travel limits by more than this
+};
+
+struct LoopConfig {
+  double period_s = 0.05;       ///< must equal crane.period_s
+  int priority = 80;            ///< SCHED_FIFO 1..99; 0 = normal scheduling on purpose
+  int cpu = -1;                 ///< CPU of the control thread; -1 = any
+  int overrun_fault_count = 3;  ///< this many overruns in a row: FAULT
+  std::size_t heap_prefault_bytes = 16u << 20;
+  std::size_t stack_prefault_bytes = 256u << 10;
+  StalenessConfig staleness;
+  PlausibilityConfig plausibility;
+};
+
+struct TravelLimits {
+  double x_min_m = 0.0;
+  double x_max_m = 3.0;
+};
+
+struct DaemonConfig {
+  std::string file;      ///< the configuration file
+  std::string base_dir;  ///< its folder: relative paths are resolved against it
+  CraneParams crane;
+  std::shared_ptr<const ControllersConfig> controllers;
+  std::string normal_kind;   ///< "mpc" | "ua"
+  std::string braking_kind;  ///< "optimal" | "paper" | "ua"
+  safety::SafetySettings safety;
+  int safe_distance_file_line = 0;  ///< line of safe_distance.file, for the model's errors
+  std::optional<double> startup_goto_m;
+  DriversConfig drivers;
+  std::optional<drivers::sim::SimWorldConfig> world;  ///< present iff `world:` is
+  perception::ObstacleDetectorConfig perception;
+  SwingObserverConfig estimator;
+  LoopConfig loop;
+  TravelLimits travel;
+  dds::DdsSettings dds;
+};
+
+/// Reads and validates `file`. Throws config::ConfigError.
+DaemonConfig load_daemon_config(const std::string& file);
+/// Same, from text; `source` is the file name used in messages, and relative
+/// paths are resolved against its folder.
+DaemonConfig read_daemon_config(const std::string& text, const std::string& source);
+
+}  // namespace craned::daemon

@@ -1,0 +1,41 @@
+// Everything the control loop drives, built from a DaemonConfig at start-up:
+// the three drivers (built-in or plugin, configured but NOT activated: nothing
+// moves and the drive is not enabled), the simulated world when a driver is
+// "sim", the obstacle detector and the SafetyCycle (controllers and the
+// learned safe-distance model, fingerprints checked).
+//
+// build_system() is the second half of `craned --check-config`: a driver
+// type that is not built in, a plugin that cannot be loaded, bad driver
+// parameters or a learned model for another crane are config::ConfigError
+// naming the key path and line. It starts no thread and opens no device
+// beyond what a driver's configure() does.
+//
+// Threads: start-up only.
+#pragma once
+
+#include <memory>
+
+#include "craned/daemon/daemon_config.hpp"
+#include "craned/drivers/registry.hpp"
+#include "craned/drivers/sim/world.hpp"
+#include "craned/perception/obstacle_detector.hpp"
+#include "craned/safety/safety_cycle.hpp"
+
+namespace craned::daemon {
+
+struct DaemonSystem {
+  std::shared_ptr<drivers::sim::SimWorld> world;  ///< null unless the config has `world:`
+  drivers::DriverPtr<drivers::SwingAngleSensor> swing_sensor;
+  drivers::DriverPtr<drivers::RangeScanner> range_scanner;
+  drivers::DriverPtr<drivers::TrolleyDrive> trolley_drive;
+  std::unique_ptr<perception::ObstacleDetector> detector;
+  std::unique_ptr<safety::SafetyCycle> safety;
+};
+
+/// Throws config::ConfigError (with file:line:key) for every problem.
+DaemonSystem build_system(const DaemonConfig& config);
+
+/// The payload envelope of the detector: the safe_distance section's w, h, K.
+perception::PayloadEnvelope payload_envelope(const DaemonConfig& config);
+
+}  // namespace craned::daemon

@@ -1,0 +1,57 @@
+// Estimates the swing rate theta_dot from the encoder's angle samples: a
+// steady-state Kalman filter (a Luenberger observer with the optimal gain)
+// on the pendulum part [theta, theta_dot] of the linear model, driven by the
+// force applied to the trolley. Linearised about rest the swing does not
+// depend on x or v, only on the force (paper-notes.md):
+//
+//   theta_dd = -((M + m) g / (l M)) theta - F / (l M)
+//
+// discretised by zero-order hold over the control period. Each cycle:
+//   predict with the force applied during the last period, then, when the
+//   encoder delivered a fresh sample, correct with it. A stale sample is not
+//   used (prediction only), so a few missing samples do not make theta_dot jump.
+//
+// Threads: constructed at start-up (computes the gain); update() runs in the
+// real-time cycle (allocation-free, fixed-size Eigen types).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "craned/model/crane_params.hpp"
+
+namespace craned::daemon {
+
+struct SwingObserverConfig {
+  double angle_noise_rad = 2e-4;           ///< standard deviation of the encoder reading
+  double swing_accel_noise_radps2 = 0.02;  ///< std of unmodelled angular acceleration
+};
+
+class SwingObserver {
+ public:
+  using Vector2 = Eigen::Matrix<double, 2, 1>;
+  using Matrix2 = Eigen::Matrix<double, 2, 2>;
+
+  SwingObserver(const CraneParams& crane, const SwingObserverConfig& config);
+
+  /// Starts from a known state (e.g. the first encoder sample, at rest).
+  void reset(double theta_rad, double theta_dot_radps = 0.0);
+  /// One control period. `force_n`: the force applied over the period that
+  /// just ended; `fresh`: whether `theta_measured_rad` is a new valid sample.
+  void update(double force_n, bool fresh, double theta_measured_rad);
+
+  double theta_rad() const { return x_(0); }
+  double theta_dot_radps() const { return x_(1); }
+  /// The correction gain [l_theta, l_theta_dot] (per rad of innovation).
+  const Vector2& gain() const { return gain_; }
+  /// The discrete pendulum model used for prediction.
+  const Matrix2& a() const { return a_; }
+  const Vector2& b() const { return b_; }
+
+ private:
+  Matrix2 a_;
+  Vector2 b_;
+  Vector2 gain_;
+  Vector2 x_ = Vector2::Zero();
+};
+
+}  // namespace craned::daemon

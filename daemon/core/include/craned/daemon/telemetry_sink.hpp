@@ -1,0 +1,65 @@
+// The telemetry thread: drains the control loop's CycleRecords
+// (TelemetryQueue) and
+//   * writes them to the CSV log (--log run.csv), one row per cycle;
+//   * feeds the run summary (SummaryAccumulator);
+//   * keeps the newest record for the console status line (--status) and
+//     the systemd STATUS= line, both produced by the main thread.
+// It polls the queue every poll_interval (the queue cannot wake it) and
+// drains what is left when stopped.
+//
+// Threads: its own (normal priority); latest() and summary() from any thread.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "craned/daemon/run_summary.hpp"
+#include "craned/daemon/telemetry.hpp"
+
+namespace craned::daemon {
+
+/// The CSV header line (without newline) and one row.
+std::string csv_header();
+std::string csv_row(const CycleRecord& r);
+
+/// "t=3.20 s MOVING x=0.612 m v=0.180 m/s theta=+0.0041 rad zone=0.71 m obstacle=0.59 m"
+std::string status_line(const CycleRecord& r);
+
+class TelemetrySink {
+ public:
+  /// `csv_path` empty: no CSV. Throws std::runtime_error when the file
+  /// cannot be created.
+  TelemetrySink(TelemetryQueue& queue, SummaryAccumulator summary, const std::string& csv_path,
+                std::chrono::milliseconds poll_interval = std::chrono::milliseconds(10));
+  ~TelemetrySink();
+  TelemetrySink(const TelemetrySink&) = delete;
+  TelemetrySink& operator=(const TelemetrySink&) = delete;
+
+  void start();
+  /// Drains the queue, flushes the CSV and joins. Idempotent.
+  void stop();
+
+  std::optional<CycleRecord> latest() const;
+  safety::ScenarioSummary summary() const;
+  std::uint64_t records() const;
+
+ private:
+  void main();
+  void drain();
+
+  TelemetryQueue& queue_;
+  std::chrono::milliseconds poll_;
+  std::FILE* csv_ = nullptr;
+  mutable std::mutex mutex_;  // guards summary_ and latest_ (never taken by the RT thread)
+  SummaryAccumulator summary_;
+  std::optional<CycleRecord> latest_;
+  std::atomic<bool> stopping_{false};
+  std::thread thread_;
+};
+
+}  // namespace craned::daemon

@@ -1,0 +1,212 @@
+#include "craned/daemon/daemon_config.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "craned/controllers/factory.hpp"
+
+namespace craned::daemon {
+namespace {
+
+using config::MapReader;
+using config::Range;
+
+TimeNs seconds_to_ns(double s) {
+  return drivers::from_seconds(s);
+}
+
+DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
+                       const std::string& base_dir) {
+  const std::string name = drivers::to_string(kind);
+  MapReader r = drivers_section.map(name);
+  DriverSpec spec;
+  spec.kind = kind;
+  spec.source = r.source();
+  spec.key_path = r.path();
+  const bool has_type = r.has("type");
+  const bool has_plugin = r.has("plugin");
+  if (has_type == has_plugin) {
+    drivers_section.fail(name, has_type ? "give either type (a built-in driver) or plugin (a "
+                                          "shared object), not both"
+                                        : "needs type: <built-in driver> or plugin: <path.so>");
+  }
+  if (has_type) {
+    spec.type = r.string("type");
+    if (spec.type.empty()) r.fail("type", "must name a built-in driver");
+  } else {
+    const std::string path = r.string("plugin");
+    if (path.empty()) r.fail("plugin", "must name a shared object (.so)");
+    spec.plugin_path = safety::resolve_path(base_dir, path);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(spec.plugin_path, ec)) {
+      r.fail("plugin", "'" + spec.plugin_path + "': no such file");
+    }
+  }
+  if (r.has("parameters")) {
+    spec.parameters = r.node("parameters");
+    if (!spec.parameters.IsMap() && !spec.parameters.IsNull()) {
+      r.fail("parameters", "must be a mapping of the driver's parameters");
+    }
+    if (spec.parameters.IsNull()) spec.parameters = YAML::Node(YAML::NodeType::Map);
+  } else {
+    spec.parameters = YAML::Node(YAML::NodeType::Map);
+  }
+  // The line of `type:`/`plugin:`, for the errors of build_system().
+  spec.line = r.node(has_type ? "type" : "plugin").Mark().line + 1;
+  r.finish();
+  return spec;
+}
+
+FreshnessLimits read_freshness(MapReader& staleness, const std::string& key,
+                               FreshnessLimits fallback) {
+  if (!staleness.has(key)) return fallback;
+  MapReader r = staleness.map(key);
+  FreshnessLimits f;
+  f.max_age_ns = seconds_to_ns(r.number("max_age_s", Range::open_closed(0.0, 10.0)));
+  f.max_stale_cycles = static_cast<int>(r.integer("max_stale_cycles", 1, 1000));
+  r.finish();
+  return f;
+}
+
+LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
+  LoopConfig c;
+  c.period_s = r.number("period_s", Range::closed(0.001, 1.0));
+  if (std::abs(c.period_s - crane.period_s) > 1e-12) {
+    r.fail("period_s", "= " + std::to_string(c.period_s) +
+                           " s must equal crane.period_s = " + std::to_string(crane.period_s) +
+                           " s (the controllers are discretised at that period)");
+  }
+  c.priority = static_cast<int>(r.integer("priority", 0, 99));
+  c.cpu = static_cast<int>(r.integer("cpu", -1, 1023));
+  c.overrun_fault_count = static_cast<int>(r.integer("overrun_fault_count", 1, 1000));
+  c.heap_prefault_bytes =
+      static_cast<std::size_t>(r.integer_or(
+          "heap_prefault_mb", static_cast<std::int64_t>(c.heap_prefault_bytes >> 20), 0, 4096))
+      << 20;
+  c.stack_prefault_bytes =
+      static_cast<std::size_t>(r.integer_or(
+          "stack_prefault_kb", static_cast<std::int64_t>(c.stack_prefault_bytes >> 10), 0, 8192))
+      << 10;
+  if (r.has("staleness")) {
+    MapReader s = r.map("staleness");
+    c.staleness.swing_sensor = read_freshness(s, "swing_sensor", c.staleness.swing_sensor);
+    c.staleness.range_scanner = read_freshness(s, "range_scanner", c.staleness.range_scanner);
+    c.staleness.trolley_drive = read_freshness(s, "trolley_drive", c.staleness.trolley_drive);
+    s.finish();
+  }
+  if (r.has("plausibility")) {
+    MapReader p = r.map("plausibility");
+    PlausibilityConfig& q = c.plausibility;
+    q.max_swing_rad = p.number_or("max_swing_rad", q.max_swing_rad, Range::open_closed(0.0, 1.5));
+    q.max_swing_step_rad =
+        p.number_or("max_swing_step_rad", q.max_swing_step_rad, Range::open_closed(0.0, 1.5));
+    q.max_speed_mps = p.number_or("max_speed_mps", q.max_speed_mps, Range::open_closed(0.0, 100.0));
+    q.travel_margin_m =
+        p.number_or("travel_margin_m", q.travel_margin_m, Range::closed(0.0, 100.0));
+    p.finish();
+  }
+  if (c.plausibility.max_speed_mps <= crane.v_max_mps) {
+    r.fail("plausibility", "max_speed_mps = " + std::to_string(c.plausibility.max_speed_mps) +
+                               " must exceed crane.v_max_mps = " + std::to_string(crane.v_max_mps));
+  }
+  r.finish();
+  return c;
+}
+
+}  // namespace
+
+DaemonConfig read_daemon_config(const std::string& text, const std::string& source) {
+  MapReader root = MapReader::from_string(text, source);
+  DaemonConfig c;
+  c.file = source;
+  c.base_dir = safety::folder_of(source);
+
+  {
+    MapReader crane = root.map("crane");
+    c.crane = read_crane_params(crane);
+  }
+  c.controllers = read_controllers_config(root, c.crane);
+  c.safety = safety::read_safety_settings(root, c.base_dir);
+  c.safe_distance_file_line = root.map("safe_distance").node("file").Mark().line + 1;
+
+  {
+    MapReader r = root.map("controllers");
+    c.normal_kind = r.choice("normal", {"mpc", "ua"});
+    c.braking_kind = r.choice("braking", {"optimal", "paper", "ua"});
+    r.finish();
+  }
+
+  {
+    MapReader r = root.map("travel");
+    c.travel.x_min_m = r.number("x_min_m", Range::closed(-1e4, 1e4));
+    c.travel.x_max_m = r.number("x_max_m", Range::closed(-1e4, 1e4));
+    if (c.travel.x_max_m <= c.travel.x_min_m) {
+      r.fail("x_max_m", "must be greater than x_min_m = " + std::to_string(c.travel.x_min_m));
+    }
+    r.finish();
+  }
+
+  if (root.has("startup")) {
+    MapReader r = root.map("startup");
+    if (r.has("goto_m")) {
+      const double target = r.number("goto_m", Range::closed(c.travel.x_min_m, c.travel.x_max_m));
+      c.startup_goto_m = target;
+    }
+    r.finish();
+  }
+
+  {
+    MapReader r = root.map("drivers");
+    c.drivers.swing_sensor = read_driver(r, drivers::DriverKind::kSwingSensor, c.base_dir);
+    c.drivers.range_scanner = read_driver(r, drivers::DriverKind::kRangeScanner, c.base_dir);
+    c.drivers.trolley_drive = read_driver(r, drivers::DriverKind::kTrolleyDrive, c.base_dir);
+    r.finish();
+  }
+
+  if (root.has("world")) {
+    MapReader r = root.map("world");
+    c.world = drivers::sim::read_sim_world_config(r);
+  } else if (c.drivers.any_sim()) {
+    root.fail("world", "required key is missing: a driver of type 'sim' needs the simulated world");
+  }
+
+  {
+    MapReader r = root.map("perception");
+    c.perception = perception::read_obstacle_detector_config(r);
+  }
+
+  if (root.has("estimator")) {
+    MapReader r = root.map("estimator");
+    c.estimator.angle_noise_rad =
+        r.number_or("angle_noise_rad", c.estimator.angle_noise_rad, Range::open_closed(0.0, 0.1));
+    c.estimator.swing_accel_noise_radps2 =
+        r.number_or("swing_accel_noise_radps2", c.estimator.swing_accel_noise_radps2,
+                    Range::open_closed(0.0, 100.0));
+    r.finish();
+  }
+
+  {
+    MapReader r = root.map("loop");
+    c.loop = read_loop(r, c.crane);
+  }
+
+  {
+    MapReader r = root.map("dds");
+    c.dds = dds::read_dds_settings(r);
+  }
+
+  root.finish();
+  return c;
+}
+
+DaemonConfig load_daemon_config(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw config::ConfigError("", 0, file + ": cannot open the file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return read_daemon_config(buffer.str(), file);
+}
+
+}  // namespace craned::daemon

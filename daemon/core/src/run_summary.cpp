@@ -1,0 +1,112 @@
+#include "craned/daemon/run_summary.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace craned::daemon {
+namespace {
+
+using drivers::sim::Obstacle;
+
+/// Half the obstacle's extent along x and across it.
+double half_length(const Obstacle& o) {
+  return 0.5 * (o.shape == Obstacle::Shape::kBox ? o.length_m : o.width_m);
+}
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+}  // namespace
+
+SummaryAccumulator::SummaryAccumulator(const CraneParams& crane,
+                                       const safety::SafetySettings& safety,
+                                       const drivers::sim::SimWorldConfig* world,
+                                       double corridor_half_width_m)
+    : crane_(crane),
+      rest_(safety.rest),
+      half_width_m_(0.5 * safety.safe_distance.payload_width_m *
+                    (1.0 + safety.safe_distance.expansion_k)),
+      corridor_half_width_m_(corridor_half_width_m) {
+  if (world != nullptr) world_ = *world;
+}
+
+double SummaryAccumulator::nearest_face(double t_s, double x_m) const {
+  double best = std::numeric_limits<double>::quiet_NaN();
+  for (const Obstacle& o : world_->obstacles) {
+    if (!o.present_at(t_s)) continue;
+    const double half_y = 0.5 * o.width_m;
+    if (std::abs(o.y_at(t_s)) - half_y > corridor_half_width_m_) continue;  // beside the rail
+    const double face = o.x_at(t_s) - half_length(o);
+    if (face + 2.0 * half_length(o) <= x_m) continue;  // already behind the trolley
+    if (std::isnan(best) || face < best) best = face;
+  }
+  return best;
+}
+
+void SummaryAccumulator::add(const CycleRecord& r) {
+  ++records_;
+  const bool truth = r.has_truth;
+  const State s =
+      truth ? make_state(r.true_x_m, r.true_v_mps, r.true_theta_rad, r.true_theta_dot_radps)
+            : make_state(r.x_m, r.v_mps, r.theta_rad, r.theta_dot_radps);
+  last_x_ = s(kX);
+  s_.final_mode = r.mode;
+
+  if (r.braking_started && !braking_) {
+    braking_ = true;
+    brake_t_ = r.t_s;
+    s_.brake_time_s = r.t_s;
+    s_.brake_velocity_mps = s(kV);
+    s_.zone_length_m = r.zone_length_m;
+  }
+  if (braking_ && !stopped_ && rest_.at_rest(crane_, s) && r.t_s > brake_t_) {
+    stopped_ = true;
+    s_.stop_time_s = r.t_s - brake_t_;
+    s_.stop_position_m = s(kX);
+  }
+
+  const double theta = std::abs(s(kTheta));
+  s_.max_swing_rad = std::max(s_.max_swing_rad, theta);
+  if (braking_ && !stopped_) s_.max_swing_braking_rad = std::max(s_.max_swing_braking_rad, theta);
+
+  const double front = s(kX) + crane_.rope_length_m * std::sin(s(kTheta)) + half_width_m_;
+  double face = std::numeric_limits<double>::quiet_NaN();
+  if (world_) {
+    face = nearest_face(r.world_t_s, s(kX));
+  } else if (r.obstacle_present) {
+    face = r.x_m + r.obstacle_distance_m;
+  }
+  if (!std::isnan(face)) s_.min_clearance_m = std::min(s_.min_clearance_m, face - front);
+}
+
+safety::ScenarioSummary SummaryAccumulator::summary() const {
+  safety::ScenarioSummary out = s_;
+  if (braking_ && !stopped_) out.stop_position_m = last_x_;
+  out.collision = out.min_clearance_m < 0.0;
+  return out;
+}
+
+std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& t) {
+  std::string j = safety::summary_json(s);  // {"brake_time_s": ..., "stop_time_s": ...}
+  j.pop_back();                             // the closing brace
+  auto hist = [](const LatencyHistogram* h, double p) {
+    return h == nullptr ? 0.0 : (p > 1.0 ? h->max_us() : h->percentile_us(p));
+  };
+  j += ", \"cycles\": " + std::to_string(t.cycles);
+  j += ", \"overruns\": " + std::to_string(t.overruns);
+  j += ", \"latency_us_p50\": " + number(hist(t.latency, 0.5));
+  j += ", \"latency_us_p99\": " + number(hist(t.latency, 0.99));
+  j += ", \"latency_us_max\": " + number(hist(t.latency, 2.0));
+  j += ", \"exec_us_p50\": " + number(hist(t.exec, 0.5));
+  j += ", \"exec_us_p99\": " + number(hist(t.exec, 0.99));
+  j += ", \"exec_us_max\": " + number(hist(t.exec, 2.0));
+  j += "}";
+  return j;
+}
+
+}  // namespace craned::daemon

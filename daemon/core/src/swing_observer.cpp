@@ -1,0 +1,45 @@
+#include "craned/daemon/swing_observer.hpp"
+
+#include "craned/model/linear_model.hpp"
+#include "craned/model/state.hpp"
+
+namespace craned::daemon {
+
+SwingObserver::SwingObserver(const CraneParams& crane, const SwingObserverConfig& config) {
+  const LinearModel d = discrete_model(crane);
+  a_ = d.A.block<2, 2>(kTheta, kTheta);
+  b_ = d.B.segment<2>(kTheta);
+
+  // Process noise: an unknown angular acceleration held over each period.
+  const double T = crane.period_s;
+  Vector2 g;
+  g << 0.5 * T * T, T;
+  const double q = config.swing_accel_noise_radps2 * config.swing_accel_noise_radps2;
+  const Matrix2 Q = g * g.transpose() * q;
+  const double R = config.angle_noise_rad * config.angle_noise_rad;
+
+  // Steady-state gain: iterate the Riccati recursion until it settles.
+  Matrix2 P = Matrix2::Identity();
+  for (int i = 0; i < 10000; ++i) {
+    const Matrix2 predicted = a_ * P * a_.transpose() + Q;
+    const double innovation_var = predicted(0, 0) + R;
+    const Vector2 k = predicted.col(0) / innovation_var;
+    Matrix2 updated = predicted - k * predicted.row(0);
+    updated = 0.5 * (updated + updated.transpose());
+    const bool settled = (updated - P).cwiseAbs().maxCoeff() < 1e-18 && i > 10;
+    P = updated;
+    gain_ = k;
+    if (settled) break;
+  }
+}
+
+void SwingObserver::reset(double theta_rad, double theta_dot_radps) {
+  x_ << theta_rad, theta_dot_radps;
+}
+
+void SwingObserver::update(double force_n, bool fresh, double theta_measured_rad) {
+  x_ = a_ * x_ + b_ * force_n;
+  if (fresh) x_ += gain_ * (theta_measured_rad - x_(0));
+}
+
+}  // namespace craned::daemon

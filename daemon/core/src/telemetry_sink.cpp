@@ -1,0 +1,106 @@
+#include "craned/daemon/telemetry_sink.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace craned::daemon {
+
+std::string csv_header() {
+  return "t_s,cycle,mode,x_m,v_mps,theta_rad,theta_dot_radps,theta_measured_rad,force_n,"
+         "obstacle_present,obstacle_distance_m,obstacle_velocity_mps,zone_length_m,x_d_m,"
+         "predicted_reach_m,target_m,fault_flags,latency_us,exec_us,solve_us,overruns,"
+         "true_x_m,true_v_mps,true_theta_rad";
+}
+
+std::string csv_row(const CycleRecord& r) {
+  char buf[640];
+  const double nan = std::nan("");
+  std::snprintf(buf, sizeof buf,
+                "%.3f,%llu,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
+                "%u,%.1f,%.1f,%.1f,%llu,%.6f,%.6f,%.6f",
+                r.t_s, static_cast<unsigned long long>(r.cycle), safety::to_string(r.mode), r.x_m,
+                r.v_mps, r.theta_rad, r.theta_dot_radps, r.theta_measured_rad, r.force_n,
+                r.obstacle_present ? 1 : 0, r.obstacle_present ? r.obstacle_distance_m : nan,
+                r.obstacle_present ? r.obstacle_velocity_mps : nan, r.zone_length_m, r.x_d_m,
+                r.predicted_reach_m, r.has_target ? r.target_m : nan, r.fault_flags, r.latency_us,
+                r.exec_us, r.solve_us, static_cast<unsigned long long>(r.overruns),
+                r.has_truth ? r.true_x_m : nan, r.has_truth ? r.true_v_mps : nan,
+                r.has_truth ? r.true_theta_rad : nan);
+  return buf;
+}
+
+std::string status_line(const CycleRecord& r) {
+  char buf[256];
+  char obstacle[32] = "none";
+  if (r.obstacle_present) std::snprintf(obstacle, sizeof obstacle, "%.2f m", r.obstacle_distance_m);
+  std::snprintf(buf, sizeof buf,
+                "t=%6.2f s %-7s x=%6.3f m v=%+6.3f m/s theta=%+7.4f rad zone=%5.2f m "
+                "obstacle=%s%s",
+                r.t_s, safety::to_string(r.mode), r.x_m, r.v_mps, r.theta_rad, r.zone_length_m,
+                obstacle, r.fault_flags != 0 ? " FAULT-INPUT" : "");
+  return buf;
+}
+
+TelemetrySink::TelemetrySink(TelemetryQueue& queue, SummaryAccumulator summary,
+                             const std::string& csv_path, std::chrono::milliseconds poll_interval)
+    : queue_(queue), poll_(poll_interval), summary_(std::move(summary)) {
+  if (!csv_path.empty()) {
+    csv_ = std::fopen(csv_path.c_str(), "w");
+    if (csv_ == nullptr) {
+      throw std::runtime_error(csv_path + ": cannot create the log: " + std::strerror(errno));
+    }
+    std::fprintf(csv_, "%s\n", csv_header().c_str());
+  }
+}
+
+TelemetrySink::~TelemetrySink() {
+  stop();
+  if (csv_ != nullptr) std::fclose(csv_);
+}
+
+void TelemetrySink::start() {
+  thread_ = std::thread([this] { main(); });
+}
+
+void TelemetrySink::stop() {
+  stopping_ = true;
+  if (thread_.joinable()) thread_.join();
+  drain();
+  if (csv_ != nullptr) std::fflush(csv_);
+}
+
+void TelemetrySink::drain() {
+  CycleRecord r;
+  while (queue_.try_pop(r)) {
+    if (csv_ != nullptr) std::fprintf(csv_, "%s\n", csv_row(r).c_str());
+    std::lock_guard<std::mutex> lock(mutex_);
+    summary_.add(r);
+    latest_ = r;
+  }
+}
+
+void TelemetrySink::main() {
+  while (!stopping_) {
+    drain();
+    std::this_thread::sleep_for(poll_);
+  }
+}
+
+std::optional<CycleRecord> TelemetrySink::latest() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return latest_;
+}
+
+safety::ScenarioSummary TelemetrySink::summary() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return summary_.summary();
+}
+
+std::uint64_t TelemetrySink::records() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return summary_.records();
+}
+
+}  // namespace craned::daemon

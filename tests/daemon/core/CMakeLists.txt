@@ -1,0 +1,35 @@
+craned_unit_test(daemon_core_primitives_test
+  SOURCES periodic_schedule_test.cpp latency_histogram_test.cpp clock_test.cpp
+          rt_setup_test.cpp swing_observer_test.cpp sample_monitor_test.cpp
+  LIBS craned_daemon_core)
+
+craned_unit_test(daemon_config_test
+  SOURCES config_test.cpp
+  LIBS craned_daemon_core)
+
+craned_unit_test(daemon_control_loop_test
+  SOURCES control_loop_test.cpp
+  LIBS craned_daemon_core)
+
+# The cycle allocates nothing (the counter replaces the allocator, so not in
+# sanitizer builds).
+if(TARGET craned_alloc_counter)
+  craned_unit_test(daemon_control_loop_alloc_test
+    SOURCES control_loop_alloc_test.cpp
+    LIBS craned_daemon_core craned_alloc_counter)
+endif()
+
+# craned's loop in simulated time against crane-scenario on the paper's scenario.
+craned_integration_test(daemon_sim_vs_scenario_test
+  SOURCES sim_vs_scenario_test.cpp
+  LIBS craned_daemon_core)
+
+# The executable end to end (needs build/bin/craned).
+if(TARGET craned)
+  craned_integration_test(daemon_craned_cli_test
+    SOURCES craned_cli_test.cpp
+    LIBS craned_daemon_core)
+  if(TARGET daemon_craned_cli_test)
+    add_dependencies(daemon_craned_cli_test craned)
+  endif()
+endif()

@@ -1,0 +1,327 @@
+// Every bad-configuration case of the daemon's reader and of build_system():
+// each must be a config::ConfigError whose message names the file, the line,
+// the key path and (where there is one) the offending value.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "craned/daemon/daemon_config.hpp"
+#include "craned/daemon/daemon_system.hpp"
+#include "test_config.hpp"
+
+namespace craned::daemon {
+namespace {
+
+using testing::ConfigFixture;
+using ::testing::HasSubstr;
+
+/// Loads (and builds, for the driver/model cases) and returns the error.
+config::ConfigError expect_error(const ConfigFixture& f, bool build = false) {
+  const std::string file = f.write();
+  try {
+    const DaemonConfig c = load_daemon_config(file);
+    if (build) build_system(c);
+  } catch (const config::ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file)) << "the message names the file";
+    EXPECT_GT(e.line(), 0) << e.what();
+    return e;
+  }
+  ADD_FAILURE() << "no ConfigError";
+  return config::ConfigError("", 0, "");
+}
+
+TEST(DaemonConfig, TheDefaultConfigurationIsValidAndBuilds) {
+  ConfigFixture f;
+  const DaemonConfig c = f.load();
+  EXPECT_EQ(c.normal_kind, "mpc");
+  EXPECT_EQ(c.braking_kind, "optimal");
+  ASSERT_TRUE(c.startup_goto_m.has_value());
+  EXPECT_DOUBLE_EQ(*c.startup_goto_m, 1.8);
+  EXPECT_TRUE(c.drivers.swing_sensor.is_sim());
+  ASSERT_TRUE(c.world.has_value());
+  ASSERT_EQ(c.world->obstacles.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.world->obstacles[0].x_m - 0.5 * c.world->obstacles[0].length_m, 1.2);
+  EXPECT_DOUBLE_EQ(c.loop.period_s, 0.05);
+  EXPECT_EQ(c.loop.staleness.swing_sensor.max_stale_cycles, 3);
+  EXPECT_EQ(c.dds.crane_id, "crane-1");
+  const DaemonSystem s = build_system(c);
+  EXPECT_NE(s.world, nullptr);
+  EXPECT_NE(s.safety, nullptr);
+}
+
+TEST(DaemonConfig, TheShippedFileWithItsLearnedModelChecksWhenTheModelExists) {
+  const std::string file = testing::source_path("config/craned.yaml");
+  const DaemonConfig c = load_daemon_config(file);
+  if (!std::filesystem::exists(c.safety.safe_distance.file)) {
+    GTEST_SKIP() << c.safety.safe_distance.file << " not learned yet (crane-learn)";
+  }
+  EXPECT_NO_THROW(build_system(c));
+}
+
+TEST(DaemonConfig, TheCraneAndControllerSectionsAreThoseOfCraneYaml) {
+  // craned.yaml carries copies of config/crane.yaml's sections (the learned
+  // model's fingerprints are computed from them): they must not drift apart.
+  const DaemonConfig c = load_daemon_config(testing::source_path("config/craned.yaml"));
+  config::MapReader root = config::MapReader::from_file(testing::source_path("config/crane.yaml"));
+  const CraneParams crane = load_crane_params(testing::source_path("config/crane.yaml"));
+  const auto controllers = read_controllers_config(root, crane);
+  EXPECT_EQ(fingerprint(c.crane), fingerprint(crane));
+  for (const char* kind : {"optimal", "paper", "ua", "mpc"}) {
+    EXPECT_EQ(fingerprint(kind, *c.controllers), fingerprint(kind, *controllers)) << kind;
+  }
+}
+
+TEST(DaemonConfig, UnknownKeyAtTheRoot) {
+  ConfigFixture f;
+  f.root()["colour"] = "blue";
+  EXPECT_THAT(expect_error(f).what(), HasSubstr("colour: unknown key"));
+}
+
+TEST(DaemonConfig, UnknownKeyInEachOfTheDaemonsSections) {
+  const char* sections[] = {"controllers", "startup",       "drivers",        "loop", "travel",
+                            "estimator",   "perception",    "world",          "dds",  "crane",
+                            "supervisor",  "safe_distance", "positioning_mpc"};
+  for (const char* s : sections) {
+    ConfigFixture f;
+    f.root()[s]["bogus_key"] = 1;
+    const config::ConfigError e = expect_error(f);
+    EXPECT_THAT(e.what(), HasSubstr(std::string(s) + ".bogus_key: unknown key")) << s;
+  }
+}
+
+TEST(DaemonConfig, UnknownKeyDeeperDown) {
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["swing_sensor"]["colour"] = 1;
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.swing_sensor.colour: unknown key"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"]["staleness"]["range_scanner"]["colour"] = 1;
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("loop.staleness.range_scanner.colour: unknown key"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"]["plausibility"]["colour"] = 1;
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("loop.plausibility.colour: unknown key"));
+  }
+  {
+    // Inside a driver's parameters: the driver's own configure() rejects it.
+    ConfigFixture f;
+    f.root()["drivers"]["trolley_drive"]["parameters"]["colour"] = 1;
+    EXPECT_THAT(expect_error(f, true).what(), HasSubstr("drivers.trolley_drive.parameters.colour"));
+  }
+}
+
+TEST(DaemonConfig, WrongTypes) {
+  {
+    ConfigFixture f;
+    f.root()["loop"]["priority"] = "high";
+    const config::ConfigError e = expect_error(f);
+    EXPECT_THAT(e.what(), HasSubstr("loop.priority: must be an integer, got 'high'"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["travel"]["x_max_m"] = "far";
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("travel.x_max_m: must be a number, got 'far'"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"] = 5;
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("loop: must be a mapping"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["swing_sensor"]["parameters"] = "none";
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.swing_sensor.parameters: must be a mapping"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["crane"]["rope_length_m"] = YAML::Load("[1, 2]");
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("crane.rope_length_m: must be a number"));
+  }
+}
+
+TEST(DaemonConfig, OutOfRangeValues) {
+  struct Case {
+    const char* section;
+    const char* key;
+    const char* value;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"loop", "priority", "120", "loop.priority: must be in [0, 99], got 120"},
+      {"loop", "cpu", "-2", "loop.cpu: must be in [-1, 1023], got -2"},
+      {"loop", "overrun_fault_count", "0", "loop.overrun_fault_count: must be in [1, 1000]"},
+      {"loop", "period_s", "0.02", "loop.period_s: = 0.020000 s must equal crane.period_s"},
+      {"estimator", "angle_noise_rad", "0", "estimator.angle_noise_rad: must be in (0, 0.1]"},
+      {"crane", "rope_length_m", "-1.6", "crane.rope_length_m: must be in (0, 100], got -1.6"},
+      {"startup", "goto_m", "7.5", "startup.goto_m: must be in [-0.5, 3], got 7.5"},
+      {"travel", "x_max_m", "-1", "travel.x_max_m: must be greater than x_min_m"},
+      {"dds", "domain_id", "400", "dds.domain_id: must be in [0, 230], got 400"},
+  };
+  for (const Case& c : cases) {
+    ConfigFixture f;
+    f.root()[c.section][c.key] = YAML::Load(c.value);
+    EXPECT_THAT(expect_error(f).what(), HasSubstr(c.expect)) << c.section << "." << c.key;
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"]["staleness"]["swing_sensor"]["max_age_s"] = 0;
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("loop.staleness.swing_sensor.max_age_s: must be in (0, 10], got 0"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"]["plausibility"]["max_speed_mps"] = 0.2;  // below crane.v_max_mps 0.3
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("must exceed crane.v_max_mps"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["swing_sensor"]["parameters"]["sample_period_s"] = -1;
+    EXPECT_THAT(expect_error(f, true).what(),
+                HasSubstr("drivers.swing_sensor.parameters.sample_period_s"));
+  }
+}
+
+TEST(DaemonConfig, MissingRequiredKeys) {
+  const char* root_sections[] = {"crane",      "controllers", "drivers", "perception",
+                                 "loop",       "travel",      "dds",     "safe_distance",
+                                 "supervisor", "braking_mpc"};
+  for (const char* s : root_sections) {
+    ConfigFixture f;
+    f.root().remove(s);
+    EXPECT_THAT(expect_error(f).what(), HasSubstr(std::string(s) + ": required key is missing"))
+        << s;
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"].remove("priority");
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("loop.priority: required key is missing"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"].remove("range_scanner");
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner: required key is missing"));
+  }
+  {
+    ConfigFixture f;
+    f.root().remove("world");  // the sim drivers need it
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("world: required key is missing"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["swing_sensor"].remove("type");
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.swing_sensor: needs type: <built-in driver> or plugin"));
+  }
+}
+
+TEST(DaemonConfig, ControllerKindUnknown) {
+  {
+    ConfigFixture f;
+    f.root()["controllers"]["braking"] = "magic";
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("controllers.braking: must be one of optimal, paper, ua, got 'magic'"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["controllers"]["normal"] = "optimal";  // a braking controller only
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("controllers.normal: must be one of mpc, ua, got 'optimal'"));
+  }
+}
+
+TEST(DaemonConfig, BadDriverType) {
+  ConfigFixture f;
+  f.root()["drivers"]["range_scanner"]["type"] = "laser9000";
+  const config::ConfigError e = expect_error(f, true);
+  EXPECT_THAT(e.what(), HasSubstr("drivers.range_scanner.type: unknown range_scanner type "
+                                  "'laser9000'"));
+  EXPECT_EQ(e.key_path(), "drivers.range_scanner.type");
+}
+
+TEST(DaemonConfig, TypeAndPluginTogetherAreAmbiguous) {
+  ConfigFixture f;
+  f.root()["drivers"]["swing_sensor"]["plugin"] = "/usr/lib/x.so";
+  EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.swing_sensor: give either type"));
+}
+
+TEST(DaemonConfig, MissingPluginFile) {
+  ConfigFixture f;
+  f.root()["drivers"]["swing_sensor"].remove("type");
+  f.root()["drivers"]["swing_sensor"]["plugin"] = "plugins/libnothing.so";
+  const config::ConfigError e = expect_error(f);
+  EXPECT_THAT(e.what(), HasSubstr("drivers.swing_sensor.plugin: '"));
+  EXPECT_THAT(e.what(), HasSubstr("plugins/libnothing.so': no such file"));
+}
+
+TEST(DaemonConfig, APluginThatIsNotASharedObjectIsRefused) {
+  ConfigFixture f;
+  const std::string fake = f.dir().file("fake.so");
+  std::ofstream(fake) << "not an ELF file";
+  f.root()["drivers"]["swing_sensor"].remove("type");
+  f.root()["drivers"]["swing_sensor"]["plugin"] = fake;
+  const config::ConfigError e = expect_error(f, true);
+  EXPECT_EQ(e.key_path(), "drivers.swing_sensor.plugin");
+  EXPECT_THAT(e.what(), HasSubstr(fake));
+}
+
+TEST(DaemonConfig, LearnedModelFingerprintMismatch) {
+  ConfigFixture f;
+  // A model learned with another rope length.
+  DaemonConfig other = f.load();
+  other.crane.rope_length_m = 2.0;
+  safety::save_learned_model(testing::paper_model(other), f.dir().file("other-model.yaml"));
+  f.root()["safe_distance"]["file"] = f.dir().file("other-model.yaml");
+  const config::ConfigError e = expect_error(f, true);
+  EXPECT_THAT(e.what(), HasSubstr("l=2"));    // the file's fingerprint ...
+  EXPECT_THAT(e.what(), HasSubstr("l=1.6"));  // ... and the expected one
+}
+
+TEST(DaemonConfig, LearnedModelMissing) {
+  ConfigFixture f;
+  f.root()["safe_distance"]["file"] = f.dir().file("nowhere.yaml");
+  EXPECT_THAT(expect_error(f, true).what(), HasSubstr("nowhere.yaml"));
+}
+
+TEST(DaemonConfig, DdsConfigFileMissing) {
+  ConfigFixture f;
+  f.root()["dds"]["config_file"] = "no-such-cyclonedds.xml";
+  EXPECT_THAT(expect_error(f).what(), HasSubstr("dds.config_file"));
+}
+
+TEST(DaemonConfig, ErrorsPointAtTheOffendingLine) {
+  ConfigFixture f;
+  f.root()["loop"]["overrun_fault_count"] = 0;
+  const std::string file = f.write();
+  // Find the line of the key in the written text.
+  std::ifstream in(file);
+  std::string line;
+  int number = 0, expected = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.find("overrun_fault_count") != std::string::npos) expected = number;
+  }
+  try {
+    load_daemon_config(file);
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.line(), expected) << e.what();
+    EXPECT_EQ(e.key_path(), "loop.overrun_fault_count");
+    EXPECT_THAT(e.what(), HasSubstr(file + ":" + std::to_string(expected) + ":"));
+  }
+}
+
+TEST(DaemonConfig, NotYaml) {
+  testing::TempDir d;
+  const std::string file = d.file("broken.yaml");
+  std::ofstream(file) << "crane: [1, 2\n";
+  EXPECT_THROW(load_daemon_config(file), config::ConfigError);
+  EXPECT_THROW(load_daemon_config(d.file("absent.yaml")), config::ConfigError);
+}
+
+}  // namespace
+}  // namespace craned::daemon

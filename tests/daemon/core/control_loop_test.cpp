@@ -1,0 +1,368 @@
+// The control loop on the simulated crane, stepped in simulated time: the
+// paper's scenario end to end, and every fault path of the cycle (stale,
+// invalid and implausible samples, a tripped drive, overruns), commands from
+// the DDS queue, and the controlled stop on shutdown.
+#include "craned/daemon/control_loop.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "craned/drivers/sim/drive.hpp"
+#include "loop_rig.hpp"
+
+namespace craned::daemon {
+namespace {
+
+using safety::Mode;
+using testing::LoopRig;
+
+bool at_rest_in(const CycleRecord& r, Mode m) {
+  return r.mode == m && r.at_rest;
+}
+
+TEST(ControlLoop, PaperScenarioBrakesInFrontOfThePersonAndHolds) {
+  LoopRig rig;
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return at_rest_in(r, Mode::kHolding); }, 400));
+  const State& s = rig.truth();
+  const double l = rig.config().crane.rope_length_m;
+  const double front = s(kX) + l * std::sin(s(kTheta)) + 0.5 * 0.1 * 1.8;
+  EXPECT_LT(front, 1.2) << "the expanded payload stops before the person's face";
+  EXPECT_GT(s(kX), 0.5) << "and not absurdly early";
+  bool braked = false;
+  double max_swing = 0.0;
+  for (const CycleRecord& r : rig.records()) {
+    braked |= r.braking_started;
+    max_swing = std::max(max_swing, std::abs(r.true_theta_rad));
+    EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+  }
+  EXPECT_TRUE(braked);
+  EXPECT_LT(max_swing, rig.config().crane.theta_max_rad);
+  EXPECT_TRUE(rig.has_event(dds::EventKind::kBrakeDecision));
+  EXPECT_TRUE(rig.has_event(dds::EventKind::kModeChange));
+  // The state records follow the cycles one to one.
+  ASSERT_EQ(rig.states().size(), rig.records().size());
+  EXPECT_EQ(rig.states().back().mode, dds::Mode::kHolding);
+}
+
+TEST(ControlLoop, TheObserversSwingRateFollowsTheTruth) {
+  LoopRig rig;
+  rig.step_until([](const CycleRecord& r) { return r.t_s > 6.0; }, 200);
+  double worst = 0.0;
+  for (const CycleRecord& r : rig.records()) {
+    if (r.t_s < 0.5) continue;
+    worst = std::max(worst, std::abs(r.theta_dot_radps - r.true_theta_dot_radps));
+  }
+  EXPECT_LT(worst, 5e-3);  // swing rates reach ~0.05 rad/s here
+}
+
+/// Steps until moving at some speed, then applies `fault` and expects FAULT
+/// with `flag`, a controlled stop of the crane, and a FAULT event.
+void expect_fault_stop(LoopRig& rig, const std::function<void()>& fault, std::uint32_t flag,
+                       bool drive_controllable = true) {
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  fault();
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kFault; }, 20));
+  EXPECT_NE(rig.records().back().fault_flags & flag, 0u) << rig.records().back().fault_flags;
+  EXPECT_TRUE(rig.has_event(dds::EventKind::kFault));
+  // The crane comes to rest (braking controller, or the drive's own ramp).
+  for (int i = 0; i < 400 && std::abs(rig.truth()(kV)) > 2e-3; ++i) rig.step();
+  EXPECT_LT(std::abs(rig.truth()(kV)), 2e-3);
+  EXPECT_EQ(rig.loop().mode(), Mode::kFault) << "a fault stays latched";
+  if (drive_controllable) {
+    EXPECT_EQ(rig.drive().state(), drivers::DriveState::kEnabled);
+  }
+}
+
+TEST(ControlLoop, AStaleEncoderTripsAfterMaxStaleCyclesAndBrakes) {
+  LoopRig rig;
+  const int limit = rig.config().loop.staleness.swing_sensor.max_stale_cycles;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  rig.encoder().inject_fault(drivers::sim::SensorFault::kStale);
+  for (int i = 1; i < limit; ++i) {
+    rig.step();
+    EXPECT_EQ(rig.records().back().fault_flags, 0u) << "cycle " << i << " is still tolerated";
+  }
+  rig.step();
+  EXPECT_NE(rig.records().back().fault_flags & kFaultSwingStale, 0u);
+  EXPECT_EQ(rig.records().back().mode, Mode::kFault);
+}
+
+TEST(ControlLoop, InvalidEncoderSamplesFault) {
+  LoopRig rig;
+  expect_fault_stop(
+      rig, [&] { rig.encoder().inject_fault(drivers::sim::SensorFault::kInvalid); },
+      kFaultSwingStale);
+}
+
+TEST(ControlLoop, AStaleLidarFaults) {
+  LoopRig rig;
+  expect_fault_stop(
+      rig, [&] { rig.lidar().inject_fault(drivers::sim::SensorFault::kStale); },
+      kFaultScannerStale);
+}
+
+TEST(ControlLoop, ATrippedDriveFaultsAndIsNoLongerCommanded) {
+  // A tripped drive has its power stage off: the trolley coasts (the sim has
+  // no mechanical brake), the loop can only stop commanding it.
+  LoopRig rig;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  rig.drive().inject_fault(rig.now(), drivers::sim::kFaultOverspeed);
+  rig.step();
+  EXPECT_NE(rig.records().back().fault_flags & kFaultDriveState, 0u);
+  EXPECT_EQ(rig.records().back().mode, Mode::kFault);
+  for (int i = 0; i < 20; ++i) {
+    rig.step();
+    EXPECT_EQ(rig.records().back().force_n, 0.0);
+    EXPECT_EQ(rig.records().back().mode, Mode::kFault);
+  }
+  EXPECT_TRUE(rig.has_event(dds::EventKind::kFault));
+}
+
+TEST(ControlLoop, LostDriveFeedbackQuickStopsTheDrive) {
+  // Forwards to the drive but freezes its feedback once armed.
+  struct FrozenFeedback final : drivers::TrolleyDrive {
+    explicit FrozenFeedback(drivers::DriverPtr<drivers::TrolleyDrive> d) : inner(std::move(d)) {}
+    void configure(config::MapReader& p) override { inner->configure(p); }
+    drivers::Result activate(TimeNs now) override { return inner->activate(now); }
+    void deactivate(TimeNs now) override { inner->deactivate(now); }
+    void enable(TimeNs now) override { inner->enable(now); }
+    void disable(TimeNs now) override { inner->disable(now); }
+    void quick_stop(TimeNs now) override {
+      ++quick_stops;
+      inner->quick_stop(now);
+    }
+    void fault_reset(TimeNs now) override { inner->fault_reset(now); }
+    void command_force(TimeNs now, double f) override { inner->command_force(now, f); }
+    void command_velocity(TimeNs now, double v) override { inner->command_velocity(now, v); }
+    drivers::DriveFeedback read(TimeNs now) override {
+      const drivers::DriveFeedback fb = inner->read(now);
+      if (!frozen) last = fb;
+      return last;
+    }
+    drivers::DriverPtr<drivers::TrolleyDrive> inner;
+    drivers::DriveFeedback last;
+    bool frozen = false;
+    int quick_stops = 0;
+  };
+  LoopRig rig;
+  auto* sim = &rig.drive();
+  auto* wrapper = new FrozenFeedback(std::move(rig.system().trolley_drive));
+  rig.system().trolley_drive =
+      drivers::adopt_driver(std::unique_ptr<drivers::TrolleyDrive>(wrapper));
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  wrapper->frozen = true;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kFault; }, 10));
+  EXPECT_NE(rig.records().back().fault_flags & kFaultDriveStale, 0u);
+  EXPECT_EQ(wrapper->quick_stops, 1);
+  for (int i = 0; i < 100; ++i) rig.step();
+  EXPECT_LT(std::abs(rig.truth()(kV)), 0.01) << "the drive's own ramp stopped the trolley";
+  EXPECT_NE(sim->state(), drivers::DriveState::kEnabled);
+}
+
+/// Forwards to the real encoder, but reports `theta_rad` once armed.
+class ImplausibleEncoder final : public drivers::SwingAngleSensor {
+ public:
+  explicit ImplausibleEncoder(drivers::DriverPtr<drivers::SwingAngleSensor> inner)
+      : inner_(std::move(inner)) {}
+  void configure(config::MapReader& p) override { inner_->configure(p); }
+  drivers::Result activate(TimeNs now) override { return inner_->activate(now); }
+  void deactivate(TimeNs now) override { inner_->deactivate(now); }
+  drivers::SwingSample read(TimeNs now) override {
+    drivers::SwingSample s = inner_->read(now);
+    if (armed) s.theta_rad = theta_rad;
+    return s;
+  }
+  bool armed = false;
+  double theta_rad = 0.0;
+
+ private:
+  drivers::DriverPtr<drivers::SwingAngleSensor> inner_;
+};
+
+TEST(ControlLoop, AnImplausibleSwingAngleFaultsAtOnce) {
+  LoopRig rig;
+  auto* wrapper = new ImplausibleEncoder(std::move(rig.system().swing_sensor));
+  rig.system().swing_sensor =
+      drivers::adopt_driver(std::unique_ptr<drivers::SwingAngleSensor>(wrapper));
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  wrapper->armed = true;
+  wrapper->theta_rad = 0.5;  // beyond max_swing_rad
+  rig.step();
+  EXPECT_NE(rig.records().back().fault_flags & kFaultSwingImplausible, 0u);
+  EXPECT_EQ(rig.records().back().mode, Mode::kFault);
+  // The implausible value was not used by the estimate.
+  EXPECT_LT(std::abs(rig.records().back().theta_rad), 0.05);
+}
+
+TEST(ControlLoop, AJumpOfTheSwingAngleIsImplausible) {
+  LoopRig rig;
+  auto* wrapper = new ImplausibleEncoder(std::move(rig.system().swing_sensor));
+  rig.system().swing_sensor =
+      drivers::adopt_driver(std::unique_ptr<drivers::SwingAngleSensor>(wrapper));
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.05; }, 200));
+  wrapper->armed = true;
+  wrapper->theta_rad = rig.records().back().theta_measured_rad + 0.1;  // below max, but a jump
+  rig.step();
+  EXPECT_NE(rig.records().back().fault_flags & kFaultSwingImplausible, 0u);
+}
+
+/// A clock whose cycles take `cycle_ns` from the `slow_from`-th wake-up on.
+class SlowClock final : public LoopClock {
+ public:
+  TimeNs now() override { return now_; }
+  void sleep_until(TimeNs deadline) override {
+    if (deadline > now_) now_ = deadline;
+    ++wakeups;
+    if (wakeups >= slow_from) now_ += cycle_ns;  // the coming cycle takes this long
+  }
+  bool is_real_time() const override { return true; }
+  TimeNs now_ = 0;
+  int wakeups = 0;
+  int slow_from = 1'000'000;
+  TimeNs cycle_ns = 0;
+};
+
+TEST(ControlLoop, OverrunsInARowFaultWithAControlledStopAndAreResynced) {
+  LoopRig rig;
+  SlowClock clock;
+  clock.slow_from = 100;                     // moving by then
+  clock.cycle_ns = rig.period_ns() * 3 / 2;  // every cycle from then on overruns
+  rig.loop().run(clock, 0, 130);
+  rig.drain();
+  const LoopCounters& n = rig.loop().counters();
+  EXPECT_GE(n.overruns, 3u);
+  // Re-synchronised: each overrun skips exactly one release (1.5 periods
+  // late), no burst of catch-up cycles.
+  EXPECT_EQ(n.skipped_releases, n.overruns);
+  bool faulted = false;
+  for (const CycleRecord& r : rig.records()) {
+    if (r.fault_flags & kFaultOverruns) faulted = true;
+  }
+  EXPECT_TRUE(faulted);
+  EXPECT_TRUE(rig.has_event(dds::EventKind::kOverrun));
+  // The fault braked the crane; at shutdown the drive was disabled.
+  EXPECT_TRUE(rig.loop().drive_disabled());
+}
+
+TEST(ControlLoop, AFewOverrunsAreCountedButDoNotFault) {
+  LoopRig rig;
+  SlowClock clock;
+  clock.slow_from = 50;
+  clock.cycle_ns = rig.period_ns() + 1;
+  // Two slow cycles, then back to normal: slow_from moves out of reach.
+  struct Two : LoopClock {
+    SlowClock& c;
+    explicit Two(SlowClock& s) : c(s) {}
+    TimeNs now() override { return c.now(); }
+    void sleep_until(TimeNs d) override {
+      c.sleep_until(d);
+      if (c.wakeups == 51) c.slow_from = 1'000'000;  // wake-ups 50 and 51 were slow
+    }
+    bool is_real_time() const override { return true; }
+  } two(clock);
+  rig.loop().run(two, 0, 80);
+  rig.drain();
+  EXPECT_EQ(rig.loop().counters().overruns, 2u);
+  for (const CycleRecord& r : rig.records()) EXPECT_EQ(r.fault_flags & kFaultOverruns, 0u);
+}
+
+TEST(ControlLoop, RunInSimulatedTimeKeepsTheGridAndHasNoOverruns) {
+  LoopRig rig;
+  SimulatedClock clock(0);
+  rig.loop().run(clock, 0, 100);
+  rig.drain();
+  EXPECT_EQ(rig.loop().counters().overruns, 0u);
+  ASSERT_GE(rig.records().size(), 100u);
+  for (std::size_t i = 0; i < rig.records().size(); ++i) {
+    EXPECT_NEAR(rig.records()[i].t_s, 0.05 * static_cast<double>(i), 1e-9);
+    EXPECT_EQ(rig.records()[i].latency_us, 0.0);
+  }
+}
+
+TEST(ControlLoop, ShutdownWhileMovingBrakesToRestThenDisablesTheDrive) {
+  LoopRig rig;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  rig.loop().request_shutdown();
+  bool running = true;
+  int cycles = 0;
+  while (running && cycles < 400) {
+    running = rig.step();
+    ++cycles;
+  }
+  EXPECT_FALSE(running);
+  EXPECT_LT(std::abs(rig.truth()(kV)), 5e-3) << "at rest before the drive is disabled";
+  EXPECT_EQ(rig.drive().state(), drivers::DriveState::kDisabled);
+  EXPECT_TRUE(rig.loop().drive_disabled());
+  bool braked = false;
+  for (const CycleRecord& r : rig.records()) braked |= r.mode == Mode::kBraking;
+  EXPECT_TRUE(braked) << "stopped with the braking controller, not by cutting power";
+}
+
+TEST(ControlLoop, ShutdownWhenIdleDisablesAtOnce) {
+  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  rig.step();
+  rig.loop().request_shutdown();
+  EXPECT_FALSE(rig.step());
+  EXPECT_EQ(rig.drive().state(), drivers::DriveState::kDisabled);
+}
+
+dds::CommandRecord command(dds::CommandKind kind, std::uint32_t seq, double target = 0.0) {
+  dds::CommandRecord c;
+  c.kind = kind;
+  c.sequence = seq;
+  c.target_m = target;
+  dds::set_text(c.sender, "operator-7");
+  return c;
+}
+
+TEST(ControlLoop, CommandsFromTheQueueDriveTheSupervisor) {
+  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  rig.step();
+  EXPECT_EQ(rig.loop().mode(), Mode::kIdle);
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.5)));
+  rig.step();
+  EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+  EXPECT_DOUBLE_EQ(rig.records().back().target_m, 0.5);
+  // RESUME does not apply while moving: rejected, answered with the sender.
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 2)));
+  rig.step();
+  bool rejected = false;
+  for (const dds::EventRecord& e : rig.events()) {
+    if (e.kind != dds::EventKind::kCommandRejected) continue;
+    rejected = true;
+    EXPECT_EQ(e.command_sequence, 2u);
+    EXPECT_STREQ(e.command_sender, "operator-7");
+    EXPECT_THAT(e.reason, ::testing::HasSubstr("RESUME does not apply in mode"));
+  }
+  EXPECT_TRUE(rejected);
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kStop, 3)));
+  rig.step();
+  EXPECT_EQ(rig.loop().mode(), Mode::kBraking);
+  EXPECT_EQ(rig.loop().counters().commands, 3u);
+}
+
+TEST(ControlLoop, ResetAfterADriveTripReArmsTheDriveAtRest) {
+  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  rig.step();
+  rig.drive().inject_fault(rig.now(), drivers::sim::kFaultOverspeed);
+  rig.step();
+  rig.step();
+  EXPECT_EQ(rig.loop().mode(), Mode::kFault);
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kReset, 1)));
+  rig.step();
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.fault_flags == 0; }, 10))
+      << "fault flags " << rig.records().back().fault_flags << ", drive "
+      << drivers::to_string(rig.drive().state());
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kReset, 2)));
+  rig.step();
+  EXPECT_EQ(rig.loop().mode(), Mode::kIdle);
+  EXPECT_EQ(rig.drive().state(), drivers::DriveState::kEnabled);
+  EXPECT_TRUE(rig.has_event(dds::EventKind::kFaultCleared));
+}
+
+}  // namespace
+}  // namespace craned::daemon

@@ -1,0 +1,116 @@
+// A complete control loop on the simulated crane for tests: the default
+// configuration (config/craned.yaml, edited by the test), the sim drivers,
+// the real SafetyCycle and ControlLoop, stepped in simulated time.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "craned/daemon/clock.hpp"
+#include "craned/daemon/control_loop.hpp"
+#include "craned/daemon/daemon_system.hpp"
+#include "craned/drivers/sim/drive.hpp"
+#include "craned/drivers/sim/encoder.hpp"
+#include "craned/drivers/sim/lidar.hpp"
+#include "test_config.hpp"
+
+namespace craned::daemon::testing {
+
+/// Noise-free sensors, so that a run is comparable with crane-scenario's
+/// ideal measurements; every new scan taken at a cycle's time.
+inline void make_ideal_sensors(YAML::Node& root) {
+  YAML::Node d = root["drivers"];
+  d["swing_sensor"]["parameters"]["noise_std_rad"] = 0.0;
+  d["range_scanner"]["parameters"]["range_noise_std_m"] = 0.0;
+  d["range_scanner"]["parameters"]["scan_period_s"] = 0.05;
+  d["trolley_drive"]["parameters"]["position_noise_std_m"] = 0.0;
+  d["trolley_drive"]["parameters"]["velocity_noise_std_mps"] = 0.0;
+}
+
+class LoopRig {
+ public:
+  explicit LoopRig(const std::function<void(YAML::Node&)>& edit = {}) {
+    if (edit) edit(fixture_.root());
+    config_ = fixture_.load();
+    system_ = build_system(config_);
+    channels_ = std::make_unique<dds::RtChannels>();
+    telemetry_ = std::make_unique<TelemetryQueue>();
+    system_.world->start(0);
+    activate(0);
+    loop_ = std::make_unique<ControlLoop>(config_, system_, *channels_, *telemetry_);
+    loop_->start(0);
+  }
+
+  void activate(TimeNs now) {
+    system_.swing_sensor->activate(now);
+    system_.range_scanner->activate(now);
+    system_.trolley_drive->activate(now);
+  }
+
+  TimeNs period_ns() const { return drivers::from_seconds(config_.loop.period_s); }
+
+  /// One cycle at the next period; records and events are collected.
+  bool step() {
+    const bool running = loop_->step(now_);
+    now_ += period_ns();
+    drain();
+    return running;
+  }
+  /// Steps until `done(last record)` or `max_cycles`; returns whether done.
+  bool step_until(const std::function<bool(const CycleRecord&)>& done, int max_cycles) {
+    for (int i = 0; i < max_cycles; ++i) {
+      step();
+      if (!records_.empty() && done(records_.back())) return true;
+    }
+    return false;
+  }
+  void drain() {
+    CycleRecord r;
+    while (telemetry_->try_pop(r)) records_.push_back(r);
+    dds::EventRecord e;
+    while (channels_->events.try_pop(e)) events_.push_back(e);
+    dds::StateRecord s;
+    while (channels_->state.try_pop(s)) states_.push_back(s);
+  }
+  bool has_event(dds::EventKind kind) const {
+    for (const auto& e : events_) {
+      if (e.kind == kind) return true;
+    }
+    return false;
+  }
+
+  ControlLoop& loop() { return *loop_; }
+  DaemonSystem& system() { return system_; }
+  DaemonConfig& config() { return config_; }
+  dds::RtChannels& channels() { return *channels_; }
+  TelemetryQueue& telemetry() { return *telemetry_; }
+  drivers::sim::SimEncoder& encoder() {
+    return dynamic_cast<drivers::sim::SimEncoder&>(*system_.swing_sensor);
+  }
+  drivers::sim::SimLidar& lidar() {
+    return dynamic_cast<drivers::sim::SimLidar&>(*system_.range_scanner);
+  }
+  drivers::sim::SimDrive& drive() {
+    return dynamic_cast<drivers::sim::SimDrive&>(*system_.trolley_drive);
+  }
+  const std::vector<CycleRecord>& records() const { return records_; }
+  const std::vector<dds::EventRecord>& events() const { return events_; }
+  const std::vector<dds::StateRecord>& states() const { return states_; }
+  TimeNs now() const { return now_; }
+  const State& truth() const { return system_.world->state(); }
+
+ private:
+  ConfigFixture fixture_;
+  DaemonConfig config_;
+  DaemonSystem system_;
+  std::unique_ptr<dds::RtChannels> channels_;
+  std::unique_ptr<TelemetryQueue> telemetry_;
+  std::unique_ptr<ControlLoop> loop_;
+  TimeNs now_ = 0;
+  std::vector<CycleRecord> records_;
+  std::vector<dds::EventRecord> events_;
+  std::vector<dds::StateRecord> states_;
+};
+
+}  // namespace craned::daemon::testing
