@@ -38,4 +38,6 @@ install(FILES ${PROJECT_SOURCE_DIR}/systemd/craned.sysusers
 install(FILES ${PROJECT_SOURCE_DIR}/config/craned.yaml
               ${PROJECT_SOURCE_DIR}/config/crane.yaml
               ${PROJECT_SOURCE_DIR}/config/cyclonedds.xml
+              ${PROJECT_SOURCE_DIR}/config/safe-distance.yaml
+              ${PROJECT_SOURCE_DIR}/config/safe-distance-ua.yaml
         DESTINATION ${CRANED_CONFIG_DIR})
