@@ -4,6 +4,7 @@
 // the swing bound; symmetry of braking from negative velocities.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -24,6 +25,8 @@ namespace {
 constexpr double kSwingBound_rad = 0.0205;
 constexpr double kResidualBound_rad = 0.002;
 constexpr double kForceBound_n = 10.0 + 1e-9;
+/// Speed tolerance over v_max on the nonlinear plant (between samples too).
+constexpr double kSpeedTolerance_mps = 1e-3;
 
 BrakingResult brake(const std::string& kind, const State& initial, double duration_s) {
   const auto& s = test::setup();
@@ -33,8 +36,14 @@ BrakingResult brake(const std::string& kind, const State& initial, double durati
   return simulate_braking(s.crane, *controller, initial, options);
 }
 
-void expect_safe_stop(const BrakingResult& r, const std::string& what) {
+/// A braking never speeds the trolley up past max(v_max, |v0|).
+double speed_bound(double v0) {
+  return std::max(test::setup().crane.v_max_mps, std::abs(v0)) + kSpeedTolerance_mps;
+}
+
+void expect_safe_stop(const BrakingResult& r, const std::string& what, double v0) {
   EXPECT_TRUE(r.stopped) << what;
+  EXPECT_LE(r.max_speed_mps, speed_bound(v0)) << what;
   EXPECT_LE(r.max_swing_rad, kSwingBound_rad) << what;
   EXPECT_LE(r.residual_swing_rad, kResidualBound_rad) << what;
   EXPECT_LE(r.max_force_n, kForceBound_n) << what;
@@ -84,7 +93,7 @@ TEST_P(OptimalFromRestSwing, ReachesWithinFivePercentOfTheLimit) {
   const State initial = make_state(0.0, v0, 0.0, 0.0);
   const double limit = limit_of(initial);
   const BrakingResult r = brake("optimal", initial, 8.0);
-  expect_safe_stop(r, "v0 = " + std::to_string(v0));
+  expect_safe_stop(r, "v0 = " + std::to_string(v0), v0);
   EXPECT_LE(r.payload_reach_m, 1.05 * limit) << "v0 = " << v0;
   // The trolley stops under the payload: it never ends beyond the reach.
   EXPECT_LE(r.trolley_distance_m, r.payload_reach_m + 1e-6);
@@ -107,8 +116,10 @@ class OptimalFromEnvelope : public ::testing::TestWithParam<EnvelopeCase> {};
 TEST_P(OptimalFromEnvelope, KeepsTheBoundsAndComesToRest) {
   const EnvelopeCase c = GetParam();
   const BrakingResult r = brake("optimal", make_state(0.0, c.v0, c.theta0, c.thetadot0), 8.0);
-  expect_safe_stop(r, "v0 " + std::to_string(c.v0) + " theta0 " + std::to_string(c.theta0) +
-                          " thetadot0 " + std::to_string(c.thetadot0));
+  expect_safe_stop(r,
+                   "v0 " + std::to_string(c.v0) + " theta0 " + std::to_string(c.theta0) +
+                       " thetadot0 " + std::to_string(c.thetadot0),
+                   c.v0);
 }
 
 // Swing amplitude sqrt(theta^2 + l/g theta_dot^2) = 0.015 rad = 0.75 theta_max
@@ -136,6 +147,42 @@ TEST(BrakingMpc, SwingingStateStopsCloseToItsOwnLimit) {
   const BrakingResult r = brake("optimal", initial, 8.0);
   EXPECT_LE(r.payload_reach_m, 1.05 * limit);
   EXPECT_GT(limit, 1.2 * limit_of(make_state(0, 0.2, 0, 0)));
+}
+
+TEST(BrakingMpc, NeverSpeedsUpPastVmaxFromSwingingStates) {
+  // From v_max with the payload swinging (amplitude 0.015 rad, 16 phases) the
+  // shortest-reach plan without a speed row brakes, then accelerates the
+  // trolley under the payload that swung ahead: up to 0.325 m/s in this set
+  // (phases 5..7 of 16, e.g. theta = 0, theta_dot = 0.0371 rad/s: 0.322 m/s).
+  const auto& s = test::setup();
+  const double amplitude = 0.015;
+  const double lg = std::sqrt(s.crane.rope_length_m / s.crane.gravity_mps2);
+  for (const double v0 : {0.3, -0.3}) {
+    for (int p = 0; p < 16; ++p) {
+      const double phase = 2.0 * std::numbers::pi * p / 16.0;
+      const double sign = v0 > 0.0 ? 1.0 : -1.0;  // mirrored swing for v0 < 0
+      const State initial = make_state(0.0, v0, sign * amplitude * std::cos(phase),
+                                       sign * amplitude * std::sin(phase) / lg);
+      const BrakingResult r = brake("optimal", initial, 8.0);
+      const std::string what = "v0 " + std::to_string(v0) + " phase " + std::to_string(p) + "/16";
+      expect_safe_stop(r, what, v0);  // includes max |v| <= v_max + 1e-3
+    }
+  }
+}
+
+TEST(BrakingMpc, BrakingFromAboveVmaxStaysFeasibleAndNeverSpeedsUp) {
+  // Outside the envelope (|v0| > v_max): the speed row caps at |v0|, so the
+  // QP stays feasible and the swing bound holds; the speed never rises.
+  for (const State& initial :
+       {make_state(0.0, 0.35, 0.0, 0.0), make_state(0.0, 0.35, 0.0, 0.03712),
+        make_state(0.0, 0.35, -0.0106, 0.02625), make_state(0.0, -0.35, 0.0106, -0.02625)}) {
+    const BrakingResult r = brake("optimal", initial, 8.0);
+    expect_safe_stop(r,
+                     "v0 " + std::to_string(initial[kV]) + " theta0 " +
+                         std::to_string(initial[kTheta]) + " thetadot0 " +
+                         std::to_string(initial[kThetaDot]),
+                     initial[kV]);
+  }
 }
 
 TEST(BrakingMpc, NegativeVelocityIsTheMirrorImage) {
@@ -177,7 +224,7 @@ TEST(BrakingMpc, BrakesAgainAfterComingToRest) {
   const State initial = make_state(0, 0.2, -0.01, 0.02);
   const BrakingResult again = simulate_braking(s.crane, reused, initial, options);
   const BrakingResult first = simulate_braking(s.crane, fresh, initial, options);
-  expect_safe_stop(again, "second braking");
+  expect_safe_stop(again, "second braking", initial[kV]);
   EXPECT_NEAR(again.payload_reach_m, first.payload_reach_m, 1e-3);
 }
 
@@ -197,7 +244,7 @@ class OtherBrakingControllers : public ::testing::TestWithParam<std::tuple<const
 TEST_P(OtherBrakingControllers, StopWithinTheSwingBound) {
   const auto [kind, v0] = GetParam();
   const BrakingResult r = brake(kind, make_state(0.0, v0, 0.0, 0.0), 14.0);
-  expect_safe_stop(r, std::string(kind) + " v0 = " + std::to_string(v0));
+  expect_safe_stop(r, std::string(kind) + " v0 = " + std::to_string(v0), v0);
   EXPECT_GT(r.trolley_distance_m, 0.0);
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ostream>
 #include <string>
 
 #include "craned/controllers/positioning_mpc.hpp"
@@ -80,6 +81,59 @@ TEST_P(Positioning, MovesBackwardsAndShortDistancesToo) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Controllers, Positioning, ::testing::Values("mpc", "ua"));
+
+// The positioning MPC keeps |v| <= v_max and |theta| <= theta_max on the
+// nonlinear plant whatever the distance to the target. (Before its reference
+// was rate-limited to v_max, the tracking cost grew with the distance and
+// beat the exact penalties: 0.64 m/s and 0.070 rad within 30 s towards 20 m,
+// 12 m/s and 0.082 rad towards 1000 m.)
+constexpr double kSpeedTolerance_mps = 1e-3;
+constexpr double kSwingBound_rad = 0.0205;
+
+struct TargetCase {
+  double target_m;
+  double duration_s;
+  bool arrives;  ///< within duration_s
+};
+
+void PrintTo(const TargetCase& c, std::ostream* os) {
+  *os << "target=" << c.target_m << "m for " << c.duration_s << "s";
+}
+
+class PositioningMpcTarget : public ::testing::TestWithParam<TargetCase> {};
+
+TEST_P(PositioningMpcTarget, KeepsTheSpeedAndSwingLimitsAtAnyDistance) {
+  const TargetCase c = GetParam();
+  const auto& s = test::setup();
+  PositioningMpc mpc(s.crane, s.controllers->positioning_mpc);
+  const MoveResult r = move(mpc, s.crane, c.target_m, c.duration_s);
+  EXPECT_LE(r.max_speed_mps, s.crane.v_max_mps + kSpeedTolerance_mps);
+  EXPECT_LE(r.max_swing_rad, kSwingBound_rad);
+  EXPECT_LE(r.max_force_n, s.crane.force_max_n + 1e-9);
+  EXPECT_EQ(r.failed_steps, 0);
+  const double direction = c.target_m > 0.0 ? 1.0 : -1.0;
+  if (c.arrives) {
+    EXPECT_NEAR(r.final_state[kX], c.target_m, 0.005);
+    EXPECT_LT(std::abs(r.final_state[kV]), 0.001);
+    EXPECT_GT(r.arrival_s, 0.0);
+    EXPECT_LE(r.max_swing_after_arrival_rad, 0.002);
+    EXPECT_TRUE(mpc.last_step().at_rest);
+  } else {
+    // Still on its way, cruising at the speed limit: not stalled, not past
+    // the target. (30 s from rest at v_max: at most 9 m.)
+    EXPECT_GT(direction * r.final_state[kV], 0.95 * s.crane.v_max_mps);
+    EXPECT_GT(direction * r.final_state[kX], 0.8 * s.crane.v_max_mps * c.duration_s);
+    EXPECT_LT(direction * r.final_state[kX], std::abs(c.target_m));
+    EXPECT_LT(r.arrival_s, 0.0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Distances, PositioningMpcTarget,
+                         ::testing::Values(TargetCase{0.5, 16.0, true}, TargetCase{1.8, 16.0, true},
+                                           TargetCase{20.0, 30.0, false},
+                                           TargetCase{1000.0, 30.0, false},
+                                           TargetCase{-20.0, 30.0, false},
+                                           TargetCase{-1000.0, 30.0, false}));
 
 TEST(PositioningMpc, QpSize) {
   const auto& s = test::setup();

@@ -27,11 +27,11 @@ constexpr double kHoldTime_s = 0.5;
 // Rows, k = 1 .. N:
 //   [0, N-1)        theta_k - s <= bound            (k < N)
 //   [N-1, 2N-2)     theta_k + s >= -bound           (k < N)
-//   [2N-2, 3N-3)    v_k >= 0                        (k < N)
+//   [2N-2, 3N-3)    0 <= v_k <= speed cap           (k < N; cap: start())
 //   [3N-3, 4N-3)    x_k + l theta_k - r <= 0        (k = 1 .. N)
 //   last 3          v_N = theta_N = theta_dot_N = 0
 BrakingMpc::BrakingMpc(const CraneParams& crane, const BrakingMpcConfig& config)
-    : crane_(crane), config_(config) {
+    : crane_(crane), config_(config), speed_cap_(crane.v_max_mps) {
   const Prediction pr = predict_blocked(discrete_model(crane_), config_.block_lengths);
   horizon_ = pr.horizon();
   moves_ = pr.moves();
@@ -141,6 +141,7 @@ qp::QpStatus BrakingMpc::solve_from(const State& s) {
     a_upper_[k - 1] = bound - ptheta_[k - 1];
     a_lower_[N - 1 + k - 1] = -bound - ptheta_[k - 1];
     a_lower_[2 * (N - 1) + k - 1] = -pv_[k - 1];
+    a_upper_[2 * (N - 1) + k - 1] = speed_cap_ - pv_[k - 1];
   }
   for (int k = 1; k <= N; ++k) a_upper_[3 * (N - 1) + k - 1] = -ppayload_[k - 1];
   const int m = 4 * N;
@@ -170,6 +171,15 @@ void BrakingMpc::start(const State& state, double /*t_s*/) {
   } else {
     direction_ = momentum >= 0.0 ? 1.0 : -1.0;
   }
+  // No speeding up beyond the crane's limit: v_k <= max(v_max, |v0|), v0 the
+  // speed at the braking decision. Without this row the reach LP may brake
+  // hard and then accelerate the trolley again under a payload that swung
+  // ahead, above v_max (0.322 m/s from v0 = v_max, theta_dot0 = 0.037 rad/s).
+  // The cap is fixed for the whole braking, not re-taken from each step's
+  // speed: a plan made at the decision stays feasible at the next steps
+  // (a cap that shrinks with the measured speed above v_max forbids the
+  // speed the previous plan counted on, and the swing bound is lost).
+  speed_cap_ = std::max(crane_.v_max_mps, std::abs(state[kV]));
   at_rest_ = false;
   slack_ = 0.0;
   previous_.setZero();

@@ -42,6 +42,7 @@ BrakingResult simulate_braking(const CraneParams& crane, Controller& controller,
   const auto observe = [&](const State& y, double t) {
     r.payload_reach_m = std::max(r.payload_reach_m, dir * plant.payload_position(y));
     r.max_swing_rad = std::max(r.max_swing_rad, std::abs(y[kTheta]));
+    r.max_speed_mps = std::max(r.max_speed_mps, std::abs(y[kV]));
     if (std::abs(y[kV]) > options.stop_velocity_mps) {
       last_moving_t = t;
       ever_moving = true;

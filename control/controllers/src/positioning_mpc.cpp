@@ -104,11 +104,19 @@ double PositioningMpc::step(const State& s, double /*t_s*/) {
   const double T = crane_.period_s;
   // R - P s0 with the softened reference (22)/(23) on position and its
   // difference quotient on velocity; theta and theta_dot towards 0.
+  // The reference is rate-limited to v_max: far from the target the softened
+  // step (1 - c)(x_target - r) would ask for many times v_max (12 m/s at the
+  // first step towards 20 m), and the tracking cost, which then grows with
+  // the distance to the target, outweighs the exact penalties of the speed
+  // and swing rows. Limited, the reference never asks for more than the
+  // crane may do, so the cost (and the multipliers the penalties must
+  // exceed) stays bounded whatever the target.
+  const double max_step = crane_.v_max_mps * T;
   residual_.noalias() = -P_ * s;
   double r_prev = s[kX];
   for (int k = 1; k <= Np; ++k) {
     const double c = soften_[k - 1];
-    const double r = c * r_prev + (1.0 - c) * target_m_;
+    const double r = r_prev + std::clamp((1.0 - c) * (target_m_ - r_prev), -max_step, max_step);
     residual_[Prediction::row(k, kX)] += r;
     residual_[Prediction::row(k, kV)] += (r - r_prev) / T;
     r_prev = r;

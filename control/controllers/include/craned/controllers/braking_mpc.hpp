@@ -12,7 +12,9 @@
 //   subject to x_k + l theta_k <= r                    k = 1 .. N (reach from the current x)
 //              |u_j| <= F_max                          every move
 //              |theta_k| <= theta_max - margin + s     k = 1 .. N-1, s >= 0 (soft)
-//              v_k >= 0                                k = 1 .. N-1 (no reversing)
+//              0 <= v_k <= max(v_max, |v_0|)           k = 1 .. N-1 (no reversing, no
+//                                                     speeding up past v_max; v_0 at
+//                                                     the braking decision)
 //              v_N = theta_N = theta_dot_N = 0         rest at the horizon end
 //
 // The reach term is the LP of the physical limit (paper-notes.md) and
@@ -83,6 +85,7 @@ class BrakingMpc final : public Controller {
   Eigen::VectorXd previous_;                            ///< last solution (fallback)
   std::unique_ptr<qp::QpSolver> solver_;
   double direction_ = 1.0;
+  double speed_cap_ = 0.0;  ///< max(v_max, |v| at the braking decision), m/s
   bool at_rest_ = false;
   double slack_ = 0.0;
   StepInfo info_;

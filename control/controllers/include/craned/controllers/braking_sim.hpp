@@ -41,6 +41,7 @@ struct BrakingResult {
   double stop_time_s =
       0.0;  ///< first time after which |v| stays <= stop_velocity (duration if never)
   double max_swing_rad = 0.0;       ///< max |theta| over the run (1 ms resolution)
+  double max_speed_mps = 0.0;       ///< max |v| over the run (1 ms resolution)
   double residual_swing_rad = 0.0;  ///< max |theta| after stop_time_s
   double max_force_n = 0.0;         ///< max |F| commanded
   int failed_steps = 0;             ///< steps whose StepInfo::ok was false

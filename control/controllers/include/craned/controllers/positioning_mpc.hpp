@@ -3,8 +3,11 @@
 //
 // Reference (22)/(23), generated each period over the horizon from the
 // current position:  r(0) = x,  r(j) = c_j r(j-1) + (1 - c_j) x_target,
-// c_j = c0 exp(-beta (jT)^2); the velocity reference is its difference
-// quotient. Cost: q_x (r - x)^2 + q_v (r_v - v)^2 + q_theta theta^2 +
+// c_j = c0 exp(-beta (jT)^2), each step rate-limited to |r(j) - r(j-1)| <=
+// v_max T (ours, not the paper's: without it the tracking cost grows with
+// the distance to the target and beats the exact penalties below, so a far
+// target broke the speed and swing limits); the velocity reference is its
+// difference quotient. Cost: q_x (r - x)^2 + q_v (r_v - v)^2 + q_theta theta^2 +
 // q_thetadot theta_dot^2 per predicted step, plus r u^2 per period.
 // Constraints: |F| <= F_max (bounds), |theta_k| <= theta_max - margin and
 // |v_k| <= v_max at every predicted step, soft with one heavily penalised

@@ -19,9 +19,9 @@ namespace craned::safety {
 struct VelocityLearnSettings {
   double v_max_mps = 0.3;
   double dv_mps = 0.02;
-  /// The normal controller drives towards x0 + far_target_m ("far away"; the
-  /// positioning MPC keeps its swing and speed limits only for moves of a few
-  /// metres, its soft constraints lose against the position cost beyond ~20 m).
+  /// The normal controller drives towards x0 + far_target_m ("far away":
+  /// far enough for v_max to be reached before the approach to the target;
+  /// the positioning MPC keeps its speed and swing limits at any distance).
   double far_target_m = 5.0;
   double accel_timeout_s = 60.0;
   /// Accept a speed this far below v_k when the normal controller levels off
