@@ -48,12 +48,11 @@ TEST(DaemonConfig, TheDefaultConfigurationIsValidAndBuilds) {
   EXPECT_NE(s.safety, nullptr);
 }
 
-TEST(DaemonConfig, TheShippedFileWithItsLearnedModelChecksWhenTheModelExists) {
+TEST(DaemonConfig, TheShippedFileAndItsLearnedModelMatch) {
+  // config/safe-distance.yaml is committed; its fingerprints must match.
   const std::string file = testing::source_path("config/craned.yaml");
   const DaemonConfig c = load_daemon_config(file);
-  if (!std::filesystem::exists(c.safety.safe_distance.file)) {
-    GTEST_SKIP() << c.safety.safe_distance.file << " not learned yet (crane-learn)";
-  }
+  ASSERT_TRUE(std::filesystem::exists(c.safety.safe_distance.file)) << c.safety.safe_distance.file;
   EXPECT_NO_THROW(build_system(c));
 }
 
