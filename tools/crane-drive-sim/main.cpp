@@ -4,13 +4,24 @@
 // becomes the force on the trolley, the encoder reports theta.
 //
 //   crane-drive-sim --iface vcan0 --drive-node 1 --encoder-node 2
-//       [--fault-at 3.0 --fault emcy|fault-state|lost-heartbeat|silence|bus-off]
+//       [--fault-at 3.0 --fault emcy|fault-state|lost-heartbeat|silence|bus-off
+//        [--fault-after-enable]]
+//
+// --fault-at counts from the start, or with --fault-after-enable from the
+// drive's first "operation enabled" (the master's start-up time varies).
 //
 // Commands on stdin, one a line: "fault <kind>", "clear" (ends silence and
 // lost heartbeat), "jump <rad>" (encoder offset), "status", "quit".
 // Every event is printed as one JSON line on stdout:
 //   {"t_s":1.234,"node":1,"event":"state","state":"operation enabled"}
+//
+// --state-udp PORT sends the plant's true state after every tick (1 ms) as
+// one datagram to 127.0.0.1:PORT, text "x_m v_mps theta_rad theta_dot_radps":
+// sick-sim --follow-udp PORT moves its scanner with the trolley.
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -18,6 +29,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -64,6 +76,8 @@ int main(int argc, char** argv) {
   double initial_theta = 0.0;
   double status_period_s = 0.0;
   bool invert_drive = false;
+  int state_udp_port = 0;
+  bool fault_after_enable = false;
   app.add_option("--iface", iface, "CAN interface")->capture_default_str();
   app.add_option("--drive-node", drive_node, "CiA 402 drive node id (0: none)")
       ->check(CLI::Range(0, 127))
@@ -101,6 +115,11 @@ int main(int argc, char** argv) {
                  "exit after this many seconds (0: run until quit/SIGTERM)");
   app.add_option("--status-period", status_period_s,
                  "print a status event every this many seconds (0: never)");
+  app.add_flag("--fault-after-enable", fault_after_enable,
+               "--fault-at counts from the drive's first 'operation enabled'");
+  app.add_option("--state-udp", state_udp_port,
+                 "send the plant state to 127.0.0.1:PORT after every tick (0: off)")
+      ->check(CLI::Range(0, 65535));
   CLI11_PARSE(app, argc, argv);
 
   std::optional<sim::DriveFault> scheduled;
@@ -138,6 +157,19 @@ int main(int argc, char** argv) {
     return 1;
   }
 
+  int udp_fd = -1;
+  sockaddr_in udp_to{};
+  if (state_udp_port > 0) {
+    udp_fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    if (udp_fd < 0) {
+      std::perror("crane-drive-sim: socket");
+      return 1;
+    }
+    udp_to.sin_family = AF_INET;
+    udp_to.sin_port = htons(static_cast<std::uint16_t>(state_udp_port));
+    udp_to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  }
+
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
@@ -159,6 +191,16 @@ int main(int argc, char** argv) {
 
   craned::NonlinearPlant plant(params);
   craned::State state = craned::make_state(0.0, 0.0, initial_theta, 0.0);
+  const auto export_state = [&] {
+    if (udp_fd < 0) return;
+    char buf[128];
+    const int n = std::snprintf(buf, sizeof buf, "%.6f %.6f %.7f %.7f", state[craned::kX],
+                                state[craned::kV], state[craned::kTheta],
+                                state[craned::kThetaDot]);
+    // Nobody listening (ECONNREFUSED) or a full buffer: the next tick sends again.
+    (void)::sendto(udp_fd, buf, static_cast<std::size_t>(n), 0,
+                   reinterpret_cast<const sockaddr*>(&udp_to), sizeof udp_to);
+  };
   print_event(g_t0, 0, "\"event\":\"start\",\"iface\":\"" + iface + "\"");
   // The object dictionaries hold the initial state before anything is sent.
   if (drive) {
@@ -174,6 +216,9 @@ int main(int argc, char** argv) {
   TimeNs last = g_t0;
   TimeNs next_status = g_t0;
   bool fault_done = !scheduled;
+  // The instant --fault-at counts from: the start, or the first enable.
+  std::optional<TimeNs> fault_epoch;
+  if (!fault_after_enable) fault_epoch = g_t0;
   bool stdin_open = true;
   std::string line_buf;
   const auto status = [&](TimeNs now) {
@@ -264,8 +309,13 @@ int main(int argc, char** argv) {
         encoder->set_angle(state[craned::kTheta], now);
         encoder->step(now);
       }
+      export_state();
     }
-    if (!fault_done && craned::drivers::to_seconds(now - g_t0) >= fault_at_s) {
+    if (!fault_epoch && drive && drive->state() == co::Cia402State::kOperationEnabled) {
+      fault_epoch = now;
+    }
+    if (!fault_done && fault_epoch &&
+        craned::drivers::to_seconds(now - *fault_epoch) >= fault_at_s) {
       fault_done = true;
       if (drive) drive->inject(*scheduled, now);
     }
@@ -277,5 +327,6 @@ int main(int argc, char** argv) {
   }
   status(co::monotonic_now_ns());
   print_event(co::monotonic_now_ns(), 0, "\"event\":\"exit\"");
+  if (udp_fd >= 0) ::close(udp_fd);
   return 0;
 }

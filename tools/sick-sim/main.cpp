@@ -7,6 +7,14 @@
 //
 //   sick-sim --port 0 --person 3,0          # prints {"event":"listening","port":N}
 //   sick-sim --world world.yaml --split 6 --garbage 20 --disconnect-every 50
+//   sick-sim --craned-world config/craned.yaml --follow-udp 17000
+//
+// --craned-world reads the `world:` section of a craned configuration (the
+// simulated hall of the sim drivers: boxes, circles, walls), so that the
+// lidar sees exactly the obstacles the sim drivers see. --follow-udp puts the
+// scanner on the trolley: crane-drive-sim --state-udp PORT sends the plant's
+// state every millisecond, and each scan is cast from x = trolley x + the
+// pose's x (prints {"event":"following",...} on the first state received).
 //
 // One client at a time; after a disconnect the next connection is accepted.
 // Single-threaded: poll() on the sockets, a monotonic clock for the scan timer.
@@ -21,6 +29,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -34,6 +43,7 @@
 #include <vector>
 
 #include "craned/drivers/sick/cola.hpp"
+#include "craned/drivers/sim/world.hpp"
 #include "craned/model/config_reader.hpp"
 #include "sim_world.hpp"
 
@@ -67,7 +77,58 @@ struct Options {
   int disconnect_every = 0;
   int bad_status_every = 0;
   int wrong_count_every = 0;
+  int follow_udp_port = 0;
 };
+
+/// The obstacles and walls of a craned configuration's `world:` section.
+void read_craned_world(const std::string& file, World& world) {
+  using craned::config::MapReader;
+  MapReader root = MapReader::from_file(file);
+  MapReader w = root.map("world");
+  const craned::drivers::sim::SimWorldConfig c = craned::drivers::sim::read_sim_world_config(w);
+  using Shape = craned::drivers::sim::Obstacle::Shape;
+  for (const auto& o : c.obstacles) {
+    if (o.shape == Shape::kBox) {
+      craned::sicksim::Box b;
+      b.x_m = o.x_m;
+      b.y_m = o.y_m;
+      b.length_m = o.length_m;
+      b.width_m = o.width_m;
+      b.vx_mps = o.vx_mps;
+      b.vy_mps = o.vy_mps;
+      b.appear_s = o.appear_s;
+      b.disappear_s = o.disappear_s;
+      world.boxes.push_back(b);
+    } else {
+      // sick-sim moves a circle from t = 0: its position at t = 0.
+      Circle ci{o.x_m - o.vx_mps * o.appear_s, o.y_m - o.vy_mps * o.appear_s, o.width_m / 2.0,
+                o.vx_mps, o.vy_mps, o.appear_s, o.disappear_s};
+      world.circles.push_back(ci);
+    }
+  }
+  if (c.has_hall) {
+    world.has_hall = true;
+    world.hall = {c.hall.x_min_m, c.hall.x_max_m, c.hall.y_min_m, c.hall.y_max_m};
+  }
+}
+
+/// The newest trolley position sent by crane-drive-sim --state-udp (text
+/// "x v theta theta_dot"); drains the socket.
+bool read_trolley_x(int fd, double& x_m) {
+  bool got = false;
+  char buf[256];
+  for (;;) {
+    const ssize_t n = ::recv(fd, buf, sizeof buf - 1, MSG_DONTWAIT);
+    if (n <= 0) break;
+    buf[n] = '\0';
+    double x = 0.0;
+    if (std::sscanf(buf, "%lf", &x) == 1 && std::isfinite(x)) {
+      x_m = x;
+      got = true;
+    }
+  }
+  return got;
+}
 
 std::vector<double> split_numbers(const std::string& text, const std::string& what) {
   std::vector<double> out;
@@ -273,6 +334,14 @@ int main(int argc, char** argv) {
   double frequency_hz = 25.0, resolution_deg = 0.5, fov_deg = 270.0, range_max_m = 20.0;
   double noise_m = 0.0, missing = 0.0;
   bool rssi = false;
+  std::string craned_world_file;
+  app.add_option("--craned-world", craned_world_file,
+                 "add the obstacles and walls of this craned configuration's world: section")
+      ->check(CLI::ExistingFile);
+  app.add_option("--follow-udp", o.follow_udp_port,
+                 "move the scanner with the trolley x received on UDP 127.0.0.1:PORT "
+                 "(crane-drive-sim --state-udp)")
+      ->check(CLI::Range(1, 65535));
   app.add_option("--port", o.port, "TCP port (0: pick a free one)")->check(CLI::Range(0, 65535));
   app.add_option("--world", world_file,
                  "YAML world: scanner: {...}, obstacles: [{x_m, y_m, radius_m, vx_mps, vy_mps}]")
@@ -317,6 +386,7 @@ int main(int argc, char** argv) {
 
   try {
     if (!world_file.empty()) read_world_file(world_file, world);
+    if (!craned_world_file.empty()) read_craned_world(craned_world_file, world);
     auto& s = world.scanner;
     if (app.count("--frequency-hz")) s.frequency_hz = frequency_hz;
     if (app.count("--resolution-deg")) s.resolution_deg = resolution_deg;
@@ -370,6 +440,23 @@ int main(int argc, char** argv) {
               world.scanner.beams());
   std::fflush(stdout);
 
+  int follow_fd = -1;
+  if (o.follow_udp_port > 0) {
+    follow_fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<std::uint16_t>(o.follow_udp_port));
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (follow_fd < 0 || ::bind(follow_fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+      std::fprintf(stderr, "sick-sim: cannot bind UDP 127.0.0.1:%d: %s\n", o.follow_udp_port,
+                   std::strerror(errno));
+      return 1;
+    }
+  }
+  const double base_x_m = world.scanner.x_m;
+  double trolley_x_m = 0.0;
+  bool following = false;
+
   std::mt19937 rng(o.seed);
   std::optional<Session> client;
   const auto period = std::chrono::duration_cast<Clock::duration>(
@@ -412,6 +499,15 @@ int main(int argc, char** argv) {
     next_scan += period;
     if (next_scan < Clock::now()) next_scan = Clock::now() + period;  // re-sync after a stall
     ++scan_index;
+    if (follow_fd >= 0 && read_trolley_x(follow_fd, trolley_x_m)) {
+      world.scanner.x_m = base_x_m + trolley_x_m;
+      if (!following) {
+        following = true;
+        std::printf("{\"event\":\"following\",\"udp_port\":%d,\"x_m\":%.4f}\n",
+                    o.follow_udp_port, trolley_x_m);
+        std::fflush(stdout);
+      }
+    }
     if (!client || !client->streaming()) continue;
     if (Clock::now() < silence_until) continue;
 
@@ -446,5 +542,10 @@ int main(int argc, char** argv) {
   }
   client.reset();
   ::close(listen_fd);
+  if (follow_fd >= 0) {
+    std::printf("{\"event\":\"exit\",\"scanner_x_m\":%.4f,\"following\":%s}\n",
+                world.scanner.x_m, following ? "true" : "false");
+    ::close(follow_fd);
+  }
   return 0;
 }

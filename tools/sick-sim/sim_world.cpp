@@ -27,6 +27,28 @@ double hit_circle(double px, double py, double dx, double dy, double cx, double 
   return t1 > 0.0 ? t1 : std::numeric_limits<double>::infinity();
 }
 
+/// Distance along the ray p + t*d to the axis-aligned box, or +inf (slab
+/// method; from inside the box: to where the ray leaves it).
+double hit_box(double px, double py, double dx, double dy, double x0, double x1, double y0,
+               double y1) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double t_near = -kInf, t_far = kInf;
+  const double p[2] = {px, py}, d[2] = {dx, dy}, lo[2] = {x0, y0}, hi[2] = {x1, y1};
+  for (int k = 0; k < 2; ++k) {
+    if (std::abs(d[k]) < 1e-12) {
+      if (p[k] < lo[k] || p[k] > hi[k]) return kInf;
+      continue;
+    }
+    double a = (lo[k] - p[k]) / d[k], b = (hi[k] - p[k]) / d[k];
+    if (a > b) std::swap(a, b);
+    t_near = std::max(t_near, a);
+    t_far = std::min(t_far, b);
+  }
+  if (t_near > t_far) return kInf;
+  if (t_near > 0.0) return t_near;
+  return t_far > 0.0 ? t_far : kInf;
+}
+
 void append_hex(std::string& s, std::uint32_t v) {
   char buf[16];
   std::snprintf(buf, sizeof buf, " %X", v);
@@ -59,8 +81,21 @@ std::vector<std::uint32_t> simulate_ranges_mm(const World& world, std::uint64_t 
     const double dx = std::cos(a), dy = std::sin(a);
     double best = std::numeric_limits<double>::infinity();
     for (const Circle& c : world.circles) {
+      if (t < c.appear_s || t >= c.disappear_s) continue;
       best = std::min(best, hit_circle(s.x_m, s.y_m, dx, dy, c.x_m + c.vx_mps * t,
                                        c.y_m + c.vy_mps * t, c.radius_m));
+    }
+    for (const Box& b : world.boxes) {
+      if (t < b.appear_s || t >= b.disappear_s) continue;
+      const double cx = b.x_m + b.vx_mps * (t - b.appear_s);
+      const double cy = b.y_m + b.vy_mps * (t - b.appear_s);
+      best = std::min(best, hit_box(s.x_m, s.y_m, dx, dy, cx - b.length_m / 2, cx + b.length_m / 2,
+                                    cy - b.width_m / 2, cy + b.width_m / 2));
+    }
+    if (world.has_hall) {
+      const Hall& h = world.hall;
+      best = std::min(best, hit_box(s.x_m, s.y_m, dx, dy, h.x_min_m, h.x_max_m, h.y_min_m,
+                                    h.y_max_m));
     }
     if (!(best <= s.range_max_m)) continue;  // no echo
     if (s.missing_probability > 0.0 && uniform(rng) < s.missing_probability) continue;

@@ -1,5 +1,6 @@
 // sick-sim's world and telegram encoder: circles (a person is a circle of
-// radius 0.25 m) seen by a 2D scanner at a pose, encoded as the CoLa A
+// radius 0.25 m), axis-aligned boxes and optional hall walls seen by a 2D
+// scanner at a pose, encoded as the CoLa A
 // `sSN LMDscandata` telegram an LMS1xx sends. Pure: time is the scan index.
 #pragma once
 
@@ -13,6 +14,23 @@ namespace craned::sicksim {
 struct Circle {
   double x_m = 0.0, y_m = 0.0, radius_m = 0.25;
   double vx_mps = 0.0, vy_mps = 0.0;  ///< moving obstacles go in a straight line
+  double appear_s = 0.0;              ///< present from this time ...
+  double disappear_s = 1e300;         ///< ... until this one
+};
+
+/// An axis-aligned box (craned's sim world `shape: box`), present from
+/// appear_s to disappear_s (time = scan index / frequency).
+struct Box {
+  double x_m = 0.0, y_m = 0.0;          ///< centre at appear_s
+  double length_m = 0.4, width_m = 0.4;  ///< extent in x, extent in y
+  double vx_mps = 0.0, vy_mps = 0.0;
+  double appear_s = 0.0;
+  double disappear_s = 1e300;
+};
+
+/// Walls all round (the scanner is inside): a beam always ends on one.
+struct Hall {
+  double x_min_m = 0.0, x_max_m = 0.0, y_min_m = 0.0, y_max_m = 0.0;
 };
 
 struct ScannerModel {
@@ -30,6 +48,9 @@ struct ScannerModel {
 struct World {
   ScannerModel scanner;
   std::vector<Circle> circles;
+  std::vector<Box> boxes;
+  bool has_hall = false;
+  Hall hall;
 };
 
 /// Faults applied to one telegram.
