@@ -126,10 +126,10 @@ int main(int argc, char** argv) {
       "{\"controller\": \"%s\", \"v0\": %s, \"theta0\": %s, \"thetadot0\": %s, "
       "\"trolley_distance_m\": %.6f, \"payload_reach_m\": %.6f, \"stop_time_s\": %s, "
       "\"max_swing_rad\": %.6f, \"residual_swing_rad\": %.6f, \"max_force_n\": %.4f, "
-      "\"max_speed_mps\": %.6f, \"solve_us_p50\": %.2f, \"solve_us_p99\": %.2f}\n",
+      "\"solve_us_p50\": %.2f, \"solve_us_p99\": %.2f}\n",
       controller_kind.c_str(), number_text(v0).c_str(), number_text(theta0).c_str(),
       number_text(thetadot0).c_str(), r.trolley_distance_m, r.payload_reach_m,
       r.stopped ? number_text(r.stop_time_s).c_str() : "null", r.max_swing_rad,
-      r.residual_swing_rad, r.max_force_n, r.max_speed_mps, r.solve_us_p50, r.solve_us_p99);
+      r.residual_swing_rad, r.max_force_n, r.solve_us_p50, r.solve_us_p99);
   return 0;
 }
