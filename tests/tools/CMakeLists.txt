@@ -1,0 +1,8 @@
+# The command-line tools as other programs see them: exact JSON keys, and a
+# message with a non-zero exit for bad arguments.
+craned_integration_test(test_tools_cli
+  SOURCES test_tools_cli.cpp
+  LIBS craned_model)
+if(TARGET test_tools_cli)
+  add_dependencies(test_tools_cli crane-brake crane-limit crane-bench crane-learn crane-scenario)
+endif()

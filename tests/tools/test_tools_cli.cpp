@@ -1,0 +1,148 @@
+// Runs the built tools (build/bin/) and checks what other programs rely on:
+// one JSON object with exactly the keys the issues name, and for bad
+// arguments a message naming the flag or value with a non-zero exit.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <regex>
+#include <set>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+struct ToolRun {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+ToolRun run(const std::string& args) {
+  const std::string cmd = std::string("cd ") + CRANED_SOURCE_DIR + " && " + CRANED_BINARY_DIR +
+                          "/bin/" + args + " 2>&1";
+  ToolRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p) != nullptr) r.out += buf.data();
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+/// The keys of the first JSON object's top level in `text` (no nesting).
+std::set<std::string> top_level_keys(const std::string& text) {
+  std::set<std::string> keys;
+  int depth = 0;
+  bool in_string = false;
+  std::string current;
+  bool after_key_candidate = false;
+  for (std::size_t i = text.find('{'); i != std::string::npos && i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '"') {
+        in_string = false;
+        after_key_candidate = depth == 1;
+      } else {
+        current += c;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+      current.clear();
+    } else if (c == ':' && after_key_candidate) {
+      keys.insert(current);
+      after_key_candidate = false;
+    } else if (c == '{' || c == '[') {
+      ++depth;
+    } else if (c == '}' || c == ']') {
+      if (--depth == 0) break;
+    } else if (c != ' ') {
+      after_key_candidate = false;
+    }
+  }
+  return keys;
+}
+
+std::set<std::string> keys(std::initializer_list<const char*> list) {
+  return {list.begin(), list.end()};
+}
+
+TEST(CraneBrakeCli, PrintsExactlyTheIssuesKeys) {
+  const ToolRun r = run("crane-brake --config config/crane.yaml --v0 0.2");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(top_level_keys(r.out),
+            keys({"controller", "v0", "theta0", "thetadot0", "trolley_distance_m",
+                  "payload_reach_m", "stop_time_s", "max_swing_rad", "residual_swing_rad",
+                  "max_force_n", "solve_us_p50", "solve_us_p99"}))
+      << r.out;
+  EXPECT_THAT(r.out, ::testing::HasSubstr("\"controller\": \"optimal\""));
+}
+
+TEST(CraneBrakeCli, BadArgumentsNameTheFlagAndFail) {
+  const ToolRun bad_number = run("crane-brake --config config/crane.yaml --v0 fast");
+  EXPECT_NE(bad_number.exit_code, 0);
+  EXPECT_THAT(bad_number.out, ::testing::HasSubstr("v0"));
+  const ToolRun bad_kind = run("crane-brake --config config/crane.yaml --v0 0.2 --controller fancy");
+  EXPECT_NE(bad_kind.exit_code, 0);
+  EXPECT_THAT(bad_kind.out, ::testing::HasSubstr("fancy"));
+  const ToolRun too_fast = run("crane-brake --config config/crane.yaml --v0 0.5");
+  EXPECT_NE(too_fast.exit_code, 0);
+  EXPECT_THAT(too_fast.out, ::testing::HasSubstr("0.5"));
+  const ToolRun no_config = run("crane-brake --config /nonexistent.yaml --v0 0.2");
+  EXPECT_NE(no_config.exit_code, 0);
+  EXPECT_THAT(no_config.out, ::testing::HasSubstr("/nonexistent.yaml"));
+}
+
+TEST(CraneLimitCli, PrintsItsKeys) {
+  const ToolRun r = run("crane-limit --config config/crane.yaml --v0 0.1");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(top_level_keys(r.out), keys({"v0", "theta0", "thetadot0", "limit_payload_reach_m"}))
+      << r.out;
+}
+
+TEST(CraneBenchCli, ReferencePrintsExactlyTheIssuesKeys) {
+  const ToolRun r = run("crane-bench --reference");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(top_level_keys(r.out),
+            keys({"median_us", "p99_us", "max_us", "max_violation", "max_iterations"}))
+      << r.out;
+}
+
+TEST(CraneScenarioCli, PaperScenarioSummaryHasExactlyTheIssuesKeys) {
+  const ToolRun r = run("crane-scenario --scenario config/scenarios/paper-sim.yaml 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(top_level_keys(r.out),
+            keys({"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m",
+                  "min_clearance_m", "collision", "max_swing_rad", "max_swing_braking_rad",
+                  "stop_time_s"}))
+      << r.out;
+  EXPECT_THAT(r.out, ::testing::HasSubstr("\"collision\": false"));
+  const ToolRun missing = run("crane-scenario --scenario /nonexistent.yaml");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_THAT(missing.out, ::testing::HasSubstr("/nonexistent.yaml"));
+}
+
+TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
+  const std::string out = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_learned.yaml";
+  const ToolRun r = run("crane-learn --config config/crane.yaml --dv 0.05 --json --out " + out +
+                    " 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(top_level_keys(r.out),
+            keys({"samples", "coefficients", "rms_m", "max_residual_m", "margin_m"}))
+      << r.out;
+  // Each sample: {"v", "trolley_distance_m", "payload_reach_m", "stop_time_s", "max_swing_rad"}.
+  const std::size_t first = r.out.find("\"samples\"");
+  ASSERT_NE(first, std::string::npos);
+  const std::string sample = r.out.substr(r.out.find('{', first));
+  EXPECT_EQ(top_level_keys(sample), keys({"v", "trolley_distance_m", "payload_reach_m",
+                                          "stop_time_s", "max_swing_rad"}))
+      << sample.substr(0, 200);
+  const ToolRun bad = run("crane-learn --config config/crane.yaml --normal fancy --out " + out);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.out, ::testing::HasSubstr("fancy"));
+}
+
+}  // namespace
