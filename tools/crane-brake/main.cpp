@@ -18,8 +18,11 @@
 #include "craned/controllers/factory.hpp"
 #include "craned/model/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
+#include "craned/tools/cli.hpp"
 
 namespace {
+
+using craned::tools::number_text;
 
 double now_us() {
   using namespace std::chrono;
@@ -29,19 +32,7 @@ double now_us() {
 }
 
 [[noreturn]] void usage_error(const std::string& message) {
-  std::fprintf(stderr, "crane-brake: %s\n", message.c_str());
-  std::exit(2);
-}
-
-std::string number_text(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
-void require_finite(const char* flag, double v) {
-  if (!std::isfinite(v))
-    usage_error(std::string(flag) + ": must be a finite number, got " + number_text(v));
+  craned::tools::usage_error("crane-brake", message);
 }
 
 }  // namespace
@@ -51,12 +42,10 @@ int main(int argc, char** argv) {
   std::string config_file;
   std::string controller_kind = "optimal";
   std::string csv_file;
-  double v0 = 0.0, theta0 = 0.0, thetadot0 = 0.0;
+  craned::tools::InitialStateFlags flags;
   app.add_option("--config", config_file, "YAML configuration (crane: and the controller sections)")
       ->required();
-  app.add_option("--v0", v0, "trolley velocity at the braking decision, m/s")->required();
-  app.add_option("--theta0", theta0, "swing angle at the braking decision, rad");
-  app.add_option("--thetadot0", thetadot0, "swing rate at the braking decision, rad/s");
+  flags.add_to(app);
   app.add_option("--controller", controller_kind, "braking controller: optimal, paper or ua");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
   try {
@@ -68,9 +57,8 @@ int main(int argc, char** argv) {
   if (controller_kind != "optimal" && controller_kind != "paper" && controller_kind != "ua") {
     usage_error("--controller: must be one of optimal, paper, ua, got '" + controller_kind + "'");
   }
-  require_finite("--v0", v0);
-  require_finite("--theta0", theta0);
-  require_finite("--thetadot0", thetadot0);
+  flags.require_finite("crane-brake");
+  const double v0 = flags.v0, theta0 = flags.theta0, thetadot0 = flags.thetadot0;
 
   craned::CraneParams crane;
   std::shared_ptr<const craned::ControllersConfig> config;

@@ -16,20 +16,13 @@
 #include "craned/controllers/braking_limit.hpp"
 #include "craned/model/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
+#include "craned/tools/cli.hpp"
 
 namespace {
+
+using craned::tools::number_text;
 [[noreturn]] void usage_error(const std::string& message) {
-  std::fprintf(stderr, "crane-limit: %s\n", message.c_str());
-  std::exit(2);
-}
-std::string number_text(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-void require_finite(const char* flag, double v) {
-  if (!std::isfinite(v))
-    usage_error(std::string(flag) + ": must be a finite number, got " + number_text(v));
+  craned::tools::usage_error("crane-limit", message);
 }
 }  // namespace
 
@@ -37,21 +30,18 @@ int main(int argc, char** argv) {
   CLI::App app{
       "The physical limit of braking (shortest payload reach) from one state; prints JSON."};
   std::string config_file;
-  double v0 = 0.0, theta0 = 0.0, thetadot0 = 0.0;
+  craned::tools::InitialStateFlags initial;
   int horizon = craned::BrakingLimitOptions{}.horizon_steps;
   app.add_option("--config", config_file, "YAML configuration with the crane: section")->required();
-  app.add_option("--v0", v0, "trolley velocity, m/s")->required();
-  app.add_option("--theta0", theta0, "swing angle, rad");
-  app.add_option("--thetadot0", thetadot0, "swing rate, rad/s");
+  initial.add_to(app);
   app.add_option("--horizon-steps", horizon, "periods until rest is required");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  require_finite("--v0", v0);
-  require_finite("--theta0", theta0);
-  require_finite("--thetadot0", thetadot0);
+  initial.require_finite("crane-limit");
+  const double v0 = initial.v0, theta0 = initial.theta0, thetadot0 = initial.thetadot0;
   if (horizon < 2 || horizon > 2000) {
     usage_error("--horizon-steps: must be in [2, 2000], got " + std::to_string(horizon));
   }
