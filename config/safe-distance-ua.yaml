@@ -3,9 +3,9 @@
 safe_distance_model:
   crane_fingerprint: M=20 m=5 l=1.6 g=9.8 T=0.05 theta_max=0.02 F_max=10 v_max=0.3
   normal_controller: ua
-  normal_fingerprint: controller=ua accel_mps2=0.2 ramp_swing_periods=1 velocity_gain_n_per_mps=20 position_gain_per_s=0.5 arrive_tolerance_m=0.005 rest_velocity_mps=0.001 rest_swing_rad=0.002
+  normal_fingerprint: controller=ua revision=1 accel_mps2=0.2 ramp_swing_periods=1 velocity_gain_n_per_mps=20 position_gain_per_s=0.5 arrive_tolerance_m=0.005 rest_velocity_mps=0.001 rest_swing_rad=0.002
   braking_controller: optimal
-  braking_fingerprint: controller=optimal block_lengths=1,1,1,1,1,1,1,1,1,1,2,2,2,2,2,4,4,4,4,4,8,8,8,8,8 swing_margin_rad=0.0003 swing_penalty_per_rad=10000000 reach_weight_per_m=10000 energy_weight_per_j=1 input_weight_per_n2=0.0001 rest_velocity_mps=0.001 rest_swing_rad=0.001
+  braking_fingerprint: controller=optimal revision=2 block_lengths=1,1,1,1,1,1,1,1,1,1,2,2,2,2,2,4,4,4,4,4,8,8,8,8,8 swing_margin_rad=0.0003 swing_penalty_per_rad=10000000 reach_weight_per_m=10000 energy_weight_per_j=1 input_weight_per_n2=0.0001 rest_velocity_mps=0.001 rest_swing_rad=0.001
   rope_length_m: 1.6000000000000001
   gravity_mps2: 9.8000000000000007
   v_max_mps: 0.29999999999999999

@@ -3,9 +3,9 @@
 safe_distance_model:
   crane_fingerprint: M=20 m=5 l=1.6 g=9.8 T=0.05 theta_max=0.02 F_max=10 v_max=0.3
   normal_controller: mpc
-  normal_fingerprint: controller=mpc c0=0.97 beta_per_s2=0.05 horizon_steps=40 control_moves=10 weight_position_per_m2=10 weight_velocity=1 weight_theta=100 weight_theta_dot=10 input_weight_per_n2=0.001 swing_margin_rad=0.001 swing_penalty_per_rad=10000 velocity_penalty_per_mps=10000 arrive_tolerance_m=0.005 rest_velocity_mps=0.001 rest_swing_rad=0.002
+  normal_fingerprint: controller=mpc revision=2 c0=0.97 beta_per_s2=0.05 horizon_steps=40 control_moves=10 weight_position_per_m2=10 weight_velocity=1 weight_theta=100 weight_theta_dot=10 input_weight_per_n2=0.001 swing_margin_rad=0.001 swing_penalty_per_rad=10000 velocity_penalty_per_mps=10000 arrive_tolerance_m=0.005 rest_velocity_mps=0.001 rest_swing_rad=0.002
   braking_controller: optimal
-  braking_fingerprint: controller=optimal block_lengths=1,1,1,1,1,1,1,1,1,1,2,2,2,2,2,4,4,4,4,4,8,8,8,8,8 swing_margin_rad=0.0003 swing_penalty_per_rad=10000000 reach_weight_per_m=10000 energy_weight_per_j=1 input_weight_per_n2=0.0001 rest_velocity_mps=0.001 rest_swing_rad=0.001
+  braking_fingerprint: controller=optimal revision=2 block_lengths=1,1,1,1,1,1,1,1,1,1,2,2,2,2,2,4,4,4,4,4,8,8,8,8,8 swing_margin_rad=0.0003 swing_penalty_per_rad=10000000 reach_weight_per_m=10000 energy_weight_per_j=1 input_weight_per_n2=0.0001 rest_velocity_mps=0.001 rest_swing_rad=0.001
   rope_length_m: 1.6000000000000001
   gravity_mps2: 9.8000000000000007
   v_max_mps: 0.29999999999999999

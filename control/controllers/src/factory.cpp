@@ -153,8 +153,21 @@ std::unique_ptr<NominalController> make_nominal_controller(const std::string& ki
   throw std::invalid_argument("unknown nominal controller '" + kind + "' (expected mpc or ua)");
 }
 
+// The revision of each controller's behaviour. Bump it whenever a change to a
+// controller's code changes how it moves the crane: learned safe-distance
+// models store the fingerprint, so a model learned with the old behaviour is
+// then refused instead of silently predicting the wrong distance.
+//   optimal 2: velocity capped at max(v_max, v0) while braking
+//   mpc 2:     soften-factor reference rate-limited to v_max
+namespace {
+int controller_revision(const std::string& kind) {
+  if (kind == "optimal" || kind == "mpc") return 2;
+  return 1;
+}
+}  // namespace
+
 std::string fingerprint(const std::string& kind, const ControllersConfig& config) {
-  std::string f = "controller=" + kind;
+  std::string f = "controller=" + kind + " revision=" + std::to_string(controller_revision(kind));
   const auto add = [&f](const char* key, double v) { f += std::string(" ") + key + "=" + fmt(v); };
   if (kind == "optimal") {
     const BrakingMpcConfig& c = config.braking_mpc;
