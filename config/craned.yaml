@@ -198,6 +198,10 @@ loop:
     max_swing_step_rad: 0.05
     max_speed_mps: 0.6
     travel_margin_m: 0.2
+  delay_compensation:     # the controllers plan from the state when their force acts
+    enabled: true
+    actuation_delay_s: 0.0     # solve start -> force acting (the sim drive applies a force at once)
+    max_horizon_s: 0.25     # longest carry of a sample (stale streams fault first)
 
 # Where the trolley may go: GOTO targets outside are rejected.
 travel:

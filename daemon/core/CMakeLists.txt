@@ -7,6 +7,7 @@ add_library(craned_daemon_core
   src/rt_setup.cpp
   src/sample_monitor.cpp
   src/swing_observer.cpp
+  src/delay_compensator.cpp
   src/daemon_config.cpp
   src/daemon_system.cpp
   src/control_loop.cpp

@@ -4,7 +4,8 @@
 // registered with ctest by itself.
 //
 // 1. The transport: send/receive, exact-id filters, error frames, the
-//    SO_RXQ_OVFL drop counter, per-frame timestamps, draining to EAGAIN.
+//    SO_RXQ_OVFL drop counter, per-frame timestamps, draining to EAGAIN, and
+//    a full transmit queue (ENOBUFS from a dropping tbf qdisc on vcan1).
 // 2. The CiA 402 drive and CiA 406 encoder drivers against crane-drive-sim:
 //    start-up, force moving the simulated trolley, and each injected fault
 //    ending in DriveState::kFault with the drive not enabled.
@@ -20,11 +21,17 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
+#include <sys/utsname.h>
+
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "craned/drivers/canopen/cia402_drive.hpp"
 #include "craned/drivers/canopen/cia406_encoder.hpp"
@@ -172,6 +179,166 @@ TEST(SocketCanVcan, RxQueueOverflowIsCounted) {
   ASSERT_TRUE(receive_one(*rx));
   EXPECT_GT(rx->counters().rx_dropped, 0U) << "received " << received << " of " << sent;
   EXPECT_EQ(rx->counters().rx_dropped, static_cast<std::uint64_t>(sent - received));
+}
+
+// ------------------------------------------------------------------ transmit queue full (ENOBUFS)
+//
+// vcan has no queue (qdisc noqueue: frames go straight to vcan_tx), so the kernel
+// never refuses a frame there. A tbf qdisc on a second interface does: CAN
+// raw's can_send() passes dev_queue_xmit()'s NET_XMIT_DROP on as -ENOBUFS
+// (net_xmit_errno), so write() fails with ENOBUFS once tbf's tokens (burst)
+// and its backlog (limit, bytes) are used up. tbf has no TCQ_F_CAN_BYPASS,
+// so every frame goes through its enqueue. A CAN frame is 16 bytes
+// (CAN_MTU): burst 64 = 4 frames pass at once, limit 32 = 2 more wait, the
+// rest are dropped; 8 kbit/s = 1000 B/s refills a frame every 16 ms. vcan0
+// stays as it is (the other tests and crane-drive-sim use it).
+
+constexpr const char* kQueueIface = "vcan1";
+constexpr const char* kTbf = "tbf rate 8kbit burst 64 limit 32";
+
+/// Runs `cmd` with sh; its exit status and its output (stdout and stderr).
+std::pair<int, std::string> run(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (p == nullptr) return {-1, "popen failed"};
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  const int st = ::pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+/// "dropped N" of `tc -s qdisc show dev IFACE`, -1 if not found.
+long qdisc_dropped(const std::string& stats) {
+  const auto pos = stats.find("dropped ");
+  return pos == std::string::npos ? -1 : std::strtol(stats.c_str() + pos + 8, nullptr, 10);
+}
+
+struct SocketCanQueueFull : ::testing::Test {
+  void SetUp() override {
+    // It changes the kernel (a module, an interface): only the UML guest's.
+    std::ifstream cpuinfo("/proc/cpuinfo");
+    std::stringstream ci;
+    ci << cpuinfo.rdbuf();
+    ASSERT_NE(ci.str().find("User Mode Linux"), std::string::npos)
+        << "not inside user-mode Linux: run it with tools/uml/run-uml-tests (ctest uml_can)";
+    // sch_tbf from the UML kernel's own module tree (modprobe would look in
+    // the host's /lib/modules, which has no such release).
+    struct stat st{};
+    if (::stat("/sys/module/sch_tbf", &st) != 0) {
+      utsname u{};
+      ASSERT_EQ(::uname(&u), 0);
+      const std::string ko =
+          std::string("/usr/lib/uml/modules/") + u.release + "/kernel/net/sched/sch_tbf.ko";
+      const auto [rc, out] = run("insmod " + ko);
+      ASSERT_EQ(rc, 0) << "cannot load the tbf qdisc (" << ko << "): " << out
+                       << "the queue-full test needs sch_tbf.ko (package user-mode-linux)";
+    }
+    run(std::string("ip link del dev ") + kQueueIface);  // a leftover of an earlier test
+    const std::string setup = std::string("ip link add dev ") + kQueueIface +
+                              " type vcan && ip link set up " + kQueueIface +
+                              " && tc qdisc add dev " + kQueueIface + " root " + kTbf;
+    created_ = true;  // TearDown deletes it, even half set up
+    const auto [rc, out] = run(setup);
+    ASSERT_EQ(rc, 0) << "cannot set up the dropping qdisc: '" << setup << "': " << out;
+  }
+  void TearDown() override {
+    if (created_) run(std::string("ip link del dev ") + kQueueIface);
+  }
+  static std::string stats() {
+    return run(std::string("tc -s qdisc show dev ") + kQueueIface).second;
+  }
+  static std::unique_ptr<SocketCanBus> open(std::span<const std::uint16_t> ids) {
+    SocketCanOptions o;
+    o.rx_ids = ids;
+    o.error_frames = false;
+    return SocketCanBus::open(kQueueIface, o);
+  }
+  bool created_ = false;
+};
+
+TEST_F(SocketCanQueueFull, QdiscDropIsQueueFullAfterBoundedRetriesThenSendingRecovers) {
+  auto tx = open({});
+  const std::uint16_t burst_ids[] = {0x123};
+  auto rx = open(burst_ids);
+  const std::uint16_t probe_ids[] = {0x124};
+  auto rx_probe = open(probe_ids);
+  // The socket is non-blocking: a full queue cannot make send() wait.
+  ASSERT_NE(::fcntl(tx->fd(), F_GETFL) & O_NONBLOCK, 0);
+  const std::string before = stats();
+  ASSERT_EQ(qdisc_dropped(before), 0) << before;
+
+  constexpr int kBurst = 40;
+  std::vector<TxStatus> status(kBurst);
+  const TimeNs t0 = monotonic_now_ns();
+  for (int i = 0; i < kBurst; ++i) {
+    status[i] = tx->send(make_frame(0x123, {static_cast<std::uint8_t>(i)}));
+  }
+  const TimeNs burst_ns = monotonic_now_ns() - t0;
+  int ok = 0, full = 0, error = 0;
+  for (TxStatus s : status) {
+    ok += s == TxStatus::kOk;
+    full += s == TxStatus::kQueueFull;
+    error += s == TxStatus::kError;
+  }
+  const std::string after = stats();
+  const long dropped = qdisc_dropped(after);
+  std::printf("[ info ] %s root %s: %d sends -> %d kOk, %d kQueueFull, %d kError in %.1f ms; "
+              "counters tx_frames %llu tx_queue_full %llu tx_errors %llu; qdisc dropped %ld\n",
+              kQueueIface, kTbf, kBurst, ok, full, error, burst_ns / 1e6,
+              static_cast<unsigned long long>(tx->counters().tx_frames),
+              static_cast<unsigned long long>(tx->counters().tx_queue_full),
+              static_cast<unsigned long long>(tx->counters().tx_errors), dropped);
+  std::printf("[ info ] tc -s qdisc show dev %s:\n%s", kQueueIface, after.c_str());
+
+  EXPECT_EQ(error, 0) << "ENOBUFS is a full queue (kQueueFull), not a broken interface";
+  ASSERT_GE(full, 1) << "no send returned kQueueFull (" << ok << " kOk, " << error
+                     << " kError; the qdisc dropped " << dropped << " writes)";
+  EXPECT_GE(ok, 1) << "tbf's burst lets the first frames through";
+  EXPECT_EQ(status[0], TxStatus::kOk);
+  EXPECT_EQ(status[kBurst - 1], TxStatus::kQueueFull) << "within ms, tbf frees no room";
+  EXPECT_EQ(tx->counters().tx_frames, static_cast<std::uint64_t>(ok));
+  EXPECT_EQ(tx->counters().tx_queue_full, static_cast<std::uint64_t>(full));
+  EXPECT_EQ(tx->counters().tx_errors, 0U);
+  // Every write the qdisc dropped was one ENOBUFS. A kQueueFull send made
+  // exactly 1 + kSendRetries writes, all dropped; a send that got through
+  // may have had up to kSendRetries dropped writes before it (only if UML
+  // stalled long enough to refill a token between two of them).
+  constexpr int kWrites = 1 + SocketCanBus::kSendRetries;
+  EXPECT_GE(dropped, static_cast<long>(kWrites) * full)
+      << "each kQueueFull must follow " << kWrites << " refused writes";
+  EXPECT_LE(dropped, static_cast<long>(kWrites) * full + SocketCanBus::kSendRetries * ok)
+      << "the retries are bounded";
+  // Not a timing claim: a hang guard (a blocking send would never return).
+  EXPECT_LT(burst_ns, from_seconds(3.0));
+
+  // Exactly the frames reported kOk went out (to the other socket), none of
+  // the refused ones.
+  std::vector<int> sent_ok, received;
+  for (int i = 0; i < kBurst; ++i) {
+    if (status[i] == TxStatus::kOk) sent_ok.push_back(i);
+  }
+  while (const auto f = receive_one(*rx, 200)) received.push_back(f->data[0]);
+  EXPECT_EQ(received, sent_ok);
+
+  // Once tbf drained its backlog and refilled its tokens (2 frames and 64
+  // bytes at 1000 B/s: under 100 ms), a send goes through again.
+  sleep_ms(300);
+  ASSERT_EQ(tx->send(make_frame(0x124, {0xAA, 0x55})), TxStatus::kOk)
+      << "sending does not recover after the queue drained:\n"
+      << stats();
+  const auto probe = receive_one(*rx_probe);
+  ASSERT_TRUE(probe) << "the frame sent after the drain did not arrive";
+  EXPECT_EQ(probe->can_id, 0x124U);
+  EXPECT_EQ(probe->len, 2);
+  EXPECT_EQ(probe->data[0], 0xAA);
+  EXPECT_EQ(probe->data[1], 0x55);
+  EXPECT_EQ(tx->counters().tx_frames, static_cast<std::uint64_t>(ok) + 1);
+  EXPECT_EQ(tx->counters().tx_queue_full, static_cast<std::uint64_t>(full)) << "unchanged";
+  EXPECT_EQ(qdisc_dropped(stats()), dropped) << "the send after the drain was not refused";
+  std::printf("[ info ] after %d ms: send kOk, frame 0x%03X arrived; tx_frames %llu "
+              "tx_queue_full %llu\n",
+              300, probe->can_id, static_cast<unsigned long long>(tx->counters().tx_frames),
+              static_cast<unsigned long long>(tx->counters().tx_queue_full));
 }
 
 // ------------------------------------------------------------------ drivers vs. crane-drive-sim

@@ -54,18 +54,15 @@ constexpr int kUdpPort = 17017;
 constexpr double kPersonFaceM = 1.2;
 constexpr double kRopeM = 1.6;
 constexpr double kPayloadWidthM = 0.1;
-// The swing craned measures at its cycles. The bound for the simulated
-// drivers is 0.0205 rad (theta_max + 2.5 %); on this hardware path under UML
-// the driver I/O delays the force by 3-17 ms and measured runs peaked at
-// 0.02009-0.02059 rad (docs/drivers.md), so the bound here is that of the true
-// swing below. Tightening it needs a larger swing margin in the braking MPC.
-constexpr double kSwingBoundRad = 0.0215;
-// The plant's TRUE swing between the cycles (crane-drive-sim's status every
-// 20 ms) is not what the sim drivers' summary measures (the cycles only). Under
-// UML a cycle's driver I/O takes 3-17 ms (syscalls are slow there), so the
-// force lands that much after the sample the MPC planned from; measured
-// 0.02061 and 0.02075 rad (docs/drivers.md). Bound: theta_max + 7.5 %.
-constexpr double kTrueSwingBoundRad = 0.0215;
+// The swing: the bound for the simulated drivers, 0.0205 rad
+// (theta_max + 2.5 %), holds on this path too, both for the swing craned
+// measures at its cycles and for the plant's TRUE swing between the cycles
+// (crane-drive-sim's status every 20 ms). Under UML a cycle's driver I/O takes
+// 2-17 ms and the samples are 5-14 ms old, so without
+// loop.delay_compensation the force lands that much after the state the MPC
+// planned from, and runs peaked at 0.0201-0.0208 rad (docs/drivers.md).
+constexpr double kSwingBoundRad = 0.0205;
+constexpr double kTrueSwingBoundRad = 0.0205;
 // Tolerances against the simulated-drivers run. Under UML the loop, the bus
 // and the lidar run in real time on a shared host: the decision can fall a
 // cycle or two (50 ms each) either way, and the lidar (25 Hz, sick-sim's own

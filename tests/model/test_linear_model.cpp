@@ -88,3 +88,40 @@ TEST(LinearModel, PredictionRejectsBadHorizons) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(ZohStep, AgreesWithTheMatrixExponentialOverAnyStep) {
+  const CraneParams p;
+  const LinearModel c = linearise(p);
+  for (double dt : {0.0, 1e-4, 0.001, 0.0037, 0.02, 0.05, 0.2, 1.0}) {
+    const LinearModel reference = discretise_zoh(c, dt);
+    const LinearModel rt = zoh_step(c, dt);
+    EXPECT_LT((rt.A - reference.A).cwiseAbs().maxCoeff(), 1e-12) << "dt = " << dt;
+    EXPECT_LT((rt.B - reference.B).cwiseAbs().maxCoeff(), 1e-13) << "dt = " << dt;
+  }
+  const LinearModel zero = zoh_step(c, 0.0);
+  EXPECT_TRUE(zero.A.isIdentity(0.0));
+  EXPECT_TRUE(zero.B.isZero(0.0));
+}
+
+TEST(ZohStep, TwoHalfStepsMakeOneStep) {
+  const CraneParams p;
+  const LinearModel c = linearise(p);
+  const State s0 = make_state(0.3, 0.25, 0.015, -0.02);
+  const double f = 6.5;
+  const LinearModel half = zoh_step(c, 0.013);
+  const LinearModel full = zoh_step(c, 0.026);
+  const State twice = half.A * (half.A * s0 + half.B * f) + half.B * f;
+  const State once = full.A * s0 + full.B * f;
+  EXPECT_LT((twice - once).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+TEST(ZohStep, AStepOutsideZeroToOneSecondIsNaNNotClamped) {
+  const LinearModel c = linearise(CraneParams{});
+  EXPECT_TRUE(std::isnan(zoh_step(c, -1e-3).A(0, 0)));
+  EXPECT_TRUE(std::isnan(zoh_step(c, 1.5).B[1]));
+  EXPECT_TRUE(std::isnan(zoh_step(c, std::nan("")).A(1, 1)));
+}
+
+}  // namespace

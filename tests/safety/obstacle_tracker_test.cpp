@@ -100,3 +100,41 @@ TEST(ObstacleTracker, RepeatedStampIsNotUsedTwiceAndTheTrackIsDroppedAfterCoasti
   e = tr.update(14 * kT, 0.0, 0.0, ObstacleMeasurement{});
   EXPECT_FALSE(e.present);
 }
+
+namespace {
+// A trolley braking at 1 m/s^2 from 0.3 m/s towards an obstacle standing at
+// 1.2 m, seen by scans `age(k)` old. Returns the track at the end.
+ObstacleEstimate brake_towards_a_standing_obstacle(bool caller_knows_x, double (*age)(int)) {
+  ObstacleTracker tr{TrackerSettings{}};
+  auto x_at = [](double t) { return t < 0.3 ? 0.3 * t - 0.5 * t * t : 0.045; };
+  auto v_at = [](double t) { return t < 0.3 ? 0.3 - t : 0.0; };
+  ObstacleEstimate e;
+  for (int k = 4; k <= 6; ++k) {  // the braking cycles: 0.20-0.30 s
+    const double t = k * kT, stamp = t - age(k);
+    ObstacleMeasurement m = at(1.2 - x_at(stamp), stamp);
+    m.has_trolley_x = caller_knows_x;
+    m.trolley_x_m = x_at(stamp);
+    e = tr.update(t, x_at(t), v_at(t), m);
+  }
+  return e;
+}
+double steady_100ms(int) { return 0.1; }
+double growing_staler(int k) { return 0.02 * k; }  // 80, 100, 120 ms
+}  // namespace
+
+TEST(ObstacleTracker, AnOldScanWhileTheTrolleyBrakesStaysWhereTheObstacleStands) {
+  // The caller's trolley x at the stamp: exact whatever the scan's age.
+  for (auto age : {steady_100ms, growing_staler}) {
+    const ObstacleEstimate e = brake_towards_a_standing_obstacle(true, age);
+    ASSERT_TRUE(e.present);
+    EXPECT_NEAR(e.position_m, 1.2, 1e-9);
+    EXPECT_NEAR(e.velocity_mps, 0.0, 1e-9);
+  }
+  // Extrapolating back at the present speed places it too far while the
+  // trolley brakes (optimistic), and a scan growing staler makes it recede:
+  // why the daemon passes trolley_x_m.
+  const ObstacleEstimate steady = brake_towards_a_standing_obstacle(false, steady_100ms);
+  EXPECT_GT(steady.position_m, 1.2 + 0.004);
+  const ObstacleEstimate staler = brake_towards_a_standing_obstacle(false, growing_staler);
+  EXPECT_GT(staler.velocity_mps, 0.02) << "seems to move away from the crane";
+}

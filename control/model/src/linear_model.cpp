@@ -1,5 +1,6 @@
 #include "craned/model/linear_model.hpp"
 
+#include <limits>
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
@@ -30,6 +31,35 @@ LinearModel discretise_zoh(const LinearModel& c, double period_s) {
 }
 
 LinearModel discrete_model(const CraneParams& p) { return discretise_zoh(linearise(p), p.period_s); }
+
+LinearModel zoh_step(const LinearModel& c, double dt_s) {
+  using Matrix5 = Eigen::Matrix<double, 5, 5>;
+  LinearModel d;
+  if (!(dt_s >= 0.0 && dt_s <= 1.0)) {
+    d.A.setConstant(std::numeric_limits<double>::quiet_NaN());
+    d.B.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return d;
+  }
+  Matrix5 aug = Matrix5::Zero();
+  aug.topLeftCorner<4, 4>() = c.A * dt_s;
+  aug.topRightCorner<4, 1>() = c.B * dt_s;
+  // Scale so that the norm is below 1/2, sum 14 Taylor terms (remainder below
+  // 2^-14 / 15! relative), square back.
+  const double norm = aug.cwiseAbs().rowwise().sum().maxCoeff();
+  int squarings = 0;
+  while (norm / static_cast<double>(1 << squarings) > 0.5 && squarings < 30) ++squarings;
+  const Matrix5 scaled = aug / static_cast<double>(1 << squarings);
+  Matrix5 term = Matrix5::Identity();
+  Matrix5 sum = Matrix5::Identity();
+  for (int k = 1; k <= 14; ++k) {
+    term = (term * scaled) / static_cast<double>(k);
+    sum += term;
+  }
+  for (int i = 0; i < squarings; ++i) sum = (sum * sum).eval();
+  d.A = sum.topLeftCorner<4, 4>();
+  d.B = sum.topRightCorner<4, 1>();
+  return d;
+}
 
 Prediction predict(const LinearModel& d, int Np, int Nc) {
   if (Nc < 1 || Np < 1 || Nc > Np) throw std::invalid_argument("predict: need 1 <= Nc <= Np");

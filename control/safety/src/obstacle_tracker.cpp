@@ -29,7 +29,9 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m, double 
     have_last_stamp_ = true;
     last_stamp_ = m.stamp_s;
     // Where the obstacle was at the stamp, in the world frame.
-    const double z = trolley_x_m - trolley_v_mps * (t_s - m.stamp_s) + m.distance_m;
+    const double x_at_stamp =
+        m.has_trolley_x ? m.trolley_x_m : trolley_x_m - trolley_v_mps * (t_s - m.stamp_s);
+    const double z = x_at_stamp + m.distance_m;
     if (!tracking_) {
       start_track(z, m.stamp_s, 0.0);
       out.restarted = true;

@@ -2,6 +2,7 @@
 
 #include <sched.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string_view>
 
@@ -101,7 +102,8 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       observer_(config.crane, config.estimator),
       swing_monitor_(config.loop.staleness.swing_sensor),
       scanner_monitor_(config.loop.staleness.range_scanner),
-      drive_monitor_(config.loop.staleness.trolley_drive) {}
+      drive_monitor_(config.loop.staleness.trolley_drive),
+      compensator_(config.crane, config.loop.delay_compensation) {}
 
 void ControlLoop::start(TimeNs epoch_ns) {
   epoch_ns_ = epoch_ns;
@@ -274,19 +276,37 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   if (drive_fresh) {
     x_m_ = drive.position_m;
     v_mps_ = drive.velocity_mps;
+    drive_stamp_ns_ = std::min(drive.header.stamp_ns, now_ns);
+    have_drive_sample_ = true;
+    compensator_.record_drive_sample(drive_stamp_ns_, x_m_, v_mps_);
   }
   const bool drive_state_ok =
       drive.state == DriveState::kEnabled || drive.state == DriveState::kEnabling;
 
-  // 3. Estimate theta, theta_dot: predict with the force the drive applied
-  // over the period that just ended, correct with a fresh sample.
-  if (swing_fresh && !observer_initialised_) {
-    observer_.reset(theta, 0.0);
-    observer_initialised_ = true;
-  } else {
-    observer_.update(drive_fresh ? drive.force_n : last_force_n_, swing_fresh, theta);
+  // 3. Estimate theta, theta_dot at the encoder's stamp: predict over the
+  // forces that acted since the last sample, correct with the fresh one.
+  // Then the state at the cycle's time: x, v carried from the drive's
+  // stamp, theta, theta_dot from the encoder's (DelayCompensator).
+  if (swing_fresh) {
+    const TimeNs stamp = std::min(swing.header.stamp_ns, now_ns);
+    if (!observer_initialised_) {
+      observer_.reset(theta, 0.0);
+      observer_initialised_ = true;
+    } else if (stamp > observer_time_ns_) {
+      compensator_.for_each_piece(observer_time_ns_, stamp, [this](double dt_s, double force_n) {
+        observer_.predict(dt_s, force_n);
+      });
+      observer_.correct(theta);
+    } else {
+      observer_.correct(theta);  // same stamp as before: no time to predict over
+    }
+    observer_time_ns_ = std::max(stamp, observer_time_ns_);
   }
-  const State state = make_state(x_m_, v_mps_, observer_.theta_rad(), observer_.theta_dot_radps());
+  const State estimate =
+      make_state(x_m_, v_mps_, observer_.theta_rad(), observer_.theta_dot_radps());
+  const TimeNs drive_time = have_drive_sample_ ? drive_stamp_ns_ : now_ns;
+  const TimeNs swing_time = observer_initialised_ ? observer_time_ns_ : now_ns;
+  const State state = compensator_.align(estimate, drive_time, swing_time, now_ns);
 
   // 4. The obstacle from the newest scan (detected once per new scan).
   if (std::abs(v_mps_) > 1e-3) direction_ = v_mps_ > 0.0 ? 1 : -1;
@@ -301,6 +321,13 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
       obstacle_.present = m.present;
       obstacle_.distance_m = m.distance_m;
       obstacle_.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
+      // Where the trolley was when the scan was taken (not extrapolated
+      // back at today's speed: that is wrong while it brakes).
+      obstacle_.has_trolley_x = have_drive_sample_;
+      obstacle_.trolley_x_m =
+          have_drive_sample_
+              ? compensator_.trolley_x_at(m.stamp_ns, now_ns, state(kX), state(kV))
+              : 0.0;
     }
     scan_usable = !scan_degraded_;
   }
@@ -318,14 +345,17 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
     flags |= kFaultOverruns;
   }
 
+  // 6. The safety cycle: supervisor and controllers, on the state the
+  // trolley will be in when this cycle's force takes over (t_act).
   safety::CycleInput in;
-  in.t_s = rec.t_s;
-  in.state = state;
+  const TimeNs t_solve = clock_ != nullptr ? std::max(clock_->now(), now_ns) : now_ns;
+  const TimeNs t_act = compensator_.enabled() ? compensator_.acting_time(t_solve) : now_ns;
+  in.t_s = drivers::to_seconds(t_act - epoch_ns_);
+  in.state = compensator_.carry(state, now_ns, t_act);
   in.obstacle = obstacle_;
   in.fault = flags != 0;
   take_commands(in.commands, now_ns);
 
-  // 6. The safety cycle: supervisor and controllers.
   const TimeNs solve_start = monotonic_now_ns();
   const safety::CycleOutput out = system_.safety->step(in);
   rec.solve_us = ns_to_us(monotonic_now_ns() - solve_start);
@@ -338,6 +368,7 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   const bool uncontrollable = (flags & (kFaultDriveStale | kFaultDriveImplausible)) != 0 ||
                               drive.state == DriveState::kFault;
   double commanded = 0.0;
+  bool commanding = false;
   if (!drive_disabled_) {
     if (rearm_drive_) {
       rearm_drive_ = false;
@@ -350,9 +381,12 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
     } else if (!quick_stopped_ && drive_state_ok) {
       system_.trolley_drive->command_force(now_ns, out.force_n);
       commanded = out.force_n;
+      commanding = true;
+      rec.command_us = ns_to_us(monotonic_now_ns() - solve_start);
     }
   }
-  last_force_n_ = commanded;
+  // What acts next: our force, or whatever the drive does by itself.
+  compensator_.record(t_solve, commanding ? commanded : (drive_fresh ? drive.force_n : 0.0));
 
   // Shutdown: disable the drive once the crane is at rest (or it is
   // quick-stopping by itself and has finished, or the time is up).
@@ -390,6 +424,9 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   rec.target_m = out.target_m;
   rec.at_rest = at_rest;
   rec.fault_flags = flags;
+  rec.drive_age_ms = drivers::to_seconds(now_ns - drive_time) * 1e3;
+  rec.swing_age_ms = drivers::to_seconds(now_ns - swing_time) * 1e3;
+  rec.lead_ms = drivers::to_seconds(t_act - now_ns) * 1e3;
   rec.overruns = counters_.overruns;
   if (system_.world) {
     const State& truth = system_.world->state_at(now_ns);
@@ -420,6 +457,7 @@ void ControlLoop::run(LoopClock& clock, TimeNs first_release_ns, std::uint64_t m
   prefault_stack(config_.loop.stack_prefault_bytes);
   PeriodicSchedule schedule(drivers::from_seconds(config_.loop.period_s), first_release_ns);
   schedule_ = &schedule;
+  clock_ = &clock;
   while (true) {
     clock.sleep_until(schedule.deadline());
     const TimeNs now = clock.now();
@@ -441,6 +479,7 @@ void ControlLoop::run(LoopClock& clock, TimeNs first_release_ns, std::uint64_t m
     if (max_cycles > 0 && counters_.cycles >= max_cycles) request_shutdown();
   }
   schedule_ = nullptr;
+  clock_ = nullptr;
 }
 
 }  // namespace craned::daemon

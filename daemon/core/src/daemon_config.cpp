@@ -107,6 +107,19 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
         p.number_or("travel_margin_m", q.travel_margin_m, Range::closed(0.0, 100.0));
     p.finish();
   }
+  if (r.has("delay_compensation")) {
+    MapReader d = r.map("delay_compensation");
+    DelayCompensationConfig& q = c.delay_compensation;
+    q.enabled = d.boolean("enabled");
+    q.actuation_delay_s = d.number("actuation_delay_s", Range::closed(0.0, 0.1));
+    if (q.actuation_delay_s >= c.period_s) {
+      d.fail("actuation_delay_s", "= " + std::to_string(q.actuation_delay_s) +
+                                      " s must be below loop.period_s = " +
+                                      std::to_string(c.period_s) + " s");
+    }
+    q.max_horizon_s = d.number("max_horizon_s", Range::open_closed(0.0, 0.5));
+    d.finish();
+  }
   if (c.plausibility.max_speed_mps <= crane.v_max_mps) {
     r.fail("plausibility", "max_speed_mps = " + std::to_string(c.plausibility.max_speed_mps) +
                                " must exceed crane.v_max_mps = " + std::to_string(crane.v_max_mps));

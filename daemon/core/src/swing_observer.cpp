@@ -5,7 +5,8 @@
 
 namespace craned::daemon {
 
-SwingObserver::SwingObserver(const CraneParams& crane, const SwingObserverConfig& config) {
+SwingObserver::SwingObserver(const CraneParams& crane, const SwingObserverConfig& config)
+    : continuous_(linearise(crane)) {
   const LinearModel d = discrete_model(crane);
   a_ = d.A.block<2, 2>(kTheta, kTheta);
   b_ = d.B.segment<2>(kTheta);
@@ -39,7 +40,17 @@ void SwingObserver::reset(double theta_rad, double theta_dot_radps) {
 
 void SwingObserver::update(double force_n, bool fresh, double theta_measured_rad) {
   x_ = a_ * x_ + b_ * force_n;
-  if (fresh) x_ += gain_ * (theta_measured_rad - x_(0));
+  if (fresh) correct(theta_measured_rad);
+}
+
+void SwingObserver::predict(double dt_s, double force_n) {
+  if (dt_s <= 0.0) return;
+  const LinearModel d = zoh_step(continuous_, dt_s);
+  x_ = d.A.block<2, 2>(kTheta, kTheta) * x_ + d.B.segment<2>(kTheta) * force_n;
+}
+
+void SwingObserver::correct(double theta_measured_rad) {
+  x_ += gain_ * (theta_measured_rad - x_(0));
 }
 
 }  // namespace craned::daemon

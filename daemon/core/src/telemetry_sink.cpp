@@ -11,7 +11,7 @@ std::string csv_header() {
   return "t_s,cycle,mode,x_m,v_mps,theta_rad,theta_dot_radps,theta_measured_rad,force_n,"
          "obstacle_present,obstacle_distance_m,obstacle_velocity_mps,zone_length_m,x_d_m,"
          "predicted_reach_m,target_m,fault_flags,latency_us,exec_us,solve_us,overruns,"
-         "true_x_m,true_v_mps,true_theta_rad";
+         "true_x_m,true_v_mps,true_theta_rad,command_us,drive_age_ms,swing_age_ms,lead_ms";
 }
 
 std::string csv_row(const CycleRecord& r) {
@@ -19,7 +19,7 @@ std::string csv_row(const CycleRecord& r) {
   const double nan = std::nan("");
   std::snprintf(buf, sizeof buf,
                 "%.3f,%llu,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
-                "%u,%.1f,%.1f,%.1f,%llu,%.6f,%.6f,%.6f",
+                "%u,%.1f,%.1f,%.1f,%llu,%.6f,%.6f,%.6f,%.1f,%.3f,%.3f,%.3f",
                 r.t_s, static_cast<unsigned long long>(r.cycle), safety::to_string(r.mode), r.x_m,
                 r.v_mps, r.theta_rad, r.theta_dot_radps, r.theta_measured_rad, r.force_n,
                 r.obstacle_present ? 1 : 0, r.obstacle_present ? r.obstacle_distance_m : nan,
@@ -27,7 +27,8 @@ std::string csv_row(const CycleRecord& r) {
                 r.predicted_reach_m, r.has_target ? r.target_m : nan, r.fault_flags, r.latency_us,
                 r.exec_us, r.solve_us, static_cast<unsigned long long>(r.overruns),
                 r.has_truth ? r.true_x_m : nan, r.has_truth ? r.true_v_mps : nan,
-                r.has_truth ? r.true_theta_rad : nan);
+                r.has_truth ? r.true_theta_rad : nan, r.command_us, r.drive_age_ms,
+                r.swing_age_ms, r.lead_ms);
   return buf;
 }
 

@@ -37,26 +37,33 @@ void SimDrive::configure(config::MapReader& r) {
       r.number_or("overspeed_mps", 2.0 * crane.v_max_mps, Range::open_closed(0.0, 50.0));
   c.feedback_period_s =
       r.number_or("feedback_period_s", c.feedback_period_s, Range::open_closed(0.0, 0.1));
+  c.feedback_latency_s =
+      r.number_or("feedback_latency_s", c.feedback_latency_s, Range::closed(0.0, 0.1));
+  c.command_delay_s = r.number_or("command_delay_s", c.command_delay_s, Range::closed(0.0, 0.1));
   c.position_noise_std_m = r.number_or("position_noise_std_m", 0.0, Range::closed(0.0, 1.0));
   c.velocity_noise_std_mps = r.number_or("velocity_noise_std_mps", 0.0, Range::closed(0.0, 1.0));
   c.seed = static_cast<std::uint64_t>(
       r.integer_or("seed", 3, 0, std::numeric_limits<std::int64_t>::max()));
   if (!(c.overspeed_mps > c.velocity_limit_mps))
     r.fail("overspeed_mps", "must be above velocity_limit_mps");
-  if (c.feedback_period_s > world_->history_s()) {
-    r.fail("feedback_period_s", "is longer than the simulated world keeps (world.history_s)");
+  if (c.feedback_period_s + c.feedback_latency_s > world_->history_s()) {
+    r.fail("feedback_period_s", "plus feedback_latency_s is longer than the simulated world keeps (world.history_s)");
   }
   r.finish();
   configure(c);
 }
 
 void SimDrive::configure(const SimDriveConfig& c) {
-  if (!(c.feedback_period_s > 0.0) || c.feedback_period_s > world_->history_s() ||
-      !(c.overspeed_mps > c.velocity_limit_mps)) {
-    throw std::invalid_argument("SimDrive: feedback period or speed limits out of range");
+  if (!(c.feedback_period_s > 0.0) ||
+      c.feedback_period_s + c.feedback_latency_s > world_->history_s() ||
+      !(c.overspeed_mps > c.velocity_limit_mps) || !(c.feedback_latency_s >= 0.0) ||
+      !(c.command_delay_s >= 0.0 && c.command_delay_s <= 0.1)) {
+    throw std::invalid_argument("SimDrive: feedback period, latency, delay or speed limits out of range");
   }
   config_ = c;
   period_ns_ = std::max<TimeNs>(1, from_seconds(c.feedback_period_s));
+  latency_ns_ = from_seconds(c.feedback_latency_s);
+  command_delay_ns_ = from_seconds(c.command_delay_s);
   Actuator& a = world_->actuator();
   a.gain_n_per_mps = c.velocity_gain_n_per_mps;
   a.decel_mps2 = c.quick_stop_decel_mps2;
@@ -93,6 +100,7 @@ void SimDrive::deactivate(TimeNs now) {
 
 void SimDrive::power_off() {
   Actuator& a = world_->actuator();
+  a.clear_pending();
   a.mode = Actuator::Mode::kOff;
   a.force_n = 0.0;
   a.velocity_mps = 0.0;
@@ -145,6 +153,7 @@ void SimDrive::quick_stop(TimeNs now) {
   if (state_ == DriveState::kEnabled) {
     state_ = DriveState::kQuickStop;
     Actuator& a = world_->actuator();
+    a.clear_pending();
     a.mode = Actuator::Mode::kQuickStop;
     a.velocity_mps = world_->state()[kV];
     update(now);  // already at rest: done at once
@@ -178,7 +187,12 @@ void SimDrive::command_force(TimeNs now, double force_n) {
     trip(kFaultCommandNotFinite);
     return;
   }
-  world_->actuator().force_n = std::clamp(force_n, -config_.force_limit_n, config_.force_limit_n);
+  const double f = std::clamp(force_n, -config_.force_limit_n, config_.force_limit_n);
+  if (command_delay_ns_ == 0) {
+    world_->actuator().force_n = f;
+  } else if (!world_->actuator().schedule_force(now + command_delay_ns_, f)) {
+    ++dropped_commands_;
+  }
 }
 
 void SimDrive::command_velocity(TimeNs now, double velocity_mps) {
@@ -201,7 +215,7 @@ DriveFeedback SimDrive::read(TimeNs now) {
   DriveFeedback fb;
   fb.state = state_;
   fb.fault_code = fault_code_;
-  const std::int64_t k = std::max<TimeNs>(0, now - world_->epoch()) / period_ns_;
+  const std::int64_t k = std::max<TimeNs>(0, now - latency_ns_ - world_->epoch()) / period_ns_;
   const TimeNs stamp = world_->epoch() + k * period_ns_;
   const State& s = world_->state_at(stamp);
   const auto id = static_cast<std::uint64_t>(k);

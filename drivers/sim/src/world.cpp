@@ -134,6 +134,21 @@ double Actuator::force_for(const State& s, double dt_s) {
   return std::clamp(f, -force_limit_n, force_limit_n);
 }
 
+bool Actuator::schedule_force(TimeNs at_ns, double force) {
+  if (pending_count_ == kMaxPending) return false;
+  pending_[(pending_head_ + pending_count_) % kMaxPending] = PendingForce{at_ns, force};
+  ++pending_count_;
+  return true;
+}
+
+void Actuator::apply_due(TimeNs tick_start_ns) {
+  while (pending_count_ > 0 && pending_[pending_head_].at_ns <= tick_start_ns) {
+    force_n = pending_[pending_head_].force_n;
+    pending_head_ = (pending_head_ + 1) % kMaxPending;
+    --pending_count_;
+  }
+}
+
 SimWorld::SimWorld(const CraneParams& crane, config::MapReader& world_section)
     : SimWorld(crane, read_sim_world_config(world_section)) {}
 
@@ -167,6 +182,7 @@ void SimWorld::advance_to(TimeNs now) {
   const double dt = static_cast<double>(tick_ns_) * 1e-9;
   const auto n = static_cast<std::int64_t>(ring_.size());
   while (tick_ < target) {
+    actuator_.apply_due(epoch_ + tick_ * tick_ns_);
     const double f = actuator_.force_for(state_, dt);
     state_ = plant_.step(state_, f, dt);
     ++tick_;

@@ -142,6 +142,41 @@ TEST(DaemonConfig, WrongTypes) {
   }
 }
 
+TEST(DaemonConfig, DelayCompensationIsCheckedKeyByKey) {
+  struct Case {
+    const char* key;
+    const char* value;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"actuation_delay_s", "-0.001",
+       "loop.delay_compensation.actuation_delay_s: must be in [0, 0.1], got -0.001"},
+      {"actuation_delay_s", "0.05",
+       "loop.delay_compensation.actuation_delay_s: = 0.050000 s must be below loop.period_s"},
+      {"max_horizon_s", "0", "loop.delay_compensation.max_horizon_s: must be in (0, 0.5], got 0"},
+      {"enabled", "sometimes", "loop.delay_compensation.enabled: must be true or false, got 'sometimes'"},
+      {"colour", "1", "loop.delay_compensation.colour: unknown key"},
+  };
+  for (const Case& c : cases) {
+    ConfigFixture f;
+    f.root()["loop"]["delay_compensation"][c.key] = YAML::Load(c.value);
+    EXPECT_THAT(expect_error(f).what(), HasSubstr(c.expect)) << c.key << " = " << c.value;
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"]["delay_compensation"].remove("actuation_delay_s");
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("loop.delay_compensation.actuation_delay_s: required key is missing"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["loop"]["delay_compensation"]["actuation_delay_s"] = 0.004;
+    const DaemonConfig c = f.load();
+    EXPECT_DOUBLE_EQ(c.loop.delay_compensation.actuation_delay_s, 0.004);
+    EXPECT_TRUE(c.loop.delay_compensation.enabled);
+  }
+}
+
 TEST(DaemonConfig, OutOfRangeValues) {
   struct Case {
     const char* section;

@@ -364,5 +364,155 @@ TEST(ControlLoop, ResetAfterADriveTripReArmsTheDriveAtRest) {
   EXPECT_TRUE(rig.has_event(dds::EventKind::kFaultCleared));
 }
 
+// ---------------------------------------------------------------- delays
+// The hardware path in simulation: the drive applies each force 20 ms after
+// the command (solve, bus, the drive's dead time), its feedback is 5 ms old
+// when read and the encoder's samples 10 ms. The braking MPC rides the swing
+// limit, so a controller that plans from the sampled state and ignores the
+// dead time overshoots it; with loop.delay_compensation it must not.
+struct DelayedRun {
+  double true_max_swing_rad = 0.0;  // every world tick, not only the cycles
+  double stop_x_m = 0.0;
+  double front_m = 0.0;  // the expanded payload's front edge at rest
+  bool braked = false;
+  bool held = false;
+  double lead_ms = 0.0;
+  double drive_age_ms = 0.0;
+  double swing_age_ms = 0.0;
+};
+
+DelayedRun run_paper_scenario(double command_delay_s, bool compensate) {
+  LoopRig rig([&](YAML::Node& root) {
+    YAML::Node d = root["drivers"];
+    d["trolley_drive"]["parameters"]["command_delay_s"] = command_delay_s;
+    d["trolley_drive"]["parameters"]["feedback_latency_s"] = 0.005;
+    d["swing_sensor"]["parameters"]["latency_s"] = 0.01;
+    root["loop"]["staleness"]["trolley_drive"]["max_age_s"] = 0.02;
+    root["loop"]["delay_compensation"]["enabled"] = compensate;
+    root["loop"]["delay_compensation"]["actuation_delay_s"] = command_delay_s;
+  });
+  DelayedRun run;
+  const TimeNs tick = drivers::from_seconds(rig.system().world->tick_s());
+  for (int i = 0; i < 400 && !run.held; ++i) {
+    const TimeNs t_cycle = rig.now();
+    rig.step();
+    const CycleRecord& r = rig.records().back();
+    for (TimeNs t = t_cycle - rig.period_ns() + tick; t <= t_cycle; t += tick) {
+      run.true_max_swing_rad =
+          std::max(run.true_max_swing_rad, std::abs(rig.system().world->state_at(t)(kTheta)));
+    }
+    run.braked |= r.braking_started;
+    run.held = at_rest_in(r, Mode::kHolding);
+    EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+    run.lead_ms = r.lead_ms;
+    run.drive_age_ms = std::max(run.drive_age_ms, r.drive_age_ms);
+    run.swing_age_ms = std::max(run.swing_age_ms, r.swing_age_ms);
+  }
+  const State& s = rig.truth();
+  run.stop_x_m = s(kX);
+  run.front_m = s(kX) + rig.config().crane.rope_length_m * std::sin(s(kTheta)) + 0.5 * 0.1 * 1.8;
+  return run;
+}
+
+TEST(DelayCompensation, KeepsTheSwingLimitAndTheStopWithDelayedIoLikeWithoutDelays) {
+  const DelayedRun ideal = run_paper_scenario(0.0, true);
+  const DelayedRun delayed = run_paper_scenario(0.02, true);
+  ASSERT_TRUE(ideal.held && delayed.held);
+  EXPECT_TRUE(delayed.braked);
+  EXPECT_LT(delayed.front_m, 1.2);
+  EXPECT_LT(delayed.true_max_swing_rad, 0.0202) << "theta_max 0.02 rad, between the cycles too";
+  EXPECT_NEAR(delayed.true_max_swing_rad, ideal.true_max_swing_rad, 5e-4);
+  EXPECT_NEAR(delayed.stop_x_m, ideal.stop_x_m, 0.005);
+  // The loop saw the delays it compensated.
+  EXPECT_NEAR(delayed.lead_ms, 20.0, 1e-6);
+  EXPECT_NEAR(delayed.drive_age_ms, 5.0, 1.0 + 1e-6);   // 1 ms feedback period
+  EXPECT_NEAR(delayed.swing_age_ms, 10.0, 10.0 + 1e-6);  // 10 ms encoder period
+  EXPECT_GE(delayed.swing_age_ms, 10.0 - 1e-6);
+  std::printf("true max swing: ideal %.6f, delayed+compensated %.6f rad; stop %.4f / %.4f m\n",
+              ideal.true_max_swing_rad, delayed.true_max_swing_rad, ideal.stop_x_m,
+              delayed.stop_x_m);
+}
+
+TEST(DelayCompensation, WithoutItTheSameDelaysOvershootTheSwingLimit) {
+  // The control for the test above: proves the delays are large enough to matter.
+  const DelayedRun uncompensated = run_paper_scenario(0.02, false);
+  ASSERT_TRUE(uncompensated.held);
+  EXPECT_GT(uncompensated.true_max_swing_rad, 0.0215);
+  EXPECT_EQ(uncompensated.lead_ms, 0.0);
+  std::printf("true max swing uncompensated: %.6f rad, stop %.4f m\n",
+              uncompensated.true_max_swing_rad, uncompensated.stop_x_m);
+}
+
+TEST(DelayCompensation, ADriveThatAppliesForcesLateShowsIt) {
+  LoopRig rig([](YAML::Node& root) {
+    root["drivers"]["trolley_drive"]["parameters"]["command_delay_s"] = 0.02;
+  });
+  rig.drive().command_force(rig.now(), 5.0);
+  rig.system().world->advance_to(rig.now() + 19'000'000);
+  EXPECT_EQ(rig.system().world->actuator().force_n, 0.0) << "still in flight at 19 ms";
+  rig.system().world->advance_to(rig.now() + 21'000'000);
+  EXPECT_EQ(rig.system().world->actuator().force_n, 5.0) << "acting from 20 ms";
+  // A quick stop acts at once and drops what is in flight.
+  rig.drive().command_force(rig.now() + 21'000'000, -5.0);
+  rig.drive().quick_stop(rig.now() + 22'000'000);
+  EXPECT_EQ(rig.system().world->actuator().pending(), 0);
+}
+
+// ---------------------------------------------------------------- stale scans
+// The person stands still. Whatever the ages of the scans and of the drive's
+// feedback, the tracked obstacle must not seem to move: a scan older than
+// the drive's sample (placed with the trolley's x at the scan's stamp) must
+// not make it recede and shrink the zone, and an old drive sample (carried to
+// the cycle's time) must not make it approach.
+struct TrackedRun {
+  double min_obstacle_v = 0.0, max_obstacle_v = 0.0;  // while braking and moving
+  bool braked = false;
+  double front_m = 0.0;
+};
+
+TrackedRun run_with_ages(double scan_latency_s, double drive_latency_s) {
+  LoopRig rig([&](YAML::Node& root) {
+    testing::make_ideal_sensors(root);
+    root["drivers"]["range_scanner"]["parameters"]["latency_s"] = scan_latency_s;
+    root["drivers"]["trolley_drive"]["parameters"]["feedback_latency_s"] = drive_latency_s;
+    root["loop"]["staleness"]["trolley_drive"]["max_age_s"] = drive_latency_s + 0.01;
+    root["loop"]["staleness"]["range_scanner"]["max_age_s"] = scan_latency_s + 0.06;
+    root["loop"]["staleness"]["range_scanner"]["max_stale_cycles"] = 5;  // the first scan is late
+    root["safe_distance"]["sensor_latency_s"] = scan_latency_s;
+  });
+  TrackedRun run;
+  for (int i = 0; i < 400; ++i) {
+    rig.step();
+    const CycleRecord& r = rig.records().back();
+    EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+    run.braked |= r.braking_started;
+    if (r.obstacle_present && std::abs(r.v_mps) > 0.01) {
+      run.min_obstacle_v = std::min(run.min_obstacle_v, r.obstacle_velocity_mps);
+      run.max_obstacle_v = std::max(run.max_obstacle_v, r.obstacle_velocity_mps);
+    }
+    if (at_rest_in(r, Mode::kHolding)) break;
+  }
+  const State& s = rig.truth();
+  run.front_m = s(kX) + rig.config().crane.rope_length_m * std::sin(s(kTheta)) + 0.5 * 0.1 * 1.8;
+  return run;
+}
+
+TEST(ControlLoop, AStandingPersonDoesNotSeemToMoveWhateverTheSamplesAges) {
+  struct Case {
+    double scan_latency_s, drive_latency_s;
+  };
+  for (const Case c : {Case{0.0, 0.0}, Case{0.12, 0.0}, Case{0.0, 0.04}, Case{0.12, 0.04}}) {
+    const TrackedRun r = run_with_ages(c.scan_latency_s, c.drive_latency_s);
+    std::printf("scan %.2f s, drive %.2f s: obstacle velocity [%+.5f, %+.5f] m/s, front %.4f m\n",
+                c.scan_latency_s, c.drive_latency_s, r.min_obstacle_v, r.max_obstacle_v, r.front_m);
+    EXPECT_TRUE(r.braked);
+    EXPECT_LT(r.front_m, 1.2);
+    EXPECT_GT(r.min_obstacle_v, -0.001) << "scan " << c.scan_latency_s << " s, drive "
+                                        << c.drive_latency_s << " s: seems to approach";
+    EXPECT_LT(r.max_obstacle_v, 0.001) << "scan " << c.scan_latency_s << " s, drive "
+                                       << c.drive_latency_s << " s: seems to recede";
+  }
+}
+
 }  // namespace
 }  // namespace craned::daemon

@@ -92,5 +92,25 @@ TEST(SwingObserver, PredictionOnlyFollowsTheLinearModel) {
   EXPECT_NEAR(obs.theta_rad(), -0.01, 1e-3);
 }
 
+TEST(SwingObserver, PredictingOverAnyStepAgreesWithOnePeriod) {
+  const CraneParams p = paper_crane();
+  SwingObserver whole(p, SwingObserverConfig{});
+  SwingObserver pieces(p, SwingObserverConfig{});
+  whole.reset(0.012, -0.01);
+  pieces.reset(0.012, -0.01);
+  whole.update(4.0, false, 0.0);  // one period at 4 N
+  pieces.predict(0.013, 4.0);
+  pieces.predict(0.037, 4.0);
+  EXPECT_NEAR(pieces.theta_rad(), whole.theta_rad(), 1e-14);
+  EXPECT_NEAR(pieces.theta_dot_radps(), whole.theta_dot_radps(), 1e-14);
+  EXPECT_NE(whole.theta_dot_radps(), -0.01) << "the force moved it";
+  // A correction after the prediction is the update with a fresh sample.
+  whole.update(4.0, true, 0.0125);
+  pieces.predict(0.05, 4.0);
+  pieces.correct(0.0125);
+  EXPECT_NEAR(pieces.theta_rad(), whole.theta_rad(), 1e-14);
+  EXPECT_NEAR(pieces.theta_dot_radps(), whole.theta_dot_radps(), 1e-14);
+}
+
 }  // namespace
 }  // namespace craned::daemon

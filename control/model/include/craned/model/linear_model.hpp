@@ -1,7 +1,7 @@
 // The plant linearised about rest (eqs. 5-6, with the errata of
 // paper-notes.md), its exact zero-order-hold discretisation, and the condensed
 // prediction matrices of eq. (11) used by every MPC. Built once at configure
-// time; nothing here runs in the real-time cycle.
+// time; only zoh_step() runs in the real-time cycle.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,6 +26,11 @@ LinearModel linearise(const CraneParams& p);
 LinearModel discretise_zoh(const LinearModel& continuous, double period_s);
 /// linearise + discretise_zoh over p.period_s.
 LinearModel discrete_model(const CraneParams& p);
+/// RT: the same zero-order-hold step over any `dt_s` in [0, 1] s, without
+/// allocation (fixed-size Taylor series with scaling and squaring; agrees
+/// with discretise_zoh to about 1e-13). Used in the cycle to carry a
+/// measured state over a delay. Outside [0, 1] s: NaN matrices.
+LinearModel zoh_step(const LinearModel& continuous, double dt_s);
 
 /// Y = P s0 + Psi U, with Y = [s(1); ...; s(Np)] (4 Np rows) and U the free
 /// moves. Move j is held for block_lengths[j] consecutive periods.

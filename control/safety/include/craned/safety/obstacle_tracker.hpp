@@ -3,6 +3,13 @@
 // the world frame (x of the trolley at the measurement's stamp plus the
 // measured distance), with an innovation gate against spurious jumps.
 //
+//   * The trolley's x at the stamp: the caller's (ObstacleMeasurement::
+//     trolley_x_m, from its own history of drive samples) when it has it,
+//     else x - v (t_s - stamp) at constant speed. The latter is wrong while
+//     the trolley brakes: an old scan then makes a standing obstacle seem
+//     farther (by a (t_s - stamp)^2 / 2), and a scan growing staler makes
+//     it seem to recede, so the daemon always passes trolley_x_m.
+//
 //   * A measurement whose innovation exceeds gate_m is rejected (gated). When
 //     reacquire_count consecutive rejected measurements agree with each other
 //     (a real new obstacle, e.g. a person stepping in), the track restarts on
@@ -33,6 +40,8 @@ struct ObstacleMeasurement {
   bool present = false;     ///< an obstacle is in the corridor ahead
   double distance_m = 0.0;  ///< from the trolley position x to its nearest point
   double stamp_s = 0.0;     ///< when it was measured (same clock as the cycle)
+  bool has_trolley_x = false;  ///< trolley_x_m is known
+  double trolley_x_m = 0.0;    ///< the trolley's x at stamp_s
 };
 
 struct ObstacleEstimate {

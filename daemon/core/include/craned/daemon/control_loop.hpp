@@ -4,12 +4,15 @@
 //   2. judge each sample (FreshnessMonitor: late, repeated, invalid = stale)
 //      and check it for plausibility;
 //   3. estimate the state: x, v from the drive; theta, theta_dot from the
-//      swing observer (predicted with the force applied last period,
-//      corrected with a fresh encoder sample);
+//      swing observer (predicted to the encoder's stamp with the forces that
+//      acted, corrected with a fresh sample); each carried from its own
+//      stamp to the cycle's time (DelayCompensator);
 //   4. the nearest obstacle in the corridor from the newest scan (perception);
 //   5. commands from DDS (RtChannels::commands) and the fault input (stale
 //      streams, implausible values, drive not enabled, overruns in a row);
-//   6. SafetyCycle::step: supervisor, nominal or braking controller -> force;
+//   6. SafetyCycle::step: supervisor, nominal or braking controller -> force,
+//      on the state carried on to the time this force will act (the
+//      solve's start + loop.delay_compensation.actuation_delay_s);
 //   7. command the drive (force), or quick-stop it when it cannot be
 //      controlled (feedback lost, drive fault);
 //   8. hand the cycle's StateRecord and EventRecords to the DDS publisher and
@@ -36,6 +39,7 @@
 #include "craned/daemon/clock.hpp"
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/daemon/daemon_system.hpp"
+#include "craned/daemon/delay_compensator.hpp"
 #include "craned/daemon/latency_histogram.hpp"
 #include "craned/daemon/periodic_schedule.hpp"
 #include "craned/daemon/sample_monitor.hpp"
@@ -96,6 +100,7 @@ class ControlLoop {
   const LatencyHistogram& latency() const { return latency_; }
   const LatencyHistogram& exec_time() const { return exec_; }
   const LoopCounters& counters() const { return counters_; }
+  const DelayCompensator& compensator() const { return compensator_; }
   safety::Mode mode() const { return last_mode_; }
   bool drive_disabled() const { return drive_disabled_; }
 
@@ -114,7 +119,9 @@ class ControlLoop {
   FreshnessMonitor swing_monitor_;
   FreshnessMonitor scanner_monitor_;
   FreshnessMonitor drive_monitor_;
+  DelayCompensator compensator_;
   PeriodicSchedule* schedule_ = nullptr;  // set while run() is active
+  LoopClock* clock_ = nullptr;            // set while run() is active
   LatencyHistogram latency_;
   LatencyHistogram exec_;
   LoopCounters counters_;
@@ -126,8 +133,10 @@ class ControlLoop {
   bool observer_initialised_ = false;
   bool have_theta_ = false;
   double last_theta_sample_ = 0.0;
-  double last_force_n_ = 0.0;  // commanded for the period that is ending
+  TimeNs observer_time_ns_ = 0;  // the swing estimate's time (the encoder's stamp)
   double x_m_ = 0.0, v_mps_ = 0.0;
+  TimeNs drive_stamp_ns_ = 0;  // when x_m_, v_mps_ were sampled
+  bool have_drive_sample_ = false;
   int direction_ = 1;
   drivers::RangeScan scan_;  // the newest scan (fixed size, ~6 KB)
   bool have_scan_ = false;

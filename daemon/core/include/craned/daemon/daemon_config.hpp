@@ -20,7 +20,8 @@
 //   world:                 the simulated hall (required when a driver is "sim")
 //   perception:            the obstacle detector (scanner pose, corridor)
 //   estimator:             the swing-rate observer's noise model
-//   loop:                  period, priority, CPU, overrun and staleness limits
+//   loop:                  period, priority, CPU, overrun and staleness limits,
+//                          delay compensation (craned/daemon/delay_compensator.hpp)
 //   travel:                x_min_m, x_max_m (GOTO targets, plausibility)
 //   dds:                   craned::dds::read_dds_settings
 //
@@ -34,6 +35,7 @@
 #include <string>
 
 #include "craned/controllers/controllers_config.hpp"
+#include "craned/daemon/delay_compensator.hpp"
 #include "craned/daemon/sample_monitor.hpp"
 #include "craned/daemon/swing_observer.hpp"
 #include "craned/dds/settings.hpp"
@@ -91,6 +93,7 @@ struct LoopConfig {
   std::size_t stack_prefault_bytes = 256u << 10;
   StalenessConfig staleness;
   PlausibilityConfig plausibility;
+  DelayCompensationConfig delay_compensation;
 };
 
 struct TravelLimits {

@@ -6,10 +6,14 @@
 //
 //   theta_dd = -((M + m) g / (l M)) theta - F / (l M)
 //
-// discretised by zero-order hold over the control period. Each cycle:
-//   predict with the force applied during the last period, then, when the
-//   encoder delivered a fresh sample, correct with it. A stale sample is not
-//   used (prediction only), so a few missing samples do not make theta_dot jump.
+// discretised by zero-order hold. update() is one control period: predict
+// with the force applied during the last period, then, when the encoder
+// delivered a fresh sample, correct with it. A stale sample is not used
+// (prediction only), so a few missing samples do not make theta_dot jump.
+// The control loop instead predicts to each sample's own stamp (predict()
+// over each constant-force piece, then correct()), so the estimate is the
+// swing at the encoder's stamp whatever the sample's age; the
+// DelayCompensator carries it on to the actuation time.
 //
 // Threads: constructed at start-up (computes the gain); update() runs in the
 // real-time cycle (allocation-free, fixed-size Eigen types).
@@ -18,6 +22,7 @@
 #include <Eigen/Core>
 
 #include "craned/model/crane_params.hpp"
+#include "craned/model/linear_model.hpp"
 
 namespace craned::daemon {
 
@@ -38,6 +43,10 @@ class SwingObserver {
   /// One control period. `force_n`: the force applied over the period that
   /// just ended; `fresh`: whether `theta_measured_rad` is a new valid sample.
   void update(double force_n, bool fresh, double theta_measured_rad);
+  /// Prediction only, over `dt_s` in [0, 1] s at a constant force (RT).
+  void predict(double dt_s, double force_n);
+  /// Correction with a fresh sample taken at the estimate's time.
+  void correct(double theta_measured_rad);
 
   double theta_rad() const { return x_(0); }
   double theta_dot_radps() const { return x_(1); }
@@ -48,6 +57,7 @@ class SwingObserver {
   const Vector2& b() const { return b_; }
 
  private:
+  LinearModel continuous_;
   Matrix2 a_;
   Vector2 b_;
   Vector2 gain_;

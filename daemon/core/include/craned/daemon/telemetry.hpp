@@ -56,6 +56,12 @@ struct CycleRecord {
   double latency_us = 0.0;     ///< wake-up - release
   double exec_us = 0.0;        ///< wake-up to the end of the cycle's work
   double solve_us = 0.0;       ///< SafetyCycle::step
+  double command_us = 0.0;     ///< the solve's start to the drive's command written (0: none)
+  // Delay compensation: the samples' ages at the cycle's time, and how far
+  // beyond it the controllers' state was carried (to the force's acting time).
+  double drive_age_ms = 0.0;
+  double swing_age_ms = 0.0;
+  double lead_ms = 0.0;
   std::uint64_t overruns = 0;  ///< so far
   // The simulated world's true state at the cycle (sim drivers only).
   bool has_truth = false;

@@ -22,8 +22,12 @@
 // Commands are ignored unless kEnabled. Every error path ends with the power
 // stage off.
 //
-// Feedback sample k is taken at epoch + k * feedback_period_s (sequence k + 1);
-// force_n is the force the power stage applied.
+// Feedback sample k is taken at epoch + k * feedback_period_s (sequence k + 1,
+// stamped with that time) and readable feedback_latency_s later; force_n is
+// the force the power stage applied. A commanded force acts command_delay_s
+// after command_force() (on the first world tick at or after that time), as
+// on a drive behind a bus; state changes (disable, quick stop, fault) act at
+// once and drop the forces still in flight.
 //
 // YAML (the driver's mapping; every key optional):
 //   mode: force                    # force | velocity
@@ -36,6 +40,8 @@
 //   enable_delay_s: 0.02           # time spent in kEnabling
 //   overspeed_mps: <2 * crane.v_max_mps>   # faster than this trips kFault
 //   feedback_period_s: 0.001
+//   feedback_latency_s: 0.0        # a sample is readable this long after its stamp, [0, 0.1]
+//   command_delay_s: 0.0           # dead time: a force acts this long after command_force(), [0, 0.1]
 //   position_noise_std_m: 0.0
 //   velocity_noise_std_mps: 0.0
 //   seed: 3
@@ -69,6 +75,8 @@ struct SimDriveConfig {
   double enable_delay_s = 0.02;
   double overspeed_mps = 0.6;
   double feedback_period_s = 0.001;
+  double feedback_latency_s = 0.0;
+  double command_delay_s = 0.0;
   double position_noise_std_m = 0.0;
   double velocity_noise_std_mps = 0.0;
   std::uint64_t seed = 3;
@@ -98,6 +106,8 @@ class SimDrive final : public TrolleyDrive {
   DriveState state() const { return state_; }
   /// Commands refused because they were of the other mode.
   std::uint64_t rejected_commands() const { return rejected_commands_; }
+  /// Forces dropped because too many were in flight (Actuator::kMaxPending).
+  std::uint64_t dropped_commands() const { return dropped_commands_; }
   const SimDriveConfig& config() const { return config_; }
 
  private:
@@ -109,12 +119,15 @@ class SimDrive final : public TrolleyDrive {
   std::shared_ptr<SimWorld> world_;
   SimDriveConfig config_;
   TimeNs period_ns_ = 1;
+  TimeNs latency_ns_ = 0;
+  TimeNs command_delay_ns_ = 0;
   bool configured_ = false;
   bool active_ = false;
   DriveState state_ = DriveState::kDisabled;
   TimeNs enable_requested_at_ = 0;
   std::uint32_t fault_code_ = 0;
   std::uint64_t rejected_commands_ = 0;
+  std::uint64_t dropped_commands_ = 0;
 };
 
 }  // namespace craned::drivers::sim

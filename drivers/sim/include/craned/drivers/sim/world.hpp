@@ -116,6 +116,25 @@ struct Actuator {
 
   /// The force for the next tick of `dt_s` at `state` (advances the quick-stop ramp).
   double force_for(const State& state, double dt_s);
+
+  /// Force commands in flight (a drive's dead time): each becomes force_n at
+  /// the first tick that starts at or after its time. Fixed size; false when
+  /// full (nothing is queued then).
+  static constexpr int kMaxPending = 32;
+  bool schedule_force(TimeNs at_ns, double force);
+  /// Called by the world before each tick starting at `tick_start_ns`.
+  void apply_due(TimeNs tick_start_ns);
+  void clear_pending() { pending_count_ = 0; }
+  int pending() const { return pending_count_; }
+
+ private:
+  struct PendingForce {
+    TimeNs at_ns;
+    double force_n;
+  };
+  PendingForce pending_[kMaxPending] = {};
+  int pending_head_ = 0;  // oldest
+  int pending_count_ = 0;
 };
 
 class SimWorld {

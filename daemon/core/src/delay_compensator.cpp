@@ -1,0 +1,102 @@
+#include "craned/daemon/delay_compensator.hpp"
+
+#include <limits>
+#include <stdexcept>
+
+namespace craned::daemon {
+
+DelayCompensator::DelayCompensator(const CraneParams& crane,
+                                   const DelayCompensationConfig& config)
+    : config_(config),
+      continuous_(linearise(crane)),
+      delay_ns_(drivers::from_seconds(config.actuation_delay_s)),
+      max_horizon_ns_(drivers::from_seconds(config.max_horizon_s)) {
+  if (!(config.actuation_delay_s >= 0.0 && config.actuation_delay_s <= 0.1) ||
+      !(config.max_horizon_s > 0.0 && config.max_horizon_s <= 0.5)) {
+    throw std::invalid_argument(
+        "DelayCompensator: actuation_delay_s must be in [0, 0.1], max_horizon_s in (0, 0.5]");
+  }
+}
+
+const DelayCompensator::Entry& DelayCompensator::entry(int age) const {
+  return ring_[static_cast<std::size_t>((newest_ - age + kHistory) % kHistory)];
+}
+
+void DelayCompensator::record(TimeNs t, double force_n) {
+  newest_ = (newest_ + 1) % kHistory;
+  ring_[static_cast<std::size_t>(newest_)] = Entry{acting_time(t), force_n};
+  if (count_ < kHistory) ++count_;
+}
+
+double DelayCompensator::force_at(TimeNs t) const {
+  for (int age = 0; age < count_; ++age) {
+    if (entry(age).acting_ns <= t) return entry(age).force_n;
+  }
+  // Before every remembered command: the oldest one kept (0 before any).
+  return count_ > 0 && count_ == kHistory ? entry(count_ - 1).force_n : 0.0;
+}
+
+const DelayCompensator::DriveSample& DelayCompensator::sample(int age) const {
+  return samples_[static_cast<std::size_t>((newest_sample_ - age + kHistory) % kHistory)];
+}
+
+void DelayCompensator::record_drive_sample(TimeNs stamp, double x_m, double v_mps) {
+  if (sample_count_ > 0 && stamp <= sample(0).stamp_ns) return;
+  newest_sample_ = (newest_sample_ + 1) % kHistory;
+  samples_[static_cast<std::size_t>(newest_sample_)] = DriveSample{stamp, x_m, v_mps};
+  if (sample_count_ < kHistory) ++sample_count_;
+}
+
+namespace {
+// Cubic Hermite on [a.stamp, b.stamp] with the end speeds.
+template <class Sample>
+double hermite(const Sample& a, const Sample& b, TimeNs t) {
+  const double h = drivers::to_seconds(b.stamp_ns - a.stamp_ns);
+  const double s = drivers::to_seconds(t - a.stamp_ns) / h;
+  const double s2 = s * s, s3 = s2 * s;
+  return (2 * s3 - 3 * s2 + 1) * a.x_m + (s3 - 2 * s2 + s) * h * a.v_mps +
+         (-2 * s3 + 3 * s2) * b.x_m + (s3 - s2) * h * b.v_mps;
+}
+}  // namespace
+
+double DelayCompensator::trolley_x_at(TimeNs t, TimeNs now, double x_now, double v_now) const {
+  if (sample_count_ == 0) return std::numeric_limits<double>::quiet_NaN();
+  const DriveSample& newest = sample(0);
+  if (t >= newest.stamp_ns) {
+    if (now <= newest.stamp_ns || t >= now) {
+      return x_now + v_now * drivers::to_seconds(t - now);
+    }
+    return hermite(newest, DriveSample{now, x_now, v_now}, t);
+  }
+  for (int age = 1; age < sample_count_; ++age) {
+    const DriveSample& a = sample(age);
+    if (a.stamp_ns <= t) return hermite(a, sample(age - 1), t);
+  }
+  const DriveSample& oldest = sample(sample_count_ - 1);
+  return oldest.x_m - oldest.v_mps * drivers::to_seconds(oldest.stamp_ns - t);
+}
+
+State DelayCompensator::carry(const State& s, TimeNs from, TimeNs to) {
+  if (!config_.enabled || to <= from) return s;
+  if (to - from > max_horizon_ns_) {
+    ++horizon_limited_;
+    from = to - max_horizon_ns_;
+  }
+  State out = s;
+  for_each_piece(from, to, [&](double dt_s, double force_n) {
+    if (dt_s <= 0.0) return;
+    const LinearModel d = zoh_step(continuous_, dt_s);
+    out = d.A * out + d.B * force_n;
+  });
+  return out;
+}
+
+State DelayCompensator::align(const State& s, TimeNs drive_stamp, TimeNs swing_stamp,
+                              TimeNs to) {
+  if (!config_.enabled) return s;
+  const State from_drive = carry(s, drive_stamp, to);
+  const State from_swing = carry(s, swing_stamp, to);
+  return make_state(from_drive(kX), from_drive(kV), from_swing(kTheta), from_swing(kThetaDot));
+}
+
+}  // namespace craned::daemon
