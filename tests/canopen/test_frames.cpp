@@ -1,5 +1,7 @@
-// CAN frame helpers, error-frame decoding and the bus-health tracker.
+// CAN frame helpers, error-frame decoding, the bus-health tracker and drain_bus().
 #include <gtest/gtest.h>
+
+#include <vector>
 
 #include "craned/drivers/canopen/error_frame.hpp"
 #include "craned/drivers/canopen/socketcan.hpp"
@@ -202,6 +204,89 @@ TEST(SocketCanRead, AcceptsOnlyCanMtuAndCanFdMtu) {
   EXPECT_EQ(decode_raw_read(buf, 16, false, f), RxStatus::kMalformed) << "len 9 in a classic frame";
   buf[4] = 64;
   EXPECT_EQ(decode_raw_read(buf, 72, false, f), RxStatus::kMalformed) << "a 64-byte CAN FD payload";
+}
+
+}  // namespace
+}  // namespace craned::drivers::canopen
+
+namespace craned::drivers::canopen {
+namespace {
+
+/// A bus that answers receive() from a script of statuses (then kEmpty),
+/// stamps each frame with the `now` it was given, and counts the calls.
+class ScriptedBus final : public CanBus {
+ public:
+  explicit ScriptedBus(std::vector<RxStatus> script) : script_(std::move(script)) {}
+  TxStatus send(const CanFrame&) override { return TxStatus::kOk; }
+  RxStatus receive(TimeNs now, CanFrame& out) override {
+    const std::size_t i = calls++;
+    if (i >= script_.size()) return RxStatus::kEmpty;
+    if (script_[i] == RxStatus::kFrame) {
+      out = make_frame(static_cast<std::uint16_t>(0x180 + i), {});
+      out.stamp_ns = now;
+    }
+    return script_[i];
+  }
+  bool wait_readable(TimeNs) override { return false; }
+  const BusCounters& counters() const override { return counters_; }
+  std::size_t calls = 0;
+
+ private:
+  std::vector<RxStatus> script_;
+  BusCounters counters_;
+};
+
+constexpr RxStatus kF = RxStatus::kFrame;
+constexpr RxStatus kM = RxStatus::kMalformed;
+
+TEST(DrainBus, HandsOutFramesInOrderSkipsMalformedAndStopsWhenEmpty) {
+  ScriptedBus bus({kF, kM, kF, kM, kF});
+  std::vector<std::uint16_t> ids;
+  const DrainResult r = drain_bus(bus, 777, 100, [&](const CanFrame& f) {
+    EXPECT_EQ(f.stamp_ns, 777);
+    ids.push_back(f.cob_id());
+  });
+  EXPECT_EQ(ids, (std::vector<std::uint16_t>{0x180, 0x182, 0x184}));
+  EXPECT_EQ(r.malformed, 2);
+  EXPECT_FALSE(r.read_error);
+  EXPECT_EQ(bus.calls, 6U) << "five reads, then the kEmpty that ends the drain";
+}
+
+TEST(DrainBus, EveryReadCountsTowardsTheBound) {
+  ScriptedBus bus({kM, kM, kF, kF, kF, kF});
+  int frames = 0;
+  const DrainResult r = drain_bus(bus, 0, 4, [&](const CanFrame&) { ++frames; });
+  EXPECT_EQ(frames, 2);
+  EXPECT_EQ(r.malformed, 2);
+  EXPECT_EQ(bus.calls, 4U);
+}
+
+TEST(DrainBus, StopsAtAReadError) {
+  ScriptedBus bus({kF, RxStatus::kError, kF});
+  int frames = 0;
+  const DrainResult r = drain_bus(bus, 0, 100, [&](const CanFrame&) { ++frames; });
+  EXPECT_TRUE(r.read_error);
+  EXPECT_EQ(frames, 1);
+  EXPECT_EQ(bus.calls, 2U) << "no read after the error";
+}
+
+TEST(DrainBus, PassesErrorFramesOn) {
+  VirtualCanNetwork net;
+  VirtualCanEndpoint& a = net.endpoint();
+  a.inject(make_error_frame(kErrBusOff));
+  a.inject(make_frame(0x181, {1}));
+  BusHealth health;
+  int data = 0;
+  (void)drain_bus(a, 0, 10, [&](const CanFrame& f) {
+    if (f.is_error()) {
+      health.on_error_frame(f);
+    } else {
+      ++data;
+    }
+  });
+  EXPECT_TRUE(health.bus_off());
+  EXPECT_EQ(data, 1);
+  EXPECT_EQ(a.queued(), 0U);
 }
 
 }  // namespace

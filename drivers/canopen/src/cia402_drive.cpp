@@ -231,20 +231,10 @@ void Cia402Drive::on_frame(const CanFrame& f, TimeNs now) {
 
 void Cia402Drive::drain(TimeNs now) {
   if (!bus_) return;
-  CanFrame f;
-  for (int i = 0; i < kMaxFramesPerDrain; ++i) {
-    const RxStatus st = bus_->receive(now, f);
-    if (st == RxStatus::kEmpty) break;
-    if (st == RxStatus::kMalformed) {
-      ++counters_.malformed_frames;
-      continue;
-    }
-    if (st == RxStatus::kError) {
-      bus_read_error_ = true;
-      break;
-    }
-    on_frame(f, now);
-  }
+  const DrainResult r = drain_bus(*bus_, now, kMaxFramesPerDrain,
+                                  [this, now](const CanFrame& f) { on_frame(f, now); });
+  counters_.malformed_frames += static_cast<std::uint64_t>(r.malformed);
+  if (r.read_error) bus_read_error_ = true;
 }
 
 // ---------------------------------------------------------------- supervision

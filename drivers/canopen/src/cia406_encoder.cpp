@@ -121,20 +121,10 @@ void Cia406Encoder::on_frame(const CanFrame& f) {
 
 void Cia406Encoder::drain(TimeNs now) {
   if (!bus_) return;
-  CanFrame f;
-  for (int i = 0; i < kMaxFramesPerDrain; ++i) {
-    const RxStatus st = bus_->receive(now, f);
-    if (st == RxStatus::kEmpty) break;
-    if (st == RxStatus::kMalformed) {
-      ++counters_.malformed_frames;
-      continue;
-    }
-    if (st == RxStatus::kError) {
-      bus_read_error_ = true;
-      break;
-    }
-    on_frame(f);
-  }
+  const DrainResult r =
+      drain_bus(*bus_, now, kMaxFramesPerDrain, [this](const CanFrame& f) { on_frame(f); });
+  counters_.malformed_frames += static_cast<std::uint64_t>(r.malformed);
+  if (r.read_error) bus_read_error_ = true;
 }
 
 Result Cia406Encoder::activate(TimeNs now) {

@@ -283,15 +283,9 @@ TimeNs StartupLink::now() const {
 }
 
 void StartupLink::pump(TimeNs now) {
-  CanFrame f;
-  for (int i = 0; i < 1024; ++i) {
-    const RxStatus st = bus_.receive(now, f);
-    if (st == RxStatus::kEmpty) break;
-    if (st == RxStatus::kError) {
-      bus_failed_ = true;
-      break;
-    }
-    if (st == RxStatus::kFrame) on_frame_(f, now);
+  // Malformed reads are skipped (the bus counts them in rx_malformed).
+  if (drain_bus(bus_, now, 1024, [&](const CanFrame& f) { on_frame_(f, now); }).read_error) {
+    bus_failed_ = true;
   }
   if (service_) service_(now);
 }

@@ -108,6 +108,9 @@ TxStatus SocketCanBus::send(const CanFrame& frame) {
   out.can_id = frame.can_id;
   out.len = frame.len > CAN_MAX_DLEN ? CAN_MAX_DLEN : frame.len;
   std::memcpy(out.data, frame.data.data(), out.len);
+  // A full queue (ENOBUFS, EAGAIN) is written again at once, with no wait in
+  // between: the retries only catch room freed within these microseconds, and
+  // a queue still full is kQueueFull (see kSendRetries in socketcan.hpp).
   for (int attempt = 0;; ++attempt) {
     const ssize_t n = ::write(fd_, &out, CAN_MTU);
     if (n == static_cast<ssize_t>(CAN_MTU)) {
@@ -116,17 +119,13 @@ TxStatus SocketCanBus::send(const CanFrame& frame) {
     }
     const int err = n < 0 ? errno : EIO;
     if (err == EINTR) continue;
-    if ((err == ENOBUFS || err == EAGAIN) && attempt < kSendRetries) {
-      pollfd p{fd_, POLLOUT, 0};
-      (void)::poll(&p, 1, 0);  // zero timeout: never blocks the cycle
-      continue;
+    if (err != ENOBUFS && err != EAGAIN) {
+      ++counters_.tx_errors;
+      return TxStatus::kError;
     }
-    if (err == ENOBUFS || err == EAGAIN) {
-      ++counters_.tx_queue_full;
-      return TxStatus::kQueueFull;
-    }
-    ++counters_.tx_errors;
-    return TxStatus::kError;
+    if (attempt < kSendRetries) continue;
+    ++counters_.tx_queue_full;
+    return TxStatus::kQueueFull;
   }
 }
 

@@ -4,9 +4,11 @@
 // host without kernel CAN.
 //
 // send() and receive() are RT (non-blocking, allocation-free, no logging);
-// wait_readable() blocks and is for start-up code (activate) only.
+// wait_readable() blocks and is for start-up code (activate) only. drain_bus()
+// is the one receive loop the drivers and StartupLink share.
 #pragma once
 
+#include <concepts>
 #include <cstdint>
 
 #include "craned/drivers/canopen/can_frame.hpp"
@@ -15,7 +17,7 @@ namespace craned::drivers::canopen {
 
 enum class TxStatus : std::uint8_t {
   kOk,
-  kQueueFull,  ///< the transmit queue stayed full (ENOBUFS) after bounded retries
+  kQueueFull,  ///< the queue stayed full after bounded immediate retries: not sent
   kError,      ///< the interface is gone or down
 };
 
@@ -49,5 +51,37 @@ class CanBus {
   virtual bool wait_readable(TimeNs timeout_ns) = 0;
   virtual const BusCounters& counters() const = 0;
 };
+
+/// What one drain_bus() call saw.
+struct DrainResult {
+  int malformed = 0;        ///< kMalformed reads (discarded; the bus counted them in rx_malformed)
+  bool read_error = false;  ///< receive() returned kError; the drain stopped there
+};
+
+/// RT (allocation-free, no logging; as RT as `on_frame`). Drains `bus`: calls
+/// receive(now, ...) at most `max_frames` times (every call counts, a kMalformed
+/// one too) and hands each received frame, data or error frame
+/// (CanFrame::is_error()), to `on_frame(const CanFrame&)`, in arrival order.
+/// Stops early on kEmpty (drained) or kError (DrainResult::read_error; no
+/// further receive()). kMalformed reads are skipped and counted.
+template <std::invocable<const CanFrame&> OnFrame>
+DrainResult drain_bus(CanBus& bus, TimeNs now, int max_frames, OnFrame&& on_frame) {
+  DrainResult result;
+  CanFrame f;
+  for (int i = 0; i < max_frames; ++i) {
+    const RxStatus st = bus.receive(now, f);
+    if (st == RxStatus::kEmpty) break;
+    if (st == RxStatus::kMalformed) {
+      ++result.malformed;
+      continue;
+    }
+    if (st == RxStatus::kError) {
+      result.read_error = true;
+      break;
+    }
+    on_frame(f);
+  }
+  return result;
+}
 
 }  // namespace craned::drivers::canopen

@@ -48,8 +48,14 @@ class SocketCanBus final : public CanBus {
   const BusCounters& counters() const override { return counters_; }
   int fd() const { return fd_; }
 
-  /// ENOBUFS retries (each after a zero-timeout poll for POLLOUT) before
-  /// send() reports kQueueFull.
+  /// send() on a full transmit queue (ENOBUFS from the qdisc or driver
+  /// queue, EAGAIN from the socket's send buffer): it writes again at once, up
+  /// to kSendRetries times (1 + kSendRetries writes in all), never waiting, so
+  /// the retries only catch room freed within those few microseconds; they do
+  /// not wait for the queue to drain (poll(POLLOUT) cannot either: on a CAN raw
+  /// socket it sees only the socket's send buffer). A queue still full is
+  /// reported as kQueueFull and counted in counters().tx_queue_full; the caller
+  /// drops the frame or sends it again on its next cycle.
   static constexpr int kSendRetries = 3;
 
  private:
