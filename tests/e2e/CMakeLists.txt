@@ -1,7 +1,8 @@
 # End-to-end: craned on the hardware drivers (config/craned-hw.yaml) against
 # crane-drive-sim on vcan0 and sick-sim on 127.0.0.1, inside a user-mode
 # Linux kernel (tools/uml/run-uml-tests boots it once; test_uml_e2e.cpp runs
-# the paper's scenario and one run per injected drive fault). The ctest fails
+# the paper's scenario, one run per injected drive fault, and craned with DDS
+# seen by crane-monitor and stopped by crane-cmd). The ctest fails
 # when a test fails inside, when UML does not boot, or when no result comes
 # back (run-uml-tests exits 90); it is never skipped.
 if(NOT CRANED_UNIT_TESTS_ONLY)
@@ -10,7 +11,7 @@ if(NOT CRANED_UNIT_TESTS_ONLY)
   target_compile_definitions(e2e_uml_tests PRIVATE CRANED_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                                    CRANED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # The binaries the test starts (from ${PROJECT_BINARY_DIR}/bin).
-  add_dependencies(e2e_uml_tests craned crane-drive-sim sick-sim)
+  add_dependencies(e2e_uml_tests craned crane-drive-sim sick-sim crane-monitor crane-cmd)
   set(_uml_runner ${CMAKE_CURRENT_SOURCE_DIR}/../../tools/uml/run-uml-tests)
   add_test(NAME uml_e2e
            COMMAND ${_uml_runner} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/uml --timeout 240

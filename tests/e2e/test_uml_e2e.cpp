@@ -18,9 +18,16 @@
 //    HOLDING; against `craned --config config/craned.yaml --clock sim` (run
 //    first, inside the guest) the decision is no later than kBrakeTolS and
 //    the stop no farther than kStopTolM (earlier is allowed: see below).
+//    A failed run in which the guest stalled (kStallUs) while the trolley
+//    moved is reported, not judged, and run again (kScenarioAttempts); a
+//    failed run without such a stall fails at once.
 // 2. One run per injected drive fault (emcy, fault-state, lost-heartbeat,
 //    silence, bus-off): craned ends in FAULT, and the drive, asked while
 //    craned still runs, is not operation enabled.
+// 3. DDS: craned with DDS on (a copy of config/craned-hw.yaml on domain 98,
+//    Cyclone on loopback only) is seen by crane-monitor --once --json and
+//    stopped by crane-cmd stop: it brakes on the command, well before the
+//    person's decision (~3.3 s), ends IDLE, exits 0, the drive disabled.
 //
 // Real time under UML: a timeout only bounds waiting; nothing asserts how
 // long something took. Every file a run leaves is in CRANED_UML_LOG_DIR.
@@ -36,6 +43,7 @@
 #include <memory>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -308,16 +316,15 @@ struct Devices {
 
 std::unique_ptr<Proc> start_craned(const std::string& tag, double duration_s,
                                    const std::string& config = kHwConfig,
-                                   const char* clock = "real") {
+                                   const char* clock = "real", bool dds = false) {
   const std::string dir = log_dir();
   ::unlink((dir + "/" + tag + ".json").c_str());
   ::unlink((dir + "/" + tag + ".csv").c_str());
-  return std::make_unique<Proc>(
-      std::vector<std::string>{kBin + "/craned", "--config", config, "--clock", clock,
-                               "--duration", std::to_string(duration_s), "--summary",
-                               dir + "/" + tag + ".json", "--log", dir + "/" + tag + ".csv",
-                               "--no-dds"},
-      tag + "-craned");
+  std::vector<std::string> args{kBin + "/craned", "--config", config, "--clock", clock,
+                                "--duration", std::to_string(duration_s), "--summary",
+                                dir + "/" + tag + ".json", "--log", dir + "/" + tag + ".csv"};
+  if (!dds) args.push_back("--no-dds");
+  return std::make_unique<Proc>(args, tag + "-craned");
 }
 
 /// The plant's true state from crane-drive-sim's status events.
@@ -341,73 +348,236 @@ Truth truth(const std::string& jsonl) {
   return t;
 }
 
-TEST(UmlE2e, PaperScenarioOnTheHardwareDrivers) {
-  // The reference: the same scenario on the simulated drivers.
-  auto ref = start_craned("ref-sim", 10.0, kSimConfig, "sim");
-  const auto ref_rc = ref->wait(60.0);
-  ASSERT_TRUE(ref_rc.has_value()) << "craned --clock sim did not finish";
-  ASSERT_EQ(*ref_rc, 0) << ref->err();
-  const std::string ref_json = read_file(log_dir() + "/ref-sim.json");
-  const auto ref_stop = json_number(ref_json, "stop_position_m");
-  const auto ref_brake = json_number(ref_json, "brake_time_s");
-  ASSERT_TRUE(ref_stop && ref_brake) << ref_json;
+// A guest stall: the host did not run the UML kernel (every process in it,
+// craned, crane-drive-sim and its plant) for this long while the trolley
+// moved. No 20 Hz loop keeps a swing limit through 100-400 ms without a
+// cycle (the drive holds the last force meanwhile), and craned reacts as
+// designed (stale streams: FAULT, quick stop), but the run no longer says
+// anything about the control. Measured on a loaded host (load 3.7-4.1):
+// wake-up 60-420 ms late, samples 120-380 ms old; quiet: below 20 ms.
+constexpr double kStallUs = 40'000.0;
+constexpr double kStallAgeMs = 60.0;
+constexpr int kScenarioAttempts = 3;
 
-  Devices dev("scenario");
-  auto craned = start_craned("scenario", 10.0);
-  const auto rc = craned->wait(40.0);
-  ASSERT_TRUE(rc.has_value()) << "craned did not stop after --duration 10";
-  EXPECT_EQ(*rc, 0) << craned->err();
-  const std::string json = read_file(log_dir() + "/scenario.json");
-  ASSERT_FALSE(json.empty()) << "no summary: " << craned->err();
-  const std::string csv = read_file(log_dir() + "/scenario.csv");
+/// The longest stall while the trolley moved (MOVING or BRAKING), us: the
+/// cycle's wake-up latency or its samples' age, whichever shows it.
+double stall_in_motion_us(const std::string& csv) {
   const auto modes = csv_column(csv, "mode");
-  ASSERT_GT(modes.size(), 150U) << "fewer than 7.5 s of cycles logged";
+  const auto latency = csv_column(csv, "latency_us");
+  const auto drive_age = csv_column(csv, "drive_age_ms");
+  const auto swing_age = csv_column(csv, "swing_age_ms");
+  double worst = 0.0;
+  for (std::size_t i = 0; i < modes.size() && i < latency.size() && i < drive_age.size() &&
+                          i < swing_age.size();
+       ++i) {
+    // Cycle 0's wake-up is late by craned's start-up, before anything moves.
+    if (i == 0 || (modes[i] != "MOVING" && modes[i] != "BRAKING")) continue;
+    const double age_ms = std::max(std::stod(drive_age[i]), std::stod(swing_age[i]));
+    const double age_us = age_ms > kStallAgeMs ? age_ms * 1e3 : 0.0;
+    worst = std::max({worst, std::stod(latency[i]), age_us});
+  }
+  return worst;
+}
+
+struct Reference {
+  double decision_s = 0.0;  // from the first cycle
+  double stop_m = 0.0;
+  std::string json;
+};
+
+/// One run of the paper's scenario on the hardware drivers, judged against
+/// the simulated drivers' `ref`. Returns what is wrong (empty: passed) and,
+/// in `stall_us`, the longest guest stall while the trolley moved.
+std::vector<std::string> hardware_scenario(const std::string& tag, const Reference& ref,
+                                           double* stall_us) {
+  std::vector<std::string> problems;
+  auto check = [&problems](bool ok, const std::string& what) {
+    if (!ok) problems.push_back(what);
+    return ok;
+  };
+  *stall_us = 0.0;
+  Devices dev(tag);
+  auto craned = start_craned(tag, 10.0);
+  const auto rc = craned->wait(40.0);
+  if (!check(rc.has_value(), "craned did not stop after --duration 10")) return problems;
+  check(*rc == 0, "craned exited " + std::to_string(*rc) + ": " + craned->err());
+  const std::string json = read_file(log_dir() + "/" + tag + ".json");
+  if (!check(!json.empty(), "no summary: " + craned->err())) return problems;
+  const std::string csv = read_file(log_dir() + "/" + tag + ".csv");
+  *stall_us = stall_in_motion_us(csv);
+  const auto modes = csv_column(csv, "mode");
+  if (!check(modes.size() > 150U, "fewer than 7.5 s of cycles logged")) return problems;
 
   // craned's own figures (estimated state, tracked obstacle).
   const auto brake = json_number(json, "brake_time_s");
   const auto stop = json_number(json, "stop_position_m");
   const auto collision = json_number(json, "collision");
   const auto swing = json_number(json, "max_swing_rad");
-  ASSERT_TRUE(brake.has_value()) << "no braking decision: " << json;
-  ASSERT_TRUE(stop && collision && swing) << json;
-  EXPECT_EQ(*collision, 0.0) << json;
-  EXPECT_LT(*stop, kPersonFaceM) << json;
-  EXPECT_LE(*swing, kSwingBoundRad) << json;
-  EXPECT_EQ(final_mode(csv, 10.0), "HOLDING") << "final mode (before the stop at --duration)";
-  EXPECT_EQ(std::count(modes.begin(), modes.end(), "FAULT"), 0) << "no FAULT cycle";
-  EXPECT_GT(std::count(modes.begin(), modes.end(), "BRAKING"), 0) << "braked";
-  // Against the sim drivers: never later, never farther. A guest stall (up
-  // to ~0.5 s measured) can make craned brake EARLY: the drive's feedback is
-  // then a cycle old while the lidar's newest scan is not, so the obstacle
-  // seems to approach and the danger zone grows (measured: a decision at
-  // 2.20 s instead of 3.30 s, stop at 0.59 m). Early is safe and allowed;
-  // late or farther is a failure.
+  if (!check(brake && stop && collision && swing, "no braking decision or no figures: " + json))
+    return problems;
+  check(*collision == 0.0, "collision: " + json);
+  check(*stop < kPersonFaceM, "stopped at the person: " + json);
+  check(*swing <= kSwingBoundRad, "max_swing_rad above " + std::to_string(kSwingBoundRad) + ": " + json);
+  const std::string final = final_mode(csv, 10.0);
+  check(final == "HOLDING", "final mode (before the stop at --duration) " + final + ", not HOLDING");
+  check(std::count(modes.begin(), modes.end(), "FAULT") == 0, "FAULT cycles");
+  check(std::count(modes.begin(), modes.end(), "BRAKING") > 0, "never braked");
+  // Against the sim drivers: never later, never farther (early is safe).
   // The decision's time from the first cycle: with real time the first
   // release is late by craned's start-up jitter (t_s counts from the loop's start).
   const auto t0 = csv_column(csv, "t_s");
-  const auto ref_t0 = csv_column(read_file(log_dir() + "/ref-sim.csv"), "t_s");
-  ASSERT_FALSE(t0.empty() || ref_t0.empty());
+  if (!check(!t0.empty(), "no t_s column")) return problems;
   const double decision = *brake - std::stod(t0.front());
-  const double ref_decision = *ref_brake - std::stod(ref_t0.front());
-  EXPECT_LE(decision, ref_decision + kBrakeTolS)
-      << "braked later than with the sim drivers: " << ref_json << "\nhw: " << json;
-  EXPECT_LE(*stop, *ref_stop + kStopTolM)
-      << "stopped farther than with the sim drivers: " << ref_json << "\nhw: " << json;
+  check(decision <= ref.decision_s + kBrakeTolS,
+        "braked later than with the sim drivers: " + ref.json + "\nhw: " + json);
+  check(*stop <= ref.stop_m + kStopTolM,
+        "stopped farther than with the sim drivers: " + ref.json + "\nhw: " + json);
 
   // The plant's truth (crane-drive-sim): no collision, swing within bounds.
-  EXPECT_NE(drive_state(*dev.drive), "operation enabled") << "craned disables the drive at exit";
+  check(drive_state(*dev.drive) != "operation enabled", "craned did not disable the drive at exit");
   const Truth t = truth(dev.drive->out());
-  ASSERT_GT(t.samples, 200) << "too few status events from crane-drive-sim";
-  EXPECT_LT(t.max_front_m, kPersonFaceM) << "the payload reached the person (true state)";
-  EXPECT_LE(t.max_abs_theta, kTrueSwingBoundRad) << "true swing, between the cycles";
-  EXPECT_NEAR(t.last_x, *stop, 0.03) << "craned's stop position vs the plant's";
+  if (!check(t.samples > 200, "too few status events from crane-drive-sim")) return problems;
+  check(t.max_front_m < kPersonFaceM, "the payload reached the person (true state)");
+  check(t.max_abs_theta <= kTrueSwingBoundRad,
+        "true swing between the cycles " + std::to_string(t.max_abs_theta) + " rad above " +
+            std::to_string(kTrueSwingBoundRad));
+  check(std::abs(t.last_x - *stop) <= 0.03, "craned's stop position vs the plant's: " +
+                                                std::to_string(*stop) + " vs " +
+                                                std::to_string(t.last_x));
   std::printf(
-      "[ info ] sim drivers: decision %.3f s after the first cycle, stop %.4f m | hw drivers: "
+      "[ info ] %s: sim drivers: decision %.3f s after the first cycle, stop %.4f m | hw drivers: "
       "decision %.3f s, stop %.4f m, max swing %.5f rad (true %.5f), true front max %.4f m, "
-      "cycles %zu\n",
-      ref_decision, *ref_stop, decision, *stop, *swing, t.max_abs_theta, t.max_front_m,
-      modes.size());
+      "cycles %zu, longest stall in motion %.1f ms\n",
+      tag.c_str(), ref.decision_s, ref.stop_m, decision, *stop, *swing, t.max_abs_theta,
+      t.max_front_m, modes.size(), *stall_us * 1e-3);
   std::printf("[ info ] summary: %s\n", json.c_str());
+  return problems;
+}
+
+TEST(UmlE2e, PaperScenarioOnTheHardwareDrivers) {
+  // The reference: the same scenario on the simulated drivers.
+  auto ref_proc = start_craned("ref-sim", 10.0, kSimConfig, "sim");
+  const auto ref_rc = ref_proc->wait(60.0);
+  ASSERT_TRUE(ref_rc.has_value()) << "craned --clock sim did not finish";
+  ASSERT_EQ(*ref_rc, 0) << ref_proc->err();
+  Reference ref;
+  ref.json = read_file(log_dir() + "/ref-sim.json");
+  const auto ref_stop = json_number(ref.json, "stop_position_m");
+  const auto ref_brake = json_number(ref.json, "brake_time_s");
+  ASSERT_TRUE(ref_stop && ref_brake) << ref.json;
+  const auto ref_t0 = csv_column(read_file(log_dir() + "/ref-sim.csv"), "t_s");
+  ASSERT_FALSE(ref_t0.empty());
+  ref.decision_s = *ref_brake - std::stod(ref_t0.front());
+  ref.stop_m = *ref_stop;
+
+  // A failed run is judged unless the guest stalled while the trolley moved;
+  // then it is reported and run again, up to kScenarioAttempts times.
+  for (int attempt = 1; attempt <= kScenarioAttempts; ++attempt) {
+    const std::string tag = attempt == 1 ? "scenario" : "scenario-" + std::to_string(attempt);
+    double stall_us = 0.0;
+    const std::vector<std::string> problems = hardware_scenario(tag, ref, &stall_us);
+    if (problems.empty()) return;
+    if (stall_us <= kStallUs) {
+      for (const std::string& p : problems) ADD_FAILURE() << tag << ": " << p;
+      return;
+    }
+    std::printf("[ warn ] %s: the guest stalled %.0f ms while the trolley moved; not judged:\n",
+                tag.c_str(), stall_us * 1e-3);
+    for (const std::string& p : problems) std::printf("[ warn ]   %s\n", p.c_str());
+  }
+  FAIL() << "all " << kScenarioAttempts << " runs had a guest stall above " << kStallUs * 1e-3
+         << " ms while the trolley moved: the host is too loaded to judge the control";
+}
+
+// craned WITH DDS on the hardware drivers: crane-monitor sees it, crane-cmd
+// stops it. A copy of config/craned-hw.yaml on DDS domain 98, next to the
+// files it names (the learned model, the loopback-only Cyclone config).
+TEST(UmlE2e, MonitoredAndCommandedOverDdsOnTheHardwareDrivers) {
+  namespace fs = std::filesystem;
+  const std::string dir = log_dir() + "/dds-config";
+  fs::create_directories(dir);
+  std::string yaml = read_file(kHwConfig);
+  const std::string from = "domain_id: 0";
+  ASSERT_NE(yaml.find(from), std::string::npos) << "craned-hw.yaml has no 'domain_id: 0'";
+  yaml.replace(yaml.find(from), from.size(), "domain_id: 98");
+  std::ofstream(dir + "/craned-hw.yaml") << yaml;
+  for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+    fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
+  }
+  auto tool = [&](const char* name, std::vector<std::string> args) {
+    std::vector<std::string> argv{kBin + "/" + name, "--domain", "98", "--dds-config",
+                                  dir + "/cyclonedds.xml"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return std::make_unique<Proc>(argv, std::string("dds-") + name);
+  };
+
+  Devices dev("dds");
+  auto craned = start_craned("dds", 7.0, dir + "/craned-hw.yaml", "real", true);
+  // A state sample while it moves towards the person (the timeout covers
+  // craned's start-up: activating the drive takes a few seconds in UML).
+  auto monitor = tool("crane-monitor", {"--once", "--json", "--timeout", "20"});
+  const auto mon_rc = monitor->wait(30.0);
+  ASSERT_TRUE(mon_rc.has_value()) << "crane-monitor did not exit";
+  ASSERT_EQ(*mon_rc, 0) << "no craned/state sample over DDS: " << monitor->err()
+                        << "\ncraned: " << craned->err();
+  const std::string sample = monitor->out();
+  EXPECT_NE(sample.find("\"crane_id\":\"crane-1\""), std::string::npos) << sample;
+  EXPECT_NE(sample.find("\"mode\":\"MOVING\""), std::string::npos) << sample;
+  const auto sample_cycle = json_number(sample, "cycle");
+  const auto sample_stamp = json_number(sample, "stamp_ns");
+  ASSERT_TRUE(sample_cycle && sample_stamp) << sample;
+
+  // STOP, while the trolley still moves towards the person. The default
+  // sender, crane-cmd@HOSTNAME, on a guest whose hostname is "(none)":
+  // crane-cmd makes it a valid id (crane-cmd@-none-).
+  auto cmd = tool("crane-cmd", {"--timeout", "5", "stop"});
+  const auto cmd_rc = cmd->wait(15.0);
+  ASSERT_TRUE(cmd_rc.has_value()) << "crane-cmd did not exit";
+  const std::string answer = cmd->out();
+  ASSERT_EQ(*cmd_rc, 0) << "stop not accepted: " << answer << cmd->err()
+                        << "\ncraned: " << craned->err();
+  EXPECT_NE(answer.find("\"kind\":\"COMMAND_ACCEPTED\""), std::string::npos) << answer;
+  EXPECT_NE(answer.find("\"command_sender\":\"crane-cmd@"), std::string::npos) << answer;
+  const auto accept_stamp = json_number(answer, "stamp_ns");
+  ASSERT_TRUE(accept_stamp.has_value()) << answer;
+
+  const auto rc = craned->wait(40.0);
+  ASSERT_TRUE(rc.has_value()) << "craned did not stop after --duration";
+  EXPECT_EQ(*rc, 0) << craned->err();
+  EXPECT_NE(drive_state(*dev.drive), "operation enabled") << "craned disables the drive at exit";
+
+  const std::string json = read_file(log_dir() + "/dds.json");
+  ASSERT_FALSE(json.empty()) << "no summary: " << craned->err();
+  const std::string csv = read_file(log_dir() + "/dds.csv");
+  const auto t = csv_column(csv, "t_s");
+  const auto cycles = csv_column(csv, "cycle");
+  const auto modes = csv_column(csv, "mode");
+  ASSERT_FALSE(t.empty() || cycles.size() != t.size() || modes.size() != t.size());
+  // The accept on the loop's time axis (the CSV's t_s): the state sample's
+  // stamp is its cycle's time, both on the guest's CLOCK_MONOTONIC.
+  std::optional<double> sample_t, braking_t;
+  for (std::size_t i = 0; i < cycles.size(); ++i) {
+    if (std::stod(cycles[i]) == *sample_cycle) sample_t = std::stod(t[i]);
+    if (!braking_t && modes[i] == "BRAKING") braking_t = std::stod(t[i]);
+  }
+  ASSERT_TRUE(sample_t.has_value()) << "the sample's cycle is not in the CSV: " << sample;
+  ASSERT_TRUE(braking_t.has_value()) << "never braked";
+  const double accept_t = *sample_t + (*accept_stamp - *sample_stamp) * 1e-9;
+  EXPECT_GE(*braking_t, accept_t - 0.05) << "braked before the STOP: not on the command";
+  EXPECT_LE(*braking_t, accept_t + 1.0) << "braked more than 1 s after the accepted STOP";
+  const auto brake = json_number(json, "brake_time_s");
+  const auto stop = json_number(json, "stop_position_m");
+  const auto collision = json_number(json, "collision");
+  ASSERT_TRUE(brake && stop && collision) << json;
+  const double decision = *brake - std::stod(t.front());
+  EXPECT_LT(decision, 3.0) << "the person's decision comes at ~3.3 s: " << json;
+  EXPECT_LT(*stop, 0.8) << json;
+  EXPECT_EQ(*collision, 0.0) << json;
+  EXPECT_EQ(std::count(modes.begin(), modes.end(), "FAULT"), 0) << "no FAULT cycle";
+  EXPECT_EQ(final_mode(csv, 7.0), "IDLE") << "a STOP ends IDLE (a brake for the person: HOLDING)";
+  std::printf("[ info ] dds: STOP accepted at t=%.3f s, first BRAKING cycle at t=%.3f s, decision "
+              "%.3f s after the first cycle, stop %.4f m\n[ info ] dds sample: %s[ info ] dds answer: %s",
+              accept_t, *braking_t, decision, *stop, sample.c_str(), answer.c_str());
 }
 
 class UmlE2eFault : public ::testing::TestWithParam<const char*> {};

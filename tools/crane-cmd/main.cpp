@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -34,10 +35,18 @@ constexpr int kBadArguments = 2;
 constexpr int kTimeout = 3;
 constexpr int kDdsError = 4;
 
+/// "crane-cmd@HOST", with every character an id may not contain replaced by
+/// '-' (a host without a name reports "(none)"; the user's --sender, in
+/// contrast, is checked and refused, never rewritten).
 std::string default_sender() {
   char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "localhost");
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') std::strcpy(host, "localhost");
   std::string s = std::string("crane-cmd@") + host;
+  for (char& c : s) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' ||
+                    c == '-' || c == '@' || c == ':';
+    if (!ok) c = '-';
+  }
   return s.substr(0, kIdMaxLength);
 }
 

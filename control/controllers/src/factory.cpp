@@ -173,7 +173,8 @@ std::string fingerprint(const std::string& kind, const ControllersConfig& config
     const BrakingMpcConfig& c = config.braking_mpc;
     f += " block_lengths=";
     for (std::size_t i = 0; i < c.block_lengths.size(); ++i) {
-      f += (i ? "," : "") + std::to_string(c.block_lengths[i]);
+      if (i > 0) f += ',';
+      f += std::to_string(c.block_lengths[i]);
     }
     add("swing_margin_rad", c.swing_margin_rad);
     add("swing_penalty_per_rad", c.swing_penalty_per_rad);
