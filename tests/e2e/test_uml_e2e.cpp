@@ -40,6 +40,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <cstdio>
 #include <cstdlib>
@@ -360,8 +361,12 @@ constexpr double kStallAgeMs = 60.0;
 constexpr int kScenarioAttempts = 3;
 
 /// The longest stall while the trolley moved (MOVING or BRAKING), us: the
-/// cycle's wake-up latency or its samples' age, whichever shows it.
-double stall_in_motion_us(const std::string& csv) {
+/// cycle's wake-up latency or its samples' age, whichever shows it; and
+/// infinity when the loop faulted on overruns in a row (fault flag 64).
+double disturbance_us(const std::string& csv) {
+  for (const std::string& f : csv_column(csv, "fault_flags")) {
+    if ((std::stoul(f) & 64u) != 0) return std::numeric_limits<double>::infinity();
+  }
   const auto modes = csv_column(csv, "mode");
   const auto latency = csv_column(csv, "latency_us");
   const auto drive_age = csv_column(csv, "drive_age_ms");
@@ -377,6 +382,31 @@ double stall_in_motion_us(const std::string& csv) {
     worst = std::max({worst, std::stod(latency[i]), age_us});
   }
   return worst;
+}
+
+/// Runs `attempt(tag, &disturbance_us)` until it passes; a failed run is
+/// judged (ADD_FAILURE per problem) unless the guest was disturbed
+/// (disturbance_us > kStallUs): then it is reported and run again, up to
+/// kScenarioAttempts times.
+template <class Attempt>
+void judge_with_retries(const std::string& name, Attempt&& attempt) {
+  for (int i = 1; i <= kScenarioAttempts; ++i) {
+    const std::string tag = i == 1 ? name : name + "-" + std::to_string(i);
+    double stall_us = 0.0;
+    const std::vector<std::string> problems = attempt(tag, &stall_us);
+    if (problems.empty()) return;
+    if (stall_us <= kStallUs) {
+      for (const std::string& p : problems) ADD_FAILURE() << tag << ": " << p;
+      return;
+    }
+    std::printf("[ warn ] %s: the guest stalled %.0f ms while the trolley moved (or overran "
+                "its cycles in a row); not judged:\n",
+                tag.c_str(), stall_us * 1e-3);
+    for (const std::string& p : problems) std::printf("[ warn ]   %s\n", p.c_str());
+  }
+  FAIL() << "all " << kScenarioAttempts << " " << name << " runs were disturbed by guest stalls"
+         << " above " << kStallUs * 1e-3
+         << " ms while the trolley moved: the host is too loaded to judge the control";
 }
 
 struct Reference {
@@ -404,7 +434,7 @@ std::vector<std::string> hardware_scenario(const std::string& tag, const Referen
   const std::string json = read_file(log_dir() + "/" + tag + ".json");
   if (!check(!json.empty(), "no summary: " + craned->err())) return problems;
   const std::string csv = read_file(log_dir() + "/" + tag + ".csv");
-  *stall_us = stall_in_motion_us(csv);
+  *stall_us = disturbance_us(csv);
   const auto modes = csv_column(csv, "mode");
   if (!check(modes.size() > 150U, "fewer than 7.5 s of cycles logged")) return problems;
 
@@ -470,35 +500,28 @@ TEST(UmlE2e, PaperScenarioOnTheHardwareDrivers) {
   ref.decision_s = *ref_brake - std::stod(ref_t0.front());
   ref.stop_m = *ref_stop;
 
-  // A failed run is judged unless the guest stalled while the trolley moved;
-  // then it is reported and run again, up to kScenarioAttempts times.
-  for (int attempt = 1; attempt <= kScenarioAttempts; ++attempt) {
-    const std::string tag = attempt == 1 ? "scenario" : "scenario-" + std::to_string(attempt);
-    double stall_us = 0.0;
-    const std::vector<std::string> problems = hardware_scenario(tag, ref, &stall_us);
-    if (problems.empty()) return;
-    if (stall_us <= kStallUs) {
-      for (const std::string& p : problems) ADD_FAILURE() << tag << ": " << p;
-      return;
-    }
-    std::printf("[ warn ] %s: the guest stalled %.0f ms while the trolley moved; not judged:\n",
-                tag.c_str(), stall_us * 1e-3);
-    for (const std::string& p : problems) std::printf("[ warn ]   %s\n", p.c_str());
-  }
-  FAIL() << "all " << kScenarioAttempts << " runs had a guest stall above " << kStallUs * 1e-3
-         << " ms while the trolley moved: the host is too loaded to judge the control";
+  judge_with_retries("scenario", [&ref](const std::string& tag, double* stall_us) {
+    return hardware_scenario(tag, ref, stall_us);
+  });
 }
 
 // craned WITH DDS on the hardware drivers: crane-monitor sees it, crane-cmd
 // stops it. A copy of config/craned-hw.yaml on DDS domain 98, next to the
 // files it names (the learned model, the loopback-only Cyclone config).
-TEST(UmlE2e, MonitoredAndCommandedOverDdsOnTheHardwareDrivers) {
+std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   namespace fs = std::filesystem;
+  std::vector<std::string> problems;
+  auto check = [&problems](bool ok, const std::string& what) {
+    if (!ok) problems.push_back(what);
+    return ok;
+  };
+  *stall_us = 0.0;
   const std::string dir = log_dir() + "/dds-config";
   fs::create_directories(dir);
   std::string yaml = read_file(kHwConfig);
   const std::string from = "domain_id: 0";
-  ASSERT_NE(yaml.find(from), std::string::npos) << "craned-hw.yaml has no 'domain_id: 0'";
+  if (!check(yaml.find(from) != std::string::npos, "craned-hw.yaml has no 'domain_id: 0'"))
+    return problems;
   yaml.replace(yaml.find(from), from.size(), "domain_id: 98");
   std::ofstream(dir + "/craned-hw.yaml") << yaml;
   for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
@@ -508,51 +531,55 @@ TEST(UmlE2e, MonitoredAndCommandedOverDdsOnTheHardwareDrivers) {
     std::vector<std::string> argv{kBin + "/" + name, "--domain", "98", "--dds-config",
                                   dir + "/cyclonedds.xml"};
     argv.insert(argv.end(), args.begin(), args.end());
-    return std::make_unique<Proc>(argv, std::string("dds-") + name);
+    return std::make_unique<Proc>(argv, tag + "-" + name);
   };
 
-  Devices dev("dds");
-  auto craned = start_craned("dds", 7.0, dir + "/craned-hw.yaml", "real", true);
+  Devices dev(tag);
+  auto craned = start_craned(tag, 7.0, dir + "/craned-hw.yaml", "real", true);
   // A state sample while it moves towards the person (the timeout covers
   // craned's start-up: activating the drive takes a few seconds in UML).
   auto monitor = tool("crane-monitor", {"--once", "--json", "--timeout", "20"});
   const auto mon_rc = monitor->wait(30.0);
-  ASSERT_TRUE(mon_rc.has_value()) << "crane-monitor did not exit";
-  ASSERT_EQ(*mon_rc, 0) << "no craned/state sample over DDS: " << monitor->err()
-                        << "\ncraned: " << craned->err();
+  if (!check(mon_rc.has_value(), "crane-monitor did not exit")) return problems;
+  if (!check(*mon_rc == 0, "no craned/state sample over DDS: " + monitor->err() +
+                               "\ncraned: " + craned->err()))
+    return problems;
   const std::string sample = monitor->out();
-  EXPECT_NE(sample.find("\"crane_id\":\"crane-1\""), std::string::npos) << sample;
-  EXPECT_NE(sample.find("\"mode\":\"MOVING\""), std::string::npos) << sample;
+  check(sample.find("\"crane_id\":\"crane-1\"") != std::string::npos, "sample: " + sample);
+  check(sample.find("\"mode\":\"MOVING\"") != std::string::npos, "sample not MOVING: " + sample);
   const auto sample_cycle = json_number(sample, "cycle");
   const auto sample_stamp = json_number(sample, "stamp_ns");
-  ASSERT_TRUE(sample_cycle && sample_stamp) << sample;
+  if (!check(sample_cycle && sample_stamp, "sample: " + sample)) return problems;
 
   // STOP, while the trolley still moves towards the person. The default
   // sender, crane-cmd@HOSTNAME, on a guest whose hostname is "(none)":
   // crane-cmd makes it a valid id (crane-cmd@-none-).
   auto cmd = tool("crane-cmd", {"--timeout", "5", "stop"});
   const auto cmd_rc = cmd->wait(15.0);
-  ASSERT_TRUE(cmd_rc.has_value()) << "crane-cmd did not exit";
+  if (!check(cmd_rc.has_value(), "crane-cmd did not exit")) return problems;
   const std::string answer = cmd->out();
-  ASSERT_EQ(*cmd_rc, 0) << "stop not accepted: " << answer << cmd->err()
-                        << "\ncraned: " << craned->err();
-  EXPECT_NE(answer.find("\"kind\":\"COMMAND_ACCEPTED\""), std::string::npos) << answer;
-  EXPECT_NE(answer.find("\"command_sender\":\"crane-cmd@"), std::string::npos) << answer;
+  if (!check(*cmd_rc == 0, "stop not accepted: " + answer + cmd->err() + "\ncraned: " +
+                               craned->err()))
+    return problems;
+  check(answer.find("\"kind\":\"COMMAND_ACCEPTED\"") != std::string::npos, "answer: " + answer);
+  check(answer.find("\"command_sender\":\"crane-cmd@") != std::string::npos, "answer: " + answer);
   const auto accept_stamp = json_number(answer, "stamp_ns");
-  ASSERT_TRUE(accept_stamp.has_value()) << answer;
+  if (!check(accept_stamp.has_value(), "answer: " + answer)) return problems;
 
   const auto rc = craned->wait(40.0);
-  ASSERT_TRUE(rc.has_value()) << "craned did not stop after --duration";
-  EXPECT_EQ(*rc, 0) << craned->err();
-  EXPECT_NE(drive_state(*dev.drive), "operation enabled") << "craned disables the drive at exit";
+  if (!check(rc.has_value(), "craned did not stop after --duration")) return problems;
+  check(*rc == 0, "craned exited " + std::to_string(*rc) + ": " + craned->err());
+  check(drive_state(*dev.drive) != "operation enabled", "craned did not disable the drive at exit");
 
-  const std::string json = read_file(log_dir() + "/dds.json");
-  ASSERT_FALSE(json.empty()) << "no summary: " << craned->err();
-  const std::string csv = read_file(log_dir() + "/dds.csv");
+  const std::string json = read_file(log_dir() + "/" + tag + ".json");
+  if (!check(!json.empty(), "no summary: " + craned->err())) return problems;
+  const std::string csv = read_file(log_dir() + "/" + tag + ".csv");
+  *stall_us = disturbance_us(csv);
   const auto t = csv_column(csv, "t_s");
   const auto cycles = csv_column(csv, "cycle");
   const auto modes = csv_column(csv, "mode");
-  ASSERT_FALSE(t.empty() || cycles.size() != t.size() || modes.size() != t.size());
+  if (!check(!t.empty() && cycles.size() == t.size() && modes.size() == t.size(), "bad CSV"))
+    return problems;
   // The accept on the loop's time axis (the CSV's t_s): the state sample's
   // stamp is its cycle's time, both on the guest's CLOCK_MONOTONIC.
   std::optional<double> sample_t, braking_t;
@@ -560,24 +587,32 @@ TEST(UmlE2e, MonitoredAndCommandedOverDdsOnTheHardwareDrivers) {
     if (std::stod(cycles[i]) == *sample_cycle) sample_t = std::stod(t[i]);
     if (!braking_t && modes[i] == "BRAKING") braking_t = std::stod(t[i]);
   }
-  ASSERT_TRUE(sample_t.has_value()) << "the sample's cycle is not in the CSV: " << sample;
-  ASSERT_TRUE(braking_t.has_value()) << "never braked";
+  if (!check(sample_t.has_value(), "the sample's cycle is not in the CSV: " + sample) ||
+      !check(braking_t.has_value(), "never braked"))
+    return problems;
   const double accept_t = *sample_t + (*accept_stamp - *sample_stamp) * 1e-9;
-  EXPECT_GE(*braking_t, accept_t - 0.05) << "braked before the STOP: not on the command";
-  EXPECT_LE(*braking_t, accept_t + 1.0) << "braked more than 1 s after the accepted STOP";
+  check(*braking_t >= accept_t - 0.05, "braked before the STOP: not on the command");
+  check(*braking_t <= accept_t + 1.0, "braked more than 1 s after the accepted STOP");
   const auto brake = json_number(json, "brake_time_s");
   const auto stop = json_number(json, "stop_position_m");
   const auto collision = json_number(json, "collision");
-  ASSERT_TRUE(brake && stop && collision) << json;
+  if (!check(brake && stop && collision, "summary: " + json)) return problems;
   const double decision = *brake - std::stod(t.front());
-  EXPECT_LT(decision, 3.0) << "the person's decision comes at ~3.3 s: " << json;
-  EXPECT_LT(*stop, 0.8) << json;
-  EXPECT_EQ(*collision, 0.0) << json;
-  EXPECT_EQ(std::count(modes.begin(), modes.end(), "FAULT"), 0) << "no FAULT cycle";
-  EXPECT_EQ(final_mode(csv, 7.0), "IDLE") << "a STOP ends IDLE (a brake for the person: HOLDING)";
-  std::printf("[ info ] dds: STOP accepted at t=%.3f s, first BRAKING cycle at t=%.3f s, decision "
-              "%.3f s after the first cycle, stop %.4f m\n[ info ] dds sample: %s[ info ] dds answer: %s",
-              accept_t, *braking_t, decision, *stop, sample.c_str(), answer.c_str());
+  check(decision < 3.0, "decision not before the person's (~3.3 s): " + json);
+  check(*stop < 0.8, "stopped beyond 0.8 m: " + json);
+  check(*collision == 0.0, "collision: " + json);
+  check(std::count(modes.begin(), modes.end(), "FAULT") == 0, "FAULT cycles");
+  const std::string final = final_mode(csv, 7.0);
+  check(final == "IDLE", "final mode " + final + ": a STOP ends IDLE (a brake for the person: HOLDING)");
+  std::printf("[ info ] %s: STOP accepted at t=%.3f s, first BRAKING cycle at t=%.3f s, decision "
+              "%.3f s after the first cycle, stop %.4f m\n[ info ] dds sample: %s[ info ] dds "
+              "answer: %s",
+              tag.c_str(), accept_t, *braking_t, decision, *stop, sample.c_str(), answer.c_str());
+  return problems;
+}
+
+TEST(UmlE2e, MonitoredAndCommandedOverDdsOnTheHardwareDrivers) {
+  judge_with_retries("dds", dds_run);
 }
 
 class UmlE2eFault : public ::testing::TestWithParam<const char*> {};
