@@ -8,3 +8,8 @@ if(TARGET craned_controllers AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_contro
   target_sources(crane-bench PRIVATE bench_controllers.cpp)
   target_link_libraries(crane-bench PRIVATE craned_controllers)
 endif()
+# The delay compensation of the control cycle.
+if(TARGET craned_daemon_core)
+  target_sources(crane-bench PRIVATE bench_delay.cpp)
+  target_link_libraries(crane-bench PRIVATE craned_daemon_core)
+endif()
