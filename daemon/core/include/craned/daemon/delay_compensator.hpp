@@ -30,6 +30,11 @@
 // staleness monitors allow) is done over max_horizon_s only and counted in
 // horizon_limited(): the monitors fault the stream before that matters.
 //
+// `enabled: false` only stops the carrying (carry() and align() return the
+// state as sampled, and the controllers plan from it, as craned did before);
+// the force history, the observer's prediction to the encoder's stamps and
+// trolley_x_at() for the lidar work either way.
+//
 // YAML (`loop.delay_compensation`, every key required when the section is there):
 //   enabled: true
 //   actuation_delay_s: 0.0   # solve + CAN + the drive's dead time, s, [0, 0.1]
