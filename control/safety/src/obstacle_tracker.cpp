@@ -21,7 +21,7 @@ void ObstacleTracker::start_track(double z, double stamp, double velocity) {
   samples_ = 1;
 }
 
-ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m, double trolley_v_mps,
+ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
                                          const ObstacleMeasurement& m) {
   ObstacleEstimate out;
   const bool fresh = m.present && (!have_last_stamp_ || m.stamp_s > last_stamp_);
@@ -29,9 +29,7 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m, double 
     have_last_stamp_ = true;
     last_stamp_ = m.stamp_s;
     // Where the obstacle was at the stamp, in the world frame.
-    const double x_at_stamp =
-        m.has_trolley_x ? m.trolley_x_m : trolley_x_m - trolley_v_mps * (t_s - m.stamp_s);
-    const double z = x_at_stamp + m.distance_m;
+    const double z = m.trolley_x_m + m.distance_m;
     if (!tracking_) {
       start_track(z, m.stamp_s, 0.0);
       out.restarted = true;

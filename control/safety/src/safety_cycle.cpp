@@ -75,7 +75,7 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
   const double x = s[kX], v = s[kV], theta = s[kTheta], theta_dot = s[kThetaDot];
 
   // 1. The obstacle, filtered and predicted to this cycle.
-  const ObstacleEstimate obstacle = tracker_.update(in.t_s, x, v, in.obstacle);
+  const ObstacleEstimate obstacle = tracker_.update(in.t_s, x, in.obstacle);
   out.obstacle_present = obstacle.present;
   out.obstacle_distance_m = obstacle.distance_m;
   out.obstacle_velocity_mps = obstacle.velocity_mps;

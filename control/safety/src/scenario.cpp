@@ -136,6 +136,7 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
       in.obstacle.present = true;
       in.obstacle.distance_m = face - xm + spec.sensor_noise_m * noise(rng);
       in.obstacle.stamp_s = tm;
+      in.obstacle.trolley_x_m = xm;
     }
     if (std::abs(t - spec.goto_time_s) < 0.5 * T) {
       in.commands.go_to = true;

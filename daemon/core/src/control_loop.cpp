@@ -323,11 +323,10 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
       obstacle_.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
       // Where the trolley was when the scan was taken (not extrapolated
       // back at today's speed: that is wrong while it brakes).
-      obstacle_.has_trolley_x = have_drive_sample_;
       obstacle_.trolley_x_m =
           have_drive_sample_
               ? compensator_.trolley_x_at(m.stamp_ns, now_ns, state(kX), state(kV))
-              : 0.0;
+              : state(kX);
     }
     scan_usable = !scan_degraded_;
   }

@@ -3,12 +3,12 @@
 // the world frame (x of the trolley at the measurement's stamp plus the
 // measured distance), with an innovation gate against spurious jumps.
 //
-//   * The trolley's x at the stamp: the caller's (ObstacleMeasurement::
-//     trolley_x_m, from its own history of drive samples) when it has it,
-//     else x - v (t_s - stamp) at constant speed. The latter is wrong while
-//     the trolley brakes: an old scan then makes a standing obstacle seem
-//     farther (by a (t_s - stamp)^2 / 2), and a scan growing staler makes
-//     it seem to recede, so the daemon always passes trolley_x_m.
+//   * The trolley's x at the stamp comes with the measurement
+//     (ObstacleMeasurement::trolley_x_m: the daemon's from its drive
+//     samples, the scenario runner's from its trace). Extrapolating back as
+//     x - v (t_s - stamp) instead is wrong while the trolley brakes: an old
+//     scan then makes a standing obstacle seem farther (by a (t_s - stamp)^2
+//     / 2), and a scan growing staler makes it seem to recede.
 //
 //   * A measurement whose innovation exceeds gate_m is rejected (gated). When
 //     reacquire_count consecutive rejected measurements agree with each other
@@ -40,8 +40,7 @@ struct ObstacleMeasurement {
   bool present = false;     ///< an obstacle is in the corridor ahead
   double distance_m = 0.0;  ///< from the trolley position x to its nearest point
   double stamp_s = 0.0;     ///< when it was measured (same clock as the cycle)
-  bool has_trolley_x = false;  ///< trolley_x_m is known
-  double trolley_x_m = 0.0;    ///< the trolley's x at stamp_s
+  double trolley_x_m = 0.0; ///< the trolley's x at stamp_s
 };
 
 struct ObstacleEstimate {
@@ -57,9 +56,8 @@ class ObstacleTracker {
  public:
   explicit ObstacleTracker(const TrackerSettings& s) : s_(s) {}
 
-  /// t_s: cycle time; trolley x and v at t_s (v converts x back to the stamp).
-  ObstacleEstimate update(double t_s, double trolley_x_m, double trolley_v_mps,
-                          const ObstacleMeasurement& m);
+  /// t_s: cycle time; trolley_x_m: the trolley's x at t_s.
+  ObstacleEstimate update(double t_s, double trolley_x_m, const ObstacleMeasurement& m);
   void reset();
   const TrackerSettings& settings() const { return s_; }
 
