@@ -384,6 +384,14 @@ double disturbance_us(const std::string& csv) {
   return worst;
 }
 
+/// check(ok, what): records `what` in `problems` unless ok; returns ok.
+auto checker(std::vector<std::string>& problems) {
+  return [&problems](bool ok, const std::string& what) {
+    if (!ok) problems.push_back(what);
+    return ok;
+  };
+}
+
 /// Runs `attempt(tag, &disturbance_us)` until it passes; a failed run is
 /// judged (ADD_FAILURE per problem) unless the guest was disturbed
 /// (disturbance_us > kStallUs): then it is reported and run again, up to
@@ -421,10 +429,7 @@ struct Reference {
 std::vector<std::string> hardware_scenario(const std::string& tag, const Reference& ref,
                                            double* stall_us) {
   std::vector<std::string> problems;
-  auto check = [&problems](bool ok, const std::string& what) {
-    if (!ok) problems.push_back(what);
-    return ok;
-  };
+  const auto check = checker(problems);
   *stall_us = 0.0;
   Devices dev(tag);
   auto craned = start_craned(tag, 10.0);
@@ -511,10 +516,7 @@ TEST(UmlE2e, PaperScenarioOnTheHardwareDrivers) {
 std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   namespace fs = std::filesystem;
   std::vector<std::string> problems;
-  auto check = [&problems](bool ok, const std::string& what) {
-    if (!ok) problems.push_back(what);
-    return ok;
-  };
+  const auto check = checker(problems);
   *stall_us = 0.0;
   const std::string dir = log_dir() + "/dds-config";
   fs::create_directories(dir);

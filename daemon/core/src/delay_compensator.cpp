@@ -18,33 +18,21 @@ DelayCompensator::DelayCompensator(const CraneParams& crane,
   }
 }
 
-const DelayCompensator::Entry& DelayCompensator::entry(int age) const {
-  return ring_[static_cast<std::size_t>((newest_ - age + kHistory) % kHistory)];
-}
-
 void DelayCompensator::record(TimeNs t, double force_n) {
-  newest_ = (newest_ + 1) % kHistory;
-  ring_[static_cast<std::size_t>(newest_)] = Entry{acting_time(t), force_n};
-  if (count_ < kHistory) ++count_;
+  forces_.push(Entry{acting_time(t), force_n});
 }
 
 double DelayCompensator::force_at(TimeNs t) const {
-  for (int age = 0; age < count_; ++age) {
-    if (entry(age).acting_ns <= t) return entry(age).force_n;
+  for (int age = 0; age < forces_.size(); ++age) {
+    if (forces_.at(age).acting_ns <= t) return forces_.at(age).force_n;
   }
   // Before every remembered command: the oldest one kept (0 before any).
-  return count_ > 0 && count_ == kHistory ? entry(count_ - 1).force_n : 0.0;
-}
-
-const DelayCompensator::DriveSample& DelayCompensator::sample(int age) const {
-  return samples_[static_cast<std::size_t>((newest_sample_ - age + kHistory) % kHistory)];
+  return forces_.full() ? forces_.at(forces_.size() - 1).force_n : 0.0;
 }
 
 void DelayCompensator::record_drive_sample(TimeNs stamp, double x_m, double v_mps) {
-  if (sample_count_ > 0 && stamp <= sample(0).stamp_ns) return;
-  newest_sample_ = (newest_sample_ + 1) % kHistory;
-  samples_[static_cast<std::size_t>(newest_sample_)] = DriveSample{stamp, x_m, v_mps};
-  if (sample_count_ < kHistory) ++sample_count_;
+  if (samples_.size() > 0 && stamp <= samples_.at(0).stamp_ns) return;
+  samples_.push(DriveSample{stamp, x_m, v_mps});
 }
 
 namespace {
@@ -60,19 +48,19 @@ double hermite(const Sample& a, const Sample& b, TimeNs t) {
 }  // namespace
 
 double DelayCompensator::trolley_x_at(TimeNs t, TimeNs now, double x_now, double v_now) const {
-  if (sample_count_ == 0) return std::numeric_limits<double>::quiet_NaN();
-  const DriveSample& newest = sample(0);
+  if (samples_.size() == 0) return std::numeric_limits<double>::quiet_NaN();
+  const DriveSample& newest = samples_.at(0);
   if (t >= newest.stamp_ns) {
     if (now <= newest.stamp_ns || t >= now) {
       return x_now + v_now * drivers::to_seconds(t - now);
     }
     return hermite(newest, DriveSample{now, x_now, v_now}, t);
   }
-  for (int age = 1; age < sample_count_; ++age) {
-    const DriveSample& a = sample(age);
-    if (a.stamp_ns <= t) return hermite(a, sample(age - 1), t);
+  for (int age = 1; age < samples_.size(); ++age) {
+    const DriveSample& a = samples_.at(age);
+    if (a.stamp_ns <= t) return hermite(a, samples_.at(age - 1), t);
   }
-  const DriveSample& oldest = sample(sample_count_ - 1);
+  const DriveSample& oldest = samples_.at(samples_.size() - 1);
   return oldest.x_m - oldest.v_mps * drivers::to_seconds(oldest.stamp_ns - t);
 }
 

@@ -56,6 +56,26 @@ namespace craned::daemon {
 
 using drivers::TimeNs;
 
+/// The newest N values pushed, fixed size (RT): at(0) is the newest.
+template <class T, int N>
+class History {
+ public:
+  void push(const T& v) {
+    newest_ = (newest_ + 1) % N;
+    ring_[static_cast<std::size_t>(newest_)] = v;
+    if (size_ < N) ++size_;
+  }
+  /// 0 <= age < size().
+  const T& at(int age) const { return ring_[static_cast<std::size_t>((newest_ - age + N) % N)]; }
+  int size() const { return size_; }
+  bool full() const { return size_ == N; }
+
+ private:
+  std::array<T, N> ring_{};
+  int size_ = 0;
+  int newest_ = -1;
+};
+
 struct DelayCompensationConfig {
   bool enabled = true;
   double actuation_delay_s = 0.0;
@@ -107,24 +127,18 @@ class DelayCompensator {
     TimeNs acting_ns;
     double force_n;
   };
-  const Entry& entry(int age) const;  // 0 = newest
-
-  DelayCompensationConfig config_;
-  LinearModel continuous_;
-  TimeNs delay_ns_;
-  TimeNs max_horizon_ns_;
-  std::array<Entry, kHistory> ring_{};
-  int count_ = 0;
-  int newest_ = -1;
   struct DriveSample {
     TimeNs stamp_ns;
     double x_m;
     double v_mps;
   };
-  const DriveSample& sample(int age) const;  // 0 = newest
-  std::array<DriveSample, kHistory> samples_{};
-  int sample_count_ = 0;
-  int newest_sample_ = -1;
+
+  DelayCompensationConfig config_;
+  LinearModel continuous_;
+  TimeNs delay_ns_;
+  TimeNs max_horizon_ns_;
+  History<Entry, kHistory> forces_;
+  History<DriveSample, kHistory> samples_;
   std::uint64_t horizon_limited_ = 0;
 };
 
@@ -132,12 +146,12 @@ template <class Fn>
 void DelayCompensator::for_each_piece(TimeNs from, TimeNs to, Fn&& fn) const {
   if (to <= from) return;
   // The oldest entry acting after `from` starts the first boundary.
-  int age = count_ - 1;
-  while (age >= 0 && entry(age).acting_ns <= from) --age;
+  int age = forces_.size() - 1;
+  while (age >= 0 && forces_.at(age).acting_ns <= from) --age;
   TimeNs t = from;
   double f = force_at(from);
-  for (; age >= 0 && entry(age).acting_ns < to; --age) {
-    const Entry& e = entry(age);
+  for (; age >= 0 && forces_.at(age).acting_ns < to; --age) {
+    const Entry& e = forces_.at(age);
     fn(drivers::to_seconds(e.acting_ns - t), f);
     t = e.acting_ns;
     f = e.force_n;
