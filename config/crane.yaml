@@ -1,6 +1,11 @@
-# The paper's laboratory crane (section 5) and the controllers that run it.
-# SI units throughout. Read by crane-brake, crane-learn, crane-scenario, and
-# included by craned.yaml.
+# The paper's laboratory crane (section 5) and the controllers that run it:
+# the ONE crane-and-controllers file (craned/controllers/crane_file.hpp; only
+# these five sections, read strictly). SI units throughout. Named by path
+# from craned.yaml and craned-hw.yaml (crane_config: crane.yaml) and from the
+# scenarios (scenario.crane_config: ../crane.yaml); read directly by
+# crane-brake, crane-limit, crane-learn and crane-bench (--config). The
+# learned models (safe-distance*.yaml) carry the fingerprints of its values:
+# a change here needs the crane-learn runs of docs/safe-distance.md.
 crane:
   trolley_mass_kg: 20.0   # M
   payload_mass_kg: 5.0    # m

@@ -4,4 +4,5 @@ craned_add_subdirectories(
   model        # craned_model: parameters, strict YAML, plant, linear model
   qp           # craned_qp: dense active-set QP solver
   controllers  # craned_controllers: braking and nominal controllers
+  world        # craned_world: the world and obstacle schema, its ray caster
   safety)      # craned_safety: safe distance, obstacle filter, supervisor

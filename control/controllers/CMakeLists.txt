@@ -2,6 +2,7 @@
 # their configuration and factory, and the offline braking simulation.
 add_library(craned_controllers
   src/factory.cpp
+  src/crane_file.cpp
   src/uniform_acceleration.cpp
   src/paper_braking_mpc.cpp
   src/braking_mpc.cpp

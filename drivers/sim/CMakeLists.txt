@@ -6,4 +6,4 @@ add_library(craned_drivers_sim
   src/lidar.cpp
   src/drive.cpp)
 target_include_directories(craned_drivers_sim PUBLIC include)
-target_link_libraries(craned_drivers_sim PUBLIC craned_drivers_common craned_driver_api craned_model)
+target_link_libraries(craned_drivers_sim PUBLIC craned_drivers_common craned_driver_api craned_model craned_world)

@@ -284,7 +284,7 @@ struct Devices {
                                      "--encoder-node",
                                      "2",
                                      "--crane",
-                                     kHwConfig,
+                                     kSrc + "/config/crane.yaml",  // craned-hw.yaml's crane_config
                                      // the drive and encoder of config/craned-hw.yaml
                                      "--drum-radius-m",
                                      "0.05",
@@ -526,7 +526,7 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
     return problems;
   yaml.replace(yaml.find(from), from.size(), "domain_id: 98");
   std::ofstream(dir + "/craned-hw.yaml") << yaml;
-  for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+  for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
   }
   auto tool = [&](const char* name, std::vector<std::string> args) {

@@ -61,7 +61,7 @@ void write_config() {
   ASSERT_NE(yaml.find(from), std::string::npos) << "config/craned.yaml has no 'domain_id: 0'";
   yaml.replace(yaml.find(from), from.size(), "domain_id: 97");
   std::ofstream(kDir + "/craned.yaml") << yaml;
-  for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+  for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(std::string(CRANED_SOURCE_DIR) + "/config/" + f, kDir + "/" + f,
                   fs::copy_options::overwrite_existing);
   }

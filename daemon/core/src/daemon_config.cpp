@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "craned/controllers/crane_file.hpp"
 #include "craned/controllers/factory.hpp"
 
 namespace craned::daemon {
@@ -137,10 +138,11 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   c.base_dir = safety::folder_of(source);
 
   {
-    MapReader crane = root.map("crane");
-    c.crane = read_crane_params(crane);
+    const CraneFile crane = read_crane_file_reference(root, "crane_config", c.base_dir, root);
+    c.crane_file = crane.file;
+    c.crane = crane.crane;
+    c.controllers = crane.controllers;
   }
-  c.controllers = read_controllers_config(root, c.crane);
   c.safety = safety::read_safety_settings(root, c.base_dir);
   c.safe_distance_file_line = root.map("safe_distance").node("file").Mark().line + 1;
 

@@ -7,13 +7,6 @@
 namespace craned::daemon {
 namespace {
 
-using drivers::sim::Obstacle;
-
-/// Half the obstacle's extent along x and across it.
-double half_length(const Obstacle& o) {
-  return 0.5 * (o.shape == Obstacle::Shape::kBox ? o.length_m : o.width_m);
-}
-
 std::string number(double v) {
   if (!std::isfinite(v)) return "null";
   char buf[64];
@@ -36,16 +29,7 @@ SummaryAccumulator::SummaryAccumulator(const CraneParams& crane,
 }
 
 double SummaryAccumulator::nearest_face(double t_s, double x_m) const {
-  double best = std::numeric_limits<double>::quiet_NaN();
-  for (const Obstacle& o : world_->obstacles) {
-    if (!o.present_at(t_s)) continue;
-    const double half_y = 0.5 * o.width_m;
-    if (std::abs(o.y_at(t_s)) - half_y > corridor_half_width_m_) continue;  // beside the rail
-    const double face = o.x_at(t_s) - half_length(o);
-    if (face + 2.0 * half_length(o) <= x_m) continue;  // already behind the trolley
-    if (std::isnan(best) || face < best) best = face;
-  }
-  return best;
+  return world_->nearest_face_ahead(x_m, t_s, corridor_half_width_m_);
 }
 
 void SummaryAccumulator::add(const CycleRecord& r) {

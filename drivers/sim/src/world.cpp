@@ -8,73 +8,6 @@ namespace {
 
 using config::Range;
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-Obstacle read_obstacle(config::MapReader& r) {
-  Obstacle o;
-  o.shape = r.choice("shape", {"circle", "box"}) == "box" ? Obstacle::Shape::kBox
-                                                          : Obstacle::Shape::kCircle;
-  o.x_m = r.number("x_m", Range::closed(-1e4, 1e4));
-  o.y_m = r.number("y_m", Range::closed(-1e4, 1e4));
-  o.width_m = r.number("width_m", Range::open_closed(0.0, 1e3));
-  if (o.shape == Obstacle::Shape::kBox) {
-    o.length_m = r.number_or("length_m", o.width_m, Range::open_closed(0.0, 1e4));
-  } else {
-    o.length_m = o.width_m;  // length_m is left unread: a circle with it is rejected by finish()
-  }
-  o.vx_mps = r.number_or("vx_mps", 0.0, Range::closed(-20.0, 20.0));
-  o.vy_mps = r.number_or("vy_mps", 0.0, Range::closed(-20.0, 20.0));
-  o.appear_s = r.number_or("appear_s", 0.0, Range::closed(0.0, 1e7));
-  if (r.has("disappear_s")) {
-    o.disappear_s = r.number("disappear_s", Range::closed(0.0, 1e7));
-    if (!(o.disappear_s > o.appear_s)) r.fail("disappear_s", "must be after appear_s");
-  }
-  r.finish();
-  return o;
-}
-
-// Ray o + s d (|d| = 1), s >= 0, against a circle; kInf when missed.
-double ray_circle(double ox, double oy, double dx, double dy, double cx, double cy, double radius) {
-  const double fx = ox - cx, fy = oy - cy;
-  const double b = fx * dx + fy * dy;
-  const double c = fx * fx + fy * fy - radius * radius;
-  if (c <= 0.0) return 0.0;  // origin inside
-  const double disc = b * b - c;
-  if (disc < 0.0) return kInf;
-  const double s = -b - std::sqrt(disc);
-  return s >= 0.0 ? s : kInf;
-}
-
-// Ray against an axis-aligned box (slab method); kInf when missed.
-double ray_box(double ox, double oy, double dx, double dy, double x0, double x1, double y0,
-               double y1) {
-  double s_in = -kInf, s_out = kInf;
-  const double o[2] = {ox, oy}, d[2] = {dx, dy}, lo[2] = {x0, y0}, hi[2] = {x1, y1};
-  for (int a = 0; a < 2; ++a) {
-    if (std::abs(d[a]) < 1e-15) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return kInf;
-      continue;
-    }
-    double s0 = (lo[a] - o[a]) / d[a], s1 = (hi[a] - o[a]) / d[a];
-    if (s0 > s1) std::swap(s0, s1);
-    s_in = std::max(s_in, s0);
-    s_out = std::min(s_out, s1);
-  }
-  if (s_out < s_in || s_out < 0.0) return kInf;
-  return std::max(s_in, 0.0);
-}
-
-// From inside the hall, the distance to the wall the ray leaves through.
-double ray_hall_exit(double ox, double oy, double dx, double dy, const Hall& h) {
-  if (ox < h.x_min_m || ox > h.x_max_m || oy < h.y_min_m || oy > h.y_max_m) return kInf;
-  double s = kInf;
-  if (dx > 1e-15) s = std::min(s, (h.x_max_m - ox) / dx);
-  if (dx < -1e-15) s = std::min(s, (h.x_min_m - ox) / dx);
-  if (dy > 1e-15) s = std::min(s, (h.y_max_m - oy) / dy);
-  if (dy < -1e-15) s = std::min(s, (h.y_min_m - oy) / dy);
-  return s;
-}
-
 }  // namespace
 
 SimWorldConfig read_sim_world_config(config::MapReader& r) {
@@ -89,20 +22,7 @@ SimWorldConfig read_sim_world_config(config::MapReader& r) {
                                  s.number_or("theta_dot_radps", 0.0, Range::closed(-10.0, 10.0)));
     s.finish();
   }
-  if (r.has("hall")) {
-    auto h = r.map("hall");
-    c.has_hall = true;
-    c.hall.x_min_m = h.number("x_min_m", Range::closed(-1e4, 1e4));
-    c.hall.x_max_m = h.number("x_max_m", Range::closed(-1e4, 1e4));
-    c.hall.y_min_m = h.number("y_min_m", Range::closed(-1e4, 1e4));
-    c.hall.y_max_m = h.number("y_max_m", Range::closed(-1e4, 1e4));
-    if (!(c.hall.x_max_m > c.hall.x_min_m)) h.fail("x_max_m", "must be greater than x_min_m");
-    if (!(c.hall.y_max_m > c.hall.y_min_m)) h.fail("y_max_m", "must be greater than y_min_m");
-    h.finish();
-  }
-  if (r.has("obstacles")) {
-    for (auto& o : r.maps("obstacles")) c.obstacles.push_back(read_obstacle(o));
-  }
+  static_cast<world::WorldLayout&>(c) = world::read_world_layout(r);
   r.finish();
   return c;
 }
@@ -211,21 +131,6 @@ const State& SimWorld::state_at(TimeNs t) const {
 }
 double SimWorld::force_at(TimeNs t) const {
   return entry_at(t).force_n;
-}
-
-double SimWorld::cast_ray(double ox, double oy, double angle_rad, double t_s) const {
-  const double dx = std::cos(angle_rad), dy = std::sin(angle_rad);
-  double best = config_.has_hall ? ray_hall_exit(ox, oy, dx, dy, config_.hall) : kInf;
-  for (const Obstacle& o : config_.obstacles) {
-    if (!o.present_at(t_s)) continue;
-    const double cx = o.x_at(t_s), cy = o.y_at(t_s);
-    const double s = o.shape == Obstacle::Shape::kCircle
-                         ? ray_circle(ox, oy, dx, dy, cx, cy, 0.5 * o.width_m)
-                         : ray_box(ox, oy, dx, dy, cx - 0.5 * o.length_m, cx + 0.5 * o.length_m,
-                                   cy - 0.5 * o.width_m, cy + 0.5 * o.width_m);
-    best = std::min(best, s);
-  }
-  return best;
 }
 
 }  // namespace craned::drivers::sim

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "craned/controllers/crane_file.hpp"
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/daemon/daemon_system.hpp"
 #include "test_config.hpp"
@@ -56,16 +57,110 @@ TEST(DaemonConfig, TheShippedFileAndItsLearnedModelMatch) {
   EXPECT_NO_THROW(build_system(c));
 }
 
-TEST(DaemonConfig, TheCraneAndControllerSectionsAreThoseOfCraneYaml) {
-  // craned.yaml carries copies of config/crane.yaml's sections (the learned
-  // model's fingerprints are computed from them): they must not drift apart.
-  const DaemonConfig c = load_daemon_config(testing::source_path("config/craned.yaml"));
-  config::MapReader root = config::MapReader::from_file(testing::source_path("config/crane.yaml"));
-  const CraneParams crane = load_crane_params(testing::source_path("config/crane.yaml"));
-  const auto controllers = read_controllers_config(root, crane);
-  EXPECT_EQ(fingerprint(c.crane), fingerprint(crane));
-  for (const char* kind : {"optimal", "paper", "ua", "mpc"}) {
-    EXPECT_EQ(fingerprint(kind, *c.controllers), fingerprint(kind, *controllers)) << kind;
+TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {
+  // craned.yaml and craned-hw.yaml name config/crane.yaml (crane_config)
+  // instead of copying its sections: the values are those of that file.
+  const CraneFile crane = load_crane_file(testing::source_path("config/crane.yaml"));
+  for (const char* name : {"config/craned.yaml", "config/craned-hw.yaml"}) {
+    const DaemonConfig c = load_daemon_config(testing::source_path(name));
+    EXPECT_EQ(std::filesystem::weakly_canonical(c.crane_file),
+              std::filesystem::weakly_canonical(testing::source_path("config/crane.yaml")))
+        << name;
+    EXPECT_EQ(fingerprint(c.crane), fingerprint(crane.crane)) << name;
+    for (const char* kind : {"optimal", "paper", "ua", "mpc"}) {
+      EXPECT_EQ(fingerprint(kind, *c.controllers), fingerprint(kind, *crane.controllers))
+          << name << " " << kind;
+    }
+  }
+}
+
+TEST(DaemonConfig, TheCraneFileIsReadFromTheNamedPath) {
+  ConfigFixture f;
+  f.crane()["crane"]["rope_length_m"] = 2.5;
+  const DaemonConfig c = f.load();
+  EXPECT_DOUBLE_EQ(c.crane.rope_length_m, 2.5);
+  EXPECT_EQ(c.crane_file, f.crane_file());
+}
+
+TEST(DaemonConfig, ARelativeCraneFileIsRelativeToTheNamingFile) {
+  ConfigFixture f;
+  std::filesystem::create_directory(f.dir().file("sub"));
+  std::filesystem::rename(f.crane_file(), f.dir().file("sub/my-crane.yaml"));
+  f.root()["crane_config"] = "sub/my-crane.yaml";
+  const std::string file = f.dir().file("craned.yaml");
+  std::ofstream(file) << f.text();  // not write(): that would write crane.yaml again
+  const DaemonConfig c = load_daemon_config(file);
+  EXPECT_EQ(c.crane_file, f.dir().file("sub/my-crane.yaml"));
+}
+
+TEST(DaemonConfig, AMissingCraneFileIsAnErrorOnCraneConfig) {
+  ConfigFixture f;
+  f.root()["crane_config"] = "no-such-crane.yaml";
+  const config::ConfigError e = expect_error(f);
+  EXPECT_EQ(e.key_path(), "crane_config");
+  EXPECT_THAT(e.what(), HasSubstr("crane_config: 'no-such-crane.yaml': no such file"));
+}
+
+TEST(DaemonConfig, ASectionOfTheCraneFileDefinedAgainIsADuplicate) {
+  for (const char* section : kCraneFileSections) {
+    ConfigFixture f;
+    f.root()[section] = f.crane()[section];
+    const config::ConfigError e = expect_error(f);
+    EXPECT_EQ(e.key_path(), section);
+    EXPECT_THAT(e.what(), HasSubstr(std::string(section) + ": duplicate definition"));
+    EXPECT_THAT(e.what(), HasSubstr("crane_config"));
+  }
+}
+
+TEST(DaemonConfig, ErrorsInTheCraneFileNameItsLineAndTheNamingFile) {
+  struct Case {
+    const char* section;
+    const char* key;
+    const char* value;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"crane", "rope_length_m", "[1, 2]", "crane.rope_length_m: must be a number"},
+      {"crane", "bogus_key", "1", "crane.bogus_key: unknown key"},
+      {"positioning_mpc", "bogus_key", "1", "positioning_mpc.bogus_key: unknown key"},
+      {"braking_mpc", "swing_margin_rad", "-1", "braking_mpc.swing_margin_rad"},
+  };
+  for (const Case& c : cases) {
+    ConfigFixture f;
+    f.crane()[c.section][c.key] = YAML::Load(c.value);
+    const std::string file = f.write();
+    try {
+      load_daemon_config(file);
+      ADD_FAILURE() << "no error for " << c.section << "." << c.key;
+    } catch (const config::ConfigError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(f.crane_file() + ":")) << "names the crane file";
+      EXPECT_THAT(e.what(), HasSubstr(c.expect));
+      EXPECT_THAT(e.what(), HasSubstr("(crane file named by " + file + ":"));
+      EXPECT_THAT(e.what(), HasSubstr(": crane_config)"));
+      EXPECT_GT(e.line(), 0);
+    }
+  }
+  {
+    // Anything but the five sections in the crane file is an unknown key.
+    ConfigFixture f;
+    f.crane()["controllers"]["normal"] = "mpc";
+    const std::string file = f.write();
+    EXPECT_THROW(
+        {
+          try {
+            load_daemon_config(file);
+          } catch (const config::ConfigError& e) {
+            EXPECT_THAT(e.what(), HasSubstr("controllers: unknown key"));
+            throw;
+          }
+        },
+        config::ConfigError);
+  }
+  {
+    ConfigFixture f;
+    f.crane().remove("uniform_acceleration");
+    const std::string file = f.write();
+    EXPECT_THROW(load_daemon_config(file), config::ConfigError);
   }
 }
 
@@ -76,9 +171,9 @@ TEST(DaemonConfig, UnknownKeyAtTheRoot) {
 }
 
 TEST(DaemonConfig, UnknownKeyInEachOfTheDaemonsSections) {
-  const char* sections[] = {"controllers", "startup",       "drivers",        "loop", "travel",
-                            "estimator",   "perception",    "world",          "dds",  "crane",
-                            "supervisor",  "safe_distance", "positioning_mpc"};
+  const char* sections[] = {"controllers", "startup",    "drivers",      "loop",
+                            "travel",      "estimator",  "perception",   "world",
+                            "dds",         "supervisor", "safe_distance"};
   for (const char* s : sections) {
     ConfigFixture f;
     f.root()[s]["bogus_key"] = 1;
@@ -135,11 +230,6 @@ TEST(DaemonConfig, WrongTypes) {
     EXPECT_THAT(expect_error(f).what(),
                 HasSubstr("drivers.swing_sensor.parameters: must be a mapping"));
   }
-  {
-    ConfigFixture f;
-    f.root()["crane"]["rope_length_m"] = YAML::Load("[1, 2]");
-    EXPECT_THAT(expect_error(f).what(), HasSubstr("crane.rope_length_m: must be a number"));
-  }
 }
 
 TEST(DaemonConfig, DelayCompensationIsCheckedKeyByKey) {
@@ -190,7 +280,6 @@ TEST(DaemonConfig, OutOfRangeValues) {
       {"loop", "overrun_fault_count", "0", "loop.overrun_fault_count: must be in [1, 1000]"},
       {"loop", "period_s", "0.02", "loop.period_s: = 0.020000 s must equal crane.period_s"},
       {"estimator", "angle_noise_rad", "0", "estimator.angle_noise_rad: must be in (0, 0.1]"},
-      {"crane", "rope_length_m", "-1.6", "crane.rope_length_m: must be in (0, 100], got -1.6"},
       {"startup", "goto_m", "7.5", "startup.goto_m: must be in [-0.5, 3], got 7.5"},
       {"travel", "x_max_m", "-1", "travel.x_max_m: must be greater than x_min_m"},
       {"dds", "domain_id", "400", "dds.domain_id: must be in [0, 230], got 400"},
@@ -220,9 +309,9 @@ TEST(DaemonConfig, OutOfRangeValues) {
 }
 
 TEST(DaemonConfig, MissingRequiredKeys) {
-  const char* root_sections[] = {"crane",      "controllers", "drivers", "perception",
-                                 "loop",       "travel",      "dds",     "safe_distance",
-                                 "supervisor", "braking_mpc"};
+  const char* root_sections[] = {"crane_config", "controllers", "drivers",       "perception",
+                                 "loop",         "travel",      "dds",           "safe_distance",
+                                 "supervisor"};
   for (const char* s : root_sections) {
     ConfigFixture f;
     f.root().remove(s);

@@ -67,36 +67,52 @@ inline safety::LearnedModel paper_model(const DaemonConfig& config) {
 }
 
 /// config/craned.yaml as a YAML tree, with the learned model replaced by
-/// the paper's velocity model and every path made absolute.
+/// the paper's velocity model and every path made absolute; and the crane
+/// file it names (config/crane.yaml) as a second tree, written beside it as
+/// crane.yaml (craned.yaml's crane_config names that copy).
 class ConfigFixture {
  public:
-  ConfigFixture() : root_(YAML::LoadFile(source_path("config/craned.yaml"))) {
+  ConfigFixture()
+      : root_(YAML::LoadFile(source_path("config/craned.yaml"))),
+        crane_(YAML::LoadFile(source_path("config/crane.yaml"))) {
     root_["dds"]["config_file"] = source_path("config/cyclonedds.xml");
     root_["safe_distance"]["model"] = "velocity";
     root_["safe_distance"]["file"] = dir_.file("safe-distance.yaml");
+    root_["crane_config"] = dir_.file("crane.yaml");
     // The model's fingerprints come from the (unedited) crane and controllers.
+    write_crane();
     const DaemonConfig c = read_daemon_config(text(), dir_.file("base.yaml"));
     safety::save_learned_model(paper_model(c), dir_.file("safe-distance.yaml"));
   }
 
+  /// craned.yaml's tree.
   YAML::Node& root() { return root_; }
-  std::string text() const {
-    YAML::Emitter e;
-    e << root_;
-    return e.c_str();
-  }
-  /// Writes the configuration as `name` in the temp folder; returns its path.
+  /// The crane file's tree (crane: and the four controller sections).
+  YAML::Node& crane() { return crane_; }
+  std::string text() const { return emit(root_); }
+  /// Writes the configuration as `name` and the crane file as crane.yaml in
+  /// the temp folder; returns the configuration's path.
   std::string write(const std::string& name = "craned.yaml") const {
+    write_crane();
     const std::string path = dir_.file(name);
     std::ofstream(path) << text();
     return path;
   }
+  std::string crane_file() const { return dir_.file("crane.yaml"); }
   DaemonConfig load() const { return load_daemon_config(write()); }
   const TempDir& dir() const { return dir_; }
 
  private:
+  static std::string emit(const YAML::Node& n) {
+    YAML::Emitter e;
+    e << n;
+    return e.c_str();
+  }
+  void write_crane() const { std::ofstream(crane_file()) << emit(crane_); }
+
   TempDir dir_;
   YAML::Node root_;
+  YAML::Node crane_;
 };
 
 }  // namespace craned::daemon::testing

@@ -6,9 +6,10 @@
 //
 // Sections (docs/daemon.md lists every key):
 //
-//   crane:                 craned::read_crane_params
-//   braking_mpc, paper_braking_mpc, positioning_mpc, uniform_acceleration:
-//                          craned::read_controllers_config
+//   crane_config:          the crane-and-controllers file (config/crane.yaml:
+//                          crane: and the four controller sections), by path
+//                          relative to this file (craned/controllers/crane_file.hpp);
+//                          defining one of its sections here as well is an error
 //   safe_distance, supervisor:
 //                          craned::safety::read_safety_settings (the learned
 //                          model file is safe_distance.file)
@@ -104,6 +105,7 @@ struct TravelLimits {
 struct DaemonConfig {
   std::string file;      ///< the configuration file
   std::string base_dir;  ///< its folder: relative paths are resolved against it
+  std::string crane_file;  ///< the crane-and-controllers file named by crane_config (resolved)
   CraneParams crane;
   std::shared_ptr<const ControllersConfig> controllers;
   std::string normal_kind;   ///< "mpc" | "ua"

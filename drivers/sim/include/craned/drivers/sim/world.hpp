@@ -18,7 +18,10 @@
 // report the state as it was latency_s ago.
 //
 // YAML (the `world:` mapping; every key optional; the crane's own parameters
-// come from `crane:` and are passed to the constructor):
+// come from `crane:` and are passed to the constructor). The hall and the
+// obstacles are the one world schema of craned (craned/world/world_layout.hpp:
+// boxes and circles by their centre, motion, appear/disappear), shared with
+// crane-scenario and sick-sim; SimWorld adds:
 //
 //   world:
 //     tick_s: 0.001          # integration step and drive servo period, s, (0, 0.01]
@@ -28,21 +31,8 @@
 //       v_mps: 0.0
 //       theta_rad: 0.0
 //       theta_dot_radps: 0.0
-//     hall:                  # optional walls all round; a beam inside the hall always ends on one
-//       x_min_m: -2.0
-//       x_max_m: 10.0
-//       y_min_m: -3.0
-//       y_max_m: 3.0
-//     obstacles:             # optional list
-//       - shape: circle      # circle | box (a box is axis-aligned)
-//         x_m: 1.2           # centre at appear_s, world frame: x along the rail, y lateral
-//         y_m: 0.0
-//         width_m: 0.4       # circle: diameter; box: extent in y
-//         length_m: 0.4      # box only: extent in x (default width_m)
-//         vx_mps: 0.0        # constant velocity from appear_s on (a walking person)
-//         vy_mps: 0.0
-//         appear_s: 0.0      # visible from this time after the epoch
-//         disappear_s: 5.0   # optional: gone from this time on
+//     hall: {...}            # world_layout.hpp
+//     obstacles: [...]       # world_layout.hpp
 //
 // Threads: construction, start(), reset(), add_obstacle() at start-up (they
 // allocate). advance_to(), state_at(), cast_ray() and the actuator are RT:
@@ -59,38 +49,18 @@
 #include "craned/model/crane_params.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/model/state.hpp"
+#include "craned/world/world_layout.hpp"
 
 namespace craned::drivers::sim {
 
-struct Obstacle {
-  enum class Shape { kCircle, kBox };
-  Shape shape = Shape::kCircle;
-  double x_m = 0.0;  ///< centre at appear_s
-  double y_m = 0.0;
-  double width_m = 0.4;   ///< circle: diameter; box: extent in y
-  double length_m = 0.4;  ///< box: extent in x
-  double vx_mps = 0.0;
-  double vy_mps = 0.0;
-  double appear_s = 0.0;
-  double disappear_s = std::numeric_limits<double>::infinity();
+using Obstacle = world::Obstacle;
+using Hall = world::Hall;
 
-  bool present_at(double t_s) const { return t_s >= appear_s && t_s < disappear_s; }
-  double x_at(double t_s) const { return x_m + vx_mps * (t_s - appear_s); }
-  double y_at(double t_s) const { return y_m + vy_mps * (t_s - appear_s); }
-};
-
-/// Walls of the hall: an axis-aligned rectangle the scanner is inside.
-struct Hall {
-  double x_min_m = 0.0, x_max_m = 0.0, y_min_m = 0.0, y_max_m = 0.0;
-};
-
-struct SimWorldConfig {
+/// The layout (has_hall, hall, obstacles) and the simulation's own settings.
+struct SimWorldConfig : world::WorldLayout {
   double tick_s = 0.001;
   double history_s = 1.0;
   State initial_state = State::Zero();
-  bool has_hall = false;
-  Hall hall;
-  std::vector<Obstacle> obstacles;
 };
 
 /// Reads the `world:` mapping (strict; calls finish()). Throws config::ConfigError.
@@ -168,8 +138,11 @@ class SimWorld {
 
   /// RT. Distance from (ox, oy) along the direction `angle_rad` (world frame)
   /// to the first obstacle or wall present at time t_s (seconds after the
-  /// epoch); +inf when the ray hits nothing. 0 when the origin is inside an obstacle.
-  double cast_ray(double ox_m, double oy_m, double angle_rad, double t_s) const;
+  /// epoch); +inf when the ray hits nothing. 0 when the origin is inside an
+  /// obstacle. (world::WorldLayout::cast_ray.)
+  double cast_ray(double ox_m, double oy_m, double angle_rad, double t_s) const {
+    return config_.cast_ray(ox_m, oy_m, angle_rad, t_s);
+  }
 
   Actuator& actuator() { return actuator_; }
   const Actuator& actuator() const { return actuator_; }
