@@ -66,6 +66,12 @@ drivers:
   # 2D lidar on the trolley, CoLa A over TCP (drivers/sick/.../cola_scanner.hpp).
   range_scanner:
     type: sick_cola
+    # Where the scanner sits on the trolley: configured here only, used by the
+    # driver and the perception alike (craned/drivers/scanner_mount.hpp).
+    mount:
+      x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
+      y_offset_m: 0.0   # to the left of the rail axis
+      yaw_rad: 0.0      # its x axis against +x, counter-clockwise
     parameters:
       host: "127.0.0.1"
       port: 2111
@@ -104,11 +110,8 @@ drivers:
       configure_pdos: true
 
 # Obstacle detection in the payload's corridor (craned/perception/obstacle_detector.hpp).
-# The mounting pose must match the scanner's.
+# The scanner's pose is drivers.range_scanner.mount.
 perception:
-  x_offset_m: 0.0
-  y_offset_m: 0.0
-  yaw_rad: 0.0
   lateral_margin_m: 0.1
   look_ahead_m: 4.0
   cluster_gap_m: 0.2

@@ -50,10 +50,13 @@ drivers:
       seed: 1
   range_scanner:
     type: sim
+    # Where the scanner sits on the trolley: configured here only, used by the
+    # driver and the perception alike (craned/drivers/scanner_mount.hpp).
+    mount:
+      x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
+      y_offset_m: 0.0   # to the left of the rail axis
+      yaw_rad: 0.0      # its x axis against +x, counter-clockwise
     parameters:
-      x_offset_m: 0.0
-      y_offset_m: 0.0
-      yaw_rad: 0.0
       angle_min_rad: -1.5707963
       angle_max_rad: 1.5707963
       angle_step_rad: 0.0087266 # 0.5 deg
@@ -94,11 +97,8 @@ world:
       length_m: 0.4
 
 # Obstacle detection in the payload's corridor (craned/perception/obstacle_detector.hpp).
-# The mounting pose must match the scanner's.
+# The scanner's pose is drivers.range_scanner.mount.
 perception:
-  x_offset_m: 0.0
-  y_offset_m: 0.0
-  yaw_rad: 0.0
   lateral_margin_m: 0.1
   look_ahead_m: 4.0
   cluster_gap_m: 0.2

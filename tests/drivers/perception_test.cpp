@@ -41,20 +41,24 @@ std::string person(double x, double y, double width = 0.4) {
          ", width_m: " + std::to_string(width) + "}\n";
 }
 
-// One scan of `world_yaml` by a lidar configured with `lidar_yaml`.
-RangeScan take_scan(const std::string& world_yaml, const std::string& lidar_yaml, TimeNs t = 0) {
+// One scan of `world_yaml` by a lidar configured with `lidar_yaml`, mounted at `mount`.
+RangeScan take_scan(const std::string& world_yaml, const std::string& lidar_yaml, TimeNs t = 0,
+                    const drivers::ScannerMount& mount = {}) {
   auto world = make_world(world_yaml);
   SimLidar lidar(world);
   configure(lidar, lidar_yaml);
+  lidar.set_mount(mount);
   EXPECT_TRUE(lidar.activate(0).ok);
   RangeScan s;
   EXPECT_TRUE(lidar.read(t, s));
   return s;
 }
 
-ObstacleDetector detector(const std::string& text = "{}") {
+ObstacleDetector detector(const std::string& text = "{}", const drivers::ScannerMount& mount = {}) {
   auto r = yaml(text);
-  return ObstacleDetector(paper_crane(), kPayload, r);
+  ObstacleDetectorConfig c = read_obstacle_detector_config(r);
+  c.mount = mount;  // the daemon's copy of drivers.range_scanner.mount
+  return ObstacleDetector(paper_crane(), kPayload, c);
 }
 
 TEST(ObstacleDetector, CorridorFollowsThePayloadAndTheDirection) {
@@ -221,15 +225,16 @@ TEST(ObstacleDetector, ASwungPayloadWidensTheCorridorBehind) {
 TEST(ObstacleDetector, UsesTheScannersMountingPose) {
   const std::string world =
       std::string(kHall) + "obstacles:\n" + person(1.2, 0.0) + person(-1.7, 0.0);
-  const RangeScan ahead = take_scan(world, std::string(kFront) + "x_offset_m: 0.3");
+  const drivers::ScannerMount front_mount{0.3, 0.0, 0.0};
+  const RangeScan ahead = take_scan(world, kFront, 0, front_mount);
   EXPECT_NEAR(ahead.range_m[kAhead], 0.7, 1e-5);
-  EXPECT_NEAR(detector("x_offset_m: 0.3").detect(ahead, 0.0, +1).distance_m, 1.0, 0.005);
+  EXPECT_NEAR(detector("{}", front_mount).detect(ahead, 0.0, +1).distance_m, 1.0, 0.005);
   EXPECT_NEAR(detector().detect(ahead, 0.0, +1).distance_m, 0.7, 0.005);  // a wrong pose shows
 
   // Mounted backwards at the rear of the trolley.
-  const std::string rear = "x_offset_m: -0.2\nyaw_rad: 3.141592653589793\n";
-  const RangeScan back = take_scan(world, std::string(kFront) + rear);
-  const ObstacleMeasurement m = detector(rear).detect(back, 0.0, -1);
+  const drivers::ScannerMount rear{-0.2, 0.0, 3.141592653589793};
+  const RangeScan back = take_scan(world, kFront, 0, rear);
+  const ObstacleMeasurement m = detector("{}", rear).detect(back, 0.0, -1);
   EXPECT_TRUE(m.present);
   EXPECT_NEAR(m.distance_m, 1.5, 0.005);
 }
@@ -272,8 +277,18 @@ TEST(ObstacleDetectorConfig, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("look_ahead: 5"), "look_ahead");
   EXPECT_EQ(key_of("min_cluster_points: 0"), "min_cluster_points");
   EXPECT_EQ(key_of("max_blind_fraction: 1.5"), "max_blind_fraction");
-  EXPECT_EQ(key_of("yaw_rad: 7"), "yaw_rad");
-  EXPECT_EQ(key_of("look_ahead_m: 5\nx_offset_m: 0.2"), "(no error)");
+  EXPECT_EQ(key_of("look_ahead_m: 5\nlateral_margin_m: 0.2"), "(no error)");
+  // The mounting pose is the scanner's (drivers.range_scanner.mount), never perception's.
+  for (const char* key : drivers::kScannerMountKeys) {
+    EXPECT_EQ(key_of(std::string(key) + ": 0.0"), key);
+    try {
+      detector(std::string(key) + ": 0.0");
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("configured once, as drivers.range_scanner.mount"),
+                std::string::npos)
+          << e.what();
+    }
+  }
   auto payload = yaml("width_m: 0.1\nheight_m: 0.1");
   EXPECT_THROW(read_payload_envelope(payload), config::ConfigError);  // expansion_k missing
 }

@@ -63,9 +63,11 @@ obstacles:
   - {shape: circle, x_m: -1.0, y_m: 0.5, width_m: 0.4}
 )");
   SimLidar ahead(world), behind(world);
-  configure(ahead, std::string(kFront) + "x_offset_m: 0.3");
+  configure(ahead, kFront);
+  ahead.set_mount({0.3, 0.0, 0.0});
   // Looking backwards from 0.5 m to the left: the second person is straight ahead of it.
-  configure(behind, std::string(kFront) + "yaw_rad: 3.141592653589793\ny_offset_m: 0.5");
+  behind.set_mount({0.0, 0.5, 3.141592653589793});  // before configure(), which keeps it
+  configure(behind, kFront);
   ASSERT_TRUE(ahead.activate(0).ok);
   ASSERT_TRUE(behind.activate(0).ok);
   EXPECT_NEAR(scan_at(ahead, 0).range_m[kAhead], 2.0 - 0.2 - 0.5 - 0.3, 1e-6);
@@ -184,6 +186,9 @@ TEST(SimLidar, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("range_min_m: 5\nrange_max_m: 4"), "range_max_m");
   EXPECT_EQ(key_of("latency_s: 0.99"), "latency_s");
   EXPECT_EQ(key_of("yaw: 1"), "yaw");
+  // The pose is the scanner's (drivers.range_scanner.mount), not a parameter.
+  EXPECT_EQ(key_of("x_offset_m: 0.3"), "x_offset_m");
+  EXPECT_EQ(key_of("yaw_rad: 0.0"), "yaw_rad");
   EXPECT_EQ(key_of("angle_min_rad: -3.14159\nangle_max_rad: 3.14159\nangle_step_rad: 0.004363323"),
             "(no error)");
 }

@@ -54,6 +54,10 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   } else {
     spec.parameters = YAML::Node(YAML::NodeType::Map);
   }
+  if (kind == drivers::DriverKind::kRangeScanner) {
+    MapReader m = r.map("mount");
+    spec.mount = drivers::read_scanner_mount(m);
+  }
   // The line of `type:`/`plugin:`, for the errors of build_system().
   spec.line = r.node(has_type ? "type" : "plugin").Mark().line + 1;
   r.finish();
@@ -190,6 +194,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   {
     MapReader r = root.map("perception");
     c.perception = perception::read_obstacle_detector_config(r);
+    c.perception.mount = *c.drivers.range_scanner.mount;  // the scanner's pose, configured once
   }
 
   if (root.has("estimator")) {

@@ -1,6 +1,7 @@
 #include "craned/daemon/daemon_system.hpp"
 
 #include "craned/drivers/builtin.hpp"
+#include "craned/drivers/sim/lidar.hpp"
 
 namespace craned::daemon {
 namespace {
@@ -47,6 +48,11 @@ DaemonSystem build_system(const DaemonConfig& c) {
   s.range_scanner = make_driver<drivers::RangeScanner>(
       d.range_scanner, [&](const std::string& t) { return registry.make_range_scanner(t); },
       &drivers::DriverRegistry::load_range_scanner);
+  if (d.range_scanner.is_sim()) {
+    // The simulated scanner sits where the configuration says the scanner is.
+    auto* lidar = dynamic_cast<drivers::sim::SimLidar*>(s.range_scanner.get());
+    if (lidar != nullptr && d.range_scanner.mount) lidar->set_mount(*d.range_scanner.mount);
+  }
   s.trolley_drive = make_driver<drivers::TrolleyDrive>(
       d.trolley_drive, [&](const std::string& t) { return registry.make_trolley_drive(t); },
       &drivers::DriverRegistry::load_trolley_drive);

@@ -7,6 +7,7 @@
 #include "craned/controllers/crane_file.hpp"
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/daemon/daemon_system.hpp"
+#include "craned/drivers/sim/lidar.hpp"
 #include "test_config.hpp"
 
 namespace craned::daemon {
@@ -161,6 +162,76 @@ TEST(DaemonConfig, ErrorsInTheCraneFileNameItsLineAndTheNamingFile) {
     f.crane().remove("uniform_acceleration");
     const std::string file = f.write();
     EXPECT_THROW(load_daemon_config(file), config::ConfigError);
+  }
+}
+
+TEST(DaemonConfig, TheScannersMountIsConfiguredOnceAndUsedByPerceptionAndTheSimLidar) {
+  ConfigFixture f;
+  f.root()["drivers"]["range_scanner"]["mount"]["x_offset_m"] = 0.25;
+  f.root()["drivers"]["range_scanner"]["mount"]["yaw_rad"] = 0.01;
+  const DaemonConfig c = f.load();
+  ASSERT_TRUE(c.drivers.range_scanner.mount.has_value());
+  EXPECT_DOUBLE_EQ(c.drivers.range_scanner.mount->x_offset_m, 0.25);
+  EXPECT_DOUBLE_EQ(c.perception.mount.x_offset_m, 0.25);
+  EXPECT_DOUBLE_EQ(c.perception.mount.yaw_rad, 0.01);
+  EXPECT_FALSE(c.drivers.swing_sensor.mount.has_value());
+  const DaemonSystem s = build_system(c);
+  EXPECT_DOUBLE_EQ(s.detector->config().mount.x_offset_m, 0.25);
+  const auto* lidar = dynamic_cast<const drivers::sim::SimLidar*>(s.range_scanner.get());
+  ASSERT_NE(lidar, nullptr);
+  EXPECT_DOUBLE_EQ(lidar->config().mount.x_offset_m, 0.25);
+  EXPECT_DOUBLE_EQ(lidar->config().mount.yaw_rad, 0.01);
+}
+
+TEST(DaemonConfig, TheScannersMountGivenTwiceIsAnError) {
+  for (const char* key : drivers::kScannerMountKeys) {
+    {
+      ConfigFixture f;
+      f.root()["perception"][key] = 0.0;
+      const config::ConfigError e = expect_error(f);
+      EXPECT_EQ(e.key_path(), std::string("perception.") + key);
+      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanner.mount"));
+    }
+    {
+      ConfigFixture f;
+      f.root()["drivers"]["range_scanner"]["parameters"][key] = 0.0;
+      const config::ConfigError e = expect_error(f, true);
+      EXPECT_EQ(e.key_path(), std::string("drivers.range_scanner.parameters.") + key);
+      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanner.mount"));
+    }
+  }
+}
+
+TEST(DaemonConfig, TheScannersMountIsRequiredKeyByKey) {
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"].remove("mount");
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner.mount: required key is missing"));
+  }
+  for (const char* key : drivers::kScannerMountKeys) {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"]["mount"].remove(key);
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr(std::string("drivers.range_scanner.mount.") + key +
+                          ": required key is missing"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"]["mount"]["yaw_rad"] = 7;
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.range_scanner.mount.yaw_rad: must be in"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"]["mount"]["z_offset_m"] = 1;
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner.mount.z_offset_m: unknown key"));
+  }
+  {
+    // Only a scanner has a mount.
+    ConfigFixture f;
+    f.root()["drivers"]["swing_sensor"]["mount"] = f.root()["drivers"]["range_scanner"]["mount"];
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.swing_sensor.mount: unknown key"));
   }
 }
 

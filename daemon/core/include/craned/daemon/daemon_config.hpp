@@ -17,9 +17,12 @@
 //   startup:               optional goto_m: a GOTO issued once the drivers are active
 //   drivers:               swing_sensor, range_scanner, trolley_drive; each
 //                          either `type: <built-in>` or `plugin: <path.so>`,
-//                          plus an optional `parameters:` mapping for configure()
+//                          plus an optional `parameters:` mapping for configure();
+//                          the range scanner also its required `mount:` (its
+//                          pose on the trolley, craned/drivers/scanner_mount.hpp)
 //   world:                 the simulated hall (required when a driver is "sim")
-//   perception:            the obstacle detector (scanner pose, corridor)
+//   perception:            the obstacle detector (corridor, clusters; its scanner
+//                          pose is drivers.range_scanner.mount)
 //   estimator:             the swing-rate observer's noise model
 //   loop:                  period, priority, CPU, overrun and staleness limits,
 //                          delay compensation (craned/daemon/delay_compensator.hpp)
@@ -41,6 +44,7 @@
 #include "craned/daemon/swing_observer.hpp"
 #include "craned/dds/settings.hpp"
 #include "craned/drivers/registry.hpp"
+#include "craned/drivers/scanner_mount.hpp"
 #include "craned/drivers/sim/world.hpp"
 #include "craned/model/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
@@ -59,6 +63,10 @@ struct DriverSpec {
   std::string source;       ///< the configuration file, for messages
   std::string key_path;     ///< "drivers.swing_sensor"
   int line = 0;             ///< line of `type:` / `plugin:`
+  /// A range scanner's mounting pose on the trolley (its required `mount:`;
+  /// absent for the other kinds, where `mount:` is an unknown key). The one
+  /// place the pose is configured: perception and the sim lidar use it.
+  std::optional<drivers::ScannerMount> mount;
   bool is_sim() const { return plugin_path.empty() && type == "sim"; }
 };
 

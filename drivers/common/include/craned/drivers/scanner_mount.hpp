@@ -1,11 +1,22 @@
-// Where the range scanner sits on the trolley, and the change of frame from
-// the scanner's own frame to crane coordinates. Shared by the simulated lidar
-// (the true pose) and the perception (the calibrated pose), which read the same
-// three keys from their own configuration mappings:
+// Where a range scanner sits on the trolley, and the change of frame from
+// the scanner's own frame to crane coordinates. Configured ONCE, with the
+// scanner's entry in the daemon's configuration:
 //
-//   x_offset_m: 0.0   # scanner origin ahead of the trolley reference point (+x, along the rail)
-//   y_offset_m: 0.0   # scanner origin to the left of the rail axis (+y, lateral)
-//   yaw_rad:    0.0   # scanner x axis relative to +x, counter-clockwise
+//   drivers:
+//     range_scanner:
+//       type: sim | sick_cola | plugin: ...
+//       mount:              # required, every key required
+//         x_offset_m: 0.0   # scanner origin ahead of the trolley reference point (+x, along the rail)
+//         y_offset_m: 0.0   # scanner origin to the left of the rail axis (+y, lateral)
+//         yaw_rad:    0.0   # scanner x axis relative to +x, counter-clockwise
+//       parameters: {...}
+//
+// The perception uses it to place each return in crane coordinates, and the
+// simulated lidar (driver type sim) casts its rays from it; the drivers
+// themselves report ranges in the scanner's own frame. Neither perception:
+// nor a driver's parameters may give the pose again (an error naming the
+// key). Several scanners (one at each end of the trolley) will each carry
+// their own mount in their entry.
 //
 // Crane coordinates: x along the rail relative to the trolley (the direction
 // of positive trolley velocity), y lateral; both in metres.
@@ -14,6 +25,7 @@
 #pragma once
 
 #include <cmath>
+#include <string>
 
 namespace craned::config {
 class MapReader;
@@ -34,9 +46,15 @@ struct ScannerMount {
   }
 };
 
-/// Reads x_offset_m, y_offset_m, yaw_rad (each optional, default 0; yaw in
-/// [-2 pi, 2 pi], offsets within +-100 m) from `section`. Does not call
-/// finish(): the caller's mapping has other keys too.
-ScannerMount read_scanner_mount(config::MapReader& section);
+/// Reads a `mount:` mapping strictly: x_offset_m, y_offset_m, yaw_rad, each
+/// required (yaw in [-2 pi, 2 pi], offsets within +-100 m); calls finish().
+ScannerMount read_scanner_mount(config::MapReader& mount_section);
+
+/// The keys of a mount, for readers that must refuse them elsewhere.
+inline constexpr const char* kScannerMountKeys[] = {"x_offset_m", "y_offset_m", "yaw_rad"};
+
+/// Throws a ConfigError when `section` gives one of the mount's keys: the pose
+/// is configured once, as `where` (e.g. "drivers.range_scanner.mount").
+void refuse_scanner_mount_keys(const config::MapReader& section, const std::string& where);
 
 }  // namespace craned::drivers

@@ -39,10 +39,10 @@
 // The size test counts the whole cluster, so a person standing at the
 // corridor's edge with only part of the body inside is not filtered out.
 //
-// YAML (the perception mapping; every key optional):
-//   x_offset_m: 0.0          # the scanner's calibrated mounting pose on the trolley
-//   y_offset_m: 0.0
-//   yaw_rad: 0.0
+// YAML (the perception mapping; every key optional; the scanner's mounting
+// pose is NOT here but with the scanner, drivers.range_scanner.mount, see
+// craned/drivers/scanner_mount.hpp; the daemon copies it into
+// ObstacleDetectorConfig::mount, and giving it here too is an error):
 //   lateral_margin_m: 0.1    # added to the corridor's half-width
 //   look_ahead_m: 10.0       # corridor length ahead of the trolley
 //   cluster_gap_m: 0.2       # the smallest gap between two objects
@@ -75,7 +75,7 @@ struct PayloadEnvelope {
 PayloadEnvelope read_payload_envelope(config::MapReader& section);
 
 struct ObstacleDetectorConfig {
-  drivers::ScannerMount mount;
+  drivers::ScannerMount mount;  ///< from the scanner's entry (drivers.range_scanner.mount)
   double lateral_margin_m = 0.1;
   double look_ahead_m = 10.0;
   double cluster_gap_m = 0.2;
@@ -84,7 +84,8 @@ struct ObstacleDetectorConfig {
   double max_blind_fraction = 0.2;
 };
 
-/// Reads the perception mapping (strict; calls finish()). Throws config::ConfigError.
+/// Reads the perception mapping (strict; calls finish(); `mount` is left at
+/// its default for the caller to set). Throws config::ConfigError.
 ObstacleDetectorConfig read_obstacle_detector_config(config::MapReader& section);
 
 /// The result for one scan. Fixed size.

@@ -5,10 +5,11 @@
 // missing one (probability dropout_probability per beam), is reported as "no
 // echo" (NaN or 0, see no_echo). Noise is reproducible per (seed, scan, beam).
 //
+// Its mounting pose on the trolley is the scanner's (drivers.range_scanner.mount,
+// craned/drivers/scanner_mount.hpp), handed over with set_mount() by the
+// daemon; the parameters may not give it again.
+//
 // YAML (the driver's mapping; every key optional):
-//   x_offset_m: 0.0            # mounting pose on the trolley (craned/drivers/scanner_mount.hpp)
-//   y_offset_m: 0.0
-//   yaw_rad: 0.0
 //   angle_min_rad: -1.5707963  # first beam, scanner frame
 //   angle_max_rad:  1.5707963  # last beam (field of view = max - min, at most 2 pi)
 //   angle_step_rad: 0.0087266  # angular resolution (0.5 deg); at most RangeScan::kMaxBeams beams
@@ -56,6 +57,8 @@ class SimLidar final : public RangeScanner {
 
   void configure(config::MapReader& params) override;
   void configure(const SimLidarConfig& config);
+  /// Where the simulated scanner sits on the trolley (start-up; kept by configure()).
+  void set_mount(const ScannerMount& mount) { config_.mount = mount; }
   Result activate(TimeNs now) override;
   void deactivate(TimeNs now) override;
   /// RT. False before the first scan (and when not active).
