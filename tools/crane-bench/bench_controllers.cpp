@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "craned/controllers/braking_mpc.hpp"
+#include "craned/controllers/crane_file.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/controllers/paper_braking_mpc.hpp"
 #include "craned/controllers/positioning_mpc.hpp"
@@ -32,10 +33,9 @@ const Settings& settings() {
     std::string file = __FILE__;
     file = file.substr(0, file.rfind('/')) + "/../../config/crane.yaml";
     try {
-      auto root = config::MapReader::from_file(file);
-      auto section = root.map("crane");
-      out.crane = read_crane_params(section);
-      out.controllers = *read_controllers_config(root, out.crane);
+      const CraneFile crane = load_crane_file(file);
+      out.crane = crane.crane;
+      out.controllers = *crane.controllers;
     } catch (const config::ConfigError&) {
       // Not built from the source tree: the defaults equal crane.yaml.
     }

@@ -3,6 +3,9 @@
 // arbitrary time (zoh_step), and a typical cycle's work: x, v carried 6 ms
 // from the drive's stamp and theta, theta_dot 5 ms from the encoder's to the
 // cycle, then 4 ms on to the actuation time, across a force change.
+// Baseline in the same run: BM_FixedPeriodStep, one step of the discrete model
+// precomputed for a fixed period (s' = A s + B u, what a fixed-step observer
+// costs); zoh_step must build A and B for an arbitrary dt first.
 #include <benchmark/benchmark.h>
 
 #include "craned/daemon/delay_compensator.hpp"
@@ -23,6 +26,18 @@ void BM_ZohStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ZohStep)->Unit(benchmark::kNanosecond);
+
+void BM_FixedPeriodStep(benchmark::State& state) {
+  const LinearModel d = zoh_step(linearise(CraneParams{}), 0.0037);
+  State s = make_state(0.5, 0.28, 0.015, -0.02);
+  double u = 1.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(u);
+    const State next = d.A * s + d.B * u;
+    benchmark::DoNotOptimize(next);
+  }
+}
+BENCHMARK(BM_FixedPeriodStep)->Unit(benchmark::kNanosecond);
 
 void BM_CompensateOneCycle(benchmark::State& state) {
   daemon::DelayCompensationConfig config;

@@ -4,6 +4,18 @@
 //                             reference_loop.hpp); prints one JSON object:
 //                             {"median_us", "p99_us", "max_us",
 //                              "max_violation", "max_iterations"}
+//   crane-bench --reference-baselines
+//                             the same loop with two baselines solved on
+//                             every problem in the same process, interleaved:
+//                             a solver without warm start ("cold") and the
+//                             unconstrained solve x = -H^-1 g (Cholesky);
+//                             prints one JSON object: {"solves",
+//                             "warm_median_us", "warm_p99_us", "cold_median_us",
+//                             "cold_p99_us", "cold_max_iterations",
+//                             "cold_max_difference", "unconstrained_median_us",
+//                             "unconstrained_p99_us", "warm_to_unconstrained_median",
+//                             "warm_to_unconstrained_p99", "cold_to_warm_median",
+//                             "cold_to_warm_p99"}
 //   crane-bench [gbench args] Google Benchmark (BM_Reference, and the
 //                             controller benchmarks when built)
 #include <benchmark/benchmark.h>
@@ -54,17 +66,61 @@ int run_reference() {
   return 0;
 }
 
+int run_reference_baselines() {
+  ReferenceLoop loop;
+  std::vector<double> warm, cold, free;
+  const std::size_t n = ReferenceLoop::kEpisodes * ReferenceLoop::kStepsPerEpisode;
+  warm.reserve(n);
+  cold.reserve(n);
+  free.reserve(n);
+  int cold_max_iterations = 0;
+  double cold_max_difference = 0.0;
+  for (int episode = 0; episode < ReferenceLoop::kEpisodes; ++episode) {
+    loop.start_episode();
+    for (int step = 0; step < ReferenceLoop::kStepsPerEpisode; ++step) {
+      BaselineSample b;
+      const SolveSample sample = loop.step(&b);
+      if (sample.status != qp::QpStatus::kSolved || b.cold_status != qp::QpStatus::kSolved) {
+        std::fprintf(stderr, "crane-bench: episode %d step %d: QP %s (cold: %s)\n", episode, step,
+                     qp::to_string(sample.status), qp::to_string(b.cold_status));
+        return 1;
+      }
+      warm.push_back(sample.solve_us);
+      cold.push_back(b.cold_us);
+      free.push_back(b.unconstrained_us);
+      cold_max_iterations = std::max(cold_max_iterations, b.cold_iterations);
+      cold_max_difference = std::max(cold_max_difference, b.cold_difference);
+    }
+  }
+  for (auto* v : {&warm, &cold, &free}) std::sort(v->begin(), v->end());
+  const double wm = percentile(warm, 50.0), w99 = percentile(warm, 99.0);
+  const double cm = percentile(cold, 50.0), c99 = percentile(cold, 99.0);
+  const double fm = percentile(free, 50.0), f99 = percentile(free, 99.0);
+  std::printf(
+      "{\"solves\": %zu, \"warm_median_us\": %.3f, \"warm_p99_us\": %.3f, "
+      "\"cold_median_us\": %.3f, \"cold_p99_us\": %.3f, \"cold_max_iterations\": %d, "
+      "\"cold_max_difference\": %.3e, \"unconstrained_median_us\": %.3f, "
+      "\"unconstrained_p99_us\": %.3f, \"warm_to_unconstrained_median\": %.2f, "
+      "\"warm_to_unconstrained_p99\": %.2f, \"cold_to_warm_median\": %.2f, "
+      "\"cold_to_warm_p99\": %.2f}\n",
+      warm.size(), wm, w99, cm, c99, cold_max_iterations, cold_max_difference, fm, f99, wm / fm,
+      w99 / f99, cm / wm, c99 / w99);
+  return 0;
+}
+
 }  // namespace
 }  // namespace craned::bench
 
 int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--reference") != 0) continue;
+    const bool reference = std::strcmp(argv[i], "--reference") == 0;
+    const bool baselines = std::strcmp(argv[i], "--reference-baselines") == 0;
+    if (!reference && !baselines) continue;
     if (argc != 2) {
-      std::fprintf(stderr, "crane-bench: --reference takes no other arguments\n");
+      std::fprintf(stderr, "crane-bench: %s takes no other arguments\n", argv[i]);
       return 2;
     }
-    return craned::bench::run_reference();
+    return reference ? craned::bench::run_reference() : craned::bench::run_reference_baselines();
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;

@@ -30,6 +30,8 @@ Eigen::VectorXd state_weights(int horizon) {
 ReferenceLoop::ReferenceLoop()
     : model_(discrete_model(CraneParams{})),
       solver_(kHorizon, kHorizon),
+      cold_solver_(kHorizon, kHorizon, qp::QpSettings{500, 1e-10, 1e-12, false}),
+      x_free_(kHorizon),
       g_(kHorizon),
       u_lower_(Eigen::VectorXd::Constant(kHorizon, -kForceLimitN)),
       u_upper_(Eigen::VectorXd::Constant(kHorizon, kForceLimitN)),
@@ -54,8 +56,13 @@ ReferenceLoop::ReferenceLoop()
     A_.row(k - 1) = row_scale_(k - 1) * pred.Psi.row(r);
     theta_of_state_.row(k - 1) = row_scale_(k - 1) * pred.P.row(r);
   }
-  if (solver_.setup(H, A_) != qp::QpStatus::kSolved) {
+  if (solver_.setup(H, A_) != qp::QpStatus::kSolved ||
+      cold_solver_.setup(H, A_) != qp::QpStatus::kSolved) {
     throw std::runtime_error("reference problem: QP setup failed");
+  }
+  hessian_llt_.compute(H);
+  if (hessian_llt_.info() != Eigen::Success) {
+    throw std::runtime_error("reference problem: H is not positive definite");
   }
   start_episode();
 }
@@ -69,15 +76,32 @@ void ReferenceLoop::load_state_dependent_terms() {
   row_upper_ = kSwingLimitRad * row_scale_ - row_value_;
 }
 
-SolveSample ReferenceLoop::step() {
+SolveSample ReferenceLoop::step(BaselineSample* baselines) {
+  using Clock = std::chrono::steady_clock;
+  const auto us = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::micro>(b - a).count();
+  };
   load_state_dependent_terms();
   SolveSample sample;
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   sample.status = solver_.solve(g_, u_lower_, u_upper_, row_lower_, row_upper_);
-  const auto stop = std::chrono::steady_clock::now();
-  sample.solve_us = std::chrono::duration<double, std::micro>(stop - start).count();
+  const auto stop = Clock::now();
+  sample.solve_us = us(start, stop);
   sample.iterations = solver_.iterations();
   sample.violation = violation();
+  if (baselines != nullptr) {
+    const auto c0 = Clock::now();
+    baselines->cold_status = cold_solver_.solve(g_, u_lower_, u_upper_, row_lower_, row_upper_);
+    const auto c1 = Clock::now();
+    baselines->cold_us = us(c0, c1);
+    baselines->cold_iterations = cold_solver_.iterations();
+    baselines->cold_difference = (cold_solver_.x() - solver_.x()).cwiseAbs().maxCoeff();
+    const auto u0 = Clock::now();
+    x_free_.noalias() = -g_;
+    hessian_llt_.solveInPlace(x_free_);
+    const auto u1 = Clock::now();
+    baselines->unconstrained_us = us(u0, u1);
+  }
   const double u0 = solver_.x()(0);
   state_ = model_.A * state_ + model_.B * u0;
   return sample;
