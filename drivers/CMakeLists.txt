@@ -1,7 +1,9 @@
 # Driver interfaces (include/) and the drivers themselves.
 add_library(craned_driver_api INTERFACE)
 target_include_directories(craned_driver_api INTERFACE include)
-target_link_libraries(craned_driver_api INTERFACE craned_model)
+# Drivers parse their parameters with the strict reader; they need nothing of
+# the plant (only the simulated drivers and the perception link craned_model).
+target_link_libraries(craned_driver_api INTERFACE craned_config)
 
 # Order matters: builtin checks which driver libraries exist, so it comes last.
 craned_add_subdirectories(

@@ -14,7 +14,7 @@ add_library(craned_drivers_canopen
   src/socketcan.cpp
   src/virtual_bus.cpp)
 target_include_directories(craned_drivers_canopen PUBLIC include)
-target_link_libraries(craned_drivers_canopen PUBLIC craned_driver_api craned_model)
+target_link_libraries(craned_drivers_canopen PUBLIC craned_driver_api craned_config)
 
 # craned_canopen_sim: simulated CiA 402 drive and CiA 406 encoder (object
 # dictionary, SDO server, PDOs, heartbeat, EMCY, fault injection). Used by

@@ -6,4 +6,4 @@ add_library(craned_drivers_common
   src/scanner_mount.cpp
   src/registry.cpp)
 target_include_directories(craned_drivers_common PUBLIC include)
-target_link_libraries(craned_drivers_common PUBLIC craned_driver_api craned_model PRIVATE ${CMAKE_DL_LIBS})
+target_link_libraries(craned_drivers_common PUBLIC craned_driver_api craned_config PRIVATE ${CMAKE_DL_LIBS})

@@ -8,4 +8,4 @@ add_library(craned_drivers_sick
 target_include_directories(craned_drivers_sick PUBLIC include)
 target_link_libraries(craned_drivers_sick
   PUBLIC craned_driver_api
-  PRIVATE craned_model spdlog::spdlog Threads::Threads)
+  PRIVATE craned_config spdlog::spdlog Threads::Threads)

@@ -3,7 +3,7 @@
 
 #include "craned/drivers/canopen/cia402_drive.hpp"
 #include "craned/drivers/canopen/cia406_encoder.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {

@@ -38,7 +38,7 @@
 #include "craned/drivers/canopen/error_frame.hpp"
 #include "craned/drivers/canopen/factory.hpp"
 #include "craned/drivers/canopen/socketcan.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {

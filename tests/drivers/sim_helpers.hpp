@@ -6,7 +6,7 @@
 #include <string>
 
 #include "craned/drivers/sim/world.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned::drivers::test {

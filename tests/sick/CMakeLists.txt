@@ -2,16 +2,16 @@
 # test against sick-sim, and the libFuzzer target of the framer + parser.
 craned_unit_test(test_sick
   SOURCES cola_codec_test.cpp session_test.cpp config_test.cpp
-  LIBS craned_drivers_sick craned_model Threads::Threads)
+  LIBS craned_drivers_sick craned_config Threads::Threads)
 
 # Allocation checks (the allocation counter is left out of sanitizer builds).
 if(TARGET craned_alloc_counter)
   craned_unit_test(test_sick_alloc
     SOURCES alloc_test.cpp
-    LIBS craned_drivers_sick craned_model craned_alloc_counter Threads::Threads)
+    LIBS craned_drivers_sick craned_config craned_alloc_counter Threads::Threads)
   craned_integration_test(test_sick_rt_alloc
     SOURCES rt_alloc_test.cpp
-    LIBS craned_drivers_sick craned_model craned_alloc_counter Threads::Threads)
+    LIBS craned_drivers_sick craned_config craned_alloc_counter Threads::Threads)
   if(TARGET test_sick_rt_alloc AND TARGET sick-sim)
     add_dependencies(test_sick_rt_alloc sick-sim)
   endif()
@@ -19,7 +19,7 @@ endif()
 
 craned_integration_test(test_sick_integration
   SOURCES integration_test.cpp
-  LIBS craned_drivers_sick craned_model Threads::Threads)
+  LIBS craned_drivers_sick craned_config Threads::Threads)
 if(TARGET test_sick_integration AND TARGET sick-sim)
   add_dependencies(test_sick_integration sick-sim)
 endif()

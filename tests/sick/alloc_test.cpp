@@ -11,7 +11,7 @@
 #include "alloc_counter.hpp"
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sick/cola_scanner.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "telegram_builder.hpp"
 
 namespace craned::drivers::sick {

@@ -6,7 +6,7 @@
 
 #include "craned/drivers/sick/cola_scanner.hpp"
 #include "craned/drivers/sick/factory.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::sick {
 namespace {

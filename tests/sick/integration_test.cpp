@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "craned/drivers/sick/cola_scanner.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "sim_process.hpp"
 
 namespace craned::drivers::sick {

@@ -16,7 +16,7 @@
 
 #include "craned/controllers/braking_sim.hpp"
 #include "craned/controllers/factory.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
 

@@ -14,7 +14,7 @@
 #include <string>
 
 #include "craned/controllers/braking_limit.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
 

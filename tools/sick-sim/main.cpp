@@ -44,7 +44,7 @@
 
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sim/world.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "sim_world.hpp"
 
 namespace {

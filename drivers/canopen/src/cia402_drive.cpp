@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {

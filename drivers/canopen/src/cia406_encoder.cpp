@@ -7,7 +7,7 @@
 
 #include "craned/drivers/canopen/emcy.hpp"
 #include "craned/drivers/canopen/nmt.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <numbers>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers {
 

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "craned/drivers/sick/factory.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::sick {
 

@@ -15,7 +15,7 @@
 
 #include "craned/controllers/factory.hpp"
 #include "craned/daemon/daemon_config.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/safety/learned_model.hpp"
 #include "craned/safety/safety_cycle.hpp"
 

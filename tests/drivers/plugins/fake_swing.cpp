@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "craned/drivers/plugin.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace {
 

@@ -15,7 +15,7 @@
 
 #include "craned/controllers/controller.hpp"
 #include "craned/controllers/controllers_config.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned {

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned {
 

@@ -11,7 +11,7 @@
 #include <optional>
 #include <string>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/safety/safe_distance_model.hpp"
 #include "craned/safety/state_predictor.hpp"
 

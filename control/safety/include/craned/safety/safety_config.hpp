@@ -27,7 +27,7 @@
 
 #include <string>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/safety/braking_run.hpp"
 #include "craned/safety/obstacle_tracker.hpp"
 #include "craned/safety/supervisor.hpp"

@@ -41,7 +41,7 @@
 #include "craned/dds/settings.hpp"
 #include "craned/drivers/registry.hpp"
 #include "craned/drivers/sim/world.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/perception/obstacle_detector.hpp"
 #include "craned/safety/safety_config.hpp"

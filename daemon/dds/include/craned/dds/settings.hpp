@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "craned/dds/bridge.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::dds {
 

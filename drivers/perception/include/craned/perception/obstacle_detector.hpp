@@ -59,7 +59,7 @@
 
 #include "craned/drivers/scanner_mount.hpp"
 #include "craned/drivers/types.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned::perception {

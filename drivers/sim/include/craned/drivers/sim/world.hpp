@@ -55,7 +55,7 @@
 #include <vector>
 
 #include "craned/drivers/types.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/model/state.hpp"

@@ -1,4 +1,4 @@
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 #include <cmath>
 #include <fstream>

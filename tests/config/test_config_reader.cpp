@@ -4,7 +4,7 @@
 
 #include <functional>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 using craned::config::ConfigError;
 using craned::config::MapReader;

@@ -1,0 +1,3 @@
+# The lowest layer, used by every other: no physics, no threads.
+craned_add_subdirectories(
+  config)  # craned_config: the strict YAML reader (config::MapReader)

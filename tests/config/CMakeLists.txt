@@ -1,0 +1,1 @@
+craned_unit_test(test_config SOURCES test_config_reader.cpp LIBS craned_config)
