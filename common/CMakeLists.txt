@@ -1,3 +1,4 @@
 # The lowest layer, used by every other: no physics, no threads.
 craned_add_subdirectories(
-  config)  # craned_config: the strict YAML reader (config::MapReader)
+  config   # craned_config: the strict YAML reader (config::MapReader)
+  rt)      # craned_rt: SpscQueue, History, fixed-size text (header-only)

@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "craned/daemon/rt_setup.hpp"
+#include "craned/rt/fixed_text.hpp"
 
 namespace craned::daemon {
 namespace {
@@ -16,18 +17,6 @@ using safety::Mode;
 
 double ns_to_us(TimeNs ns) {
   return static_cast<double>(ns) * 1e-3;
-}
-
-/// Appends to a fixed text buffer without allocating (truncates, keeps the NUL).
-template <std::size_t N>
-void append(char (&dst)[N], std::string_view text) {
-  std::size_t len = 0;
-  while (len < N - 1 && dst[len] != '\0') ++len;
-  for (char c : text) {
-    if (len >= N - 1) break;
-    dst[len++] = c;
-  }
-  dst[len] = '\0';
 }
 
 dds::CommandKind to_dds_command(safety::Command c) {
@@ -213,8 +202,8 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
         const dds::CommandKind kind = to_dds_command(e.command);
         dds::EventRecord r = dds::make_event(dds::EventKind::kCommandRejected, stamp, s.mode,
                                              s.mode, s, 0.0, dds::to_string(kind));
-        append(r.reason, " does not apply in mode ");
-        append(r.reason, safety::to_string(e.from));
+        rt::append_text(r.reason, " does not apply in mode ");
+        rt::append_text(r.reason, safety::to_string(e.from));
         const dds::CommandRecord& c = last_command_[static_cast<int>(kind)];
         r.command_sequence = c.sequence;
         for (std::size_t i = 0; i < sizeof r.command_sender; ++i) r.command_sender[i] = c.sender[i];

@@ -37,7 +37,7 @@ DdsBridge::DdsBridge(DdsBridgeConfig config, RtChannels& channels)
     : config_(validated(std::move(config))),
       channels_(channels),
       validator_(config_.commands),
-      command_events_(std::make_unique<daemon::SpscQueue<EventRecord, 64>>()),
+      command_events_(std::make_unique<rt::SpscQueue<EventRecord, 64>>()),
       participant_(config_.domain_id, config_.dds_config) {
   const dds_entity_t state_topic =
       participant_.create_topic(&craned_State_desc, kStateTopic, set_state_qos);

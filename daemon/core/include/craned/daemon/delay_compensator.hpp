@@ -48,6 +48,7 @@
 #include <cstdint>
 
 #include "craned/drivers/types.hpp"
+#include "craned/rt/history.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/model/linear_model.hpp"
 #include "craned/model/state.hpp"
@@ -55,26 +56,6 @@
 namespace craned::daemon {
 
 using drivers::TimeNs;
-
-/// The newest N values pushed, fixed size (RT): at(0) is the newest.
-template <class T, int N>
-class History {
- public:
-  void push(const T& v) {
-    newest_ = (newest_ + 1) % N;
-    ring_[static_cast<std::size_t>(newest_)] = v;
-    if (size_ < N) ++size_;
-  }
-  /// 0 <= age < size().
-  const T& at(int age) const { return ring_[static_cast<std::size_t>((newest_ - age + N) % N)]; }
-  int size() const { return size_; }
-  bool full() const { return size_ == N; }
-
- private:
-  std::array<T, N> ring_{};
-  int size_ = 0;
-  int newest_ = -1;
-};
 
 struct DelayCompensationConfig {
   bool enabled = true;
@@ -137,8 +118,8 @@ class DelayCompensator {
   LinearModel continuous_;
   TimeNs delay_ns_;
   TimeNs max_horizon_ns_;
-  History<Entry, kHistory> forces_;
-  History<DriveSample, kHistory> samples_;
+  rt::History<Entry, kHistory> forces_;
+  rt::History<DriveSample, kHistory> samples_;
   std::uint64_t horizon_limited_ = 0;
 };
 

@@ -10,7 +10,7 @@
 
 #include <cstdint>
 
-#include "craned/daemon/spsc_queue.hpp"
+#include "craned/rt/spsc_queue.hpp"
 #include "craned/safety/supervisor.hpp"
 
 namespace craned::daemon {
@@ -72,6 +72,6 @@ struct CycleRecord {
   double true_theta_dot_radps = 0.0;
 };
 
-using TelemetryQueue = SpscQueue<CycleRecord, 512>;
+using TelemetryQueue = rt::SpscQueue<CycleRecord, 512>;
 
 }  // namespace craned::daemon

@@ -91,7 +91,7 @@ class DdsBridge {
   RtChannels& channels_;
   CommandValidator validator_;  // command thread only
   /// Answers of the command thread, drained by the publisher thread.
-  std::unique_ptr<daemon::SpscQueue<EventRecord, 64>> command_events_;
+  std::unique_ptr<rt::SpscQueue<EventRecord, 64>> command_events_;
 
   Participant participant_;
   dds_entity_t state_writer_ = 0;

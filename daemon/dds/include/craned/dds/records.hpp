@@ -20,7 +20,8 @@
 #include <string_view>
 #include <type_traits>
 
-#include "craned/daemon/spsc_queue.hpp"
+#include "craned/rt/fixed_text.hpp"
+#include "craned/rt/spsc_queue.hpp"
 
 namespace craned::dds {
 
@@ -70,24 +71,9 @@ const char* to_string(EventKind kind) noexcept;
 /// "GOTO", "STOP", "RESUME", "ESTOP", "RESET".
 const char* to_string(CommandKind kind) noexcept;
 
-/// Copies `text` into a fixed char array, truncating, always NUL-terminated.
-/// Allocation-free: safe in the real-time cycle.
-template <std::size_t N>
-void set_text(char (&dst)[N], std::string_view text) noexcept {
-  static_assert(N > 0);
-  const std::size_t n = text.size() < N - 1 ? text.size() : N - 1;
-  for (std::size_t i = 0; i < n; ++i) dst[i] = text[i];
-  dst[n] = '\0';
-}
-
-/// The text in a fixed char array: up to its first NUL, or all of it when
-/// there is none (a sample from the wire). Allocation-free.
-template <std::size_t N>
-std::string_view text_view(const char (&s)[N]) noexcept {
-  std::size_t n = 0;
-  while (n < N && s[n] != '\0') ++n;
-  return std::string_view(s, n);
-}
+/// The fixed-size text helpers of craned_rt (allocation-free, RT).
+using rt::set_text;
+using rt::text_view;
 
 /// One control cycle, pushed by the loop once per cycle. The crane id is
 /// added by the publisher. Units as in the field names.
@@ -147,9 +133,9 @@ static_assert(std::is_trivially_copyable_v<CommandRecord>);
 
 /// Queue sizes. State: a few cycles of slack for the publisher thread.
 /// Events: bursts (a brake decision, a mode change, an overrun in one cycle).
-using StateQueue = daemon::SpscQueue<StateRecord, 64>;
-using EventQueue = daemon::SpscQueue<EventRecord, 256>;
-using CommandQueue = daemon::SpscQueue<CommandRecord, 16>;
+using StateQueue = rt::SpscQueue<StateRecord, 64>;
+using EventQueue = rt::SpscQueue<EventRecord, 256>;
+using CommandQueue = rt::SpscQueue<CommandRecord, 16>;
 
 /// The three queues between the loop and the DDS threads. Owned by the
 /// application (it outlives both the loop and the DdsBridge); about 80 KB, so

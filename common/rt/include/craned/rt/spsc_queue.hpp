@@ -2,6 +2,7 @@
 // only way data crosses between the real-time control thread and the other
 // threads (DDS publisher, logger, command reader). Neither side ever blocks
 // or allocates; a full queue rejects the push and the producer counts it.
+// Real-time safe on both sides (noexcept, no allocation, no lock).
 #pragma once
 
 #include <array>
@@ -10,7 +11,7 @@
 #include <optional>
 #include <type_traits>
 
-namespace craned::daemon {
+namespace craned::rt {
 
 template <typename T, std::size_t Capacity>
 class SpscQueue {
@@ -51,4 +52,4 @@ class SpscQueue {
   alignas(64) std::array<T, Capacity> slots_{};
 };
 
-}  // namespace craned::daemon
+}  // namespace craned::rt
