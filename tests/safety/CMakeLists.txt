@@ -1,19 +1,19 @@
-# Tests of craned_safety. Unit tests run again under ASan/UBSan.
+# Tests of craned_safety and craned_safety_offline. Unit tests run again under ASan/UBSan.
 craned_unit_test(safety_unit_test
   SOURCES safe_distance_model_test.cpp learned_model_test.cpp danger_zone_test.cpp
           obstacle_tracker_test.cpp supervisor_test.cpp safety_config_test.cpp
           safety_cycle_test.cpp
-  LIBS craned_safety)
+  LIBS craned_safety craned_safety_offline)
 
 # SafetyCycle::step allocates nothing (the allocation counter replaces the
 # allocator, so not in sanitizer builds).
 if(TARGET craned_alloc_counter)
   craned_unit_test(safety_cycle_alloc_test
     SOURCES safety_cycle_alloc_test.cpp
-    LIBS craned_safety craned_alloc_counter)
+    LIBS craned_safety craned_safety_offline craned_alloc_counter)
 endif()
 
 # Closed loop on the nonlinear plant with the committed learned models.
 craned_integration_test(safety_scenario_test
   SOURCES scenario_test.cpp predictor_test.cpp
-  LIBS craned_safety)
+  LIBS craned_safety craned_safety_offline)

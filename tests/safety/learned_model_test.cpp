@@ -5,6 +5,8 @@
 #include <string>
 
 #include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 
 using namespace craned::safety;
 using craned::config::ConfigError;
@@ -28,7 +30,7 @@ LearnedModel small_model(bool with_state) {
   m.gravity_mps2 = 9.8;
   m.v_max_mps = 0.3;
   m.dv_mps = 0.3 / 11;
-  m.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{});
+  m.velocity = fit_safe_distance_model(samples, PolynomialSpec{});
   if (with_state) {
     StateGridSpec g;
     g.v_nodes = 3;

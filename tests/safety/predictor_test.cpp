@@ -3,7 +3,8 @@
 // actual reach measured on the nonlinear plant with the braking controller.
 #include <gtest/gtest.h>
 
-#include "craned/safety/learning.hpp"
+#include "craned/safety/offline/learning.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "test_models.hpp"
 
 using namespace craned;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "craned/safety/safe_distance_model.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 
 using craned::safety::PolynomialSpec;
 using craned::safety::SafeDistanceModel;
@@ -28,7 +29,7 @@ std::vector<VelocitySample> samples_of(double a1, double a2, double a3, int n, d
 
 TEST(SafeDistanceModel, RecoversAKnownCubicThroughTheOrigin) {
   // The paper's real-crane fit (Table 1): x_d = 21.68 v^3 - 4.87 v^2 + 1.06 v.
-  const auto m = SafeDistanceModel::fit(samples_of(1.06, -4.87, 21.68, 16, 0.3), PolynomialSpec{});
+  const auto m = fit_safe_distance_model(samples_of(1.06, -4.87, 21.68, 16, 0.3), PolynomialSpec{});
   ASSERT_EQ(m.coefficients().size(), 3u);
   EXPECT_NEAR(m.coefficients()[0], 1.06, 1e-9);
   EXPECT_NEAR(m.coefficients()[1], -4.87, 1e-8);
@@ -41,7 +42,7 @@ TEST(SafeDistanceModel, RecoversAKnownCubicThroughTheOrigin) {
 TEST(SafeDistanceModel, RecoversAPolynomialWithAConstantTerm) {
   auto samples = samples_of(2.0, 1.0, 0.0, 10, 0.3);
   for (auto& s : samples) s.payload_reach_m += 0.05;
-  const auto m = SafeDistanceModel::fit(samples, PolynomialSpec{2, false});
+  const auto m = fit_safe_distance_model(samples, PolynomialSpec{2, false});
   ASSERT_EQ(m.coefficients().size(), 3u);
   EXPECT_NEAR(m.coefficients()[0], 0.05, 1e-9);
   EXPECT_NEAR(m.coefficients()[1], 2.0, 1e-8);
@@ -60,7 +61,7 @@ TEST(SafeDistanceModel, MarginCoversEverySampleOfTable1) {
     s.payload_reach_m = d[i];
     samples.push_back(s);
   }
-  const auto m = SafeDistanceModel::fit(samples, PolynomialSpec{});
+  const auto m = fit_safe_distance_model(samples, PolynomialSpec{});
   // The paper reports 21.68 v^3 - 4.87 v^2 + 1.06 v for these samples; least
   // squares cannot fit them worse than those rounded coefficients do.
   double paper_sum2 = 0.0, ours_sum2 = 0.0;
@@ -84,7 +85,7 @@ TEST(SafeDistanceModel, MarginCoversEverySampleOfTable1) {
 }
 
 TEST(SafeDistanceModel, PredictionIsMonotoneAndContinuesAboveVmax) {
-  const auto m = SafeDistanceModel::fit(samples_of(1.06, -4.87, 21.68, 12, 0.3), PolynomialSpec{});
+  const auto m = fit_safe_distance_model(samples_of(1.06, -4.87, 21.68, 12, 0.3), PolynomialSpec{});
   EXPECT_TRUE(m.fit_is_monotone());
   double previous = m.predict(0.0);
   for (int i = 1; i <= 600; ++i) {
@@ -108,7 +109,7 @@ TEST(SafeDistanceModel, ADippingFitIsPredictedByItsRunningMaximum) {
     s.payload_reach_m = d[i];
     samples.push_back(s);
   }
-  const auto m = SafeDistanceModel::fit(samples, PolynomialSpec{});
+  const auto m = fit_safe_distance_model(samples, PolynomialSpec{});
   ASSERT_LT(m.coefficients()[0], 0.0) << "the example should dip near 0";
   EXPECT_FALSE(m.fit_is_monotone());
   double previous = m.predict(0.0), worst_drop = 0.0;
@@ -124,16 +125,16 @@ TEST(SafeDistanceModel, ADippingFitIsPredictedByItsRunningMaximum) {
 
 TEST(SafeDistanceModel, RefusesTooFewOrRepeatedSamples) {
   auto samples = samples_of(1.0, 0.0, 1.0, 2, 0.3);
-  EXPECT_THROW(SafeDistanceModel::fit(samples, PolynomialSpec{3, true}), std::invalid_argument);
+  EXPECT_THROW(fit_safe_distance_model(samples, PolynomialSpec{3, true}), std::invalid_argument);
   samples = samples_of(1.0, 0.0, 1.0, 6, 0.3);
   samples[3].v_mps = samples[2].v_mps;
-  EXPECT_THROW(SafeDistanceModel::fit(samples, PolynomialSpec{}), std::invalid_argument);
+  EXPECT_THROW(fit_safe_distance_model(samples, PolynomialSpec{}), std::invalid_argument);
 }
 
 TEST(SafeDistanceModel, FromPartsRefusesAMarginThatDoesNotCoverTheSamples) {
   auto samples = samples_of(1.0, 0.0, 1.0, 6, 0.3);
   samples[4].payload_reach_m += 0.01;
-  const auto fitted = SafeDistanceModel::fit(samples, PolynomialSpec{});
+  const auto fitted = fit_safe_distance_model(samples, PolynomialSpec{});
   EXPECT_NO_THROW(SafeDistanceModel::from_parts(samples, PolynomialSpec{}, fitted.coefficients(),
                                                 fitted.margin_m()));
   EXPECT_THROW(SafeDistanceModel::from_parts(samples, PolynomialSpec{}, fitted.coefficients(),

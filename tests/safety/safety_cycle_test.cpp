@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "craned/model/plant.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "test_models.hpp"
 
 using namespace craned;
@@ -27,7 +28,7 @@ TEST(SafetyCycle, CreateRefusesAModelLearnedForAnotherCrane) {
   SafetySettings s = test::default_settings(PredictorKind::kVelocity);
   s.safe_distance.file = write_model(m, "safety_cycle_other.yaml");
   try {
-    SafetyCycle::create(setup.crane, setup.controllers, "mpc", "optimal", s);
+    load_safety_cycle(setup.crane, setup.controllers, "mpc", "optimal", s);
     FAIL() << "accepted a model of another crane";
   } catch (const config::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find(fingerprint(other)), std::string::npos) << e.what();
@@ -36,9 +37,9 @@ TEST(SafetyCycle, CreateRefusesAModelLearnedForAnotherCrane) {
   // The same file for the crane it was learned for is accepted.
   m.fingerprints.crane = fingerprint(setup.crane);
   s.safe_distance.file = write_model(m, "safety_cycle_same.yaml");
-  EXPECT_NO_THROW(SafetyCycle::create(setup.crane, setup.controllers, "mpc", "optimal", s));
+  EXPECT_NO_THROW(load_safety_cycle(setup.crane, setup.controllers, "mpc", "optimal", s));
   // ... but not with another normal controller.
-  EXPECT_THROW(SafetyCycle::create(setup.crane, setup.controllers, "ua", "optimal", s),
+  EXPECT_THROW(load_safety_cycle(setup.crane, setup.controllers, "ua", "optimal", s),
                config::ConfigError);
 }
 

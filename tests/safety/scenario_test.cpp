@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "craned/safety/scenario.hpp"
+#include "craned/safety/offline/scenario.hpp"
 #include "test_models.hpp"
 
 using namespace craned::safety;

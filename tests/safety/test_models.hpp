@@ -8,6 +8,7 @@
 #include "craned/controllers/factory.hpp"
 #include "craned/safety/learned_model.hpp"
 #include "craned/safety/safety_cycle.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 
 namespace craned::safety::test {
 
@@ -45,7 +46,7 @@ inline LearnedModel synthetic_model(const CraneSetup& c, const std::string& norm
   m.gravity_mps2 = c.crane.gravity_mps2;
   m.v_max_mps = c.crane.v_max_mps;
   m.dv_mps = 0.02;
-  m.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{});
+  m.velocity = fit_safe_distance_model(samples, PolynomialSpec{});
   StateGridSpec g;
   g.v_nodes = 5;
   g.amplitude_nodes = 2;

@@ -23,8 +23,10 @@
 #include "craned/controllers/factory.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/safety/learned_model.hpp"
-#include "craned/safety/learning.hpp"
+#include "craned/safety/offline/learning.hpp"
 #include "craned/safety/safety_cycle.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 
 namespace {
 
@@ -189,11 +191,11 @@ int main(int argc, char** argv) {
     model.gravity_mps2 = crane.gravity_mps2;
     model.v_max_mps = crane.v_max_mps;
     model.dv_mps = dv;
-    model.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{degree, !free_intercept});
+    model.velocity = fit_safe_distance_model(samples, PolynomialSpec{degree, !free_intercept});
     if (!velocity_only) {
       grid.amplitude_max_rad = amplitude_max;
       auto brake = make_braking_controller(braking, crane, *controllers);
-      model.state = StatePredictor::learn(*brake, NonlinearPlant(crane), grid, run);
+      model.state = learn_state_predictor(*brake, NonlinearPlant(crane), grid, run);
     }
     save_learned_model(model, out_file);
     if (!plot_file.empty()) {

@@ -18,7 +18,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "craned/safety/scenario.hpp"
+#include "craned/safety/offline/scenario.hpp"
 
 namespace {
 

@@ -1,6 +1,5 @@
 #include "craned/safety/safe_distance_model.hpp"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,7 +19,9 @@ std::string num(double v) {
   return buf;
 }
 
-void check_samples(const std::vector<VelocitySample>& samples, const PolynomialSpec& spec) {
+}  // namespace
+
+void check_velocity_samples(const std::vector<VelocitySample>& samples, const PolynomialSpec& spec) {
   if (spec.degree < 1 || spec.degree > 6) {
     throw std::invalid_argument("polynomial degree must be in [1, 6], got " +
                                 std::to_string(spec.degree));
@@ -47,8 +48,6 @@ void check_samples(const std::vector<VelocitySample>& samples, const PolynomialS
   }
 }
 
-}  // namespace
-
 double SafeDistanceModel::polynomial(double v) const {
   // Horner on ascending coefficients; through the origin the first is a1.
   double acc = 0.0;
@@ -68,37 +67,11 @@ double SafeDistanceModel::derivative(double v) const {
   return acc;
 }
 
-SafeDistanceModel SafeDistanceModel::fit(const std::vector<VelocitySample>& samples,
-                                         PolynomialSpec spec) {
-  check_samples(samples, spec);
-  const int offset = spec.through_origin ? 1 : 0;
-  const int unknowns = spec.degree + 1 - offset;
-  const int n = static_cast<int>(samples.size());
-  Eigen::MatrixXd V(n, unknowns);
-  Eigen::VectorXd y(n);
-  for (int r = 0; r < n; ++r) {
-    const double v = samples[static_cast<std::size_t>(r)].v_mps;
-    for (int c = 0; c < unknowns; ++c) V(r, c) = std::pow(v, c + offset);
-    y(r) = samples[static_cast<std::size_t>(r)].payload_reach_m;
-  }
-  const Eigen::VectorXd a = V.householderQr().solve(y);
-
-  SafeDistanceModel m;
-  m.samples_ = samples;
-  m.spec_ = spec;
-  m.coeff_.assign(a.data(), a.data() + a.size());
-  double margin = 0.0;
-  for (const VelocitySample& s : samples) margin = std::max(margin, s.payload_reach_m - m.polynomial(s.v_mps));
-  m.margin_m_ = margin;
-  m.finish_checks();
-  return m;
-}
-
 SafeDistanceModel SafeDistanceModel::from_parts(std::vector<VelocitySample> samples,
                                                 PolynomialSpec spec,
                                                 std::vector<double> coefficients,
                                                 double margin_m) {
-  check_samples(samples, spec);
+  check_velocity_samples(samples, spec);
   const std::size_t unknowns = static_cast<std::size_t>(spec.degree) + (spec.through_origin ? 0 : 1);
   if (coefficients.size() != unknowns) {
     throw std::invalid_argument("a degree-" + std::to_string(spec.degree) + " polynomial" +

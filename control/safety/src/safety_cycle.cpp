@@ -56,19 +56,6 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
   }
 }
 
-std::unique_ptr<SafetyCycle> SafetyCycle::create(const CraneParams& crane,
-                                                 std::shared_ptr<const ControllersConfig> controllers,
-                                                 const std::string& normal_kind,
-                                                 const std::string& braking_kind,
-                                                 const SafetySettings& settings) {
-  if (!controllers) throw std::invalid_argument("SafetyCycle: no controllers configuration");
-  const ModelFingerprints expected =
-      expected_fingerprints(crane, *controllers, normal_kind, braking_kind);
-  LearnedModel model = load_learned_model(settings.safe_distance.file, &expected);
-  return std::make_unique<SafetyCycle>(crane, std::move(controllers), normal_kind, braking_kind,
-                                       settings, std::move(model));
-}
-
 CycleOutput SafetyCycle::step(const CycleInput& in) {
   CycleOutput out;
   const State& s = in.state;

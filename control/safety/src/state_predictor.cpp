@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -119,47 +118,6 @@ StatePrediction StatePredictor::predict(double v_mps, double theta_rad,
   p.reach_m = std::max(0.0, p.reach_m) + margin_m_;
   p.stop_time_s = std::max(0.0, p.stop_time_s) + stop_margin_s_;
   return p;
-}
-
-StatePredictor StatePredictor::learn(Controller& braking, const NonlinearPlant& plant,
-                                     const StateGridSpec& spec, const BrakingRunSettings& run) {
-  const CraneParams& p = plant.params();
-  StatePredictor sp;
-  sp.spec_ = spec;
-  sp.v_max_mps_ = p.v_max_mps;
-  sp.sqrt_l_over_g_ = std::sqrt(p.rope_length_m / p.gravity_mps2);
-  const std::size_t n = static_cast<std::size_t>(spec.v_nodes * spec.amplitude_nodes * spec.phase_nodes);
-  sp.reach_.assign(n, 0.0);
-  sp.stop_.assign(n, 0.0);
-  sp.check();
-  for (int iv = 0; iv < spec.v_nodes; ++iv) {
-    for (int ir = 0; ir < spec.amplitude_nodes; ++ir) {
-      for (int iphi = 0; iphi < spec.phase_nodes; ++iphi) {
-        if (ir == 0 && iphi > 0) {  // amplitude 0: every phase is the same state
-          sp.reach_[sp.index(iv, 0, iphi)] = sp.reach_[sp.index(iv, 0, 0)];
-          sp.stop_[sp.index(iv, 0, iphi)] = sp.stop_[sp.index(iv, 0, 0)];
-          continue;
-        }
-        const BrakingRun r = run_braking(braking, plant, sp.node_state(iv, ir, iphi), 0.0, run);
-        sp.reach_[sp.index(iv, ir, iphi)] = r.sample.payload_reach_m;
-        sp.stop_[sp.index(iv, ir, iphi)] = r.sample.stop_time_s;
-      }
-    }
-  }
-  // Calibrate the margins on states that are not nodes.
-  std::mt19937_64 rng(spec.calibration_seed);
-  double worst_reach = 0.0, worst_stop = 0.0;
-  for (int i = 0; i < spec.calibration_states; ++i) {
-    const State s = random_envelope_state(rng, p, spec.amplitude_max_rad);
-    const BrakingRun r = run_braking(braking, plant, s, 0.0, run);
-    const StatePrediction guess = sp.interpolate(s[kV], s[kTheta], s[kThetaDot]);
-    worst_reach = std::max(worst_reach, r.sample.payload_reach_m - std::max(0.0, guess.reach_m));
-    worst_stop = std::max(worst_stop, r.sample.stop_time_s - std::max(0.0, guess.stop_time_s));
-  }
-  sp.calibration_max_error_m_ = worst_reach;
-  sp.margin_m_ = worst_reach + spec.margin_extra_m;
-  sp.stop_margin_s_ = worst_stop + spec.stop_time_extra_s;
-  return sp;
 }
 
 StatePredictor StatePredictor::from_parts(double v_max_mps, double rope_length_m,

@@ -1,6 +1,7 @@
 #include "craned/daemon/daemon_system.hpp"
 
 #include "craned/drivers/builtin.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 
 namespace craned::daemon {
 namespace {
@@ -56,7 +57,7 @@ DaemonSystem build_system(const DaemonConfig& c) {
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).
   try {
-    s.safety = safety::SafetyCycle::create(c.crane, c.controllers, c.normal_kind, c.braking_kind,
+    s.safety = safety::load_safety_cycle(c.crane, c.controllers, c.normal_kind, c.braking_kind,
                                            c.safety);
   } catch (const std::exception& e) {
     const int line = c.safe_distance_file_line;

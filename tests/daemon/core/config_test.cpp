@@ -6,6 +6,7 @@
 
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/daemon/daemon_system.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "test_config.hpp"
 
 namespace craned::daemon {

@@ -17,7 +17,7 @@
 #include <cmath>
 
 #include "craned/daemon/run_summary.hpp"
-#include "craned/safety/scenario.hpp"
+#include "craned/safety/offline/scenario.hpp"
 #include "loop_rig.hpp"
 
 namespace craned::daemon {

@@ -18,6 +18,8 @@
 #include "craned/config/config_reader.hpp"
 #include "craned/safety/learned_model.hpp"
 #include "craned/safety/safety_cycle.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 
 namespace craned::daemon::testing {
 
@@ -62,7 +64,7 @@ inline safety::LearnedModel paper_model(const DaemonConfig& config) {
     s.trolley_distance_m = s.payload_reach_m;
     samples.push_back(s);
   }
-  m.velocity = safety::SafeDistanceModel::fit(samples, safety::PolynomialSpec{3, true});
+  m.velocity = safety::fit_safe_distance_model(samples, safety::PolynomialSpec{3, true});
   return m;
 }
 

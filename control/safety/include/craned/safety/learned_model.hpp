@@ -1,17 +1,16 @@
-// The file crane-learn writes (config/safe-distance*.yaml): the velocity
+// The learned safe-distance model as the safety cycle uses it: the velocity
 // model (samples as in the paper's Table 1, coefficients, residuals, margin),
 // the optional state-aware grid, and the fingerprints of the crane and of the
-// controllers it was learned with. Loading checks the fingerprints: a model
-// learned for another crane or other controller settings is refused with an
-// error that names both fingerprints.
+// controllers it was learned with. Reading and writing the file crane-learn
+// writes (config/safe-distance*.yaml) is craned_safety_offline's
+// (craned/safety/offline/learned_model_io.hpp).
 //
-// Threads: start-up and offline tools only.
+// Threads: built at start-up; the predictors' predict() runs in the cycle.
 #pragma once
 
 #include <optional>
 #include <string>
 
-#include "craned/config/config_reader.hpp"
 #include "craned/safety/safe_distance_model.hpp"
 #include "craned/safety/state_predictor.hpp"
 
@@ -35,17 +34,5 @@ struct LearnedModel {
   SafeDistanceModel velocity;
   std::optional<StatePredictor> state;
 };
-
-/// YAML text of the model (section `safe_distance_model:`).
-std::string to_yaml(const LearnedModel& model);
-/// Writes to_yaml() to `file` (throws std::runtime_error naming the file).
-void save_learned_model(const LearnedModel& model, const std::string& file);
-
-/// Reads a model strictly (config::ConfigError with file:line:key). When
-/// `expected` is given, each fingerprint must match exactly, otherwise a
-/// ConfigError names the key, the file's fingerprint and the expected one.
-LearnedModel load_learned_model(const std::string& file,
-                                const ModelFingerprints* expected = nullptr);
-LearnedModel read_learned_model(config::MapReader& root, const ModelFingerprints* expected);
 
 }  // namespace craned::safety

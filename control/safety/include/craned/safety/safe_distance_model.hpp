@@ -14,8 +14,8 @@
 // state-aware predictor, state_predictor.hpp, is the one that is evaluated
 // for that).
 //
-// Threads: fit() and I/O at start-up / offline; predict() is allocation-free
-// and may run inside the real-time cycle.
+// Threads: from_parts() at start-up; predict() is allocation-free and may run
+// inside the real-time cycle. Fitting is offline (craned_safety_offline).
 #pragma once
 
 #include <vector>
@@ -36,17 +36,19 @@ struct PolynomialSpec {
   bool through_origin = true;  ///< no constant term (x_d(0) = 0), as the paper
 };
 
+/// Throws std::invalid_argument when the degree is outside [1, 6], there are
+/// fewer samples than coefficients, or a speed is negative, repeated or not
+/// finite (or a reach not finite).
+void check_velocity_samples(const std::vector<VelocitySample>& samples, const PolynomialSpec& spec);
+
 class SafeDistanceModel {
  public:
   SafeDistanceModel() = default;
 
-  /// Least squares (Householder QR) on the samples' payload reach, then the
-  /// margin max(sample - fit, 0). Throws std::invalid_argument when there are
-  /// fewer samples than coefficients or a speed is negative or repeated.
-  static SafeDistanceModel fit(const std::vector<VelocitySample>& samples, PolynomialSpec spec);
-
-  /// Builds from stored values (a loaded file); checks the samples as fit()
-  /// does and that the margin covers every sample; throws std::invalid_argument.
+  /// Builds from stored values (a loaded file, or the least-squares fit of
+  /// fit_safe_distance_model(), craned/safety/offline/model_fitting.hpp);
+  /// checks the samples (check_velocity_samples) and that the margin covers
+  /// every sample; throws std::invalid_argument.
   static SafeDistanceModel from_parts(std::vector<VelocitySample> samples, PolynomialSpec spec,
                                       std::vector<double> coefficients, double margin_m);
 

@@ -28,7 +28,7 @@
 #include <string>
 
 #include "craned/config/config_reader.hpp"
-#include "craned/safety/braking_run.hpp"
+#include "craned/safety/rest_criterion.hpp"
 #include "craned/safety/obstacle_tracker.hpp"
 #include "craned/safety/supervisor.hpp"
 

@@ -2,13 +2,15 @@
 // time) and the daemon's real-time loop: obstacle filter -> danger zone ->
 // supervisor -> the nominal or the braking controller -> trolley force.
 //
-//   auto cycle = craned::safety::SafetyCycle::create(crane, controllers, "mpc", "optimal", settings);
+//   auto cycle = craned::safety::load_safety_cycle(crane, controllers, "mpc", "optimal", settings);
 //   each period:  CycleOutput out = cycle->step(input);   // apply out.force_n for one period
 //
-// Construction (start-up, allocates, may throw) builds both controllers and
-// loads the learned model, refusing one learned for another crane or other
-// controller settings. step() is allocation-free, lock-free and does no I/O;
-// time comes only from CycleInput::t_s.
+// Construction (start-up, allocates, may throw) builds both controllers on a
+// learned model; load_safety_cycle() (craned_safety_offline,
+// craned/safety/offline/learned_model_io.hpp) loads the model file first,
+// refusing one learned for another crane or other controller settings.
+// step() is allocation-free, lock-free and does no I/O; time comes only from
+// CycleInput::t_s. This library (craned_safety) does no file I/O at all.
 //
 // Threads: construct at start-up; step() from the real-time thread only.
 #pragma once
@@ -72,14 +74,6 @@ class SafetyCycle {
   SafetyCycle(const CraneParams& crane, std::shared_ptr<const ControllersConfig> controllers,
               const std::string& normal_kind, const std::string& braking_kind,
               const SafetySettings& settings, LearnedModel model);
-
-  /// Loads settings.safe_distance.file and checks its fingerprints against
-  /// this crane and these controllers (config::ConfigError naming both).
-  static std::unique_ptr<SafetyCycle> create(const CraneParams& crane,
-                                             std::shared_ptr<const ControllersConfig> controllers,
-                                             const std::string& normal_kind,
-                                             const std::string& braking_kind,
-                                             const SafetySettings& settings);
 
   /// The fingerprints a model must carry for these settings.
   static ModelFingerprints expected_fingerprints(const CraneParams& crane,

@@ -16,16 +16,16 @@
 // linearly from the last cell (never below the edge value) and reports
 // in_envelope = false: no guarantee there.
 //
-// Threads: learn() offline; predict() is allocation-free, O(1), and runs
-// inside the real-time cycle.
+// Threads: from_parts() at start-up; predict() is allocation-free, O(1), and
+// runs inside the real-time cycle. Learning is offline (craned_safety_offline:
+// learn_state_predictor()).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
-#include "craned/controllers/controller.hpp"
-#include "craned/model/plant.hpp"
-#include "craned/safety/braking_run.hpp"
+#include "craned/model/state.hpp"
 
 namespace craned::safety {
 
@@ -50,12 +50,9 @@ class StatePredictor {
  public:
   StatePredictor() = default;
 
-  /// Runs the grid and the calibration set (nv * (1 + (nr-1) * nphi) +
-  /// calibration_states braking runs). `braking` is restarted for each run.
-  static StatePredictor learn(Controller& braking, const NonlinearPlant& plant,
-                              const StateGridSpec& spec, const BrakingRunSettings& run);
-
-  /// From stored values; throws std::invalid_argument on inconsistent sizes.
+  /// From stored values (a loaded file, or what learn_state_predictor(),
+  /// craned/safety/offline/model_fitting.hpp, computed); throws
+  /// std::invalid_argument on inconsistent sizes.
   static StatePredictor from_parts(double v_max_mps, double rope_length_m, double gravity_mps2,
                                    StateGridSpec spec, std::vector<double> reach_m,
                                    std::vector<double> stop_time_s, double margin_m,
@@ -72,6 +69,9 @@ class StatePredictor {
   double stop_margin_s() const { return stop_margin_s_; }
   /// Largest (actual - interpolated) on the calibration set, before the extra.
   double calibration_max_error_m() const { return calibration_max_error_m_; }
+  /// Where node (iv, ir, iphi) is in reach_nodes() and stop_time_nodes():
+  /// (iv * nr + ir) * nphi + iphi.
+  std::size_t node_index(int iv, int ir, int iphi) const { return index(iv, ir, iphi); }
   /// Node values, index (iv * nr + ir) * nphi + iphi.
   const std::vector<double>& reach_nodes() const { return reach_; }
   const std::vector<double>& stop_time_nodes() const { return stop_; }

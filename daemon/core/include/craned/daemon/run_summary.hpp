@@ -1,6 +1,6 @@
 // The figures of a run, computed on the non-real-time side from the
 // CycleRecords, with the definitions of crane-scenario
-// (craned/safety/scenario.hpp, ScenarioSummary) so that the two can be
+// (craned/safety/offline/scenario.hpp, ScenarioSummary) so that the two can be
 // compared key by key:
 //
 //   brake_time_s           t of the first cycle that took the braking decision
@@ -30,7 +30,7 @@
 #include "craned/daemon/telemetry.hpp"
 #include "craned/drivers/sim/world.hpp"
 #include "craned/model/crane_params.hpp"
-#include "craned/safety/scenario.hpp"
+#include "craned/safety/offline/scenario.hpp"
 
 namespace craned::daemon {
 

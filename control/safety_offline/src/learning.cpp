@@ -1,4 +1,4 @@
-#include "craned/safety/learning.hpp"
+#include "craned/safety/offline/learning.hpp"
 
 #include <algorithm>
 #include <cmath>

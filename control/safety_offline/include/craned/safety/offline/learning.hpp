@@ -11,7 +11,7 @@
 
 #include "craned/controllers/controllers_config.hpp"
 #include "craned/model/crane_params.hpp"
-#include "craned/safety/braking_run.hpp"
+#include "craned/safety/offline/braking_run.hpp"
 #include "craned/safety/learned_model.hpp"
 
 namespace craned::safety {

@@ -1,4 +1,4 @@
-#include "craned/safety/scenario.hpp"
+#include "craned/safety/offline/scenario.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,6 +8,7 @@
 
 #include "craned/controllers/factory.hpp"
 #include "craned/model/plant.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/safety/safety_cycle.hpp"
 
 namespace craned::safety {

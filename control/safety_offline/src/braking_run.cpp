@@ -1,4 +1,4 @@
-#include "craned/safety/braking_run.hpp"
+#include "craned/safety/offline/braking_run.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,11 +8,6 @@ namespace {
 // Reach and swing are observed this many times per period (5 ms at T = 50 ms).
 constexpr int kObservationsPerPeriod = 10;
 }  // namespace
-
-bool RestCriterion::at_rest(const CraneParams& p, const State& s) const {
-  return std::abs(s[kV]) <= velocity_mps &&
-         p.swing_amplitude_rad(s[kTheta], s[kThetaDot]) <= swing_rad;
-}
 
 BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const State& s0,
                        double t0_s, const BrakingRunSettings& settings) {

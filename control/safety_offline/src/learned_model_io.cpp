@@ -1,4 +1,4 @@
-#include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -195,6 +195,19 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
 LearnedModel load_learned_model(const std::string& file, const ModelFingerprints* expected) {
   MapReader root = MapReader::from_file(file);
   return read_learned_model(root, expected);
+}
+
+std::unique_ptr<SafetyCycle> load_safety_cycle(const CraneParams& crane,
+                                               std::shared_ptr<const ControllersConfig> controllers,
+                                               const std::string& normal_kind,
+                                               const std::string& braking_kind,
+                                               const SafetySettings& settings) {
+  if (!controllers) throw std::invalid_argument("SafetyCycle: no controllers configuration");
+  const ModelFingerprints expected =
+      SafetyCycle::expected_fingerprints(crane, *controllers, normal_kind, braking_kind);
+  LearnedModel model = load_learned_model(settings.safe_distance.file, &expected);
+  return std::make_unique<SafetyCycle>(crane, std::move(controllers), normal_kind, braking_kind,
+                                       settings, std::move(model));
 }
 
 }  // namespace craned::safety

@@ -6,7 +6,7 @@
 // Both step the controller once per period T with the force held over the
 // period, exactly as the real-time loop does.
 //
-// Threads: offline tools and tests only (they allocate nothing per step, but
+// Library craned_safety_offline. Threads: offline tools and tests only (they allocate nothing per step, but
 // a run takes many periods of computation).
 #pragma once
 
@@ -15,17 +15,10 @@
 
 #include "craned/controllers/controller.hpp"
 #include "craned/model/plant.hpp"
+#include "craned/safety/rest_criterion.hpp"
 #include "craned/safety/safe_distance_model.hpp"
 
 namespace craned::safety {
-
-/// When the crane counts as stopped: |v| and the swing amplitude
-/// sqrt(theta^2 + (l/g) theta_dot^2) both at or below these values.
-struct RestCriterion {
-  double velocity_mps = 0.002;
-  double swing_rad = 0.001;
-  bool at_rest(const CraneParams& p, const State& s) const;
-};
 
 struct BrakingRunSettings {
   RestCriterion rest;
