@@ -3,4 +3,4 @@
 # crane-scenario's ideal lidar and sick-sim.
 add_library(craned_world src/world_layout.cpp)
 target_include_directories(craned_world PUBLIC include)
-target_link_libraries(craned_world PUBLIC craned_model)
+target_link_libraries(craned_world PUBLIC craned_config)

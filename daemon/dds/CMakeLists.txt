@@ -19,8 +19,8 @@ endif()
 
 # Header-only: the records and queues shared with the real-time loop (no DDS).
 add_library(craned_dds_records INTERFACE)
-target_include_directories(craned_dds_records INTERFACE include
-                           ${PROJECT_SOURCE_DIR}/daemon/core/include)
+target_include_directories(craned_dds_records INTERFACE include)
+target_link_libraries(craned_dds_records INTERFACE craned_rt)
 
 add_library(craned_dds
   src/records.cpp
@@ -30,7 +30,7 @@ add_library(craned_dds
   src/settings.cpp
   src/json.cpp)
 target_include_directories(craned_dds PUBLIC include)
-target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_model
+target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_config
                                  CycloneDDS::ddsc spdlog::spdlog Threads::Threads)
 # Where the tools look for the default Cyclone configuration (loopback).
 target_compile_definitions(craned_dds PRIVATE

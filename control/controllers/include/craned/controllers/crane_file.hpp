@@ -22,7 +22,7 @@
 #include <string>
 
 #include "craned/controllers/controllers_config.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned {

@@ -38,7 +38,7 @@
 #include <string>
 #include <vector>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned::world {
 
