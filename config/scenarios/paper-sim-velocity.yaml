@@ -1,7 +1,7 @@
 # The paper's simulation with the paper's velocity-only predictor (section 5.1.3, Fig. 6/7): the crane moves towards
 # x = 1.8 m with the positioning MPC; a person stands 1.2 m ahead of the start.
 # Payload w = h = 0.1 m, K = 0.8. The paper brakes at 4.55 s at 0.204 m/s and
-# stops at 1.062 m. Run: crane-scenario --scenario config/scenarios/paper-sim.yaml
+# stops at 1.062 m. Run: crane-scenario --scenario config/scenarios/paper-sim-velocity.yaml
 scenario:
   name: paper-sim-velocity
   crane_config: ../crane.yaml
@@ -10,10 +10,14 @@ scenario:
   initial_position_m: 0.0
   target_m: 1.8
   duration_s: 15.0
+world:                    # craned/world/world_layout.hpp (the schema of craned.yaml's world:)
   obstacles:
     - name: person
-      position_m: 1.2     # the face towards the crane
+      shape: box
+      x_m: 1.4            # the centre: the face towards the crane is at 1.4 - 0.4 / 2 = 1.2 m
+      y_m: 0.0
       width_m: 0.4
+      length_m: 0.4
 safe_distance:
   model: velocity         # the paper's method: x_d(v_rel) only
   file: ../safe-distance.yaml

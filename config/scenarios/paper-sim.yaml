@@ -10,10 +10,14 @@ scenario:
   initial_position_m: 0.0
   target_m: 1.8
   duration_s: 15.0
+world:                    # craned/world/world_layout.hpp (the schema of craned.yaml's world:)
   obstacles:
     - name: person
-      position_m: 1.2     # the face towards the crane
+      shape: box
+      x_m: 1.4            # the centre: the face towards the crane is at 1.4 - 0.4 / 2 = 1.2 m
+      y_m: 0.0
       width_m: 0.4
+      length_m: 0.4
 safe_distance:
   model: state            # ours; paper-sim-velocity.yaml runs the paper's x_d(v)
   file: ../safe-distance.yaml

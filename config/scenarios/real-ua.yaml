@@ -10,14 +10,18 @@ scenario:
   initial_position_m: 0.0
   target_m: 1.8
   duration_s: 15.0
-  obstacles:
-    - name: obstacle
-      position_m: 1.2
-      width_m: 0.3
   sensor:
     noise_m: 0.005
     seed: 1
     latency_s: 0.05
+world:                    # craned/world/world_layout.hpp (the schema of craned.yaml's world:)
+  obstacles:
+    - name: obstacle
+      shape: box
+      x_m: 1.35           # the centre: the face towards the crane is at 1.35 - 0.3 / 2 = 1.2 m
+      y_m: 0.0
+      width_m: 0.3
+      length_m: 0.3
 safe_distance:
   model: state
   file: ../safe-distance-ua.yaml

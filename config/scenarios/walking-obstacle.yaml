@@ -11,17 +11,21 @@ scenario:
   initial_position_m: 0.0
   target_m: 1.8
   duration_s: 15.0
-  obstacles:
-    - name: walking person
-      position_m: 3.2
-      velocity_mps: -1.0
-      width_m: 0.4
-      appear_s: 2.0
-      moves_until_s: 3.5   # 1.5 m walked: stands at 1.7 m
   sensor:
     noise_m: 0.005
     seed: 2
     latency_s: 0.05
+world:                    # craned/world/world_layout.hpp (the schema of craned.yaml's world:)
+  obstacles:
+    - name: walking person
+      shape: box
+      x_m: 3.4            # the centre at appear_s: the face towards the crane at 3.2 m
+      y_m: 0.0
+      width_m: 0.4
+      length_m: 0.4
+      vx_mps: -1.0
+      appear_s: 2.0
+      moves_until_s: 3.5  # 1.5 m walked: the face stands at 1.7 m
 safe_distance:
   model: state
   file: ../safe-distance.yaml

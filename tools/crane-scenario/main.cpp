@@ -34,16 +34,18 @@ void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& 
   const std::string obst = (dir / "obstacles.dat").string();
   {
     std::ofstream o(obst);
-    for (const ObstacleSpec& ob : spec.obstacles) {
+    for (const craned::world::Obstacle& ob : spec.world.obstacles) {
       for (const TraceRow& row : r.trace) {
-        if (row.t_s + 1e-9 >= ob.appear_s) o << row.t_s << "," << ob.near_face_at(row.t_s) << "\n";
+        if (ob.present_at(row.t_s, kScenarioTimeTolerance_s)) {
+          o << row.t_s << "," << ob.x_near_at(row.t_s) << "\n";
+        }
       }
       o << "\n\n";
     }
   }
   const double tb = r.summary.brake_time_s;
   std::ofstream gp(dir / "plot.gp");
-  gp << "set terminal pngcairo size 1000,1000\nset output '" << png << "'\n"
+  gp << "set terminal pngcairo size 800,800 font \",9\"\nset output '" << png << "'\n"
      << "set datafile separator ','\nset datafile missing 'nan'\nset grid\nset key left top\n"
      << "set multiplot layout 4,1 title \"" << spec.name << " (normal " << spec.normal_kind
      << ", braking " << spec.braking_kind << ", " << to_string(spec.safety.safe_distance.model)

@@ -6,6 +6,7 @@
 #include <random>
 #include <sstream>
 
+#include "craned/controllers/crane_file.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
@@ -28,9 +29,9 @@ std::string json_number(double v) {
 }
 }  // namespace
 
-double ObstacleSpec::near_face_at(double t_s) const {
-  const double moving = std::max(0.0, std::min(t_s, moves_until_s) - appear_s);
-  return position_m + velocity_mps * moving;
+double lane_half_width_m(const ScenarioSpec& spec) {
+  const SafeDistanceSettings& z = spec.safety.safe_distance;
+  return 0.5 * z.payload_height_m * (1.0 + z.expansion_k);
 }
 
 ScenarioSpec load_scenario(const std::string& file) {
@@ -41,27 +42,17 @@ ScenarioSpec load_scenario(const std::string& file) {
   {
     MapReader r = root.map("scenario");
     s.name = r.string("name");
-    s.crane_config = resolve_path(base, r.string("crane_config"));
+    s.crane_config = read_crane_file_reference(r, "crane_config", base, root).file;
     s.normal_kind = r.choice("normal", {"mpc", "ua"});
     s.braking_kind = r.choice("braking", {"optimal", "paper", "ua"});
     s.initial_position_m = r.number("initial_position_m", Range::closed(-1e3, 1e3));
     s.target_m = r.number("target_m", Range::closed(-1e3, 1e3));
     s.goto_time_s = r.number_or("goto_time_s", 0.0, Range::non_negative());
     s.duration_s = r.number("duration_s", Range::open_closed(0.0, 3600.0));
-    for (MapReader& o : r.maps("obstacles")) {
-      ObstacleSpec ob;
-      ob.name = o.string_or("name", "obstacle");
-      ob.position_m = o.number("position_m", Range::closed(-1e3, 1e3));
-      ob.velocity_mps = o.number_or("velocity_mps", 0.0, Range::closed(-10.0, 10.0));
-      ob.width_m = o.number("width_m", Range::positive());
-      ob.appear_s = o.number_or("appear_s", 0.0, Range::non_negative());
-      ob.moves_until_s = o.number_or("moves_until_s", std::numeric_limits<double>::infinity(),
-                                     Range::non_negative());
-      if (o.has("moves_until_s") && ob.moves_until_s < ob.appear_s) {
-        o.fail("moves_until_s", "must be >= appear_s");
-      }
-      o.finish();
-      s.obstacles.push_back(ob);
+    if (r.has("obstacles")) {
+      r.fail("obstacles", "the obstacles are in the world: section now (world.obstacles, the "
+                          "schema of craned/world/world_layout.hpp: shape, centre x_m = face + "
+                          "length_m / 2, y_m, width_m, length_m, vx_mps, appear_s, moves_until_s)");
     }
     if (r.has("sensor")) {
       MapReader n = r.map("sensor");
@@ -71,6 +62,11 @@ ScenarioSpec load_scenario(const std::string& file) {
       n.finish();
     }
     r.finish();
+  }
+  if (root.has("world")) {
+    MapReader w = root.map("world");
+    s.world = world::read_world_layout(w);
+    w.finish();  // tick_s, history_s, initial_state are the sim drivers', not the scenario's
   }
   s.safety = read_safety_settings(root, base);
   root.finish();
@@ -92,16 +88,11 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
   std::mt19937_64 rng(spec.sensor_seed);
   std::normal_distribution<double> noise(0.0, 1.0);
 
-  // The nearest visible obstacle face ahead of the trolley at time t (NaN: none).
+  // The ideal lidar: the nearest face in the payload's lane ahead of the trolley at time t
+  // (NaN: none).
+  const double lane = lane_half_width_m(spec);
   auto nearest_face = [&](double t, double x) {
-    double best = std::numeric_limits<double>::quiet_NaN();
-    for (const ObstacleSpec& o : spec.obstacles) {
-      if (t + 1e-9 < o.appear_s) continue;
-      const double face = o.near_face_at(t);
-      if (face + o.width_m <= x) continue;  // already behind the trolley
-      if (std::isnan(best) || face < best) best = face;
-    }
-    return best;
+    return spec.world.nearest_face_ahead(x, t, lane, kScenarioTimeTolerance_s);
   };
 
   ScenarioResult result;
@@ -115,11 +106,9 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
     sum.max_swing_rad = std::max(sum.max_swing_rad, std::abs(st[kTheta]));
     if (braking && !stopped) sum.max_swing_braking_rad = std::max(sum.max_swing_braking_rad, std::abs(st[kTheta]));
     const double front = st[kX] + l * std::sin(st[kTheta]) + half_width;
-    for (const ObstacleSpec& o : spec.obstacles) {
-      if (t + 1e-9 < o.appear_s) continue;
-      const double face = o.near_face_at(t);
-      if (face + o.width_m <= st[kX]) continue;
-      sum.min_clearance_m = std::min(sum.min_clearance_m, face - front);
+    for (const world::Obstacle& o : spec.world.obstacles) {
+      if (!world::WorldLayout::in_lane_ahead(o, st[kX], t, lane, kScenarioTimeTolerance_s)) continue;
+      sum.min_clearance_m = std::min(sum.min_clearance_m, o.x_near_at(t) - front);
     }
   };
 
@@ -193,13 +182,11 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
 }
 
 ScenarioResult run_scenario(const ScenarioSpec& spec) {
-  const CraneParams crane = load_crane_params(spec.crane_config);
-  MapReader root = MapReader::from_file(spec.crane_config);
-  std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
-  const ModelFingerprints expected =
-      SafetyCycle::expected_fingerprints(crane, *controllers, spec.normal_kind, spec.braking_kind);
+  const CraneFile crane = load_crane_file(spec.crane_config);
+  const ModelFingerprints expected = SafetyCycle::expected_fingerprints(
+      crane.crane, *crane.controllers, spec.normal_kind, spec.braking_kind);
   const LearnedModel model = load_learned_model(spec.safety.safe_distance.file, &expected);
-  return run_scenario(spec, crane, std::move(controllers), model);
+  return run_scenario(spec, crane.crane, crane.controllers, model);
 }
 
 std::string summary_json(const ScenarioSummary& s) {

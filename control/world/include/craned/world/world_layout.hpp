@@ -56,7 +56,11 @@ struct Obstacle {
   double disappear_s = std::numeric_limits<double>::infinity();
   double moves_until_s = std::numeric_limits<double>::infinity();
 
-  bool present_at(double t_s) const { return t_s >= appear_s && t_s < disappear_s; }
+  /// Present at t; `tolerance_s` lets a caller whose times are inexact by
+  /// rounding (a grid k T) see an obstacle that appears at exactly t.
+  bool present_at(double t_s, double tolerance_s = 0.0) const {
+    return t_s + tolerance_s >= appear_s && t_s < disappear_s;
+  }
   /// Seconds it has moved by t (0 before appear_s, frozen after moves_until_s).
   double moved_s(double t_s) const;
   double x_at(double t_s) const { return x_m + vx_mps * moved_s(t_s); }
@@ -88,10 +92,11 @@ struct WorldLayout {
   /// (x_near_at) of the obstacles present at t_s that reach into the lane
   /// |y| <= lane_half_width_m and are not wholly behind x_m (x_far_at <= x_m);
   /// NaN when there is none. Walls are not obstacles here.
-  double nearest_face_ahead(double x_m, double t_s, double lane_half_width_m) const;
+  double nearest_face_ahead(double x_m, double t_s, double lane_half_width_m,
+                            double time_tolerance_s = 0.0) const;
   /// RT. Whether obstacle `o` counts for nearest_face_ahead at (x_m, t_s).
-  static bool in_lane_ahead(const Obstacle& o, double x_m, double t_s,
-                            double lane_half_width_m);
+  static bool in_lane_ahead(const Obstacle& o, double x_m, double t_s, double lane_half_width_m,
+                            double time_tolerance_s = 0.0);
 };
 
 /// Reads `hall` and `obstacles` (both optional) from a `world:` mapping. Does
