@@ -1,6 +1,9 @@
 # sick-sim --world tools/sick-sim/example-world.yaml
-# The scanner's pose in the world and its model; obstacles are circles
-# (a person is ~0.25 m in radius), static or moving in a straight line.
+# The scanner's pose in the world and its model, and the world it scans in
+# craned's one world schema (craned/world/world_layout.hpp, as in
+# config/craned.yaml's world: and the scenarios' world:): circles by their
+# centre and diameter (a person is ~0.5 m across), static or moving in a
+# straight line.
 scanner:
   x_m: 0.0
   y_m: 0.0
@@ -12,7 +15,8 @@ scanner:
   noise_m: 0.01         # standard deviation
   missing_probability: 0.01
   rssi: false
-obstacles:
-  - {x_m: 4.0, y_m: 0.0, radius_m: 0.25}                         # a person ahead
-  - {x_m: 6.0, y_m: -3.0, radius_m: 0.25, vx_mps: 0.0, vy_mps: 0.5}  # walking across
-  - {x_m: -2.0, y_m: 2.0, radius_m: 0.5}                         # a pillar
+world:
+  obstacles:
+    - {name: person ahead, shape: circle, x_m: 4.0, y_m: 0.0, width_m: 0.5}
+    - {name: walking across, shape: circle, x_m: 6.0, y_m: -3.0, width_m: 0.5, vx_mps: 0.0, vy_mps: 0.5}
+    - {name: pillar, shape: circle, x_m: -2.0, y_m: 2.0, width_m: 1.0}

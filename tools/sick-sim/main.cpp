@@ -9,12 +9,16 @@
 //   sick-sim --world world.yaml --split 6 --garbage 20 --disconnect-every 50
 //   sick-sim --craned-world config/craned.yaml --follow-udp 17000
 //
-// --craned-world reads the `world:` section of a craned configuration (the
-// simulated hall of the sim drivers: boxes, circles, walls), so that the
-// lidar sees exactly the obstacles the sim drivers see. --follow-udp puts the
-// scanner on the trolley: crane-drive-sim --state-udp PORT sends the plant's
-// state every millisecond, and each scan is cast from x = trolley x + the
-// pose's x (prints {"event":"following",...} on the first state received).
+// The world is craned's one world schema (craned/world/world_layout.hpp),
+// ray-cast by the same code as the sim drivers' SimWorld. --world reads a
+// sick-sim world file (`scanner:` and `world:`, example-world.yaml);
+// --craned-world adds the `world:` of a craned configuration (or of a
+// scenario), so that the lidar sees exactly the obstacles the sim drivers
+// see, and, when that file has drivers.range_scanner.mount, puts the scanner
+// at that mount on the trolley. --follow-udp moves the scanner with the
+// trolley: crane-drive-sim --state-udp PORT sends the plant's state every
+// millisecond, and each scan is cast from x = trolley x + the pose's x
+// (prints {"event":"following",...} on the first state received).
 //
 // One client at a time; after a disconnect the next connection is accepted.
 // Single-threaded: poll() on the sockets, a monotonic clock for the scan timer.
@@ -53,7 +57,6 @@ using craned::drivers::sick::Framer;
 using craned::drivers::sick::kEtx;
 using craned::drivers::sick::kStx;
 using craned::drivers::sick::Tokens;
-using craned::sicksim::Circle;
 using craned::sicksim::World;
 using Clock = std::chrono::steady_clock;
 
@@ -79,38 +82,6 @@ struct Options {
   int wrong_count_every = 0;
   int follow_udp_port = 0;
 };
-
-/// The obstacles and walls of a craned configuration's `world:` section.
-void read_craned_world(const std::string& file, World& world) {
-  using craned::config::MapReader;
-  MapReader root = MapReader::from_file(file);
-  MapReader w = root.map("world");
-  const craned::drivers::sim::SimWorldConfig c = craned::drivers::sim::read_sim_world_config(w);
-  using Shape = craned::drivers::sim::Obstacle::Shape;
-  for (const auto& o : c.obstacles) {
-    if (o.shape == Shape::kBox) {
-      craned::sicksim::Box b;
-      b.x_m = o.x_m;
-      b.y_m = o.y_m;
-      b.length_m = o.length_m;
-      b.width_m = o.width_m;
-      b.vx_mps = o.vx_mps;
-      b.vy_mps = o.vy_mps;
-      b.appear_s = o.appear_s;
-      b.disappear_s = o.disappear_s;
-      world.boxes.push_back(b);
-    } else {
-      // sick-sim moves a circle from t = 0: its position at t = 0.
-      Circle ci{o.x_m - o.vx_mps * o.appear_s, o.y_m - o.vy_mps * o.appear_s, o.width_m / 2.0,
-                o.vx_mps, o.vy_mps, o.appear_s, o.disappear_s};
-      world.circles.push_back(ci);
-    }
-  }
-  if (c.has_hall) {
-    world.has_hall = true;
-    world.hall = {c.hall.x_min_m, c.hall.x_max_m, c.hall.y_min_m, c.hall.y_max_m};
-  }
-}
 
 /// The newest trolley position sent by crane-drive-sim --state-udp (text
 /// "x v theta theta_dot"); drains the socket.
@@ -146,40 +117,17 @@ std::vector<double> split_numbers(const std::string& text, const std::string& wh
   return out;
 }
 
-/// Reads the optional world file (strict: unknown keys are errors).
-void read_world_file(const std::string& file, World& world) {
-  using craned::config::MapReader;
-  using craned::config::Range;
-  MapReader root = MapReader::from_file(file);
-  if (root.has("scanner")) {
-    MapReader s = root.map("scanner");
-    auto& m = world.scanner;
-    m.x_m = s.number_or("x_m", m.x_m);
-    m.y_m = s.number_or("y_m", m.y_m);
-    m.yaw_rad = s.number_or("yaw_deg", 0.0, Range::closed(-360, 360)) * kDegToRad;
-    m.frequency_hz = s.number_or("frequency_hz", m.frequency_hz, Range::open_closed(0, 100));
-    m.resolution_deg = s.number_or("resolution_deg", m.resolution_deg, Range::open_closed(0, 10));
-    m.fov_deg = s.number_or("fov_deg", m.fov_deg, Range::open_closed(0, 360));
-    m.range_max_m = s.number_or("range_max_m", m.range_max_m, Range::positive());
-    m.noise_m = s.number_or("noise_m", m.noise_m, Range::non_negative());
-    m.missing_probability =
-        s.number_or("missing_probability", m.missing_probability, Range::closed(0, 1));
-    m.rssi = s.boolean_or("rssi", m.rssi);
-    s.finish();
-  }
-  if (root.has("obstacles")) {
-    for (MapReader& o : root.maps("obstacles")) {
-      Circle c;
-      c.x_m = o.number("x_m");
-      c.y_m = o.number("y_m");
-      c.radius_m = o.number_or("radius_m", c.radius_m, Range::positive());
-      c.vx_mps = o.number_or("vx_mps", 0.0);
-      c.vy_mps = o.number_or("vy_mps", 0.0);
-      o.finish();
-      world.circles.push_back(c);
-    }
-  }
-  root.finish();
+/// A circle obstacle of craned's world schema, present from t = 0.
+craned::world::Obstacle circle(double x_m, double y_m, double radius_m, double vx_mps = 0.0,
+                               double vy_mps = 0.0) {
+  craned::world::Obstacle o;
+  o.shape = craned::world::Obstacle::Shape::kCircle;
+  o.x_m = x_m;
+  o.y_m = y_m;
+  o.width_m = o.length_m = 2.0 * radius_m;
+  o.vx_mps = vx_mps;
+  o.vy_mps = vy_mps;
+  return o;
 }
 
 /// One client connection and the protocol state on it.
@@ -335,8 +283,10 @@ int main(int argc, char** argv) {
   double noise_m = 0.0, missing = 0.0;
   bool rssi = false;
   std::string craned_world_file;
+  double trolley_x_m = 0.0;  // the trolley, on which the scanner rides with --follow-udp
   app.add_option("--craned-world", craned_world_file,
-                 "add the obstacles and walls of this craned configuration's world: section")
+                 "add the obstacles and walls of this craned configuration's world: section, and "
+                 "mount the scanner at its drivers.range_scanner.mount")
       ->check(CLI::ExistingFile);
   app.add_option("--follow-udp", o.follow_udp_port,
                  "move the scanner with the trolley x received on UDP 127.0.0.1:PORT "
@@ -344,11 +294,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 65535));
   app.add_option("--port", o.port, "TCP port (0: pick a free one)")->check(CLI::Range(0, 65535));
   app.add_option("--world", world_file,
-                 "YAML world: scanner: {...}, obstacles: [{x_m, y_m, radius_m, vx_mps, vy_mps}]")
+                 "YAML file: scanner: {...}, world: {hall, obstacles} (craned's world schema)")
       ->check(CLI::ExistingFile);
   app.add_option("--person", persons, "a person (circle of 0.25 m) at X,Y m; repeatable");
   app.add_option("--circle", circles, "a circle X,Y,R[,VX,VY] (m, m/s); repeatable");
-  app.add_option("--pose", pose, "scanner pose X,Y,YAW_DEG in the world");
+  app.add_option("--pose", pose,
+                 "scanner pose X,Y,YAW_DEG in the world (on the trolley with --follow-udp)");
   app.add_option("--frequency-hz", frequency_hz, "scan frequency")->check(CLI::Range(0.1, 100.0));
   app.add_option("--resolution-deg", resolution_deg, "angular step")->check(CLI::Range(0.01, 10.0));
   app.add_option("--fov-deg", fov_deg, "field of view, centred on the x axis")
@@ -385,8 +336,16 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    if (!world_file.empty()) read_world_file(world_file, world);
-    if (!craned_world_file.empty()) read_craned_world(craned_world_file, world);
+    if (!world_file.empty()) world = craned::sicksim::load_world_file(world_file);
+    if (!craned_world_file.empty()) {
+      const craned::sicksim::CranedWorld cw =
+          craned::sicksim::add_craned_world(craned_world_file, world);
+      trolley_x_m = cw.trolley_x0_m;
+      if (cw.has_mount && !pose.empty()) {
+        throw CLI::ValidationError("--pose", "the scanner's pose is " + craned_world_file +
+                                                 "'s drivers.range_scanner.mount; give it once");
+      }
+    }
     auto& s = world.scanner;
     if (app.count("--frequency-hz")) s.frequency_hz = frequency_hz;
     if (app.count("--resolution-deg")) s.resolution_deg = resolution_deg;
@@ -405,15 +364,15 @@ int main(int argc, char** argv) {
     for (const auto& text : persons) {
       const auto p = split_numbers(text, "--person");
       if (p.size() != 2) throw CLI::ValidationError("--person", "needs X,Y");
-      world.circles.push_back({p[0], p[1], 0.25, 0.0, 0.0});
+      world.layout.obstacles.push_back(circle(p[0], p[1], 0.25));
     }
     for (const auto& text : circles) {
       const auto p = split_numbers(text, "--circle");
       if (p.size() != 3 && p.size() != 5)
         throw CLI::ValidationError("--circle", "needs X,Y,R[,VX,VY]");
       if (!(p[2] > 0)) throw CLI::ValidationError("--circle", "radius must be > 0");
-      world.circles.push_back(
-          {p[0], p[1], p[2], p.size() == 5 ? p[3] : 0.0, p.size() == 5 ? p[4] : 0.0});
+      world.layout.obstacles.push_back(
+          circle(p[0], p[1], p[2], p.size() == 5 ? p[3] : 0.0, p.size() == 5 ? p[4] : 0.0));
     }
     if (s.beams() > 1441) throw CLI::ValidationError("--fov-deg", "more than 1441 beams");
   } catch (const CLI::Error& e) {
@@ -454,7 +413,7 @@ int main(int argc, char** argv) {
     }
   }
   const double base_x_m = world.scanner.x_m;
-  double trolley_x_m = 0.0;
+  world.scanner.x_m = base_x_m + trolley_x_m;
   bool following = false;
 
   std::mt19937 rng(o.seed);

@@ -1,4 +1,4 @@
-// Ray casting and LMDscandata encoding for sick-sim. See sim_world.hpp.
+// The scanner and the LMDscandata encoding of sick-sim. See sim_world.hpp.
 #include "sim_world.hpp"
 
 #include <algorithm>
@@ -7,47 +7,15 @@
 #include <limits>
 #include <numbers>
 
+#include "craned/config/config_reader.hpp"
+#include "craned/drivers/scanner_mount.hpp"
+#include "craned/drivers/sim/world.hpp"
+
 namespace craned::sicksim {
 
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
-
-/// Distance along the ray p + t*d (|d| = 1) to the circle, or +inf.
-double hit_circle(double px, double py, double dx, double dy, double cx, double cy, double r) {
-  const double ox = px - cx, oy = py - cy;
-  const double b = ox * dx + oy * dy;
-  const double c = ox * ox + oy * oy - r * r;
-  const double disc = b * b - c;
-  if (disc < 0.0) return std::numeric_limits<double>::infinity();
-  const double sq = std::sqrt(disc);
-  const double t0 = -b - sq;
-  if (t0 > 0.0) return t0;
-  const double t1 = -b + sq;  // the scanner is inside the circle
-  return t1 > 0.0 ? t1 : std::numeric_limits<double>::infinity();
-}
-
-/// Distance along the ray p + t*d to the axis-aligned box, or +inf (slab
-/// method; from inside the box: to where the ray leaves it).
-double hit_box(double px, double py, double dx, double dy, double x0, double x1, double y0,
-               double y1) {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  double t_near = -kInf, t_far = kInf;
-  const double p[2] = {px, py}, d[2] = {dx, dy}, lo[2] = {x0, y0}, hi[2] = {x1, y1};
-  for (int k = 0; k < 2; ++k) {
-    if (std::abs(d[k]) < 1e-12) {
-      if (p[k] < lo[k] || p[k] > hi[k]) return kInf;
-      continue;
-    }
-    double a = (lo[k] - p[k]) / d[k], b = (hi[k] - p[k]) / d[k];
-    if (a > b) std::swap(a, b);
-    t_near = std::max(t_near, a);
-    t_far = std::min(t_far, b);
-  }
-  if (t_near > t_far) return kInf;
-  if (t_near > 0.0) return t_near;
-  return t_far > 0.0 ? t_far : kInf;
-}
 
 void append_hex(std::string& s, std::uint32_t v) {
   char buf[16];
@@ -67,41 +35,94 @@ int ScannerModel::beams() const {
   return static_cast<int>(std::lround(fov_deg / resolution_deg)) + 1;
 }
 
+double ScannerModel::beam_angle_rad(int i) const {
+  return yaw_rad + (-fov_deg / 2.0) * kDegToRad + i * resolution_deg * kDegToRad;
+}
+
+double scan_time_s(const World& world, std::uint64_t index) {
+  return static_cast<double>(index) / world.scanner.frequency_hz;
+}
+
 std::vector<std::uint32_t> simulate_ranges_mm(const World& world, std::uint64_t index,
                                               std::mt19937& rng) {
   const ScannerModel& s = world.scanner;
-  const double t = static_cast<double>(index) / s.frequency_hz;
+  const double t = scan_time_s(world, index);
   std::normal_distribution<double> noise(0.0, s.noise_m > 0.0 ? s.noise_m : 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   const int n = s.beams();
-  const double start_rad = (-s.fov_deg / 2.0) * kDegToRad;  // in the scanner frame
   std::vector<std::uint32_t> out(static_cast<std::size_t>(n), 0);
   for (int i = 0; i < n; ++i) {
-    const double a = s.yaw_rad + start_rad + i * s.resolution_deg * kDegToRad;
-    const double dx = std::cos(a), dy = std::sin(a);
-    double best = std::numeric_limits<double>::infinity();
-    for (const Circle& c : world.circles) {
-      if (t < c.appear_s || t >= c.disappear_s) continue;
-      best = std::min(best, hit_circle(s.x_m, s.y_m, dx, dy, c.x_m + c.vx_mps * t,
-                                       c.y_m + c.vy_mps * t, c.radius_m));
-    }
-    for (const Box& b : world.boxes) {
-      if (t < b.appear_s || t >= b.disappear_s) continue;
-      const double cx = b.x_m + b.vx_mps * (t - b.appear_s);
-      const double cy = b.y_m + b.vy_mps * (t - b.appear_s);
-      best = std::min(best, hit_box(s.x_m, s.y_m, dx, dy, cx - b.length_m / 2, cx + b.length_m / 2,
-                                    cy - b.width_m / 2, cy + b.width_m / 2));
-    }
-    if (world.has_hall) {
-      const Hall& h = world.hall;
-      best = std::min(best, hit_box(s.x_m, s.y_m, dx, dy, h.x_min_m, h.x_max_m, h.y_min_m,
-                                    h.y_max_m));
-    }
+    double best = world.layout.cast_ray(s.x_m, s.y_m, s.beam_angle_rad(i), t);
     if (!(best <= s.range_max_m)) continue;  // no echo
     if (s.missing_probability > 0.0 && uniform(rng) < s.missing_probability) continue;
     if (s.noise_m > 0.0) best += noise(rng);
     const long mm = std::lround(best * 1000.0);
     out[static_cast<std::size_t>(i)] = mm < 1 ? 1u : static_cast<std::uint32_t>(mm);
+  }
+  return out;
+}
+
+World load_world_file(const std::string& file) {
+  using config::MapReader;
+  using config::Range;
+  World world;
+  MapReader root = MapReader::from_file(file);
+  if (root.has("scanner")) {
+    MapReader s = root.map("scanner");
+    auto& m = world.scanner;
+    m.x_m = s.number_or("x_m", m.x_m, Range::closed(-1e4, 1e4));
+    m.y_m = s.number_or("y_m", m.y_m, Range::closed(-1e4, 1e4));
+    m.yaw_rad = s.number_or("yaw_deg", 0.0, Range::closed(-360, 360)) * kDegToRad;
+    m.frequency_hz = s.number_or("frequency_hz", m.frequency_hz, Range::open_closed(0, 100));
+    m.resolution_deg = s.number_or("resolution_deg", m.resolution_deg, Range::open_closed(0, 10));
+    m.fov_deg = s.number_or("fov_deg", m.fov_deg, Range::open_closed(0, 360));
+    m.range_max_m = s.number_or("range_max_m", m.range_max_m, Range::positive());
+    m.noise_m = s.number_or("noise_m", m.noise_m, Range::non_negative());
+    m.missing_probability =
+        s.number_or("missing_probability", m.missing_probability, Range::closed(0, 1));
+    m.rssi = s.boolean_or("rssi", m.rssi);
+    s.finish();
+  }
+  if (root.has("obstacles")) {
+    root.fail("obstacles", "the obstacles are in world.obstacles, in craned's one world schema "
+                           "(craned/world/world_layout.hpp): a circle of radius r at (x, y) is "
+                           "{shape: circle, x_m: x, y_m: y, width_m: 2 r}");
+  }
+  if (root.has("world")) {
+    MapReader w = root.map("world");
+    world.layout = world::read_world_layout(w);
+    w.finish();
+  }
+  root.finish();
+  return world;
+}
+
+CranedWorld add_craned_world(const std::string& file, World& world) {
+  using config::MapReader;
+  CranedWorld out;
+  MapReader root = MapReader::from_file(file);
+  MapReader w = root.map("world");
+  const drivers::sim::SimWorldConfig c = drivers::sim::read_sim_world_config(w);
+  for (const world::Obstacle& o : c.obstacles) world.layout.obstacles.push_back(o);
+  if (c.has_hall) {
+    if (world.layout.has_hall) root.fail("world", "a second hall: the world already has one");
+    world.layout.has_hall = true;
+    world.layout.hall = c.hall;
+  }
+  out.trolley_x0_m = c.initial_state[kX];
+  if (root.has("drivers")) {
+    MapReader d = root.map("drivers");
+    if (d.has("range_scanner")) {
+      MapReader r = d.map("range_scanner");
+      if (r.has("mount")) {
+        MapReader m = r.map("mount");
+        const drivers::ScannerMount mount = drivers::read_scanner_mount(m);
+        world.scanner.x_m = mount.x_offset_m;
+        world.scanner.y_m = mount.y_offset_m;
+        world.scanner.yaw_rad = mount.yaw_rad;
+        out.has_mount = true;
+      }
+    }
   }
   return out;
 }

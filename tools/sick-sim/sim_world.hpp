@@ -1,6 +1,8 @@
-// sick-sim's world and telegram encoder: circles (a person is a circle of
-// radius 0.25 m), axis-aligned boxes and optional hall walls seen by a 2D
-// scanner at a pose, encoded as the CoLa A
+// sick-sim's scanner and telegram encoder. The world it scans is craned's one
+// world (craned/world/world_layout.hpp: walls, boxes and circles by their
+// centre, motion, appear/disappear), ray-cast by the same code as the sim
+// drivers' SimWorld; this file adds only the scanner (pose in the world,
+// resolution, field of view, noise, missing returns) and the CoLa A
 // `sSN LMDscandata` telegram an LMS1xx sends. Pure: time is the scan index.
 #pragma once
 
@@ -9,29 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "craned/world/world_layout.hpp"
+
 namespace craned::sicksim {
-
-struct Circle {
-  double x_m = 0.0, y_m = 0.0, radius_m = 0.25;
-  double vx_mps = 0.0, vy_mps = 0.0;  ///< moving obstacles go in a straight line
-  double appear_s = 0.0;              ///< present from this time ...
-  double disappear_s = 1e300;         ///< ... until this one
-};
-
-/// An axis-aligned box (craned's sim world `shape: box`), present from
-/// appear_s to disappear_s (time = scan index / frequency).
-struct Box {
-  double x_m = 0.0, y_m = 0.0;          ///< centre at appear_s
-  double length_m = 0.4, width_m = 0.4;  ///< extent in x, extent in y
-  double vx_mps = 0.0, vy_mps = 0.0;
-  double appear_s = 0.0;
-  double disappear_s = 1e300;
-};
-
-/// Walls all round (the scanner is inside): a beam always ends on one.
-struct Hall {
-  double x_min_m = 0.0, x_max_m = 0.0, y_min_m = 0.0, y_max_m = 0.0;
-};
 
 struct ScannerModel {
   double x_m = 0.0, y_m = 0.0, yaw_rad = 0.0;  ///< pose of the scanner in the world
@@ -43,15 +25,32 @@ struct ScannerModel {
   double missing_probability = 0.0;  ///< a return is dropped (sent as 0)
   bool rssi = false;                 ///< append an 8-bit RSSI1 channel
   int beams() const;                 ///< fov / resolution + 1
+  /// Direction of beam i in the world frame.
+  double beam_angle_rad(int i) const;
 };
 
 struct World {
   ScannerModel scanner;
-  std::vector<Circle> circles;
-  std::vector<Box> boxes;
-  bool has_hall = false;
-  Hall hall;
+  world::WorldLayout layout;  ///< what the scanner sees (world::WorldLayout::cast_ray)
 };
+
+/// Reads a sick-sim world file strictly: an optional `scanner:` mapping
+/// (x_m, y_m, yaw_deg, frequency_hz, resolution_deg, fov_deg, range_max_m,
+/// noise_m, missing_probability, rssi) and an optional `world:` mapping with
+/// the layout keys of craned/world/world_layout.hpp. Throws config::ConfigError.
+World load_world_file(const std::string& file);
+
+/// What --craned-world took from a file.
+struct CranedWorld {
+  bool has_mount = false;  ///< drivers.range_scanner.mount was there
+  double trolley_x0_m = 0.0;  ///< world.initial_state.x_m
+};
+/// Adds the `world:` of a craned configuration (or of a scenario or a world
+/// file: the sim drivers' reader, so tick_s, history_s, initial_state are
+/// allowed) to world.layout: its obstacles, and its hall (an error when
+/// world already has one). When the file has drivers.range_scanner.mount,
+/// the scanner's pose becomes that mount relative to the trolley.
+CranedWorld add_craned_world(const std::string& file, World& world);
 
 /// Faults applied to one telegram.
 struct TelegramFaults {
@@ -59,7 +58,10 @@ struct TelegramFaults {
   int count_error = 0;      ///< added to the announced count (the values stay)
 };
 
-/// Ranges in mm (0 = no echo) of scan number `index` (time = index / frequency).
+/// Time of scan number `index`: index / frequency, seconds after the world's epoch.
+double scan_time_s(const World& world, std::uint64_t index);
+
+/// Ranges in mm (0 = no echo) of scan number `index`.
 std::vector<std::uint32_t> simulate_ranges_mm(const World& world, std::uint64_t index,
                                               std::mt19937& rng);
 
