@@ -77,8 +77,10 @@ drivers:
       velocity_noise_std_mps: 2.0e-4
       seed: 3
 
-# The simulated hall (craned/drivers/sim/world.hpp): the person is a
-# 0.4 m box whose face towards the crane is at x = 1.2 m.
+# The simulated hall (craned/drivers/sim/world.hpp; the hall and the
+# obstacles are craned's one world schema, craned/world/world_layout.hpp,
+# shared with the scenarios and sick-sim): the person is a 0.4 m box given by
+# its centre, so its face towards the crane is at 1.4 - 0.4 / 2 = 1.2 m.
 world:
   tick_s: 0.001
   history_s: 1.0
