@@ -455,7 +455,7 @@ struct DriveOnSim : ::testing::Test {
 
   void activate(const DriveSim& sim) {
     ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";
-    auto params = config::MapReader::from_string(drive_yaml(), "uml-drive.yaml");
+    const auto params = DriverParameters::from_text(drive_yaml(), "uml-drive.yaml");
     drive->configure(params);
     const Result r = drive->activate(monotonic_now_ns());
     ASSERT_TRUE(r.ok) << r.message;
@@ -517,7 +517,7 @@ TEST_F(DriveOnSim, EncoderReportsTheSwingAngle) {
   DriveSim sim;
   ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";
   auto enc = make_cia406_encoder();
-  auto params = config::MapReader::from_string(encoder_yaml(), "uml-encoder.yaml");
+  const auto params = DriverParameters::from_text(encoder_yaml(), "uml-encoder.yaml");
   enc->configure(params);
   const Result r = enc->activate(monotonic_now_ns());
   ASSERT_TRUE(r.ok) << r.message;

@@ -92,7 +92,7 @@ TEST(BuiltinDrivers, SimDriversShareTheWorld) {
 
   auto drive = reg.make_trolley_drive("sim");
   ASSERT_NE(dynamic_cast<sim::SimDrive*>(drive.get()), nullptr);
-  auto r = yaml("{}");
+  const auto r = test::parameters("{}");
   drive->configure(r);
   ASSERT_TRUE(drive->activate(0).ok);
   drive->command_force(0, 5.0);
@@ -113,7 +113,7 @@ TEST(BuiltinDrivers, SimWithoutAWorldSaysWhatIsMissing) {
 TEST(DriverPlugin, LoadsConfiguresAndReadsTheFakeSensor) {
   auto sensor = DriverRegistry::load_swing_sensor(CRANED_TEST_PLUGIN_FAKE_SWING);
   ASSERT_NE(sensor, nullptr);
-  auto r = yaml("theta_rad: 0.0125");
+  const auto r = test::parameters("theta_rad: 0.0125");
   sensor->configure(r);
   ASSERT_TRUE(sensor->activate(0).ok);
   const SwingSample s = sensor->read(7 * test::kMs);
@@ -121,7 +121,7 @@ TEST(DriverPlugin, LoadsConfiguresAndReadsTheFakeSensor) {
   EXPECT_EQ(s.header.stamp_ns, 7 * test::kMs);
   EXPECT_DOUBLE_EQ(s.theta_rad, 0.0125);
   // The plugin's strict reading works across the boundary.
-  auto bad = yaml("theta_rad: 0.0125\nextra: 1");
+  const auto bad = test::parameters("theta_rad: 0.0125\nextra: 1");
   EXPECT_THROW(sensor->configure(bad), config::ConfigError);
 }
 
@@ -137,7 +137,7 @@ TEST(DriverPlugin, StaysLoadedWhileADriverFromItLives) {
     first.reset();
     EXPECT_TRUE(library.expired());  // dlclose'd with the driver it served...
     EXPECT_TRUE(is_loaded(path));    // ...but the second driver still holds the object
-    auto r = yaml("theta_rad: 0.5");
+    const auto r = test::parameters("theta_rad: 0.5");
     second->configure(r);
     EXPECT_DOUBLE_EQ(second->read(0).theta_rad, 0.5);  // its code is still there
     library = second.get_deleter().library;
@@ -155,6 +155,61 @@ TEST(DriverPlugin, RejectsAnotherAbiVersionNamingPathAndVersions) {
       << msg;
   EXPECT_NE(msg.find("expects " + std::to_string(kDriverAbiVersion)), std::string::npos) << msg;
   EXPECT_FALSE(is_loaded(CRANED_TEST_PLUGIN_BAD_ABI));
+}
+
+TEST(DriverPlugin, RefusesAPluginBuiltForTheOldAbiNamingBothVersionsAndThePath) {
+  // Version 1 passed a config::MapReader (a yaml-cpp node) to configure().
+  const std::string msg =
+      load_error([] { DriverRegistry::load_swing_sensor(CRANED_TEST_PLUGIN_OLD_ABI); });
+  EXPECT_NE(msg.find(std::string("driver plugin '") + CRANED_TEST_PLUGIN_OLD_ABI + "'"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("ABI version 1,"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("craned expects 2"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("rebuild the plugin"), std::string::npos) << msg;
+  EXPECT_FALSE(is_loaded(CRANED_TEST_PLUGIN_OLD_ABI));
+}
+
+TEST(DriverPlugin, ParametersCrossTheBoundaryAsTextAndKeepFileLineAndKey) {
+  // What the daemon hands a driver: the configuration's text and the keys to
+  // the driver's mapping. The plugin's own strict reader names file:line:key.
+  auto sensor = DriverRegistry::load_swing_sensor(CRANED_TEST_PLUGIN_FAKE_SWING);
+  DriverParameters p;
+  p.document =
+      "drivers:\n"
+      "  swing_sensor:\n"
+      "    plugin: ./fake.so\n"
+      "    parameters:\n"
+      "      theta_rad: 0.25\n"
+      "      gain: 3\n";
+  p.keys = {"drivers", "swing_sensor", "parameters"};
+  p.source = "craned-plugin.yaml";
+  EXPECT_EQ(p.key_path(), "drivers.swing_sensor.parameters");
+  try {
+    sensor->configure(p);
+    FAIL() << "an unknown key was accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "craned-plugin.yaml:6: drivers.swing_sensor.parameters.gain: unknown key");
+    EXPECT_EQ(e.line(), 6);
+  }
+  p.document.erase(p.document.find("      gain: 3\n"));
+  sensor->configure(p);
+  ASSERT_TRUE(sensor->activate(0).ok);
+  EXPECT_DOUBLE_EQ(sensor->read(0).theta_rad, 0.25);
+  // No parameters at all: an empty mapping, and a missing key is named with its path.
+  DriverParameters none;
+  none.keys = p.keys;
+  none.source = p.source;
+  try {
+    sensor->configure(none);
+    FAIL() << "a missing key was accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("drivers.swing_sensor.parameters.theta_rad: required key "
+                                         "is missing"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(DriverPlugin, RejectsAMissingSymbolNamingIt) {

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "craned/drivers/parameters.hpp"
 #include "craned/drivers/sim/world.hpp"
 #include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
@@ -27,11 +28,15 @@ inline std::shared_ptr<sim::SimWorld> make_world(const std::string& world_yaml,
   return std::make_shared<sim::SimWorld>(crane, r);
 }
 
+/// Driver parameters from the text of their mapping (what configure() gets).
+inline DriverParameters parameters(const std::string& text) {
+  return DriverParameters::from_text(text, "test.yaml");
+}
+
 /// Configures `driver` from the text of its mapping.
 template <typename D>
 void configure(D& driver, const std::string& text) {
-  auto r = yaml(text);
-  driver.configure(r);
+  driver.configure(parameters(text));
 }
 
 inline constexpr TimeNs kMs = 1'000'000;

@@ -42,7 +42,7 @@ TEST(SickAlloc, FramerAndParserAllocateNothingPerTelegram) {
 
 TEST(SickAlloc, ReadBeforeAnyScanAllocatesNothing) {
   ColaScanner scanner;
-  auto params = config::MapReader::from_string("host: 127.0.0.1\n", "scanner.yaml");
+  const auto params = DriverParameters::from_text("host: 127.0.0.1\n", "scanner.yaml");
   scanner.configure(params);
   static RangeScan scan;
   craned::testing::AllocationScope scope;

@@ -73,7 +73,7 @@ TEST(SickConfig, UnknownKeyIsAnError) {
 
 TEST(SickDriver, ReadReturnsFalseBeforeAnyScan) {
   auto scanner = make_sick_cola_scanner();
-  auto params = config::MapReader::from_string("host: 127.0.0.1\n", "scanner.yaml");
+  const auto params = DriverParameters::from_text("host: 127.0.0.1\n", "scanner.yaml");
   scanner->configure(params);
   RangeScan scan;
   EXPECT_FALSE(scanner->read(0, scan));

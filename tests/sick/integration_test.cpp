@@ -39,7 +39,7 @@ std::vector<std::string> person_world(std::vector<std::string> faults = {}) {
 std::unique_ptr<ColaScanner> make_driver(int port, const std::string& extra = "",
                                          double activate_timeout_s = 10.0) {
   auto d = std::make_unique<ColaScanner>();
-  auto params = config::MapReader::from_string(
+  const auto params = DriverParameters::from_text(
       "host: 127.0.0.1\nport: " + std::to_string(port) +
           "\nconnect_timeout_s: 1\nreconnect_min_s: 0.1\nreconnect_max_s: 0.4\n"
           "stale_after_s: 0.3\nactivate_timeout_s: " +

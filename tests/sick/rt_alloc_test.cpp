@@ -18,7 +18,7 @@ TEST(SickRtAlloc, ReadWhileScansStreamAllocatesNothing) {
   test::Simulator sim({"--person", "3,0", "--frequency-hz", "50"});
   ASSERT_GT(sim.port(), 0);
   ColaScanner scanner;
-  auto params = config::MapReader::from_string(
+  const auto params = DriverParameters::from_text(
       "host: 127.0.0.1\nport: " + std::to_string(sim.port()) + "\n", "scanner.yaml");
   scanner.configure(params);
   const Result r = scanner.activate(test::mono_now());

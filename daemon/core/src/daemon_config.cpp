@@ -18,7 +18,7 @@ TimeNs seconds_to_ns(double s) {
 }
 
 DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
-                       const std::string& base_dir) {
+                       const std::string& base_dir, const std::string& document) {
   const std::string name = drivers::to_string(kind);
   MapReader r = drivers_section.map(name);
   DriverSpec spec;
@@ -44,14 +44,16 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
       r.fail("plugin", "'" + spec.plugin_path + "': no such file");
     }
   }
+  // The driver reads its parameters itself (configure(), in build_system());
+  // it gets the text and where the mapping is in it, nothing of our reader.
+  spec.parameters.source = r.source();
+  spec.parameters.keys = {"drivers", name, "parameters"};
   if (r.has("parameters")) {
-    spec.parameters = r.node("parameters");
-    if (!spec.parameters.IsMap() && !spec.parameters.IsNull()) {
+    const YAML::Node parameters = r.node("parameters");
+    if (!parameters.IsMap() && !parameters.IsNull()) {
       r.fail("parameters", "must be a mapping of the driver's parameters");
     }
-    if (spec.parameters.IsNull()) spec.parameters = YAML::Node(YAML::NodeType::Map);
-  } else {
-    spec.parameters = YAML::Node(YAML::NodeType::Map);
+    if (parameters.IsMap()) spec.parameters.document = document;
   }
   // The line of `type:`/`plugin:`, for the errors of build_system().
   spec.line = r.node(has_type ? "type" : "plugin").Mark().line + 1;
@@ -172,9 +174,9 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
 
   {
     MapReader r = root.map("drivers");
-    c.drivers.swing_sensor = read_driver(r, drivers::DriverKind::kSwingSensor, c.base_dir);
-    c.drivers.range_scanner = read_driver(r, drivers::DriverKind::kRangeScanner, c.base_dir);
-    c.drivers.trolley_drive = read_driver(r, drivers::DriverKind::kTrolleyDrive, c.base_dir);
+    c.drivers.swing_sensor = read_driver(r, drivers::DriverKind::kSwingSensor, c.base_dir, text);
+    c.drivers.range_scanner = read_driver(r, drivers::DriverKind::kRangeScanner, c.base_dir, text);
+    c.drivers.trolley_drive = read_driver(r, drivers::DriverKind::kTrolleyDrive, c.base_dir, text);
     r.finish();
   }
 

@@ -20,8 +20,7 @@ drivers::DriverPtr<T> make_driver(const DriverSpec& spec, Make make_builtin, Loa
   } catch (const drivers::DriverLoadError& e) {
     fail(spec, e.what());
   }
-  config::MapReader params(spec.parameters, spec.source, spec.key_path + ".parameters");
-  driver->configure(params);  // throws config::ConfigError naming the parameter
+  driver->configure(spec.parameters);  // throws config::ConfigError naming the parameter
   return driver;
 }
 

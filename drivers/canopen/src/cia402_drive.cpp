@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "craned/config/config_reader.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {
@@ -142,7 +143,8 @@ Cia402Drive::~Cia402Drive() {
   close_bus();
 }
 
-void Cia402Drive::configure(config::MapReader& params) {
+void Cia402Drive::configure(const DriverParameters& parameters) {
+  config::MapReader params = read_parameters(parameters);
   configure(read_cia402_config(params));
 }
 

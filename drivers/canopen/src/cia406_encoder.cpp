@@ -8,6 +8,7 @@
 #include "craned/drivers/canopen/emcy.hpp"
 #include "craned/drivers/canopen/nmt.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {
@@ -63,7 +64,8 @@ Cia406Config read_cia406_config(config::MapReader& p) {
 Cia406Encoder::Cia406Encoder(DriverEnvironment env) : env_(std::move(env)) {}
 Cia406Encoder::~Cia406Encoder() = default;
 
-void Cia406Encoder::configure(config::MapReader& params) {
+void Cia406Encoder::configure(const DriverParameters& parameters) {
+  config::MapReader params = read_parameters(parameters);
   configure(read_cia406_config(params));
 }
 

@@ -23,6 +23,7 @@
 
 #include "craned/drivers/sick/factory.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 
 namespace craned::drivers::sick {
 
@@ -191,7 +192,8 @@ ColaScanner::~ColaScanner() {
   if (stop_fd_ >= 0) ::close(stop_fd_);
 }
 
-void ColaScanner::configure(config::MapReader& params) {
+void ColaScanner::configure(const DriverParameters& parameters) {
+  config::MapReader params = read_parameters(parameters);
   // The I/O thread reads the configuration: it may change only while inactive.
   if (io_thread_.joinable()) throw std::logic_error("sick_cola: configure() while active");
   config_ = ColaScannerConfig::read(params);

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "craned/drivers/sim/noise.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 
 namespace craned::drivers::sim {
 namespace {
@@ -17,7 +18,8 @@ SimDrive::SimDrive(std::shared_ptr<SimWorld> world) : world_(std::move(world)) {
   if (!world_) throw std::invalid_argument("SimDrive needs a SimWorld");
 }
 
-void SimDrive::configure(config::MapReader& r) {
+void SimDrive::configure(const DriverParameters& parameters) {
+  config::MapReader r = read_parameters(parameters);
   using config::Range;
   const CraneParams& crane = world_->crane();
   SimDriveConfig c;

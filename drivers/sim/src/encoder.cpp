@@ -6,6 +6,7 @@
 #include <string>
 
 #include "craned/drivers/sim/noise.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 
 namespace craned::drivers::sim {
 namespace {
@@ -16,7 +17,8 @@ SimEncoder::SimEncoder(std::shared_ptr<SimWorld> world) : world_(std::move(world
   if (!world_) throw std::invalid_argument("SimEncoder needs a SimWorld");
 }
 
-void SimEncoder::configure(config::MapReader& r) {
+void SimEncoder::configure(const DriverParameters& parameters) {
+  config::MapReader r = read_parameters(parameters);
   using config::Range;
   SimEncoderConfig c;
   c.sample_period_s =

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "craned/drivers/sim/noise.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 
 namespace craned::drivers::sim {
 namespace {
@@ -24,7 +25,8 @@ SimLidar::SimLidar(std::shared_ptr<SimWorld> world) : world_(std::move(world)) {
   if (!world_) throw std::invalid_argument("SimLidar needs a SimWorld");
 }
 
-void SimLidar::configure(config::MapReader& r) {
+void SimLidar::configure(const DriverParameters& parameters) {
+  config::MapReader r = read_parameters(parameters);
   using config::Range;
   constexpr double kPi = std::numbers::pi;
   SimLidarConfig c;

@@ -126,7 +126,7 @@ TEST(ControlLoop, LostDriveFeedbackQuickStopsTheDrive) {
   // Forwards to the drive but freezes its feedback once armed.
   struct FrozenFeedback final : drivers::TrolleyDrive {
     explicit FrozenFeedback(drivers::DriverPtr<drivers::TrolleyDrive> d) : inner(std::move(d)) {}
-    void configure(config::MapReader& p) override { inner->configure(p); }
+    void configure(const drivers::DriverParameters& p) override { inner->configure(p); }
     drivers::Result activate(TimeNs now) override { return inner->activate(now); }
     void deactivate(TimeNs now) override { inner->deactivate(now); }
     void enable(TimeNs now) override { inner->enable(now); }
@@ -168,7 +168,7 @@ class ImplausibleEncoder final : public drivers::SwingAngleSensor {
  public:
   explicit ImplausibleEncoder(drivers::DriverPtr<drivers::SwingAngleSensor> inner)
       : inner_(std::move(inner)) {}
-  void configure(config::MapReader& p) override { inner_->configure(p); }
+  void configure(const drivers::DriverParameters& p) override { inner_->configure(p); }
   drivers::Result activate(TimeNs now) override { return inner_->activate(now); }
   void deactivate(TimeNs now) override { inner_->deactivate(now); }
   drivers::SwingSample read(TimeNs now) override {

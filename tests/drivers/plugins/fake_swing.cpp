@@ -3,8 +3,9 @@
 #include <cstdint>
 #include <cstring>
 
-#include "craned/drivers/plugin.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/drivers/parameter_reader.hpp"
+#include "craned/drivers/plugin.hpp"
 
 namespace {
 
@@ -12,7 +13,9 @@ using namespace craned::drivers;
 
 class FakeSwing final : public SwingAngleSensor {
  public:
-  void configure(craned::config::MapReader& params) override {
+  void configure(const DriverParameters& parameters) override {
+    // The plugin parses its parameters with its own copy of the reader.
+    craned::config::MapReader params = read_parameters(parameters);
     theta_ = params.number("theta_rad", craned::config::Range::closed(-1.0, 1.0));
     params.finish();
   }

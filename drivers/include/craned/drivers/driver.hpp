@@ -18,11 +18,8 @@
 #include <memory>
 #include <string>
 
+#include "craned/drivers/parameters.hpp"
 #include "craned/drivers/types.hpp"
-
-namespace craned::config {
-class MapReader;
-}
 
 namespace craned::drivers {
 
@@ -38,8 +35,9 @@ class Driver {
  public:
   virtual ~Driver() = default;
   /// Reads and validates the driver's own parameters (strictly: unknown keys
-  /// are errors). Throws config::ConfigError naming the key and the value.
-  virtual void configure(config::MapReader& params) = 0;
+  /// are errors), usually with read_parameters() (parameter_reader.hpp).
+  /// Throws config::ConfigError naming the file, line, key and value.
+  virtual void configure(const DriverParameters& params) = 0;
   virtual Result activate(TimeNs now) = 0;
   virtual void deactivate(TimeNs now) = 0;
 };

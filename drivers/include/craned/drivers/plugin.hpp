@@ -7,7 +7,13 @@
 // `kind` is "swing_sensor", "range_scanner" or "trolley_drive"; the factory
 // returns a new driver of that kind (owned by the caller, deleted with
 // `delete`) or nullptr when the plugin has none. Bump kDriverAbiVersion on
-// any change to driver.hpp or types.hpp.
+// any change to driver.hpp, types.hpp or parameters.hpp: those three headers
+// are everything that crosses the boundary (standard library types and the
+// plain structs they define; a plugin parses its parameters with its own
+// copy of the strict reader, parameter_reader.hpp).
+//
+// Versions: 1: configure(config::MapReader&) (a yaml-cpp node crossed the
+// boundary); 2: configure(const DriverParameters&).
 #pragma once
 
 #include <cstdint>
@@ -16,7 +22,7 @@
 
 namespace craned::drivers {
 
-inline constexpr std::uint32_t kDriverAbiVersion = 1;
+inline constexpr std::uint32_t kDriverAbiVersion = 2;
 
 inline constexpr const char* kAbiVersionSymbol = "craned_driver_abi_version";
 inline constexpr const char* kCreateSymbol = "craned_driver_create";

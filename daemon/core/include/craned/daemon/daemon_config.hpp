@@ -54,7 +54,9 @@ struct DriverSpec {
   drivers::DriverKind kind = drivers::DriverKind::kSwingSensor;
   std::string type;         ///< built-in type name; empty for a plugin
   std::string plugin_path;  ///< resolved path of the shared object; empty for a built-in
-  YAML::Node parameters;    ///< the `parameters:` mapping (an empty mapping when absent)
+  /// The `parameters:` mapping, as the driver receives it in configure()
+  /// (the configuration's text and the keys to the mapping; no text when absent).
+  drivers::DriverParameters parameters;
   std::string source;       ///< the configuration file, for messages
   std::string key_path;     ///< "drivers.swing_sensor"
   int line = 0;             ///< line of `type:` / `plugin:`

@@ -25,6 +25,7 @@
 #include <memory>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/canopen/bus_factory.hpp"
 #include "craned/drivers/canopen/cia402.hpp"
 #include "craned/drivers/canopen/emcy.hpp"
@@ -94,7 +95,7 @@ class Cia402Drive final : public TrolleyDrive {
   explicit Cia402Drive(DriverEnvironment env);
   ~Cia402Drive() override;
 
-  void configure(config::MapReader& params) override;
+  void configure(const DriverParameters& params) override;
   void configure(const Cia402Config& config);
   Result activate(TimeNs now) override;
   void deactivate(TimeNs now) override;

@@ -13,6 +13,7 @@
 #include <memory>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/canopen/bus_factory.hpp"
 #include "craned/drivers/canopen/cia406.hpp"
 #include "craned/drivers/canopen/error_frame.hpp"
@@ -49,7 +50,7 @@ class Cia406Encoder final : public SwingAngleSensor {
   explicit Cia406Encoder(DriverEnvironment env);
   ~Cia406Encoder() override;
 
-  void configure(config::MapReader& params) override;
+  void configure(const DriverParameters& params) override;
   void configure(const Cia406Config& config);
   Result activate(TimeNs now) override;
   void deactivate(TimeNs now) override;

@@ -44,6 +44,7 @@
 #include <string>
 #include <thread>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/driver.hpp"
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sick/latest_buffer.hpp"
@@ -103,7 +104,7 @@ class ColaScanner final : public RangeScanner {
   ColaScanner& operator=(const ColaScanner&) = delete;
 
   /// Only while inactive (throws std::logic_error otherwise).
-  void configure(config::MapReader& params) override;
+  void configure(const DriverParameters& params) override;
   /// Starts the I/O thread and waits (up to activate_timeout_s) for the first
   /// scan. On failure the thread is stopped again and the message says why.
   Result activate(TimeNs now) override;

@@ -86,7 +86,7 @@ class SimDrive final : public TrolleyDrive {
  public:
   explicit SimDrive(std::shared_ptr<SimWorld> world);
 
-  void configure(config::MapReader& params) override;
+  void configure(const DriverParameters& params) override;
   void configure(const SimDriveConfig& config);
   /// Enables the drive (kEnabled). Fails when not configured.
   Result activate(TimeNs now) override;

@@ -42,7 +42,7 @@ class SimEncoder final : public SwingAngleSensor {
  public:
   explicit SimEncoder(std::shared_ptr<SimWorld> world);
 
-  void configure(config::MapReader& params) override;
+  void configure(const DriverParameters& params) override;
   void configure(const SimEncoderConfig& config);
   Result activate(TimeNs now) override;
   void deactivate(TimeNs now) override;

@@ -54,7 +54,7 @@ class SimLidar final : public RangeScanner {
  public:
   explicit SimLidar(std::shared_ptr<SimWorld> world);
 
-  void configure(config::MapReader& params) override;
+  void configure(const DriverParameters& params) override;
   void configure(const SimLidarConfig& config);
   Result activate(TimeNs now) override;
   void deactivate(TimeNs now) override;
