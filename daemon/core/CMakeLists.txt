@@ -8,6 +8,7 @@ add_library(craned_daemon_core
   src/sample_monitor.cpp
   src/swing_observer.cpp
   src/delay_compensator.cpp
+  src/state_estimator.cpp
   src/daemon_config.cpp
   src/daemon_system.cpp
   src/control_loop.cpp

@@ -88,11 +88,13 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       system_(system),
       channels_(channels),
       telemetry_(telemetry),
-      observer_(config.crane, config.estimator),
       swing_monitor_(config.loop.staleness.swing_sensor),
       scanner_monitor_(config.loop.staleness.range_scanner),
       drive_monitor_(config.loop.staleness.trolley_drive),
-      compensator_(config.crane, config.loop.delay_compensation) {}
+      estimator_(config.crane, config.estimator, config.loop.delay_compensation,
+                 StateEstimatorLimits::from_staleness(config.loop.period_s,
+                                                      config.loop.staleness.swing_sensor,
+                                                      config.loop.staleness.trolley_drive)) {}
 
 void ControlLoop::start(TimeNs epoch_ns) {
   epoch_ns_ = epoch_ns;
@@ -112,7 +114,23 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
   dds::CommandRecord c;
   while (channels_.commands.try_pop(c)) {
     ++counters_.commands;
-    last_command_[static_cast<int>(c.kind)] = c;
+    const int kind = static_cast<int>(c.kind);
+    if (kind < 0 || kind >= kCommandKinds) {
+      // The validator lets no such record through; if one comes anyway (a
+      // defect on the other thread), it is answered and never indexed with.
+      ++counters_.commands_invalid;
+      dds::StateRecord at;
+      at.mode = to_dds_mode(last_mode_);
+      dds::EventRecord r = dds::make_event(dds::EventKind::kCommandRejected,
+                                           static_cast<std::uint64_t>(now_ns), at.mode, at.mode,
+                                           at, static_cast<double>(kind), "unknown command kind");
+      r.command_sequence = c.sequence;
+      for (std::size_t i = 0; i < sizeof r.command_sender; ++i) r.command_sender[i] = c.sender[i];
+      r.command_sender[sizeof r.command_sender - 1] = '\0';
+      push_event(r);
+      continue;
+    }
+    last_command_[kind] = c;
     switch (c.kind) {
       case dds::CommandKind::kGoto:
         commands.go_to = true;
@@ -219,38 +237,29 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
   }
 }
 
-bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
-  const TimeNs wake_ns = monotonic_now_ns();  // execution time is always wall time
-  const LoopConfig& lc = config_.loop;
-  const PlausibilityConfig& pl = lc.plausibility;
-  CycleRecord rec;
-  rec.cycle = counters_.cycles;
-  rec.t_s = drivers::to_seconds(now_ns - epoch_ns_);
-
-  // 1. Read the drivers.
-  const drivers::SwingSample swing = system_.swing_sensor->read(now_ns);
-  const drivers::DriveFeedback drive = system_.trolley_drive->read(now_ns);
+// 1. Read the drivers and judge each sample. An implausible value is never
+// used and is a fault at once; a stale one is replaced by the estimate until
+// the stream trips.
+ControlLoop::Inputs ControlLoop::read_inputs(TimeNs now_ns) {
+  const PlausibilityConfig& pl = config_.loop.plausibility;
+  Inputs in;
+  in.swing = system_.swing_sensor->read(now_ns);
+  in.drive = system_.trolley_drive->read(now_ns);
   const std::uint32_t last_scan_sequence = scan_.header.sequence;
   const bool had_scan = have_scan_;
   if (system_.range_scanner->read(now_ns, scan_)) have_scan_ = true;
+  in.new_scan = have_scan_ && (!had_scan || scan_.header.sequence != last_scan_sequence);
 
-  // 2. Staleness and plausibility. An implausible value is never used and is
-  // a fault at once; a stale one is replaced by the estimate until the
-  // stream trips.
-  const double theta = swing.theta_rad;
-  const bool swing_plausible =
-      std::isfinite(theta) && std::abs(theta) <= pl.max_swing_rad &&
-      (!have_theta_ || std::abs(theta - last_theta_sample_) <= pl.max_swing_step_rad);
+  const double theta = in.swing.theta_rad;
+  const bool swing_plausible = std::isfinite(theta) && std::abs(theta) <= pl.max_swing_rad &&
+                               estimator_.swing_step_plausible(theta, pl.max_swing_step_rad);
   const SampleStatus swing_status =
-      swing_monitor_.check(true, swing.header, now_ns, swing_plausible);
-  const bool swing_fresh = swing_status == SampleStatus::kFresh;
-  const bool swing_implausible =
-      swing_status == SampleStatus::kInvalid && swing.header.valid && !swing_plausible;
-  if (swing_fresh) {
-    have_theta_ = true;
-    last_theta_sample_ = theta;
-  }
+      swing_monitor_.check(true, in.swing.header, now_ns, swing_plausible);
+  in.swing_fresh = swing_status == SampleStatus::kFresh;
+  in.swing_implausible =
+      swing_status == SampleStatus::kInvalid && in.swing.header.valid && !swing_plausible;
 
+  const drivers::DriveFeedback& drive = in.drive;
   const double x_low = config_.travel.x_min_m - pl.travel_margin_m;
   const double x_high = config_.travel.x_max_m + pl.travel_margin_m;
   const bool drive_plausible = std::isfinite(drive.position_m) &&
@@ -259,51 +268,27 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
                                drive.position_m >= x_low && drive.position_m <= x_high;
   const SampleStatus drive_status =
       drive_monitor_.check(true, drive.header, now_ns, drive_plausible);
-  const bool drive_fresh = drive_status == SampleStatus::kFresh;
-  const bool drive_implausible =
+  in.drive_fresh = drive_status == SampleStatus::kFresh;
+  in.drive_implausible =
       drive_status == SampleStatus::kInvalid && drive.header.valid && !drive_plausible;
-  if (drive_fresh) {
-    x_m_ = drive.position_m;
-    v_mps_ = drive.velocity_mps;
-    drive_stamp_ns_ = std::min(drive.header.stamp_ns, now_ns);
-    have_drive_sample_ = true;
-    compensator_.record_drive_sample(drive_stamp_ns_, x_m_, v_mps_);
-  }
-  const bool drive_state_ok =
-      drive.state == DriveState::kEnabled || drive.state == DriveState::kEnabling;
+  in.drive_state_ok = drive.state == DriveState::kEnabled || drive.state == DriveState::kEnabling;
+  return in;
+}
 
-  // 3. Estimate theta, theta_dot at the encoder's stamp: predict over the
-  // forces that acted since the last sample, correct with the fresh one.
-  // Then the state at the cycle's time: x, v carried from the drive's
-  // stamp, theta, theta_dot from the encoder's (DelayCompensator).
-  if (swing_fresh) {
-    const TimeNs stamp = std::min(swing.header.stamp_ns, now_ns);
-    if (!observer_initialised_) {
-      observer_.reset(theta, 0.0);
-      observer_initialised_ = true;
-    } else if (stamp > observer_time_ns_) {
-      compensator_.for_each_piece(observer_time_ns_, stamp, [this](double dt_s, double force_n) {
-        observer_.predict(dt_s, force_n);
-      });
-      observer_.correct(theta);
-    } else {
-      observer_.correct(theta);  // same stamp as before: no time to predict over
-    }
-    observer_time_ns_ = std::max(stamp, observer_time_ns_);
-  }
-  const State estimate =
-      make_state(x_m_, v_mps_, observer_.theta_rad(), observer_.theta_dot_radps());
-  const TimeNs drive_time = have_drive_sample_ ? drive_stamp_ns_ : now_ns;
-  const TimeNs swing_time = observer_initialised_ ? observer_time_ns_ : now_ns;
-  const State state = compensator_.align(estimate, drive_time, swing_time, now_ns);
+// 2. Estimate the state at the cycle's time (StateEstimator).
+void ControlLoop::estimate(const Inputs& in, TimeNs now_ns) {
+  estimator_.update(now_ns, in.swing, in.swing_fresh, in.drive, in.drive_fresh);
+}
 
-  // 4. The obstacle from the newest scan (detected once per new scan).
-  if (std::abs(v_mps_) > 1e-3) direction_ = v_mps_ > 0.0 ? 1 : -1;
-  if (have_target_) direction_ = target_m_ >= x_m_ ? 1 : -1;
-  const bool new_scan = have_scan_ && (!had_scan || scan_.header.sequence != last_scan_sequence);
+// 3. The obstacle from the newest scan (detected once per new scan).
+void ControlLoop::perceive(const Inputs& in, TimeNs now_ns) {
+  const State& state = estimator_.state();
+  const double v = estimator_.sampled_v_mps();
+  if (std::abs(v) > 1e-3) direction_ = v > 0.0 ? 1 : -1;
+  if (have_target_) direction_ = target_m_ >= estimator_.sampled_x_m() ? 1 : -1;
   bool scan_usable = true;
   if (have_scan_) {
-    if (new_scan) {
+    if (in.new_scan) {
       const perception::ObstacleMeasurement m =
           system_.detector->detect(scan_, state(kTheta), direction_);
       scan_degraded_ = m.degraded;
@@ -312,48 +297,60 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
       obstacle_.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
       // Where the trolley was when the scan was taken (not extrapolated
       // back at today's speed: that is wrong while it brakes).
-      obstacle_.trolley_x_m =
-          have_drive_sample_
-              ? compensator_.trolley_x_at(m.stamp_ns, now_ns, state(kX), state(kV))
-              : state(kX);
+      obstacle_.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
     }
     scan_usable = !scan_degraded_;
   }
   scanner_monitor_.check(have_scan_, scan_.header, now_ns, scan_usable);
+}
 
-  // 5. Fault input and commands.
+std::uint32_t ControlLoop::fault_input(const Inputs& in) const {
   std::uint32_t flags = 0;
   if (swing_monitor_.tripped()) flags |= kFaultSwingStale;
-  if (swing_implausible) flags |= kFaultSwingImplausible;
+  if (in.swing_implausible) flags |= kFaultSwingImplausible;
   if (scanner_monitor_.tripped()) flags |= kFaultScannerStale;
   if (drive_monitor_.tripped()) flags |= kFaultDriveStale;
-  if (drive_implausible) flags |= kFaultDriveImplausible;
-  if (!drive_state_ok && !drive_disabled_) flags |= kFaultDriveState;
-  if (schedule_ != nullptr && schedule_->consecutive_overruns() >= lc.overrun_fault_count) {
+  if (in.drive_implausible) flags |= kFaultDriveImplausible;
+  if (!in.drive_state_ok && !drive_disabled_) flags |= kFaultDriveState;
+  if (schedule_ != nullptr &&
+      schedule_->consecutive_overruns() >= config_.loop.overrun_fault_count) {
     flags |= kFaultOverruns;
   }
+  return flags;
+}
 
-  // 6. The safety cycle: supervisor and controllers, on the state the
-  // trolley will be in when this cycle's force takes over (t_act).
+// 4. The fault input, the commands and the safety cycle: supervisor and
+// controllers, on the state the trolley will be in when this cycle's force
+// takes over (t_act).
+ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, CycleRecord& rec) {
+  Decision d;
+  d.fault_flags = fault_input(inputs);
   safety::CycleInput in;
-  const TimeNs t_solve = clock_ != nullptr ? std::max(clock_->now(), now_ns) : now_ns;
-  const TimeNs t_act = compensator_.enabled() ? compensator_.acting_time(t_solve) : now_ns;
-  in.t_s = drivers::to_seconds(t_act - epoch_ns_);
-  in.state = compensator_.carry(state, now_ns, t_act);
+  d.t_solve = clock_ != nullptr ? std::max(clock_->now(), now_ns) : now_ns;
+  d.t_act = estimator_.compensator().enabled()
+                ? estimator_.compensator().acting_time(d.t_solve)
+                : now_ns;
+  in.t_s = drivers::to_seconds(d.t_act - epoch_ns_);
+  in.state = estimator_.state_at(d.t_act);
   in.obstacle = obstacle_;
-  in.fault = flags != 0;
+  in.fault = d.fault_flags != 0;
   take_commands(in.commands, now_ns);
 
-  const TimeNs solve_start = monotonic_now_ns();
-  const safety::CycleOutput out = system_.safety->step(in);
-  rec.solve_us = ns_to_us(monotonic_now_ns() - solve_start);
-  last_mode_ = out.mode;
-  have_target_ = out.has_target && moving(out.mode);
-  target_m_ = out.target_m;
+  d.solve_start_wall_ns = monotonic_now_ns();
+  d.out = system_.safety->step(in);
+  rec.solve_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
+  last_mode_ = d.out.mode;
+  have_target_ = d.out.has_target && moving(d.out.mode);
+  target_m_ = d.out.target_m;
+  return d;
+}
 
-  // 7. The drive. When it can no longer be controlled (feedback lost or
-  // implausible, tripped), it stops on its own quick-stop ramp.
-  const bool uncontrollable = (flags & (kFaultDriveStale | kFaultDriveImplausible)) != 0 ||
+// 5. The drive. When it can no longer be controlled (feedback lost or
+// implausible, tripped), it stops on its own quick-stop ramp. Then the
+// shutdown sequence. Returns false once the drive is disabled for good.
+bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleRecord& rec) {
+  const drivers::DriveFeedback& drive = in.drive;
+  const bool uncontrollable = (d.fault_flags & (kFaultDriveStale | kFaultDriveImplausible)) != 0 ||
                               drive.state == DriveState::kFault;
   double commanded = 0.0;
   bool commanding = false;
@@ -366,41 +363,45 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
     } else if (uncontrollable && !quick_stopped_) {
       system_.trolley_drive->quick_stop(now_ns);
       quick_stopped_ = true;
-    } else if (!quick_stopped_ && drive_state_ok) {
-      system_.trolley_drive->command_force(now_ns, out.force_n);
-      commanded = out.force_n;
+    } else if (!quick_stopped_ && in.drive_state_ok) {
+      system_.trolley_drive->command_force(now_ns, d.out.force_n);
+      commanded = d.out.force_n;
       commanding = true;
-      rec.command_us = ns_to_us(monotonic_now_ns() - solve_start);
+      rec.command_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
     }
   }
+  rec.force_n = commanded;
   // What acts next: our force, or whatever the drive does by itself.
-  compensator_.record(t_solve, commanding ? commanded : (drive_fresh ? drive.force_n : 0.0));
+  estimator_.record_force(d.t_solve,
+                          commanding ? commanded : (in.drive_fresh ? drive.force_n : 0.0));
 
   // Shutdown: disable the drive once the crane is at rest (or it is
   // quick-stopping by itself and has finished, or the time is up).
-  const bool at_rest = config_.safety.rest.at_rest(config_.crane, state);
-  bool keep_running = true;
-  if (shutdown_requested() && !drive_disabled_) {
-    const bool braked = at_rest && !moving(out.mode);
-    const bool ramp_done =
-        quick_stopped_ && (drive.state == DriveState::kDisabled ||
-                           drive.state == DriveState::kFault || drive_monitor_.tripped());
-    const bool timed_out = now_ns - shutdown_started_ns_ >= shutdown_timeout_ns_;
-    if (braked || ramp_done || timed_out) {
-      system_.trolley_drive->disable(now_ns);
-      drive_disabled_ = true;
-      keep_running = false;
-    }
+  rec.at_rest = config_.safety.rest.at_rest(config_.crane, estimator_.state());
+  if (!shutdown_requested() || drive_disabled_) return true;
+  const bool braked = rec.at_rest && !moving(d.out.mode);
+  const bool ramp_done =
+      quick_stopped_ && (drive.state == DriveState::kDisabled ||
+                         drive.state == DriveState::kFault || drive_monitor_.tripped());
+  const bool timed_out = now_ns - shutdown_started_ns_ >= shutdown_timeout_ns_;
+  if (braked || ramp_done || timed_out) {
+    system_.trolley_drive->disable(now_ns);
+    drive_disabled_ = true;
+    return false;
   }
+  return true;
+}
 
-  // 8. Hand the cycle to the other threads.
+void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns,
+                              CycleRecord& rec) const {
+  const safety::CycleOutput& out = d.out;
+  const State& state = estimator_.state();
   rec.mode = out.mode;
   rec.x_m = state(kX);
   rec.v_mps = state(kV);
   rec.theta_rad = state(kTheta);
   rec.theta_dot_radps = state(kThetaDot);
-  rec.theta_measured_rad = theta;
-  rec.force_n = commanded;
+  rec.theta_measured_rad = in.swing.theta_rad;
   rec.braking_started = out.braking_started;
   rec.obstacle_present = out.obstacle_present;
   rec.obstacle_distance_m = out.obstacle_distance_m;
@@ -410,11 +411,10 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   rec.predicted_reach_m = out.predicted_reach_m;
   rec.has_target = out.has_target;
   rec.target_m = out.target_m;
-  rec.at_rest = at_rest;
-  rec.fault_flags = flags;
-  rec.drive_age_ms = drivers::to_seconds(now_ns - drive_time) * 1e3;
-  rec.swing_age_ms = drivers::to_seconds(now_ns - swing_time) * 1e3;
-  rec.lead_ms = drivers::to_seconds(t_act - now_ns) * 1e3;
+  rec.fault_flags = d.fault_flags;
+  rec.drive_age_ms = drivers::to_seconds(now_ns - estimator_.drive_time()) * 1e3;
+  rec.swing_age_ms = drivers::to_seconds(now_ns - estimator_.swing_time()) * 1e3;
+  rec.lead_ms = drivers::to_seconds(d.t_act - now_ns) * 1e3;
   rec.overruns = counters_.overruns;
   if (system_.world) {
     const State& truth = system_.world->state_at(now_ns);
@@ -425,16 +425,30 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
     rec.true_theta_rad = truth(kTheta);
     rec.true_theta_dot_radps = truth(kThetaDot);
   }
+}
+
+bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
+  const TimeNs wake_ns = monotonic_now_ns();  // execution time is always wall time
+  CycleRecord rec;
+  rec.cycle = counters_.cycles;
+  rec.t_s = drivers::to_seconds(now_ns - epoch_ns_);
+
+  const Inputs in = read_inputs(now_ns);
+  estimate(in, now_ns);
+  perceive(in, now_ns);
+  const Decision d = decide(in, now_ns, rec);
+  const bool keep_running = act(in, d, now_ns, rec);
+  fill_record(in, d, now_ns, rec);
+
   counters_.swing_stale = swing_monitor_.stale_total();
   counters_.scanner_stale = scanner_monitor_.stale_total();
   counters_.drive_stale = drive_monitor_.stale_total();
-
   const TimeNs exec_ns = monotonic_now_ns() - wake_ns;
   rec.latency_us = ns_to_us(latency_ns);
   rec.exec_us = ns_to_us(exec_ns);
   latency_.add(latency_ns);
   exec_.add(exec_ns);
-  publish(rec, out, now_ns);
+  publish(rec, d.out, now_ns);
 
   ++counters_.cycles;
   cycle_count_.store(counters_.cycles, std::memory_order_relaxed);
@@ -456,8 +470,8 @@ void ControlLoop::run(LoopClock& clock, TimeNs first_release_ns, std::uint64_t m
       const TimeNs late = end - (release + schedule.period());
       dds::StateRecord at;
       at.mode = to_dds_mode(last_mode_);
-      at.x_m = x_m_;
-      at.v_mps = v_mps_;
+      at.x_m = estimator_.sampled_x_m();
+      at.v_mps = estimator_.sampled_v_mps();
       push_event(dds::make_event(dds::EventKind::kOverrun, static_cast<std::uint64_t>(end), at.mode,
                                  at.mode, at, drivers::to_seconds(late),
                                  "control cycle overran its period"));

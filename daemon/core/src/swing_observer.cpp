@@ -43,10 +43,12 @@ void SwingObserver::update(double force_n, bool fresh, double theta_measured_rad
   if (fresh) correct(theta_measured_rad);
 }
 
-void SwingObserver::predict(double dt_s, double force_n) {
-  if (dt_s <= 0.0) return;
+bool SwingObserver::predict(double dt_s, double force_n) {
+  if (dt_s == 0.0) return true;
+  if (!(dt_s > 0.0 && dt_s <= 1.0)) return false;
   const LinearModel d = zoh_step(continuous_, dt_s);
   x_ = d.A.block<2, 2>(kTheta, kTheta) * x_ + d.B.segment<2>(kTheta) * force_n;
+  return true;
 }
 
 void SwingObserver::correct(double theta_measured_rad) {

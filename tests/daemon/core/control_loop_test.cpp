@@ -345,6 +345,65 @@ TEST(ControlLoop, CommandsFromTheQueueDriveTheSupervisor) {
   EXPECT_EQ(rig.loop().counters().commands, 3u);
 }
 
+TEST(ControlLoop, ACommandOfAnUnknownKindIsAnsweredAndNeverIndexedWith) {
+  // The validator lets no such record through; the loop must still not
+  // index its table with a value from another thread.
+  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  rig.step();
+  for (const int kind : {5, 200, 255}) {
+    dds::CommandRecord c = command(dds::CommandKind::kGoto, 10 + kind, 0.5);
+    c.kind = static_cast<dds::CommandKind>(kind);
+    ASSERT_TRUE(rig.channels().commands.try_push(c));
+  }
+  rig.step();
+  int answered = 0;
+  for (const dds::EventRecord& e : rig.events()) {
+    if (e.kind != dds::EventKind::kCommandRejected) continue;
+    ++answered;
+    EXPECT_STREQ(e.command_sender, "operator-7");
+    EXPECT_THAT(e.reason, ::testing::HasSubstr("unknown command kind"));
+    EXPECT_TRUE(e.value == 5.0 || e.value == 200.0 || e.value == 255.0) << e.value;
+  }
+  EXPECT_EQ(answered, 3);
+  EXPECT_EQ(rig.loop().counters().commands_invalid, 3u);
+  EXPECT_EQ(rig.loop().mode(), Mode::kIdle) << "none of them did anything";
+  // A valid command afterwards still works.
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 20, 0.5)));
+  rig.step();
+  EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+}
+
+/// Moving towards the person, the loop is not called for `gap_s` (the
+/// thread stalled), then runs again: the estimate is re-initialised from the
+/// fresh samples, never NaN.
+void expect_finite_after_a_stall(double gap_s) {
+  LoopRig rig;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  rig.skip(drivers::from_seconds(gap_s));
+  for (int i = 0; i < 100; ++i) {
+    rig.step();
+    const CycleRecord& r = rig.records().back();
+    ASSERT_TRUE(std::isfinite(r.x_m) && std::isfinite(r.v_mps) && std::isfinite(r.theta_rad) &&
+                std::isfinite(r.theta_dot_radps))
+        << "cycle " << i << " after a " << gap_s << " s stall";
+    ASSERT_TRUE(std::isfinite(r.force_n));
+  }
+  EXPECT_GE(rig.loop().estimator().reinitialisations(), 1u);
+  EXPECT_TRUE(rig.loop().estimator().valid());
+  // Re-initialised from the samples: it follows the truth again.
+  const CycleRecord& r = rig.records().back();
+  EXPECT_NEAR(r.theta_rad, r.true_theta_rad, 2e-3);
+  EXPECT_NEAR(r.x_m, r.true_x_m, 5e-3);
+}
+
+TEST(ControlLoop, AStallOf1point1sLeavesAFiniteEstimate) {
+  expect_finite_after_a_stall(1.1);
+}
+
+TEST(ControlLoop, AStallOf5sLeavesAFiniteEstimate) {
+  expect_finite_after_a_stall(5.0);
+}
+
 TEST(ControlLoop, ResetAfterADriveTripReArmsTheDriveAtRest) {
   LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
   rig.step();

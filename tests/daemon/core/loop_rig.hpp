@@ -57,6 +57,9 @@ class LoopRig {
     drain();
     return running;
   }
+  /// The loop is not called for `gap_ns` (a stalled thread, SIGSTOP): the
+  /// world and the drivers go on, the next step() comes that much later.
+  void skip(TimeNs gap_ns) { now_ += gap_ns; }
   /// Steps until `done(last record)` or `max_cycles`; returns whether done.
   bool step_until(const std::function<bool(const CycleRecord&)>& done, int max_cycles) {
     for (int i = 0; i < max_cycles; ++i) {

@@ -1,22 +1,24 @@
-// The 20 Hz real-time control loop. Each cycle, in this order:
+// The 20 Hz real-time control loop. step() is one cycle:
 //
-//   1. read the drivers: swing encoder, trolley drive, range scanner;
-//   2. judge each sample (FreshnessMonitor: late, repeated, invalid = stale)
-//      and check it for plausibility;
-//   3. estimate the state: x, v from the drive; theta, theta_dot from the
-//      swing observer (predicted to the encoder's stamp with the forces that
-//      acted, corrected with a fresh sample); each carried from its own
-//      stamp to the cycle's time (DelayCompensator);
-//   4. the nearest obstacle in the corridor from the newest scan (perception);
-//   5. commands from DDS (RtChannels::commands) and the fault input (stale
-//      streams, implausible values, drive not enabled, overruns in a row);
-//   6. SafetyCycle::step: supervisor, nominal or braking controller -> force,
-//      on the state carried on to the time this force will act (the
-//      solve's start + loop.delay_compensation.actuation_delay_s);
-//   7. command the drive (force), or quick-stop it when it cannot be
-//      controlled (feedback lost, drive fault);
-//   8. hand the cycle's StateRecord and EventRecords to the DDS publisher and
-//      a CycleRecord to the telemetry thread (SpscQueue, never blocking).
+//   read      the drivers (swing encoder, trolley drive, range scanner) and
+//             judge each sample (FreshnessMonitor: late, repeated, invalid =
+//             stale; plausibility);
+//   estimate  the state (StateEstimator): x, v from the drive; theta,
+//             theta_dot from the swing observer at the encoder's stamp; each
+//             carried from its own stamp to the cycle's time; re-initialised
+//             instead of predicted across a gap;
+//   perceive  the nearest obstacle in the corridor from the newest scan;
+//   decide    the fault input (stale streams, implausible values, drive not
+//             enabled, overruns in a row), the commands from DDS
+//             (RtChannels::commands), and SafetyCycle::step: supervisor,
+//             nominal or braking controller -> force, on the state carried on
+//             to the time this force will act (the solve's start +
+//             loop.delay_compensation.actuation_delay_s);
+//   act       command the drive (force), or quick-stop it when it cannot be
+//             controlled (feedback lost, drive fault); the shutdown sequence;
+//   publish   the cycle's StateRecord and EventRecords to the DDS publisher
+//             and a CycleRecord to the telemetry thread (SpscQueue, never
+//             blocking).
 //
 // run() adds the timing: absolute deadlines on the LoopClock (next += period),
 // wake-up latency and execution time into fixed-size histograms, overruns
@@ -43,7 +45,7 @@
 #include "craned/daemon/latency_histogram.hpp"
 #include "craned/daemon/periodic_schedule.hpp"
 #include "craned/daemon/sample_monitor.hpp"
-#include "craned/daemon/swing_observer.hpp"
+#include "craned/daemon/state_estimator.hpp"
 #include "craned/daemon/telemetry.hpp"
 #include "craned/dds/records.hpp"
 
@@ -57,6 +59,7 @@ struct LoopCounters {
   std::uint64_t event_records_dropped = 0;  ///< DDS event queue full
   std::uint64_t telemetry_dropped = 0;      ///< telemetry queue full
   std::uint64_t commands = 0;               ///< taken from the command queue
+  std::uint64_t commands_invalid = 0;       ///< of those: an unknown kind (dropped, answered)
   std::uint64_t swing_stale = 0;            ///< stale cycles, per stream
   std::uint64_t scanner_stale = 0;
   std::uint64_t drive_stale = 0;
@@ -100,26 +103,54 @@ class ControlLoop {
   const LatencyHistogram& latency() const { return latency_; }
   const LatencyHistogram& exec_time() const { return exec_; }
   const LoopCounters& counters() const { return counters_; }
-  const DelayCompensator& compensator() const { return compensator_; }
+  const DelayCompensator& compensator() const { return estimator_.compensator(); }
+  const StateEstimator& estimator() const { return estimator_; }
   safety::Mode mode() const { return last_mode_; }
   bool drive_disabled() const { return drive_disabled_; }
 
  private:
+  /// This cycle's samples as read and judged.
+  struct Inputs {
+    drivers::SwingSample swing;
+    drivers::DriveFeedback drive;
+    bool swing_fresh = false;
+    bool swing_implausible = false;
+    bool drive_fresh = false;
+    bool drive_implausible = false;
+    bool drive_state_ok = false;  ///< enabled or enabling
+    bool new_scan = false;        ///< scan_ holds a scan not seen before
+  };
+  /// What decide() gives act() and publish().
+  struct Decision {
+    std::uint32_t fault_flags = 0;
+    TimeNs t_solve = 0;  ///< when the solve started (the loop's clock)
+    TimeNs t_act = 0;    ///< when this cycle's force takes over
+    TimeNs solve_start_wall_ns = 0;  ///< CLOCK_MONOTONIC at the solve's start (timing only)
+    safety::CycleOutput out;
+  };
+
+  // The phases of step(), in order.
+  Inputs read_inputs(TimeNs now_ns);
+  void estimate(const Inputs& in, TimeNs now_ns);
+  void perceive(const Inputs& in, TimeNs now_ns);
+  Decision decide(const Inputs& in, TimeNs now_ns, CycleRecord& rec);
+  bool act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleRecord& rec);
+  void fill_record(const Inputs& in, const Decision& d, TimeNs now_ns, CycleRecord& rec) const;
+
+  std::uint32_t fault_input(const Inputs& in) const;
   void take_commands(safety::Commands& commands, TimeNs now_ns);
   void push_event(const dds::EventRecord& e);
   void publish(const CycleRecord& rec, const safety::CycleOutput& out, TimeNs now_ns);
   void report_faults(std::uint32_t flags, TimeNs now_ns, const dds::StateRecord& at);
-  void finish_cycle_timing(TimeNs wake_ns, TimeNs latency_ns, CycleRecord& rec);
 
   const DaemonConfig& config_;
   DaemonSystem& system_;
   dds::RtChannels& channels_;
   TelemetryQueue& telemetry_;
-  SwingObserver observer_;
   FreshnessMonitor swing_monitor_;
   FreshnessMonitor scanner_monitor_;
   FreshnessMonitor drive_monitor_;
-  DelayCompensator compensator_;
+  StateEstimator estimator_;
   PeriodicSchedule* schedule_ = nullptr;  // set while run() is active
   LoopClock* clock_ = nullptr;            // set while run() is active
   LatencyHistogram latency_;
@@ -130,13 +161,6 @@ class ControlLoop {
   TimeNs shutdown_timeout_ns_ = 15 * drivers::kNsPerSecond;
   TimeNs shutdown_started_ns_ = -1;
   bool startup_goto_pending_ = false;
-  bool observer_initialised_ = false;
-  bool have_theta_ = false;
-  double last_theta_sample_ = 0.0;
-  TimeNs observer_time_ns_ = 0;  // the swing estimate's time (the encoder's stamp)
-  double x_m_ = 0.0, v_mps_ = 0.0;
-  TimeNs drive_stamp_ns_ = 0;  // when x_m_, v_mps_ were sampled
-  bool have_drive_sample_ = false;
   int direction_ = 1;
   drivers::RangeScan scan_;  // the newest scan (fixed size, ~6 KB)
   bool have_scan_ = false;
@@ -152,7 +176,8 @@ class ControlLoop {
   std::uint32_t fault_flags_ = 0;
   safety::Mode last_mode_ = safety::Mode::kIdle;
   // The last command of each kind (indexed by dds::CommandKind), to name the
-  // sender and sequence when the supervisor rejects it.
+  // sender and sequence when the supervisor rejects it. Only kinds inside
+  // the enum are stored (a record comes from another thread: checked).
   static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kReset) + 1;
   dds::CommandRecord last_command_[kCommandKinds] = {};
   std::atomic<bool> shutdown_requested_{false};

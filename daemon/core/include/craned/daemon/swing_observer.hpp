@@ -6,17 +6,23 @@
 //
 //   theta_dd = -((M + m) g / (l M)) theta - F / (l M)
 //
-// discretised by zero-order hold. update() is one control period: predict
-// with the force applied during the last period, then, when the encoder
-// delivered a fresh sample, correct with it. A stale sample is not used
-// (prediction only), so a few missing samples do not make theta_dot jump.
-// The control loop instead predicts to each sample's own stamp (predict()
-// over each constant-force piece, then correct()), so the estimate is the
-// swing at the encoder's stamp whatever the sample's age; the
-// DelayCompensator carries it on to the actuation time.
+// discretised by zero-order hold.
 //
-// Threads: constructed at start-up (computes the gain); update() runs in the
-// real-time cycle (allocation-free, fixed-size Eigen types).
+// The control loop's StateEstimator (state_estimator.hpp) predicts to each
+// fresh sample's own stamp (predict() over each constant-force piece, every
+// piece at most 1 s) and corrects with it (correct()), so the estimate is
+// the swing at the encoder's stamp whatever the sample's age; the
+// DelayCompensator carries it on to the actuation time. A stale sample is
+// not used, so a few missing samples do not make theta_dot jump.
+//
+// update() is one whole control period on the period's discrete model
+// (predict with the force of the period that ended, correct when the sample
+// is fresh): the loop does not call it; the tests use it as the reference
+// that predict() over pieces of a period must agree with.
+//
+// Threads: constructed at start-up (computes the gain); reset(), predict()
+// and correct() run in the real-time cycle (allocation-free, fixed-size
+// Eigen types).
 #pragma once
 
 #include <Eigen/Core>
@@ -40,11 +46,15 @@ class SwingObserver {
 
   /// Starts from a known state (e.g. the first encoder sample, at rest).
   void reset(double theta_rad, double theta_dot_radps = 0.0);
-  /// One control period. `force_n`: the force applied over the period that
-  /// just ended; `fresh`: whether `theta_measured_rad` is a new valid sample.
+  /// One whole control period on the discrete model (the tests' reference;
+  /// the loop uses predict()/correct()). `force_n`: the force applied over the
+  /// period that just ended; `fresh`: whether `theta_measured_rad` is a new
+  /// valid sample.
   void update(double force_n, bool fresh, double theta_measured_rad);
-  /// Prediction only, over `dt_s` in [0, 1] s at a constant force (RT).
-  void predict(double dt_s, double force_n);
+  /// Prediction only, over `dt_s` at a constant force (RT). Returns false and
+  /// leaves the estimate as it is when `dt_s` is not in (0, 1] s (zoh_step's
+  /// range: a longer step would make it NaN); dt_s == 0 is a no-op (true).
+  bool predict(double dt_s, double force_n);
   /// Correction with a fresh sample taken at the estimate's time.
   void correct(double theta_measured_rad);
 
