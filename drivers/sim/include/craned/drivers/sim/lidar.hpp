@@ -55,7 +55,7 @@ class SimLidar final : public RangeScanner {
  public:
   explicit SimLidar(std::shared_ptr<SimWorld> world);
 
-  void configure(config::MapReader& params) override;
+  void configure(const DriverParameters& params) override;
   void configure(const SimLidarConfig& config);
   /// Where the simulated scanner sits on the trolley (start-up; kept by configure()).
   void set_mount(const ScannerMount& mount) { config_.mount = mount; }
