@@ -24,8 +24,8 @@ namespace {
 
 const std::string kSrc = CRANED_SOURCE_DIR;
 const std::string kWorldFile = kSrc + "/tests/world/agreement-world.yaml";
-constexpr double kTrolleyX = 0.3;   // the trolley stands here (no GOTO in the run)
-constexpr double kPeriod = 0.05;    // the scenario's period; sick-sim scans at 20 Hz to match
+constexpr double kTrolleyX = 0.3;  // the trolley stands here (no GOTO in the run)
+constexpr double kPeriod = 0.05;   // the scenario's period; sick-sim scans at 20 Hz to match
 constexpr double kHallEnd = 8.0;
 
 std::string read_file(const std::string& path) {
@@ -41,16 +41,22 @@ std::string write_scenario(const std::filesystem::path& dir) {
   std::ofstream out(path);
   out << "scenario:\n"
          "  name: agreement\n"
-         "  crane_config: " << kSrc << "/config/crane.yaml\n"
+         "  crane_config: "
+      << kSrc
+      << "/config/crane.yaml\n"
          "  normal: mpc\n"
          "  braking: optimal\n"
-         "  initial_position_m: " << kTrolleyX << "\n"
+         "  initial_position_m: "
+      << kTrolleyX
+      << "\n"
          "  target_m: 1.0\n"
-         "  goto_time_s: 100.0\n"   // never: the trolley stands
+         "  goto_time_s: 100.0\n"  // never: the trolley stands
          "  duration_s: 5.0\n"
          "safe_distance:\n"
          "  model: state\n"
-         "  file: " << kSrc << "/config/safe-distance.yaml\n"
+         "  file: "
+      << kSrc
+      << "/config/safe-distance.yaml\n"
          "  payload_width_m: 0.1\n"
          "  payload_height_m: 0.1\n"
          "  expansion_k: 0.8\n"
@@ -136,7 +142,8 @@ TEST(OneWorld, SimWorldTheScenarioAndSickSimSeeTheSameObstacleAtTheSamePlace) {
   // The run really had the obstacles in the lane, and the walker in front.
   EXPECT_GT(with_obstacle, 80);
   EXPECT_GT(walker_nearest, 20);
-  // The walker stands at 1.45 m from 3 s and is gone at 4 s; the person (2.0 m) is nearest otherwise.
+  // The walker stands at 1.45 m from 3 s and is gone at 4 s; the person (2.0 m) is nearest
+  // otherwise.
   EXPECT_NEAR(run.trace[70].true_distance_m, 1.45 - kTrolleyX, 1e-9);
   EXPECT_NEAR(run.trace[90].true_distance_m, 2.0 - kTrolleyX, 1e-9);
   EXPECT_TRUE(std::isnan(run.trace[5].true_distance_m));

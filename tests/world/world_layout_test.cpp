@@ -1,13 +1,13 @@
 // The world schema (craned/world/world_layout.hpp): reading, motion, the ray
 // caster, and the ideal 1-D lidar crane-scenario measures with.
+#include "craned/world/world_layout.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <numbers>
-
-#include "craned/world/world_layout.hpp"
 
 namespace craned::world {
 namespace {
@@ -31,9 +31,9 @@ std::string error_of(const std::string& text) {
 }
 
 TEST(WorldLayout, ABoxIsGivenByItsCentreAndItsNearFaceIsHalfItsLengthCloser) {
-  const WorldLayout w =
-      layout("obstacles:\n  - {name: person, shape: box, x_m: 1.4, y_m: 0.0, width_m: 0.4, "
-             "length_m: 0.4}\n");
+  const WorldLayout w = layout(
+      "obstacles:\n  - {name: person, shape: box, x_m: 1.4, y_m: 0.0, width_m: 0.4, "
+      "length_m: 0.4}\n");
   ASSERT_EQ(w.obstacles.size(), 1u);
   const Obstacle& o = w.obstacles[0];
   EXPECT_EQ(o.name, "person");
@@ -45,7 +45,8 @@ TEST(WorldLayout, ABoxIsGivenByItsCentreAndItsNearFaceIsHalfItsLengthCloser) {
 }
 
 TEST(WorldLayout, ACircleFaceIsItsCentreMinusItsRadius) {
-  const WorldLayout w = layout("obstacles:\n  - {shape: circle, x_m: 2.0, y_m: 0.0, width_m: 0.5}\n");
+  const WorldLayout w =
+      layout("obstacles:\n  - {shape: circle, x_m: 2.0, y_m: 0.0, width_m: 0.5}\n");
   EXPECT_DOUBLE_EQ(w.obstacles[0].x_near_at(0.0), 1.75);
   EXPECT_NEAR(w.cast_ray(0.0, 0.0, 0.0, 0.0), 1.75, 1e-12);
   EXPECT_DOUBLE_EQ(w.nearest_face_ahead(0.0, 0.0, 0.09), 1.75);
@@ -66,7 +67,7 @@ obstacles:
   EXPECT_NEAR(o.x_near_at(8.0), 1.7, 1e-12);  // stands still after moves_until_s
   EXPECT_NEAR(w.cast_ray(0.0, 0.0, 0.0, 3.0), 2.2, 1e-12);
   EXPECT_NEAR(w.cast_ray(0.0, 0.0, 0.0, 8.0), 1.7, 1e-12);
-  EXPECT_TRUE(std::isinf(w.cast_ray(0.0, 0.0, 0.0, 10.0)));  // gone
+  EXPECT_TRUE(std::isinf(w.cast_ray(0.0, 0.0, 0.0, 10.0)));       // gone
   EXPECT_TRUE(std::isnan(w.nearest_face_ahead(0.0, 1.0, 0.09)));  // not there yet
 }
 
@@ -97,8 +98,9 @@ TEST(WorldLayout, WallsEndEveryRayButAreNotObstaclesOfTheIdealLidar) {
 TEST(WorldLayout, ReadStrictlyNamingTheKey) {
   EXPECT_THAT(error_of("obstacles:\n  - {shape: box, x_m: 1, y_m: 0, width_m: 0.4, colour: red}\n"),
               HasSubstr("obstacles[0].colour: unknown key"));
-  EXPECT_THAT(error_of("obstacles:\n  - {shape: circle, x_m: 1, y_m: 0, width_m: 0.4, length_m: 1}\n"),
-              HasSubstr("obstacles[0].length_m: unknown key"));
+  EXPECT_THAT(
+      error_of("obstacles:\n  - {shape: circle, x_m: 1, y_m: 0, width_m: 0.4, length_m: 1}\n"),
+      HasSubstr("obstacles[0].length_m: unknown key"));
   EXPECT_THAT(error_of("obstacles:\n  - {shape: cone, x_m: 1, y_m: 0, width_m: 0.4}\n"),
               HasSubstr("obstacles[0].shape: must be one of circle, box"));
   EXPECT_THAT(error_of("obstacles:\n  - {shape: box, y_m: 0, width_m: 0.4}\n"),

@@ -37,7 +37,8 @@ CraneFile read_crane_file_reference(config::MapReader& holder, const std::string
   if (!std::filesystem::is_regular_file(file, ec)) {
     holder.fail(key, "'" + named + "': no such file (" + file + ")");
   }
-  const std::string from = holder.source() + ":" + std::to_string(holder.node(key).Mark().line + 1) + ": " +
+  const std::string from = holder.source() + ":" +
+                           std::to_string(holder.node(key).Mark().line + 1) + ": " +
                            holder.key_path(key);
   try {
     return load_crane_file(file);

@@ -108,8 +108,8 @@ double WorldLayout::cast_ray(double ox, double oy, double angle_rad, double t_s)
   return best;
 }
 
-bool WorldLayout::in_lane_ahead(const Obstacle& o, double x_m, double t_s,
-                                double lane_half_width_m, double time_tolerance_s) {
+bool WorldLayout::in_lane_ahead(const Obstacle& o, double x_m, double t_s, double lane_half_width_m,
+                                double time_tolerance_s) {
   if (!o.present_at(t_s, time_tolerance_s)) return false;
   if (std::abs(o.y_at(t_s)) - 0.5 * o.extent_y_m() > lane_half_width_m) return false;  // beside
   return o.x_far_at(t_s) > x_m;  // not wholly behind

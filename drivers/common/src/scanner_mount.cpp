@@ -19,8 +19,8 @@ ScannerMount read_scanner_mount(config::MapReader& r) {
 void refuse_scanner_mount_keys(const config::MapReader& section, const std::string& where) {
   for (const char* key : kScannerMountKeys) {
     if (section.has(key)) {
-      section.fail(key, std::string("the scanner's mounting pose is configured once, as ") +
-                            where + " (used by the driver and the perception alike); remove it here");
+      section.fail(key, std::string("the scanner's mounting pose is configured once, as ") + where +
+                            " (used by the driver and the perception alike); remove it here");
     }
   }
 }

@@ -21,8 +21,8 @@
 #include <memory>
 #include <string>
 
-#include "craned/controllers/controllers_config.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/controllers/controllers_config.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned {
@@ -34,8 +34,8 @@ struct CraneFile {
 };
 
 /// The sections a crane file holds, in order.
-inline constexpr const char* kCraneFileSections[] = {
-    "crane", "braking_mpc", "paper_braking_mpc", "positioning_mpc", "uniform_acceleration"};
+inline constexpr const char* kCraneFileSections[] = {"crane", "braking_mpc", "paper_braking_mpc",
+                                                     "positioning_mpc", "uniform_acceleration"};
 
 /// Reads a crane file strictly. Throws config::ConfigError (missing file,
 /// invalid YAML, a missing, unknown or bad key: each names file:line: key).
