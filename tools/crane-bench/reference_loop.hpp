@@ -13,8 +13,8 @@
 // Threads: a benchmark tool; single-threaded.
 #pragma once
 
-#include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 
 #include "craned/model/linear_model.hpp"
 #include "craned/qp/qp_solver.hpp"
@@ -31,7 +31,7 @@ struct SolveSample {
 /// The baselines of one step, on the same problem as its warm solve.
 struct BaselineSample {
   qp::QpStatus cold_status = qp::QpStatus::kInvalidInput;
-  double cold_us = 0;           ///< a solver without warm start
+  double cold_us = 0;  ///< a solver without warm start
   int cold_iterations = 0;
   double cold_difference = 0;   ///< max |x_cold - x_warm|
   double unconstrained_us = 0;  ///< Cholesky solve of H x = -g

@@ -84,9 +84,10 @@ World load_world_file(const std::string& file) {
     s.finish();
   }
   if (root.has("obstacles")) {
-    root.fail("obstacles", "the obstacles are in world.obstacles, in craned's one world schema "
-                           "(craned/world/world_layout.hpp): a circle of radius r at (x, y) is "
-                           "{shape: circle, x_m: x, y_m: y, width_m: 2 r}");
+    root.fail("obstacles",
+              "the obstacles are in world.obstacles, in craned's one world schema "
+              "(craned/world/world_layout.hpp): a circle of radius r at (x, y) is "
+              "{shape: circle, x_m: x, y_m: y, width_m: 2 r}");
   }
   if (root.has("world")) {
     MapReader w = root.map("world");

@@ -42,7 +42,7 @@ World load_world_file(const std::string& file);
 
 /// What --craned-world took from a file.
 struct CranedWorld {
-  bool has_mount = false;  ///< drivers.range_scanner.mount was there
+  bool has_mount = false;     ///< drivers.range_scanner.mount was there
   double trolley_x0_m = 0.0;  ///< world.initial_state.x_m
 };
 /// Adds the `world:` of a craned configuration (or of a scenario or a world

@@ -50,9 +50,10 @@ ScenarioSpec load_scenario(const std::string& file) {
     s.goto_time_s = r.number_or("goto_time_s", 0.0, Range::non_negative());
     s.duration_s = r.number("duration_s", Range::open_closed(0.0, 3600.0));
     if (r.has("obstacles")) {
-      r.fail("obstacles", "the obstacles are in the world: section now (world.obstacles, the "
-                          "schema of craned/world/world_layout.hpp: shape, centre x_m = face + "
-                          "length_m / 2, y_m, width_m, length_m, vx_mps, appear_s, moves_until_s)");
+      r.fail("obstacles",
+             "the obstacles are in the world: section now (world.obstacles, the "
+             "schema of craned/world/world_layout.hpp: shape, centre x_m = face + "
+             "length_m / 2, y_m, width_m, length_m, vx_mps, appear_s, moves_until_s)");
     }
     if (r.has("sensor")) {
       MapReader n = r.map("sensor");
@@ -107,7 +108,8 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
     if (braking && !stopped) sum.max_swing_braking_rad = std::max(sum.max_swing_braking_rad, std::abs(st[kTheta]));
     const double front = st[kX] + l * std::sin(st[kTheta]) + half_width;
     for (const world::Obstacle& o : spec.world.obstacles) {
-      if (!world::WorldLayout::in_lane_ahead(o, st[kX], t, lane, kScenarioTimeTolerance_s)) continue;
+      if (!world::WorldLayout::in_lane_ahead(o, st[kX], t, lane, kScenarioTimeTolerance_s))
+        continue;
       sum.min_clearance_m = std::min(sum.min_clearance_m, o.x_near_at(t) - front);
     }
   };

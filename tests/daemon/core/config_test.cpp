@@ -213,14 +213,14 @@ TEST(DaemonConfig, TheScannersMountIsRequiredKeyByKey) {
   for (const char* key : drivers::kScannerMountKeys) {
     ConfigFixture f;
     f.root()["drivers"]["range_scanner"]["mount"].remove(key);
-    EXPECT_THAT(expect_error(f).what(),
-                HasSubstr(std::string("drivers.range_scanner.mount.") + key +
-                          ": required key is missing"));
+    EXPECT_THAT(expect_error(f).what(), HasSubstr(std::string("drivers.range_scanner.mount.") +
+                                                  key + ": required key is missing"));
   }
   {
     ConfigFixture f;
     f.root()["drivers"]["range_scanner"]["mount"]["yaw_rad"] = 7;
-    EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.range_scanner.mount.yaw_rad: must be in"));
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner.mount.yaw_rad: must be in"));
   }
   {
     ConfigFixture f;
@@ -381,9 +381,9 @@ TEST(DaemonConfig, OutOfRangeValues) {
 }
 
 TEST(DaemonConfig, MissingRequiredKeys) {
-  const char* root_sections[] = {"crane_config", "controllers", "drivers",       "perception",
-                                 "loop",         "travel",      "dds",           "safe_distance",
-                                 "supervisor"};
+  const char* root_sections[] = {"crane_config", "controllers",   "drivers",
+                                 "perception",   "loop",          "travel",
+                                 "dds",          "safe_distance", "supervisor"};
   for (const char* s : root_sections) {
     ConfigFixture f;
     f.root().remove(s);

@@ -38,6 +38,7 @@
 #include <optional>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/controllers_config.hpp"
 #include "craned/daemon/delay_compensator.hpp"
 #include "craned/daemon/sample_monitor.hpp"
@@ -46,7 +47,6 @@
 #include "craned/drivers/registry.hpp"
 #include "craned/drivers/scanner_mount.hpp"
 #include "craned/drivers/sim/world.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/perception/obstacle_detector.hpp"
 #include "craned/safety/safety_config.hpp"

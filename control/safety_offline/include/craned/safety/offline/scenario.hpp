@@ -59,14 +59,14 @@ namespace craned::safety {
 struct ScenarioSpec {
   std::string file;           ///< where it was read from
   std::string name;
-  std::string crane_config;   ///< the crane file, resolved path
+  std::string crane_config;  ///< the crane file, resolved path
   std::string normal_kind = "mpc";
   std::string braking_kind = "optimal";
   double initial_position_m = 0.0;
   double target_m = 0.0;
   double goto_time_s = 0.0;
   double duration_s = 10.0;
-  world::WorldLayout world;   ///< the `world:` section (obstacles, optional hall)
+  world::WorldLayout world;  ///< the `world:` section (obstacles, optional hall)
   double sensor_noise_m = 0.0;
   std::uint64_t sensor_seed = 1;
   double sensor_latency_s = 0.0;
@@ -92,7 +92,8 @@ struct TraceRow {
   bool obstacle_present = false;      ///< tracked by the cycle
   double obstacle_distance_m = 0.0;   ///< filtered
   double obstacle_velocity_mps = 0.0; ///< filtered
-  double true_distance_m = std::numeric_limits<double>::quiet_NaN();  ///< nearest face in the lane - x
+  double true_distance_m =
+      std::numeric_limits<double>::quiet_NaN();  ///< nearest face in the lane - x
   double v_rel_mps = 0.0;
   double payload_front_m = 0.0;       ///< x + l sin(theta) + w(1+K)/2
 };

@@ -44,8 +44,8 @@
 #include <limits>
 #include <vector>
 
-#include "craned/drivers/types.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/drivers/types.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/model/state.hpp"
