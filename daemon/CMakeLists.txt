@@ -1,2 +1,4 @@
 # craned itself: configuration, real-time loop, DDS, service integration.
-craned_add_subdirectories(core dds service app)
+craned_add_subdirectories(
+  records  # craned_records: the cycle record's field table (header-only)
+  core dds service app)

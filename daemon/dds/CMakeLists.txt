@@ -20,7 +20,7 @@ endif()
 # Header-only: the records and queues shared with the real-time loop (no DDS).
 add_library(craned_dds_records INTERFACE)
 target_include_directories(craned_dds_records INTERFACE include)
-target_link_libraries(craned_dds_records INTERFACE craned_rt)
+target_link_libraries(craned_dds_records INTERFACE craned_records craned_rt)
 
 add_library(craned_dds
   src/records.cpp

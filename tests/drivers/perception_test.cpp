@@ -72,7 +72,7 @@ TEST(ObstacleDetector, CorridorFollowsThePayloadAndTheDirection) {
 TEST(ObstacleDetector, APersonAheadIsSeenAtItsNearestPoint) {
   const RangeScan s = take_scan(std::string(kHall) + "obstacles:\n" + person(1.2, 0.0), kFront);
   auto d = detector();
-  const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+  const ObstacleDetection m = d.detect(s, 0.0, +1);
   EXPECT_TRUE(m.present);
   EXPECT_FALSE(m.degraded);
   EXPECT_NEAR(m.distance_m, 1.0, 0.005);
@@ -86,12 +86,12 @@ TEST(ObstacleDetector, APersonAheadIsSeenAtItsNearestPoint) {
 
 TEST(ObstacleDetector, NothingInTheCorridorIsClearOnlyWhenTheCorridorWasSeen) {
   auto d = detector();
-  const ObstacleMeasurement in_hall = d.detect(take_scan(kHall, kFront), 0.0, +1);
+  const ObstacleDetection in_hall = d.detect(take_scan(kHall, kFront), 0.0, +1);
   EXPECT_FALSE(in_hall.present);
   EXPECT_FALSE(in_hall.degraded);
   EXPECT_GT(in_hall.corridor_beams, 300);
   // Open space, nothing within range: every beam is "no echo". Not clear: degraded.
-  const ObstacleMeasurement open = d.detect(take_scan("{}", kFront), 0.0, +1);
+  const ObstacleDetection open = d.detect(take_scan("{}", kFront), 0.0, +1);
   EXPECT_FALSE(open.present);
   EXPECT_TRUE(open.degraded);
   EXPECT_EQ(open.blind_beams, open.corridor_beams);
@@ -101,7 +101,7 @@ TEST(ObstacleDetector, APersonAtTheCorridorsEdgeIsSeen) {
   auto d = detector();
   // Centre 0.38 m to the side, radius 0.2: 1 cm of the person inside the 0.19 m half-width,
   // one or two returns; the rest of the person is outside.
-  const ObstacleMeasurement edge =
+  const ObstacleDetection edge =
       d.detect(take_scan(std::string(kHall) + "obstacles:\n" + person(1.2, 0.38), kFront), 0.0, +1);
   EXPECT_TRUE(edge.present);
   EXPECT_LE(std::abs(edge.lateral_m), 0.19 + 1e-6);
@@ -126,7 +126,7 @@ TEST(ObstacleDetector, AFarPersonSeenByOneBeamIsNotFilteredOut) {
       "angle_min_rad: -1.5707963267948966\nangle_max_rad: 1.5707963267948966\n"
       "angle_step_rad: 0.017453292519943295\nrange_max_m: 30\n";
   auto d = detector("look_ahead_m: 20");
-  const ObstacleMeasurement m = d.detect(take_scan(world, lidar), 0.0, +1);
+  const ObstacleDetection m = d.detect(take_scan(world, lidar), 0.0, +1);
   EXPECT_TRUE(m.present);
   EXPECT_EQ(m.points, 1);  // the case that matters: a single return
   EXPECT_NEAR(m.distance_m, 14.85, 0.01);
@@ -136,12 +136,12 @@ TEST(ObstacleDetector, ALoneSpuriousReturnNearbyIsFilteredButAPersonThereIsNot) 
   auto d = detector();
   RangeScan s = take_scan(kHall, kFront);
   s.range_m[kAhead] = 2.0f;  // dust: one return in the corridor, its neighbours see the far wall
-  const ObstacleMeasurement spurious = d.detect(s, 0.0, +1);
+  const ObstacleDetection spurious = d.detect(s, 0.0, +1);
   EXPECT_FALSE(spurious.present);
   EXPECT_EQ(spurious.clusters, 1);
   EXPECT_EQ(spurious.rejected_clusters, 1);
   // A thin pole at the same place is hit by several beams and is kept.
-  const ObstacleMeasurement pole = d.detect(
+  const ObstacleDetection pole = d.detect(
       take_scan(std::string(kHall) + "obstacles:\n" + person(2.05, 0.0, 0.1), kFront), 0.0, +1);
   EXPECT_TRUE(pole.present);
   EXPECT_NEAR(pole.distance_m, 2.0, 0.005);
@@ -153,7 +153,7 @@ TEST(ObstacleDetector, ReturnsBeyondRangeOrTooCloseAreIgnoredAndCountAsBlind) {
   const int blind_before = d.detect(s, 0.0, +1).blind_beams;
   for (int i = kAhead - 3; i <= kAhead + 3; ++i) s.range_m[i] = 25.0f;  // beyond range_max_m
   s.range_m[kAhead + 10] = 0.05f;                                       // below range_min_m
-  const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+  const ObstacleDetection m = d.detect(s, 0.0, +1);
   EXPECT_FALSE(m.present);
   EXPECT_EQ(m.blind_beams, blind_before + 8);
 }
@@ -166,7 +166,7 @@ TEST(ObstacleDetector, TooManyMissingReturnsDegradeTheScanButNeverHideAPerson) {
       const RangeScan s =
           take_scan(world, std::string(kFront) + "dropout_probability: " + std::to_string(dropout),
                     k * 40 * kMs);
-      const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+      const ObstacleDetection m = d.detect(s, 0.0, +1);
       EXPECT_TRUE(m.present) << "dropout " << dropout << " scan " << k;
       EXPECT_NEAR(m.distance_m, 1.0, 0.01);
       EXPECT_EQ(m.degraded, dropout > 0.2) << "dropout " << dropout << " scan " << k << ": "
@@ -186,7 +186,7 @@ TEST(ObstacleDetector, AnInvalidScanIsDegraded) {
 TEST(ObstacleDetector, HandlesBothDirectionsOfTravel) {
   const RangeScan s = take_scan(std::string(kHall) + "obstacles:\n" + person(-1.2, 0.0), kAllRound);
   auto d = detector();
-  const ObstacleMeasurement backwards = d.detect(s, 0.0, -1);
+  const ObstacleDetection backwards = d.detect(s, 0.0, -1);
   EXPECT_TRUE(backwards.present);
   EXPECT_NEAR(backwards.distance_m, 1.0, 0.005);
   EXPECT_FALSE(d.detect(s, 0.0, +1).present);  // behind us when going forward
@@ -199,7 +199,7 @@ TEST(ObstacleDetector, AFullCircleScanIsJoinedAcrossItsSeam) {
   for (int i = 0; i < s.count; ++i) on_person += s.range_m[i] < 1.5f;
   ASSERT_LT(s.range_m[0], 1.5f);
   ASSERT_LT(s.range_m[s.count - 1], 1.5f);
-  const ObstacleMeasurement m = detector().detect(s, 0.0, -1);
+  const ObstacleDetection m = detector().detect(s, 0.0, -1);
   EXPECT_EQ(m.points, on_person);
   EXPECT_EQ(m.clusters, 1);
 }
@@ -210,7 +210,7 @@ TEST(ObstacleDetector, ASwungPayloadWidensTheCorridorBehind) {
       take_scan(std::string(kHall) + "obstacles:\n" + person(-0.35, 0.0, 0.1), kAllRound);
   auto d = detector();
   EXPECT_FALSE(d.detect(s, 0.0, +1).present);
-  const ObstacleMeasurement swung = d.detect(s, -0.15, +1);  // payload 0.24 m behind the trolley
+  const ObstacleDetection swung = d.detect(s, -0.15, +1);  // payload 0.24 m behind the trolley
   EXPECT_TRUE(swung.present);
   // Its nearest point to the payload's rear edge (1.6 sin(-0.15) - 0.09 = -0.329 m): the
   // smallest s of its returns inside the corridor.
@@ -229,7 +229,7 @@ TEST(ObstacleDetector, UsesTheScannersMountingPose) {
   // Mounted backwards at the rear of the trolley.
   const std::string rear = "x_offset_m: -0.2\nyaw_rad: 3.141592653589793\n";
   const RangeScan back = take_scan(world, std::string(kFront) + rear);
-  const ObstacleMeasurement m = detector(rear).detect(back, 0.0, -1);
+  const ObstacleDetection m = detector(rear).detect(back, 0.0, -1);
   EXPECT_TRUE(m.present);
   EXPECT_NEAR(m.distance_m, 1.5, 0.005);
 }
@@ -238,7 +238,7 @@ TEST(ObstacleDetector, ReportsTheNearestObjectInTheCorridorOnly) {
   const std::string world = std::string(kHall) + "obstacles:\n" + person(3.0, 0.05) +
                             person(2.0, -0.1, 0.3) +
                             person(0.8, 1.0);  // the last one is beside the corridor
-  const ObstacleMeasurement m = detector().detect(take_scan(world, kFront), 0.0, +1);
+  const ObstacleDetection m = detector().detect(take_scan(world, kFront), 0.0, +1);
   EXPECT_TRUE(m.present);
   EXPECT_NEAR(m.distance_m, 1.85, 0.01);
   EXPECT_EQ(m.clusters, 2);
@@ -254,7 +254,7 @@ TEST(ObstacleDetector, FollowsAnApproachScanByScan) {
   RangeScan s;
   for (int k = 0; k < 40; ++k) {
     ASSERT_TRUE(lidar.read(k * 50 * kMs, s));
-    const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+    const ObstacleDetection m = d.detect(s, 0.0, +1);
     ASSERT_TRUE(m.present);
     EXPECT_NEAR(m.distance_m, 2.8 - 0.2 * 0.05 * k, 0.005) << k;
   }

@@ -86,7 +86,7 @@ TEST(Supervisor, IdleToMovingOnGoto) {
   EXPECT_EQ(out.actuation, Actuation::kNominal);
   EXPECT_TRUE(out.has_target);
   EXPECT_DOUBLE_EQ(out.target_m, 1.8);
-  const Event* e = find(out, EventType::kModeChanged);
+  const Event* e = find(out, EventType::kModeChange);
   ASSERT_NE(e, nullptr);
   EXPECT_EQ(e->from, Mode::kIdle);
   EXPECT_EQ(e->to, Mode::kMoving);

@@ -40,11 +40,11 @@ std::string state_line(const craned_State& s) {
   char buf[384];
   std::snprintf(buf, sizeof buf,
                 "%.*s #%llu %-7s x=%7.3f m  v=%6.3f m/s  theta=%7.4f rad  theta'=%7.4f rad/s  "
-                "F=%6.2f N  obstacle=%s  stop=%.2f m  zone=%.2f m  target=%.3f m  solve=%u us  "
+                "F=%6.2f N  obstacle=%s  reach=%.2f m  zone=%.2f m  target=%.3f m  solve=%.0f us  "
                 "overruns=%llu",
                 static_cast<int>(text_view(s.crane_id).size()), s.crane_id,
                 static_cast<unsigned long long>(s.cycle), mode_name(s.mode), s.x_m, s.v_mps,
-                s.theta_rad, s.theta_dot_radps, s.force_n, obstacle, s.predicted_stop_m,
+                s.theta_rad, s.theta_dot_radps, s.force_n, obstacle, s.predicted_reach_m,
                 s.zone_length_m, s.target_m, s.solve_us,
                 static_cast<unsigned long long>(s.overruns));
   return buf;

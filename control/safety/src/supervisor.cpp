@@ -16,23 +16,23 @@ const char* to_string(Mode m) {
 
 const char* to_string(Command c) {
   switch (c) {
-    case Command::kNone: return "none";
-    case Command::kGoto: return "goto";
-    case Command::kStop: return "stop";
-    case Command::kResume: return "resume";
-    case Command::kEstop: return "estop";
-    case Command::kReset: return "reset";
+    case Command::kNone: return "NONE";
+    case Command::kGoto: return "GOTO";
+    case Command::kStop: return "STOP";
+    case Command::kResume: return "RESUME";
+    case Command::kEstop: return "ESTOP";
+    case Command::kReset: return "RESET";
   }
   return "?";
 }
 
 const char* to_string(EventType e) {
   switch (e) {
-    case EventType::kModeChanged: return "mode_changed";
-    case EventType::kBrakeDecision: return "brake_decision";
-    case EventType::kUnavoidable: return "unavoidable";
-    case EventType::kArrived: return "arrived";
-    case EventType::kCommandRejected: return "command_rejected";
+    case EventType::kModeChange: return "MODE_CHANGE";
+    case EventType::kBrakeDecision: return "BRAKE_DECISION";
+    case EventType::kUnavoidable: return "UNAVOIDABLE";
+    case EventType::kArrived: return "ARRIVED";
+    case EventType::kCommandRejected: return "COMMAND_REJECTED";
   }
   return "?";
 }
@@ -46,7 +46,7 @@ bool braking_runs_in(Mode m) {
 void Supervisor::enter(Mode to, const SupervisorInput& in, SupervisorOutput& out) {
   if (to == mode_) return;
   Event e;
-  e.type = EventType::kModeChanged;
+  e.type = EventType::kModeChange;
   e.t_s = in.t_s;
   e.from = mode_;
   e.to = to;

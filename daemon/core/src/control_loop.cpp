@@ -82,6 +82,23 @@ dds::Mode to_dds_mode(Mode m) {
   return dds::Mode::kFault;
 }
 
+namespace {
+/// Field by field, as the table says; the mode mapped to the DDS enum.
+struct ToStateRecord {
+  template <class T>
+  void operator()(T& out, const T& in) const {
+    out = in;
+  }
+  void operator()(dds::Mode& out, safety::Mode in) const { out = to_dds_mode(in); }
+};
+}  // namespace
+
+dds::StateRecord to_state_record(const CycleRecord& r) {
+  dds::StateRecord s;
+  records::copy_dds_fields(s, r, ToStateRecord{});
+  return s;
+}
+
 ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
                          dds::RtChannels& channels, TelemetryQueue& telemetry)
     : config_(config),
@@ -176,23 +193,7 @@ void ControlLoop::report_faults(std::uint32_t flags, TimeNs now_ns, const dds::S
 }
 
 void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out, TimeNs now_ns) {
-  dds::StateRecord s;
-  s.stamp_ns = static_cast<std::uint64_t>(now_ns);
-  s.cycle = rec.cycle;
-  s.mode = to_dds_mode(rec.mode);
-  s.x_m = rec.x_m;
-  s.v_mps = rec.v_mps;
-  s.theta_rad = rec.theta_rad;
-  s.theta_dot_radps = rec.theta_dot_radps;
-  s.force_n = rec.force_n;
-  s.obstacle_present = rec.obstacle_present;
-  s.obstacle_distance_m = rec.obstacle_distance_m;
-  s.obstacle_velocity_mps = rec.obstacle_velocity_mps;
-  s.zone_length_m = rec.zone_length_m;
-  s.predicted_stop_m = rec.predicted_reach_m;
-  s.target_m = rec.target_m;
-  s.solve_us = static_cast<std::uint32_t>(rec.solve_us);
-  s.overruns = rec.overruns;
+  const dds::StateRecord s = to_state_record(rec);
   if (!channels_.state.try_push(s)) ++counters_.state_records_dropped;
 
   report_faults(rec.fault_flags, now_ns, s);
@@ -200,7 +201,7 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
   const auto stamp = static_cast<std::uint64_t>(now_ns);
   for (const safety::Event& e : out.events) {
     switch (e.type) {
-      case safety::EventType::kModeChanged:
+      case safety::EventType::kModeChange:
         push_event(dds::make_event(dds::EventKind::kModeChange, stamp, to_dds_mode(e.from),
                                    to_dds_mode(e.to), s, 0.0, safety::to_string(e.to)));
         break;
@@ -289,7 +290,7 @@ void ControlLoop::perceive(const Inputs& in, TimeNs now_ns) {
   bool scan_usable = true;
   if (have_scan_) {
     if (in.new_scan) {
-      const perception::ObstacleMeasurement m =
+      const perception::ObstacleDetection m =
           system_.detector->detect(scan_, state(kTheta), direction_);
       scan_degraded_ = m.degraded;
       obstacle_.present = m.present;
@@ -396,7 +397,9 @@ void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns
                               CycleRecord& rec) const {
   const safety::CycleOutput& out = d.out;
   const State& state = estimator_.state();
+  rec.stamp_ns = static_cast<std::uint64_t>(now_ns);
   rec.mode = out.mode;
+  rec.estimate_valid = estimator_.valid();
   rec.x_m = state(kX);
   rec.v_mps = state(kV);
   rec.theta_rad = state(kTheta);
@@ -406,9 +409,14 @@ void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns
   rec.obstacle_present = out.obstacle_present;
   rec.obstacle_distance_m = out.obstacle_distance_m;
   rec.obstacle_velocity_mps = out.obstacle_velocity_mps;
+  rec.obstacle_gated = out.obstacle_gated;
   rec.zone_length_m = out.zone_length_m;
   rec.x_d_m = out.x_d_m;
   rec.predicted_reach_m = out.predicted_reach_m;
+  rec.predicted_stop_time_s = out.predicted_stop_time_s;
+  rec.in_envelope = out.in_envelope;
+  rec.controller_ok = out.controller_ok;
+  rec.qp_iterations = static_cast<std::uint32_t>(std::max(out.qp_iterations, 0));
   rec.has_target = out.has_target;
   rec.target_m = out.target_m;
   rec.fault_flags = d.fault_flags;

@@ -2,34 +2,55 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
 namespace craned::daemon {
 
+namespace {
+
+// One CSV value of each field type (the table's csv_precision for doubles;
+// a double that is not meaningful, valid_if false, is nan).
+void csv_value(std::string& out, const records::FieldInfo& f, double v, bool valid) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", f.csv_precision, valid ? v : std::nan(""));
+  out += buf;
+}
+void csv_value(std::string& out, const records::FieldInfo&, std::uint64_t v, bool) {
+  out += std::to_string(v);
+}
+void csv_value(std::string& out, const records::FieldInfo&, std::uint32_t v, bool) {
+  out += std::to_string(v);
+}
+void csv_value(std::string& out, const records::FieldInfo&, bool v, bool) {
+  out += v ? '1' : '0';
+}
+void csv_value(std::string& out, const records::FieldInfo&, safety::Mode v, bool) {
+  out += safety::to_string(v);
+}
+
+}  // namespace
+
 std::string csv_header() {
-  return "t_s,cycle,mode,x_m,v_mps,theta_rad,theta_dot_radps,theta_measured_rad,force_n,"
-         "obstacle_present,obstacle_distance_m,obstacle_velocity_mps,zone_length_m,x_d_m,"
-         "predicted_reach_m,target_m,fault_flags,latency_us,exec_us,solve_us,overruns,"
-         "true_x_m,true_v_mps,true_theta_rad,command_us,drive_age_ms,swing_age_ms,lead_ms";
+  std::string out;
+  for (const records::FieldInfo& f : records::kCycleFields) {
+    if (!out.empty()) out += ',';
+    out += f.name;
+  }
+  return out;
 }
 
 std::string csv_row(const CycleRecord& r) {
-  char buf[640];
-  const double nan = std::nan("");
-  std::snprintf(buf, sizeof buf,
-                "%.3f,%llu,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
-                "%u,%.1f,%.1f,%.1f,%llu,%.6f,%.6f,%.6f,%.1f,%.3f,%.3f,%.3f",
-                r.t_s, static_cast<unsigned long long>(r.cycle), safety::to_string(r.mode), r.x_m,
-                r.v_mps, r.theta_rad, r.theta_dot_radps, r.theta_measured_rad, r.force_n,
-                r.obstacle_present ? 1 : 0, r.obstacle_present ? r.obstacle_distance_m : nan,
-                r.obstacle_present ? r.obstacle_velocity_mps : nan, r.zone_length_m, r.x_d_m,
-                r.predicted_reach_m, r.has_target ? r.target_m : nan, r.fault_flags, r.latency_us,
-                r.exec_us, r.solve_us, static_cast<unsigned long long>(r.overruns),
-                r.has_truth ? r.true_x_m : nan, r.has_truth ? r.true_v_mps : nan,
-                r.has_truth ? r.true_theta_rad : nan, r.command_us, r.drive_age_ms,
-                r.swing_age_ms, r.lead_ms);
-  return buf;
+  std::string out;
+  out.reserve(512);
+  bool first = true;
+  records::for_each_field(r, [&](const records::FieldInfo& f, const auto& value, bool valid) {
+    if (!first) out += ',';
+    first = false;
+    csv_value(out, f, value, valid);
+  });
+  return out;
 }
 
 std::string status_line(const CycleRecord& r) {

@@ -144,25 +144,23 @@ void DdsBridge::publish_pending() {
   }
 }
 
+namespace {
+/// StateRecord -> craned_State, field by field as the table says (the same
+/// member types; a type that differs between the IDL and the table does
+/// not compile).
+struct ToIdl {
+  template <class T>
+  void operator()(T& out, const T& in) const {
+    out = in;
+  }
+  void operator()(craned_Mode& out, Mode in) const { out = static_cast<craned_Mode>(in); }
+};
+}  // namespace
+
 void DdsBridge::publish_state(const StateRecord& r) {
   craned_State m{};
   set_text(m.crane_id, config_.crane_id);
-  m.stamp_ns = r.stamp_ns;
-  m.cycle = r.cycle;
-  m.mode = static_cast<craned_Mode>(r.mode);
-  m.x_m = r.x_m;
-  m.v_mps = r.v_mps;
-  m.theta_rad = r.theta_rad;
-  m.theta_dot_radps = r.theta_dot_radps;
-  m.force_n = r.force_n;
-  m.obstacle_present = r.obstacle_present;
-  m.obstacle_distance_m = r.obstacle_distance_m;
-  m.obstacle_velocity_mps = r.obstacle_velocity_mps;
-  m.zone_length_m = r.zone_length_m;
-  m.predicted_stop_m = r.predicted_stop_m;
-  m.target_m = r.target_m;
-  m.solve_us = r.solve_us;
-  m.overruns = r.overruns;
+  records::copy_dds_fields(m, r, ToIdl{});
   const dds_return_t rc = dds_write(state_writer_, &m);
   if (rc < 0) {
     if (stats_.write_errors++ == 0)

@@ -83,26 +83,20 @@ const char* event_kind_name(craned_EventKind kind) {
   return to_string(static_cast<EventKind>(kind));
 }
 
+namespace {
+// One State member of each type.
+void add(Object& o, const records::FieldInfo& f, double v) { o.num(f.name, v); }
+void add(Object& o, const records::FieldInfo& f, std::uint64_t v) { o.u64(f.name, v); }
+void add(Object& o, const records::FieldInfo& f, std::uint32_t v) { o.u64(f.name, v); }
+void add(Object& o, const records::FieldInfo& f, bool v) { o.boolean(f.name, v); }
+void add(Object& o, const records::FieldInfo& f, craned_Mode v) { o.str(f.name, mode_name(v)); }
+}  // namespace
+
 std::string to_json(const craned_State& s) {
-  return Object()
-      .raw("crane_id", text(s.crane_id))
-      .u64("stamp_ns", s.stamp_ns)
-      .u64("cycle", s.cycle)
-      .str("mode", mode_name(s.mode))
-      .num("x_m", s.x_m)
-      .num("v_mps", s.v_mps)
-      .num("theta_rad", s.theta_rad)
-      .num("theta_dot_radps", s.theta_dot_radps)
-      .num("force_n", s.force_n)
-      .boolean("obstacle_present", s.obstacle_present)
-      .num("obstacle_distance_m", s.obstacle_distance_m)
-      .num("obstacle_velocity_mps", s.obstacle_velocity_mps)
-      .num("zone_length_m", s.zone_length_m)
-      .num("predicted_stop_m", s.predicted_stop_m)
-      .num("target_m", s.target_m)
-      .u64("solve_us", s.solve_us)
-      .u64("overruns", s.overruns)
-      .done();
+  Object o;
+  o.raw("crane_id", text(s.crane_id));
+  records::for_each_dds_field(s, [&](const records::FieldInfo& f, const auto& v) { add(o, f, v); });
+  return o.done();
 }
 
 std::string to_json(const craned_Event& e) {

@@ -85,9 +85,9 @@ ObstacleDetector::Corridor ObstacleDetector::corridor(double theta_rad, int dire
   return c;
 }
 
-ObstacleMeasurement ObstacleDetector::detect(const RangeScan& scan, double theta_rad,
+ObstacleDetection ObstacleDetector::detect(const RangeScan& scan, double theta_rad,
                                              int direction) {
-  ObstacleMeasurement out;
+  ObstacleDetection out;
   out.stamp_ns = scan.header.stamp_ns;
   out.sequence = scan.header.sequence;
   const int n = std::clamp(scan.count, 0, RangeScan::kMaxBeams);

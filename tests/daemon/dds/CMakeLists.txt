@@ -3,7 +3,7 @@
 # uses its own domain id (71..89), as ctest runs the TESTs of one executable
 # in parallel processes; all of them on loopback only.
 craned_unit_test(test_dds_unit
-  SOURCES command_validator_test.cpp dds_settings_test.cpp
+  SOURCES command_validator_test.cpp dds_settings_test.cpp state_fields_test.cpp
   LIBS craned_dds)
 
 craned_integration_test(test_dds_loopback

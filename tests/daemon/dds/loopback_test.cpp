@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "craned.h"
@@ -135,23 +136,24 @@ TEST(DdsLoopback, StateRecordIsPublishedByThePublisherThread) {
   const dds_entity_t reader = peer.state_reader();
   bridge.start();
 
+  // Every field of the table gets its own value (walked, so that a field
+  // added to the table is checked without touching this test).
   StateRecord r;
-  r.stamp_ns = 123456789;
-  r.mode = Mode::kMoving;
-  r.x_m = 1.25;
-  r.v_mps = 0.3;
-  r.theta_rad = -0.01;
-  r.theta_dot_radps = 0.02;
-  r.force_n = 4.5;
-  r.obstacle_present = true;
-  r.obstacle_distance_m = 2.75;
-  r.obstacle_velocity_mps = -0.1;
-  r.zone_length_m = 1.5;
-  r.predicted_stop_m = 0.8;
-  r.target_m = 6.0;
-  r.solve_us = 420;
-  r.overruns = 3;
-
+  double next = 1.0;
+  auto set = [&](const records::FieldInfo&, auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (std::is_same_v<T, Mode>) {
+      v = Mode::kMoving;
+    } else if constexpr (std::is_same_v<T, bool>) {
+      v = true;
+    } else if constexpr (std::is_same_v<T, double>) {
+      v = next + 0.25;
+    } else {
+      v = static_cast<T>(next);
+    }
+    next += 1.0;
+  };
+  records::for_each_dds_field(r, set);
   // Best effort: push one record per try until one arrives.
   craned_State got{};
   std::uint64_t cycle = 0;
@@ -166,22 +168,19 @@ TEST(DdsLoopback, StateRecordIsPublishedByThePublisherThread) {
   });
   ASSERT_TRUE(arrived);
   EXPECT_STREQ(got.crane_id, kCrane);
-  EXPECT_EQ(got.stamp_ns, 123456789u);
   EXPECT_GE(got.cycle, 1u);
+  // Every other field as pushed.
+  std::vector<double> sent, received;
+  auto value = [](std::vector<double>& out) {
+    return [&out](const records::FieldInfo& f, const auto& v) {
+      if (std::string(f.name) == "cycle") return;  // counted up per try
+      out.push_back(static_cast<double>(v));
+    };
+  };
+  records::for_each_dds_field(r, value(sent));
+  records::for_each_dds_field(got, value(received));
+  EXPECT_EQ(received, sent);
   EXPECT_EQ(got.mode, craned_MODE_MOVING);
-  EXPECT_EQ(got.x_m, 1.25);
-  EXPECT_EQ(got.v_mps, 0.3);
-  EXPECT_EQ(got.theta_rad, -0.01);
-  EXPECT_EQ(got.theta_dot_radps, 0.02);
-  EXPECT_EQ(got.force_n, 4.5);
-  EXPECT_TRUE(got.obstacle_present);
-  EXPECT_EQ(got.obstacle_distance_m, 2.75);
-  EXPECT_EQ(got.obstacle_velocity_mps, -0.1);
-  EXPECT_EQ(got.zone_length_m, 1.5);
-  EXPECT_EQ(got.predicted_stop_m, 0.8);
-  EXPECT_EQ(got.target_m, 6.0);
-  EXPECT_EQ(got.solve_us, 420u);
-  EXPECT_EQ(got.overruns, 3u);
   EXPECT_GE(bridge.stats().states_published, 1u);
 }
 

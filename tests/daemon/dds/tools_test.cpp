@@ -106,11 +106,9 @@ TEST(CraneMonitor, OnceJsonPrintsOneStateObjectWithEveryField) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, StartsWith(std::string("{\"crane_id\":\"") + kCrane + "\""));
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "exactly one line: " << r.out;
-  for (const char* key :
-       {"stamp_ns", "cycle", "mode", "x_m", "v_mps", "theta_rad", "theta_dot_radps", "force_n",
-        "obstacle_present", "obstacle_distance_m", "obstacle_velocity_mps", "zone_length_m",
-        "predicted_stop_m", "target_m", "solve_us", "overruns"}) {
-    EXPECT_THAT(r.out, HasSubstr(std::string("\"") + key + "\":")) << key;
+  for (const records::FieldInfo& f : records::kCycleFields) {
+    if (!f.dds) continue;
+    EXPECT_THAT(r.out, HasSubstr(std::string("\"") + f.name + "\":")) << f.name;
   }
   EXPECT_THAT(r.out, HasSubstr("\"mode\":\"IDLE\""));
   EXPECT_THAT(r.out, HasSubstr("\"x_m\":1.5"));

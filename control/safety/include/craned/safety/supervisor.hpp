@@ -37,19 +37,22 @@ enum class Mode : std::uint8_t { kIdle, kMoving, kBraking, kHolding, kFault, kEs
 const char* to_string(Mode m);
 
 enum class Command : std::uint8_t { kNone, kGoto, kStop, kResume, kEstop, kReset };
+/// "GOTO", "STOP", ... (the IDL's COMMAND_* names; "NONE").
 const char* to_string(Command c);
 
 enum class EventType : std::uint8_t {
-  kModeChanged,      ///< from -> to
+  kModeChange,      ///< from -> to
   kBrakeDecision,    ///< value: obstacle distance d (m), value2: zone length L (m)
   kUnavoidable,      ///< value: predicted impact speed (m/s), value2: d (m)
   kArrived,          ///< the nominal controller reached its target
   kCommandRejected,  ///< command: which one
 };
+/// "MODE_CHANGE", "BRAKE_DECISION", "UNAVOIDABLE", "ARRIVED",
+/// "COMMAND_REJECTED" (the IDL's EVENT_* names where it has one).
 const char* to_string(EventType e);
 
 struct Event {
-  EventType type = EventType::kModeChanged;
+  EventType type = EventType::kModeChange;
   double t_s = 0.0;
   Mode from = Mode::kIdle;
   Mode to = Mode::kIdle;

@@ -186,5 +186,7 @@ class ControlLoop {
 
 /// safety::Mode -> the DDS mode (same meaning).
 dds::Mode to_dds_mode(safety::Mode m);
+/// The record's `dds` fields (RT: allocation-free).
+dds::StateRecord to_state_record(const CycleRecord& r);
 
 }  // namespace craned::daemon

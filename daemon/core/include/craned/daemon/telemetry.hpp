@@ -1,15 +1,18 @@
 // The per-cycle record the control loop hands to the non-real-time side for
 // the CSV log, the console status line and the run summary (the DDS
-// publisher gets its own dds::StateRecord through dds::RtChannels). Fixed
-// size and trivially copyable: filled on the control thread's stack and
-// pushed with SpscQueue::try_push; a full queue drops the record and the
-// loop counts it.
+// publisher gets the record's `dds` fields as a dds::StateRecord through
+// dds::RtChannels). Both are defined by one field table,
+// craned/records/cycle_fields.hpp. Fixed size and trivially copyable: filled
+// on the control thread's stack and pushed with SpscQueue::try_push; a full
+// queue drops the record and the loop counts it.
 //
 // Threads: written by the control thread, read by the telemetry thread.
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
+#include "craned/records/cycle_fields.hpp"
 #include "craned/rt/spsc_queue.hpp"
 #include "craned/safety/supervisor.hpp"
 
@@ -29,48 +32,16 @@ inline constexpr int kFaultFlagCount = 7;
 /// Short text for one flag ("swing sensor stale", ...).
 const char* fault_flag_text(std::uint32_t flag);
 
+/// One control cycle: every field of the cycle record's table
+/// (craned/records/cycle_fields.hpp: type, unit and meaning of each; the
+/// CSV log, the DDS State sample and its JSON are all derived from it).
 struct CycleRecord {
-  std::uint64_t cycle = 0;
-  double t_s = 0.0;  ///< since the loop's start (the first release)
-  safety::Mode mode = safety::Mode::kIdle;
-  // The state the cycle used (drive feedback + swing observer).
-  double x_m = 0.0;
-  double v_mps = 0.0;
-  double theta_rad = 0.0;
-  double theta_dot_radps = 0.0;
-  double theta_measured_rad = 0.0;  ///< the encoder's last sample
-  double force_n = 0.0;             ///< commanded for the next period
-  // Safety.
-  bool braking_started = false;
-  bool obstacle_present = false;
-  double obstacle_distance_m = 0.0;
-  double obstacle_velocity_mps = 0.0;
-  double zone_length_m = 0.0;
-  double x_d_m = 0.0;
-  double predicted_reach_m = 0.0;
-  bool has_target = false;
-  double target_m = 0.0;
-  bool at_rest = false;
-  std::uint32_t fault_flags = 0;
-  // Timing of this cycle.
-  double latency_us = 0.0;     ///< wake-up - release
-  double exec_us = 0.0;        ///< wake-up to the end of the cycle's work
-  double solve_us = 0.0;       ///< SafetyCycle::step
-  double command_us = 0.0;     ///< the solve's start to the drive's command written (0: none)
-  // Delay compensation: the samples' ages at the cycle's time, and how far
-  // beyond it the controllers' state was carried (to the force's acting time).
-  double drive_age_ms = 0.0;
-  double swing_age_ms = 0.0;
-  double lead_ms = 0.0;
-  std::uint64_t overruns = 0;  ///< so far
-  // The simulated world's true state at the cycle (sim drivers only).
-  bool has_truth = false;
-  double world_t_s = 0.0;  ///< the world's time (s since its epoch)
-  double true_x_m = 0.0;
-  double true_v_mps = 0.0;
-  double true_theta_rad = 0.0;
-  double true_theta_dot_radps = 0.0;
+  using Mode = safety::Mode;
+  static constexpr bool kAlways = true;  ///< valid_if of the fields that are always meaningful
+  CRANED_CYCLE_FIELDS(CRANED_RECORD_MEMBER_ALL)
 };
+
+static_assert(std::is_trivially_copyable_v<CycleRecord>);
 
 using TelemetryQueue = rt::SpscQueue<CycleRecord, 512>;
 

@@ -23,7 +23,8 @@
 
 namespace craned::daemon {
 
-/// The CSV header line (without newline) and one row.
+/// The CSV header line (without newline) and one row: every field of the
+/// cycle record's table, in its order (craned/records/cycle_fields.hpp).
 std::string csv_header();
 std::string csv_row(const CycleRecord& r);
 

@@ -20,6 +20,7 @@
 #include <string_view>
 #include <type_traits>
 
+#include "craned/records/cycle_fields.hpp"
 #include "craned/rt/fixed_text.hpp"
 #include "craned/rt/spsc_queue.hpp"
 
@@ -75,25 +76,12 @@ const char* to_string(CommandKind kind) noexcept;
 using rt::set_text;
 using rt::text_view;
 
-/// One control cycle, pushed by the loop once per cycle. The crane id is
-/// added by the publisher. Units as in the field names.
+/// One control cycle, pushed by the loop once per cycle: the `dds` fields of
+/// the cycle record's table (craned/records/cycle_fields.hpp; units and
+/// meanings there), the members of craned::State in the IDL. The crane id is
+/// added by the publisher.
 struct StateRecord {
-  std::uint64_t stamp_ns = 0;  ///< time of the cycle, ns (CLOCK_MONOTONIC)
-  std::uint64_t cycle = 0;     ///< control cycle counter since start
-  Mode mode = Mode::kFault;
-  double x_m = 0.0;
-  double v_mps = 0.0;
-  double theta_rad = 0.0;
-  double theta_dot_radps = 0.0;
-  double force_n = 0.0;
-  bool obstacle_present = false;
-  double obstacle_distance_m = 0.0;
-  double obstacle_velocity_mps = 0.0;
-  double zone_length_m = 0.0;
-  double predicted_stop_m = 0.0;
-  double target_m = 0.0;
-  std::uint32_t solve_us = 0;  ///< controller time in this cycle, us
-  std::uint64_t overruns = 0;  ///< missed deadlines since start
+  CRANED_CYCLE_FIELDS(CRANED_RECORD_MEMBER_DDS)
 };
 
 /// Something that happened. The publisher adds the crane id and the event

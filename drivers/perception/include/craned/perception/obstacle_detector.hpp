@@ -1,6 +1,6 @@
 // Obstacles from a scan: which lidar returns lie in the corridor that the
 // (expanded) payload sweeps ahead of it, grouped into objects, and how far
-// along the rail the nearest object is. One ObstacleMeasurement per scan; the
+// along the rail the nearest object is. One ObstacleDetection per scan; the
 // obstacle's velocity is estimated downstream (craned_safety's ObstacleTracker
 // consumes successive distance_m values).
 //
@@ -88,7 +88,7 @@ struct ObstacleDetectorConfig {
 ObstacleDetectorConfig read_obstacle_detector_config(config::MapReader& section);
 
 /// The result for one scan. Fixed size.
-struct ObstacleMeasurement {
+struct ObstacleDetection {
   drivers::TimeNs stamp_ns = 0;  ///< the scan's stamp (when it was measured)
   std::uint32_t sequence = 0;    ///< the scan's sequence
   bool degraded = true;          ///< too little of the corridor seen: treat as stale/invalid
@@ -114,7 +114,7 @@ class ObstacleDetector {
 
   /// RT. `theta_rad`: the present swing angle (moves the payload's rear edge);
   /// `direction`: +1 travelling towards +x, -1 towards -x (0 counts as +1).
-  ObstacleMeasurement detect(const drivers::RangeScan& scan, double theta_rad, int direction);
+  ObstacleDetection detect(const drivers::RangeScan& scan, double theta_rad, int direction);
 
   /// The corridor in (s, y): s from s_rear_m to s_front_m, |y| <= half_width_m.
   struct Corridor {
