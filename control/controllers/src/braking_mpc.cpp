@@ -218,7 +218,11 @@ double BrakingMpc::step(const State& state, double /*t_s*/) {
     force = previous_[0];
     slack_ = previous_[nu];
   } else {
-    // Keep following the last good plan (its next move).
+    // Not solved: the second move of the last solved plan (what it planned
+    // for this period). previous_ is not shifted, so while the QP keeps
+    // failing this same move is applied every period: a stale move, not the
+    // rest of that plan. ok = false reports it (the loop carries it into the
+    // record as controller_ok).
     info_.ok = false;
     force = previous_[std::min(1, nu - 1)];
     solver_->clear_warm_start();

@@ -140,7 +140,7 @@ double PositioningMpc::step(const State& s, double /*t_s*/) {
     force = solver_->x()[0];
     info_.ok = st == qp::QpStatus::kSolved;
   } else {
-    info_.ok = false;
+    info_.ok = false;  // force stays 0 N: the trolley coasts for this period
     solver_->clear_warm_start();
   }
   force = std::clamp(force, -crane_.force_max_n, crane_.force_max_n);

@@ -83,7 +83,6 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
   }
   const Zone zone = zone_.compute(out.x_d_m, theta, out.v_rel_mps);
   out.zone_length_m = zone.length_m;
-  out.front_reach_m = zone.front_reach_m;
   out.predicted_reach_m = x + crane_.rope_length_m * std::sin(theta) + out.x_d_m;
 
   // 3. The supervisor.

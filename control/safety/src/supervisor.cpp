@@ -74,7 +74,6 @@ bool Supervisor::obstacle_clear(const SupervisorInput& in) const {
 void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
   out.events.clear();
   out.start_nominal = out.start_braking = false;
-  out.clear_for_s = 0.0;
   const Commands& c = in.commands;
   const Mode before = mode_;
 
@@ -168,7 +167,6 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
         }
         const bool clear_long_enough =
             clear_since_s_ >= 0.0 && in.t_s - clear_since_s_ >= s_.clear_time_s - 1e-9;
-        out.clear_for_s = clear_since_s_ >= 0.0 ? in.t_s - clear_since_s_ : 0.0;
         if (clear_long_enough && (s_.auto_resume || c.resume)) {
           reason_ = BrakeReason::kNone;
           enter(Mode::kMoving, in, out);

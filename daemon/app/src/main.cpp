@@ -250,10 +250,14 @@ int run(const Options& opt) {
   const std::string json = summary_json(sink->summary(), timing);
   spdlog::info(
       "stopped after {} cycles: overruns {}, latency p99 {} us max {} us, exec p99 {} us "
-      "max {} us; dropped: state {} events {} telemetry {}",
+      "max {} us; dropped: state {} events {} telemetry {} supervisor events {}; stale cycles "
+      "(lost samples): swing {} ({}) scanner {} ({}) drive {} ({}); commands {} (unknown kind "
+      "{}); estimator re-initialised {}, carries cut {}",
       n.cycles, n.overruns, loop.latency().percentile_us(0.99), loop.latency().max_us(),
       loop.exec_time().percentile_us(0.99), loop.exec_time().max_us(), n.state_records_dropped,
-      n.event_records_dropped, n.telemetry_dropped);
+      n.event_records_dropped, n.telemetry_dropped, n.supervisor_events_dropped, n.swing_stale,
+      n.swing_lost, n.scanner_stale, n.scanner_lost, n.drive_stale, n.drive_lost, n.commands,
+      n.commands_invalid, n.estimator_reinitialisations, n.carries_cut);
   if (!opt.summary.empty()) {
     std::ofstream out(opt.summary);
     out << json << "\n";

@@ -416,6 +416,8 @@ void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns
   rec.predicted_stop_time_s = out.predicted_stop_time_s;
   rec.in_envelope = out.in_envelope;
   rec.controller_ok = out.controller_ok;
+  rec.actuation = static_cast<std::uint32_t>(out.actuation);
+  rec.brake_reason = static_cast<std::uint32_t>(out.reason);
   rec.qp_iterations = static_cast<std::uint32_t>(std::max(out.qp_iterations, 0));
   rec.has_target = out.has_target;
   rec.target_m = out.target_m;
@@ -451,6 +453,12 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   counters_.swing_stale = swing_monitor_.stale_total();
   counters_.scanner_stale = scanner_monitor_.stale_total();
   counters_.drive_stale = drive_monitor_.stale_total();
+  counters_.swing_lost = swing_monitor_.lost_total();
+  counters_.scanner_lost = scanner_monitor_.lost_total();
+  counters_.drive_lost = drive_monitor_.lost_total();
+  counters_.estimator_reinitialisations = estimator_.reinitialisations();
+  counters_.carries_cut = estimator_.compensator().horizon_limited();
+  counters_.supervisor_events_dropped += static_cast<std::uint64_t>(d.out.events.dropped);
   const TimeNs exec_ns = monotonic_now_ns() - wake_ns;
   rec.latency_us = ns_to_us(latency_ns);
   rec.exec_us = ns_to_us(exec_ns);

@@ -48,6 +48,36 @@ TEST(ControlLoop, PaperScenarioBrakesInFrontOfThePersonAndHolds) {
   EXPECT_EQ(rig.states().back().mode, dds::Mode::kHolding);
 }
 
+TEST(ControlLoop, TheRecordCarriesTheControllersAndTheEstimatesStatus) {
+  LoopRig rig;
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return at_rest_in(r, Mode::kHolding); }, 400));
+  ASSERT_EQ(rig.states().size(), rig.records().size());
+  bool saw_braking = false;
+  for (std::size_t i = 0; i < rig.records().size(); ++i) {
+    const CycleRecord& r = rig.records()[i];
+    const dds::StateRecord& s = rig.states()[i];
+    EXPECT_TRUE(r.estimate_valid) << "t=" << r.t_s;
+    EXPECT_TRUE(r.controller_ok) << "t=" << r.t_s;
+    EXPECT_TRUE(r.in_envelope) << "t=" << r.t_s;
+    EXPECT_EQ(r.stamp_ns, static_cast<std::uint64_t>(i) * rig.period_ns());
+    // The DDS sample is the record's dds fields.
+    EXPECT_EQ(s.stamp_ns, r.stamp_ns);
+    EXPECT_EQ(s.estimate_valid, r.estimate_valid);
+    EXPECT_EQ(s.controller_ok, r.controller_ok);
+    EXPECT_EQ(s.in_envelope, r.in_envelope);
+    EXPECT_EQ(s.predicted_reach_m, r.predicted_reach_m);
+    EXPECT_EQ(s.solve_us, r.solve_us);
+    if (r.mode == Mode::kBraking) {
+      saw_braking = true;
+      EXPECT_EQ(r.actuation, static_cast<std::uint32_t>(safety::Actuation::kBraking));
+      EXPECT_EQ(r.brake_reason, static_cast<std::uint32_t>(safety::BrakeReason::kObstacle));
+      EXPECT_GT(r.qp_iterations, 0u) << "the braking MPC solved a QP";
+    }
+  }
+  EXPECT_TRUE(saw_braking);
+}
+
 TEST(ControlLoop, TheObserversSwingRateFollowsTheTruth) {
   LoopRig rig;
   rig.step_until([](const CycleRecord& r) { return r.t_s > 6.0; }, 200);

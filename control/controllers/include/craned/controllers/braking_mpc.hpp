@@ -27,8 +27,10 @@
 // feasible under model mismatch. Once at rest (|v| < rest_velocity_mps and
 // swing amplitude < rest_swing_rad) it stops solving, holds the centre-of-mass
 // velocity at zero (a small damping force) and reports at_rest; it
-// re-engages if the state leaves rest. If a solve fails it applies the next
-// move of the last good plan and reports ok = false. At configuration and on reaching
+// re-engages if the state leaves rest. If a solve fails it applies the second
+// move of the last solved plan and reports ok = false; while solves keep
+// failing it repeats that same move (the plan is not shifted). At
+// configuration and on reaching
 // rest it solves once from a typical braking state, so that the step at a
 // braking decision warm-starts near its solution.
 //

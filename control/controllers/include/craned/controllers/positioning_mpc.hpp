@@ -12,7 +12,10 @@
 // Constraints: |F| <= F_max (bounds), |theta_k| <= theta_max - margin and
 // |v_k| <= v_max at every predicted step, soft with one heavily penalised
 // slack each (exact penalty), so the QP is feasible under model mismatch.
-// Nc moves, the last one held to the horizon end (predict()).
+// Nc moves, the last one held to the horizon end (predict()). A solve that
+// stops at the iteration limit applies its first move with ok = false; a
+// solve that fails otherwise applies 0 N (the trolley coasts) with ok =
+// false.
 //
 // Threads: construction at start-up (builds and factorises the QP);
 // set_target/start/step in the real-time cycle, allocation-free.

@@ -50,7 +50,6 @@ struct CycleOutput {
   double predicted_reach_m = 0.0;  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
   bool in_envelope = true;         ///< state model: the state is inside its learned envelope
   double zone_length_m = 0.0;      ///< L (from the trolley position x)
-  double front_reach_m = 0.0;      ///< L - w(1+K)/2
 
   bool obstacle_present = false;   ///< a tracked obstacle
   double obstacle_distance_m = 0.0;   ///< filtered d, from x to its nearest point

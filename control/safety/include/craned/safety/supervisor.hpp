@@ -126,7 +126,6 @@ struct SupervisorOutput {
   bool has_target = false;
   double target_m = 0.0;
   BrakeReason reason = BrakeReason::kNone;
-  double clear_for_s = 0.0;    ///< HOLDING: how long the obstacle has been clear
   EventList events;
 };
 

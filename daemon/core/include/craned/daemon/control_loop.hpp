@@ -63,6 +63,12 @@ struct LoopCounters {
   std::uint64_t swing_stale = 0;            ///< stale cycles, per stream
   std::uint64_t scanner_stale = 0;
   std::uint64_t drive_stale = 0;
+  std::uint64_t swing_lost = 0;             ///< samples skipped by the sequence, per stream
+  std::uint64_t scanner_lost = 0;
+  std::uint64_t drive_lost = 0;
+  std::uint64_t estimator_reinitialisations = 0;  ///< after a gap or a non-finite estimate
+  std::uint64_t carries_cut = 0;            ///< carries cut to max_horizon_s (DelayCompensator)
+  std::uint64_t supervisor_events_dropped = 0;  ///< more events in one cycle than EventList holds
 };
 
 class ControlLoop {

@@ -65,6 +65,10 @@
   X(f64, target_m, "m", dds, 4, has_target, "the positioning target")                           \
   X(boolean, at_rest, "", local, 0, kAlways, "the crane is at rest (speed and swing amplitude below the rest criterion)") \
   X(boolean, braking_started, "", local, 0, kAlways, "the braking decision was taken in this cycle") \
+  X(u32, actuation, "", local, 0, kAlways,                                                      \
+    "which controller drove the trolley: 0 none, 1 nominal, 2 braking, 3 hold (safety::Actuation)") \
+  X(u32, brake_reason, "", local, 0, kAlways,                                                   \
+    "why it brakes: 0 none, 1 obstacle, 2 stop, 3 fault, 4 estop (safety::BrakeReason)")      \
   X(boolean, controller_ok, "", dds, 0, kAlways, "the active controller's step succeeded (StepInfo::ok)") \
   X(u32, qp_iterations, "", local, 0, kAlways, "active-set iterations of the active controller's QP") \
   X(u32, fault_flags, "", dds, 0, kAlways, "why the loop raised the fault input (FaultFlag bits; 0: none)") \
