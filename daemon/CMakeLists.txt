@@ -1,2 +1,3 @@
-# craned itself: configuration, real-time loop, DDS, service integration.
-craned_add_subdirectories(core dds service app)
+# craned itself: configuration, real-time loop, DDS, service integration,
+# recording (MCAP).
+craned_add_subdirectories(core dds service record app)
