@@ -13,3 +13,15 @@ if(TARGET craned_alloc_counter)
     SOURCES alloc_test.cpp
     LIBS craned_mcap craned_alloc_counter)
 endif()
+
+# The independent reader: files written by craned's recorder, read by the
+# reference TypeScript reader (@mcap/core from tools/mcap-check's lockfile,
+# installed by tools/deps).
+if(NOT CRANED_UNIT_TESTS_ONLY)
+  add_executable(mcap_sample mcap_sample.cpp)
+  target_link_libraries(mcap_sample PRIVATE craned_mcap)
+  add_test(NAME record_mcap_npm_check
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/npm_check.sh $<TARGET_FILE:mcap_sample>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/npm_check)
+  set_tests_properties(record_mcap_npm_check PROPERTIES LABELS integration TIMEOUT 120)
+endif()
