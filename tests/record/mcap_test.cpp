@@ -567,5 +567,32 @@ TEST(McapReader, SummaryProblemsAreNamed) {
   (void)so;
 }
 
+// The checked-in seeds of mcap_reader_fuzz are what their names say.
+TEST(McapFuzzSeeds, AreWhatTheirNamesSay) {
+  const std::filesystem::path dir =
+      std::filesystem::path(CRANED_SOURCE_DIR) / "tests/fuzz/mcap_reader_corpus";
+  int seen = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    SCOPED_TRACE(name);
+    std::ifstream in(e.path(), std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_LT(bytes.size(), 20000u);
+    bool whole = false;
+    try {
+      McapReader::open(mcap::memory_source(bytes)).validate();
+      whole = true;
+    } catch (const McapError&) {
+    }
+    EXPECT_EQ(whole, name.rfind("valid_", 0) == 0);
+    const mcap::RecoveryReport rep = mcap::recover(*mcap::memory_source(bytes));
+    // A broken summary leaves the data section whole.
+    const bool data_whole = name.rfind("valid_", 0) == 0 || name == "crc_broken_summary";
+    EXPECT_EQ(rep.reached_data_end, data_whole) << rep.stop_reason;
+    ++seen;
+  }
+  EXPECT_GE(seen, 10);
+}
+
 }  // namespace
 }  // namespace craned::record
