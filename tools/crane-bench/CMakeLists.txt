@@ -13,3 +13,8 @@ if(TARGET craned_daemon_core)
   target_sources(crane-bench PRIVATE bench_delay.cpp)
   target_link_libraries(crane-bench PRIVATE craned_daemon_core)
 endif()
+# What recording costs the cycle (the recorder's push).
+if(TARGET craned_mcap)
+  target_sources(crane-bench PRIVATE bench_recorder.cpp)
+  target_link_libraries(crane-bench PRIVATE craned_mcap)
+endif()

@@ -5,7 +5,8 @@
 //                             {"median_us", "p99_us", "max_us",
 //                              "max_violation", "max_iterations"}
 //   crane-bench [gbench args] Google Benchmark (BM_Reference, and the
-//                             controller benchmarks when built)
+//                             controller, delay-compensation and recorder
+//                             benchmarks when built)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
