@@ -79,7 +79,8 @@ int main(int argc, char** argv) {
   const McapReader r = McapReader::open(memory_source(zstd));
   const ChunkIndex& last = r.chunk_indexes().back();
   save(dir, "truncated_in_chunk",
-       Bytes(zstd.begin(), zstd.begin() + static_cast<long>(last.chunk_start_offset + last.chunk_length / 2)));
+       Bytes(zstd.begin(),
+             zstd.begin() + static_cast<long>(last.chunk_start_offset + last.chunk_length / 2)));
   save(dir, "truncated_before_summary",
        Bytes(zstd.begin(), zstd.begin() + static_cast<long>(r.data_end_offset())));
 

@@ -20,10 +20,13 @@ TEST(RecorderAlloc, PushAllocatesNothing) {
   RecorderOptions o;
   o.file = std::filesystem::path(::testing::TempDir()) / "recorder_alloc.mcap";
   Recorder rec(o);
-  auto& small = rec.add_channel<std::int64_t, 8>(
-      {"/a", "s", "{}", [](const std::int64_t& v, JsonWriter& w) { w.begin_object().field("v", v).end_object(); }});
-  auto& big = rec.add_channel<Big, 4>(
-      {"/b", "s", "{}", [](const Big& v, JsonWriter& w) { w.begin_object().field("t", v.stamp_ns).end_object(); }});
+  auto& small =
+      rec.add_channel<std::int64_t, 8>({"/a", "s", "{}", [](const std::int64_t& v, JsonWriter& w) {
+                                          w.begin_object().field("v", v).end_object();
+                                        }});
+  auto& big = rec.add_channel<Big, 4>({"/b", "s", "{}", [](const Big& v, JsonWriter& w) {
+                                         w.begin_object().field("t", v.stamp_ns).end_object();
+                                       }});
   rec.open();
   Big scan{};
   std::size_t accepted = 0;

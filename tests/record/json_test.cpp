@@ -31,9 +31,19 @@ double read_double(const json& v) {
 
 TEST(JsonWriter, DoublesReadBackBitForBit) {
   std::mt19937_64 rng(11);
-  std::vector<double> values = {0.0,     -0.0,   1.0,      -1.0,    0.1,     1.0 / 3.0,
-                                1e-310,  5e-324, 1.7976931348623157e308, -2.2250738585072014e-308,
-                                123456789012345678.0, 0.05, 9.80665};
+  std::vector<double> values = {0.0,
+                                -0.0,
+                                1.0,
+                                -1.0,
+                                0.1,
+                                1.0 / 3.0,
+                                1e-310,
+                                5e-324,
+                                1.7976931348623157e308,
+                                -2.2250738585072014e-308,
+                                123456789012345678.0,
+                                0.05,
+                                9.80665};
   for (int i = 0; i < 20000; ++i) {
     const double d = std::bit_cast<double>(rng());
     if (std::isfinite(d)) values.push_back(d);
@@ -149,8 +159,8 @@ void expect_foxglove_readable(const json& schema, const std::string& path) {
       expect_foxglove_readable(field, p);
     } else if (type == "array") {
       const std::string item = field["items"].value("type", "");
-      EXPECT_TRUE(item == "number" || item == "integer" || item == "boolean" ||
-                  item == "string" || item == "object")
+      EXPECT_TRUE(item == "number" || item == "integer" || item == "boolean" || item == "string" ||
+                  item == "object")
           << p;
     } else {
       EXPECT_TRUE(type == "number" || type == "integer" || type == "boolean" || type == "string")
@@ -192,8 +202,8 @@ TEST(Schemas, LaserScanHasFoxglovesShape) {
   expect_foxglove_readable(s, "foxglove.LaserScan");
   EXPECT_EQ(s["title"], "foxglove.LaserScan");
   EXPECT_EQ(kLaserScanSchemaName, "foxglove.LaserScan");
-  const std::vector<std::string> want = {"timestamp", "frame_id",  "pose",       "start_angle",
-                                         "end_angle", "ranges",    "intensities"};
+  const std::vector<std::string> want = {"timestamp", "frame_id", "pose",       "start_angle",
+                                         "end_angle", "ranges",   "intensities"};
   EXPECT_EQ(s["required"].get<std::vector<std::string>>(), want);
   EXPECT_EQ(s["properties"]["timestamp"]["title"], "time");
   EXPECT_EQ(s["properties"]["pose"]["properties"]["orientation"]["required"].size(), 4u);

@@ -60,21 +60,23 @@ int run(const std::string& out, const std::string& expect, mcap::Compression com
                                     {"theta_rad", JsonType::kNumber, "swing angle, rad"},
                                     {"force_n", JsonType::kNumber, "force command, N"},
                                     {"solve_us", JsonType::kNumber, "solve time, us"}};
-  auto& cycles = rec.add_channel<CycleLike, 256>(
-      {"/craned/cycle", "craned.CycleSample", json_object_schema("craned.CycleSample", cycle_fields),
-       [](const CycleLike& c, JsonWriter& w) {
-         w.begin_object().key("stamp");
-         write_time(w, c.stamp_ns);
-         w.field("cycle", c.cycle)
-             .field("mode", kModes[c.mode])
-             .field("x_m", c.x_m)
-             .field("v_mps", c.v_mps)
-             .field("theta_rad", c.theta_rad)
-             .field("force_n", c.force_n)
-             .field("solve_us", c.solve_us)
-             .end_object();
-       },
-       {{"rate_hz", "20"}}});
+  auto& cycles =
+      rec.add_channel<CycleLike, 256>({"/craned/cycle",
+                                       "craned.CycleSample",
+                                       json_object_schema("craned.CycleSample", cycle_fields),
+                                       [](const CycleLike& c, JsonWriter& w) {
+                                         w.begin_object().key("stamp");
+                                         write_time(w, c.stamp_ns);
+                                         w.field("cycle", c.cycle)
+                                             .field("mode", kModes[c.mode])
+                                             .field("x_m", c.x_m)
+                                             .field("v_mps", c.v_mps)
+                                             .field("theta_rad", c.theta_rad)
+                                             .field("force_n", c.force_n)
+                                             .field("solve_us", c.solve_us)
+                                             .end_object();
+                                       },
+                                       {{"rate_hz", "20"}}});
   auto& scans = rec.add_channel<ScanLike, 16>(
       {"/craned/scan/front", std::string(kLaserScanSchemaName), laser_scan_json_schema(),
        [](const ScanLike& s, JsonWriter& w) {
@@ -89,21 +91,26 @@ int run(const std::string& out, const std::string& expect, mcap::Compression com
        }});
   const JsonField event_fields[] = {{"stamp", JsonType::kTime, "event time"},
                                     {"text", JsonType::kString, "what happened"}};
-  auto& events = rec.add_channel<EventLike, 32>(
-      {"/craned/event", "craned.EventSample", json_object_schema("craned.EventSample", event_fields),
-       [](const EventLike& e, JsonWriter& w) {
-         w.begin_object().key("stamp");
-         write_time(w, e.stamp_ns);
-         w.field("text", std::string_view(e.text)).end_object();
-       }});
+  auto& events =
+      rec.add_channel<EventLike, 32>({"/craned/event", "craned.EventSample",
+                                      json_object_schema("craned.EventSample", event_fields),
+                                      [](const EventLike& e, JsonWriter& w) {
+                                        w.begin_object().key("stamp");
+                                        write_time(w, e.stamp_ns);
+                                        w.field("text", std::string_view(e.text)).end_object();
+                                      }});
   rec.open();
   for (int k = 0; k < 1200; ++k) {  // one minute at 20 Hz
     const std::int64_t t = 1'000'000'000 + 50'000'000LL * k;
     const double s = 0.05 * k;
-    const CycleLike c{t,           static_cast<std::uint64_t>(k),
-                      0.3 * s,     0.3,
-                      0.02 * std::sin(2.0 * s), k == 700 ? std::nan("") : -40.0 * std::cos(s),
-                      12.5 + k % 7, k / 300};
+    const CycleLike c{t,
+                      static_cast<std::uint64_t>(k),
+                      0.3 * s,
+                      0.3,
+                      0.02 * std::sin(2.0 * s),
+                      k == 700 ? std::nan("") : -40.0 * std::cos(s),
+                      12.5 + k % 7,
+                      k / 300};
     cycles.push(t, c);
     if (k % 2 == 0) {
       ScanLike sc{};
@@ -112,7 +119,8 @@ int run(const std::string& out, const std::string& expect, mcap::Compression com
       sc.start_rad = -1.5708f;
       sc.step_rad = 0.00872665f;
       for (int b = 0; b < sc.count; ++b) {
-        sc.range_m[b] = b % 29 == 0 ? std::nanf("") : 2.0f + 0.5f * std::sin(0.05f * static_cast<float>(b + k));
+        sc.range_m[b] =
+            b % 29 == 0 ? std::nanf("") : 2.0f + 0.5f * std::sin(0.05f * static_cast<float>(b + k));
       }
       scans.push(sc.stamp_ns, sc);
     }

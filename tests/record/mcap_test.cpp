@@ -1,5 +1,7 @@
 // McapWriter / McapReader / recover(): round trips, indexes, statistics,
 // CRCs, malformed input and recovery of files cut short.
+#include "craned/record/mcap.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <map>
 #include <set>
 
-#include "craned/record/mcap.hpp"
 #include "mcap_test_util.hpp"
 
 namespace craned::record {
@@ -18,8 +19,8 @@ namespace {
 using mcap::Compression;
 using mcap::McapError;
 using mcap::McapReader;
-using testing::RawFile;
 using testing::make_sample;
+using testing::RawFile;
 using testing::Sample;
 using testing::SampleMessage;
 
@@ -136,12 +137,11 @@ TEST_P(McapRoundTrip, ManyChannelsAndMessagesReadBackThroughTheSummary) {
 
   // The same file read record by record: same messages, Data End reached.
   std::vector<SampleMessage> scanned;
-  const mcap::RecoveryReport rep = mcap::recover(*mcap::memory_source(s.bytes),
-                                                 [&](const mcap::MessageView& m) {
-                                                   scanned.push_back(
-                                                       {m.channel->id, m.sequence, m.log_time,
-                                                        std::string(m.data.begin(), m.data.end())});
-                                                 });
+  const mcap::RecoveryReport rep =
+      mcap::recover(*mcap::memory_source(s.bytes), [&](const mcap::MessageView& m) {
+        scanned.push_back(
+            {m.channel->id, m.sequence, m.log_time, std::string(m.data.begin(), m.data.end())});
+      });
   EXPECT_TRUE(rep.reached_data_end) << rep.stop_reason;
   EXPECT_EQ(rep.stop_reason, "");
   EXPECT_EQ(scanned, s.messages);
@@ -182,9 +182,13 @@ TEST(McapWriter, WritesToAFileWhatItWritesToMemory) {
     o.chunk_size_bytes = 1500;
     o.sync_each_chunk = pass == 0;
     mcap::McapWriter w(o);
-    if (pass == 0) w.open(path); else w.open_memory(&memory);
+    if (pass == 0)
+      w.open(path);
+    else
+      w.open_memory(&memory);
     const auto ch = w.add_channel(w.add_schema("s", "jsonschema", "{}"), "/a", "json");
-    for (int i = 0; i < 300; ++i) w.write_message(ch, i, 10 * i, 10 * i, "{\"v\":" + std::to_string(i) + "}");
+    for (int i = 0; i < 300; ++i)
+      w.write_message(ch, i, 10 * i, 10 * i, "{\"v\":" + std::to_string(i) + "}");
     w.write_metadata("m", {{"k", "v"}});
     w.close();
     w.close();  // idempotent
@@ -194,6 +198,14 @@ TEST(McapWriter, WritesToAFileWhatItWritesToMemory) {
   const std::vector<std::uint8_t> file((std::istreambuf_iterator<char>(in)), {});
   EXPECT_EQ(file, memory);
   std::filesystem::remove(path);
+}
+
+TEST(McapWriter, WritesNothingMoreAfterAnIoError) {
+  mcap::McapWriter w;
+  EXPECT_THROW(w.open("/dev/full"), McapError);  // the header does not fit
+  EXPECT_THROW(w.add_schema("s", "jsonschema", "{}"), McapError);
+  EXPECT_NO_THROW(w.close());
+  EXPECT_FALSE(w.is_open());
 }
 
 TEST(McapWriter, EmptyFileHasASummaryAndNoChunks) {
@@ -240,8 +252,8 @@ TEST(McapReader, DetectsEveryFlippedByte) {
       try {
         const McapReader r = open_memory(bad);
         r.validate();
-        ADD_FAILURE() << "flipped byte " << i << " of " << s.bytes.size() << " ("
-                      << to_string(c) << ") not detected";
+        ADD_FAILURE() << "flipped byte " << i << " of " << s.bytes.size() << " (" << to_string(c)
+                      << ") not detected";
       } catch (const McapError& e) {
         EXPECT_NE(std::string(e.what()).find("MCAP offset"), std::string::npos);
         (e.offset() < s.bytes.size() - 100 ? caught_by_validate : caught_at_open)++;
@@ -258,14 +270,15 @@ TEST(McapReader, ChunkCrcMismatchNamesTheChunk) {
   const mcap::ChunkIndex ci = good.chunk_indexes().at(1);
   std::vector<std::uint8_t> bad = s.bytes;
   bad[ci.chunk_start_offset + ci.chunk_length - 5] ^= 1;  // inside a message of chunk 1
-  const McapReader r = open_memory(bad);  // the summary is intact
+  const McapReader r = open_memory(bad);                  // the summary is intact
   try {
     r.read_chunk(ci);
     FAIL();
   } catch (const McapError& e) {
     EXPECT_EQ(e.offset(), ci.chunk_start_offset);
     EXPECT_EQ(e.record(), "Chunk record");
-    EXPECT_NE(std::string(e.what()).find("uncompressed_crc mismatch"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("uncompressed_crc mismatch"), std::string::npos)
+        << e.what();
   }
   // Without CRC checks the damaged chunk reads.
   mcap::ReaderOptions no_crc;
@@ -341,8 +354,8 @@ TEST(McapRecover, EveryCutOfTheLastPartKeepsEveryCompleteChunk) {
       std::vector<SampleMessage> got;
       const mcap::RecoveryReport rep =
           mcap::recover(*mcap::memory_source(prefix), [&](const mcap::MessageView& m) {
-            got.push_back({m.channel->id, m.sequence, m.log_time,
-                           std::string(m.data.begin(), m.data.end())});
+            got.push_back(
+                {m.channel->id, m.sequence, m.log_time, std::string(m.data.begin(), m.data.end())});
           });
       ASSERT_EQ(rep.chunks.size(), want.chunks) << "cut at " << n << ": " << rep.stop_reason;
       ASSERT_EQ(got.size(), want.messages) << "cut at " << n;
@@ -377,7 +390,9 @@ TEST(McapRecover, StopsAtACorruptChunkAndKeepsTheOnesBefore) {
 TEST(McapRecover, ReadsHandMadeFilesAndSkipsUnknownOpcodes) {
   RawFile f;
   std::vector<std::uint8_t> records;
-  auto append = [&](const std::vector<std::uint8_t>& r) { records.insert(records.end(), r.begin(), r.end()); };
+  auto append = [&](const std::vector<std::uint8_t>& r) {
+    records.insert(records.end(), r.begin(), r.end());
+  };
   append(RawFile::message(1, 10, "{\"a\":1}"));
   append(RawFile::record(0xA7, {1, 2, 3}));  // application opcode inside the chunk
   append(RawFile::message(1, 11, "{\"a\":2}"));
@@ -390,8 +405,9 @@ TEST(McapRecover, ReadsHandMadeFilesAndSkipsUnknownOpcodes) {
       .add(RawFile::chunk(records, 10, 11))
       .data_end();
   std::vector<std::uint64_t> times;
-  const mcap::RecoveryReport rep = mcap::recover(
-      *mcap::memory_source(f.bytes), [&](const mcap::MessageView& m) { times.push_back(m.log_time); });
+  const mcap::RecoveryReport rep =
+      mcap::recover(*mcap::memory_source(f.bytes),
+                    [&](const mcap::MessageView& m) { times.push_back(m.log_time); });
   EXPECT_TRUE(rep.reached_data_end) << rep.stop_reason;
   EXPECT_EQ(times, (std::vector<std::uint64_t>{5, 10, 11}));
   EXPECT_EQ(rep.chunks.size(), 1u);
@@ -551,9 +567,8 @@ TEST(McapReader, SummaryProblemsAreNamed) {
   {
     // Recompute the summary CRC so that only the offset is wrong.
     const std::size_t footer_at = bad.size() - 8 - 29;
-    const std::uint32_t crc =
-        mcap::crc32(0, bad.data() + good.footer().summary_start,
-                    footer_at + 25 - good.footer().summary_start);
+    const std::uint32_t crc = mcap::crc32(0, bad.data() + good.footer().summary_start,
+                                          footer_at + 25 - good.footer().summary_start);
     for (int i = 0; i < 4; ++i) bad[footer_at + 25 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   }
   try {

@@ -1,6 +1,8 @@
 // The recorder: push order kept across channels, records read back exactly,
 // drops counted, chunks written by size and by time (what a crash loses),
 // rotation and retention, write errors, option checks, the thread.
+#include "craned/record/recorder.hpp"
+
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -14,7 +16,6 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "craned/record/recorder.hpp"
 #include "craned/record/schema.hpp"
 
 namespace craned::record {
@@ -112,7 +113,8 @@ TEST(Recorder, RecordsEveryChannelInPushOrderAndReadsBackExactly) {
   Recorder rec(o);
   auto& a = rec.add_channel<Sample3, 64>(
       {"/test/a", "test.Sample3", kSample3Schema, write_sample3, {{"unit", "SI"}}});
-  auto& b = rec.add_channel<Sample3, 64>({"/test/b", "test.Sample3", kSample3Schema, write_sample3});
+  auto& b =
+      rec.add_channel<Sample3, 64>({"/test/b", "test.Sample3", kSample3Schema, write_sample3});
   auto& scans = rec.add_channel<Scan, 8>(
       {"/test/scan", std::string(kLaserScanSchemaName), laser_scan_json_schema(), write_scan});
   EXPECT_THROW((rec.add_channel<Sample3, 4>({"/test/a", "x", "{}", write_sample3})),
@@ -128,7 +130,8 @@ TEST(Recorder, RecordsEveryChannelInPushOrderAndReadsBackExactly) {
   std::int64_t t = 5'000'000;
   for (int cycle = 0; cycle < 400; ++cycle) {
     t += 50'000'000;
-    Sample3 s{t, std::bit_cast<double>(rng() >> 2), std::ldexp(static_cast<double>(rng() >> 11), -60),
+    Sample3 s{t, std::bit_cast<double>(rng() >> 2),
+              std::ldexp(static_cast<double>(rng() >> 11), -60),
               cycle % 50 == 0 ? std::nan("") : (cycle % 77 == 0 ? -inf : 0.01 * cycle),
               static_cast<std::uint32_t>(cycle)};
     if (cycle % 3 != 0) {
@@ -216,7 +219,8 @@ TEST(Recorder, FullQueueDropsAreCountedAndShowAsSequenceGaps) {
   RecorderOptions o = options_for(clock);
   o.file = fs::path(::testing::TempDir()) / "recorder_drops.mcap";
   Recorder rec(o);
-  auto& ch = rec.add_channel<Sample3, 4>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
+  auto& ch =
+      rec.add_channel<Sample3, 4>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
   rec.open();
   int accepted = 0;
   for (int i = 0; i < 10; ++i) accepted += ch.push(i, Sample3{i, 1.0 * i, 0, 0, 0}) ? 1 : 0;
@@ -256,7 +260,8 @@ TEST(Recorder, AnOpenChunkIsWrittenAfterChunkIntervalSoACrashLosesAtMostThat) {
   o.file = fs::path(::testing::TempDir()) / "recorder_interval.mcap";
   o.chunk_interval = std::chrono::milliseconds(500);
   Recorder rec(o);
-  auto& ch = rec.add_channel<Sample3, 64>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
+  auto& ch =
+      rec.add_channel<Sample3, 64>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
   rec.open();
   auto recovered = [&] { return mcap::recover(o.file).message_count; };
   ch.push(1, Sample3{1, 1, 0, 0, 0});
@@ -303,7 +308,8 @@ TEST(Recorder, RotatesBySizeAndKeepsTheNewestFiles) {
   o.max_file_bytes = 20'000;
   o.max_files = 3;
   Recorder rec(o);
-  auto& ch = rec.add_channel<Sample3, 256>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
+  auto& ch =
+      rec.add_channel<Sample3, 256>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
   rec.open();
   const int n = 3000;
   for (int i = 0; i < n; ++i) {
@@ -364,7 +370,8 @@ TEST(Recorder, RetentionByTotalBytesAndNamesNeverReused) {
   const fs::path taken = dir / "craned_20250101T000000Z_0000.mcap";
   std::ofstream(taken) << "an older recording";
   Recorder rec(o);
-  auto& ch = rec.add_channel<Sample3, 256>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
+  auto& ch =
+      rec.add_channel<Sample3, 256>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
   rec.open();
   EXPECT_EQ(rec.stats().current_file.filename(), "craned_20250101T000000Z_0001.mcap");
   for (int i = 0; i < 4000; ++i) {
@@ -393,7 +400,8 @@ TEST(Recorder, AWriteErrorStopsTheRecordingButNotTheProducer) {
   o.compression = mcap::Compression::kNone;
   o.chunk_size_bytes = 4096;
   Recorder rec(o);
-  auto& ch = rec.add_channel<Sample3, 256>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
+  auto& ch =
+      rec.add_channel<Sample3, 256>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
   rec.open();
   rlimit small = old;
   small.rlim_cur = 30'000;
@@ -438,22 +446,58 @@ TEST(Recorder, OptionsAreCheckedFieldByField) {
   };
   const std::vector<Case> cases = {
       {[](RecorderOptions&) {}, "file / folder"},
-      {[&](RecorderOptions& o) { o.file = "x.mcap"; o.folder = dir; }, "file / folder"},
-      {[](RecorderOptions& o) { o.file = "x.mcap"; o.max_files = 3; }, "rotation and retention"},
+      {[&](RecorderOptions& o) {
+         o.file = "x.mcap";
+         o.folder = dir;
+       },
+       "file / folder"},
+      {[](RecorderOptions& o) {
+         o.file = "x.mcap";
+         o.max_files = 3;
+       },
+       "rotation and retention"},
       {[](RecorderOptions& o) { o.folder = "/nonexistent/dir"; }, "record.folder"},
-      {[&](RecorderOptions& o) { o.folder = dir; o.prefix = "a/b"; }, "record.prefix"},
-      {[&](RecorderOptions& o) { o.folder = dir; o.chunk_size_bytes = 10; }, "chunk_size_bytes = 10"},
-      {[&](RecorderOptions& o) { o.folder = dir; o.max_file_bytes = 1000; }, "max_file_bytes = 1000"},
+      {[&](RecorderOptions& o) {
+         o.folder = dir;
+         o.prefix = "a/b";
+       },
+       "record.prefix"},
+      {[&](RecorderOptions& o) {
+         o.folder = dir;
+         o.chunk_size_bytes = 10;
+       },
+       "chunk_size_bytes = 10"},
+      {[&](RecorderOptions& o) {
+         o.folder = dir;
+         o.max_file_bytes = 1000;
+       },
+       "max_file_bytes = 1000"},
       {[&](RecorderOptions& o) {
          o.folder = dir;
          o.max_file_bytes = 1 << 20;
          o.max_total_bytes = 1 << 19;
-       }, "max_total_bytes"},
-      {[&](RecorderOptions& o) { o.file = "x.mcap"; o.zstd_level = 30; }, "zstd_level = 30"},
-      {[&](RecorderOptions& o) { o.file = "x.mcap"; o.chunk_interval = {}; }, "chunk_interval"},
-      {[&](RecorderOptions& o) { o.file = "x.mcap"; o.metadata["file_index"] = "7"; },
+       },
+       "max_total_bytes"},
+      {[&](RecorderOptions& o) {
+         o.file = "x.mcap";
+         o.zstd_level = 30;
+       },
+       "zstd_level = 30"},
+      {[&](RecorderOptions& o) {
+         o.file = "x.mcap";
+         o.chunk_interval = {};
+       },
+       "chunk_interval"},
+      {[&](RecorderOptions& o) {
+         o.file = "x.mcap";
+         o.metadata["file_index"] = "7";
+       },
        "metadata.file_index"},
-      {[&](RecorderOptions& o) { o.file = "x.mcap"; o.attachments.push_back({}); }, "attachments"},
+      {[&](RecorderOptions& o) {
+         o.file = "x.mcap";
+         o.attachments.push_back({});
+       },
+       "attachments"},
   };
   for (const Case& c : cases) {
     RecorderOptions o;
@@ -474,8 +518,10 @@ TEST(Recorder, TheThreadWritesEverythingPushedBeforeStop) {
   o.poll_interval = std::chrono::milliseconds(1);
   o.sync_each_chunk = false;
   Recorder rec(o);
-  auto& a = rec.add_channel<Sample3, 4096>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
-  auto& b = rec.add_channel<Sample3, 4096>({"/test/b", "test.Sample3", kSample3Schema, write_sample3});
+  auto& a =
+      rec.add_channel<Sample3, 4096>({"/test/a", "test.Sample3", kSample3Schema, write_sample3});
+  auto& b =
+      rec.add_channel<Sample3, 4096>({"/test/b", "test.Sample3", kSample3Schema, write_sample3});
   rec.start();
   const int n = 4000;  // fits the queues: nothing can drop, whatever the timing
   for (int i = 0; i < n; ++i) {

@@ -83,12 +83,13 @@ void BM_RecorderCycle(benchmark::State& state) {
   record::Recorder rec(o);
   const std::string schema = "{\"type\":\"object\",\"properties\":{}}";
   auto& cycle = rec.add_channel<Blob<256>, 64>({"/cycle", "bench.Cycle", schema, write_blob<256>});
-  auto& encoder = rec.add_channel<Blob<40>, 64>({"/encoder", "bench.Encoder", schema, write_blob<40>});
+  auto& encoder =
+      rec.add_channel<Blob<40>, 64>({"/encoder", "bench.Encoder", schema, write_blob<40>});
   auto& drive = rec.add_channel<Blob<64>, 64>({"/drive", "bench.Drive", schema, write_blob<64>});
-  auto& command = rec.add_channel<Blob<40>, 64>({"/command", "bench.Command", schema, write_blob<40>});
-  auto& scans = rec.add_channel<ScanSized, 16>(
-      {"/scan", std::string(record::kLaserScanSchemaName), record::laser_scan_json_schema(),
-       write_scan});
+  auto& command =
+      rec.add_channel<Blob<40>, 64>({"/command", "bench.Command", schema, write_blob<40>});
+  auto& scans = rec.add_channel<ScanSized, 16>({"/scan", std::string(record::kLaserScanSchemaName),
+                                                record::laser_scan_json_schema(), write_scan});
   rec.start();
 
   Blob<256> c{};
@@ -169,9 +170,15 @@ void push_batches(benchmark::State& state, const T& value) {
 
 void BM_RecorderPush(benchmark::State& state) {
   switch (state.range(0)) {
-    case 40: push_batches(state, Blob<40>{}); break;
-    case 256: push_batches(state, Blob<256>{}); break;
-    default: push_batches(state, ScanSized{}); break;
+    case 40:
+      push_batches(state, Blob<40>{});
+      break;
+    case 256:
+      push_batches(state, Blob<256>{});
+      break;
+    default:
+      push_batches(state, ScanSized{});
+      break;
   }
 }
 BENCHMARK(BM_RecorderPush)->Arg(40)->Arg(256)->Arg(static_cast<int>(sizeof(ScanSized)));

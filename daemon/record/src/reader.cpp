@@ -57,10 +57,11 @@ class FileSource final : public ByteSource {
     scratch.resize(n);
     std::size_t done = 0;
     while (done < n) {
-      const ssize_t r = ::pread(fd_, scratch.data() + done, n - done,
-                                static_cast<off_t>(offset + done));
+      const ssize_t r =
+          ::pread(fd_, scratch.data() + done, n - done, static_cast<off_t>(offset + done));
       if (r < 0 && errno == EINTR) continue;
-      if (r < 0) throw McapError(offset + done, "", "reading " + path_ + ": " + std::strerror(errno));
+      if (r < 0)
+        throw McapError(offset + done, "", "reading " + path_ + ": " + std::strerror(errno));
       if (r == 0) {
         throw McapError(offset + done, "", "reading " + path_ + ": the file shrank while read");
       }
@@ -132,8 +133,9 @@ void expect_opcode(const RecordFrame& f, Opcode op, const std::string& why) {
 void check_magic(const ByteSource& src, std::uint64_t offset, const std::string& where) {
   std::vector<std::uint8_t> scratch;
   if (src.size() < offset + sizeof kMagic) {
-    throw McapError(offset, "", "no " + where + " magic: the file has " +
-                                    std::to_string(src.size()) + " bytes");
+    throw McapError(
+        offset, "",
+        "no " + where + " magic: the file has " + std::to_string(src.size()) + " bytes");
   }
   const auto m = src.view(offset, sizeof kMagic, scratch);
   if (!std::equal(m.begin(), m.end(), std::begin(kMagic))) {
@@ -154,9 +156,9 @@ void insert_unique(Map& map, const Value& v, std::uint64_t offset, const char* w
              old.message_encoding == v.message_encoding && old.metadata == v.metadata;
     }
     if (!same) {
-      throw McapError(offset, std::string(what) + " record",
-                      std::string(what) + " id " + std::to_string(v.id) +
-                          " was already defined differently");
+      throw McapError(
+          offset, std::string(what) + " record",
+          std::string(what) + " id " + std::to_string(v.id) + " was already defined differently");
     }
   }
 }
@@ -184,7 +186,9 @@ McapReader McapReader::open(std::unique_ptr<ByteSource> source, ReaderOptions op
   return r;
 }
 
-std::uint64_t McapReader::file_size() const { return source_->size(); }
+std::uint64_t McapReader::file_size() const {
+  return source_->size();
+}
 
 void McapReader::load_summary() {
   const ByteSource& src = *source_;
@@ -245,13 +249,12 @@ void McapReader::load_summary() {
   Cursor dc = cursor_of(de);
   data_section_crc_ = parse_data_end(dc);
 
-  const std::uint64_t summary_end = footer_.summary_offset_start != 0
-                                        ? footer_.summary_offset_start
-                                        : footer_at;
+  const std::uint64_t summary_end =
+      footer_.summary_offset_start != 0 ? footer_.summary_offset_start : footer_at;
   if (options_.verify_crcs && footer_.summary_crc != 0) {
-    const auto bytes = src.view(footer_.summary_start,
-                                static_cast<std::size_t>(footer_at + 25 - footer_.summary_start),
-                                scratch);
+    const auto bytes =
+        src.view(footer_.summary_start,
+                 static_cast<std::size_t>(footer_at + 25 - footer_.summary_start), scratch);
     const std::uint32_t crc = crc32(bytes);
     if (crc != footer_.summary_crc) {
       throw McapError(footer_at, "Footer record",
@@ -310,9 +313,8 @@ void McapReader::load_summary() {
         }
         for (const auto& [ch, off] : ci.message_index_offsets) {
           if (off < mi_start || off >= mi_start + ci.message_index_length) {
-            c.fail("message index of channel " + std::to_string(ch) + " at " +
-                   std::to_string(off) + " outside the chunk's message indexes [" +
-                   std::to_string(mi_start) + ", " +
+            c.fail("message index of channel " + std::to_string(ch) + " at " + std::to_string(off) +
+                   " outside the chunk's message indexes [" + std::to_string(mi_start) + ", " +
                    std::to_string(mi_start + ci.message_index_length) + ")");
           }
         }
@@ -373,9 +375,8 @@ void McapReader::load_summary() {
         const auto it = runs.find(so.group_opcode);
         if (it == runs.end() || it->second.start != so.group_start ||
             it->second.length != so.group_length) {
-          c.fail("group " + opcode_name(so.group_opcode) + " at " +
-                 std::to_string(so.group_start) + " length " + std::to_string(so.group_length) +
-                 " does not match the summary (" +
+          c.fail("group " + opcode_name(so.group_opcode) + " at " + std::to_string(so.group_start) +
+                 " length " + std::to_string(so.group_length) + " does not match the summary (" +
                  (it == runs.end() ? std::string("no such group")
                                    : "at " + std::to_string(it->second.start) + " length " +
                                          std::to_string(it->second.length)) +
@@ -392,8 +393,8 @@ void McapReader::load_summary() {
 
 std::vector<std::uint8_t> McapReader::read_chunk(const ChunkIndex& index) const {
   std::vector<std::uint8_t> scratch;
-  const RecordFrame f = frame_at(*source_, index.chunk_start_offset, data_end_offset_, options_,
-                                 scratch);
+  const RecordFrame f =
+      frame_at(*source_, index.chunk_start_offset, data_end_offset_, options_, scratch);
   expect_opcode(f, Opcode::kChunk, "at the offset its Chunk Index gives");
   Cursor c = cursor_of(f);
   if (f.total_length() != index.chunk_length) {
@@ -422,8 +423,8 @@ void McapReader::for_each_message(const std::function<void(const MessageView&)>&
         throw McapError(offset, "Message record",
                         "channel " + std::to_string(m.channel_id) + " is not in the summary");
       }
-      MessageView view{&it->second, m.sequence, m.log_time, m.publish_time, m.data,
-                       ci.chunk_start_offset};
+      MessageView view{&it->second,    m.sequence, m.log_time,
+                       m.publish_time, m.data,     ci.chunk_start_offset};
       if (visit) visit(view);
     };
     walk_chunk(records, ci.chunk_start_offset, v);
@@ -485,9 +486,9 @@ void McapReader::validate() const {
     ChunkVisitor v;
     v.message = [&](const MessageRecord& m, std::uint64_t offset) {
       if (channels_.count(m.channel_id) == 0) {
-        throw McapError(ci.chunk_start_offset, where,
-                        "message on channel " + std::to_string(m.channel_id) +
-                            ", which is not in the summary");
+        throw McapError(
+            ci.chunk_start_offset, where,
+            "message on channel " + std::to_string(m.channel_id) + ", which is not in the summary");
       }
       actual[m.channel_id].emplace_back(m.log_time, offset);
       first = n == 0 ? m.log_time : std::min(first, m.log_time);
@@ -527,9 +528,9 @@ void McapReader::validate() const {
       std::sort(want.begin(), want.end());
       std::sort(mi.entries.begin(), mi.entries.end());
       if (want != mi.entries) {
-        c.fail("its " + std::to_string(mi.entries.size()) +
-               " entries do not match the chunk's " + std::to_string(want.size()) +
-               " messages on channel " + std::to_string(channel) + " (log time, offset)");
+        c.fail("its " + std::to_string(mi.entries.size()) + " entries do not match the chunk's " +
+               std::to_string(want.size()) + " messages on channel " + std::to_string(channel) +
+               " (log time, offset)");
       }
       indexed.insert(channel);
     }
@@ -558,7 +559,8 @@ void McapReader::validate() const {
     check("attachment_count", s.attachment_count, count.attachment_count);
     check("message_start_time", s.message_start_time, count.message_start_time);
     check("message_end_time", s.message_end_time, count.message_end_time);
-    if (!s.channel_message_counts.empty() && s.channel_message_counts != count.channel_message_counts) {
+    if (!s.channel_message_counts.empty() &&
+        s.channel_message_counts != count.channel_message_counts) {
       throw McapError(footer_.summary_start, "Statistics record",
                       "field channel_message_counts differs from the messages in the chunks");
     }
@@ -667,14 +669,13 @@ RecoveryReport recover(const ByteSource& src, const std::function<void(const Mes
           };
           v.message = [&](const MessageRecord& m, std::uint64_t offset) {
             if (report.channels.count(m.channel_id) == 0 && channels.count(m.channel_id) == 0) {
-              throw McapError(offset, "Message record",
-                              "channel " + std::to_string(m.channel_id) +
-                                  " is not defined before it");
+              throw McapError(
+                  offset, "Message record",
+                  "channel " + std::to_string(m.channel_id) + " is not defined before it");
             }
             if (m.log_time < chunk.message_start_time || m.log_time > chunk.message_end_time) {
               throw McapError(offset, "Message record",
-                              "log_time " + std::to_string(m.log_time) +
-                                  " outside the chunk's [" +
+                              "log_time " + std::to_string(m.log_time) + " outside the chunk's [" +
                                   std::to_string(chunk.message_start_time) + ", " +
                                   std::to_string(chunk.message_end_time) + "]");
             }

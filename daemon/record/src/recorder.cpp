@@ -158,7 +158,9 @@ void Recorder::check_new_channel(const std::string& topic, const std::string& sc
   if (channels_.size() >= 0xFFFF) throw std::invalid_argument("Recorder: too many channels");
 }
 
-std::int64_t Recorder::steady_now() const { return options_.steady_clock_ns(); }
+std::int64_t Recorder::steady_now() const {
+  return options_.steady_clock_ns();
+}
 
 void Recorder::start() {
   open();
@@ -213,7 +215,8 @@ void Recorder::open_file() {
   auto writer = std::make_unique<mcap::McapWriter>(wo);
   writer->open(path, rotating);
   for (auto& ch : channels_) {
-    const std::uint16_t schema = writer->add_schema(ch->schema_name(), "jsonschema", ch->json_schema());
+    const std::uint16_t schema =
+        writer->add_schema(ch->schema_name(), "jsonschema", ch->json_schema());
     ch->mcap_id = writer->add_channel(schema, ch->topic(), "json", ch->metadata());
   }
   mcap::KeyValueMap meta = options_.metadata;

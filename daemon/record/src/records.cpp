@@ -23,7 +23,8 @@ struct CrcTables {
       t[0][i] = r;
     }
     for (std::size_t s = 1; s < 8; ++s) {
-      for (std::size_t i = 0; i < 256; ++i) t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xFFu];
+      for (std::size_t i = 0; i < 256; ++i)
+        t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xFFu];
     }
   }
 };
@@ -49,21 +50,36 @@ std::uint32_t crc32(std::uint32_t crc, const void* data, std::size_t size) {
 
 std::string opcode_name(std::uint8_t opcode) {
   switch (static_cast<Opcode>(opcode)) {
-    case Opcode::kHeader: return "Header";
-    case Opcode::kFooter: return "Footer";
-    case Opcode::kSchema: return "Schema";
-    case Opcode::kChannel: return "Channel";
-    case Opcode::kMessage: return "Message";
-    case Opcode::kChunk: return "Chunk";
-    case Opcode::kMessageIndex: return "Message Index";
-    case Opcode::kChunkIndex: return "Chunk Index";
-    case Opcode::kAttachment: return "Attachment";
-    case Opcode::kAttachmentIndex: return "Attachment Index";
-    case Opcode::kStatistics: return "Statistics";
-    case Opcode::kMetadata: return "Metadata";
-    case Opcode::kMetadataIndex: return "Metadata Index";
-    case Opcode::kSummaryOffset: return "Summary Offset";
-    case Opcode::kDataEnd: return "Data End";
+    case Opcode::kHeader:
+      return "Header";
+    case Opcode::kFooter:
+      return "Footer";
+    case Opcode::kSchema:
+      return "Schema";
+    case Opcode::kChannel:
+      return "Channel";
+    case Opcode::kMessage:
+      return "Message";
+    case Opcode::kChunk:
+      return "Chunk";
+    case Opcode::kMessageIndex:
+      return "Message Index";
+    case Opcode::kChunkIndex:
+      return "Chunk Index";
+    case Opcode::kAttachment:
+      return "Attachment";
+    case Opcode::kAttachmentIndex:
+      return "Attachment Index";
+    case Opcode::kStatistics:
+      return "Statistics";
+    case Opcode::kMetadata:
+      return "Metadata";
+    case Opcode::kMetadataIndex:
+      return "Metadata Index";
+    case Opcode::kSummaryOffset:
+      return "Summary Offset";
+    case Opcode::kDataEnd:
+      return "Data End";
   }
   char buf[24];
   std::snprintf(buf, sizeof buf, "opcode 0x%02X", static_cast<unsigned>(opcode));
@@ -84,7 +100,9 @@ McapError::McapError(std::uint64_t offset, std::string record, const std::string
       record_(std::move(record)),
       detail_(message) {}
 
-const char* to_string(Compression c) { return c == Compression::kZstd ? "zstd" : ""; }
+const char* to_string(Compression c) {
+  return c == Compression::kZstd ? "zstd" : "";
+}
 
 namespace detail {
 
@@ -236,7 +254,8 @@ Attachment parse_attachment(Cursor& c, bool verify) {
     const std::uint32_t crc = crc32(fields);
     if (crc != a.crc) {
       char m[96];
-      std::snprintf(m, sizeof m, "field crc: the fields have CRC 0x%08X, stored 0x%08X", crc, a.crc);
+      std::snprintf(m, sizeof m, "field crc: the fields have CRC 0x%08X, stored 0x%08X", crc,
+                    a.crc);
       c.fail(m);
     }
   }
@@ -300,7 +319,9 @@ Footer parse_footer(Cursor& c) {
   return f;
 }
 
-std::uint32_t parse_data_end(Cursor& c) { return c.u32("data_section_crc"); }
+std::uint32_t parse_data_end(Cursor& c) {
+  return c.u32("data_section_crc");
+}
 
 void decode_chunk_records(const ChunkRecord& chunk, std::uint64_t offset,
                           const ReaderOptions& options, std::vector<std::uint8_t>& out) {
@@ -345,19 +366,21 @@ void decode_chunk_records(const ChunkRecord& chunk, std::uint64_t offset,
     }
     if (n != size) {
       throw McapError(offset, where,
-                      "zstd: decompressed " + std::to_string(n) + " bytes, uncompressed_size says " +
-                          std::to_string(size));
+                      "zstd: decompressed " + std::to_string(n) +
+                          " bytes, uncompressed_size says " + std::to_string(size));
     }
   } else {
-    throw McapError(offset, where,
-                    "compression \"" + chunk.compression + "\" is not supported (\"\" or \"zstd\")");
+    throw McapError(
+        offset, where,
+        "compression \"" + chunk.compression + "\" is not supported (\"\" or \"zstd\")");
   }
   if (options.verify_crcs && chunk.uncompressed_crc != 0) {
     const std::uint32_t crc = crc32(out);
     if (crc != chunk.uncompressed_crc) {
       char m[96];
-      std::snprintf(m, sizeof m, "uncompressed_crc mismatch: records have CRC 0x%08X, stored 0x%08X",
-                    crc, chunk.uncompressed_crc);
+      std::snprintf(m, sizeof m,
+                    "uncompressed_crc mismatch: records have CRC 0x%08X, stored 0x%08X", crc,
+                    chunk.uncompressed_crc);
       throw McapError(offset, where, m);
     }
   }

@@ -76,10 +76,18 @@ std::string json_object_schema(std::string_view title, std::span<const JsonField
         w.begin_object().field("type", "array");
         w.key("items").begin_object().field("type", "number").end_object();
         break;
-      case JsonType::kNumber: w.begin_object().field("type", "number"); break;
-      case JsonType::kInteger: w.begin_object().field("type", "integer"); break;
-      case JsonType::kBoolean: w.begin_object().field("type", "boolean"); break;
-      case JsonType::kString: w.begin_object().field("type", "string"); break;
+      case JsonType::kNumber:
+        w.begin_object().field("type", "number");
+        break;
+      case JsonType::kInteger:
+        w.begin_object().field("type", "integer");
+        break;
+      case JsonType::kBoolean:
+        w.begin_object().field("type", "boolean");
+        break;
+      case JsonType::kString:
+        w.begin_object().field("type", "string");
+        break;
     }
     if (!f.description.empty()) w.field("description", f.description);
     w.end_object();
@@ -117,9 +125,10 @@ const std::string& laser_scan_json_schema() {
     w.key("frame_id").begin_object().field("type", "string");
     w.field("description", "Frame the pose is given in").end_object();
     w.key("pose").begin_object().field("title", "foxglove.Pose");
-    w.field("description",
-            "Origin of the scan in frame_id; the beams lie in its x-y plane, angles counterclockwise "
-            "about +z from +x");
+    w.field(
+        "description",
+        "Origin of the scan in frame_id; the beams lie in its x-y plane, angles counterclockwise "
+        "about +z from +x");
     w.field("type", "object");
     w.key("properties").begin_object();
     w.key("position");

@@ -80,10 +80,17 @@ McapWriter::~McapWriter() {
   if (zstd_ != nullptr) ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(zstd_));
 }
 
-bool McapWriter::is_open() const { return sink_ != nullptr && !closed_; }
+bool McapWriter::is_open() const {
+  return sink_ != nullptr && !closed_;
+}
 
 void McapWriter::require_open(const char* what) const {
   if (!is_open()) throw std::invalid_argument(std::string("McapWriter::") + what + ": not open");
+  if (failed_) {
+    throw McapError(
+        position_, "",
+        std::string("McapWriter::") + what + ": an earlier write to " + sink_->path + " failed");
+  }
 }
 
 void McapWriter::open(const std::filesystem::path& path, bool exclusive) {
@@ -141,13 +148,24 @@ void McapWriter::emit_buffered() {
   // Cleared before the write: after a failed write the bytes are not retried.
   std::vector<std::uint8_t> bytes;
   bytes.swap(out_);
-  sink_->write(bytes.data(), bytes.size(), at);
+  try {
+    sink_->write(bytes.data(), bytes.size(), at);
+  } catch (...) {
+    failed_ = true;  // nothing more is written: the file stays readable by recover()
+    throw;
+  }
   bytes.clear();
   out_.swap(bytes);
 }
 
 void McapWriter::sync() {
-  if (options_.sync_each_chunk) sink_->sync(position_);
+  if (!options_.sync_each_chunk) return;
+  try {
+    sink_->sync(position_);
+  } catch (...) {
+    failed_ = true;
+    throw;
+  }
 }
 
 std::uint16_t McapWriter::add_schema(std::string_view name, std::string_view encoding,
@@ -337,11 +355,15 @@ void McapWriter::write_attachment(std::string_view name, std::string_view media_
 
 void McapWriter::close() {
   if (!is_open()) return;
+  if (failed_) {  // after an I/O error: leave the file as it is
+    abandon();
+    return;
+  }
   flush_chunk();
   emit_buffered();
   write_summary_and_footer();
   emit_buffered();
-  if (options_.sync_each_chunk) sink_->sync(position_);
+  sync();
   closed_ = true;
   sink_->close(position_);
 }

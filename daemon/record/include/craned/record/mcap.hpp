@@ -223,10 +223,10 @@ enum class Compression { kNone, kZstd };
 const char* to_string(Compression c);  ///< "" or "zstd", as in the Chunk record
 
 struct WriterOptions {
-  std::string profile;                 ///< "" (no well-known profile for JSON)
-  std::string library;                 ///< "" -> "craned <version>"
+  std::string profile;  ///< "" (no well-known profile for JSON)
+  std::string library;  ///< "" -> "craned <version>"
   Compression compression = Compression::kZstd;
-  int zstd_level = 3;                  ///< 1 (fast) .. 19
+  int zstd_level = 3;  ///< 1 (fast) .. 19
   /// A chunk is written once its uncompressed records reach this size.
   std::uint64_t chunk_size_bytes = 1u << 20;
   /// fdatasync() after every chunk, metadata and attachment, and at close:
@@ -235,9 +235,10 @@ struct WriterOptions {
 };
 
 /// Writes one MCAP file. Not thread-safe. Every method throws McapError on an
-/// I/O error (the file is then left as it is: recover() reads what it holds)
-/// and std::invalid_argument on a programming error (unknown channel id, a
-/// record after close()).
+/// I/O error; the writer then writes nothing more (later calls throw
+/// McapError, close() closes the file as it is, which recover() reads).
+/// std::invalid_argument on a programming error (unknown channel id, a record
+/// after close()).
 class McapWriter {
  public:
   explicit McapWriter(WriterOptions options = {});
@@ -253,8 +254,7 @@ class McapWriter {
   bool is_open() const;
 
   /// Returns the schema id (1, 2, ...); an identical schema returns its id.
-  std::uint16_t add_schema(std::string_view name, std::string_view encoding,
-                           std::string_view data);
+  std::uint16_t add_schema(std::string_view name, std::string_view encoding, std::string_view data);
   /// Returns the channel id (1, 2, ...). schema_id 0 or one add_schema gave.
   std::uint16_t add_channel(std::uint16_t schema_id, std::string_view topic,
                             std::string_view message_encoding, const KeyValueMap& metadata = {});
@@ -265,9 +265,8 @@ class McapWriter {
   void write_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
                      std::uint64_t publish_time, std::string_view data);
   void write_metadata(std::string_view name, const KeyValueMap& metadata);
-  void write_attachment(std::string_view name, std::string_view media_type,
-                        std::uint64_t log_time, std::uint64_t create_time,
-                        std::span<const std::uint8_t> data);
+  void write_attachment(std::string_view name, std::string_view media_type, std::uint64_t log_time,
+                        std::uint64_t create_time, std::span<const std::uint8_t> data);
   /// Writes the open chunk (if it holds a message) and its message indexes.
   void flush_chunk();
   /// flush_chunk(), Data End, the summary, the summary offsets, the Footer and
@@ -297,6 +296,7 @@ class McapWriter {
   WriterOptions options_;
   std::unique_ptr<Sink> sink_;
   bool closed_ = false;
+  bool failed_ = false;  // a write failed: nothing more is written
   std::uint64_t position_ = 0;
   std::uint32_t data_crc_ = 0;
   bool in_summary_ = false;
@@ -416,10 +416,10 @@ struct RecoveryReport {
   Header header;
   std::map<std::uint16_t, Schema> schemas;
   std::map<std::uint16_t, Channel> channels;
-  std::vector<RecoveredChunk> chunks;   ///< every complete, CRC-checked chunk
+  std::vector<RecoveredChunk> chunks;  ///< every complete, CRC-checked chunk
   std::vector<Metadata> metadata;
   std::vector<AttachmentIndex> attachments;  ///< complete, CRC-checked attachments
-  std::uint64_t message_count = 0;      ///< messages delivered (in chunks and outside)
+  std::uint64_t message_count = 0;           ///< messages delivered (in chunks and outside)
   std::map<std::uint16_t, std::uint64_t> channel_message_counts;
   /// Offset just past the last complete record that was accepted.
   std::uint64_t valid_bytes = 0;

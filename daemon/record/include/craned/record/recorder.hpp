@@ -105,12 +105,12 @@ struct AttachmentSpec {
 };
 
 struct RecorderOptions {
-  std::filesystem::path file;    ///< one file, no rotation; or:
-  std::filesystem::path folder;  ///< rotating files in this (existing) folder
-  std::string prefix = "craned";           ///< folder: file name prefix ([A-Za-z0-9_-]+)
-  std::uint64_t max_file_bytes = 0;        ///< folder: rotate at this size (0: never)
-  std::uint32_t max_files = 0;             ///< folder: files kept (0: no limit)
-  std::uint64_t max_total_bytes = 0;       ///< folder: bytes kept (0: no limit)
+  std::filesystem::path file;         ///< one file, no rotation; or:
+  std::filesystem::path folder;       ///< rotating files in this (existing) folder
+  std::string prefix = "craned";      ///< folder: file name prefix ([A-Za-z0-9_-]+)
+  std::uint64_t max_file_bytes = 0;   ///< folder: rotate at this size (0: never)
+  std::uint32_t max_files = 0;        ///< folder: files kept (0: no limit)
+  std::uint64_t max_total_bytes = 0;  ///< folder: bytes kept (0: no limit)
   mcap::Compression compression = mcap::Compression::kZstd;
   int zstd_level = 3;
   std::uint64_t chunk_size_bytes = 512 * 1024;  ///< uncompressed records per chunk
@@ -221,8 +221,8 @@ class RecordChannel final : public detail::ChannelBase {
 
  public:
   RecordChannel(ChannelSpec<T> spec, detail::PushOrder* order)
-      : ChannelBase(std::move(spec.topic), std::move(spec.schema_name),
-                    std::move(spec.json_schema), std::move(spec.metadata), order),
+      : ChannelBase(std::move(spec.topic), std::move(spec.schema_name), std::move(spec.json_schema),
+                    std::move(spec.metadata), order),
         write_json_(std::move(spec.write_json)) {}
 
   /// Real-time safe: copies `record` into the queue. False when the queue is

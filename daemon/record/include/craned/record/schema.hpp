@@ -21,8 +21,8 @@
 namespace craned::record {
 
 enum class JsonType {
-  kNumber,       ///< double or float
-  kInteger,      ///< integer
+  kNumber,   ///< double or float
+  kInteger,  ///< integer
   kBoolean,
   kString,
   kTime,         ///< {"sec", "nsec"} (write_time)
@@ -30,7 +30,7 @@ enum class JsonType {
 };
 
 struct JsonField {
-  std::string name;         ///< with its unit, e.g. "x_m"
+  std::string name;  ///< with its unit, e.g. "x_m"
   JsonType type = JsonType::kNumber;
   std::string description;  ///< e.g. "trolley position, m"
 };
