@@ -21,6 +21,24 @@ using namespace detail;
 namespace {
 enum class CrcMode { kData, kSummary, kNone };
 constexpr std::size_t kFlushBytes = 64 * 1024;
+
+// The content of the records written twice (data section and summary).
+void encode_schema(std::vector<std::uint8_t>& c, const Schema& s) {
+  c.clear();
+  put_u16(c, s.id);
+  put_string(c, s.name);
+  put_string(c, s.encoding);
+  put_string(c, s.data);
+}
+
+void encode_channel(std::vector<std::uint8_t>& c, const Channel& ch) {
+  c.clear();
+  put_u16(c, ch.id);
+  put_u16(c, ch.schema_id);
+  put_string(c, ch.topic);
+  put_string(c, ch.message_encoding);
+  put_string_map(c, ch.metadata);
+}
 }  // namespace
 
 struct McapWriter::Sink {
@@ -102,12 +120,7 @@ void McapWriter::open(const std::filesystem::path& path, bool exclusive) {
   sink_ = std::make_unique<Sink>();
   sink_->fd = fd;
   sink_->path = path.string();
-  emit({kMagic, sizeof kMagic});
-  std::vector<std::uint8_t> c;
-  put_string(c, options_.profile);
-  put_string(c, options_.library);
-  emit_record(Opcode::kHeader, c);
-  emit_buffered();
+  write_magic_and_header();
 }
 
 void McapWriter::open_memory(std::vector<std::uint8_t>* out) {
@@ -116,6 +129,10 @@ void McapWriter::open_memory(std::vector<std::uint8_t>* out) {
   sink_ = std::make_unique<Sink>();
   sink_->memory = out;
   sink_->path = "memory";
+  write_magic_and_header();
+}
+
+void McapWriter::write_magic_and_header() {
   emit({kMagic, sizeof kMagic});
   std::vector<std::uint8_t> c;
   put_string(c, options_.profile);
@@ -178,10 +195,7 @@ std::uint16_t McapWriter::add_schema(std::string_view name, std::string_view enc
   Schema s{static_cast<std::uint16_t>(schemas_.size() + 1), std::string(name),
            std::string(encoding), std::string(data)};
   std::vector<std::uint8_t> c;
-  put_u16(c, s.id);
-  put_string(c, s.name);
-  put_string(c, s.encoding);
-  put_string(c, s.data);
+  encode_schema(c, s);
   emit_record(Opcode::kSchema, c);
   schemas_.push_back(std::move(s));
   stats_.schema_count = static_cast<std::uint16_t>(schemas_.size());
@@ -200,11 +214,7 @@ std::uint16_t McapWriter::add_channel(std::uint16_t schema_id, std::string_view 
   Channel ch{static_cast<std::uint16_t>(channels_.size() + 1), schema_id, std::string(topic),
              std::string(message_encoding), metadata};
   std::vector<std::uint8_t> c;
-  put_u16(c, ch.id);
-  put_u16(c, ch.schema_id);
-  put_string(c, ch.topic);
-  put_string(c, ch.message_encoding);
-  put_string_map(c, ch.metadata);
+  encode_channel(c, ch);
   emit_record(Opcode::kChannel, c);
   channels_.push_back(std::move(ch));
   stats_.channel_count = static_cast<std::uint32_t>(channels_.size());
@@ -398,22 +408,13 @@ void McapWriter::write_summary_and_footer() {
   };
   group(Opcode::kSchema, [&] {
     for (const Schema& s : schemas_) {
-      c.clear();
-      put_u16(c, s.id);
-      put_string(c, s.name);
-      put_string(c, s.encoding);
-      put_string(c, s.data);
+      encode_schema(c, s);
       emit_record(Opcode::kSchema, c);
     }
   });
   group(Opcode::kChannel, [&] {
     for (const Channel& ch : channels_) {
-      c.clear();
-      put_u16(c, ch.id);
-      put_u16(c, ch.schema_id);
-      put_string(c, ch.topic);
-      put_string(c, ch.message_encoding);
-      put_string_map(c, ch.metadata);
+      encode_channel(c, ch);
       emit_record(Opcode::kChannel, c);
     }
   });

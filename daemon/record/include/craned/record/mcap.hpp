@@ -287,6 +287,7 @@ class McapWriter {
  private:
   struct Sink;
   void require_open(const char* what) const;
+  void write_magic_and_header();
   void emit(std::span<const std::uint8_t> bytes);  // to the file, data CRC and position
   void emit_record(Opcode op, std::span<const std::uint8_t> content);
   void emit_buffered();
