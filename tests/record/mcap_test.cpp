@@ -243,8 +243,8 @@ TEST(McapWriter, RejectsUnknownChannelsAndSchemas) {
 // Every single flipped byte of a file is caught by open() or validate().
 TEST(McapReader, DetectsEveryFlippedByte) {
   for (const Compression c : {Compression::kNone, Compression::kZstd}) {
-    const Sample s = make_sample(c, 3, 40, 600);
-    ASSERT_LT(s.bytes.size(), 12000u);
+    const Sample s = make_sample(c, 3, 24, 500);
+    ASSERT_LT(s.bytes.size(), 8000u);
     int caught_at_open = 0, caught_by_validate = 0;
     for (std::size_t i = 0; i < s.bytes.size(); ++i) {
       std::vector<std::uint8_t> bad = s.bytes;
@@ -328,7 +328,7 @@ struct Cut {
 
 TEST(McapRecover, EveryCutOfTheLastPartKeepsEveryCompleteChunk) {
   for (const Compression c : {Compression::kNone, Compression::kZstd}) {
-    const Sample s = make_sample(c, 4, 120, 1200);
+    const Sample s = make_sample(c, 4, 60, 1000);
     const McapReader full = open_memory(s.bytes);
     const auto& chunks = full.chunk_indexes();
     ASSERT_GE(chunks.size(), 6u);

@@ -59,6 +59,9 @@ inline std::uint64_t get_u64(const std::uint8_t* p) {
 
 // ---- decoding --------------------------------------------------------------
 
+/// "Chunk record", "opcode 0x42 record", ...: one string per opcode, made once.
+const std::string& record_name(std::uint8_t opcode);
+
 /// Reads the content of one record. `base` is the absolute offset of
 /// bytes[0] (for messages), `record` its name ("Chunk record", "Message
 /// record in chunk at 1234").
@@ -66,9 +69,10 @@ class Cursor {
  public:
   /// `base`: offset of bytes[0]; `record_offset`: of the record's opcode
   /// (what errors name).
-  Cursor(std::span<const std::uint8_t> bytes, std::uint64_t base, std::string record,
+  /// `record` must outlive the cursor (record_name() gives such names).
+  Cursor(std::span<const std::uint8_t> bytes, std::uint64_t base, std::string_view record,
          std::uint64_t record_offset)
-      : bytes_(bytes), base_(base), record_(std::move(record)), record_offset_(record_offset) {}
+      : bytes_(bytes), base_(base), record_(record), record_offset_(record_offset) {}
 
   std::uint8_t u8(const char* field) { return *take(1, field); }
   std::uint16_t u16(const char* field) { return get_u16(take(2, field)); }
@@ -105,9 +109,9 @@ class Cursor {
     return bytes_.subspan(start, pos_ - start);
   }
   std::uint64_t offset() const { return base_ + pos_; }
-  const std::string& record() const { return record_; }
+  std::string_view record() const { return record_; }
   [[noreturn]] void fail(const std::string& message) const {
-    throw McapError(record_offset_, record_, message);
+    throw McapError(record_offset_, std::string(record_), message);
   }
 
  private:
@@ -131,7 +135,7 @@ class Cursor {
   std::span<const std::uint8_t> bytes_;
   std::size_t pos_ = 0;
   std::uint64_t base_;
-  std::string record_;
+  std::string_view record_;
   std::uint64_t record_offset_;
 };
 

@@ -98,7 +98,7 @@ RecordFrame frame_at(const ByteSource& src, std::uint64_t offset, std::uint64_t 
   f.opcode = head[0];
   f.offset = offset;
   f.content_length = get_u64(head.data() + 1);
-  const std::string name = opcode_name(f.opcode) + " record";
+  const std::string& name = record_name(f.opcode);
   if (f.content_length > options.max_record_bytes) {
     throw McapError(offset, name,
                     "content length " + std::to_string(f.content_length) +
@@ -120,12 +120,12 @@ RecordFrame frame_at(const ByteSource& src, std::uint64_t offset, std::uint64_t 
 }
 
 Cursor cursor_of(const RecordFrame& f) {
-  return Cursor(f.content, f.offset + 9, opcode_name(f.opcode) + " record", f.offset);
+  return Cursor(f.content, f.offset + 9, record_name(f.opcode), f.offset);
 }
 
 void expect_opcode(const RecordFrame& f, Opcode op, const std::string& why) {
   if (f.opcode != static_cast<std::uint8_t>(op)) {
-    throw McapError(f.offset, opcode_name(f.opcode) + " record",
+    throw McapError(f.offset, record_name(f.opcode),
                     "expected a " + opcode_name(static_cast<std::uint8_t>(op)) + " record " + why);
   }
 }
@@ -275,9 +275,8 @@ void McapReader::load_summary() {
     Cursor c = cursor_of(f);
     if (f.opcode != last_op) {
       if (runs.count(f.opcode) != 0) {
-        throw McapError(pos, c.record(),
-                        "the summary's " + opcode_name(f.opcode) +
-                            " records are not grouped together (the spec requires it)");
+        c.fail("the summary's " + opcode_name(f.opcode) +
+               " records are not grouped together (the spec requires it)");
       }
       runs[f.opcode] = {pos, 0};
       last_op = f.opcode;

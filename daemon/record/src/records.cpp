@@ -106,6 +106,15 @@ const char* to_string(Compression c) {
 
 namespace detail {
 
+const std::string& record_name(std::uint8_t opcode) {
+  static const std::array<std::string, 256> names = [] {
+    std::array<std::string, 256> n;
+    for (int op = 0; op < 256; ++op) n[op] = opcode_name(static_cast<std::uint8_t>(op)) + " record";
+    return n;
+  }();
+  return names[opcode];
+}
+
 void put_string_map(std::vector<std::uint8_t>& out, const KeyValueMap& map) {
   const std::size_t at = out.size();
   put_u32(out, 0);
@@ -402,7 +411,7 @@ void walk_chunk(std::span<const std::uint8_t> records, std::uint64_t chunk_offse
     }
     const std::uint8_t op = records[pos];
     const std::uint64_t len = get_u64(records.data() + pos + 1);
-    const std::string name = opcode_name(op) + " record";
+    const std::string& name = record_name(op);
     if (len > records.size() - pos - 9) {
       fail(name, "content length " + std::to_string(len) + " runs past the end of the chunk (" +
                      std::to_string(records.size() - pos - 9) + " bytes left)");
