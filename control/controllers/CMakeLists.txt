@@ -7,6 +7,7 @@ add_library(craned_controllers
   src/braking_mpc.cpp
   src/positioning_mpc.cpp
   src/braking_sim.cpp
-  src/braking_limit.cpp)
+  src/braking_limit.cpp
+  src/move_limit.cpp)
 target_include_directories(craned_controllers PUBLIC include)
 target_link_libraries(craned_controllers PUBLIC craned_model craned_qp)

@@ -1,11 +1,17 @@
-// crane-limit: the physical limit of braking from one state: the shortest
-// payload reach any controller can achieve on the linearised plant within
-// the force and swing limits, without reversing, ending at rest
-// (craned::compute_braking_limit, paper-notes.md). Prints one JSON object:
-//   {"v0", "theta0", "thetadot0", "limit_payload_reach_m"}
+// crane-limit: the physical limits of the crane from one state, on the
+// linearised plant within the force, speed and swing limits.
 //
+// Braking (craned::compute_braking_limit, paper-notes.md): the shortest
+// payload reach without reversing, ending at rest. Prints one JSON object:
+//   {"v0", "theta0", "thetadot0", "limit_payload_reach_m"}
 //   crane-limit --config config/crane.yaml --v0 0.2 [--theta0 R] [--thetadot0 R]
 //               [--horizon-steps N]
+//
+// Positioning (craned::compute_move_limit, issue 17): the minimum time to
+// move by D m (signed) and be at rest there, from rest or from the state
+// given by --v0/--theta0/--thetadot0. Prints exactly
+//   {"distance_m", "min_time_s"}
+//   crane-limit --config config/crane.yaml --move 1.8 [--v0 V] [--theta0 R] [--thetadot0 R]
 // Exit status: 0 on success, 2 for bad arguments or configuration, 1 when
 // the LP has no solution.
 #include <CLI/CLI.hpp>
@@ -14,6 +20,7 @@
 #include <string>
 
 #include "craned/controllers/braking_limit.hpp"
+#include "craned/controllers/move_limit.hpp"
 #include "craned/model/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
@@ -32,13 +39,23 @@ int main(int argc, char** argv) {
   std::string config_file;
   craned::tools::InitialStateFlags initial;
   int horizon = craned::BrakingLimitOptions{}.horizon_steps;
+  double move_m = 0.0;
   app.add_option("--config", config_file, "YAML configuration with the crane: section")->required();
-  initial.add_to(app);
-  app.add_option("--horizon-steps", horizon, "periods until rest is required");
+  initial.add_to(app, false);
+  app.add_option("--horizon-steps", horizon, "periods until rest is required (braking)");
+  app.add_option("--move", move_m, "minimum rest-to-rest time over this distance, m (signed)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  const bool move = app.count("--move") > 0;
+  if (!move && app.count("--v0") == 0) usage_error("--v0 is required (or --move D)");
+  if (move && app.count("--horizon-steps") > 0) {
+    usage_error("--horizon-steps: applies to the braking limit only, not to --move");
+  }
+  if (move && !std::isfinite(move_m)) {
+    usage_error("--move: must be a finite distance in m, got " + number_text(move_m));
   }
   initial.require_finite("crane-limit");
   const double v0 = initial.v0, theta0 = initial.theta0, thetadot0 = initial.thetadot0;
@@ -58,6 +75,18 @@ int main(int argc, char** argv) {
   if (crane.swing_amplitude_rad(theta0, thetadot0) > crane.theta_max_rad) {
     usage_error("--theta0 " + number_text(theta0) + " --thetadot0 " + number_text(thetadot0) +
                 ": swing amplitude above theta_max = " + number_text(crane.theta_max_rad) + " rad");
+  }
+  if (move) {
+    const craned::MoveLimit limit = craned::compute_move_limit(
+        crane, craned::make_state(0.0, v0, theta0, thetadot0), move_m);
+    if (!limit.ok) {
+      std::fprintf(stderr, "crane-limit: --move %s: no verified rest-to-rest plan was found\n",
+                   number_text(move_m).c_str());
+      return 1;
+    }
+    std::printf("{\"distance_m\": %s, \"min_time_s\": %s}\n", number_text(move_m).c_str(),
+                number_text(limit.min_time_s).c_str());
+    return 0;
   }
   craned::BrakingLimitOptions options;
   options.horizon_steps = horizon;

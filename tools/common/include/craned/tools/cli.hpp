@@ -30,8 +30,10 @@ struct InitialStateFlags {
   double theta0 = 0.0;
   double thetadot0 = 0.0;
 
-  void add_to(CLI::App& app) {
-    app.add_option("--v0", v0, "trolley velocity at the braking decision, m/s")->required();
+  /// v0_required = false: --v0 defaults to 0 (crane-limit --move).
+  void add_to(CLI::App& app, bool v0_required = true) {
+    auto* v = app.add_option("--v0", v0, "trolley velocity at the braking decision, m/s");
+    if (v0_required) v->required();
     app.add_option("--theta0", theta0, "swing angle at the braking decision, rad");
     app.add_option("--thetadot0", thetadot0, "swing rate at the braking decision, rad/s");
   }
