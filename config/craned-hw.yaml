@@ -76,6 +76,34 @@ positioning_mpc:
   rest_velocity_mps: 0.001    # ... |v| below this ...
   rest_swing_rad: 0.002       # ... and swing amplitude below this
 
+# FastPositioningMpc ("fast"): brings the payload to rest at the target as
+# early as the force, speed and swing limits allow (docs/control.md). Each
+# period a QP maximises the progress towards the target (sum of predicted
+# positions) subject to |F| <= F_max, |v| <= v_max, |theta| <= theta_max -
+# swing_margin_rad (soft, exact penalty) and no overshoot of the target / the
+# travel limits (soft, exact penalty) at every predicted step; far away the
+# plan must be able to stop within the horizon, near the target it must be at
+# rest at the target from the earliest block end that allows it (searched
+# each period: the shrinking-horizon minimum-time problem).
+fast_positioning:
+  # Horizon = horizon_swing_periods x the swing period 2 pi / omega plus the
+  # stopping time v_max / min(F_max / (M + m), g theta_max): it follows the
+  # crane (here 1.5 x 2.27 s + 1.53 s = 4.95 s = 99 periods). Too short a
+  # horizon for the crane is refused (it must stop from v_max within the
+  # swing limit from every swing state of the envelope).
+  horizon_swing_periods: 1.5
+  control_moves: 24               # free moves over the horizon (input blocking)
+  fine_moves: 12                  # the first 12 last one period each, the rest grow
+  swing_margin_rad: 0.0003        # sampled swing bound = theta_max - margin
+  swing_penalty_per_rad: 1.0e7    # exact-penalty weight on the swing slack
+  position_penalty_per_m: 1.0e6   # exact-penalty weight on the overshoot / travel slack
+  progress_weight_per_m: 100.0    # linear cost per m of distance to go, per predicted step
+  input_weight_per_n2: 1.0e-4     # quadratic regularisation of the force
+  arrive_tolerance_m: 0.002       # at rest: within this of the target ...
+  rest_velocity_mps: 0.001        # ... |v| below this ...
+  rest_swing_rad: 0.001           # ... and swing amplitude below this
+  hold_time_s: 1.0                # at rest: time constant of the position hold
+
 # UniformAcceleration ("ua"): trapezoidal velocity profile at accel_mps2 up to
 # v_max, each change of acceleration ramped over ramp_swing_periods swing
 # periods 2 pi / omega (no residual swing), tracked by a velocity loop with
@@ -92,7 +120,7 @@ uniform_acceleration:
 # Which controllers run: the nominal one for moves, the braking one when the
 # obstacle is inside the danger zone (or on STOP / FAULT / ESTOP).
 controllers:
-  normal: mpc        # mpc | ua
+  normal: mpc        # fast | mpc | ua
   braking: optimal   # optimal | paper | ua
 
 # The danger zone and the learned braking reach (craned/safety/safety_config.hpp).

@@ -6,7 +6,9 @@ add_library(craned_controllers
   src/paper_braking_mpc.cpp
   src/braking_mpc.cpp
   src/positioning_mpc.cpp
+  src/fast_positioning_mpc.cpp
   src/braking_sim.cpp
+  src/move_sim.cpp
   src/braking_limit.cpp
   src/move_limit.cpp)
 target_include_directories(craned_controllers PUBLIC include)

@@ -2,7 +2,7 @@
 // nonlinear plant (paper Fig. 3a, section 4.1) and evaluation of the
 // predictors. See docs/safe-distance.md.
 //
-//   crane-learn --config config/crane.yaml [--normal mpc|ua] [--braking optimal|paper|ua]
+//   crane-learn --config config/crane.yaml [--normal fast|mpc|ua] [--braking optimal|paper|ua]
 //               [--vmax 0.3] [--dv 0.02] --out FILE.yaml [--plot FILE.png] [--json]
 //               [--degree 3] [--free-intercept] [--velocity-only]
 //   crane-learn --config config/crane.yaml --evaluate N --model FILE.yaml [--seed S]
@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 2026;
   StateGridSpec grid;
   app.add_option("--config", config_file, "crane configuration (crane: and the controller sections)")->required();
-  app.add_option("--normal", normal, "normal controller that accelerates the crane: mpc | ua");
+  app.add_option("--normal", normal, "normal controller that accelerates the crane: fast | mpc | ua");
   app.add_option("--braking", braking, "braking controller: optimal | paper | ua");
   app.add_option("--vmax", vmax, "largest braking speed sampled, m/s (default: crane.v_max_mps)");
   app.add_option("--dv", dv, "speed step between samples, m/s");
@@ -142,7 +142,9 @@ int main(int argc, char** argv) {
     const CraneParams crane = load_crane_params(config_file);
     config::MapReader root = config::MapReader::from_file(config_file);
     const std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
-    if (normal != "mpc" && normal != "ua") fail("--normal must be mpc or ua, got '" + normal + "'");
+    if (normal != "fast" && normal != "mpc" && normal != "ua") {
+      fail("--normal must be fast, mpc or ua, got '" + normal + "'");
+    }
     if (braking != "optimal" && braking != "paper" && braking != "ua") {
       fail("--braking must be optimal, paper or ua, got '" + braking + "'");
     }

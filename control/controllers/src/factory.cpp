@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "craned/controllers/braking_mpc.hpp"
+#include "craned/controllers/fast_positioning_mpc.hpp"
 #include "craned/controllers/paper_braking_mpc.hpp"
 #include "craned/controllers/positioning_mpc.hpp"
 #include "craned/controllers/uniform_acceleration.hpp"
@@ -17,6 +18,12 @@ using config::Range;
 /// [0, hi): a margin that must stay below the limit it tightens.
 Range below(double hi) {
   return {0.0, hi, false, true};
+}
+
+std::string fmt_number(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
 }
 
 int read_int(MapReader& r, const char* key, int lo, int hi) {
@@ -98,6 +105,47 @@ PositioningMpcConfig read_positioning(MapReader r, const CraneParams& crane) {
   return c;
 }
 
+FastPositioningConfig read_fast(MapReader r, const CraneParams& crane) {
+  FastPositioningConfig c;
+  c.horizon_swing_periods = r.number("horizon_swing_periods", Range::closed(1.0, 10.0));
+  c.control_moves = read_int(r, "control_moves", 2, 200);
+  c.fine_moves = read_int(r, "fine_moves", 1, 200);
+  if (c.fine_moves > c.control_moves) {
+    r.fail("fine_moves", "must be <= control_moves (" + std::to_string(c.control_moves) +
+                             "), got " + std::to_string(c.fine_moves));
+  }
+  c.swing_margin_rad = r.number("swing_margin_rad", below(crane.theta_max_rad));
+  c.swing_penalty_per_rad = r.number("swing_penalty_per_rad", Range::positive());
+  c.position_penalty_per_m = r.number("position_penalty_per_m", Range::positive());
+  c.progress_weight_per_m = r.number("progress_weight_per_m", Range::positive());
+  c.input_weight_per_n2 = r.number("input_weight_per_n2", Range::positive());
+  c.arrive_tolerance_m = r.number("arrive_tolerance_m", Range::positive());
+  c.rest_velocity_mps = r.number("rest_velocity_mps", Range::positive());
+  c.rest_swing_rad = r.number("rest_swing_rad", Range::positive());
+  c.hold_time_s = r.number("hold_time_s", Range::open_closed(0.0, 100.0));
+  // The horizon follows the crane's swing period; refuse one the QP cannot
+  // hold (memory, solve time) or that cannot stop the crane from v_max
+  // within the swing limit (the controller's own check, run here so that
+  // craned --check-config refuses it).
+  const std::vector<int> blocks = FastPositioningMpc::block_lengths(crane, c);
+  int horizon = 0;
+  for (int b : blocks) horizon += b;
+  if (horizon > 600) {
+    r.fail("horizon_swing_periods",
+           "gives a horizon of " + std::to_string(horizon) + " periods for this crane (swing period " +
+               fmt_number(2.0 * 3.14159265358979 / crane.swing_frequency_radps()) +
+               " s, T = " + fmt_number(crane.period_s) +
+               " s); at most 600 periods: lower it or raise crane.period_s");
+  }
+  try {
+    FastPositioningMpc probe(crane, c);
+  } catch (const std::invalid_argument& e) {
+    r.fail("horizon_swing_periods", e.what());
+  }
+  r.finish();
+  return c;
+}
+
 UniformAccelerationConfig read_ua(MapReader r) {
   UniformAccelerationConfig c;
   c.accel_mps2 = r.number("accel_mps2", Range::open_closed(0.0, 10.0));
@@ -125,6 +173,7 @@ std::shared_ptr<const ControllersConfig> read_controllers_config(config::MapRead
   c->braking_mpc = read_braking(root.map("braking_mpc"), crane);
   c->paper_braking_mpc = read_paper(root.map("paper_braking_mpc"));
   c->positioning_mpc = read_positioning(root.map("positioning_mpc"), crane);
+  c->fast_positioning = read_fast(root.map("fast_positioning"), crane);
   c->uniform_acceleration = read_ua(root.map("uniform_acceleration"));
   return c;
 }
@@ -146,11 +195,14 @@ std::unique_ptr<NominalController> make_nominal_controller(const std::string& ki
                                                            const CraneParams& crane,
                                                            const ControllersConfig& config) {
   if (kind == "mpc") return std::make_unique<PositioningMpc>(crane, config.positioning_mpc);
+  if (kind == "fast") {
+    return std::make_unique<FastPositioningMpc>(crane, config.fast_positioning);
+  }
   if (kind == "ua") {
     return std::make_unique<UniformAcceleration>(crane, config.uniform_acceleration,
                                                  UniformAcceleration::Mode::kPositioning);
   }
-  throw std::invalid_argument("unknown nominal controller '" + kind + "' (expected mpc or ua)");
+  throw std::invalid_argument("unknown nominal controller '" + kind + "' (expected fast, mpc or ua)");
 }
 
 // The revision of each controller's behaviour. Bump it whenever a change to a
@@ -159,6 +211,7 @@ std::unique_ptr<NominalController> make_nominal_controller(const std::string& ki
 // then refused instead of silently predicting the wrong distance.
 //   optimal 2: velocity capped at max(v_max, v0) while braking
 //   mpc 2:     soften-factor reference rate-limited to v_max
+//   fast 1:    the first version (issue 17)
 namespace {
 int controller_revision(const std::string& kind) {
   if (kind == "optimal" || kind == "mpc") return 2;
@@ -211,6 +264,20 @@ std::string fingerprint(const std::string& kind, const ControllersConfig& config
     add("arrive_tolerance_m", c.arrive_tolerance_m);
     add("rest_velocity_mps", c.rest_velocity_mps);
     add("rest_swing_rad", c.rest_swing_rad);
+  } else if (kind == "fast") {
+    const FastPositioningConfig& c = config.fast_positioning;
+    add("horizon_swing_periods", c.horizon_swing_periods);
+    add("control_moves", c.control_moves);
+    add("fine_moves", c.fine_moves);
+    add("swing_margin_rad", c.swing_margin_rad);
+    add("swing_penalty_per_rad", c.swing_penalty_per_rad);
+    add("position_penalty_per_m", c.position_penalty_per_m);
+    add("progress_weight_per_m", c.progress_weight_per_m);
+    add("input_weight_per_n2", c.input_weight_per_n2);
+    add("arrive_tolerance_m", c.arrive_tolerance_m);
+    add("rest_velocity_mps", c.rest_velocity_mps);
+    add("rest_swing_rad", c.rest_swing_rad);
+    add("hold_time_s", c.hold_time_s);
   } else if (kind == "ua") {
     const UniformAccelerationConfig& c = config.uniform_acceleration;
     add("accel_mps2", c.accel_mps2);
@@ -222,7 +289,7 @@ std::string fingerprint(const std::string& kind, const ControllersConfig& config
     add("rest_swing_rad", c.rest_swing_rad);
   } else {
     throw std::invalid_argument("unknown controller '" + kind +
-                                "' (expected optimal, paper, mpc or ua)");
+                                "' (expected optimal, paper, fast, mpc or ua)");
   }
   return f;
 }

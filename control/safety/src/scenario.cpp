@@ -41,7 +41,7 @@ ScenarioSpec load_scenario(const std::string& file) {
     MapReader r = root.map("scenario");
     s.name = r.string("name");
     s.crane_config = resolve_path(base, r.string("crane_config"));
-    s.normal_kind = r.choice("normal", {"mpc", "ua"});
+    s.normal_kind = r.choice("normal", {"fast", "mpc", "ua"});
     s.braking_kind = r.choice("braking", {"optimal", "paper", "ua"});
     s.initial_position_m = r.number("initial_position_m", Range::closed(-1e3, 1e3));
     s.target_m = r.number("target_m", Range::closed(-1e3, 1e3));

@@ -146,7 +146,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
 
   {
     MapReader r = root.map("controllers");
-    c.normal_kind = r.choice("normal", {"mpc", "ua"});
+    c.normal_kind = r.choice("normal", {"fast", "mpc", "ua"});
     c.braking_kind = r.choice("braking", {"optimal", "paper", "ua"});
     r.finish();
   }

@@ -41,6 +41,10 @@ class NominalController : public Controller {
  public:
   virtual void set_target(double x_target_m) = 0;
   virtual double target() const = 0;
+  /// The trolley's travel limits, m (lo < hi). Controllers that plan
+  /// positions ("fast") keep every predicted position inside them; the
+  /// others ignore them. Default: unlimited. Allocation-free.
+  virtual void set_travel_limits(double /*x_min_m*/, double /*x_max_m*/) {}
 };
 
 }  // namespace craned

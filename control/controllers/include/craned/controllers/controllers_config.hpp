@@ -1,5 +1,5 @@
 // The settings of every controller, as read (strictly) from the sections
-// braking_mpc, paper_braking_mpc, positioning_mpc and uniform_acceleration of
+// braking_mpc, paper_braking_mpc, positioning_mpc, fast_positioning and uniform_acceleration of
 // the configuration (config/crane.yaml documents each key). Plain data, SI
 // units. The defaults equal config/crane.yaml. Built at start-up by read_controllers_config()
 // (factory.hpp); never touched in the real-time cycle.
@@ -67,10 +67,31 @@ struct UniformAccelerationConfig {
   double rest_swing_rad = 0.002;
 };
 
+/// FastPositioningMpc ("fast"): brings the payload to rest at the target as
+/// early as the force, speed and swing limits allow (issue 17).
+struct FastPositioningConfig {
+  /// The horizon is horizon_swing_periods swing periods 2 pi / omega plus the
+  /// quasi-static stopping time v_max / min(F_max / (M + m), g theta_max),
+  /// so it follows the crane (a longer rope, a weaker drive: a longer horizon).
+  double horizon_swing_periods = 1.5;
+  int control_moves = 24;  ///< free moves over the horizon (input blocking)
+  int fine_moves = 12;     ///< the first fine_moves moves last one period each
+  double swing_margin_rad = 0.0003;       ///< sampled swing bound is theta_max - margin
+  double swing_penalty_per_rad = 1.0e7;   ///< exact penalty on the swing slack
+  double position_penalty_per_m = 1.0e6;  ///< exact penalty on overshoot / travel slack
+  double progress_weight_per_m = 100.0;   ///< linear cost per m of distance to go, per step
+  double input_weight_per_n2 = 1.0e-4;    ///< quadratic regularisation of the force
+  double arrive_tolerance_m = 0.002;      ///< at rest: within this of the target ...
+  double rest_velocity_mps = 0.001;       ///< ... |v| below this ...
+  double rest_swing_rad = 0.001;          ///< ... and swing amplitude below this
+  double hold_time_s = 1.0;  ///< at rest: position/velocity hold time constant
+};
+
 struct ControllersConfig {
   BrakingMpcConfig braking_mpc;
   PaperBrakingMpcConfig paper_braking_mpc;
   PositioningMpcConfig positioning_mpc;
+  FastPositioningConfig fast_positioning;
   UniformAccelerationConfig uniform_acceleration;
 };
 

@@ -5,6 +5,7 @@
 //   braking_mpc:          BrakingMpc, ours ("optimal")
 //   paper_braking_mpc:    PaperBrakingMpc, the paper's section 3 ("paper")
 //   positioning_mpc:      PositioningMpc, section 5.1.1 ("mpc")
+//   fast_positioning:     FastPositioningMpc, near-minimum-time positioning ("fast")
 //   uniform_acceleration: UniformAcceleration ("ua", nominal and braking)
 //
 // Threads: start-up only.
@@ -24,7 +25,7 @@ namespace craned {
 /// controllers_config.hpp.
 struct ControllersConfig;
 
-/// Reads the four sections from the root mapping of a configuration
+/// Reads the five sections from the root mapping of a configuration
 /// (each section required; unknown keys are errors).
 std::shared_ptr<const ControllersConfig> read_controllers_config(config::MapReader& root,
                                                                  const CraneParams& crane);
@@ -33,7 +34,7 @@ std::shared_ptr<const ControllersConfig> read_controllers_config(config::MapRead
 std::unique_ptr<Controller> make_braking_controller(const std::string& kind,
                                                     const CraneParams& crane,
                                                     const ControllersConfig& config);
-/// kind: "mpc" | "ua". Throws std::invalid_argument for another.
+/// kind: "fast" | "mpc" | "ua". Throws std::invalid_argument for another.
 std::unique_ptr<NominalController> make_nominal_controller(const std::string& kind,
                                                            const CraneParams& crane,
                                                            const ControllersConfig& config);

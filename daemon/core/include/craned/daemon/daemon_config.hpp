@@ -7,12 +7,12 @@
 // Sections (docs/daemon.md lists every key):
 //
 //   crane:                 craned::read_crane_params
-//   braking_mpc, paper_braking_mpc, positioning_mpc, uniform_acceleration:
+//   braking_mpc, paper_braking_mpc, positioning_mpc, fast_positioning, uniform_acceleration:
 //                          craned::read_controllers_config
 //   safe_distance, supervisor:
 //                          craned::safety::read_safety_settings (the learned
 //                          model file is safe_distance.file)
-//   controllers:           normal: mpc | ua;  braking: optimal | paper | ua
+//   controllers:           normal: fast | mpc | ua;  braking: optimal | paper | ua
 //   startup:               optional goto_m: a GOTO issued once the drivers are active
 //   drivers:               swing_sensor, range_scanner, trolley_drive; each
 //                          either `type: <built-in>` or `plugin: <path.so>`,
@@ -106,7 +106,7 @@ struct DaemonConfig {
   std::string base_dir;  ///< its folder: relative paths are resolved against it
   CraneParams crane;
   std::shared_ptr<const ControllersConfig> controllers;
-  std::string normal_kind;   ///< "mpc" | "ua"
+  std::string normal_kind;   ///< "fast" | "mpc" | "ua"
   std::string braking_kind;  ///< "optimal" | "paper" | "ua"
   safety::SafetySettings safety;
   int safe_distance_file_line = 0;  ///< line of safe_distance.file, for the model's errors
