@@ -38,10 +38,14 @@ TEST(Allocation, BrakingStepsAllocateNothing) {
 
 TEST(Allocation, NominalStepsAllocateNothing) {
   const auto& s = test::setup();
-  for (const char* kind : {"mpc", "ua"}) {
+  for (const char* kind : {"fast", "mpc", "ua"}) {
     auto c = make_nominal_controller(kind, s.crane, *s.controllers);
     c->set_target(1.8);
     expect_no_allocation(*c, State::Zero(), true);
+    // A new GOTO behind while moving and swinging (fast: far mode, the
+    // arrival search, the hold at rest all run within the 120 steps).
+    c->set_target(-0.3);
+    expect_no_allocation(*c, make_state(0.0, 0.25, -0.01, 0.02), true);
   }
 }
 

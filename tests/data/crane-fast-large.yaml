@@ -84,7 +84,7 @@ fast_positioning:
   swing_penalty_per_rad: 1.0e7    # exact-penalty weight on the swing slack
   position_penalty_per_m: 1.0e6   # exact-penalty weight on the overshoot / travel slack
   progress_weight_per_m: 100.0    # linear cost per m of distance to go, per predicted step
-  input_weight_per_n2: 1.0e-4     # quadratic regularisation of the force
+  input_weight_per_fmax2: 1.0     # quadratic regularisation on (F / F_max)^2 per period (1e-2: LP-like, the solver cycles at cruise)
   arrive_tolerance_m: 0.002       # at rest: within this of the target ...
   rest_velocity_mps: 0.001        # ... |v| below this ...
   rest_swing_rad: 0.001           # ... and swing amplitude below this

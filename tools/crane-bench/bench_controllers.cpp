@@ -7,6 +7,8 @@
 // the built-in defaults, which are the same.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -14,6 +16,7 @@
 
 #include "craned/controllers/braking_mpc.hpp"
 #include "craned/controllers/factory.hpp"
+#include "craned/controllers/fast_positioning_mpc.hpp"
 #include "craned/controllers/paper_braking_mpc.hpp"
 #include "craned/controllers/positioning_mpc.hpp"
 #include "craned/model/plant.hpp"
@@ -72,6 +75,9 @@ void qp_counters(benchmark::State& state, const Controller& c) {
   } else if (auto* q = dynamic_cast<const PositioningMpc*>(&c)) {
     n = q->qp_variables();
     m = q->qp_constraints();
+  } else if (auto* f = dynamic_cast<const FastPositioningMpc*>(&c)) {
+    n = f->qp_variables();
+    m = f->qp_constraints();
   }
   state.counters["qp_variables"] = n;
   state.counters["qp_rows"] = m;
@@ -82,6 +88,10 @@ void replay(benchmark::State& state, Controller& c, const std::vector<State>& st
   std::size_t k = 0;
   double iterations = 0.0;
   std::int64_t steps = 0;
+  // Every step is also timed on its own (steady_clock), for the p99: the
+  // slowest steps (a GOTO, the start of the approach) matter for the cycle.
+  std::vector<double> step_us;
+  step_us.reserve(1 << 20);
   c.start(states[0], 0.0);
   for (auto _ : state) {
     if (k == states.size()) {
@@ -90,10 +100,20 @@ void replay(benchmark::State& state, Controller& c, const std::vector<State>& st
       c.start(states[0], 0.0);
       state.ResumeTiming();
     }
+    const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(c.step(states[k], static_cast<double>(k) * T));
+    const auto t1 = std::chrono::steady_clock::now();
+    if (step_us.size() < step_us.capacity()) {
+      step_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    }
     iterations += c.last_step().qp_iterations;
     ++steps;
     ++k;
+  }
+  if (!step_us.empty()) {
+    std::sort(step_us.begin(), step_us.end());
+    state.counters["step_us_p99"] =
+        step_us[std::min(step_us.size() - 1, static_cast<std::size_t>(0.99 * step_us.size()))];
   }
   qp_counters(state, c);
   state.counters["mean_qp_iterations"] = steps > 0 ? iterations / static_cast<double>(steps) : 0.0;
@@ -119,6 +139,7 @@ void BM_NominalStep(benchmark::State& state, const char* kind) {
 BENCHMARK_CAPTURE(BM_BrakingStep, optimal, "optimal")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_BrakingStep, paper, "paper")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_BrakingStep, ua, "ua")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_NominalStep, fast, "fast")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_NominalStep, mpc, "mpc")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_NominalStep, ua, "ua")->Unit(benchmark::kMicrosecond);
 

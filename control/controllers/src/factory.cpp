@@ -118,7 +118,7 @@ FastPositioningConfig read_fast(MapReader r, const CraneParams& crane) {
   c.swing_penalty_per_rad = r.number("swing_penalty_per_rad", Range::positive());
   c.position_penalty_per_m = r.number("position_penalty_per_m", Range::positive());
   c.progress_weight_per_m = r.number("progress_weight_per_m", Range::positive());
-  c.input_weight_per_n2 = r.number("input_weight_per_n2", Range::positive());
+  c.input_weight_per_fmax2 = r.number("input_weight_per_fmax2", Range::positive());
   c.arrive_tolerance_m = r.number("arrive_tolerance_m", Range::positive());
   c.rest_velocity_mps = r.number("rest_velocity_mps", Range::positive());
   c.rest_swing_rad = r.number("rest_swing_rad", Range::positive());
@@ -273,7 +273,7 @@ std::string fingerprint(const std::string& kind, const ControllersConfig& config
     add("swing_penalty_per_rad", c.swing_penalty_per_rad);
     add("position_penalty_per_m", c.position_penalty_per_m);
     add("progress_weight_per_m", c.progress_weight_per_m);
-    add("input_weight_per_n2", c.input_weight_per_n2);
+    add("input_weight_per_fmax2", c.input_weight_per_fmax2);
     add("arrive_tolerance_m", c.arrive_tolerance_m);
     add("rest_velocity_mps", c.rest_velocity_mps);
     add("rest_swing_rad", c.rest_swing_rad);

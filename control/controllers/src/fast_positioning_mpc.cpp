@@ -92,7 +92,8 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane, const FastPosit
   psi_x_end_ = Psi_x.row(N - 1).transpose();
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
   for (int j = 0; j < nu; ++j) {
-    H(j, j) = 2.0 * config_.input_weight_per_n2 * blocks[static_cast<std::size_t>(j)];
+    H(j, j) = 2.0 * config_.input_weight_per_fmax2 * blocks[static_cast<std::size_t>(j)] /
+              (crane_.force_max_n * crane_.force_max_n);
   }
   H(is, is) = config_.swing_penalty_per_rad / kFreeScale;
   H(ix, ix) = config_.position_penalty_per_m / kFreeScale;
@@ -148,7 +149,7 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane, const FastPosit
   row_sides_.setZero(m);
   solver_ = std::make_unique<qp::QpSolver>(n, m);
   if (solver_->setup(H, A) != qp::QpStatus::kSolved) {
-    throw std::invalid_argument("FastPositioningMpc: QP setup failed (check input_weight_per_n2 > 0)");
+    throw std::invalid_argument("FastPositioningMpc: QP setup failed (check input_weight_per_fmax2 > 0)");
   }
 
   // The horizon must be able to stop the crane from v_max, with the swing

@@ -80,7 +80,10 @@ struct FastPositioningConfig {
   double swing_penalty_per_rad = 1.0e7;   ///< exact penalty on the swing slack
   double position_penalty_per_m = 1.0e6;  ///< exact penalty on overshoot / travel slack
   double progress_weight_per_m = 100.0;   ///< linear cost per m of distance to go, per step
-  double input_weight_per_n2 = 1.0e-4;    ///< quadratic regularisation of the force
+  /// Quadratic regularisation per period on (F / F_max)^2 (dimensionless, so
+  /// it weighs the same against the progress term on every crane; much
+  /// smaller makes the QP LP-like and the active set cycles at cruise).
+  double input_weight_per_fmax2 = 1.0;
   double arrive_tolerance_m = 0.002;      ///< at rest: within this of the target ...
   double rest_velocity_mps = 0.001;       ///< ... |v| below this ...
   double rest_swing_rad = 0.001;          ///< ... and swing amplitude below this
