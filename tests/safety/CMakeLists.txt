@@ -15,5 +15,5 @@ endif()
 
 # Closed loop on the nonlinear plant with the committed learned models.
 craned_integration_test(safety_scenario_test
-  SOURCES scenario_test.cpp predictor_test.cpp
+  SOURCES scenario_test.cpp scenario_fast_test.cpp predictor_test.cpp
   LIBS craned_safety)

@@ -4,6 +4,6 @@ craned_integration_test(test_tools_cli
   SOURCES test_tools_cli.cpp test_craned_dds.cpp
   LIBS craned_model)
 if(TARGET test_tools_cli)
-  add_dependencies(test_tools_cli crane-brake crane-limit crane-bench crane-learn crane-scenario
+  add_dependencies(test_tools_cli crane-brake crane-move crane-limit crane-bench crane-learn crane-scenario
                    craned crane-monitor crane-cmd)
 endif()

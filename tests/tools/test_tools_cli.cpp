@@ -103,6 +103,57 @@ TEST(CraneLimitCli, PrintsItsKeys) {
       << r.out;
 }
 
+TEST(CraneLimitCli, MovePrintsExactlyTheIssuesKeys) {
+  const ToolRun r = run("crane-limit --config config/crane.yaml --move 0.5");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(top_level_keys(r.out), keys({"distance_m", "min_time_s"})) << r.out;
+  // 0.4991 m is the farthest 74 periods reach (docs/control.md): 75 periods.
+  EXPECT_THAT(r.out, ::testing::HasSubstr("\"min_time_s\": 3.75"));
+  const ToolRun bad = run("crane-limit --config config/crane.yaml --move far");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.out, ::testing::HasSubstr("move"));
+  const ToolRun neither = run("crane-limit --config config/crane.yaml");
+  EXPECT_NE(neither.exit_code, 0);
+  EXPECT_THAT(neither.out, ::testing::HasSubstr("--v0"));
+}
+
+TEST(CraneMoveCli, PrintsExactlyTheIssuesKeys) {
+  for (const char* c : {"fast", "mpc", "ua"}) {
+    const ToolRun r = run(std::string("crane-move --config config/crane.yaml --distance 0.5 --controller ") + c);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    EXPECT_EQ(top_level_keys(r.out),
+              keys({"controller", "distance_m", "arrive_time_s", "max_swing_rad",
+                    "residual_swing_rad", "max_speed_mps", "overshoot_m", "solve_us_p99"}))
+        << r.out;
+    EXPECT_THAT(r.out, ::testing::HasSubstr(std::string("\"controller\": \"") + c + "\""));
+    EXPECT_THAT(r.out, ::testing::Not(::testing::HasSubstr("\"arrive_time_s\": null"))) << r.out;
+  }
+  const ToolRun moving = run(
+      "crane-move --config config/crane.yaml --distance -1 --v0 0.3 --theta0 0.015");
+  ASSERT_EQ(moving.exit_code, 0) << moving.out;
+}
+
+TEST(CraneMoveCli, BadArgumentsNameTheValueAndFail) {
+  const ToolRun kind = run("crane-move --config config/crane.yaml --distance 1 --controller quick");
+  EXPECT_NE(kind.exit_code, 0);
+  EXPECT_THAT(kind.out, ::testing::HasSubstr("quick"));
+  const ToolRun distance = run("crane-move --config config/crane.yaml --distance nan");
+  EXPECT_NE(distance.exit_code, 0);
+  EXPECT_THAT(distance.out, ::testing::HasSubstr("distance"));
+  const ToolRun missing = run("crane-move --config config/crane.yaml");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_THAT(missing.out, ::testing::HasSubstr("--distance"));
+  const ToolRun fast = run("crane-move --config config/crane.yaml --distance 1 --v0 0.45");
+  EXPECT_NE(fast.exit_code, 0);
+  EXPECT_THAT(fast.out, ::testing::HasSubstr("0.45"));
+  const ToolRun swing = run("crane-move --config config/crane.yaml --distance 1 --theta0 0.019");
+  EXPECT_NE(swing.exit_code, 0);
+  EXPECT_THAT(swing.out, ::testing::HasSubstr("0.019"));
+  const ToolRun no_config = run("crane-move --config /nonexistent.yaml --distance 1");
+  EXPECT_NE(no_config.exit_code, 0);
+  EXPECT_THAT(no_config.out, ::testing::HasSubstr("/nonexistent.yaml"));
+}
+
 TEST(CraneBenchCli, ReferencePrintsExactlyTheIssuesKeys) {
   const ToolRun r = run("crane-bench --reference");
   ASSERT_EQ(r.exit_code, 0) << r.out;
