@@ -40,5 +40,6 @@ install(FILES ${PROJECT_SOURCE_DIR}/config/craned.yaml
               ${PROJECT_SOURCE_DIR}/config/cyclonedds.xml
               ${PROJECT_SOURCE_DIR}/config/safe-distance.yaml
               ${PROJECT_SOURCE_DIR}/config/safe-distance-ua.yaml
+              ${PROJECT_SOURCE_DIR}/config/safe-distance-fast.yaml
               ${PROJECT_SOURCE_DIR}/config/craned-hw.yaml
         DESTINATION ${CRANED_CONFIG_DIR})

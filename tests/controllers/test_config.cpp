@@ -122,13 +122,15 @@ TEST(Factory, BuildsEveryControllerByName) {
 TEST(Factory, UnknownNamesThrowNamingThem) {
   const auto& s = test::setup();
   try {
+    // "fast" is a nominal controller, not a braking one.
     make_braking_controller("fast", s.crane, *s.controllers);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_THAT(e.what(), HasSubstr("'fast'"));
   }
   EXPECT_THROW(make_nominal_controller("optimal", s.crane, *s.controllers), std::invalid_argument);
-  EXPECT_THROW(fingerprint("fast", *s.controllers), std::invalid_argument);
+  EXPECT_THROW(make_nominal_controller("quick", s.crane, *s.controllers), std::invalid_argument);
+  EXPECT_THROW(fingerprint("quick", *s.controllers), std::invalid_argument);
 }
 
 TEST(Factory, FingerprintFollowsTheSettings) {
