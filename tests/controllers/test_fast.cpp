@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <sstream>
 #include <ostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -82,15 +82,15 @@ constexpr const char* kRef = "config/crane.yaml";
 constexpr const char* kLarge = "tests/data/crane-fast-large.yaml";
 constexpr const char* kLong = "tests/data/crane-fast-long-rope.yaml";
 
-INSTANTIATE_TEST_SUITE_P(
-    ReferenceCrane, FastMove,
-    ::testing::Values(MoveCase{kRef, 0.3}, MoveCase{kRef, 0.5}, MoveCase{kRef, 1.8},
-                      MoveCase{kRef, -5.0}, MoveCase{kRef, 20.0},
-                      // A new GOTO while moving and swinging (envelope edge),
-                      // ahead, behind (reversing) and short.
-                      MoveCase{kRef, 1.0, 0.3, -0.0106, 0.02625},
-                      MoveCase{kRef, -1.0, 0.3, 0.015, 0.0},
-                      MoveCase{kRef, 0.3, -0.2, 0.0, 0.03}));
+INSTANTIATE_TEST_SUITE_P(ReferenceCrane, FastMove,
+                         ::testing::Values(MoveCase{kRef, 0.3}, MoveCase{kRef, 0.5},
+                                           MoveCase{kRef, 1.8}, MoveCase{kRef, -5.0},
+                                           MoveCase{kRef, 20.0},
+                                           // A new GOTO while moving and swinging (envelope edge),
+                                           // ahead, behind (reversing) and short.
+                                           MoveCase{kRef, 1.0, 0.3, -0.0106, 0.02625},
+                                           MoveCase{kRef, -1.0, 0.3, 0.015, 0.0},
+                                           MoveCase{kRef, 0.3, -0.2, 0.0, 0.03}));
 INSTANTIATE_TEST_SUITE_P(LargeCrane, FastMove,
                          ::testing::Values(MoveCase{kLarge, 0.3}, MoveCase{kLarge, -2.0},
                                            MoveCase{kLarge, 8.0},
@@ -107,10 +107,12 @@ TEST(FastPositioning, HorizonFollowsTheSwingPeriod) {
     for (int x : b) s += x;
     return s;
   };
-  const int n_ref = sum(FastPositioningMpc::block_lengths(ref.crane, ref.controllers->fast_positioning));
+  const int n_ref =
+      sum(FastPositioningMpc::block_lengths(ref.crane, ref.controllers->fast_positioning));
   const int n_rope =
       sum(FastPositioningMpc::block_lengths(rope.crane, rope.controllers->fast_positioning));
-  // 1.5 swing periods + v_max / (g theta_max): 1.5 x 2.27 + 1.53 s and 1.5 x 5.68 + 1.53 s (ceil to periods).
+  // 1.5 swing periods + v_max / (g theta_max): 1.5 x 2.27 + 1.53 s and 1.5 x 5.68 + 1.53 s (ceil to
+  // periods).
   EXPECT_EQ(n_ref, 99);
   EXPECT_EQ(n_rope, 201);
   FastPositioningMpc fast(ref.crane, ref.controllers->fast_positioning);

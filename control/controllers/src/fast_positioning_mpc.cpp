@@ -35,8 +35,9 @@ constexpr double kZeroPositionSlack_m = 1e-6;
 std::vector<int> FastPositioningMpc::block_lengths(const CraneParams& crane,
                                                    const FastPositioningConfig& config) {
   const double swing_period_s = 2.0 * std::numbers::pi / crane.swing_frequency_radps();
-  const double a_stop = std::min(crane.force_max_n / (crane.trolley_mass_kg + crane.payload_mass_kg),
-                                 crane.gravity_mps2 * crane.theta_max_rad);
+  const double a_stop =
+      std::min(crane.force_max_n / (crane.trolley_mass_kg + crane.payload_mass_kg),
+               crane.gravity_mps2 * crane.theta_max_rad);
   const double horizon_s = config.horizon_swing_periods * swing_period_s + crane.v_max_mps / a_stop;
   const int N = std::max(2, static_cast<int>(std::ceil(horizon_s / crane.period_s - 1e-9)));
   const int fine = std::min({config.fine_moves, config.control_moves, N});
@@ -60,7 +61,8 @@ std::vector<int> FastPositioningMpc::block_lengths(const CraneParams& crane,
   return blocks;
 }
 
-FastPositioningMpc::FastPositioningMpc(const CraneParams& crane, const FastPositioningConfig& config)
+FastPositioningMpc::FastPositioningMpc(const CraneParams& crane,
+                                       const FastPositioningConfig& config)
     : crane_(crane), config_(config), speed_cap_(crane.v_max_mps) {
   const std::vector<int> blocks = block_lengths(crane_, config_);
   const Prediction pr = predict_blocked(discrete_model(crane_), blocks);
@@ -70,7 +72,8 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane, const FastPosit
   const int is = nu, ix = nu + 1;
   ends_.resize(static_cast<std::size_t>(nu));
   int end = 0;
-  for (int j = 0; j < nu; ++j) ends_[static_cast<std::size_t>(j)] = end += blocks[static_cast<std::size_t>(j)];
+  for (int j = 0; j < nu; ++j)
+    ends_[static_cast<std::size_t>(j)] = end += blocks[static_cast<std::size_t>(j)];
 
   Px_.resize(N, 4);
   Pv_.resize(N, 4);
@@ -149,7 +152,8 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane, const FastPosit
   row_sides_.setZero(m);
   solver_ = std::make_unique<qp::QpSolver>(n, m);
   if (solver_->setup(H, A) != qp::QpStatus::kSolved) {
-    throw std::invalid_argument("FastPositioningMpc: QP setup failed (check input_weight_per_fmax2 > 0)");
+    throw std::invalid_argument(
+        "FastPositioningMpc: QP setup failed (check input_weight_per_fmax2 > 0)");
   }
 
   // The horizon must be able to stop the crane from v_max, with the swing
@@ -159,11 +163,10 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane, const FastPosit
   const double edge = 0.75 * crane_.theta_max_rad;
   const double rate = edge / std::sqrt(crane_.rope_length_m / crane_.gravity_mps2);
   const double far = 1e6;
-  const State checks[] = {make_state(0.0, crane_.v_max_mps, 0.0, 0.0),
-                          make_state(0.0, crane_.v_max_mps, edge, 0.0),
-                          make_state(0.0, crane_.v_max_mps, -edge, 0.0),
-                          make_state(0.0, crane_.v_max_mps, 0.0, rate),
-                          make_state(0.0, crane_.v_max_mps, 0.0, -rate)};
+  const State checks[] = {
+      make_state(0.0, crane_.v_max_mps, 0.0, 0.0), make_state(0.0, crane_.v_max_mps, edge, 0.0),
+      make_state(0.0, crane_.v_max_mps, -edge, 0.0), make_state(0.0, crane_.v_max_mps, 0.0, rate),
+      make_state(0.0, crane_.v_max_mps, 0.0, -rate)};
   for (const State& s : checks) {
     load_frame(s, far, -far, far);
     load_terminal(-1, far);
@@ -182,8 +185,12 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane, const FastPosit
 
 FastPositioningMpc::~FastPositioningMpc() = default;
 
-int FastPositioningMpc::qp_variables() const { return solver_->num_variables(); }
-int FastPositioningMpc::qp_constraints() const { return solver_->num_constraints(); }
+int FastPositioningMpc::qp_variables() const {
+  return solver_->num_variables();
+}
+int FastPositioningMpc::qp_constraints() const {
+  return solver_->num_constraints();
+}
 
 void FastPositioningMpc::set_target(double x_target_m) {
   if (x_target_m != target_m_) {
@@ -253,8 +260,7 @@ void FastPositioningMpc::load_terminal(int arrival, double distance_m) {
 bool FastPositioningMpc::try_solve(int arrival, double distance_m) {
   load_terminal(arrival, distance_m);
   if (have_warm_) solver_->set_warm_start(bound_sides_, row_sides_);
-  const qp::QpStatus st =
-      solver_->solve(g_far_, lower_, upper_, a_lower_, a_upper_);
+  const qp::QpStatus st = solver_->solve(g_far_, lower_, upper_, a_lower_, a_upper_);
   ++solves_;
   info_.qp_iterations += solver_->iterations();
   info_.qp_status = static_cast<int>(st);
@@ -284,8 +290,8 @@ double FastPositioningMpc::step(const State& state, double /*t_s*/) {
   const double amplitude = crane_.swing_amplitude_rad(state[kTheta], state[kThetaDot]);
   const double speed = std::abs(state[kV]);
   if (mode_ == Mode::kHold &&
-      (std::abs(to_go) > 3.0 * config_.arrive_tolerance_m || speed > 3.0 * config_.rest_velocity_mps ||
-       amplitude > 3.0 * config_.rest_swing_rad)) {
+      (std::abs(to_go) > 3.0 * config_.arrive_tolerance_m ||
+       speed > 3.0 * config_.rest_velocity_mps || amplitude > 3.0 * config_.rest_swing_rad)) {
     mode_ = Mode::kFar;  // pushed out of rest: move again
     arrival_ = -1;
   } else if (mode_ != Mode::kHold && std::abs(to_go) < config_.arrive_tolerance_m &&

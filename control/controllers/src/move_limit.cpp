@@ -12,8 +12,8 @@
 namespace craned {
 namespace {
 
-constexpr double kVerified = 1e-6;  ///< bound violation accepted by check_plan (relative)
-constexpr double kShrink = 5e-7;    ///< the LP's boxes are this much tighter (relative)
+constexpr double kVerified = 1e-6;     ///< bound violation accepted by check_plan (relative)
+constexpr double kShrink = 5e-7;       ///< the LP's boxes are this much tighter (relative)
 constexpr double kRegularise = 1e-12;  ///< dual regularisation of the Newton system
 
 /// The theta_dot bound of the LP: far above anything a plan within the swing
@@ -100,8 +100,8 @@ class StageLp {
         return true;
       };
       if (!rp.allFinite() || !rd.allFinite()) return false;
-      const bool near = rp.cwiseAbs().maxCoeff() <= 1e-8 * bscale &&
-                        rd.cwiseAbs().maxCoeff() <= 1e-9 * cscale;
+      const bool near =
+          rp.cwiseAbs().maxCoeff() <= 1e-8 * bscale && rd.cwiseAbs().maxCoeff() <= 1e-9 * cscale;
       // mu <= 1e-9: the duality gap 2 nv mu is below 4e-6 m even at 2000
       // periods; waiting for less lets round-off in the normal equations
       // (their diagonal spans 1e-12 .. 1e12 near the optimum) grow the
@@ -141,8 +141,8 @@ class StageLp {
         rhs << r1, -rp;
         sol = ldlt.solve(rhs);
         for (int pass = 0; pass < 2; ++pass) {  // refinement against the unregularised system
-          res.head(nv_) = rhs.head(nv_) - (dvec.asDiagonal() * sol.head(nv_) -
-                                           E_.transpose() * sol.tail(rows_));
+          res.head(nv_) = rhs.head(nv_) -
+                          (dvec.asDiagonal() * sol.head(nv_) - E_.transpose() * sol.tail(rows_));
           res.tail(rows_) = rhs.tail(rows_) + E_ * sol.head(nv_);
           sol += ldlt.solve(res);
         }
@@ -173,14 +173,15 @@ class StageLp {
       corr_b.setZero();
       direction(0.0, corr_a, corr_b);
       const double tp_aff = primal_step(), td_aff = dual_step();
-      const double mu_aff = ((p + tp_aff * dz).dot(al + td_aff * da) +
-                             (q - tp_aff * dz).dot(be + td_aff * db)) /
-                            (2.0 * nv_);
+      const double mu_aff =
+          ((p + tp_aff * dz).dot(al + td_aff * da) + (q - tp_aff * dz).dot(be + td_aff * db)) /
+          (2.0 * nv_);
       const double sigma = std::pow(std::max(0.0, mu_aff) / mu, 3.0);
       corr_a = (dz.array() * da.array()).matrix();
       corr_b = (-dz.array() * db.array()).matrix();
       direction(sigma * mu, corr_a, corr_b);
-      const double tp = std::min(1.0, 0.995 * primal_step()), td = std::min(1.0, 0.995 * dual_step());
+      const double tp = std::min(1.0, 0.995 * primal_step()),
+                   td = std::min(1.0, 0.995 * dual_step());
       z += tp * dz;
       y += td * dy;
       al += td * da;
@@ -225,9 +226,9 @@ Check check_plan(const CraneParams& crane, const State& initial, const Eigen::Ve
     // The theta_dot box must never bind (it is not a constraint of the limit).
     if (std::abs(s[kThetaDot]) > 0.99 * theta_dot_box(crane)) out.violation = 1.0;
   }
-  out.violation = std::max({out.violation, std::abs(s[kV]) / crane.v_max_mps,
-                            std::abs(s[kTheta]) / crane.theta_max_rad,
-                            std::abs(s[kThetaDot]) / thd_ref});
+  out.violation =
+      std::max({out.violation, std::abs(s[kV]) / crane.v_max_mps,
+                std::abs(s[kTheta]) / crane.theta_max_rad, std::abs(s[kThetaDot]) / thd_ref});
   out.distance_m = s[kX];
   return out;
 }

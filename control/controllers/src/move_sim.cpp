@@ -21,9 +21,8 @@ MoveSimResult simulate_move(const CraneParams& crane, NominalController& control
   const double T = crane.period_s;
   const int substeps = static_cast<int>(std::ceil(T / NonlinearPlant::kMaxSubstep_s - 1e-9));
   const double h = T / substeps;
-  const double max_s = o.max_duration_s > 0.0
-                           ? o.max_duration_s
-                           : std::abs(distance_m) / crane.v_max_mps + 40.0;
+  const double max_s =
+      o.max_duration_s > 0.0 ? o.max_duration_s : std::abs(distance_m) / crane.v_max_mps + 40.0;
   const int periods = static_cast<int>(std::ceil(max_s / T - 1e-9));
   const double dir = distance_m < 0.0 ? -1.0 : 1.0;
 

@@ -96,12 +96,12 @@ class FastPositioningMpc final : public NominalController {
   FastPositioningConfig config_;
   int horizon_ = 0;
   int moves_ = 0;
-  std::vector<int> ends_;  ///< step (1..N) at the end of each block
+  std::vector<int> ends_;                         ///< step (1..N) at the end of each block
   Eigen::MatrixXd Px_, Pv_, Ptheta_, Pthetadot_;  ///< N x 4 free responses
   Eigen::VectorXd g_, g_far_, g_arrive_, lower_, upper_, a_lower_, a_upper_;
   Eigen::VectorXd px_, pv_, ptheta_, pthetadot_;
-  Eigen::VectorXd psi_x_end_;  ///< x_N's response to the moves
-  Eigen::VectorXd plan_;  ///< last accepted solution
+  Eigen::VectorXd psi_x_end_;                ///< x_N's response to the moves
+  Eigen::VectorXd plan_;                     ///< last accepted solution
   Eigen::VectorXi bound_sides_, row_sides_;  ///< its active set (warm start of the next solves)
   bool have_warm_ = false;
   std::unique_ptr<qp::QpSolver> solver_;
@@ -110,8 +110,8 @@ class FastPositioningMpc final : public NominalController {
   double speed_cap_ = 0.0;
   double direction_ = 1.0;
   Mode mode_ = Mode::kFar;
-  int arrival_ = -1;     ///< block index of the planned arrival (kArrive)
-  int plan_age_ = 0;     ///< periods since plan_ was computed
+  int arrival_ = -1;  ///< block index of the planned arrival (kArrive)
+  int plan_age_ = 0;  ///< periods since plan_ was computed
   int solves_ = 0;
   StepInfo info_;
 };

@@ -48,8 +48,8 @@ struct MoveSimResult {
   double max_force_n = 0.0;         ///< max |F| commanded
   double overshoot_m = 0.0;         ///< max of (x - target) in the move direction, >= 0
   State final_state = State::Zero();
-  int failed_steps = 0;             ///< steps whose StepInfo::ok was false
-  double solve_us_p50 = 0.0;        ///< step() time percentiles (0 without a clock)
+  int failed_steps = 0;       ///< steps whose StepInfo::ok was false
+  double solve_us_p50 = 0.0;  ///< step() time percentiles (0 without a clock)
   double solve_us_p99 = 0.0;
   double solve_us_max = 0.0;
   std::vector<BrakingSample> trajectory;  ///< one sample per period, when record_trajectory
