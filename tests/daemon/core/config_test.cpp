@@ -264,7 +264,7 @@ TEST(DaemonConfig, ControllerKindUnknown) {
     ConfigFixture f;
     f.root()["controllers"]["normal"] = "optimal";  // a braking controller only
     EXPECT_THAT(expect_error(f).what(),
-                HasSubstr("controllers.normal: must be one of mpc, ua, got 'optimal'"));
+                HasSubstr("controllers.normal: must be one of fast, mpc, ua, got 'optimal'"));
   }
 }
 
