@@ -29,6 +29,15 @@ bool power_off(const SimWorld& w) {
   return w.actuator().mode == Actuator::Mode::kOff;
 }
 
+// A controller that commands `force_n` every `step` from `from` to `to`
+// (inclusive), as the loop does once per cycle.
+void hold_force(SimDrive& d, double force_n, TimeNs from, TimeNs to, TimeNs step = 50 * kMs) {
+  for (TimeNs t = from; t <= to; t += step) d.command_force(t, force_n);
+}
+void hold_velocity(SimDrive& d, double v_mps, TimeNs from, TimeNs to, TimeNs step = 50 * kMs) {
+  for (TimeNs t = from; t <= to; t += step) d.command_velocity(t, v_mps);
+}
+
 TEST(SimDrive, StartsDisabledAndActivateEnables) {
   DriveRig rig;
   const DriveFeedback before = rig.drive.read(0);
@@ -48,8 +57,9 @@ TEST(SimDrive, StartsDisabledAndActivateEnables) {
 TEST(SimDrive, ForceModePushesTheTrolleyWithinTheLimit) {
   DriveRig rig;
   ASSERT_TRUE(rig.drive.activate(0).ok);
-  rig.drive.command_force(0, 5.0);
+  hold_force(rig.drive, 5.0, 0, kNsPerSecond - 50 * kMs);
   DriveFeedback fb = rig.drive.read(kNsPerSecond);
+  EXPECT_EQ(fb.state, DriveState::kEnabled);
   EXPECT_NEAR(rig.world->plant().momentum(rig.world->state()), 5.0, 1e-9);
   EXPECT_DOUBLE_EQ(fb.force_n, 5.0);
   EXPECT_GT(fb.velocity_mps, 0.15);
@@ -175,7 +185,7 @@ TEST(SimDrive, ANonFiniteCommandTrips) {
 TEST(SimDrive, OverspeedTrips) {
   DriveRig rig("initial_state: {v_mps: 0.5}", "overspeed_mps: 0.55");
   ASSERT_TRUE(rig.drive.activate(0).ok);
-  rig.drive.command_force(0, 10.0);
+  hold_force(rig.drive, 10.0, 0, 2 * kNsPerSecond);
   const DriveFeedback fb = rig.drive.read(2 * kNsPerSecond);
   EXPECT_EQ(fb.state, DriveState::kFault);
   EXPECT_EQ(fb.fault_code, kFaultOverspeed);
@@ -204,15 +214,196 @@ TEST(SimDrive, VelocityModeFollowsTheSetpoint) {
   rig.drive.command_velocity(0, 0.2);
   rig.drive.command_force(0, 5.0);  // wrong mode: refused
   EXPECT_EQ(rig.drive.rejected_commands(), 1u);
+  hold_velocity(rig.drive, 0.2, 50 * kMs, 4 * kNsPerSecond);
   double v_sum = 0.0;
   int n = 0;
   for (TimeNs t = 4 * kNsPerSecond; t < 6 * kNsPerSecond; t += 10 * kMs, ++n) {
+    if (t % (50 * kMs) == 0) rig.drive.command_velocity(t, 0.2);
     v_sum += rig.drive.read(t).velocity_mps;
   }
+  EXPECT_EQ(rig.drive.state(), DriveState::kEnabled);
   // The swinging payload pulls on the P loop; on average it holds the speed.
   EXPECT_NEAR(v_sum / n, 0.2, 0.01);
-  rig.drive.command_velocity(6 * kNsPerSecond, 5.0);  // clipped to v_max = 0.3
+  hold_velocity(rig.drive, 5.0, 6 * kNsPerSecond, 12 * kNsPerSecond);  // clipped to v_max = 0.3
   EXPECT_LT(rig.drive.read(12 * kNsPerSecond).velocity_mps, 0.32);
+}
+
+// ---------------------------------------------------------------- command timeout
+//
+// The drive's own stall rule (drive.hpp "Command timeout"): the trolley at
+// v_max (0.3 m/s) towards the person of the paper's scenario (a box, face at
+// 1.2 m), a controller commanding every 50 ms that stalls after `last_s`
+// for `stall_s`, then calls again. The world is advanced lazily, so the
+// first call after the stall integrates the whole gap in one go: the quick
+// stop must begin at the tick of last command + timeout inside it.
+
+constexpr const char* kMovingWorld =
+    "initial_state: {v_mps: 0.3}\n"
+    "obstacles: [{shape: box, x_m: 1.4, y_m: 0.0, width_m: 0.4, length_m: 0.4}]";
+
+struct StallRig : DriveRig {
+  explicit StallRig(const std::string& drive_yaml = "{}") : DriveRig(kMovingWorld, drive_yaml) {
+    EXPECT_TRUE(drive.activate(0).ok);
+  }
+  /// 0 N (coasting at v_max, no swing) every 50 ms from 0, the last one at `last`.
+  void cruise_until(TimeNs last) {
+    hold_force(drive, 0.0, 0, last - 1);
+    drive.command_force(last, 0.0);
+  }
+};
+
+class SimDriveStall : public ::testing::TestWithParam<double> {};
+
+TEST_P(SimDriveStall, TheDriveQuickStopsAtLastCommandPlusTimeoutInsideTheGap) {
+  const double stall_s = GetParam();
+  const double timeout_s = 0.15;  // the default: 3 periods of 0.05 s
+  const TimeNs last = 1000 * kMs + 300'000;  // off the 1 ms tick grid on purpose
+  const TimeNs resume = last + from_seconds(stall_s);
+  const TimeNs deadline = last + from_seconds(timeout_s);
+  const TimeNs tick = kMs;
+  const TimeNs first_tick_after = (deadline + tick - 1) / tick * tick;
+
+  StallRig rig;
+  rig.cruise_until(last);
+  const double x_last = rig.world->state()[kX];
+  const DriveFeedback fb = rig.drive.read(resume);  // one call integrates the whole gap
+
+  // The reference: the same crane, commanded the same, with a quick stop
+  // commanded at exactly the tick the timeout must use (or none at all),
+  // holding at rest after the ramp as the timeout's does.
+  StallRig ref("quick_stop_hold: true");
+  ref.cruise_until(last);
+  const bool times_out = stall_s >= timeout_s;
+  if (times_out) ref.drive.quick_stop(first_tick_after);
+  ref.world->advance_to(resume);
+
+  // Bit for bit the reference's trajectory: the ramp began at that tick.
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(rig.world->state()[i], ref.world->state()[i]) << "state " << i;
+  }
+  if (!times_out) {
+    // A stall shorter than the timeout changes nothing.
+    EXPECT_EQ(fb.state, DriveState::kEnabled);
+    EXPECT_EQ(fb.fault_code, 0u);
+    EXPECT_FALSE(rig.drive.command_timeout_at().has_value());
+    rig.drive.command_force(resume, 2.0);
+    EXPECT_DOUBLE_EQ(rig.world->actuator().force_n, 2.0);
+    return;
+  }
+  ASSERT_TRUE(rig.drive.command_timeout_at().has_value());
+  EXPECT_EQ(*rig.drive.command_timeout_at(), first_tick_after);
+  EXPECT_EQ(fb.fault_code, kFaultCommandTimeout) << "the feedback says why";
+
+  // Physics: 0.3 m/s at the ramp's 0.3 m/s^2 takes 1 s after the deadline.
+  const double a = 0.3, v0 = 0.3;
+  const double tau = to_seconds(resume - first_tick_after);
+  const CraneParams& crane = rig.world->crane();
+  const State& s = rig.world->state();
+  const double x_deadline = x_last + v0 * to_seconds(first_tick_after - last);
+  if (tau < v0 / a) {
+    EXPECT_EQ(fb.state, DriveState::kQuickStop) << "still on the ramp";
+    EXPECT_NEAR(fb.velocity_mps, v0 - a * tau, 0.01);
+    EXPECT_NEAR(s[kX], x_deadline + v0 * tau - 0.5 * a * tau * tau, 0.01);
+    rig.drive.fault_reset(resume);  // on the ramp: not acknowledged yet
+    EXPECT_EQ(rig.drive.state(), DriveState::kQuickStop);
+  } else {
+    ASSERT_GT(tau, v0 / a + 1.0) << "pick stalls clear of the ramp's end";
+    EXPECT_EQ(fb.state, DriveState::kQuickStop) << "held at rest, latched";
+    EXPECT_EQ(rig.world->actuator().mode, Actuator::Mode::kQuickStop);
+    // Held at rest where the ramp puts it, against the swinging payload.
+    EXPECT_LT(std::abs(s[kV]), 0.01);
+    const double x_rest = x_deadline + v0 * v0 / (2 * a);
+    EXPECT_NEAR(s[kX], x_rest, 0.02);
+  }
+  // No collision: the payload's front edge stays short of the person's face.
+  const double front = s[kX] + crane.rope_length_m * std::sin(s[kTheta]) + 0.05;
+  EXPECT_LT(front, 1.2);
+
+  // Latched: commands and enable() alone do not restart it.
+  for (TimeNs t = resume; t <= resume + 500 * kMs; t += 50 * kMs) {
+    rig.drive.command_force(t, 10.0);
+    rig.drive.enable(t);
+  }
+  EXPECT_NE(rig.world->actuator().mode, Actuator::Mode::kForce);
+  const TimeNs later = resume + 3 * kNsPerSecond;
+  DriveFeedback held = rig.drive.read(later);
+  EXPECT_EQ(held.state, DriveState::kQuickStop) << "holding at rest";
+  EXPECT_EQ(held.fault_code, kFaultCommandTimeout);
+  EXPECT_LT(std::abs(held.velocity_mps), 0.01);
+  // The operator's reset and enable do; then the timeout is armed again.
+  rig.drive.fault_reset(later);
+  EXPECT_EQ(rig.drive.read(later).state, DriveState::kDisabled);
+  rig.drive.enable(later);
+  const TimeNs enabled = later + 20 * kMs;  // enable_delay_s
+  ASSERT_EQ(rig.drive.read(enabled).state, DriveState::kEnabled);
+  rig.drive.command_force(enabled, 3.0);
+  EXPECT_DOUBLE_EQ(rig.world->actuator().force_n, 3.0);
+  const DriveFeedback again = rig.drive.read(enabled + 200 * kMs);
+  EXPECT_NE(again.state, DriveState::kEnabled);
+  EXPECT_EQ(again.fault_code, kFaultCommandTimeout);
+  EXPECT_EQ(*rig.drive.command_timeout_at(), (enabled + 150 * kMs + tick - 1) / tick * tick);
+}
+
+INSTANTIATE_TEST_SUITE_P(Stalls, SimDriveStall, ::testing::Values(0.1, 0.3, 1.1, 5.0),
+                         [](const ::testing::TestParamInfo<double>& i) {
+                           return "stall_" + std::to_string(static_cast<int>(i.param * 1000)) +
+                                  "ms";
+                         });
+
+TEST(SimDrive, CommandTimeoutIsArmedByTheEnableAndWorksInVelocityMode) {
+  // Enabled, but the controller never commands: 3 periods later it stops.
+  StallRig rig("mode: velocity");
+  rig.drive.read(140 * kMs);
+  EXPECT_EQ(rig.drive.state(), DriveState::kEnabled);
+  rig.drive.read(151 * kMs);
+  EXPECT_EQ(rig.drive.state(), DriveState::kQuickStop);
+  EXPECT_EQ(*rig.drive.command_timeout_at(), 150 * kMs);
+  // Commands of the wrong mode are no sign of life either.
+  StallRig wrong("mode: velocity");
+  hold_force(wrong.drive, 0.0, 0, 1000 * kMs);
+  EXPECT_NE(wrong.drive.state(), DriveState::kEnabled);
+  EXPECT_EQ(wrong.drive.read(1000 * kMs).fault_code, kFaultCommandTimeout);
+  EXPECT_EQ(*wrong.drive.command_timeout_at(), 150 * kMs);
+  // Re-enabling after a disable arms it from the moment the power is on.
+  DriveRig re("{}", "enable_delay_s: 0.02");
+  ASSERT_TRUE(re.drive.activate(0).ok);
+  hold_force(re.drive, 0.0, 0, 100 * kMs);
+  re.drive.disable(100 * kMs);
+  re.drive.read(2 * kNsPerSecond);  // disabled: no timeout
+  EXPECT_FALSE(re.drive.command_timeout_at().has_value());
+  re.drive.enable(2 * kNsPerSecond);
+  re.drive.read(2 * kNsPerSecond + 20 * kMs);  // enabled now
+  re.drive.read(2 * kNsPerSecond + 169 * kMs);
+  EXPECT_EQ(re.drive.state(), DriveState::kEnabled);
+  // At rest already: the timeout's quick stop holds it there, latched.
+  const DriveFeedback fb = re.drive.read(2 * kNsPerSecond + 171 * kMs);
+  EXPECT_EQ(fb.state, DriveState::kQuickStop);
+  EXPECT_EQ(fb.fault_code, kFaultCommandTimeout);
+  EXPECT_EQ(*re.drive.command_timeout_at(), 2 * kNsPerSecond + 170 * kMs);
+}
+
+TEST(SimDrive, CommandTimeoutFollowsTheCranesPeriod) {
+  // Another crane (a 10 Hz loop): default 3 T = 0.3 s, bounds [0.2, 2.0] s.
+  CraneParams slow = test::paper_crane();
+  slow.period_s = 0.1;
+  auto world = test::make_world(kMovingWorld, slow);
+  world->start(0);
+  SimDrive d(world);
+  configure(d, "{}");
+  EXPECT_DOUBLE_EQ(d.config().command_timeout_s, 0.3);
+  EXPECT_THROW(configure(d, "command_timeout_s: 0.15"), config::ConfigError);
+  EXPECT_THROW(configure(d, "command_timeout_s: 2.5"), config::ConfigError);
+  configure(d, "command_timeout_s: 2.0");
+  ASSERT_TRUE(d.activate(0).ok);
+  hold_force(d, 0.0, 0, 500 * kMs, 100 * kMs);
+  d.read(2499 * kMs);
+  EXPECT_EQ(d.state(), DriveState::kEnabled);
+  d.read(2501 * kMs);
+  EXPECT_EQ(d.state(), DriveState::kQuickStop);
+  // The struct interface checks it too.
+  SimDriveConfig c;
+  c.command_timeout_s = 0.0;
+  EXPECT_THROW(d.configure(c), std::invalid_argument);
 }
 
 TEST(SimDrive, RejectsBadParametersNamingTheKey) {
@@ -232,6 +423,16 @@ TEST(SimDrive, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("quick_stop: 1"), "quick_stop");
   EXPECT_EQ(key_of("quick_stop_decel_mps2: -1"), "quick_stop_decel_mps2");
   EXPECT_EQ(key_of("quick_stop_hold: 1"), "quick_stop_hold");
+  // The stall timeout is tied to the crane's period (0.05 s): [0.1, 1.0] s,
+  // and cannot be switched off.
+  EXPECT_EQ(key_of("command_timeout_s: 0"), "command_timeout_s");
+  EXPECT_EQ(key_of("command_timeout_s: -1"), "command_timeout_s");
+  EXPECT_EQ(key_of("command_timeout_s: .nan"), "command_timeout_s");
+  EXPECT_EQ(key_of("command_timeout_s: .inf"), "command_timeout_s");
+  EXPECT_EQ(key_of("command_timeout_s: 0.09"), "command_timeout_s");
+  EXPECT_EQ(key_of("command_timeout_s: 1.01"), "command_timeout_s");
+  EXPECT_EQ(key_of("command_timeout_s: 0.1"), "(no error)");
+  EXPECT_EQ(key_of("command_timeout_s: 1.0"), "(no error)");
   EXPECT_EQ(key_of("mode: velocity"), "(no error)");
 }
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "craned/drivers/sim/noise.hpp"
+#include "craned/drivers/stall_timeout.hpp"
 
 namespace craned::drivers::sim {
 namespace {
@@ -32,6 +33,12 @@ void SimDrive::configure(config::MapReader& r) {
   c.stop_velocity_mps =
       r.number_or("stop_velocity_mps", c.stop_velocity_mps, Range::open_closed(0.0, 1.0));
   c.quick_stop_hold = r.boolean_or("quick_stop_hold", c.quick_stop_hold);
+  c.command_timeout_s =
+      r.number_or("command_timeout_s", default_stall_timeout_s(crane.period_s), Range::any());
+  if (const std::string why = check_stall_timeout(c.command_timeout_s, crane.period_s);
+      !why.empty()) {
+    r.fail("command_timeout_s", why);
+  }
   c.enable_delay_s = r.number_or("enable_delay_s", c.enable_delay_s, Range::closed(0.0, 10.0));
   c.overspeed_mps =
       r.number_or("overspeed_mps", 2.0 * crane.v_max_mps, Range::open_closed(0.0, 50.0));
@@ -60,15 +67,24 @@ void SimDrive::configure(const SimDriveConfig& c) {
       !(c.command_delay_s >= 0.0 && c.command_delay_s <= 0.1)) {
     throw std::invalid_argument("SimDrive: feedback period, latency, delay or speed limits out of range");
   }
+  if (const std::string why = check_stall_timeout(c.command_timeout_s, world_->crane().period_s);
+      !why.empty()) {
+    throw std::invalid_argument("SimDrive: command_timeout_s " + why);
+  }
   config_ = c;
   period_ns_ = std::max<TimeNs>(1, from_seconds(c.feedback_period_s));
   latency_ns_ = from_seconds(c.feedback_latency_s);
   command_delay_ns_ = from_seconds(c.command_delay_s);
+  command_timeout_ns_ = std::max<TimeNs>(1, from_seconds(c.command_timeout_s));
+  timeout_at_.reset();
+  fault_code_ = 0;
+  state_ = DriveState::kDisabled;
   Actuator& a = world_->actuator();
   a.gain_n_per_mps = c.velocity_gain_n_per_mps;
   a.decel_mps2 = c.quick_stop_decel_mps2;
   a.feedforward_mass_kg = world_->crane().trolley_mass_kg + world_->crane().payload_mass_kg;
   a.force_limit_n = c.force_limit_n;
+  a.rest_velocity_mps = c.stop_velocity_mps;
   power_off();
   configured_ = true;
 }
@@ -83,17 +99,14 @@ Result SimDrive::activate(TimeNs now) {
     return Result::failure(buf);
   }
   active_ = true;
-  state_ = DriveState::kEnabled;
-  Actuator& a = world_->actuator();
-  a.mode = config_.velocity_mode ? Actuator::Mode::kVelocity : Actuator::Mode::kForce;
-  a.force_n = 0.0;
-  a.velocity_mps = 0.0;
+  power_on(now);
   return Result::success();
 }
 
 void SimDrive::deactivate(TimeNs now) {
-  world_->advance_to(now);
-  if (state_ != DriveState::kFault) state_ = DriveState::kDisabled;
+  update(now);
+  // A latched fault (a command timeout still ramping, too) stays latched.
+  state_ = fault_code_ != 0 ? DriveState::kFault : DriveState::kDisabled;
   power_off();
   active_ = false;
 }
@@ -104,6 +117,23 @@ void SimDrive::power_off() {
   a.mode = Actuator::Mode::kOff;
   a.force_n = 0.0;
   a.velocity_mps = 0.0;
+  a.command_deadline_ns = Actuator::kNoDeadline;
+  a.timed_out_at_ns = Actuator::kNoDeadline;
+}
+
+void SimDrive::power_on(TimeNs now) {
+  state_ = DriveState::kEnabled;
+  Actuator& a = world_->actuator();
+  a.clear_pending();
+  a.mode = config_.velocity_mode ? Actuator::Mode::kVelocity : Actuator::Mode::kForce;
+  a.force_n = 0.0;
+  a.velocity_mps = 0.0;
+  a.timed_out_at_ns = Actuator::kNoDeadline;
+  arm_deadline(now);
+}
+
+void SimDrive::arm_deadline(TimeNs now) {
+  world_->actuator().command_deadline_ns = now + command_timeout_ns_;
 }
 
 void SimDrive::trip(std::uint32_t code) {
@@ -116,15 +146,19 @@ void SimDrive::update(TimeNs now) {
   world_->advance_to(now);
   const double v = world_->state()[kV];
   Actuator& a = world_->actuator();
+  if (state_ == DriveState::kEnabled && a.timed_out_at_ns != Actuator::kNoDeadline) {
+    // The world switched the power stage to the ramp at the deadline's tick.
+    state_ = DriveState::kQuickStop;
+    fault_code_ = kFaultCommandTimeout;
+    timeout_at_ = a.timed_out_at_ns;
+    a.timed_out_at_ns = Actuator::kNoDeadline;
+  }
   if (state_ == DriveState::kEnabling &&
       now - enable_requested_at_ >= from_seconds(config_.enable_delay_s)) {
-    state_ = DriveState::kEnabled;
-    a.mode = config_.velocity_mode ? Actuator::Mode::kVelocity : Actuator::Mode::kForce;
-    a.force_n = 0.0;
-    a.velocity_mps = 0.0;
+    power_on(now);
   }
-  if (state_ == DriveState::kQuickStop && !config_.quick_stop_hold && a.velocity_mps == 0.0 &&
-      std::abs(v) <= config_.stop_velocity_mps) {
+  if (state_ == DriveState::kQuickStop && a.mode == Actuator::Mode::kOff) {
+    // The ramp ended at rest (at the tick the world stored in stopped_at_ns).
     state_ = DriveState::kDisabled;
     power_off();
   }
@@ -144,7 +178,8 @@ void SimDrive::enable(TimeNs now) {
 
 void SimDrive::disable(TimeNs now) {
   update(now);
-  if (state_ != DriveState::kFault) state_ = DriveState::kDisabled;
+  // A latched fault (a command timeout still ramping, too) stays latched.
+  state_ = fault_code_ != 0 ? DriveState::kFault : DriveState::kDisabled;
   power_off();
 }
 
@@ -152,11 +187,13 @@ void SimDrive::quick_stop(TimeNs now) {
   update(now);
   if (state_ == DriveState::kEnabled) {
     state_ = DriveState::kQuickStop;
-    Actuator& a = world_->actuator();
-    a.clear_pending();
-    a.mode = Actuator::Mode::kQuickStop;
-    a.velocity_mps = world_->state()[kV];
-    update(now);  // already at rest: done at once
+    const double v = world_->state()[kV];
+    if (std::abs(v) <= config_.stop_velocity_mps && !config_.quick_stop_hold) {
+      state_ = DriveState::kDisabled;  // already at rest: done at once
+      power_off();
+      return;
+    }
+    world_->actuator().begin_quick_stop(v, !config_.quick_stop_hold);
   } else if (state_ == DriveState::kEnabling) {
     state_ = DriveState::kDisabled;
     power_off();
@@ -165,7 +202,12 @@ void SimDrive::quick_stop(TimeNs now) {
 
 void SimDrive::fault_reset(TimeNs now) {
   update(now);
-  if (state_ != DriveState::kFault) return;
+  // A command timeout is acknowledged once its ramp is through (held at rest).
+  const Actuator& a = world_->actuator();
+  const bool timeout_at_rest = state_ == DriveState::kQuickStop && fault_code_ != 0 &&
+                               a.velocity_mps == 0.0 &&
+                               std::abs(world_->state()[kV]) <= config_.stop_velocity_mps;
+  if (state_ != DriveState::kFault && !timeout_at_rest) return;
   state_ = DriveState::kDisabled;
   fault_code_ = 0;
   power_off();
@@ -188,6 +230,7 @@ void SimDrive::command_force(TimeNs now, double force_n) {
     return;
   }
   const double f = std::clamp(force_n, -config_.force_limit_n, config_.force_limit_n);
+  arm_deadline(now);
   if (command_delay_ns_ == 0) {
     world_->actuator().force_n = f;
   } else if (!world_->actuator().schedule_force(now + command_delay_ns_, f)) {
@@ -206,6 +249,7 @@ void SimDrive::command_velocity(TimeNs now, double velocity_mps) {
     trip(kFaultCommandNotFinite);
     return;
   }
+  arm_deadline(now);
   world_->actuator().velocity_mps =
       std::clamp(velocity_mps, -config_.velocity_limit_mps, config_.velocity_limit_mps);
 }

@@ -134,6 +134,27 @@ double Actuator::force_for(const State& s, double dt_s) {
   return std::clamp(f, -force_limit_n, force_limit_n);
 }
 
+void Actuator::begin_quick_stop(double v_mps, bool off_when_stopped) {
+  clear_pending();
+  mode = Mode::kQuickStop;
+  velocity_mps = v_mps;
+  off_at_rest = off_when_stopped;
+  command_deadline_ns = kNoDeadline;
+}
+
+void Actuator::check_tick(TimeNs tick_start_ns, const State& s) {
+  if ((mode == Mode::kForce || mode == Mode::kVelocity) && tick_start_ns >= command_deadline_ns) {
+    begin_quick_stop(s[kV], false);  // then hold at rest: see command_deadline_ns
+    timed_out_at_ns = tick_start_ns;
+  }
+  if (mode == Mode::kQuickStop && off_at_rest && velocity_mps == 0.0 &&
+      std::abs(s[kV]) <= rest_velocity_mps) {
+    mode = Mode::kOff;
+    force_n = 0.0;
+    stopped_at_ns = tick_start_ns;
+  }
+}
+
 bool Actuator::schedule_force(TimeNs at_ns, double force) {
   if (pending_count_ == kMaxPending) return false;
   pending_[(pending_head_ + pending_count_) % kMaxPending] = PendingForce{at_ns, force};
@@ -182,7 +203,9 @@ void SimWorld::advance_to(TimeNs now) {
   const double dt = static_cast<double>(tick_ns_) * 1e-9;
   const auto n = static_cast<std::int64_t>(ring_.size());
   while (tick_ < target) {
-    actuator_.apply_due(epoch_ + tick_ * tick_ns_);
+    const TimeNs tick_start = epoch_ + tick_ * tick_ns_;
+    actuator_.check_tick(tick_start, state_);
+    actuator_.apply_due(tick_start);
     const double f = actuator_.force_for(state_, dt);
     state_ = plant_.step(state_, f, dt);
     ++tick_;

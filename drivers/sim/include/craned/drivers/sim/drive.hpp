@@ -12,6 +12,9 @@
 //              kQuickStop holding the trolley at rest, so a swinging payload
 //              cannot pull it away, until disable(). Commands and enable() are
 //              ignored during a quick stop.)
+//   kEnabled  --no command for command_timeout_s--> kQuickStop (fault_code
+//             0x8250), holding at rest after the ramp --fault_reset()--> kDisabled
+//             (the drive's own stall rule: see "Command timeout" below)
 //   any       --fault (injected, overspeed, non-finite command)--> kFault (force 0)
 //   kFault    --fault_reset()--> kDisabled        (then enable() again)
 //
@@ -21,6 +24,23 @@
 // mode the other way round, with a P velocity loop at every world tick.
 // Commands are ignored unless kEnabled. Every error path ends with the power
 // stage off.
+//
+// Command timeout (craned/drivers/stall_timeout.hpp). While kEnabled, every
+// accepted command_force() / command_velocity() (the drive's mode, finite)
+// re-arms a deadline `command_timeout_s` ahead; becoming kEnabled arms it
+// too. When it passes, the power stage switches to the quick-stop ramp at
+// the world tick where the deadline falls, even when that tick lies inside
+// one long advance of the world (a caller that stalled and then calls again:
+// the world integrates the gap tick by tick and the ramp begins where it
+// should, not at the late call). This is CiA 402's abort connection option
+// 0x6007 = quick stop on an RPDO timeout: state kQuickStop with fault_code
+// 0x8250 (the CiA 301 EMCY code "RPDO timeout"), the ramp, then holding the
+// trolley at rest, whatever quick_stop_hold says (CiA 402 quick-stop option
+// 6: the simulated crane has no holding brake, and a trolley left coasting
+// would be pushed on by its swinging payload). Latched: commands and
+// enable() do not leave it; disable() switches the power off and keeps the
+// fault (kFault, 0x8250); fault_reset() once at rest (or in kFault), then
+// enable(), do.
 //
 // Feedback sample k is taken at epoch + k * feedback_period_s (sequence k + 1,
 // stamped with that time) and readable feedback_latency_s later; force_n is
@@ -37,6 +57,8 @@
 //   quick_stop_decel_mps2: 0.3     # with the force limit: (M + m) * 0.3 = 7.5 N for the paper's
 //   crane stop_velocity_mps: 0.01        # the quick stop is complete below this speed
 //   quick_stop_hold: false         # true: hold at rest in kQuickStop instead of disabling
+//   command_timeout_s: <3 * crane.period_s>   # no command this long -> quick stop, 0x8250;
+//                                  # [2, 20] * crane.period_s; cannot be switched off
 //   enable_delay_s: 0.02           # time spent in kEnabling
 //   overspeed_mps: <2 * crane.v_max_mps>   # faster than this trips kFault
 //   feedback_period_s: 0.001
@@ -54,6 +76,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 
 #include "craned/drivers/driver.hpp"
 #include "craned/drivers/sim/world.hpp"
@@ -63,6 +86,8 @@ namespace craned::drivers::sim {
 /// Fault codes of the simulated drive (DriveFeedback::fault_code).
 inline constexpr std::uint32_t kFaultOverspeed = 0x8400;  ///< CiA 402 "velocity speed controller"
 inline constexpr std::uint32_t kFaultCommandNotFinite = 0xFF01;  ///< a NaN/inf command arrived
+/// No command for command_timeout_s while enabled (CiA 301 EMCY "RPDO timeout").
+inline constexpr std::uint32_t kFaultCommandTimeout = 0x8250;
 
 struct SimDriveConfig {
   bool velocity_mode = false;
@@ -72,6 +97,7 @@ struct SimDriveConfig {
   double quick_stop_decel_mps2 = 0.3;
   double stop_velocity_mps = 0.01;
   bool quick_stop_hold = false;
+  double command_timeout_s = 0.15;  ///< checked against the world's crane.period_s
   double enable_delay_s = 0.02;
   double overspeed_mps = 0.6;
   double feedback_period_s = 0.001;
@@ -103,6 +129,9 @@ class SimDrive final : public TrolleyDrive {
 
   /// Test hook: trips the drive now with `code` (kFault, power stage off).
   void inject_fault(TimeNs now, std::uint32_t code);
+  /// Start of the world tick where the last command timeout began its quick
+  /// stop; nullopt when none did since configure().
+  std::optional<TimeNs> command_timeout_at() const { return timeout_at_; }
   DriveState state() const { return state_; }
   /// Commands refused because they were of the other mode.
   std::uint64_t rejected_commands() const { return rejected_commands_; }
@@ -115,12 +144,17 @@ class SimDrive final : public TrolleyDrive {
   void update(TimeNs now);
   void power_off();
   void trip(std::uint32_t code);
+  /// kEnabled from now on: the power stage follows commands, the deadline is armed.
+  void power_on(TimeNs now);
+  void arm_deadline(TimeNs now);
 
   std::shared_ptr<SimWorld> world_;
   SimDriveConfig config_;
   TimeNs period_ns_ = 1;
   TimeNs latency_ns_ = 0;
   TimeNs command_delay_ns_ = 0;
+  TimeNs command_timeout_ns_ = 0;
+  std::optional<TimeNs> timeout_at_;
   bool configured_ = false;
   bool active_ = false;
   DriveState state_ = DriveState::kDisabled;

@@ -113,9 +113,36 @@ struct Actuator {
   double decel_mps2 = 0.3;        ///< quick-stop ramp
   double feedforward_mass_kg = 0.0;  ///< the ramp's feed-forward force is this times decel_mps2
   double force_limit_n = 10.0;
+  /// kQuickStop: once the ramp reached 0 and |v| <= rest_velocity_mps, switch
+  /// the power off (kOff) at that tick and store its start in stopped_at_ns;
+  /// false: hold the trolley at rest on the velocity loop.
+  bool off_at_rest = true;
+  double rest_velocity_mps = 0.01;
+  TimeNs stopped_at_ns = 0;
 
   /// The force for the next tick of `dt_s` at `state` (advances the quick-stop ramp).
   double force_for(const State& state, double dt_s);
+
+  /// Switches to the quick-stop ramp from `velocity_mps` (drops the forces in
+  /// flight and the command deadline).
+  void begin_quick_stop(double velocity_mps, bool off_at_rest);
+
+  /// The drive's command watchdog (SimDrive's command_timeout_s). While the
+  /// power stage follows commands (kForce, kVelocity), the first tick that
+  /// starts at or after `command_deadline_ns` switches it to the quick-stop
+  /// ramp from the velocity at that tick, and stores that tick's start in
+  /// timed_out_at_ns. Checked by the world at every tick, so a long
+  /// advance_to() (a stalled caller) stops at the right tick, not at the
+  /// caller's next call. A timeout's quick stop then holds the trolley at
+  /// rest (off_at_rest false): the simulated crane has no holding brake, and
+  /// a coasting trolley would be pushed on by its swinging payload.
+  /// kNoDeadline: off (the drive is not enabled).
+  static constexpr TimeNs kNoDeadline = std::numeric_limits<TimeNs>::max();
+  TimeNs command_deadline_ns = kNoDeadline;
+  TimeNs timed_out_at_ns = kNoDeadline;  ///< kNoDeadline: no timeout since the last clear
+  /// Called by the world before each tick starting at `tick_start_ns`, with
+  /// the state then: the command deadline, and the end of a quick stop.
+  void check_tick(TimeNs tick_start_ns, const State& state);
 
   /// Force commands in flight (a drive's dead time): each becomes force_n at
   /// the first tick that starts at or after its time. Fixed size; false when
