@@ -158,8 +158,11 @@ drivers:
       invert_direction: false
       max_torque_permille: 200      # 20 N: twice crane.force_max_n, a backstop only
       quick_stop_option: 2          # 0x605A: quick-stop ramp, then switch on disabled
-      heartbeat_period_ms: 50       # ours, stepped by the 20 Hz loop
+      quick_stop_decel_mps2: 0.3    # 0x6085: the ramp of every quick stop (7.5 N on M + m)
+      abort_connection_option: 3    # 0x6007: quick stop when our heartbeat or RPDO stops
+      heartbeat_period_ms: 50       # ours, sent by the control thread (the 20 Hz loop)
       drive_consumer_timeout_ms: 1000   # 0x1016: the drive stops 1 s after craned died
+      rpdo_timeout_ms: 1000         # 0x1400 sub 5: ... or 1 s after its last command
       drive_heartbeat_period_ms: 50     # 0x1017
       drive_heartbeat_timeout_ms: 1000
       feedback_period_ms: 10

@@ -105,6 +105,7 @@ struct Bench {
       return bus;
     };
     e.clock = [this] { return net.now(); };
+    e.loop_period_s = 0.05;  // the cycles() below
     return e;
   }
 

@@ -56,6 +56,8 @@ TEST_F(DriveTest, ActivateConfiguresAndReachesOperationEnabled) {
   EXPECT_EQ(od.get(0x605A, 0), 2U);
   EXPECT_EQ(od.get(0x1A00, 0), 3U);
   EXPECT_EQ(od.get(0x1A00, 2), 0x606C0020U);
+  EXPECT_EQ(od.get(0x6007, 0), 3U);  // abort connection: quick stop
+  EXPECT_EQ(od.get(0x1400, 5), 150U) << "RPDO1 receive timeout: 3 periods of 50 ms";
   EXPECT_EQ(od.get(0x1600, 2), 0x60710010U);
   EXPECT_EQ(od.get(0x1800, 5), 10U);
   // The walk: 0x06 -> 0x07 -> 0x0F, in that order.
@@ -413,15 +415,161 @@ TEST_F(DriveTest, OurHeartbeatArmsTheDrivesConsumerAtOnce) {
 TEST_F(DriveTest, TheDriveNoticesWhenWeDieRightAfterActivate) {
   activate();
   bench.advance(2'000 * kMs);  // no read() at all after activate()
-  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kFault);
+  // Its RPDO timeout (150 ms) and its heartbeat consumer (350 ms) both fired:
+  // quick stop (0x6007 = 3), at rest switch on disabled, latched.
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kSwitchOnDisabled);
+  EXPECT_EQ(bench.sim_drive->comm_error(), kEmcyRpdoTimeout) << "the first cause";
 }
 
 TEST_F(DriveTest, TheDriveNoticesWhenWeDie) {
   activate();
   // The daemon stops cycling (no heartbeat, no RPDO): the drive's own
-  // consumer of our heartbeat (0x1016, 350 ms) takes it out of operation.
+  // supervision takes it out of operation.
   bench.advance(500 * kMs);
-  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kFault);
+  EXPECT_NE(bench.sim_drive->state(), Cia402State::kOperationEnabled);
+  EXPECT_NE(bench.sim_drive->comm_error(), 0U);
+}
+
+// ------------------------------------------------------------ the drive's own stall rule
+//
+// craned stalls (SIGSTOP, a stuck control thread) or dies: the drive must
+// stop by itself. Both its signs of life come from the control thread (the
+// driver's RT calls): RPDO1 against 0x1400 sub 5, our heartbeat against
+// 0x1016. The bench's trolley runs at ~0.3 m/s when the calls stop.
+
+struct StallTest : DriveTest {
+  /// Activates with `cfg` and drives the trolley to about 0.3 m/s.
+  void move(const Cia402Config& cfg) {
+    activate(cfg);
+    bench.cycles(20, [&](TimeNs t) {
+      drive.read(t);
+      drive.command_force(t, bench.v_mps < 0.3 ? 10.0 : 0.0);
+    });
+    ASSERT_GT(bench.v_mps, 0.25);
+    ASSERT_EQ(bench.sim_drive->state(), Cia402State::kOperationEnabled);
+  }
+  /// EMCY codes the simulated drive sent, oldest first.
+  std::vector<std::uint16_t> emcys() const {
+    std::vector<std::uint16_t> codes;
+    for (const CanFrame& f : bench.devices.sent) {
+      if (f.cob_id() == 0x081 && f.len == 8) codes.push_back(get_u16(&f.data[0]));
+    }
+    return codes;
+  }
+};
+
+TEST_F(StallTest, ActivateConfiguresTheDrivesOwnStallProtection) {
+  auto cfg = test_drive_config();
+  cfg.quick_stop_decel_mps2 = 0.5;
+  cfg.rpdo_timeout_ms = 200;
+  cfg.abort_connection_option = 1;
+  activate(cfg);
+  auto& od = bench.sim_drive->od();
+  EXPECT_EQ(od.get(0x1400, 5), 200U);
+  EXPECT_EQ(od.get(0x6007, 0), 1U);
+  EXPECT_NEAR(bench.sim_drive->quick_stop_decel_mps2(), 0.5, 1e-4);
+  EXPECT_EQ(od.get(0x1016, 1), (127U << 16) | 350U);
+}
+
+TEST_F(StallTest, OurCommandsStopTheDriveQuickStopsOnItsRampAndStaysLatched) {
+  auto cfg = test_drive_config();
+  cfg.rpdo_timeout_ms = 150;
+  cfg.drive_consumer_timeout_ms = 1000;  // only the RPDO timeout can fire in this test
+  move(cfg);
+  const TimeNs last = bench.now();
+  const double v0 = bench.v_mps;
+  bench.advance(140 * kMs);  // a stall shorter than the timeout: nothing happens
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kOperationEnabled);
+  bench.advance(20 * kMs);
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kQuickStopActive) << "at last RPDO + 150 ms";
+  EXPECT_EQ(bench.sim_drive->comm_error(), kEmcyRpdoTimeout);
+  EXPECT_EQ(emcys().back(), kEmcyRpdoTimeout);
+  // On its ramp (0x6085, 0.3 m/s^2 by default), not faster, not slower.
+  bench.advance(500 * kMs);
+  const double t_ramp = to_seconds(bench.now() - last) - 0.15;
+  EXPECT_NEAR(bench.v_mps, v0 - 0.3 * t_ramp, 0.06);
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kQuickStopActive);
+  bench.advance(2000 * kMs);
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kSwitchOnDisabled) << "at rest: 0x605A = 2";
+  EXPECT_NEAR(bench.v_mps, 0.0, 0.01);
+  // craned resumes: its driver hears the EMCY and latches it.
+  DriveFeedback fb = drive.read(bench.now());
+  EXPECT_EQ(fb.state, DriveState::kFault);
+  EXPECT_EQ(fb.fault_code, kEmcyRpdoTimeout);
+  EXPECT_STREQ(fault_text(fb.fault_code), "RPDO timeout");
+  // Commands and enable() alone do not restart it.
+  bench.cycles(10, [&](TimeNs t) {
+    drive.read(t);
+    drive.enable(t);
+    drive.command_force(t, 10.0);
+  });
+  expect_not_enabled(drive.read(bench.now()));
+  EXPECT_NEAR(bench.v_mps, 0.0, 0.01);
+  // The operator's reset, then enable: it runs again.
+  drive.fault_reset(bench.now());
+  cycle(2);
+  EXPECT_EQ(bench.sim_drive->comm_error(), 0U);
+  EXPECT_EQ(drive.read(bench.now()).fault_code, 0U);
+  drive.enable(bench.now());
+  fb = cycle(4);
+  EXPECT_EQ(fb.state, DriveState::kEnabled) << fault_text(fb.fault_code);
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kOperationEnabled);
+}
+
+TEST_F(StallTest, OurHeartbeatStopsTheDriveQuickStops) {
+  auto cfg = test_drive_config();
+  cfg.heartbeat_period_ms = 50;
+  cfg.drive_consumer_timeout_ms = 150;
+  cfg.rpdo_timeout_ms = 1000;  // only the heartbeat consumer can fire first
+  move(cfg);
+  bench.advance(250 * kMs);
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kQuickStopActive);
+  EXPECT_EQ(bench.sim_drive->comm_error(), kEmcyHeartbeat);
+  bench.advance(3000 * kMs);
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kSwitchOnDisabled);
+  const DriveFeedback fb = drive.read(bench.now());
+  EXPECT_EQ(fb.state, DriveState::kFault);
+  EXPECT_EQ(fb.fault_code, kEmcyHeartbeat);
+}
+
+TEST_F(StallTest, TheRpdoTimeoutCatchesAStalledLoopWhoseHeartbeatGoesOn) {
+  // If our heartbeat came from a thread of its own, a stalled control thread
+  // would keep it going: the RPDO timeout must catch the stall regardless.
+  auto cfg = test_drive_config();
+  cfg.rpdo_timeout_ms = 150;
+  move(cfg);
+  for (int i = 0; i < 20; ++i) {  // 1 s of heartbeats, not one RPDO
+    bench.devices.send(make_heartbeat(127, NmtState::kOperational));
+    bench.advance(50 * kMs);
+  }
+  EXPECT_EQ(bench.sim_drive->comm_error(), kEmcyRpdoTimeout);
+  EXPECT_NE(bench.sim_drive->state(), Cia402State::kOperationEnabled);
+}
+
+TEST_F(StallTest, ALoopThatStopsCommandingIsNoStall) {
+  // After our own quick stop the loop commands nothing, but it keeps
+  // calling read() every cycle: one RPDO per cycle keeps the drive's timer
+  // fed, so no communication error is latched.
+  auto cfg = test_drive_config();
+  cfg.rpdo_timeout_ms = 100;  // the minimum, 2 periods
+  move(cfg);
+  drive.quick_stop(bench.now());
+  const auto keepalives = drive.counters().keepalive_rpdo_sent;
+  cycle(60);
+  EXPECT_EQ(bench.sim_drive->comm_error(), 0U);
+  EXPECT_GE(drive.counters().keepalive_rpdo_sent - keepalives, 59U);
+  EXPECT_EQ(bench.sim_drive->state(), Cia402State::kSwitchOnDisabled) << "our quick stop ended";
+  // And while commanding, no extra RPDO: one per cycle.
+  drive.enable(bench.now());
+  cycle(4);
+  const auto commanding = [&](TimeNs t) {
+    drive.read(t);
+    drive.command_force(t, 0.0);
+  };
+  bench.cycles(1, commanding);
+  const auto before = drive.counters().rpdo_sent;
+  bench.cycles(10, commanding);
+  EXPECT_EQ(drive.counters().rpdo_sent - before, 10U);
 }
 
 TEST_F(DriveTest, ConfigureBeforeActivate) {

@@ -34,7 +34,7 @@ invert_direction: true
 
 Cia402Config drive_from(const std::string& yaml) {
   auto r = config::MapReader::from_string(yaml, "drive.yaml");
-  return read_cia402_config(r);
+  return read_cia402_config(r, 0.05);  // a 20 Hz loop
 }
 
 std::string drive_error(const std::string& yaml) {
@@ -130,6 +130,66 @@ TEST(Cia402Config, BadValuesNameTheKey) {
       << "unknown key";
   EXPECT_NE(drive_error(replace(kDrive, "interface: can0\n", "")).find("interface"),
             std::string::npos);
+}
+
+TEST(Cia402Config, TheStallTimeoutsFollowTheLoopPeriod) {
+  const std::string base =
+      "interface: can0\nnode_id: 1\nmode: cst\ndrum_radius_m: 0.05\ngear_ratio: 10\n"
+      "rated_torque_nm: 1\ncounts_per_motor_rev: 4096\n";
+  const auto at = [&](const std::string& extra, double period_s) {
+    auto r = config::MapReader::from_string(base + extra, "drive.yaml");
+    return read_cia402_config(r, period_s);
+  };
+  const auto error_at = [&](const std::string& extra, double period_s) -> std::string {
+    try {
+      at(extra, period_s);
+    } catch (const config::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  // Defaults at 20 Hz: RPDO timeout 3 periods, heartbeat 2, consumer 7; quick stop on abort.
+  Cia402Config c = at("", 0.05);
+  EXPECT_EQ(c.rpdo_timeout_ms, 150);
+  EXPECT_EQ(c.heartbeat_period_ms, 100);
+  EXPECT_EQ(c.drive_consumer_timeout_ms, 350);
+  EXPECT_EQ(c.abort_connection_option, 3);
+  EXPECT_EQ(c.quick_stop_decel_mps2, 0.0) << "not written unless configured";
+  // ... and they scale with another loop (10 Hz).
+  c = at("", 0.1);
+  EXPECT_EQ(c.rpdo_timeout_ms, 300);
+  EXPECT_EQ(c.heartbeat_period_ms, 200);
+  EXPECT_EQ(c.drive_consumer_timeout_ms, 700);
+  // Bounds: 2 .. 20 periods (100 .. 1000 ms at 20 Hz); 0 never switches it off.
+  for (const char* bad : {"rpdo_timeout_ms: 99", "rpdo_timeout_ms: 1001", "rpdo_timeout_ms: 0"}) {
+    EXPECT_NE(error_at(std::string(bad) + "\n", 0.05).find("rpdo_timeout_ms"), std::string::npos)
+        << bad;
+  }
+  EXPECT_EQ(at("rpdo_timeout_ms: 100\n", 0.05).rpdo_timeout_ms, 100);
+  EXPECT_EQ(at("rpdo_timeout_ms: 1000\n", 0.05).rpdo_timeout_ms, 1000);
+  EXPECT_NE(error_at("rpdo_timeout_ms: 150\n", 0.1).find("at least 0.2 s"), std::string::npos);
+  EXPECT_NE(error_at("drive_consumer_timeout_ms: 1500\n", 0.05).find("drive_consumer_timeout_ms"),
+            std::string::npos);
+  // The heartbeat goes out from the loop: at most once a cycle, up to a cycle late.
+  EXPECT_NE(error_at("heartbeat_period_ms: 100\ndrive_consumer_timeout_ms: 199\n", 0.05)
+                .find("drive_consumer_timeout_ms"),
+            std::string::npos);
+  EXPECT_EQ(at("heartbeat_period_ms: 100\ndrive_consumer_timeout_ms: 200\n", 0.05)
+                .drive_consumer_timeout_ms,
+            200);
+  EXPECT_NE(error_at("heartbeat_period_ms: 20\ndrive_consumer_timeout_ms: 100\n", 0.05)
+                .find("heartbeat_period_ms + 2 loop periods"),
+            std::string::npos);
+  // 0x6007: no action is refused, by name.
+  EXPECT_NE(error_at("abort_connection_option: 0\n", 0.05).find("no action"), std::string::npos);
+  EXPECT_NE(error_at("abort_connection_option: 4\n", 0.05).find("abort_connection_option"),
+            std::string::npos);
+  EXPECT_EQ(at("abort_connection_option: 1\n", 0.05).abort_connection_option, 1);
+  EXPECT_NE(error_at("quick_stop_decel_mps2: 0\n", 0.05).find("quick_stop_decel_mps2"),
+            std::string::npos);
+  EXPECT_DOUBLE_EQ(at("quick_stop_decel_mps2: 0.4\n", 0.05).quick_stop_decel_mps2, 0.4);
+  // Without the loop's period nothing can be checked: refused.
+  EXPECT_FALSE(error_at("", 0.0).empty());
 }
 
 TEST(Cia406Config, ReadsAndChecks) {

@@ -438,8 +438,10 @@ std::string drive_yaml() {
          "counts_per_motor_rev: 4096\nmax_torque_permille: 2000\n"
          // UML runs as one process on a shared host; stalls of a good part of a
          // second were seen under load (the drive then trips on our heartbeat,
-         // as it should). Relaxed timing so that only the injected faults trip.
-         "heartbeat_period_ms: 50\ndrive_consumer_timeout_ms: 1500\ndrive_heartbeat_period_ms: 50\n"
+         // as it should). Relaxed timing so that only the injected faults trip;
+         // the drive's stall timeouts at their ceiling of 20 loop periods.
+         "heartbeat_period_ms: 50\ndrive_consumer_timeout_ms: 1000\nrpdo_timeout_ms: 1000\n"
+         "drive_heartbeat_period_ms: 50\n"
          "drive_heartbeat_timeout_ms: 1000\nfeedback_period_ms: 10\nfeedback_stale_ms: 1000\n"
          "sdo_timeout_ms: 1000\nenable_timeout_ms: 3000\n";
 }
@@ -451,7 +453,7 @@ std::string encoder_yaml() {
 }
 
 struct DriveOnSim : ::testing::Test {
-  std::unique_ptr<TrolleyDrive> drive = make_cia402_drive();
+  std::unique_ptr<TrolleyDrive> drive = make_cia402_drive(0.05);
 
   void activate(const DriveSim& sim) {
     ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";
@@ -516,7 +518,7 @@ TEST_F(DriveOnSim, ActivateReachesOperationEnabledAndForceMovesTheTrolley) {
 TEST_F(DriveOnSim, EncoderReportsTheSwingAngle) {
   DriveSim sim;
   ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";
-  auto enc = make_cia406_encoder();
+  auto enc = make_cia406_encoder(0.05);
   auto params = config::MapReader::from_string(encoder_yaml(), "uml-encoder.yaml");
   enc->configure(params);
   const Result r = enc->activate(monotonic_now_ns());

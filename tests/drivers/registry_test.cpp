@@ -82,7 +82,7 @@ TEST(DriverRegistry, RejectsTheSameTypeTwiceAndFactoriesThatMakeNothing) {
 TEST(BuiltinDrivers, SimDriversShareTheWorld) {
   auto world = make_world("{}");
   DriverRegistry reg;
-  register_builtin_drivers(reg, world);
+  register_builtin_drivers(reg, world, 0.05);
   for (auto k : {DriverKind::kSwingSensor, DriverKind::kRangeScanner, DriverKind::kTrolleyDrive}) {
     EXPECT_TRUE(reg.has(k, "sim")) << to_string(k);
   }
@@ -105,7 +105,7 @@ TEST(BuiltinDrivers, SimDriversShareTheWorld) {
 
 TEST(BuiltinDrivers, SimWithoutAWorldSaysWhatIsMissing) {
   DriverRegistry reg;
-  register_builtin_drivers(reg, nullptr);
+  register_builtin_drivers(reg, nullptr, 0.05);
   const std::string msg = load_error([&] { reg.make_swing_sensor("sim"); });
   EXPECT_NE(msg.find("world"), std::string::npos) << msg;
 }

@@ -28,6 +28,12 @@
 //    Cyclone on loopback only) is seen by crane-monitor --once --json and
 //    stopped by crane-cmd stop: it brakes on the command, well before the
 //    person's decision (~3.3 s), ends IDLE, exits 0, the drive disabled.
+// 4. A stalled craned (SIGSTOP while the trolley moves towards the person,
+//    then SIGCONT): for a stall longer than the drive's timeouts
+//    (craned-hw.yaml: RPDO 1000 ms, heartbeat consumer 1000 ms), the drive
+//    quick-stops by itself on its ramp and sends its EMCY, without craned;
+//    no collision (the plant's true state); craned, resumed, ends in a
+//    defined state with the drive not enabled (printed as [ info ]).
 //
 // Real time under UML: a timeout only bounds waiting; nothing asserts how
 // long something took. Every file a run leaves is in CRANED_UML_LOG_DIR.
@@ -173,6 +179,7 @@ class Proc {
     return false;
   }
   const std::string& name() const { return name_; }
+  pid_t pid() const { return pid_; }
 
  private:
   std::string name_, out_, err_;
@@ -678,6 +685,97 @@ INSTANTIATE_TEST_SUITE_P(Faults, UmlE2eFault,
                            for (char& c : n)
                              if (c == '-') c = '_';
                            return n;
+                         });
+
+// ---------------------------------------------------------------- a stalled craned
+
+/// The last status event's number `key` (crane-drive-sim), or nullopt.
+std::optional<double> last_status(const std::string& jsonl, const std::string& key) {
+  const auto pos = jsonl.rfind("\"event\":\"status\"");
+  if (pos == std::string::npos) return std::nullopt;
+  return json_number(jsonl, key, pos);
+}
+
+/// The t_s of the first line holding `needle` after `from`, or nullopt.
+std::optional<double> event_time(const std::string& jsonl, const std::string& needle,
+                                 std::size_t from = 0) {
+  const auto pos = jsonl.find(needle, from);
+  if (pos == std::string::npos) return std::nullopt;
+  const auto line = jsonl.rfind('\n', pos);
+  return json_number(jsonl, "t_s", line == std::string::npos ? 0 : line);
+}
+
+class UmlE2eStall : public ::testing::TestWithParam<double> {};
+
+TEST_P(UmlE2eStall, TheDriveStopsByItselfWhileCranedIsStopped) {
+  const double stall_s = GetParam();
+  const std::string tag = "stall-" + std::to_string(static_cast<int>(stall_s * 1000)) + "ms";
+  constexpr double kDriveTimeoutS = 1.0;  // craned-hw.yaml: rpdo_timeout_ms, drive_consumer_timeout_ms
+  Devices dev(tag);
+  auto craned = start_craned(tag, 14.0);
+  // Moving towards the person, at speed (the plant's true state).
+  bool moving = false;
+  for (int i = 0; i < 3000 && !moving && craned->running(); ++i) {
+    const std::string out = dev.drive->out();
+    moving = last_status(out, "v_mps").value_or(0.0) >= 0.2 &&
+             out.find("\"state\":\"operation enabled\"") != std::string::npos;
+    if (!moving) sleep_ms(10);
+  }
+  ASSERT_TRUE(moving) << "the trolley never reached 0.2 m/s: " << craned->err();
+  const std::size_t mark = dev.drive->out().size();
+  const double x_stall = last_status(dev.drive->out(), "x_m").value_or(-1.0);
+  ASSERT_EQ(kill(craned->pid(), SIGSTOP), 0);
+  sleep_ms(static_cast<int>(stall_s * 1000));
+  // Still stopped: what did the drive do meanwhile, on its own?
+  const std::string during = dev.drive->out().substr(mark);
+  const std::string state_during = drive_state(*dev.drive);
+  ASSERT_EQ(kill(craned->pid(), SIGCONT), 0);
+
+  const bool rpdo_timeout = during.find("\"event\":\"rpdo-timeout\"") != std::string::npos;
+  const bool hb_timeout = during.find("\"event\":\"consumer-heartbeat-timeout\"") != std::string::npos;
+  const bool emcy = during.find("\"code\":\"0x8250\"") != std::string::npos ||
+                    during.find("\"code\":\"0x8130\"") != std::string::npos;
+  const bool quick_stop = during.find("\"state\":\"quick stop active\"") != std::string::npos;
+  const auto t_first = event_time(during, "\"event\":\"status\"");
+  const auto t_trip = event_time(during, "timeout\"");
+  if (stall_s > kDriveTimeoutS + 0.3) {
+    EXPECT_TRUE(rpdo_timeout || hb_timeout) << tag << ": the drive did not notice: " << during;
+    EXPECT_TRUE(emcy) << tag << ": no EMCY 0x8250 / 0x8130";
+    EXPECT_TRUE(quick_stop) << tag << ": no quick stop (0x6007 = 3)";
+    EXPECT_NE(state_during, "operation enabled") << tag;
+  } else {
+    // Shorter than the drive's timeouts: the drive does nothing by itself.
+    EXPECT_FALSE(rpdo_timeout || hb_timeout) << tag << ": tripped on a short stall";
+  }
+
+  const auto rc = craned->wait(60.0);
+  ASSERT_TRUE(rc.has_value()) << "craned did not stop after SIGCONT";
+  const std::string csv = read_file(log_dir() + "/" + tag + ".csv");
+  const std::string json = read_file(log_dir() + "/" + tag + ".json");
+  std::string flags = "?";
+  const std::string last_mode = final_mode(csv, 14.0, &flags);
+  const auto modes = csv_column(csv, "mode");
+  const std::string state_after = drive_state(*dev.drive);
+  const Truth t = truth(dev.drive->out());
+  EXPECT_LT(t.max_front_m, kPersonFaceM) << tag << ": the payload reached the person (true state)";
+  EXPECT_NE(state_after, "operation enabled") << tag << ": after craned's exit";
+  EXPECT_FALSE(json.empty()) << tag << ": no summary: " << craned->err();
+  std::printf("[ info ] %s: stall at x = %.3f m; drive during the stall: %s%s%s -> %s (trip %.2f s "
+              "after the stall began); craned: exit %d, final mode %s (fault_flags %s), FAULT "
+              "cycles %ld of %zu; drive after exit: %s; true front max %.3f m, last x %.3f m\n",
+              tag.c_str(), x_stall, rpdo_timeout ? "rpdo-timeout " : "",
+              hb_timeout ? "heartbeat-timeout " : "", emcy ? "EMCY" : "no EMCY",
+              state_during.c_str(), t_trip && t_first ? *t_trip - *t_first : -1.0, *rc,
+              last_mode.c_str(), flags.c_str(),
+              static_cast<long>(std::count(modes.begin(), modes.end(), "FAULT")), modes.size(),
+              state_after.c_str(), t.max_front_m, t.last_x);
+  std::printf("[ info ] %s summary: %s\n", tag.c_str(), json.c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(Stalls, UmlE2eStall, ::testing::Values(0.3, 1.5, 5.0),
+                         [](const ::testing::TestParamInfo<double>& i) {
+                           return "stall_" + std::to_string(static_cast<int>(i.param * 1000)) +
+                                  "ms";
                          });
 
 }  // namespace

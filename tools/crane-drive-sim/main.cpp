@@ -10,6 +10,14 @@
 // --fault-at counts from the start, or with --fault-after-enable from the
 // drive's first "operation enabled" (the master's start-up time varies).
 //
+// The drive watches its master as craned configures it (drivers/canopen/
+// sim/sim_drive.hpp): the heartbeat consumer 0x1016 and the RPDO1 receive
+// timeout 0x1400 sub 5. When craned stalls or dies, the drive performs the
+// abort connection option 0x6007 (craned writes 3: quick stop on the 0x6085
+// ramp), prints {"event":"rpdo-timeout"} / {"event":"consumer-heartbeat-
+// timeout"} and {"event":"emcy","code":"0x8250"} (or 0x8130), and stays
+// latched until the master sends a fault reset.
+//
 // Commands on stdin, one a line: "fault <kind>", "clear" (ends silence and
 // lost heartbeat), "jump <rad>" (encoder offset), "status", "quit".
 // Every event is printed as one JSON line on stdout:
@@ -102,6 +110,10 @@ int main(int argc, char** argv) {
   app.add_flag("--invert-direction", invert_drive, "positive torque drives the trolley to -x");
   app.add_option("--max-force-n", drive_cfg.max_force_n, "CSV loop / quick-stop force limit")
       ->capture_default_str();
+  app.add_option("--quick-stop-decel-mps2", drive_cfg.quick_stop_decel_mps2,
+                 "0x6085 until the master writes it, m/s^2")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--encoder-steps", enc_cfg.scaling.steps_per_rev, "steps per revolution")
       ->capture_default_str();
   app.add_option("--encoder-zero", enc_cfg.scaling.zero_offset_counts,
@@ -146,6 +158,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "crane-drive-sim: %s\n", e.what());
     return 2;
   }
+  // The quick-stop ramp's feed-forward: the whole crane decelerates with it.
+  drive_cfg.ramp_feedforward_kg = params.trolley_mass_kg + params.payload_mass_kg;
 
   std::unique_ptr<co::SocketCanBus> bus;
   try {
@@ -225,10 +239,11 @@ int main(int argc, char** argv) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
                   "\"event\":\"status\",\"x_m\":%.5f,\"v_mps\":%.5f,\"theta_rad\":%.5f,\"force_n\":"
-                  "%.4f,\"drive\":\"%s\"",
+                  "%.4f,\"drive\":\"%s\",\"comm_error\":\"0x%04X\"",
                   state[craned::kX], state[craned::kV], state[craned::kTheta],
                   drive ? drive->trolley_force_n() : 0.0,
-                  drive ? co::to_string(drive->state()) : "none");
+                  drive ? co::to_string(drive->state()) : "none",
+                  drive ? drive->comm_error() : 0U);
     print_event(now, 0, buf);
   };
   const auto command = [&](const std::string& line, TimeNs now) {

@@ -39,7 +39,7 @@ DaemonSystem build_system(const DaemonConfig& c) {
   if (c.world) s.world = std::make_shared<drivers::sim::SimWorld>(c.crane, *c.world);
 
   drivers::DriverRegistry registry;
-  drivers::register_builtin_drivers(registry, s.world);
+  drivers::register_builtin_drivers(registry, s.world, c.loop.period_s);
   const DriversConfig& d = c.drivers;
   s.swing_sensor = make_driver<drivers::SwingAngleSensor>(
       d.swing_sensor, [&](const std::string& t) { return registry.make_swing_sensor(t); },

@@ -30,7 +30,8 @@ std::function<std::unique_ptr<Base>()> sim_factory(std::shared_ptr<sim::SimWorld
 
 }  // namespace
 
-void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::SimWorld> world) {
+void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::SimWorld> world,
+                              double loop_period_s) {
   registry.add_swing_sensor(
       "sim", sim_factory<sim::SimEncoder, SwingAngleSensor>(world, DriverKind::kSwingSensor));
   registry.add_range_scanner(
@@ -38,8 +39,12 @@ void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::Sim
   registry.add_trolley_drive(
       "sim", sim_factory<sim::SimDrive, TrolleyDrive>(world, DriverKind::kTrolleyDrive));
 #ifdef CRANED_HAVE_CANOPEN
-  registry.add_trolley_drive("canopen_cia402", [] { return canopen::make_cia402_drive(); });
-  registry.add_swing_sensor("canopen_cia406", [] { return canopen::make_cia406_encoder(); });
+  registry.add_trolley_drive("canopen_cia402",
+                             [loop_period_s] { return canopen::make_cia402_drive(loop_period_s); });
+  registry.add_swing_sensor("canopen_cia406",
+                            [loop_period_s] { return canopen::make_cia406_encoder(loop_period_s); });
+#else
+  (void)loop_period_s;
 #endif
 #ifdef CRANED_HAVE_SICK
   registry.add_range_scanner("sick_cola", [] { return sick::make_sick_cola_scanner(); });

@@ -17,16 +17,16 @@ BusFactory socketcan_factory() {
   };
 }
 
-DriverEnvironment real_environment() {
-  return {socketcan_factory(), monotonic_now_ns};
+DriverEnvironment real_environment(double loop_period_s) {
+  return {socketcan_factory(), monotonic_now_ns, loop_period_s};
 }
 
-std::unique_ptr<craned::drivers::TrolleyDrive> make_cia402_drive() {
-  return std::make_unique<Cia402Drive>(real_environment());
+std::unique_ptr<craned::drivers::TrolleyDrive> make_cia402_drive(double loop_period_s) {
+  return std::make_unique<Cia402Drive>(real_environment(loop_period_s));
 }
 
-std::unique_ptr<craned::drivers::SwingAngleSensor> make_cia406_encoder() {
-  return std::make_unique<Cia406Encoder>(real_environment());
+std::unique_ptr<craned::drivers::SwingAngleSensor> make_cia406_encoder(double loop_period_s) {
+  return std::make_unique<Cia406Encoder>(real_environment(loop_period_s));
 }
 
 }  // namespace craned::drivers::canopen

@@ -131,6 +131,18 @@ double DriveScaling::velocity_mps(std::int32_t counts_per_s) const {
          std::numbers::pi * drum_radius_m;
 }
 
+std::uint32_t DriveScaling::decel_counts_per_s2(double decel_mps2) const {
+  // A deceleration has no direction: the magnitude of the velocity scaling.
+  const double c = std::abs(decel_mps2) / (2.0 * std::numbers::pi * drum_radius_m) * gear_ratio *
+                   counts_per_motor_rev;
+  return saturate<std::uint32_t>(c, 0.0, std::numeric_limits<std::uint32_t>::max());
+}
+
+double DriveScaling::decel_mps2(std::uint32_t counts_per_s2) const {
+  return static_cast<double>(counts_per_s2) / counts_per_motor_rev / gear_ratio * 2.0 *
+         std::numbers::pi * drum_radius_m;
+}
+
 double DriveScaling::position_m(std::int32_t counts) const {
   return direction * static_cast<double>(counts) / counts_per_motor_rev / gear_ratio * 2.0 *
          std::numbers::pi * drum_radius_m;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "craned/drivers/stall_timeout.hpp"
 #include "craned/model/config_reader.hpp"
 
 namespace craned::drivers::canopen {
@@ -70,7 +71,43 @@ const char* fault_text(std::uint32_t code) {
   }
 }
 
-Cia402Config read_cia402_config(config::MapReader& p) {
+std::optional<TimeoutProblem> check_cia402_timeouts(const Cia402Config& c, double T) {
+  const auto ms = [](double s) { return std::to_string(static_cast<long>(std::lround(s * 1e3))); };
+  if (std::string why = check_stall_timeout(c.rpdo_timeout_ms * 1e-3, T); !why.empty()) {
+    return TimeoutProblem{"rpdo_timeout_ms", std::to_string(c.rpdo_timeout_ms) + " ms " + why};
+  }
+  if (std::string why = check_stall_timeout(c.drive_consumer_timeout_ms * 1e-3, T); !why.empty()) {
+    return TimeoutProblem{"drive_consumer_timeout_ms",
+                          std::to_string(c.drive_consumer_timeout_ms) + " ms " + why};
+  }
+  if (c.drive_consumer_timeout_ms < 2 * c.heartbeat_period_ms) {
+    return TimeoutProblem{"drive_consumer_timeout_ms",
+                          "= " + std::to_string(c.drive_consumer_timeout_ms) +
+                              ": must be at least twice heartbeat_period_ms (" +
+                              std::to_string(c.heartbeat_period_ms) + ")"};
+  }
+  // Our heartbeat goes out on the loop's first call at least
+  // heartbeat_period_ms after the previous one: up to a period later, plus a
+  // period of jitter.
+  const double gap_s = c.heartbeat_period_ms * 1e-3 + 2.0 * T;
+  if (c.drive_consumer_timeout_ms * 1e-3 < gap_s - 1e-9) {
+    return TimeoutProblem{"drive_consumer_timeout_ms",
+                          "= " + std::to_string(c.drive_consumer_timeout_ms) +
+                              ": must be at least heartbeat_period_ms + 2 loop periods (" +
+                              ms(gap_s) +
+                              " ms): the control thread sends our heartbeat, at most once a cycle"};
+  }
+  return std::nullopt;
+}
+
+Cia402Config read_cia402_config(config::MapReader& p, double T) {
+  if (!(T > 0.0) || !std::isfinite(T)) {
+    p.fail("node_id", "the control loop's period is unknown: the drive's stall timeouts cannot "
+                      "be checked (internal: DriverEnvironment.loop_period_s)");
+  }
+  const auto periods_ms = [T](double n) {
+    return static_cast<std::int64_t>(std::ceil(n * T * 1e3 - 1e-6));
+  };
   Cia402Config c;
   c.interface = p.string("interface");
   if (c.interface.empty() || c.interface.size() > 15) {
@@ -100,15 +137,26 @@ Cia402Config read_cia402_config(config::MapReader& p) {
     c.csv_mass_kg = p.number("csv_mass_kg", config::Range::positive());
   }
   c.quick_stop_option = static_cast<std::int16_t>(p.integer_or("quick_stop_option", 2, 0, 8));
-  c.heartbeat_period_ms =
-      static_cast<std::uint16_t>(p.integer_or("heartbeat_period_ms", 100, 10, 1000));
-  c.drive_consumer_timeout_ms =
-      static_cast<std::uint16_t>(p.integer_or("drive_consumer_timeout_ms", 350, 20, 65535));
-  if (c.drive_consumer_timeout_ms < 2 * c.heartbeat_period_ms) {
-    p.fail("drive_consumer_timeout_ms", "= " + std::to_string(c.drive_consumer_timeout_ms) +
-                                            ": must be at least twice heartbeat_period_ms (" +
-                                            std::to_string(c.heartbeat_period_ms) + ")");
+  if (p.has("abort_connection_option")) {
+    const std::int64_t a = p.integer("abort_connection_option", 0, 3);
+    if (a == 0) {
+      p.fail("abort_connection_option",
+             "= 0 (no action): the drive would go on with its last command when craned stalls or "
+             "dies; use 1 (fault), 2 (disable voltage) or 3 (quick stop)");
+    }
+    c.abort_connection_option = static_cast<std::int16_t>(a);
   }
+  if (p.has("quick_stop_decel_mps2")) {
+    c.quick_stop_decel_mps2 =
+        p.number("quick_stop_decel_mps2", config::Range::open_closed(0.0, 100.0));
+  }
+  c.heartbeat_period_ms = static_cast<std::uint16_t>(
+      p.integer_or("heartbeat_period_ms", std::clamp<std::int64_t>(periods_ms(2), 10, 1000), 10,
+                   1000));
+  c.drive_consumer_timeout_ms = static_cast<std::uint16_t>(
+      p.integer_or("drive_consumer_timeout_ms", periods_ms(7), 1, 65535));
+  c.rpdo_timeout_ms = static_cast<std::uint16_t>(
+      p.integer_or("rpdo_timeout_ms", periods_ms(kStallTimeoutDefaultPeriods), 1, 65535));
   c.drive_heartbeat_period_ms =
       static_cast<std::uint16_t>(p.integer_or("drive_heartbeat_period_ms", 100, 10, 1000));
   c.drive_heartbeat_timeout_ms =
@@ -133,6 +181,7 @@ Cia402Config read_cia402_config(config::MapReader& p) {
   c.enable_timeout_ms =
       static_cast<std::uint16_t>(p.integer_or("enable_timeout_ms", 1000, 10, 30000));
   c.configure_pdos = p.boolean_or("configure_pdos", true);
+  if (const auto problem = check_cia402_timeouts(c, T)) p.fail(problem->key, problem->why);
   p.finish();
   return c;
 }
@@ -143,10 +192,13 @@ Cia402Drive::~Cia402Drive() {
 }
 
 void Cia402Drive::configure(config::MapReader& params) {
-  configure(read_cia402_config(params));
+  configure(read_cia402_config(params, env_.loop_period_s));
 }
 
 void Cia402Drive::configure(const Cia402Config& config) {
+  if (const auto problem = check_cia402_timeouts(config, env_.loop_period_s)) {
+    throw std::invalid_argument("canopen_cia402: " + problem->key + " " + problem->why);
+  }
   close_bus();
   cfg_ = config;
   configured_ = true;
@@ -353,6 +405,8 @@ void Cia402Drive::send_rpdo(TimeNs now, bool always) {
   if (tx(f) == TxStatus::kOk) {
     sent_cw_ = cw;
     cw_sent_once_ = true;
+    rpdo_since_read_ = true;
+    ++counters_.rpdo_sent;
     if (cw == kCwFaultReset) reset_edge_pending_ = false;
   }
 }
@@ -449,7 +503,12 @@ Result Cia402Drive::activate(TimeNs now) {
        (static_cast<std::uint32_t>(cfg_.master_node_id) << 16) | cfg_.drive_consumer_timeout_ms, 4},
       {kObjModeOfOperation, 0, static_cast<std::uint8_t>(cfg_.mode), 1},
       {kObjQuickStopOption, 0, static_cast<std::uint16_t>(cfg_.quick_stop_option), 2},
+      {kObjAbortConnection, 0, static_cast<std::uint16_t>(cfg_.abort_connection_option), 2},
   };
+  if (cfg_.quick_stop_decel_mps2 > 0.0) {
+    writes.push_back(
+        {kObjQuickStopDecel, 0, cfg_.scaling.decel_counts_per_s2(cfg_.quick_stop_decel_mps2), 4});
+  }
   if (cfg_.configure_pdos) {
     const std::uint32_t rpdo1 = kCobRpdo1 + n, tpdo1 = kCobTpdo1 + n, tpdo2 = kCobTpdo2 + n;
     const std::uint32_t target = cfg_.mode == kModeCst ? map_entry(kObjTargetTorque, 0, 16)
@@ -481,6 +540,10 @@ Result Cia402Drive::activate(TimeNs now) {
     };
     writes.insert(writes.end(), pdo.begin(), pdo.end());
   }
+  // RPDO1's receive timeout (CiA 301 deadline monitoring): the drive
+  // performs 0x6007 when our commands stop. Armed by the first RPDO1 after
+  // NMT start.
+  writes.push_back({kRpdo1Comm, 5, cfg_.rpdo_timeout_ms, 2});
   for (const SdoWrite& w : writes) {
     const std::string err = link.download(sdo_, w.index, w.sub, w.value, w.size);
     if (!err.empty()) return fail_activation(link.now(), err);
@@ -654,6 +717,14 @@ void Cia402Drive::command_velocity(TimeNs now, double velocity_mps) {
 
 DriveFeedback Cia402Drive::read(TimeNs now) {
   service(now);
+  // At least one RPDO1 per cycle, whatever the loop commands, so that the
+  // drive's receive timeout watches the control thread itself. (read() is
+  // the first call of a cycle: a cycle that sent nothing is made up here.)
+  if (active_ && bus_ && !rpdo_since_read_) {
+    send_rpdo(now, true);
+    ++counters_.keepalive_rpdo_sent;
+  }
+  rpdo_since_read_ = false;
   DriveFeedback fb;
   fb.header.stamp_ns = tpdo1_ns_;
   fb.header.sequence = sequence_;

@@ -142,6 +142,9 @@ void SimNode::send(const CanFrame& f) {
 
 void SimNode::boot(TimeNs now) {
   nmt_ = NmtState::kBootUp;
+  rpdo_watch_.clear();
+  consumer_seen_ = false;
+  consumer_tripped_ = false;
   send(make_heartbeat(node_, NmtState::kBootUp));
   emit(now, "\"event\":\"boot-up\"");
   set_nmt(NmtState::kPreOperational, now);
@@ -153,6 +156,7 @@ void SimNode::set_nmt(NmtState s, TimeNs now) {
   const NmtState from = nmt_;
   nmt_ = s;
   emit(now, std::string("\"event\":\"nmt\",\"state\":\"") + to_string(s) + "\"");
+  if (s != NmtState::kOperational) rpdo_watch_.clear();  // PDOs stop: so does their watch
   on_nmt_change(from, s, now);
   if (s == NmtState::kOperational) {
     for (int n : tpdos_) {
@@ -179,6 +183,7 @@ void SimNode::add_rpdo(int n, std::vector<std::uint32_t> mapping) {
   od_.add(rpdo_comm(n), 0, 5, 1, Access::kRead);
   od_.add(rpdo_comm(n), 1, rpdo_cob(n, node_), 4);
   od_.add(rpdo_comm(n), 2, 255, 1);
+  od_.add(rpdo_comm(n), 5, 0, 2);  // event timer = receive timeout, ms (0: off)
   od_.add(rpdo_map(n), 0, static_cast<std::uint32_t>(mapping.size()), 1);
   for (std::uint8_t i = 1; i <= 8; ++i) {
     od_.add(rpdo_map(n), i, i <= mapping.size() ? mapping[i - 1U] : 0, 4);
@@ -265,6 +270,10 @@ void SimNode::receive_rpdo(int n, const CanFrame& f, TimeNs now) {
       v |= static_cast<std::uint32_t>(f.data[pos++]) << (8 * b);
     od_.set(static_cast<std::uint16_t>(m >> 16), static_cast<std::uint8_t>(m >> 8), v);
   }
+  RpdoWatch& w = rpdo_watch_[n];
+  w.armed = true;
+  w.tripped = false;
+  w.last_ns = now;
   on_rpdo(n, now);
 }
 
@@ -349,6 +358,21 @@ void SimNode::step(TimeNs now) {
       if (now >= t.next_ns) {
         t.next_ns = now + static_cast<TimeNs>(ev) * kMs;
         send_tpdo(n, now);
+      }
+    }
+  }
+  if (nmt_ == NmtState::kOperational) {
+    for (auto& [n, w] : rpdo_watch_) {
+      if (od_.get(rpdo_comm(n), 1) & kPdoInvalid) {
+        w.armed = false;  // an invalid PDO is not there: nothing to watch
+        continue;
+      }
+      const TimeNs limit = static_cast<TimeNs>(od_.get(rpdo_comm(n), 5)) * kMs;
+      if (limit > 0 && w.armed && !w.tripped && now - w.last_ns > limit) {
+        w.tripped = true;
+        emit(now, "\"event\":\"rpdo-timeout\",\"rpdo\":" + std::to_string(n) +
+                      ",\"timeout_ms\":" + std::to_string(limit / kMs));
+        on_rpdo_timeout(n, now);
       }
     }
   }

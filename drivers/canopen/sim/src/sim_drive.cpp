@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "craned/drivers/canopen/emcy.hpp"
 #include "craned/drivers/canopen/error_frame.hpp"
@@ -41,6 +42,8 @@ SimCia402Drive::SimCia402Drive(CanBus& bus, const SimDriveConfig& config)
   od_.add(kObjControlword, 0, 0, 2, Access::kReadWrite, true);
   od_.add(kObjStatusword, 0, statusword_for(state_), 2, Access::kRead, true);
   od_.add(kObjQuickStopOption, 0, 2, 2);
+  od_.add(kObjAbortConnection, 0, 1, 2);  // CiA 402's default: fault
+  od_.add(kObjQuickStopDecel, 0, cfg_.scaling.decel_counts_per_s2(cfg_.quick_stop_decel_mps2), 4);
   od_.add(kObjModeOfOperation, 0, 0, 1, Access::kReadWrite, true);
   od_.add(kObjModeDisplay, 0, 0, 1, Access::kRead, true);
   od_.add(kObjPositionActual, 0, 0, 4, Access::kRead, true);
@@ -66,6 +69,8 @@ std::uint32_t SimCia402Drive::check_od_write(std::uint16_t index, std::uint8_t s
     if (state_ == Cia402State::kOperationEnabled) return kSdoAbortDeviceState;
   }
   if (index == kObjQuickStopOption && value > 8) return kSdoAbortBadValue;
+  if (index == kObjAbortConnection && value > 3) return kSdoAbortBadValue;
+  if (index == kObjQuickStopDecel && value == 0) return kSdoAbortBadValue;
   return 0;
 }
 
@@ -76,12 +81,34 @@ void SimCia402Drive::on_od_write(std::uint16_t index, std::uint8_t sub, std::uin
     od_.set(kObjModeDisplay, 0, value & 0xFF);
     emit(now, "\"event\":\"mode\",\"mode\":" + std::to_string(static_cast<std::int8_t>(value)));
   }
+  if (index == kObjAbortConnection || index == kObjQuickStopDecel ||
+      (index == kObjRpdo1Comm && sub == 5) || index == kObjConsumerHeartbeat) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "\"event\":\"config\",\"index\":\"0x%04X\",\"sub\":%u,\"value\":%u",
+                  index, sub, value);
+    emit(now, buf);
+  }
+}
+
+double SimCia402Drive::quick_stop_decel_mps2() const {
+  return cfg_.scaling.decel_mps2(od_.get(kObjQuickStopDecel, 0));
+}
+
+void SimCia402Drive::publish_statusword() {
+  // Bit 7 ("warning") while a communication error is latched.
+  od_.set(kObjStatusword, 0, statusword_for(state_) | (comm_error_ != 0 ? 0x0080U : 0U));
 }
 
 void SimCia402Drive::set_state(Cia402State s, TimeNs now) {
   if (s == state_) return;
+  const bool ramping = state_ == Cia402State::kQuickStopActive ||
+                       state_ == Cia402State::kFaultReactionActive;
+  if (!ramping &&
+      (s == Cia402State::kQuickStopActive || s == Cia402State::kFaultReactionActive)) {
+    ramp_v_mps_ = velocity_mps_;  // the ramp starts from the present velocity
+  }
   state_ = s;
-  od_.set(kObjStatusword, 0, statusword_for(s));
+  publish_statusword();
   emit(now, std::string("\"event\":\"state\",\"state\":\"") + to_string(s) + "\"");
   update_force();
   object_changed(kObjStatusword, now);
@@ -91,7 +118,7 @@ void SimCia402Drive::enter_fault(std::uint16_t emcy_code, TimeNs now) {
   if (emcy_code != 0) {
     Emcy e;
     e.code = emcy_code;
-    e.error_register = 0x01;
+    e.error_register = kErrorRegisterGeneric;
     send(make_emcy(node_, e));
     emcy_fault_ = true;
     char buf[64];
@@ -105,8 +132,18 @@ void SimCia402Drive::apply_controlword(std::uint16_t cw, TimeNs now) {
   const bool reset_edge = (cw & 0x80) && !(last_cw_ & 0x80);
   last_cw_ = cw;
   using S = Cia402State;
+  // A reset edge acknowledges a latched communication error once its cause
+  // is gone (this RPDO arrived; the master's heartbeat must be back too).
+  if (reset_edge && comm_error_ != 0 && !consumer_lost() && state_ != S::kFaultReactionActive) {
+    comm_error_ = 0;
+    od_.set(0x1001, 0, 0);
+    if (state_ != S::kFault) send(make_emcy(node_, Emcy{}));  // error reset
+    emit(now, "\"event\":\"comm-error-reset\"");
+    publish_statusword();
+    object_changed(kObjStatusword, now);
+  }
   if (state_ == S::kFault || state_ == S::kFaultReactionActive) {
-    if (reset_edge && state_ == S::kFault) {
+    if (reset_edge && state_ == S::kFault && comm_error_ == 0) {
       ++fault_resets_;
       if (emcy_fault_) {
         send(make_emcy(node_, Emcy{}));  // error reset
@@ -133,6 +170,9 @@ void SimCia402Drive::apply_controlword(std::uint16_t cw, TimeNs now) {
     return;
   }
   const std::uint16_t c = cw & 0x0F;
+  if (c == 0x06 && state_ == S::kSwitchOnDisabled && comm_error_ != 0) {
+    return;  // latched communication error: not ready to switch on until acknowledged
+  }
   if (c == 0x06) {  // shutdown
     if (state_ == S::kSwitchOnDisabled || state_ == S::kSwitchedOn ||
         state_ == S::kOperationEnabled) {
@@ -165,8 +205,51 @@ void SimCia402Drive::on_nmt_change(NmtState from, NmtState to, TimeNs now) {
 
 void SimCia402Drive::on_consumer_timeout(std::uint8_t producer, TimeNs now) {
   (void)producer;
-  // The master died: fault (error behaviour 0x1029 would say so).
-  if (state_ != Cia402State::kFault) enter_fault(kEmcyHeartbeat, now);
+  communication_abort(kEmcyHeartbeat, now);  // the master died or stalls
+}
+
+void SimCia402Drive::on_rpdo_timeout(int n, TimeNs now) {
+  if (n == 1) communication_abort(kEmcyRpdoTimeout, now);  // RPDO1 carries the commands
+}
+
+void SimCia402Drive::communication_abort(std::uint16_t code, TimeNs now) {
+  using S = Cia402State;
+  if (comm_error_ == 0) comm_error_ = code;  // the first cause stays
+  od_.set(0x1001, 0, kErrorRegisterGeneric | kErrorRegisterCommunication);
+  Emcy e;
+  e.code = code;
+  e.error_register = kErrorRegisterGeneric | kErrorRegisterCommunication;
+  send(make_emcy(node_, e));
+  const std::uint32_t option = od_.get(kObjAbortConnection, 0);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "\"event\":\"emcy\",\"code\":\"0x%04X\",\"abort_option\":%u",
+                code, option);
+  emit(now, buf);
+  const bool powered = state_ == S::kOperationEnabled || state_ == S::kQuickStopActive;
+  switch (option) {
+    case 1:  // fault: the fault reaction (the quick-stop ramp), then Fault
+      if (state_ == S::kFault || state_ == S::kFaultReactionActive) break;
+      emcy_fault_ = true;
+      set_state(powered ? S::kFaultReactionActive : S::kFault, now);
+      break;
+    case 2:  // disable voltage
+      if (state_ != S::kFault && state_ != S::kFaultReactionActive &&
+          state_ != S::kNotReadyToSwitchOn) {
+        set_state(S::kSwitchOnDisabled, now);
+      }
+      break;
+    case 3:  // quick stop
+      if (state_ == S::kOperationEnabled) {
+        set_state(S::kQuickStopActive, now);
+      } else if (state_ == S::kReadyToSwitchOn || state_ == S::kSwitchedOn) {
+        set_state(S::kSwitchOnDisabled, now);
+      }
+      break;
+    default:  // 0: no action (the error is still latched and signalled)
+      break;
+  }
+  publish_statusword();
+  object_changed(kObjStatusword, now);
 }
 
 void SimCia402Drive::inject(DriveFault fault, TimeNs now) {
@@ -224,9 +307,14 @@ void SimCia402Drive::update_force() {
       f = std::clamp(cfg_.velocity_gain_n_per_mps * (v_ref - velocity_mps_), -cfg_.max_force_n,
                      cfg_.max_force_n);
     }
-  } else if (state_ == S::kQuickStopActive) {
-    f = std::clamp(-cfg_.velocity_gain_n_per_mps * velocity_mps_, -cfg_.max_force_n,
-                   cfg_.max_force_n);
+  } else if (state_ == S::kQuickStopActive || state_ == S::kFaultReactionActive) {
+    // The ramp: the velocity loop on the ramp's setpoint, plus its feed-forward.
+    const double ff = ramp_v_mps_ != 0.0 ? -std::copysign(cfg_.ramp_feedforward_kg *
+                                                              quick_stop_decel_mps2(),
+                                                          ramp_v_mps_)
+                                         : 0.0;
+    f = std::clamp(ff + cfg_.velocity_gain_n_per_mps * (ramp_v_mps_ - velocity_mps_),
+                   -cfg_.max_force_n, cfg_.max_force_n);
   } else {
     // Power stage off: the holding brake.
     f = std::clamp(-cfg_.brake_gain_n_per_mps * velocity_mps_, -cfg_.max_force_n, cfg_.max_force_n);
@@ -238,14 +326,25 @@ void SimCia402Drive::update_force() {
 }
 
 void SimCia402Drive::on_step(TimeNs now) {
-  if (state_ == Cia402State::kNotReadyToSwitchOn && nmt_ != NmtState::kBootUp) {
-    set_state(Cia402State::kSwitchOnDisabled, now);
+  using S = Cia402State;
+  const double dt = stepped_ ? std::max(0.0, to_seconds(now - last_step_ns_)) : 0.0;
+  stepped_ = true;
+  last_step_ns_ = now;
+  if (state_ == S::kNotReadyToSwitchOn && nmt_ != NmtState::kBootUp) {
+    set_state(S::kSwitchOnDisabled, now);
   }
-  // Quick stop option 1..3: once stopped, switch on disabled.
-  if (state_ == Cia402State::kQuickStopActive && std::abs(velocity_mps_) < 0.005) {
+  if (state_ == S::kQuickStopActive || state_ == S::kFaultReactionActive) {
+    const double step = quick_stop_decel_mps2() * dt;
+    ramp_v_mps_ = std::abs(ramp_v_mps_) <= step ? 0.0 : ramp_v_mps_ - std::copysign(step, ramp_v_mps_);
+    update_force();
+  }
+  const bool at_rest = ramp_v_mps_ == 0.0 && std::abs(velocity_mps_) < 0.005;
+  // Quick stop option 1..3: once stopped, switch on disabled (5..7 hold).
+  if (state_ == S::kQuickStopActive && at_rest) {
     const std::uint32_t option = od_.get(kObjQuickStopOption, 0);
-    if (option >= 1 && option <= 3) set_state(Cia402State::kSwitchOnDisabled, now);
+    if (option >= 1 && option <= 3) set_state(S::kSwitchOnDisabled, now);
   }
+  if (state_ == S::kFaultReactionActive && at_rest) set_state(S::kFault, now);
 }
 
 }  // namespace craned::drivers::canopen::sim

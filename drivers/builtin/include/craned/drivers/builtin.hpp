@@ -21,7 +21,11 @@ namespace craned::drivers {
 /// Adds the built-in drivers to `registry`. The "sim" drivers all share
 /// `world`; with world == nullptr they are still listed, and making one throws
 /// DriverLoadError (the configuration has no `world:` section).
-void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::SimWorld> world);
+/// `loop_period_s` is the control loop's period (loop.period_s): the hardware
+/// drive checks its stall timeouts against it (the sim drive takes it from
+/// the world's crane).
+void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::SimWorld> world,
+                              double loop_period_s);
 
 /// True when the CANopen / SICK drivers are part of this build.
 bool have_canopen_drivers();

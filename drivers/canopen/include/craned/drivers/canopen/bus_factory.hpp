@@ -22,8 +22,11 @@ BusFactory socketcan_factory();
 struct DriverEnvironment {
   BusFactory open_bus;
   Clock clock;  ///< real time for the blocking start-up (monotonic ns)
+  /// The control loop's period, s: the drive's stall timeouts are checked
+  /// against it at configure (0: unknown, configure() refuses).
+  double loop_period_s = 0.0;
 };
 
-DriverEnvironment real_environment();
+DriverEnvironment real_environment(double loop_period_s);
 
 }  // namespace craned::drivers::canopen

@@ -10,7 +10,9 @@ namespace craned::drivers::canopen {
 // Objects.
 inline constexpr std::uint16_t kObjControlword = 0x6040;
 inline constexpr std::uint16_t kObjStatusword = 0x6041;
+inline constexpr std::uint16_t kObjAbortConnection = 0x6007;  ///< I16: 0 none, 1 fault, 2 disable voltage, 3 quick stop
 inline constexpr std::uint16_t kObjQuickStopOption = 0x605A;
+inline constexpr std::uint16_t kObjQuickStopDecel = 0x6085;  ///< U32, velocity units (counts/s) per s
 inline constexpr std::uint16_t kObjModeOfOperation = 0x6060;
 inline constexpr std::uint16_t kObjModeDisplay = 0x6061;
 inline constexpr std::uint16_t kObjPositionActual = 0x6064;
@@ -20,6 +22,7 @@ inline constexpr std::uint16_t kObjTorqueActual = 0x6077;
 inline constexpr std::uint16_t kObjTargetVelocity = 0x60FF;
 inline constexpr std::uint16_t kObjConsumerHeartbeat = 0x1016;
 inline constexpr std::uint16_t kObjProducerHeartbeat = 0x1017;
+inline constexpr std::uint16_t kObjRpdo1Comm = 0x1400;  ///< sub 5: event timer = receive timeout, ms
 
 inline constexpr std::int8_t kModeCsv = 9;   ///< cyclic synchronous velocity
 inline constexpr std::int8_t kModeCst = 10;  ///< cyclic synchronous torque
@@ -70,6 +73,9 @@ struct DriveScaling {
   double force_n(std::int16_t torque_permille) const;
   /// CSV: v / (2 pi r) * gear * counts, saturated to the int32 range.
   std::int32_t velocity_counts_per_s(double velocity_mps) const;
+  /// A deceleration (m/s^2, > 0) as counts/s^2, saturated to the uint32 range.
+  std::uint32_t decel_counts_per_s2(double decel_mps2) const;
+  double decel_mps2(std::uint32_t counts_per_s2) const;
   double velocity_mps(std::int32_t counts_per_s) const;
   double position_m(std::int32_t counts) const;
   std::int32_t position_counts(double position_m) const;

@@ -2,13 +2,29 @@
 //
 // activate() (start-up thread, blocking): NMT pre-operational, configure by
 // SDO (heartbeats 0x1017/0x1016, mode 0x6060 checked against 0x6061, quick
-// stop option 0x605A, PDO mapping), NMT start, then walk the state machine
-// to Operation enabled within enable_timeout_ms. Any failure sends disable
+// stop option 0x605A, abort connection option 0x6007, quick-stop
+// deceleration 0x6085 when configured, PDO mapping, the RPDO1 receive
+// timeout 0x1400 sub 5), NMT start, then walk the state machine to
+// Operation enabled within enable_timeout_ms. Any failure sends disable
 // voltage and closes the bus.
 //
 // RT calls (read, command_*, enable, ...) never block: they drain the bus,
 // produce our heartbeat (and SYNC when configured), check the drive's
 // heartbeat and the age of its TPDOs, and send RPDO1 (controlword + target).
+//
+// The drive stops by itself when craned stalls or dies (stall_timeout.hpp):
+// both signs of life it watches come from the CONTROL thread, i.e. from the
+// loop's calls into this driver (there is no heartbeat thread): RPDO1 at
+// least once per cycle (read() sends it when the previous cycle sent none)
+// against rpdo_timeout_ms, and our heartbeat (heartbeat_period_ms, sent on
+// the first call at least that long after the previous one) against the
+// drive's consumer 0x1016 (drive_consumer_timeout_ms). Either timeout makes
+// the drive perform abort_connection_option 0x6007 (quick stop by default)
+// and send an EMCY (0x8250 RPDO timeout, 0x8130 heartbeat), which this
+// driver latches as its fault_code when it hears it. During the blocking
+// activate()/deactivate() the start-up thread produces both; between
+// activate() and the first cycle nobody does, so the loop must start within
+// rpdo_timeout_ms of activate() returning.
 //
 // PDOs: RPDO1 = controlword (16) + target torque 0x6071 (16, CST) or target
 // velocity 0x60FF (32, CSV); TPDO1 = statusword (16) + velocity actual (32)
@@ -23,6 +39,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "craned/drivers/canopen/bus_factory.hpp"
@@ -50,6 +67,9 @@ inline constexpr std::uint32_t kFaultLeftOperation =
     0x0001000A;  ///< dropped out of Operation enabled
 inline constexpr std::uint32_t kFaultNodeNotOperational = 0x0001000B;
 inline constexpr std::uint32_t kFaultDriveRebooted = 0x0001000C;  ///< boot-up seen: re-activate
+// The drive's own EMCY codes for a stalled master (they are its fault_code as sent):
+//   0x8130 (kEmcyHeartbeat): our heartbeat stopped for drive_consumer_timeout_ms
+//   0x8250 (kEmcyRpdoTimeout): no RPDO1 for rpdo_timeout_ms
 
 const char* fault_text(std::uint32_t fault_code);
 
@@ -63,6 +83,9 @@ struct Cia402Config {
   double max_velocity_mps = 1.0;                   ///< CSV command limit
   double csv_mass_kg = 0.0;                        ///< CSV: command_force integrates F / m
   std::int16_t quick_stop_option = 2;              ///< 0x605A
+  std::int16_t abort_connection_option = 3;        ///< 0x6007: 1 fault, 2 disable voltage, 3 quick stop
+  double quick_stop_decel_mps2 = 0.0;              ///< 0x6085 when > 0; 0: the drive's own value
+  std::uint16_t rpdo_timeout_ms = 150;             ///< 0x1400 sub 5 on the drive
   std::uint16_t heartbeat_period_ms = 100;         ///< ours
   std::uint16_t drive_consumer_timeout_ms = 350;   ///< 0x1016: the drive's timeout on ours
   std::uint16_t drive_heartbeat_period_ms = 100;   ///< 0x1017
@@ -76,7 +99,15 @@ struct Cia402Config {
 };
 
 /// Reads the driver's parameters (strict). Throws config::ConfigError.
-Cia402Config read_cia402_config(config::MapReader& params);
+/// `loop_period_s` is the control loop's period: the stall timeouts are
+/// checked against it (stall_timeout.hpp) and rpdo_timeout_ms defaults to 3 of it.
+Cia402Config read_cia402_config(config::MapReader& params, double loop_period_s);
+/// Empty when `c` fits a loop of `loop_period_s`, else the offending key and why.
+struct TimeoutProblem {
+  std::string key;
+  std::string why;
+};
+std::optional<TimeoutProblem> check_cia402_timeouts(const Cia402Config& c, double loop_period_s);
 
 /// Counters for diagnostics (monotonic).
 struct Cia402Counters {
@@ -87,6 +118,8 @@ struct Cia402Counters {
   std::uint64_t tpdo2_received = 0;
   std::uint64_t send_failures = 0;
   std::uint64_t ignored_commands = 0;  ///< enable while faulted, velocity in CST, ...
+  std::uint64_t rpdo_sent = 0;
+  std::uint64_t keepalive_rpdo_sent = 0;  ///< sent by read() because the cycle before sent none
 };
 
 class Cia402Drive final : public TrolleyDrive {
@@ -176,6 +209,7 @@ class Cia402Drive final : public TrolleyDrive {
   std::int16_t torque_permille_ = 0;
   std::int32_t position_counts_ = 0;
   std::uint32_t sequence_ = 0;
+  bool rpdo_since_read_ = false;  // an RPDO went out since the last read()
 };
 
 }  // namespace craned::drivers::canopen

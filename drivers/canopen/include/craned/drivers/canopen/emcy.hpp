@@ -23,6 +23,10 @@ inline constexpr std::uint16_t kEmcyCanOverrun = 0x8110;
 inline constexpr std::uint16_t kEmcyCanPassive = 0x8120;
 inline constexpr std::uint16_t kEmcyHeartbeat = 0x8130;
 inline constexpr std::uint16_t kEmcyBusOffRecovered = 0x8140;
+inline constexpr std::uint16_t kEmcyRpdoTimeout = 0x8250;
+/// Error register 0x1001 bits.
+inline constexpr std::uint8_t kErrorRegisterGeneric = 0x01;
+inline constexpr std::uint8_t kErrorRegisterCommunication = 0x10;
 
 /// nullopt unless `f` is a standard data frame 0x80+node with 8 bytes.
 std::optional<Emcy> decode_emcy(const CanFrame& f, std::uint8_t node);

@@ -2,7 +2,9 @@
 // SDO server, and SimNode, the NMT / heartbeat / PDO machinery a simulated
 // slave shares (boot-up, heartbeat producer 0x1017, heartbeat consumer
 // 0x1016, PDO communication and mapping 0x1400/0x1600/0x1800/0x1A00 as
-// configured over SDO, SYNC-counted or event-timed TPDOs).
+// configured over SDO, SYNC-counted or event-timed TPDOs, and the RPDO
+// deadline monitoring of CiA 301: an RPDO's event timer 0x1400+n sub 5 is
+// its receive timeout, armed by the first RPDO received while operational).
 //
 // Used by tools/crane-drive-sim (on SocketCAN) and by the unit tests (on the
 // virtual bus). Not part of the daemon; not RT (it allocates).
@@ -95,6 +97,8 @@ class SimNode {
   void send_tpdo(int n, TimeNs now);
   /// A mapped object changed: event-driven TPDOs that map it go out now.
   void object_changed(std::uint16_t index, TimeNs now);
+  /// The consumed heartbeat (0x1016) timed out and has not come back.
+  bool consumer_lost() const { return consumer_tripped_; }
 
   // Hooks for the profile.
   virtual void on_nmt_change(NmtState from, NmtState to, TimeNs now) {
@@ -102,6 +106,9 @@ class SimNode {
   }
   virtual void on_rpdo(int n, TimeNs now) { (void)n, (void)now; }
   virtual void on_consumer_timeout(std::uint8_t producer, TimeNs now) { (void)producer, (void)now; }
+  /// RPDO n (1-based) was not received for its event timer (0x1400+n-1 sub 5)
+  /// while operational. Once per silence: re-armed by the next RPDO.
+  virtual void on_rpdo_timeout(int n, TimeNs now) { (void)n, (void)now; }
   virtual void on_step(TimeNs now) { (void)now; }
   /// Extra checks on SDO writes (0 = accept, else an abort code).
   virtual std::uint32_t check_od_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value) {
@@ -130,6 +137,13 @@ class SimNode {
   std::vector<int> rpdos_;
   TimeNs next_heartbeat_ns_ = 0;
   TimeNs last_now_ = 0;
+  // RPDO deadline monitoring, per RPDO.
+  struct RpdoWatch {
+    bool armed = false;  ///< an RPDO was received since operational
+    bool tripped = false;
+    TimeNs last_ns = 0;
+  };
+  std::map<int, RpdoWatch> rpdo_watch_;
   // Heartbeat consumer (0x1016 sub 1 only).
   bool consumer_seen_ = false;
   bool consumer_tripped_ = false;

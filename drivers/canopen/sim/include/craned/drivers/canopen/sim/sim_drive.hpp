@@ -1,6 +1,24 @@
 // Simulated CiA 402 servo drive (CST and CSV) for crane-drive-sim and tests.
 // The caller couples it to the plant: set_feedback() with the trolley state,
 // trolley_force_n() for the force the motor puts on the trolley.
+//
+// Quick stop (quick stop active, and fault reaction active) is a ramp: the
+// velocity setpoint runs from the velocity at the start to 0 at the quick
+// stop deceleration 0x6085 (counts/s^2, written by the master or the
+// configured default), tracked by the velocity loop plus a feed-forward
+// force ramp_feedforward_kg * deceleration. With 0x605A = 1..3 the drive is
+// switch on disabled once at rest (the holding brake), with 5..7 it holds.
+//
+// Communication supervision, as a drive configured by craned: the heartbeat
+// consumer 0x1016 (EMCY 0x8130 when the master's heartbeat stops) and the
+// RPDO1 receive timeout 0x1400 sub 5 (EMCY 0x8250 when the commands stop).
+// Either performs the abort connection option 0x6007: 0 nothing, 1 fault
+// (fault reaction = the quick-stop ramp, then Fault), 2 disable voltage,
+// 3 quick stop (ramp, then as 0x605A says). The communication error is
+// latched (error register 0x1001 bit 4, statusword bit 7 "warning"): the
+// drive does not leave switch on disabled until the master sends a fault
+// reset edge (controlword bit 7) with the cause gone (RPDOs arriving, the
+// heartbeat back); then it sends the EMCY error reset 0x0000.
 #pragma once
 
 #include <optional>
@@ -30,6 +48,8 @@ struct SimDriveConfig {
   double max_force_n = 50.0;               ///< CSV loop and quick-stop limit
   double velocity_gain_n_per_mps = 200.0;  ///< CSV: F = k (v_ref - v)
   double brake_gain_n_per_mps = 100.0;     ///< disabled: the holding brake
+  double quick_stop_decel_mps2 = 0.3;      ///< 0x6085 until the master writes it
+  double ramp_feedforward_kg = 0.0;        ///< quick-stop ramp feed-forward mass (0: none)
 };
 
 class SimCia402Drive final : public SimNode {
@@ -50,11 +70,21 @@ class SimCia402Drive final : public SimNode {
     return static_cast<std::uint16_t>(od_.get(kObjControlword, 0));
   }
   std::uint64_t fault_resets() const { return fault_resets_; }
+  /// The latched communication error (0x8130, 0x8250), 0 = none.
+  std::uint16_t comm_error() const { return comm_error_; }
+  /// The quick-stop deceleration 0x6085 in m/s^2.
+  double quick_stop_decel_mps2() const;
+  /// The quick-stop ramp's present velocity setpoint, m/s.
+  double ramp_velocity_mps() const { return ramp_v_mps_; }
 
  private:
   void on_nmt_change(NmtState from, NmtState to, TimeNs now) override;
   void on_rpdo(int n, TimeNs now) override;
   void on_consumer_timeout(std::uint8_t producer, TimeNs now) override;
+  void on_rpdo_timeout(int n, TimeNs now) override;
+  /// A lost heartbeat or RPDO: EMCY `code`, latch, the 0x6007 action.
+  void communication_abort(std::uint16_t code, TimeNs now);
+  void publish_statusword();
   void on_step(TimeNs now) override;
   std::uint32_t check_od_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value) override;
   void on_od_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value, TimeNs now) override;
@@ -69,6 +99,10 @@ class SimCia402Drive final : public SimNode {
   bool emcy_fault_ = false;
   double velocity_mps_ = 0.0;
   double force_n_ = 0.0;
+  double ramp_v_mps_ = 0.0;
+  TimeNs last_step_ns_ = 0;
+  bool stepped_ = false;
+  std::uint16_t comm_error_ = 0;
   std::uint64_t fault_resets_ = 0;
 };
 
