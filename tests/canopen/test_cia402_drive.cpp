@@ -54,8 +54,12 @@ TEST_F(DriveTest, ActivateConfiguresAndReachesOperationEnabled) {
   EXPECT_EQ(od.get(0x1017, 0), 100U);
   EXPECT_EQ(od.get(0x1016, 1), (127U << 16) | 350U);
   EXPECT_EQ(od.get(0x605A, 0), 2U);
-  EXPECT_EQ(od.get(0x1A00, 0), 3U);
+  EXPECT_EQ(od.get(0x1A00, 0), 2U);  // TPDO1: position and velocity, sampled together
+  EXPECT_EQ(od.get(0x1A00, 1), 0x60640020U);
   EXPECT_EQ(od.get(0x1A00, 2), 0x606C0020U);
+  EXPECT_EQ(od.get(0x1A01, 0), 2U);  // TPDO2: statusword and torque
+  EXPECT_EQ(od.get(0x1A01, 1), 0x60410010U);
+  EXPECT_EQ(od.get(0x1A01, 2), 0x60770010U);
   EXPECT_EQ(od.get(0x6007, 0), 3U);  // abort connection: quick stop
   EXPECT_EQ(od.get(0x1400, 5), 150U) << "RPDO1 receive timeout: 3 periods of 50 ms";
   EXPECT_EQ(od.get(0x1600, 2), 0x60710010U);
@@ -570,6 +574,42 @@ TEST_F(StallTest, ALoopThatStopsCommandingIsNoStall) {
   const auto before = drive.counters().rpdo_sent;
   bench.cycles(10, commanding);
   EXPECT_EQ(drive.counters().rpdo_sent - before, 10U);
+}
+
+TEST_F(DriveTest, PositionAndVelocityCarryTheTimeOfTheFrameThatCarriedBoth) {
+  activate();
+  bench.cycles(10, [&](TimeNs t) {
+    drive.read(t);
+    drive.command_force(t, 5.0);
+  });
+  // Mute TPDO1 (position, velocity): the statusword frame TPDO2 goes on.
+  auto& od = bench.sim_drive->od();
+  const std::uint32_t cob1 = od.get(0x1800, 1);
+  od.set(0x1800, 1, cob1 | 0x80000000U);
+  const DriveFeedback before = drive.read(bench.now());
+  bench.advance(60 * kMs);
+  const DriveFeedback later = drive.read(bench.now());
+  // No new position or velocity: the same sample, the same stamp, although
+  // a newer frame (TPDO2) arrived meanwhile.
+  EXPECT_EQ(later.header.sequence, before.header.sequence);
+  EXPECT_EQ(later.header.stamp_ns, before.header.stamp_ns);
+  EXPECT_EQ(later.position_m, before.position_m);
+  EXPECT_GT(drive.counters().tpdo2_received, 0U);
+  // Back on: the stamp is the new frame's, and both quantities are the
+  // trolley's at that instant (the bench's point mass, one count apart).
+  od.set(0x1800, 1, cob1);
+  bench.advance(10 * kMs);
+  const DriveFeedback fb = drive.read(bench.now());
+  EXPECT_GT(fb.header.sequence, before.header.sequence);
+  const CanFrame* tpdo1 = nullptr;
+  for (const CanFrame& f : bench.devices.sent) {
+    if (f.cob_id() == 0x181) tpdo1 = &f;
+  }
+  ASSERT_NE(tpdo1, nullptr);
+  EXPECT_EQ(fb.header.stamp_ns, tpdo1->stamp_ns);
+  const DriveScaling sc = test_drive_config().scaling;
+  EXPECT_DOUBLE_EQ(fb.position_m, sc.position_m(get_i32(&tpdo1->data[0])));
+  EXPECT_DOUBLE_EQ(fb.velocity_mps, sc.velocity_mps(get_i32(&tpdo1->data[4])));
 }
 
 TEST_F(DriveTest, ConfigureBeforeActivate) {

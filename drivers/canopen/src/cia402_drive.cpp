@@ -229,14 +229,13 @@ void Cia402Drive::on_frame(const CanFrame& f, TimeNs now) {
   const std::uint16_t id = f.cob_id();
   const std::uint8_t n = cfg_.node_id;
   if (id == kCobTpdo1 + n) {
+    // Position and velocity, sampled together by the drive: one stamp for both.
     if (f.len != 8) {
       ++counters_.malformed_frames;
       return;
     }
-    statusword_ = get_u16(&f.data[0]);
-    drive_state_ = decode_statusword(statusword_);
-    velocity_counts_ = get_i32(&f.data[2]);
-    torque_permille_ = get_i16(&f.data[6]);
+    position_counts_ = get_i32(&f.data[0]);
+    velocity_counts_ = get_i32(&f.data[4]);
     tpdo1_ns_ = f.stamp_ns;
     have_tpdo1_ = true;
     ++sequence_;
@@ -246,7 +245,9 @@ void Cia402Drive::on_frame(const CanFrame& f, TimeNs now) {
       ++counters_.malformed_frames;
       return;
     }
-    position_counts_ = get_i32(&f.data[0]);
+    statusword_ = get_u16(&f.data[0]);
+    drive_state_ = decode_statusword(statusword_);
+    torque_permille_ = get_i16(&f.data[2]);
     tpdo2_ns_ = f.stamp_ns;
     have_tpdo2_ = true;
     ++counters_.tpdo2_received;
@@ -523,17 +524,17 @@ Result Cia402Drive::activate(TimeNs now) {
         {kRpdo1Comm, 1, rpdo1, 4},
         {kTpdo1Comm, 1, kPdoInvalid | tpdo1, 4},
         {kTpdo1Map, 0, 0, 1},
-        {kTpdo1Map, 1, map_entry(kObjStatusword, 0, 16), 4},
+        {kTpdo1Map, 1, map_entry(kObjPositionActual, 0, 32), 4},
         {kTpdo1Map, 2, map_entry(kObjVelocityActual, 0, 32), 4},
-        {kTpdo1Map, 3, map_entry(kObjTorqueActual, 0, 16), 4},
-        {kTpdo1Map, 0, 3, 1},
+        {kTpdo1Map, 0, 2, 1},
         {kTpdo1Comm, 2, kTransmissionEvent, 1},
         {kTpdo1Comm, 5, cfg_.feedback_period_ms, 2},
         {kTpdo1Comm, 1, tpdo1, 4},
         {kTpdo2Comm, 1, kPdoInvalid | tpdo2, 4},
         {kTpdo2Map, 0, 0, 1},
-        {kTpdo2Map, 1, map_entry(kObjPositionActual, 0, 32), 4},
-        {kTpdo2Map, 0, 1, 1},
+        {kTpdo2Map, 1, map_entry(kObjStatusword, 0, 16), 4},
+        {kTpdo2Map, 2, map_entry(kObjTorqueActual, 0, 16), 4},
+        {kTpdo2Map, 0, 2, 1},
         {kTpdo2Comm, 2, kTransmissionEvent, 1},
         {kTpdo2Comm, 5, cfg_.feedback_period_ms, 2},
         {kTpdo2Comm, 1, tpdo2, 4},

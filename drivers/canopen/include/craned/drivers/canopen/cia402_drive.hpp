@@ -27,8 +27,10 @@
 // rpdo_timeout_ms of activate() returning.
 //
 // PDOs: RPDO1 = controlword (16) + target torque 0x6071 (16, CST) or target
-// velocity 0x60FF (32, CSV); TPDO1 = statusword (16) + velocity actual (32)
-// + torque actual (16); TPDO2 = position actual (32). TPDOs are event-timed.
+// velocity 0x60FF (32, CSV); TPDO1 = position actual (32) + velocity actual
+// (32), sampled together; TPDO2 = statusword (16) + torque actual (16).
+// TPDOs are event-timed. read()'s stamp is TPDO1's receive time, the time of
+// the frame that carried both the position and the velocity.
 //
 // Faults (EMCY, drive fault state, heartbeat lost or never seen, stale
 // TPDO, bus-off, bus restart, failed sends, the drive leaving Operation
