@@ -2,9 +2,29 @@
 //
 //   craned --config FILE [--check-config] [--clock real|sim] [--duration S]
 //          [--log run.csv] [--summary run.json] [--status] [--no-dds]
+//          [--stop-timeout S]
 //
-// Exit status: 0 after a controlled stop (or a valid --check-config), 2 for a
-// configuration error (nothing was started), 1 for any other start-up failure.
+// Exit status: 0 after a controlled stop (or a valid --check-config); 2 for
+// a configuration or command-line error, including a --duration out of
+// range and a --log / --summary file that cannot be created (nothing was
+// started, nothing moved); 1 for any other start-up failure; 3 after a
+// controlled stop when the CSV log or the summary could not be written in
+// full (a write, flush or close failed: disk full, /dev/full, I/O error;
+// the message names the file). A write error does not stop the crane: the
+// log is a record, not a safety function.
+//
+// Start-up order: configuration, output files, DDS and telemetry threads,
+// then the drivers' activation (the drive is enabled at its end), then the
+// first cycle one period after the activation completed (never earlier: a
+// cycle released before a slow activation would start late by all of it).
+// The drive watches the control thread from its activation on
+// (drivers/include/craned/drivers/stall_timeout.hpp), so nothing slow may
+// come between the activation and the first cycle.
+//
+// --stop-timeout S (default 6 s): SIGTERM -> at rest at most this long,
+// else the loop disables the drive anyway. It must stay below the unit's
+// TimeoutStopSec with a margin for deactivating the drivers and writing the
+// files (systemd/craned.service; tests/daemon/service/verify_unit.sh checks it).
 //
 // Threads (docs/daemon.md has the table): this main thread sets everything
 // up, then waits for SIGTERM/SIGINT (blocked everywhere, taken with
@@ -18,10 +38,14 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "craned/daemon/clock.hpp"
@@ -46,16 +70,82 @@ using namespace craned::daemon;
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitConfig = 2;
+constexpr int kExitOutput = 3;
+
+// --duration: at least one period (fewer cycles than one run forever: 0
+// cycles means "no limit" to the loop), at most a week (longer runs are
+// service runs: no --duration, stopped by SIGTERM).
+constexpr double kMaxDurationS = 7.0 * 24.0 * 3600.0;
+constexpr double kDefaultStopTimeoutS = 6.0;
+constexpr double kMaxStopTimeoutS = 60.0;
 
 struct Options {
   std::string config;
   bool check_only = false;
   std::string clock = "real";
-  double duration_s = 0.0;
+  std::optional<double> duration_s;  ///< none: run until SIGTERM
   std::string csv;
   std::string summary;
   bool status = false;
   bool dds = true;
+  double stop_timeout_s = kDefaultStopTimeoutS;
+};
+
+/// Empty when `d` is a usable --duration for a loop of `period_s`.
+std::string check_duration(double d, double period_s) {
+  char buf[256];
+  if (!std::isfinite(d)) {
+    std::snprintf(buf, sizeof buf, "--duration %g: must be a finite number of seconds", d);
+  } else if (d < period_s) {
+    std::snprintf(buf, sizeof buf,
+                  "--duration %g: must be at least one loop period (%g s); leave it out to run "
+                  "until SIGTERM",
+                  d, period_s);
+  } else if (d > kMaxDurationS) {
+    std::snprintf(buf, sizeof buf,
+                  "--duration %g: must be at most %g s (7 days); leave it out to run until SIGTERM",
+                  d, kMaxDurationS);
+  } else {
+    return {};
+  }
+  return buf;
+}
+
+/// The summary file, opened at start-up (a bad path fails before anything
+/// moves) and written at exit with every error checked.
+class SummaryFile {
+ public:
+  /// Empty path: no summary. Throws std::runtime_error naming the file.
+  explicit SummaryFile(std::string path) : path_(std::move(path)) {
+    if (path_.empty()) return;
+    file_ = std::fopen(path_.c_str(), "w");
+    if (file_ == nullptr) {
+      throw std::runtime_error(path_ + ": cannot create the summary: " + std::strerror(errno));
+    }
+  }
+  ~SummaryFile() {
+    if (file_ != nullptr) std::fclose(file_);
+  }
+  SummaryFile(const SummaryFile&) = delete;
+  SummaryFile& operator=(const SummaryFile&) = delete;
+  /// Writes `text` and closes; empty on success, else what failed.
+  std::string write(const std::string& text) {
+    if (file_ == nullptr) return {};
+    errno = 0;
+    const bool wrote = std::fputs(text.c_str(), file_) >= 0 && std::fputc('\n', file_) != EOF;
+    const bool flushed = std::fflush(file_) == 0;
+    const int err = errno;
+    const bool bad = std::ferror(file_) != 0;
+    const bool closed = std::fclose(file_) == 0;
+    file_ = nullptr;
+    if (wrote && flushed && !bad && closed) return {};
+    return path_ + ": cannot write the summary: " +
+           (err != 0 ? std::strerror(err) : "write, flush or close failed");
+  }
+
+ private:
+  std::string path_;
+  std::FILE* file_ = nullptr;
 };
 
 void deactivate_all(DaemonSystem& s, TimeNs now) {
@@ -64,7 +154,9 @@ void deactivate_all(DaemonSystem& s, TimeNs now) {
   s.swing_sensor->deactivate(now);
 }
 
-bool activate_all(DaemonSystem& s, TimeNs now) {
+// Each driver gets the time of its own activation (a slow one must not make
+// the next look as if it had been active for that long).
+bool activate_all(DaemonSystem& s, LoopClock& clock) {
   struct Step {
     const char* name;
     drivers::Driver* driver;
@@ -73,10 +165,10 @@ bool activate_all(DaemonSystem& s, TimeNs now) {
                         {"range_scanner", s.range_scanner.get()},
                         {"trolley_drive", s.trolley_drive.get()}};
   for (const Step& step : steps) {
-    const drivers::Result r = step.driver->activate(now);
+    const drivers::Result r = step.driver->activate(clock.now());
     if (!r.ok) {
       spdlog::error("drivers.{}: activation failed: {}", step.name, r.message);
-      deactivate_all(s, now);
+      deactivate_all(s, clock.now());
       return false;
     }
     spdlog::info("drivers.{}: active", step.name);
@@ -105,13 +197,42 @@ int run(const Options& opt) {
     std::fprintf(stderr, "craned: configuration error: %s: %s\n", opt.config.c_str(), e.what());
     return kExitConfig;
   }
+  if (opt.duration_s) {
+    if (const std::string why = check_duration(*opt.duration_s, config.loop.period_s);
+        !why.empty()) {
+      std::fprintf(stderr, "craned: %s\n", why.c_str());
+      return kExitConfig;
+    }
+  }
+  if (!std::isfinite(opt.stop_timeout_s) || !(opt.stop_timeout_s >= config.loop.period_s) ||
+      opt.stop_timeout_s > kMaxStopTimeoutS) {
+    std::fprintf(stderr, "craned: --stop-timeout %g: must be between one loop period (%g s) and %g s\n",
+                 opt.stop_timeout_s, config.loop.period_s, kMaxStopTimeoutS);
+    return kExitConfig;
+  }
   if (opt.check_only) {
     std::printf("%s: configuration OK\n", opt.config.c_str());
     return kExitOk;
   }
   const bool sim_clock = opt.clock == "sim";
-  if (sim_clock && opt.duration_s <= 0.0) {
+  if (sim_clock && !opt.duration_s) {
     std::fprintf(stderr, "craned: --clock sim needs --duration S\n");
+    return kExitConfig;
+  }
+
+  // The output files, before anything starts: a path that cannot be created
+  // fails now, not at exit.
+  std::unique_ptr<SummaryFile> summary_file;
+  std::unique_ptr<TelemetrySink> sink;
+  auto telemetry = std::make_unique<TelemetryQueue>();
+  try {
+    summary_file = std::make_unique<SummaryFile>(opt.summary);
+    const perception::ObstacleDetector::Corridor corridor = system.detector->corridor(0.0, 1);
+    SummaryAccumulator summary(config.crane, config.safety, system.world ? &*config.world : nullptr,
+                               corridor.half_width_m);
+    sink = std::make_unique<TelemetrySink>(*telemetry, std::move(summary), opt.csv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "craned: %s\n", e.what());
     return kExitConfig;
   }
 
@@ -129,7 +250,6 @@ int run(const Options& opt) {
   }
 
   auto channels = std::make_unique<dds::RtChannels>();
-  auto telemetry = std::make_unique<TelemetryQueue>();
   std::unique_ptr<dds::DdsBridge> bridge;
   if (opt.dds) {
     try {
@@ -142,37 +262,35 @@ int run(const Options& opt) {
     }
   }
 
-  std::unique_ptr<TelemetrySink> sink;
-  try {
-    const perception::ObstacleDetector::Corridor corridor = system.detector->corridor(0.0, 1);
-    SummaryAccumulator summary(config.crane, config.safety, system.world ? &*config.world : nullptr,
-                               corridor.half_width_m);
-    sink = std::make_unique<TelemetrySink>(*telemetry, std::move(summary), opt.csv);
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return kExitFailure;
-  }
+  // 4. The other threads first (the DDS bridge, telemetry): nothing slow
+  // may come between the drive's activation and the first cycle.
+  ControlLoop loop(config, system, *channels, *telemetry);
+  if (sim_clock) loop.set_backpressure(true);  // never drop telemetry in simulated time
+  loop.set_shutdown_timeout(opt.stop_timeout_s);
+  sink->start();
+  if (bridge) bridge->start();
 
-  // 4. Drivers up: the drive is enabled by its activate().
+  // 5. Drivers up: the drive is enabled at the end of its activate().
   MonotonicClock real_clock;
   SimulatedClock sim_clock_source(0);
   LoopClock& clock = sim_clock ? static_cast<LoopClock&>(sim_clock_source) : real_clock;
   const TimeNs start_ns = clock.now();
   if (system.world) system.world->start(start_ns);
-  if (!activate_all(system, start_ns)) return kExitFailure;
-
-  ControlLoop loop(config, system, *channels, *telemetry);
-  if (sim_clock) loop.set_backpressure(true);  // never drop telemetry in simulated time
+  if (!activate_all(system, clock)) {
+    if (bridge) bridge->stop();
+    sink->stop();
+    return kExitFailure;
+  }
+  // The first cycle one period after the activation completed (in simulated
+  // time the activation takes no time: at once).
+  const TimeNs activated_ns = clock.now();
   const TimeNs period_ns = drivers::from_seconds(config.loop.period_s);
-  const TimeNs first_release = sim_clock ? start_ns : start_ns + period_ns;
+  const TimeNs first_release = sim_clock ? activated_ns : activated_ns + period_ns;
   loop.start(first_release);
   const auto max_cycles =
-      opt.duration_s > 0.0
-          ? static_cast<std::uint64_t>(std::llround(opt.duration_s / config.loop.period_s))
+      opt.duration_s
+          ? static_cast<std::uint64_t>(std::llround(*opt.duration_s / config.loop.period_s))
           : 0;
-
-  sink->start();
-  if (bridge) bridge->start();
 
   std::atomic<bool> loop_done{false};
   RtThreadOptions rt;
@@ -186,6 +304,8 @@ int run(const Options& opt) {
   if (!started.started) {
     spdlog::error("control thread: {}", started.warning);
     deactivate_all(system, clock.now());
+    if (bridge) bridge->stop();
+    sink->stop();
     return kExitFailure;
   }
   if (!started.warning.empty()) spdlog::warn("control thread: {}", started.warning);
@@ -195,14 +315,25 @@ int run(const Options& opt) {
   service::notify_ready();
   service::notify_status("running");
 
-  // 5. Supervise: signals, watchdog, status lines.
+  // 6. Supervise: signals, watchdog, status lines. The wait is short enough
+  // for the watchdog's pings (a quarter of WatchdogSec) to be on time.
   std::optional<service::WatchdogGate> watchdog;
-  if (auto timeout = service::watchdog_timeout()) watchdog.emplace(*timeout, loop.cycles());
+  std::chrono::nanoseconds poll = std::chrono::milliseconds(100);
+  if (auto timeout = service::watchdog_timeout()) {
+    watchdog.emplace(*timeout, loop.cycles());
+    poll = std::min(poll, watchdog->ping_period() / 2);
+    const double wd_s = std::chrono::duration<double>(*timeout).count();
+    if (wd_s < 4.0 * config.loop.period_s || wd_s > 20.0 * config.loop.period_s) {
+      spdlog::warn("systemd watchdog {} s: expected 4..20 loop periods ({} s .. {} s)", wd_s,
+                   4.0 * config.loop.period_s, 20.0 * config.loop.period_s);
+    }
+  }
   const bool tty = isatty(STDOUT_FILENO) == 1;
   TimeNs last_status_ns = 0;
   bool stopping = false;
+  bool csv_error_logged = false;
   while (!loop_done) {
-    const timespec wait{0, 100'000'000};
+    const timespec wait{0, static_cast<long>(poll.count())};
     const int sig = sigtimedwait(&signals, nullptr, &wait);
     if ((sig == SIGTERM || sig == SIGINT) && !stopping) {
       stopping = true;
@@ -220,6 +351,13 @@ int run(const Options& opt) {
     }
     const TimeNs now = monotonic_now_ns();
     if (watchdog && watchdog->should_ping(loop.cycles(), now)) service::notify_watchdog();
+    if (!csv_error_logged) {
+      if (const auto err = sink->write_error()) {
+        spdlog::error("{} (the CSV log is not written any more; craned will exit {})", *err,
+                      kExitOutput);
+        csv_error_logged = true;
+      }
+    }
     if (now - last_status_ns >= 500'000'000) {
       last_status_ns = now;
       if (const auto latest = sink->latest()) {
@@ -236,10 +374,15 @@ int run(const Options& opt) {
   if (opt.status && tty) std::printf("\n");
   if (!stopping) service::notify_stopping();
 
-  // 6. Shut down: the loop has already disabled the drive.
+  // 7. Shut down: the loop has already disabled the drive.
   deactivate_all(system, clock.now());
   if (bridge) bridge->stop();
   sink->stop();
+  int exit_code = kExitOk;
+  if (const auto err = sink->write_error()) {
+    spdlog::error("{} (the CSV log is incomplete)", *err);
+    exit_code = kExitOutput;
+  }
 
   const LoopCounters& n = loop.counters();
   LoopTiming timing;
@@ -254,15 +397,11 @@ int run(const Options& opt) {
       n.cycles, n.overruns, loop.latency().percentile_us(0.99), loop.latency().max_us(),
       loop.exec_time().percentile_us(0.99), loop.exec_time().max_us(), n.state_records_dropped,
       n.event_records_dropped, n.telemetry_dropped);
-  if (!opt.summary.empty()) {
-    std::ofstream out(opt.summary);
-    out << json << "\n";
-    if (!out) {
-      spdlog::error("{}: cannot write the summary", opt.summary);
-      return kExitFailure;
-    }
+  if (const std::string err = summary_file->write(json); !err.empty()) {
+    spdlog::error("{}", err);
+    exit_code = kExitOutput;
   }
-  return kExitOk;
+  return exit_code;
 }
 
 }  // namespace
@@ -277,11 +416,15 @@ int main(int argc, char** argv) {
   app.add_flag("--check-config", opt.check_only, "validate the configuration and exit (0 / 2)");
   app.add_option("--clock", opt.clock, "real: CLOCK_MONOTONIC; sim: simulated time, no sleeping")
       ->check(CLI::IsMember({"real", "sim"}));
-  app.add_option("--duration", opt.duration_s, "run this long (s), then stop as on SIGTERM")
-      ->check(CLI::NonNegativeNumber);
+  app.add_option("--duration", opt.duration_s,
+                 "run this long (s, one loop period .. 7 days), then stop as on SIGTERM");
   app.add_option("--log", opt.csv, "CSV log of every cycle");
   app.add_option("--summary", opt.summary, "JSON summary written at exit");
   app.add_flag("--status", opt.status, "print a live status line on stdout");
+  app.add_option("--stop-timeout", opt.stop_timeout_s,
+                 "SIGTERM: longest controlled stop (s) before the drive is disabled anyway; keep "
+                 "it below the unit's TimeoutStopSec")
+      ->capture_default_str();
   bool no_dds = false;
   app.add_flag("--no-dds", no_dds, "do not start DDS (simulation runs)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")

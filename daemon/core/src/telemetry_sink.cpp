@@ -46,19 +46,41 @@ std::string status_line(const CycleRecord& r) {
 
 TelemetrySink::TelemetrySink(TelemetryQueue& queue, SummaryAccumulator summary,
                              const std::string& csv_path, std::chrono::milliseconds poll_interval)
-    : queue_(queue), poll_(poll_interval), summary_(std::move(summary)) {
+    : queue_(queue), poll_(poll_interval), csv_path_(csv_path), summary_(std::move(summary)) {
   if (!csv_path.empty()) {
     csv_ = std::fopen(csv_path.c_str(), "w");
     if (csv_ == nullptr) {
       throw std::runtime_error(csv_path + ": cannot create the log: " + std::strerror(errno));
     }
-    std::fprintf(csv_, "%s\n", csv_header().c_str());
+    errno = 0;
+    if (std::fprintf(csv_, "%s\n", csv_header().c_str()) < 0 || std::fflush(csv_) != 0) {
+      const int err = errno;
+      std::fclose(csv_);
+      csv_ = nullptr;
+      throw std::runtime_error(csv_path + ": cannot write the log: " +
+                               (err != 0 ? std::strerror(err) : "write failed"));
+    }
   }
 }
 
 TelemetrySink::~TelemetrySink() {
   stop();
   if (csv_ != nullptr) std::fclose(csv_);
+}
+
+void TelemetrySink::csv_failed(const char* what, int err) {
+  std::string message = csv_path_ + ": " + what + (err != 0 ? std::string(": ") + std::strerror(err) : "");
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!write_error_) write_error_ = message;
+  }
+  std::fclose(csv_);
+  csv_ = nullptr;
+}
+
+std::optional<std::string> TelemetrySink::write_error() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return write_error_;
 }
 
 void TelemetrySink::start() {
@@ -69,13 +91,35 @@ void TelemetrySink::stop() {
   stopping_ = true;
   if (thread_.joinable()) thread_.join();
   drain();
-  if (csv_ != nullptr) std::fflush(csv_);
+  if (csv_ != nullptr) {
+    errno = 0;
+    if (std::fflush(csv_) != 0 || std::ferror(csv_) != 0) {
+      csv_failed("cannot write the log", errno);
+      return;
+    }
+    errno = 0;
+    const int closed = std::fclose(csv_);
+    csv_ = nullptr;
+    if (closed != 0) {
+      const int err = errno;
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!write_error_) {
+        write_error_ = csv_path_ + ": cannot close the log" +
+                       (err != 0 ? std::string(": ") + std::strerror(err) : "");
+      }
+    }
+  }
 }
 
 void TelemetrySink::drain() {
   CycleRecord r;
   while (queue_.try_pop(r)) {
-    if (csv_ != nullptr) std::fprintf(csv_, "%s\n", csv_row(r).c_str());
+    if (csv_ != nullptr) {
+      errno = 0;
+      if (std::fprintf(csv_, "%s\n", csv_row(r).c_str()) < 0 || std::ferror(csv_) != 0) {
+        csv_failed("cannot write the log", errno);
+      }
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     summary_.add(r);
     latest_ = r;

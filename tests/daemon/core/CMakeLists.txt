@@ -31,6 +31,9 @@ if(TARGET craned)
     SOURCES craned_cli_test.cpp
     LIBS craned_daemon_core)
   if(TARGET daemon_craned_cli_test)
-    add_dependencies(daemon_craned_cli_test craned)
+    add_dependencies(daemon_craned_cli_test craned craned_test_plugin_fake_swing)
+    # A swing sensor whose activation takes its time (activate_delay_s).
+    target_compile_definitions(daemon_craned_cli_test PRIVATE
+      CRANED_TEST_PLUGIN_FAKE_SWING="$<TARGET_FILE:craned_test_plugin_fake_swing>")
   endif()
 endif()

@@ -5,9 +5,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fcntl.h>
+
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <fstream>
@@ -29,9 +33,11 @@ struct Outcome {
   std::string output;  // stdout and stderr
 };
 
+// `timeout`: a craned that runs forever (the bug of an accepted --duration
+// 0.01) fails the test instead of hanging it (exit 124).
 Outcome run(const std::string& args) {
   Outcome o;
-  const std::string cmd = kCraned + " " + args + " 2>&1";
+  const std::string cmd = "timeout 60 " + kCraned + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};
   std::size_t n = 0;
@@ -145,6 +151,119 @@ TEST(CranedCli, SigtermInRealTimeIsAControlledStopWithExitCode0) {
   std::string line, last;
   while (std::getline(in, line)) last = line;
   EXPECT_THAT(last, ::testing::AnyOf(HasSubstr(",IDLE,"), HasSubstr(",HOLDING,"))) << last;
+}
+
+TEST(CranedCli, ADurationOutOfRangeIsRefusedBeforeAnythingStarts) {
+  ConfigFixture f;
+  const std::string config = f.write();
+  const std::string csv = f.dir().file("never.csv");
+  // Below one period (0.05 s: 0 cycles would mean "no limit"), not a number,
+  // infinite, absurdly long.
+  for (const char* d : {"0.01", "0", "-1", "nan", "inf", "1e300", "1e7"}) {
+    for (const char* clock : {"real", "sim"}) {
+      const Outcome o = run("--config " + config + " --clock " + clock + " --no-dds --duration " +
+                            d + " --log " + csv);
+      EXPECT_EQ(o.exit_code, 2) << d << " " << clock << ": " << o.output;
+      EXPECT_THAT(o.output, HasSubstr("--duration")) << d;
+      EXPECT_FALSE(std::filesystem::exists(csv)) << d << ": nothing may start";
+    }
+  }
+  // One period is the shortest run: one cycle, plus the one that disables the drive.
+  const std::string summary = f.dir().file("short.json");
+  const Outcome o =
+      run("--config " + config + " --clock sim --no-dds --duration 0.05 --summary " + summary);
+  EXPECT_EQ(o.exit_code, 0) << o.output;
+  EXPECT_THAT(read_file(summary), HasSubstr("\"cycles\": "));
+}
+
+TEST(CranedCli, AStopTimeoutOutOfRangeIsRefused) {
+  ConfigFixture f;
+  const std::string config = f.write();
+  for (const char* t : {"0", "0.01", "nan", "61", "-3"}) {
+    const Outcome o =
+        run("--config " + config + " --clock sim --no-dds --duration 1 --stop-timeout " + t);
+    EXPECT_EQ(o.exit_code, 2) << t << ": " << o.output;
+    EXPECT_THAT(o.output, HasSubstr("--stop-timeout")) << t;
+  }
+}
+
+TEST(CranedCli, ASummaryInAMissingFolderFailsAtStartUp) {
+  ConfigFixture f;
+  const std::string csv = f.dir().file("never.csv");
+  const std::string summary = f.dir().file("no-such-folder/run.json");
+  const Outcome o = run("--config " + f.write() + " --clock sim --duration 1 --no-dds --summary " +
+                        summary + " --log " + csv);
+  EXPECT_EQ(o.exit_code, 2) << o.output;
+  EXPECT_THAT(o.output, HasSubstr(summary));
+  EXPECT_FALSE(std::filesystem::exists(csv)) << "refused before anything started";
+  const Outcome bad_log = run("--config " + f.write() + " --clock sim --duration 1 --no-dds --log " +
+                              f.dir().file("no-such-folder/run.csv"));
+  EXPECT_EQ(bad_log.exit_code, 2) << bad_log.output;
+  EXPECT_THAT(bad_log.output, HasSubstr("no-such-folder/run.csv"));
+}
+
+TEST(CranedCli, WriteErrorsOfTheLogAndTheSummaryAreReportedWithExitCode3) {
+  ConfigFixture f;
+  const std::string config = f.write();
+  // A log that takes nothing at all: found at start-up (the header is flushed).
+  Outcome o = run("--config " + config + " --clock sim --duration 1 --no-dds --log /dev/full");
+  EXPECT_EQ(o.exit_code, 2) << o.output;
+  EXPECT_THAT(o.output, HasSubstr("/dev/full"));
+  // A summary that cannot be written: found at exit.
+  o = run("--config " + config + " --clock sim --duration 1 --no-dds --summary /dev/full");
+  EXPECT_EQ(o.exit_code, 3) << o.output;
+  EXPECT_THAT(o.output, HasSubstr("/dev/full: cannot write the summary"));
+  // A log that fills up mid-run (a 16 KiB file size limit: the 15 s log is
+  // about 60 KiB): the run goes on, the error is reported, exit 3.
+  const std::string csv = f.dir().file("full.csv");
+  const std::string summary = f.dir().file("full.json");
+  const std::string out = f.dir().file("full.out");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    rlimit limit{16 * 1024, 16 * 1024};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    signal(SIGXFSZ, SIG_IGN);  // the write fails with EFBIG instead of killing
+    const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    execl(kCraned.c_str(), "craned", "--config", config.c_str(), "--clock", "sim", "--duration",
+          "15", "--no-dds", "--log", csv.c_str(), "--summary", summary.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << read_file(out);
+  EXPECT_EQ(WEXITSTATUS(status), 3) << read_file(out);
+  EXPECT_THAT(read_file(out), HasSubstr(csv + ": cannot write the log"));
+  EXPECT_THAT(read_file(summary), HasSubstr("\"cycles\": 301")) << "the run itself went on";
+}
+
+TEST(CranedCli, TheFirstCycleIsReleasedOnePeriodAfterASlowActivation) {
+  // The swing sensor takes 1.5 s to activate. Released before the
+  // activation, the first cycle would wake 1.45 s late (and overrun).
+  ConfigFixture f;
+  YAML::Node swing;
+  swing["plugin"] = CRANED_TEST_PLUGIN_FAKE_SWING;
+  swing["parameters"]["theta_rad"] = 0.0;
+  swing["parameters"]["activate_delay_s"] = 1.5;
+  f.root()["drivers"]["swing_sensor"] = swing;
+  const std::string csv = f.dir().file("slow.csv");
+  const Outcome o = run("--config " + f.write() + " --clock real --duration 1 --no-dds --log " + csv);
+  ASSERT_EQ(o.exit_code, 0) << o.output;
+  std::ifstream in(csv);
+  std::string header, first;
+  ASSERT_TRUE(std::getline(in, header) && std::getline(in, first)) << o.output;
+  std::vector<std::string> names, cells;
+  for (std::stringstream h(header); std::getline(h, names.emplace_back(), ',');) {
+  }
+  for (std::stringstream r(first); std::getline(r, cells.emplace_back(), ',');) {
+  }
+  const auto col = std::find(names.begin(), names.end(), "latency_us") - names.begin();
+  ASSERT_LT(static_cast<std::size_t>(col), cells.size()) << header;
+  // Late by scheduling only, never by the activation (generous: a loaded host).
+  EXPECT_LT(std::stod(cells[static_cast<std::size_t>(col)]), 500'000.0) << first;
 }
 
 }  // namespace

@@ -1,7 +1,11 @@
 // A driver plugin for the registry tests: a swing sensor that reports a
-// constant angle read from its configuration (key theta_rad).
+// constant angle read from its configuration (key theta_rad). With
+// activate_delay_s its activate() blocks that long, like a device that takes
+// its time to start (craned's CLI test of the first cycle's release).
+#include <chrono>
 #include <cstdint>
 #include <cstring>
+#include <thread>
 
 #include "craned/drivers/plugin.hpp"
 #include "craned/model/config_reader.hpp"
@@ -14,9 +18,11 @@ class FakeSwing final : public SwingAngleSensor {
  public:
   void configure(craned::config::MapReader& params) override {
     theta_ = params.number("theta_rad", craned::config::Range::closed(-1.0, 1.0));
+    delay_s_ = params.number_or("activate_delay_s", 0.0, craned::config::Range::closed(0.0, 10.0));
     params.finish();
   }
   Result activate(TimeNs) override {
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay_s_));
     active_ = true;
     return Result::success();
   }
@@ -32,6 +38,7 @@ class FakeSwing final : public SwingAngleSensor {
 
  private:
   double theta_ = 0.0;
+  double delay_s_ = 0.0;
   bool active_ = false;
   std::uint32_t sequence_ = 0;
 };

@@ -7,6 +7,13 @@
 // It polls the queue every poll_interval (the queue cannot wake it) and
 // drains what is left when stopped.
 //
+// Write errors of the CSV (a failed fprintf, fflush or fclose, the stream's
+// error flag: disk full, /dev/full, I/O error) are detected: from the first
+// one on the CSV is not written any more, and write_error() says what failed,
+// naming the file (craned logs it at once and exits 3). The summary and the
+// status line go on. The header is flushed at construction, so a file that
+// cannot take any data at all fails there.
+//
 // Threads: its own (normal priority); latest() and summary() from any thread.
 #pragma once
 
@@ -32,8 +39,8 @@ std::string status_line(const CycleRecord& r);
 
 class TelemetrySink {
  public:
-  /// `csv_path` empty: no CSV. Throws std::runtime_error when the file
-  /// cannot be created.
+  /// `csv_path` empty: no CSV. Throws std::runtime_error naming the file
+  /// when it cannot be created or the header cannot be written.
   TelemetrySink(TelemetryQueue& queue, SummaryAccumulator summary, const std::string& csv_path,
                 std::chrono::milliseconds poll_interval = std::chrono::milliseconds(10));
   ~TelemetrySink();
@@ -41,8 +48,10 @@ class TelemetrySink {
   TelemetrySink& operator=(const TelemetrySink&) = delete;
 
   void start();
-  /// Drains the queue, flushes the CSV and joins. Idempotent.
+  /// Drains the queue, flushes and closes the CSV and joins. Idempotent.
   void stop();
+  /// The first write error of the CSV ("<path>: <what>"); nullopt when none.
+  std::optional<std::string> write_error() const;
 
   std::optional<CycleRecord> latest() const;
   safety::ScenarioSummary summary() const;
@@ -51,10 +60,14 @@ class TelemetrySink {
  private:
   void main();
   void drain();
+  /// Records the first CSV write error (`what` and errno) and stops writing.
+  void csv_failed(const char* what, int err);
 
   TelemetryQueue& queue_;
   std::chrono::milliseconds poll_;
+  std::string csv_path_;
   std::FILE* csv_ = nullptr;
+  std::optional<std::string> write_error_;  // guarded by mutex_
   mutable std::mutex mutex_;  // guards summary_ and latest_ (never taken by the RT thread)
   SummaryAccumulator summary_;
   std::optional<CycleRecord> latest_;
