@@ -95,7 +95,8 @@ TEST(BuiltinDrivers, SimDriversShareTheWorld) {
   auto r = yaml("{}");
   drive->configure(r);
   ASSERT_TRUE(drive->activate(0).ok);
-  for (TimeNs t = 0; t < kNsPerSecond; t += 50 * test::kMs) drive->command_force(t, 5.0);  // one a cycle
+  for (TimeNs t = 0; t < kNsPerSecond; t += 50 * test::kMs)
+    drive->command_force(t, 5.0);  // one a cycle
   drive->read(kNsPerSecond);
   // The drive pushed the world the registry was given.
   EXPECT_GT(world->state()[kV], 0.1);

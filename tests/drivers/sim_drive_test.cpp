@@ -256,7 +256,7 @@ class SimDriveStall : public ::testing::TestWithParam<double> {};
 
 TEST_P(SimDriveStall, TheDriveQuickStopsAtLastCommandPlusTimeoutInsideTheGap) {
   const double stall_s = GetParam();
-  const double timeout_s = 0.15;  // the default: 3 periods of 0.05 s
+  const double timeout_s = 0.15;             // the default: 3 periods of 0.05 s
   const TimeNs last = 1000 * kMs + 300'000;  // off the 1 ms tick grid on purpose
   const TimeNs resume = last + from_seconds(stall_s);
   const TimeNs deadline = last + from_seconds(timeout_s);

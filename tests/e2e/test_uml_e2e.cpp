@@ -710,7 +710,8 @@ class UmlE2eStall : public ::testing::TestWithParam<double> {};
 TEST_P(UmlE2eStall, TheDriveStopsByItselfWhileCranedIsStopped) {
   const double stall_s = GetParam();
   const std::string tag = "stall-" + std::to_string(static_cast<int>(stall_s * 1000)) + "ms";
-  constexpr double kDriveTimeoutS = 1.0;  // craned-hw.yaml: rpdo_timeout_ms, drive_consumer_timeout_ms
+  // craned-hw.yaml: rpdo_timeout_ms and drive_consumer_timeout_ms.
+  constexpr double kDriveTimeoutS = 1.0;
   Devices dev(tag);
   auto craned = start_craned(tag, 14.0);
   // Moving towards the person, at speed (the plant's true state).
@@ -732,7 +733,8 @@ TEST_P(UmlE2eStall, TheDriveStopsByItselfWhileCranedIsStopped) {
   ASSERT_EQ(kill(craned->pid(), SIGCONT), 0);
 
   const bool rpdo_timeout = during.find("\"event\":\"rpdo-timeout\"") != std::string::npos;
-  const bool hb_timeout = during.find("\"event\":\"consumer-heartbeat-timeout\"") != std::string::npos;
+  const bool hb_timeout =
+      during.find("\"event\":\"consumer-heartbeat-timeout\"") != std::string::npos;
   const bool emcy = during.find("\"code\":\"0x8250\"") != std::string::npos ||
                     during.find("\"code\":\"0x8130\"") != std::string::npos;
   const bool quick_stop = during.find("\"state\":\"quick stop active\"") != std::string::npos;
@@ -760,15 +762,15 @@ TEST_P(UmlE2eStall, TheDriveStopsByItselfWhileCranedIsStopped) {
   EXPECT_LT(t.max_front_m, kPersonFaceM) << tag << ": the payload reached the person (true state)";
   EXPECT_NE(state_after, "operation enabled") << tag << ": after craned's exit";
   EXPECT_FALSE(json.empty()) << tag << ": no summary: " << craned->err();
-  std::printf("[ info ] %s: stall at x = %.3f m; drive during the stall: %s%s%s -> %s (trip %.2f s "
-              "after the stall began); craned: exit %d, final mode %s (fault_flags %s), FAULT "
-              "cycles %ld of %zu; drive after exit: %s; true front max %.3f m, last x %.3f m\n",
-              tag.c_str(), x_stall, rpdo_timeout ? "rpdo-timeout " : "",
-              hb_timeout ? "heartbeat-timeout " : "", emcy ? "EMCY" : "no EMCY",
-              state_during.c_str(), t_trip && t_first ? *t_trip - *t_first : -1.0, *rc,
-              last_mode.c_str(), flags.c_str(),
-              static_cast<long>(std::count(modes.begin(), modes.end(), "FAULT")), modes.size(),
-              state_after.c_str(), t.max_front_m, t.last_x);
+  std::printf(
+      "[ info ] %s: stall at x = %.3f m; drive during the stall: %s%s%s -> %s (trip %.2f s "
+      "after the stall began); craned: exit %d, final mode %s (fault_flags %s), FAULT "
+      "cycles %ld of %zu; drive after exit: %s; true front max %.3f m, last x %.3f m\n",
+      tag.c_str(), x_stall, rpdo_timeout ? "rpdo-timeout " : "",
+      hb_timeout ? "heartbeat-timeout " : "", emcy ? "EMCY" : "no EMCY", state_during.c_str(),
+      t_trip && t_first ? *t_trip - *t_first : -1.0, *rc, last_mode.c_str(), flags.c_str(),
+      static_cast<long>(std::count(modes.begin(), modes.end(), "FAULT")), modes.size(),
+      state_after.c_str(), t.max_front_m, t.last_x);
   std::printf("[ info ] %s summary: %s\n", tag.c_str(), json.c_str());
 }
 

@@ -242,8 +242,7 @@ int main(int argc, char** argv) {
                   "%.4f,\"drive\":\"%s\",\"comm_error\":\"0x%04X\"",
                   state[craned::kX], state[craned::kV], state[craned::kTheta],
                   drive ? drive->trolley_force_n() : 0.0,
-                  drive ? co::to_string(drive->state()) : "none",
-                  drive ? drive->comm_error() : 0U);
+                  drive ? co::to_string(drive->state()) : "none", drive ? drive->comm_error() : 0U);
     print_event(now, 0, buf);
   };
   const auto command = [&](const std::string& line, TimeNs now) {

@@ -206,7 +206,8 @@ int run(const Options& opt) {
   }
   if (!std::isfinite(opt.stop_timeout_s) || !(opt.stop_timeout_s >= config.loop.period_s) ||
       opt.stop_timeout_s > kMaxStopTimeoutS) {
-    std::fprintf(stderr, "craned: --stop-timeout %g: must be between one loop period (%g s) and %g s\n",
+    std::fprintf(stderr,
+                 "craned: --stop-timeout %g: must be between one loop period (%g s) and %g s\n",
                  opt.stop_timeout_s, config.loop.period_s, kMaxStopTimeoutS);
     return kExitConfig;
   }

@@ -57,8 +57,8 @@ TelemetrySink::TelemetrySink(TelemetryQueue& queue, SummaryAccumulator summary,
       const int err = errno;
       std::fclose(csv_);
       csv_ = nullptr;
-      throw std::runtime_error(csv_path + ": cannot write the log: " +
-                               (err != 0 ? std::strerror(err) : "write failed"));
+      throw std::runtime_error(
+          csv_path + ": cannot write the log: " + (err != 0 ? std::strerror(err) : "write failed"));
     }
   }
 }
@@ -69,7 +69,8 @@ TelemetrySink::~TelemetrySink() {
 }
 
 void TelemetrySink::csv_failed(const char* what, int err) {
-  std::string message = csv_path_ + ": " + what + (err != 0 ? std::string(": ") + std::strerror(err) : "");
+  std::string message =
+      csv_path_ + ": " + what + (err != 0 ? std::string(": ") + std::strerror(err) : "");
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!write_error_) write_error_ = message;

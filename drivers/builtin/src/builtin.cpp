@@ -41,8 +41,8 @@ void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::Sim
 #ifdef CRANED_HAVE_CANOPEN
   registry.add_trolley_drive("canopen_cia402",
                              [loop_period_s] { return canopen::make_cia402_drive(loop_period_s); });
-  registry.add_swing_sensor("canopen_cia406",
-                            [loop_period_s] { return canopen::make_cia406_encoder(loop_period_s); });
+  registry.add_swing_sensor(
+      "canopen_cia406", [loop_period_s] { return canopen::make_cia406_encoder(loop_period_s); });
 #else
   (void)loop_period_s;
 #endif

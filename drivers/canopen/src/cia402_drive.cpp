@@ -102,8 +102,9 @@ std::optional<TimeoutProblem> check_cia402_timeouts(const Cia402Config& c, doubl
 
 Cia402Config read_cia402_config(config::MapReader& p, double T) {
   if (!(T > 0.0) || !std::isfinite(T)) {
-    p.fail("node_id", "the control loop's period is unknown: the drive's stall timeouts cannot "
-                      "be checked (internal: DriverEnvironment.loop_period_s)");
+    p.fail("node_id",
+           "the control loop's period is unknown: the drive's stall timeouts cannot "
+           "be checked (internal: DriverEnvironment.loop_period_s)");
   }
   const auto periods_ms = [T](double n) {
     return static_cast<std::int64_t>(std::ceil(n * T * 1e3 - 1e-6));
@@ -150,9 +151,8 @@ Cia402Config read_cia402_config(config::MapReader& p, double T) {
     c.quick_stop_decel_mps2 =
         p.number("quick_stop_decel_mps2", config::Range::open_closed(0.0, 100.0));
   }
-  c.heartbeat_period_ms = static_cast<std::uint16_t>(
-      p.integer_or("heartbeat_period_ms", std::clamp<std::int64_t>(periods_ms(2), 10, 1000), 10,
-                   1000));
+  c.heartbeat_period_ms = static_cast<std::uint16_t>(p.integer_or(
+      "heartbeat_period_ms", std::clamp<std::int64_t>(periods_ms(2), 10, 1000), 10, 1000));
   c.drive_consumer_timeout_ms = static_cast<std::uint16_t>(
       p.integer_or("drive_consumer_timeout_ms", periods_ms(7), 1, 65535));
   c.rpdo_timeout_ms = static_cast<std::uint16_t>(

@@ -2,14 +2,13 @@
 // simulated time with its summary and CSV, and SIGTERM in real time (a
 // controlled stop, exit 0). DDS is left out (--no-dds): tests/daemon/dds
 // covers it.
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <fcntl.h>
 
 #include <algorithm>
 #include <array>
@@ -196,8 +195,9 @@ TEST(CranedCli, ASummaryInAMissingFolderFailsAtStartUp) {
   EXPECT_EQ(o.exit_code, 2) << o.output;
   EXPECT_THAT(o.output, HasSubstr(summary));
   EXPECT_FALSE(std::filesystem::exists(csv)) << "refused before anything started";
-  const Outcome bad_log = run("--config " + f.write() + " --clock sim --duration 1 --no-dds --log " +
-                              f.dir().file("no-such-folder/run.csv"));
+  const Outcome bad_log =
+      run("--config " + f.write() + " --clock sim --duration 1 --no-dds --log " +
+          f.dir().file("no-such-folder/run.csv"));
   EXPECT_EQ(bad_log.exit_code, 2) << bad_log.output;
   EXPECT_THAT(bad_log.output, HasSubstr("no-such-folder/run.csv"));
 }
@@ -250,7 +250,8 @@ TEST(CranedCli, TheFirstCycleIsReleasedOnePeriodAfterASlowActivation) {
   swing["parameters"]["activate_delay_s"] = 1.5;
   f.root()["drivers"]["swing_sensor"] = swing;
   const std::string csv = f.dir().file("slow.csv");
-  const Outcome o = run("--config " + f.write() + " --clock real --duration 1 --no-dds --log " + csv);
+  const Outcome o =
+      run("--config " + f.write() + " --clock real --duration 1 --no-dds --log " + csv);
   ASSERT_EQ(o.exit_code, 0) << o.output;
   std::ifstream in(csv);
   std::string header, first;

@@ -84,8 +84,9 @@ void SimCia402Drive::on_od_write(std::uint16_t index, std::uint8_t sub, std::uin
   if (index == kObjAbortConnection || index == kObjQuickStopDecel ||
       (index == kObjRpdo1Comm && sub == 5) || index == kObjConsumerHeartbeat) {
     char buf[96];
-    std::snprintf(buf, sizeof buf, "\"event\":\"config\",\"index\":\"0x%04X\",\"sub\":%u,\"value\":%u",
-                  index, sub, value);
+    std::snprintf(buf, sizeof buf,
+                  "\"event\":\"config\",\"index\":\"0x%04X\",\"sub\":%u,\"value\":%u", index, sub,
+                  value);
     emit(now, buf);
   }
 }
@@ -101,10 +102,9 @@ void SimCia402Drive::publish_statusword() {
 
 void SimCia402Drive::set_state(Cia402State s, TimeNs now) {
   if (s == state_) return;
-  const bool ramping = state_ == Cia402State::kQuickStopActive ||
-                       state_ == Cia402State::kFaultReactionActive;
-  if (!ramping &&
-      (s == Cia402State::kQuickStopActive || s == Cia402State::kFaultReactionActive)) {
+  const bool ramping =
+      state_ == Cia402State::kQuickStopActive || state_ == Cia402State::kFaultReactionActive;
+  if (!ramping && (s == Cia402State::kQuickStopActive || s == Cia402State::kFaultReactionActive)) {
     ramp_v_mps_ = velocity_mps_;  // the ramp starts from the present velocity
   }
   state_ = s;
@@ -222,8 +222,8 @@ void SimCia402Drive::communication_abort(std::uint16_t code, TimeNs now) {
   send(make_emcy(node_, e));
   const std::uint32_t option = od_.get(kObjAbortConnection, 0);
   char buf[96];
-  std::snprintf(buf, sizeof buf, "\"event\":\"emcy\",\"code\":\"0x%04X\",\"abort_option\":%u",
-                code, option);
+  std::snprintf(buf, sizeof buf, "\"event\":\"emcy\",\"code\":\"0x%04X\",\"abort_option\":%u", code,
+                option);
   emit(now, buf);
   const bool powered = state_ == S::kOperationEnabled || state_ == S::kQuickStopActive;
   switch (option) {
@@ -309,10 +309,10 @@ void SimCia402Drive::update_force() {
     }
   } else if (state_ == S::kQuickStopActive || state_ == S::kFaultReactionActive) {
     // The ramp: the velocity loop on the ramp's setpoint, plus its feed-forward.
-    const double ff = ramp_v_mps_ != 0.0 ? -std::copysign(cfg_.ramp_feedforward_kg *
-                                                              quick_stop_decel_mps2(),
-                                                          ramp_v_mps_)
-                                         : 0.0;
+    const double ff =
+        ramp_v_mps_ != 0.0
+            ? -std::copysign(cfg_.ramp_feedforward_kg * quick_stop_decel_mps2(), ramp_v_mps_)
+            : 0.0;
     f = std::clamp(ff + cfg_.velocity_gain_n_per_mps * (ramp_v_mps_ - velocity_mps_),
                    -cfg_.max_force_n, cfg_.max_force_n);
   } else {
@@ -335,7 +335,8 @@ void SimCia402Drive::on_step(TimeNs now) {
   }
   if (state_ == S::kQuickStopActive || state_ == S::kFaultReactionActive) {
     const double step = quick_stop_decel_mps2() * dt;
-    ramp_v_mps_ = std::abs(ramp_v_mps_) <= step ? 0.0 : ramp_v_mps_ - std::copysign(step, ramp_v_mps_);
+    ramp_v_mps_ =
+        std::abs(ramp_v_mps_) <= step ? 0.0 : ramp_v_mps_ - std::copysign(step, ramp_v_mps_);
     update_force();
   }
   const bool at_rest = ramp_v_mps_ == 0.0 && std::abs(velocity_mps_) < 0.005;

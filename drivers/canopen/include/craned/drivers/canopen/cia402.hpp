@@ -10,9 +10,12 @@ namespace craned::drivers::canopen {
 // Objects.
 inline constexpr std::uint16_t kObjControlword = 0x6040;
 inline constexpr std::uint16_t kObjStatusword = 0x6041;
-inline constexpr std::uint16_t kObjAbortConnection = 0x6007;  ///< I16: 0 none, 1 fault, 2 disable voltage, 3 quick stop
+/// I16: what the drive does on a communication fault: 0 nothing, 1 fault,
+/// 2 disable voltage, 3 quick stop.
+inline constexpr std::uint16_t kObjAbortConnection = 0x6007;
 inline constexpr std::uint16_t kObjQuickStopOption = 0x605A;
-inline constexpr std::uint16_t kObjQuickStopDecel = 0x6085;  ///< U32, velocity units (counts/s) per s
+/// U32: quick-stop deceleration, velocity units (counts/s) per s.
+inline constexpr std::uint16_t kObjQuickStopDecel = 0x6085;
 inline constexpr std::uint16_t kObjModeOfOperation = 0x6060;
 inline constexpr std::uint16_t kObjModeDisplay = 0x6061;
 inline constexpr std::uint16_t kObjPositionActual = 0x6064;
@@ -22,7 +25,8 @@ inline constexpr std::uint16_t kObjTorqueActual = 0x6077;
 inline constexpr std::uint16_t kObjTargetVelocity = 0x60FF;
 inline constexpr std::uint16_t kObjConsumerHeartbeat = 0x1016;
 inline constexpr std::uint16_t kObjProducerHeartbeat = 0x1017;
-inline constexpr std::uint16_t kObjRpdo1Comm = 0x1400;  ///< sub 5: event timer = receive timeout, ms
+/// RPDO1 communication parameters; sub 5: event timer = receive timeout, ms.
+inline constexpr std::uint16_t kObjRpdo1Comm = 0x1400;
 
 inline constexpr std::int8_t kModeCsv = 9;   ///< cyclic synchronous velocity
 inline constexpr std::int8_t kModeCst = 10;  ///< cyclic synchronous torque

@@ -85,8 +85,8 @@ struct Cia402Config {
   double max_velocity_mps = 1.0;                   ///< CSV command limit
   double csv_mass_kg = 0.0;                        ///< CSV: command_force integrates F / m
   std::int16_t quick_stop_option = 2;              ///< 0x605A
-  std::int16_t abort_connection_option = 3;        ///< 0x6007: 1 fault, 2 disable voltage, 3 quick stop
-  double quick_stop_decel_mps2 = 0.0;              ///< 0x6085 when > 0; 0: the drive's own value
+  std::int16_t abort_connection_option = 3;        ///< 0x6007: 1 fault, 2 disable, 3 quick stop
+  double quick_stop_decel_mps2 = 0.0;              ///< 0x6085 when > 0; 0: the drive's own
   std::uint16_t rpdo_timeout_ms = 150;             ///< 0x1400 sub 5 on the drive
   std::uint16_t heartbeat_period_ms = 100;         ///< ours
   std::uint16_t drive_consumer_timeout_ms = 350;   ///< 0x1016: the drive's timeout on ours
