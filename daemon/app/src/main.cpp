@@ -223,9 +223,10 @@ int run(const Options& opt) {
 
   // The output files, before anything starts: a path that cannot be created
   // fails now, not at exit.
+  // (The queue before the sink: the sink drains it when it is destroyed.)
+  auto telemetry = std::make_unique<TelemetryQueue>();
   std::unique_ptr<SummaryFile> summary_file;
   std::unique_ptr<TelemetrySink> sink;
-  auto telemetry = std::make_unique<TelemetryQueue>();
   try {
     summary_file = std::make_unique<SummaryFile>(opt.summary);
     const perception::ObstacleDetector::Corridor corridor = system.detector->corridor(0.0, 1);
