@@ -28,7 +28,21 @@ struct DriveTest : ::testing::Test {
     const Result r = drive.activate(bench.now());
     ASSERT_TRUE(r.ok) << r.message;
   }
+  /// `n` 50 ms cycles as the loop runs them: read(), then a command (0 N)
+  /// while the drive is enabled or enabling (the drive's RPDO timeout
+  /// expects one per cycle then).
   DriveFeedback cycle(int n = 1) {
+    DriveFeedback fb;
+    bench.cycles(n, [&](TimeNs t) {
+      fb = drive.read(t);
+      if (fb.state == DriveState::kEnabled || fb.state == DriveState::kEnabling) {
+        drive.command_force(t, 0.0);
+      }
+    });
+    return fb;
+  }
+  /// `n` cycles of read() alone.
+  DriveFeedback read_cycles(int n) {
     DriveFeedback fb;
     bench.cycles(n, [&](TimeNs t) { fb = drive.read(t); });
     return fb;
@@ -574,6 +588,18 @@ TEST_F(StallTest, ALoopThatStopsCommandingIsNoStall) {
   const auto before = drive.counters().rpdo_sent;
   bench.cycles(10, commanding);
   EXPECT_EQ(drive.counters().rpdo_sent - before, 10U);
+}
+
+TEST_F(StallTest, ALoopThatStopsCommandingAnEnabledDriveIsStoppedByIt) {
+  // Alive (read() every cycle) but no command while the drive is enabled:
+  // no sign of life for the drive's RPDO timeout, as for the sim drive.
+  auto cfg = test_drive_config();
+  cfg.rpdo_timeout_ms = 150;
+  move(cfg);
+  read_cycles(4);
+  EXPECT_EQ(bench.sim_drive->comm_error(), kEmcyRpdoTimeout);
+  EXPECT_NE(bench.sim_drive->state(), Cia402State::kOperationEnabled);
+  EXPECT_EQ(drive.read(bench.now()).fault_code, kEmcyRpdoTimeout);
 }
 
 TEST_F(DriveTest, PositionAndVelocityCarryTheTimeOfTheFrameThatCarriedBoth) {

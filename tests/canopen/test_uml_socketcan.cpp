@@ -462,7 +462,9 @@ struct DriveOnSim : ::testing::Test {
     const Result r = drive->activate(monotonic_now_ns());
     ASSERT_TRUE(r.ok) << r.message;
   }
-  /// Runs 50 ms cycles (read, then `per_cycle`) until `done` or `limit_s` seconds.
+  /// Runs 50 ms cycles (read, then `per_cycle`) until `done` or `limit_s`
+  /// seconds. Without `per_cycle`, as the loop does: 0 N while the drive is
+  /// enabled (its RPDO timeout expects a command every cycle then).
   DriveFeedback run_until(double limit_s, const std::function<bool(const DriveFeedback&)>& done,
                           const std::function<void(TimeNs)>& per_cycle = nullptr) {
     const TimeNs end = monotonic_now_ns() + from_seconds(limit_s);
@@ -470,7 +472,11 @@ struct DriveOnSim : ::testing::Test {
     while (monotonic_now_ns() < end) {
       fb = drive->read(monotonic_now_ns());
       if (done(fb)) return fb;
-      if (per_cycle) per_cycle(monotonic_now_ns());
+      if (per_cycle) {
+        per_cycle(monotonic_now_ns());
+      } else if (fb.state == DriveState::kEnabled || fb.state == DriveState::kEnabling) {
+        drive->command_force(monotonic_now_ns(), 0.0);
+      }
       sleep_ms(50);
     }
     return fb;

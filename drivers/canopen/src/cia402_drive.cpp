@@ -718,10 +718,16 @@ void Cia402Drive::command_velocity(TimeNs now, double velocity_mps) {
 
 DriveFeedback Cia402Drive::read(TimeNs now) {
   service(now);
-  // At least one RPDO1 per cycle, whatever the loop commands, so that the
-  // drive's receive timeout watches the control thread itself. (read() is
-  // the first call of a cycle: a cycle that sent nothing is made up here.)
-  if (active_ && bus_ && !rpdo_since_read_) {
+  // At least one RPDO1 per cycle while the drive is not driven (disabled,
+  // quick stop, fault, the enable walk), so that its receive timeout watches
+  // the control thread itself and not whether the loop commands. read() is
+  // the first call of a cycle: a cycle that sent nothing is made up here.
+  // While the drive is enabled and driven, only command_force() /
+  // command_velocity() feed it: a loop that stops commanding an enabled
+  // drive is stopped by the drive, as the sim drive's command_timeout_s does.
+  const bool driven =
+      fault_code_ == 0 && want_ == Want::kEnabled && drive_state_ == Cia402State::kOperationEnabled;
+  if (active_ && bus_ && !rpdo_since_read_ && !driven) {
     send_rpdo(now, true);
     ++counters_.keepalive_rpdo_sent;
   }

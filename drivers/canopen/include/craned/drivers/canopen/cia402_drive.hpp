@@ -14,9 +14,11 @@
 //
 // The drive stops by itself when craned stalls or dies (stall_timeout.hpp):
 // both signs of life it watches come from the CONTROL thread, i.e. from the
-// loop's calls into this driver (there is no heartbeat thread): RPDO1 at
-// least once per cycle (read() sends it when the previous cycle sent none)
-// against rpdo_timeout_ms, and our heartbeat (heartbeat_period_ms, sent on
+// loop's calls into this driver (there is no heartbeat thread): RPDO1
+// against rpdo_timeout_ms (sent by every command; while the drive is not
+// driven, read() sends it when the previous cycle sent none; while it is
+// enabled, only commands count: a loop that stops commanding an enabled
+// drive is stopped by the drive), and our heartbeat (heartbeat_period_ms, sent on
 // the first call at least that long after the previous one) against the
 // drive's consumer 0x1016 (drive_consumer_timeout_ms). Either timeout makes
 // the drive perform abort_connection_option 0x6007 (quick stop by default)
