@@ -2,6 +2,7 @@
 # real-time loop exchanges with the DDS threads, the command validator, and
 # DdsBridge (publisher + command reader threads). See DEVELOPERS.md.
 find_package(CycloneDDS REQUIRED)
+find_package(OpenSSL REQUIRED)  # the CN of a certificate (tools' default sender)
 include(GNUInstallDirs)
 
 # craned.idl -> craned.h / craned.c, compiled into a static library. The
@@ -28,11 +29,23 @@ add_library(craned_dds
   src/command_validator.cpp
   src/bridge.cpp
   src/settings.cpp
-  src/json.cpp)
+  src/json.cpp
+  src/event_hub.cpp
+  src/journal.cpp)
 target_include_directories(craned_dds PUBLIC include)
 target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_model
-                                 CycloneDDS::ddsc spdlog::spdlog Threads::Threads)
+                                 CycloneDDS::ddsc spdlog::spdlog Threads::Threads
+                          PRIVATE OpenSSL::Crypto)
+# Cyclone's DDS Security plugins (Debian: libddsc0debian ships them in a
+# folder of their own, not on the loader's path): loaded by absolute path.
+if(TARGET CycloneDDS::dds_security_auth)
+  get_target_property(_auth_lib CycloneDDS::dds_security_auth LOCATION)
+  get_filename_component(CRANED_SECURITY_PLUGIN_DIR "${_auth_lib}" DIRECTORY)
+else()
+  set(CRANED_SECURITY_PLUGIN_DIR "${CMAKE_INSTALL_FULL_LIBDIR}")
+endif()
 # Where the tools look for the default Cyclone configuration (loopback).
 target_compile_definitions(craned_dds PRIVATE
   CRANED_SOURCE_DDS_CONFIG="${PROJECT_SOURCE_DIR}/config/cyclonedds.xml"
-  CRANED_INSTALLED_DDS_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/craned/cyclonedds.xml")
+  CRANED_INSTALLED_DDS_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/craned/cyclonedds.xml"
+  CRANED_SECURITY_PLUGIN_DIR="${CRANED_SECURITY_PLUGIN_DIR}")

@@ -563,7 +563,7 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   if (!check(*cmd_rc == 0, "stop not accepted: " + answer + cmd->err() + "\ncraned: " +
                                craned->err()))
     return problems;
-  check(answer.find("\"kind\":\"COMMAND_ACCEPTED\"") != std::string::npos, "answer: " + answer);
+  check(answer.find("\"kind\":\"COMMAND_APPLIED\"") != std::string::npos, "answer: " + answer);
   check(answer.find("\"command_sender\":\"crane-cmd@") != std::string::npos, "answer: " + answer);
   const auto accept_stamp = json_number(answer, "stamp_ns");
   if (!check(accept_stamp.has_value(), "answer: " + answer)) return problems;

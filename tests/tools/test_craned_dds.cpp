@@ -102,7 +102,7 @@ TEST(CranedOverDds, MonitorSeesTheDaemonAndAStopCommandBrakesItEarly) {
   // A stop command is accepted and changes what the crane does.
   const Output stop = run(kBin + "crane-cmd" + kDds + " --timeout 5 stop");
   ASSERT_EQ(stop.exit_code, 0) << stop.text;
-  EXPECT_THAT(stop.text, ::testing::HasSubstr("COMMAND_ACCEPTED"));
+  EXPECT_THAT(stop.text, ::testing::HasSubstr("COMMAND_APPLIED"));
 
   ASSERT_TRUE(eventually([&] { return fs::exists(summary) && fs::file_size(summary) > 0; }, 30s))
       << read_file(log);

@@ -1,14 +1,20 @@
-// crane-cmd: send one command to craned and print its answer.
+// crane-cmd: send one command to craned and print its verdict.
 //
-//   crane-cmd [--domain N] [--crane-id ID] [--dds-config FILE] [--sender NAME]
-//             [--timeout S] goto X | stop | resume | estop | reset
+//   crane-cmd [--domain N] [--crane-id ID] [--dds-config FILE] [--security DIR]
+//             [--sender NAME] [--timeout S] goto X | stop | resume | estop | reset
 //
-// Publishes a craned/command sample with a fresh sequence number (the
-// wall-clock time in ms, so that it increases across invocations), waits for
-// the COMMAND_ACCEPTED or COMMAND_REJECTED event that answers it and prints
-// that event as one JSON line.
-// Exit codes: 0 accepted, 1 rejected, 2 bad arguments (or DDS configuration),
-// 3 timeout (no craned for this crane id answered), 4 DDS error.
+// Publishes the command with a fresh sequence number (the wall-clock time in
+// ms, so that it increases across invocations) in the partition
+// craned/ID/SENDER: STOP and ESTOP on craned/stop, the others on
+// craned/command. Then waits for the ONE verdict that carries this sequence
+// and sender: COMMAND_APPLIED or COMMAND_REFUSED from the control loop, or
+// COMMAND_REJECTED from craned's command reader. Prints it as one JSON line
+// (stdout) and, when not applied, the exact reason (stderr).
+// --security DIR: an identity folder of tools/craned-pki (DDS Security); the
+// sender is then the certificate's CN unless --sender names it.
+// Exit codes: 0 applied, 1 refused or rejected (the reason printed), 2 bad
+// arguments (or DDS configuration), 3 timeout (no verdict), 4 DDS error
+// (also: the permissions do not allow this command).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -17,6 +23,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -29,8 +36,8 @@ namespace {
 
 using namespace craned::dds;
 
-constexpr int kAccepted = 0;
-constexpr int kRejected = 1;
+constexpr int kApplied = 0;
+constexpr int kNotApplied = 1;
 constexpr int kBadArguments = 2;
 constexpr int kTimeout = 3;
 constexpr int kDdsError = 4;
@@ -62,7 +69,8 @@ struct Options {
   std::uint32_t domain = 0;
   std::string crane_id = kDefaultCraneId;
   std::string dds_config;
-  std::string sender = default_sender();
+  std::string sender;  // empty: default_sender(), or the certificate's CN
+  std::string security_dir;
   double timeout_s = 5.0;
   CommandKind kind = CommandKind::kStop;
   double target_m = 0.0;
@@ -76,16 +84,30 @@ int run(const Options& o) {
     std::fprintf(stderr, "crane-cmd: %s\n", e.what());
     return kBadArguments;
   }
+  std::optional<SecurityFiles> security;
+  if (!o.security_dir.empty()) {
+    try {
+      security = security_files_in(o.security_dir, "--security");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "crane-cmd: %s\n", e.what());
+      return kBadArguments;
+    }
+  }
   const auto deadline = monotonic_ns() + static_cast<std::uint64_t>(o.timeout_s * 1e9);
 
-  Participant p(o.domain, config);
+  const bool stop = o.kind == CommandKind::kStop || o.kind == CommandKind::kEstop;
+  const char* topic_name = stop ? kStopTopic : kCommandTopic;
+  Participant p(o.domain, config, security ? &*security : nullptr);
   const dds_entity_t event_topic = p.create_topic(&craned_Event_desc, kEventTopic, set_event_qos);
-  const dds_entity_t command_topic =
-      p.create_topic(&craned_Command_desc, kCommandTopic, set_command_qos);
+  const dds_entity_t command_topic = p.create_topic(&craned_Command_desc, topic_name,
+                                                    stop ? set_stop_qos : set_command_qos);
   // The reader first, so that it is being matched while we wait for the
   // daemon's command reader (the answer is transient local anyway).
-  const dds_entity_t events = p.create_reader(event_topic, set_event_qos, kEventTopic);
-  const dds_entity_t writer = p.create_writer(command_topic, set_command_qos, kCommandTopic);
+  const dds_entity_t events =
+      p.create_reader(event_topic, set_event_qos, kEventTopic, crane_partition(o.crane_id));
+  const dds_entity_t writer =
+      p.create_writer(command_topic, stop ? set_stop_qos : set_command_qos, topic_name,
+                      sender_partition(o.crane_id, o.sender));
 
   // A volatile sample written before discovery is lost: wait for a reader.
   for (;;) {
@@ -94,9 +116,10 @@ int run(const Options& o) {
     if (st.current_count > 0) break;
     if (monotonic_ns() > deadline) {
       std::fprintf(stderr,
-                   "crane-cmd: timeout: no reader of %s on DDS domain %u within %g s "
-                   "(is craned running?)\n",
-                   kCommandTopic, o.domain, o.timeout_s);
+                   "crane-cmd: timeout: no reader of %s for crane \"%s\" on DDS domain %u "
+                   "within %g s (is craned running%s?)\n",
+                   topic_name, o.crane_id.c_str(), o.domain, o.timeout_s,
+                   security ? ", with the same CAs" : ", without DDS Security");
       return kTimeout;
     }
     dds_sleepfor(DDS_MSECS(20));
@@ -128,19 +151,25 @@ int run(const Options& o) {
     const dds_return_t n = check(dds_take(events, ptrs, infos, kBatch, kBatch), "dds_take(event)");
     for (dds_return_t i = 0; i < n; ++i) {
       const craned_Event& e = samples[i];
-      const bool answer =
+      const bool verdict =
           infos[i].valid_data && text_view(e.crane_id) == o.crane_id &&
-          (e.kind == craned_EVENT_COMMAND_ACCEPTED || e.kind == craned_EVENT_COMMAND_REJECTED) &&
+          (e.kind == craned_EVENT_COMMAND_APPLIED || e.kind == craned_EVENT_COMMAND_REFUSED ||
+           e.kind == craned_EVENT_COMMAND_REJECTED) &&
           e.command_sequence == c.sequence && text_view(e.command_sender) == text_view(c.sender);
-      if (!answer) continue;
+      if (!verdict) continue;
       std::printf("%s\n", to_json(e).c_str());
       std::fflush(stdout);
-      return e.kind == craned_EVENT_COMMAND_ACCEPTED ? kAccepted : kRejected;
+      if (e.kind == craned_EVENT_COMMAND_APPLIED) return kApplied;
+      std::fprintf(stderr, "crane-cmd: %s #%u %s: %s\n", to_string(o.kind), c.sequence,
+                   e.kind == craned_EVENT_COMMAND_REFUSED ? "refused by the control loop"
+                                                          : "rejected by craned",
+                   sanitized(text_view(e.reason), kReasonMaxLength + 1).c_str());
+      return kNotApplied;
     }
   }
   std::fprintf(stderr,
-               "crane-cmd: timeout: no answer from crane \"%s\" on DDS domain %u within %g s "
-               "(command #%u from %s)\n",
+               "crane-cmd: timeout: no verdict from crane \"%s\" on DDS domain %u within %g s "
+               "(command #%u from %s; it may still have been applied)\n",
                o.crane_id.c_str(), o.domain, o.timeout_s, c.sequence, o.sender.c_str());
   return kTimeout;
 }
@@ -149,14 +178,24 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app{"crane-cmd: send one command to craned and print its answer as JSON"};
+  CLI::App app{"crane-cmd: send one command to craned and print its verdict as JSON"};
+  app.footer(
+      "Waits for the verdict that carries this command's sequence: COMMAND_APPLIED or\n"
+      "COMMAND_REFUSED (the control loop), COMMAND_REJECTED (craned's command reader).\n"
+      "Exit codes: 0 applied; 1 refused or rejected (the reason on stderr); 2 bad arguments\n"
+      "or DDS configuration; 3 timeout (no verdict within --timeout); 4 DDS error (also:\n"
+      "the DDS Security permissions do not allow this command).");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--crane-id", o.crane_id, "the crane that must execute the command")
       ->capture_default_str();
   app.add_option(
       "--dds-config", o.dds_config,
       "Cyclone DDS configuration file (default: $CYCLONEDDS_URI, else config/cyclonedds.xml)");
-  app.add_option("--sender", o.sender, "sender name sent with the command")->capture_default_str();
+  app.add_option("--security", o.security_dir,
+                 "DDS Security identity folder (tools/craned-pki operator DIR NAME ...: DIR/NAME)");
+  app.add_option("--sender", o.sender,
+                 "sender name (the partition craned/ID/NAME; default: the certificate's CN "
+                 "with --security, else crane-cmd@HOST)");
   app.add_option("--timeout", o.timeout_s, "seconds to wait for the answer")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -197,6 +236,16 @@ int main(int argc, char** argv) {
     o.kind = CommandKind::kEstop;
   } else {
     o.kind = CommandKind::kReset;
+  }
+  if (o.sender.empty()) {
+    o.sender = o.security_dir.empty()
+                   ? default_sender()
+                   : certificate_common_name(o.security_dir + "/cert.pem");
+    if (o.sender.empty()) {
+      std::fprintf(stderr, "crane-cmd: --security = \"%s\": cannot read the CN of cert.pem\n",
+                   o.security_dir.c_str());
+      return kBadArguments;
+    }
   }
   for (const auto& [name, value] :
        {std::pair<const char*, const std::string&>{"--crane-id", o.crane_id},

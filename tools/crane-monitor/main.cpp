@@ -1,7 +1,12 @@
 // crane-monitor: a live view of craned/state and craned/event.
 //
-//   crane-monitor [--domain N] [--crane-id ID] [--dds-config FILE] [--json]
-//                 [--once] [--timeout S]
+//   crane-monitor [--domain N] [--crane-id ID] [--dds-config FILE] [--security DIR]
+//                 [--json] [--once] [--timeout S]
+//
+// Reads the partition craned/ID (--crane-id) or every craned/* partition.
+// --security DIR: an identity folder of tools/craned-pki (monitor or
+// operator): only then does it see a craned that runs with DDS Security, and
+// then only craned participants the CAs vouch for.
 //
 // Text (default): on a terminal one refreshing state line, with the events
 // printed above it as they arrive (the last 50 first: the event topic is
@@ -16,6 +21,7 @@
 
 #include <CLI/CLI.hpp>
 #include <csignal>
+#include <optional>
 #include <cstdio>
 #include <string>
 #include <string_view>
@@ -63,6 +69,7 @@ struct Options {
   std::uint32_t domain = 0;
   std::string crane_id;  // empty: every crane
   std::string dds_config;
+  std::string security_dir;
   bool json = false;
   bool once = false;
   double timeout_s = -1.0;  // < 0: the default
@@ -76,15 +83,26 @@ int run(const Options& o) {
     std::fprintf(stderr, "crane-monitor: %s\n", e.what());
     return 2;
   }
+  std::optional<SecurityFiles> security;
+  if (!o.security_dir.empty()) {
+    try {
+      security = security_files_in(o.security_dir, "--security");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "crane-monitor: %s\n", e.what());
+      return 2;
+    }
+  }
   const double timeout_s = o.timeout_s >= 0.0 ? o.timeout_s : (o.once ? 10.0 : 0.0);
   const bool tty = !o.json && isatty(STDOUT_FILENO) == 1;
 
-  Participant p(o.domain, config);
+  const std::string partition = o.crane_id.empty() ? "craned/*" : crane_partition(o.crane_id);
+  Participant p(o.domain, config, security ? &*security : nullptr);
   const dds_entity_t state_topic = p.create_topic(&craned_State_desc, kStateTopic, set_state_qos);
   const dds_entity_t event_topic = p.create_topic(&craned_Event_desc, kEventTopic, set_event_qos);
-  const dds_entity_t states = p.create_reader(state_topic, set_state_qos, kStateTopic);
+  const dds_entity_t states = p.create_reader(state_topic, set_state_qos, kStateTopic, partition);
   // --once is about the first state sample only: no events then.
-  const dds_entity_t events = o.once ? 0 : p.create_reader(event_topic, set_event_qos, kEventTopic);
+  const dds_entity_t events =
+      o.once ? 0 : p.create_reader(event_topic, set_event_qos, kEventTopic, partition);
 
   const dds_entity_t ws = check(dds_create_waitset(p.get()), "dds_create_waitset");
   const dds_entity_t state_cond =
@@ -175,6 +193,8 @@ int main(int argc, char** argv) {
   app.add_option(
       "--dds-config", o.dds_config,
       "Cyclone DDS configuration file (default: $CYCLONEDDS_URI, else config/cyclonedds.xml)");
+  app.add_option("--security", o.security_dir,
+                 "DDS Security identity folder (tools/craned-pki monitor DIR NAME: DIR/NAME)");
   app.add_flag("--json", o.json, "one JSON object per line per sample");
   app.add_flag("--once", o.once, "exit 0 after the first state sample");
   app.add_option(

@@ -4,14 +4,17 @@
 //          [--log run.csv] [--summary run.json] [--status] [--no-dds]
 //
 // Exit status: 0 after a controlled stop (or a valid --check-config), 2 for a
-// configuration error (nothing was started), 1 for any other start-up failure.
+// configuration error (nothing was started), 3 when another craned already
+// runs with the same dds.crane_id on the DDS domain (nothing was started),
+// 1 for any other start-up failure.
 //
 // Threads (docs/daemon.md has the table): this main thread sets everything
 // up, then waits for SIGTERM/SIGINT (blocked everywhere, taken with
 // sigtimedwait), feeds the systemd watchdog while the loop's cycle counter
 // advances and prints the status lines. The control thread runs
 // ControlLoop::run; the telemetry thread writes the CSV and the summary; the
-// DDS bridge has its publisher and command threads.
+// event thread (dds::EventHub) gives every event to the journal and, with DDS,
+// to the DDS bridge, which has its publisher and command threads.
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -32,6 +35,8 @@
 #include "craned/daemon/run_summary.hpp"
 #include "craned/daemon/telemetry_sink.hpp"
 #include "craned/dds/bridge.hpp"
+#include "craned/dds/event_hub.hpp"
+#include "craned/dds/journal.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/dds/settings.hpp"
 #include "craned/service/logging.hpp"
@@ -46,6 +51,7 @@ using namespace craned::daemon;
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitConfig = 2;
+constexpr int kExitCraneIdConflict = 3;
 
 struct Options {
   std::string config;
@@ -130,16 +136,39 @@ int run(const Options& opt) {
 
   auto channels = std::make_unique<dds::RtChannels>();
   auto telemetry = std::make_unique<TelemetryQueue>();
+  // Every event of the daemon goes through one thread: the journal always,
+  // DDS when it runs (dds::EventHub).
+  // The bridge is destroyed before the hub it posts into; once the hub has
+  // started, every way out stops it first (it delivers to the bridge).
+  dds::JournalSink journal;
+  dds::EventHub events(channels->events);
+  events.add_sink(journal);
   std::unique_ptr<dds::DdsBridge> bridge;
   if (opt.dds) {
     try {
       bridge = std::make_unique<dds::DdsBridge>(
           dds::make_bridge_config(config.dds, config.travel.x_min_m, config.travel.x_max_m),
-          *channels);
+          *channels, events);
+      if (bridge->secure()) {
+        spdlog::info("dds: DDS Security on: identity {} ({})",
+                     dds::certificate_common_name(config.dds.security->certificate),
+                     config.dds.security->certificate);
+      } else {
+        spdlog::warn(
+            "dds: DDS Security is OFF (no dds.security in {}): anyone on DDS domain {} can "
+            "command this crane and forge its state; use it on a closed loopback or lab network "
+            "only (docs/security.md)",
+            opt.config, config.dds.domain_id);
+      }
+      bridge->check_unique();
+    } catch (const dds::CraneIdConflict& e) {
+      spdlog::error("dds: {}; not starting (exit {})", e.what(), kExitCraneIdConflict);
+      return kExitCraneIdConflict;
     } catch (const std::exception& e) {
       spdlog::error("dds: {}", e.what());
       return kExitFailure;
     }
+    events.add_sink(*bridge);
   }
 
   std::unique_ptr<TelemetrySink> sink;
@@ -172,6 +201,22 @@ int run(const Options& opt) {
           : 0;
 
   sink->start();
+  {
+    // The supervisor's mode before the first cycle (IDLE), not a default.
+    const dds::StateRecord none;
+    const dds::Mode initial = to_dds_mode(loop.mode());
+    std::string what = "craned started";
+    if (bridge) {
+      what += ": crane " + config.dds.crane_id + " on DDS domain " +
+              std::to_string(config.dds.domain_id) +
+              (bridge->secure() ? ", DDS Security on" : ", DDS Security OFF");
+    } else {
+      what += " without DDS";
+    }
+    events.post(dds::make_event(dds::EventKind::kStarted, dds::monotonic_ns(), initial, initial,
+                                none, 0.0, what));
+  }
+  events.start();
   if (bridge) bridge->start();
 
   std::atomic<bool> loop_done{false};
@@ -186,6 +231,9 @@ int run(const Options& opt) {
   if (!started.started) {
     spdlog::error("control thread: {}", started.warning);
     deactivate_all(system, clock.now());
+    events.stop();
+    if (bridge) bridge->stop();
+    bridge.reset();  // before the hub it posts into
     return kExitFailure;
   }
   if (!started.warning.empty()) spdlog::warn("control thread: {}", started.warning);
@@ -210,12 +258,9 @@ int run(const Options& opt) {
       service::notify_stopping();
       loop.request_shutdown();
     }
-    if (!bridge) {  // nobody publishes: empty the DDS queues so they do not count drops
+    if (!bridge) {  // nobody publishes state: empty its queue so that it counts no drops
       dds::StateRecord st;
       while (channels->state.try_pop(st)) {
-      }
-      dds::EventRecord ev;
-      while (channels->events.try_pop(ev)) {
       }
     }
     const TimeNs now = monotonic_now_ns();
@@ -238,7 +283,15 @@ int run(const Options& opt) {
 
   // 6. Shut down: the loop has already disabled the drive.
   deactivate_all(system, clock.now());
+  {
+    const dds::StateRecord none;
+    const dds::Mode last = to_dds_mode(loop.mode());
+    events.post(dds::make_event(dds::EventKind::kStopping, dds::monotonic_ns(), last, last, none,
+                                0.0, "craned stopping"));
+  }
+  events.stop();  // the loop's last events and STOPPING, to the journal and DDS
   if (bridge) bridge->stop();
+  bridge.reset();  // before the hub it posts into
   sink->stop();
 
   const LoopCounters& n = loop.counters();

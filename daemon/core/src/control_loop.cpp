@@ -120,10 +120,14 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
     commands.target_m = *config_.startup_goto_m;
     startup_goto_pending_ = false;
   }
+  // STOP and ESTOP first, from their own queue (issue 12); every command
+  // taken is answered by one verdict at the end of the cycle (publish()).
+  cycle_commands_.clear();
+  mode_before_commands_ = last_mode_;
   dds::CommandRecord c;
-  while (channels_.commands.try_pop(c)) {
+  while (channels_.stops.try_pop(c) || channels_.commands.try_pop(c)) {
     ++counters_.commands;
-    last_command_[static_cast<int>(c.kind)] = c;
+    cycle_commands_.add(c);
     switch (c.kind) {
       case dds::CommandKind::kGoto:
         commands.go_to = true;
@@ -210,19 +214,20 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
                                    "arrived at the target"));
         break;
       case safety::EventType::kCommandRejected: {
+        // The supervisor's refusal becomes this command's verdict (below).
         const dds::CommandKind kind = to_dds_command(e.command);
-        dds::EventRecord r = dds::make_event(dds::EventKind::kCommandRejected, stamp, s.mode,
-                                             s.mode, s, 0.0, dds::to_string(kind));
-        append(r.reason, " does not apply in mode ");
-        append(r.reason, safety::to_string(e.from));
-        const dds::CommandRecord& c = last_command_[static_cast<int>(kind)];
-        r.command_sequence = c.sequence;
-        for (std::size_t i = 0; i < sizeof r.command_sender; ++i) r.command_sender[i] = c.sender[i];
-        push_event(r);
+        char reason[dds::kReasonMaxLength + 1] = {};
+        append(reason, dds::to_string(kind));
+        append(reason, " refused: does not apply in mode ");
+        append(reason, safety::to_string(e.from));
+        cycle_commands_.refuse(kind, reason);
         break;
       }
     }
   }
+  cycle_commands_.finish(stamp, to_dds_mode(mode_before_commands_), s.mode, s,
+                         [this](const dds::EventRecord& v) { push_event(v); });
+  cycle_commands_.clear();
   if (backpressure_) {
     while (!telemetry_.try_push(rec)) sched_yield();
   } else if (!telemetry_.try_push(rec)) {

@@ -79,7 +79,7 @@ const char* mode_name(craned_Mode mode) {
 }
 
 const char* event_kind_name(craned_EventKind kind) {
-  if (kind < craned_EVENT_INFO || kind > craned_EVENT_OVERRUN) return "?";
+  if (kind < craned_EVENT_INFO || kind > craned_EVENT_CRANE_ID_CONFLICT) return "?";
   return to_string(static_cast<EventKind>(kind));
 }
 
@@ -121,6 +121,9 @@ std::string to_json(const craned_Event& e) {
       .u64("command_sequence", e.command_sequence)
       .raw("command_sender", text(e.command_sender))
       .raw("reason", text(e.reason))
+      .boolean("obstacle_present", e.obstacle_present)
+      .num("obstacle_distance_m", e.obstacle_distance_m)
+      .num("zone_length_m", e.zone_length_m)
       .done();
 }
 

@@ -32,18 +32,22 @@ const char* to_string(EventKind kind) noexcept {
       return "MODE_CHANGE";
     case EventKind::kFault:
       return "FAULT";
-    case EventKind::kFaultCleared:
-      return "FAULT_CLEARED";
+    case EventKind::kFaultInputsClear:
+      return "FAULT_INPUTS_CLEAR";
     case EventKind::kBrakeDecision:
       return "BRAKE_DECISION";
     case EventKind::kUnavoidable:
       return "UNAVOIDABLE";
-    case EventKind::kCommandAccepted:
-      return "COMMAND_ACCEPTED";
+    case EventKind::kCommandApplied:
+      return "COMMAND_APPLIED";
     case EventKind::kCommandRejected:
       return "COMMAND_REJECTED";
     case EventKind::kOverrun:
       return "OVERRUN";
+    case EventKind::kCommandRefused:
+      return "COMMAND_REFUSED";
+    case EventKind::kCraneIdConflict:
+      return "CRANE_ID_CONFLICT";
   }
   return "?";
 }

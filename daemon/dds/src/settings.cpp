@@ -22,9 +22,17 @@ DdsSettings read_dds_settings(config::MapReader& r) {
   }
   s.config_file = file.string();
 
+  s.duplicate_check_s = r.number_or("duplicate_check_s", 3.0);
+  if (!(s.duplicate_check_s >= 0.0 && s.duplicate_check_s <= 60.0)) {
+    r.fail("duplicate_check_s", std::to_string(s.duplicate_check_s) + ": must be in [0, 60] s");
+  }
+
   if (r.has("commands")) {
     config::MapReader c = r.map("commands");
     s.max_per_second = static_cast<std::uint32_t>(c.integer_or("max_per_second", 5, 1, 1000));
+    s.max_senders = static_cast<std::uint32_t>(c.integer_or("max_senders", 64, 1, 100000));
+    s.sequence_window =
+        static_cast<std::uint32_t>(c.integer_or("sequence_window", 60000, 1, 1'000'000'000));
     if (c.has("allowed_senders")) {
       const YAML::Node list = c.node("allowed_senders");
       if (!list.IsSequence()) c.fail("allowed_senders", "must be a list of sender names");
@@ -37,6 +45,38 @@ DdsSettings read_dds_settings(config::MapReader& r) {
       }
     }
     c.finish();
+  }
+
+  if (r.has("security")) {
+    config::MapReader sec = r.map("security");
+    const std::filesystem::path base = std::filesystem::path(r.source()).parent_path();
+    // A relative path is relative to this YAML file; every file must exist.
+    const auto path_of = [&](const char* key, bool required) -> std::string {
+      if (!required && !sec.has(key)) return "";
+      std::filesystem::path p = sec.string(key);
+      if (p.is_relative()) p = base / p;
+      std::error_code e;
+      if (!std::filesystem::is_regular_file(p, e)) {
+        sec.fail(key, "\"" + p.string() + "\": no such file");
+      }
+      return p.string();
+    };
+    SecurityFiles f;
+    f.identity_ca = path_of("identity_ca", true);
+    f.permissions_ca = path_of("permissions_ca", true);
+    f.governance = path_of("governance", true);
+    f.certificate = path_of("certificate", true);
+    f.private_key = path_of("private_key", true);
+    f.permissions = path_of("permissions", true);
+    f.crl = path_of("crl", false);
+    f.plugin_dir = sec.string_or("plugin_dir", default_security_plugin_dir());
+    try {
+      check_security_files(f, "dds.security");
+    } catch (const std::exception& e) {
+      sec.fail("plugin_dir", e.what());
+    }
+    sec.finish();
+    s.security = f;
   }
   r.finish();
   return s;
@@ -51,6 +91,10 @@ DdsBridgeConfig make_bridge_config(const DdsSettings& s, double x_min_m, double 
   c.commands.x_max_m = x_max_m;
   c.commands.max_per_second = s.max_per_second;
   c.commands.allowed_senders = s.allowed_senders;
+  c.commands.max_senders = s.max_senders;
+  c.commands.sequence_window = s.sequence_window;
+  c.security = s.security;
+  c.duplicate_check_s = s.duplicate_check_s;
   return c;
 }
 

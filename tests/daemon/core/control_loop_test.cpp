@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
 
 #include "craned/drivers/sim/drive.hpp"
 #include "loop_rig.hpp"
@@ -327,22 +328,63 @@ TEST(ControlLoop, CommandsFromTheQueueDriveTheSupervisor) {
   rig.step();
   EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
   EXPECT_DOUBLE_EQ(rig.records().back().target_m, 0.5);
-  // RESUME does not apply while moving: rejected, answered with the sender.
+  // RESUME does not apply while moving: refused, answered with the sender.
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 2)));
   rig.step();
-  bool rejected = false;
+  int refused = 0, applied = 0;
   for (const dds::EventRecord& e : rig.events()) {
-    if (e.kind != dds::EventKind::kCommandRejected) continue;
-    rejected = true;
+    if (e.kind == dds::EventKind::kCommandApplied) {
+      ++applied;
+      EXPECT_EQ(e.command_sequence, 1u);  // the GOTO
+      EXPECT_STREQ(e.reason, "GOTO target_m = 0.5 m applied");
+      EXPECT_EQ(e.mode_from, dds::Mode::kIdle);
+      EXPECT_EQ(e.mode_to, dds::Mode::kMoving);
+    }
+    if (e.kind != dds::EventKind::kCommandRefused) continue;
+    ++refused;
     EXPECT_EQ(e.command_sequence, 2u);
     EXPECT_STREQ(e.command_sender, "operator-7");
-    EXPECT_THAT(e.reason, ::testing::HasSubstr("RESUME does not apply in mode"));
+    EXPECT_THAT(e.reason, ::testing::HasSubstr("RESUME refused: does not apply in mode MOVING"));
   }
-  EXPECT_TRUE(rejected);
-  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kStop, 3)));
+  EXPECT_EQ(refused, 1);
+  EXPECT_EQ(applied, 1);
+  // STOP comes through its own queue, before the commands.
+  ASSERT_TRUE(rig.channels().stops.try_push(command(dds::CommandKind::kStop, 3)));
   rig.step();
   EXPECT_EQ(rig.loop().mode(), Mode::kBraking);
   EXPECT_EQ(rig.loop().counters().commands, 3u);
+  int stop_verdicts = 0;
+  for (const dds::EventRecord& e : rig.events()) {
+    stop_verdicts += e.kind == dds::EventKind::kCommandApplied && e.command_sequence == 3;
+  }
+  EXPECT_EQ(stop_verdicts, 1);
+}
+
+TEST(ControlLoop, EveryCommandTakenGetsExactlyOneVerdict) {
+  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  rig.step();
+  // Two GOTOs in one cycle: the later one acts, the earlier is superseded.
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 10, 0.4)));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 11, 0.6)));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kReset, 12)));
+  rig.step();
+  std::map<std::uint32_t, int> verdicts;
+  for (const dds::EventRecord& e : rig.events()) {
+    if (e.kind != dds::EventKind::kCommandApplied && e.kind != dds::EventKind::kCommandRefused)
+      continue;
+    verdicts[e.command_sequence]++;
+    if (e.command_sequence == 10) {
+      EXPECT_EQ(e.kind, dds::EventKind::kCommandRefused);
+      EXPECT_THAT(e.reason, ::testing::HasSubstr("superseded by GOTO #11 from operator-7"));
+    }
+    if (e.command_sequence == 11) EXPECT_EQ(e.kind, dds::EventKind::kCommandApplied);
+    if (e.command_sequence == 12) {
+      EXPECT_EQ(e.kind, dds::EventKind::kCommandRefused);  // nothing to reset in IDLE
+    }
+  }
+  EXPECT_EQ(verdicts.size(), 3u);
+  for (const auto& [seq, n] : verdicts) EXPECT_EQ(n, 1) << "#" << seq;
+  EXPECT_DOUBLE_EQ(rig.records().back().target_m, 0.6);
 }
 
 TEST(ControlLoop, ResetAfterADriveTripReArmsTheDriveAtRest) {

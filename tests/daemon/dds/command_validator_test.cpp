@@ -99,38 +99,38 @@ TEST(CommandValidator, IgnoresTheTargetOfOtherKinds) {
 
 TEST(CommandValidator, RejectsARepeatedSequence) {
   CommandValidator v(policy());
-  ASSERT_TRUE(v.check(cmd(5, kStop), kSecond).accepted);
-  const Verdict r = v.check(cmd(5, kStop), 2 * kSecond);
+  ASSERT_TRUE(v.check(cmd(5, kResume), kSecond).accepted);
+  const Verdict r = v.check(cmd(5, kResume), 2 * kSecond);
   EXPECT_FALSE(r.accepted);
   EXPECT_EQ(r.reason, "sequence = 5 from \"op\": not newer than 5 (repeated or out of order)");
 }
 
 TEST(CommandValidator, RejectsAnOlderSequence) {
   CommandValidator v(policy());
-  ASSERT_TRUE(v.check(cmd(10, kStop), kSecond).accepted);
-  const Verdict r = v.check(cmd(9, kStop), 2 * kSecond);
+  ASSERT_TRUE(v.check(cmd(10, kResume), kSecond).accepted);
+  const Verdict r = v.check(cmd(9, kResume), 2 * kSecond);
   EXPECT_FALSE(r.accepted);
   EXPECT_THAT(r.reason, HasSubstr("sequence = 9"));
 }
 
 TEST(CommandValidator, AcceptsAGapInTheSequence) {
   CommandValidator v(policy());
-  ASSERT_TRUE(v.check(cmd(10, kStop), kSecond).accepted);
-  EXPECT_TRUE(v.check(cmd(1000, kStop), 2 * kSecond).accepted);
+  ASSERT_TRUE(v.check(cmd(10, kResume), kSecond).accepted);
+  EXPECT_TRUE(v.check(cmd(1000, kResume), 2 * kSecond).accepted);
 }
 
 TEST(CommandValidator, SequenceMayWrapAround) {
   CommandValidator v(policy());
-  ASSERT_TRUE(v.check(cmd(0xFFFFFFFEu, kStop), kSecond).accepted);
-  EXPECT_TRUE(v.check(cmd(3, kStop), 2 * kSecond).accepted);  // 3 is newer after the wrap
-  EXPECT_FALSE(v.check(cmd(0xFFFFFFFFu, kStop), 3 * kSecond).accepted);  // now old
+  ASSERT_TRUE(v.check(cmd(0xFFFFFFFEu, kResume), kSecond).accepted);
+  EXPECT_TRUE(v.check(cmd(3, kResume), 2 * kSecond).accepted);  // 3 is newer after the wrap
+  EXPECT_FALSE(v.check(cmd(0xFFFFFFFFu, kResume), 3 * kSecond).accepted);  // now old
 }
 
 TEST(CommandValidator, SequencesAreCountedPerSender) {
   CommandValidator v(policy());
-  ASSERT_TRUE(v.check(cmd(5, kStop, 0.0, "a"), kSecond).accepted);
-  EXPECT_TRUE(v.check(cmd(5, kStop, 0.0, "b"), kSecond).accepted);
-  EXPECT_FALSE(v.check(cmd(5, kStop, 0.0, "a"), kSecond).accepted);
+  ASSERT_TRUE(v.check(cmd(5, kResume, 0.0, "a"), kSecond).accepted);
+  EXPECT_TRUE(v.check(cmd(5, kResume, 0.0, "b"), kSecond).accepted);
+  EXPECT_FALSE(v.check(cmd(5, kResume, 0.0, "a"), kSecond).accepted);
 }
 
 TEST(CommandValidator, ARejectedCommandStillUsesUpItsSequence) {
@@ -143,26 +143,34 @@ TEST(CommandValidator, ARejectedCommandStillUsesUpItsSequence) {
 
 TEST(CommandValidator, RejectsAnEmptySender) {
   CommandValidator v(policy());
-  const Verdict r = v.check(cmd(1, kStop, 0.0, ""), kSecond);
+  const Verdict r = v.check(cmd(1, kGoto, 1.0, ""), kSecond);
   EXPECT_FALSE(r.accepted);
   EXPECT_EQ(r.reason, "sender = \"\": must not be empty");
 }
 
-TEST(CommandValidator, AnyNonEmptySenderIsAllowedWithoutAList) {
+TEST(CommandValidator, AnyValidSenderIsAllowedWithoutAList) {
   CommandValidator v(policy());
-  EXPECT_TRUE(v.check(cmd(1, kStop, 0.0, "anyone"), kSecond).accepted);
+  EXPECT_TRUE(v.check(cmd(1, kReset, 0.0, "anyone"), kSecond).accepted);
+  const Verdict bad = v.check(cmd(1, kReset, 0.0, "evil\n\x1b[2J"), kSecond);
+  EXPECT_FALSE(bad.accepted);
+  // The sender text in the reason is sanitized: no newline, no ESC.
+  EXPECT_EQ(bad.reason.find('\n'), std::string::npos);
+  EXPECT_EQ(bad.reason.find('\x1b'), std::string::npos);
+  EXPECT_THAT(bad.reason, HasSubstr("sender = \"evil\\x0a\\x1b[2J\""));
 }
 
 TEST(CommandValidator, OnlyListedSendersWhenAListIsConfigured) {
   CommandPolicy p = policy();
   p.allowed_senders = {"console", "plc"};
   CommandValidator v(p);
-  EXPECT_TRUE(v.check(cmd(1, kStop, 0.0, "console"), kSecond).accepted);
-  EXPECT_TRUE(v.check(cmd(1, kStop, 0.0, "plc"), kSecond).accepted);
-  const Verdict r = v.check(cmd(1, kEstop, 0.0, "intruder"), kSecond);
+  EXPECT_TRUE(v.check(cmd(1, kReset, 0.0, "console"), kSecond).accepted);
+  EXPECT_TRUE(v.check(cmd(1, kReset, 0.0, "plc"), kSecond).accepted);
+  const Verdict r = v.check(cmd(1, kReset, 0.0, "intruder"), kSecond);
   EXPECT_FALSE(r.accepted);
   EXPECT_EQ(r.reason, "sender = \"intruder\": not in dds.commands.allowed_senders");
   EXPECT_EQ(v.senders_tracked(), 2u);  // a refused sender leaves no state behind
+  // A stop from anyone still gets through (the safe direction).
+  EXPECT_TRUE(v.check(cmd(2, kEstop, 0.0, "intruder"), kSecond).accepted);
 }
 
 TEST(CommandValidator, RateLimitsPerSenderInAOneSecondWindow) {
@@ -192,15 +200,66 @@ TEST(CommandValidator, StopAndEstopAreNeverRateLimited) {
   EXPECT_TRUE(v.check(cmd(7, kEstop), t0).accepted);
 }
 
-TEST(CommandValidator, ForgetsTheLeastRecentlySeenSenderWhenFull) {
-  CommandPolicy p = policy();
-  p.max_senders = 2;
-  CommandValidator v(p);
-  ASSERT_TRUE(v.check(cmd(5, kStop, 0.0, "a"), 1 * kSecond).accepted);
-  ASSERT_TRUE(v.check(cmd(5, kStop, 0.0, "b"), 2 * kSecond).accepted);
-  ASSERT_TRUE(v.check(cmd(5, kStop, 0.0, "c"), 3 * kSecond).accepted);  // forgets "a"
-  EXPECT_EQ(v.senders_tracked(), 2u);
-  EXPECT_FALSE(v.check(cmd(5, kStop, 0.0, "b"), 4 * kSecond).accepted);  // still known
+TEST(CommandValidator, NeverForgetsASenderSoAReplayAfterManySendersIsStillRejected) {
+  // The attack: 70 fresh names used to push "op" out of the 64-entry
+  // table, then op's old command replayed.
+  CommandValidator v(policy());  // max_senders 64
+  ASSERT_TRUE(v.check(cmd(500, kReset, 0.0, "op"), kSecond).accepted);
+  for (int i = 0; i < 70; ++i) {
+    (void)v.check(cmd(1, kReset, 0.0, "fresh-" + std::to_string(i)), 2 * kSecond);
+  }
+  EXPECT_EQ(v.senders_tracked(), 64u);
+  const Verdict replay = v.check(cmd(500, kReset, 0.0, "op"), 3 * kSecond);
+  EXPECT_FALSE(replay.accepted);
+  EXPECT_THAT(replay.reason, HasSubstr("not newer than 500"));
+  // The 65th and later names are refused, naming the table; stops still pass.
+  const Verdict full = v.check(cmd(1, kGoto, 1.0, "fresh-69"), 4 * kSecond);
+  EXPECT_FALSE(full.accepted);
+  EXPECT_THAT(full.reason, HasSubstr("sender table full (64 senders"));
+  EXPECT_TRUE(v.check(cmd(2, kEstop, 0.0, "fresh-99"), 4 * kSecond).accepted);
+  EXPECT_EQ(v.senders_tracked(), 64u);  // stops take no room
+}
+
+TEST(CommandValidator, AFarFutureSequenceIsRejectedAndLocksNobodyOut) {
+  // The attack: one command about 2^31 ahead.
+  CommandValidator v(policy());  // sequence_window 60000
+  const std::uint64_t t0 = 100 * kSecond;
+  ASSERT_TRUE(v.check(cmd(1000, kReset), t0).accepted);
+  const Verdict far = v.check(cmd(1000 + 0x7FFFFFF0u, kReset), t0 + kSecond);
+  EXPECT_FALSE(far.accepted);
+  EXPECT_THAT(far.reason, HasSubstr("more than sequence_window 60000 + 1000 ms"));
+  // Not remembered: the sender's next number, a second later, is accepted.
+  EXPECT_TRUE(v.check(cmd(3000, kResume), t0 + 2 * kSecond).accepted);
+  // Just inside: the window plus the milliseconds elapsed since the last one.
+  EXPECT_TRUE(v.check(cmd(3000 + 60'000 + 5'000, kResume), t0 + 7 * kSecond).accepted);
+  EXPECT_FALSE(v.check(cmd(65'000 + 3000 + 60'000 + 1'001, kResume), t0 + 8 * kSecond).accepted);
+  // And the stops of a sender are never refused, whatever the number.
+  EXPECT_TRUE(v.check(cmd(5, kEstop), t0 + 9 * kSecond).accepted);
+  EXPECT_TRUE(v.check(cmd(5, kStop), t0 + 9 * kSecond).accepted);
+}
+
+TEST(CommandValidator, AClockBasedSenderFitsTheWindowAfterAnyPause) {
+  // crane-cmd's sequence is its wall clock in ms: after a day of silence it
+  // is 86.4 million ahead, which the elapsed time allows.
+  CommandValidator v(policy());
+  const std::uint64_t t0 = 10 * kSecond;
+  const std::uint32_t ms0 = 1'700'000'000u;
+  ASSERT_TRUE(v.check(cmd(ms0, kReset), t0).accepted);
+  const std::uint64_t day = 86'400ULL * kSecond;
+  EXPECT_TRUE(v.check(cmd(ms0 + 86'400'000u + 250u, kResume), t0 + day).accepted);
+}
+
+TEST(CommandValidator, StopsAreAcceptedFromAnyoneWithAnySequence) {
+  CommandValidator v(policy());
+  ASSERT_TRUE(v.check(cmd(100, kGoto, 1.0), kSecond).accepted);
+  for (std::uint32_t seq : {100u, 50u, 100u, 0x80000000u}) {
+    const Verdict r = v.check(cmd(seq, kEstop), kSecond);
+    EXPECT_TRUE(r.accepted) << seq;
+    EXPECT_EQ(r.record.kind, CommandKind::kEstop);
+  }
+  const Verdict anon = v.check(cmd(1, kStop, 0.0, ""), kSecond);
+  EXPECT_TRUE(anon.accepted);
+  EXPECT_STREQ(anon.record.sender, "?");
 }
 
 TEST(CommandValidator, RefusesAnInconsistentPolicyNamingTheField) {

@@ -17,6 +17,9 @@
 #include <vector>
 
 #include "craned/dds/bridge.hpp"
+#include "craned/dds/event_hub.hpp"
+#include "craned/dds/records.hpp"
+#include "craned/dds/verdicts.hpp"
 
 namespace craned::dds {
 namespace {
@@ -52,31 +55,42 @@ std::string dds_args(std::uint32_t domain) {
          kConfig;
 }
 
-// A DdsBridge plus a stand-in for the real-time loop.
+// A DdsBridge plus a stand-in for the real-time loop: it pushes a state
+// every 20 ms and answers every command it takes with the loop's verdict
+// (dds::CycleCommands): applied, except RESUME, which it refuses.
 class FakeDaemon {
  public:
-  explicit FakeDaemon(std::uint32_t domain) : channels_(std::make_unique<RtChannels>()) {
+  explicit FakeDaemon(std::uint32_t domain)
+      : channels_(std::make_unique<RtChannels>()), hub_(channels_->events) {
     DdsBridgeConfig c;
     c.domain_id = domain;
     c.crane_id = kCrane;
     c.dds_config = loopback_config_xml();
     c.commands.x_min_m = 0.0;
     c.commands.x_max_m = 10.0;
-    bridge_ = std::make_unique<DdsBridge>(c, *channels_);
+    bridge_ = std::make_unique<DdsBridge>(c, *channels_, hub_);
+    hub_.add_sink(*bridge_);
+    hub_.start();
     bridge_->start();
     loop_ = std::thread([this] {
       StateRecord s;
       s.mode = Mode::kIdle;
+      CycleCommands cycle;
       while (!stop_) {
         s.cycle++;
         s.stamp_ns = monotonic_ns();
         s.x_m = 1.5;
         channels_->state.try_push(s);
+        cycle.clear();
         CommandRecord cmd;
-        while (channels_->commands.try_pop(cmd)) {
+        while (channels_->stops.try_pop(cmd) || channels_->commands.try_pop(cmd)) {
+          cycle.add(cmd);
           std::lock_guard<std::mutex> lock(mutex_);
           commands_.push_back(cmd);
         }
+        cycle.refuse(CommandKind::kResume, "RESUME refused: corridor clear for 0.4 s of 2.0 s");
+        cycle.finish(s.stamp_ns, s.mode, s.mode, s,
+                     [this](const EventRecord& v) { (void)channels_->events.try_push(v); });
         std::this_thread::sleep_for(20ms);
       }
     });
@@ -84,6 +98,7 @@ class FakeDaemon {
   ~FakeDaemon() {
     stop_ = true;
     loop_.join();
+    hub_.stop();
     bridge_->stop();
   }
   std::vector<CommandRecord> commands() {
@@ -93,6 +108,7 @@ class FakeDaemon {
 
  private:
   std::unique_ptr<RtChannels> channels_;
+  EventHub hub_;
   std::unique_ptr<DdsBridge> bridge_;
   std::atomic<bool> stop_{false};
   std::thread loop_;
@@ -122,14 +138,14 @@ TEST(CraneMonitor, OnceFailsWhenNoStateArrives) {
   EXPECT_THAT(r.out, HasSubstr("no craned/state sample"));
 }
 
-TEST(CraneCmd, GotoInsideTheLimitsIsAcceptedAndReachesTheLoop) {
+TEST(CraneCmd, GotoInsideTheLimitsIsAppliedByTheLoopAndExitsZero) {
   FakeDaemon daemon(83);
   const Result r = run(kBin + "crane-cmd" + dds_args(83) + " --timeout 30 goto 3.5");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_ACCEPTED\""));
-  EXPECT_THAT(r.out, HasSubstr("\"reason\":\"GOTO target_m = 3.5 m\""));
-  EXPECT_THAT(r.out, HasSubstr("\"x_m\":1.5"));  // the state when it was accepted
-  // The answer is sent after the command was queued for the loop.
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
+  EXPECT_THAT(r.out, HasSubstr("\"reason\":\"GOTO target_m = 3.5 m applied\""));
+  EXPECT_THAT(r.out, HasSubstr("\"x_m\":1.5"));  // the state when the loop applied it
+  // The verdict comes from the loop, after it took the command.
   bool seen = false;
   for (int i = 0; i < 1000 && !seen; ++i) {
     for (const auto& c : daemon.commands())
@@ -141,10 +157,37 @@ TEST(CraneCmd, GotoInsideTheLimitsIsAcceptedAndReachesTheLoop) {
 
 TEST(CraneCmd, GotoOutsideTheLimitsIsRejectedWithTheReason) {
   FakeDaemon daemon(84);
-  const Result r = run(kBin + "crane-cmd" + dds_args(84) + " --timeout 30 goto 99");
+  const Result r = run(kBin + "crane-cmd" + dds_args(84) + " --timeout 30 goto 99 2>&1");
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_REJECTED\""));
   EXPECT_THAT(r.out, HasSubstr("target_m = 99: outside the travel limits [0, 10] m"));
+  EXPECT_THAT(r.out, HasSubstr("rejected by craned: GOTO rejected: target_m = 99"));
+}
+
+TEST(CraneCmd, ACommandTheLoopRefusesExitsOneWithTheLoopsExactReason) {
+  FakeDaemon daemon(105);
+  const Result r = run(kBin + "crane-cmd" + dds_args(105) + " --timeout 30 resume 2>&1");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_REFUSED\""));
+  EXPECT_THAT(r.out, HasSubstr("refused by the control loop: RESUME refused: corridor clear for "
+                               "0.4 s of 2.0 s"));
+}
+
+TEST(CraneCmd, EstopGoesOverTheStopTopicAndIsApplied) {
+  FakeDaemon daemon(106);
+  const Result r = run(kBin + "crane-cmd" + dds_args(106) + " --timeout 30 estop");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
+  bool seen = false;
+  for (const auto& c : daemon.commands()) seen |= c.kind == CommandKind::kEstop;
+  EXPECT_TRUE(seen);
+}
+
+TEST(CraneCmd, HelpDocumentsTheExitCodes) {
+  const Result r = run(kBin + "crane-cmd --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_THAT(r.out, HasSubstr("Exit codes: 0 applied; 1 refused or rejected"));
+  EXPECT_THAT(r.out, HasSubstr("3 timeout"));
 }
 
 TEST(CraneCmd, BadArgumentsExitWithTwo) {
@@ -172,7 +215,7 @@ TEST(CraneCmd, UsesCycloneddsUriWhenNoConfigIsGiven) {
   const Result r = run("CYCLONEDDS_URI=file://" + kConfig + " " + kBin + "crane-cmd --domain 86" +
                        " --crane-id " + kCrane + " --timeout 30 stop");
   EXPECT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_ACCEPTED\""));
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
 }
 
 }  // namespace

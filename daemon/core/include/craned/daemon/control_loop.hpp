@@ -8,7 +8,8 @@
 //      acted, corrected with a fresh sample); each carried from its own
 //      stamp to the cycle's time (DelayCompensator);
 //   4. the nearest obstacle in the corridor from the newest scan (perception);
-//   5. commands from DDS (RtChannels::commands) and the fault input (stale
+//   5. commands from DDS (RtChannels::stops first, then ::commands; each
+//      answered by one verdict event, dds::CycleCommands) and the fault input (stale
 //      streams, implausible values, drive not enabled, overruns in a row);
 //   6. SafetyCycle::step: supervisor, nominal or braking controller -> force,
 //      on the state carried on to the time this force will act (the
@@ -46,6 +47,7 @@
 #include "craned/daemon/swing_observer.hpp"
 #include "craned/daemon/telemetry.hpp"
 #include "craned/dds/records.hpp"
+#include "craned/dds/verdicts.hpp"
 
 namespace craned::daemon {
 
@@ -151,10 +153,9 @@ class ControlLoop {
   bool backpressure_ = false;
   std::uint32_t fault_flags_ = 0;
   safety::Mode last_mode_ = safety::Mode::kIdle;
-  // The last command of each kind (indexed by dds::CommandKind), to name the
-  // sender and sequence when the supervisor rejects it.
-  static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kReset) + 1;
-  dds::CommandRecord last_command_[kCommandKinds] = {};
+  // The commands taken this cycle, answered by one verdict each in publish().
+  dds::CycleCommands cycle_commands_;
+  safety::Mode mode_before_commands_ = safety::Mode::kIdle;
   std::atomic<bool> shutdown_requested_{false};
   std::atomic<std::uint64_t> cycle_count_{0};
 };

@@ -1,22 +1,36 @@
-// DdsBridge: everything craned does on DDS, on two non-real-time threads.
+// DdsBridge: everything craned does on DDS, on two non-real-time threads and
+// as a sink of the EventHub.
 //
-//   publisher thread   drains RtChannels::state and RtChannels::events (filled
-//                      by the real-time loop) and the command reader's own
-//                      events, and does every dds_write. Polls the queues
-//                      every `publish_poll` (the queues cannot wake it).
-//   command thread     waits on craned/command (waitset, `command_wait`
-//                      timeout), takes the commands addressed to our crane
-//                      id, validates them (CommandValidator), pushes the
-//                      accepted ones into RtChannels::commands and answers
-//                      every one with a COMMAND_ACCEPTED / COMMAND_REJECTED
-//                      event. Commands for other crane ids are ignored.
+//   publisher thread   drains RtChannels::state (filled by the real-time loop)
+//                      and writes craned/state. Polls every `publish_poll`.
+//   command thread     waits on craned/stop and craned/command (waitset,
+//                      `command_wait` timeout), takes every stop first, checks
+//                      each sample (crane id, the writer's partition = the
+//                      sender, CommandValidator) and pushes STOP/ESTOP into
+//                      RtChannels::stops and the others into ::commands. It
+//                      answers ONLY what it rejects (COMMAND_REJECTED through
+//                      the EventHub): everything it passes on is answered by
+//                      the loop (COMMAND_APPLIED / COMMAND_REFUSED).
+//   EventHub thread    on_event(): writes craned/event (sequence numbers).
+//
+// Partitions (participant.hpp): state and event in craned/ID; commands and
+// stops read from craned/ID/* and the sender is the NAME of the writer's
+// craned/ID/NAME, looked up per writer (publication handle) when it is
+// matched. With DDS Security the permissions grant an operator exactly its
+// own partitions, so this sender is its certificate's identity.
+//
+// One crane id, one daemon: a reader of craned/state in craned/ID (ignoring
+// our own writer) sees any other participant that writes state for our crane
+// id. check_unique() (before start) waits `duplicate_check_s` for one and
+// throws CraneIdConflict; afterwards every new one raises a CRANE_ID_CONFLICT
+// event and an error in the journal.
 //
 // Lifecycle: the constructor creates the participant, topics, writers and
-// reader (throws DdsError / std::invalid_argument on failure, naming the call
-// or the field); start() starts both threads and publishes a STARTED event;
-// stop() (also run by the destructor) publishes what is still queued and a
-// STOPPING event, then joins the threads. None of this may be called from the
-// real-time thread; the real-time thread only touches RtChannels.
+// readers (throws DdsError / std::invalid_argument / std::runtime_error on
+// failure, naming the call or the field); check_unique(); start() starts both
+// threads; stop() (also run by the destructor) publishes what is still queued
+// and joins. Never call these from the real-time thread; it only touches
+// RtChannels.
 #pragma once
 
 #include <atomic>
@@ -25,10 +39,14 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
+#include <unordered_map>
 
 #include "craned/dds/command_validator.hpp"
+#include "craned/dds/event_hub.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/dds/records.hpp"
 
@@ -43,9 +61,18 @@ struct DdsBridgeConfig {
   /// (e.g. file_config_uri("/etc/craned/cyclonedds.xml", ...)). Empty: Cyclone's
   /// own choice (CYCLONEDDS_URI, else all interfaces with multicast).
   std::string dds_config;
-  CommandPolicy commands;  ///< validation rules for craned/command
+  /// DDS Security (dds.security in craned.yaml); none: an open domain.
+  std::optional<SecurityFiles> security;
+  CommandPolicy commands;  ///< validation rules for craned/command and craned/stop
   std::chrono::milliseconds publish_poll{5};
   std::chrono::milliseconds command_wait{100};
+  double duplicate_check_s = 3.0;  ///< check_unique(): how long to look for another daemon
+};
+
+/// Another participant already writes craned/state for our crane id.
+class CraneIdConflict : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// Counters, readable from any thread.
@@ -53,56 +80,82 @@ struct DdsBridgeStats {
   std::uint64_t states_published = 0;
   std::uint64_t events_published = 0;
   std::uint64_t write_errors = 0;
-  std::uint64_t commands_accepted = 0;
-  std::uint64_t commands_rejected = 0;     ///< includes queue-full rejections
+  std::uint64_t commands_passed = 0;     ///< into RtChannels::commands
+  std::uint64_t stops_passed = 0;        ///< into RtChannels::stops
+  std::uint64_t commands_rejected = 0;   ///< includes queue-full rejections
   std::uint64_t commands_other_crane = 0;  ///< addressed to another crane id, ignored
-  std::uint64_t events_dropped = 0;        ///< command answers lost to a full queue
+  std::uint64_t sender_mismatches = 0;   ///< sample sender != the writer's partition
+  std::uint64_t stops_deferred = 0;      ///< stop queue full: kept and pushed later
+  std::uint64_t conflicts = 0;           ///< other writers of our craned/state seen
   std::uint64_t read_errors = 0;
 };
 
-class DdsBridge {
+class DdsBridge : public EventSink {
  public:
-  /// `channels` must outlive the bridge.
-  DdsBridge(DdsBridgeConfig config, RtChannels& channels);
-  ~DdsBridge();
+  /// `channels` and `events` must outlive the bridge.
+  DdsBridge(DdsBridgeConfig config, RtChannels& channels, EventPoster& events);
+  ~DdsBridge() override;
   DdsBridge(const DdsBridge&) = delete;
   DdsBridge& operator=(const DdsBridge&) = delete;
 
+  /// Waits up to duplicate_check_s for another writer of craned/state for our
+  /// crane id; throws CraneIdConflict naming it. Before start().
+  void check_unique();
+
   /// Starts the publisher and command threads. Call once.
   void start();
-  /// Publishes what is queued, then a STOPPING event, and joins the threads.
-  /// Idempotent.
+  /// Publishes the queued state and joins the threads. Idempotent.
   void stop();
+
+  /// EventSink: writes one craned/event sample (EventHub thread).
+  void on_event(const EventRecord& e, std::uint64_t now_ns) override;
 
   DdsBridgeStats stats() const;
   const DdsBridgeConfig& config() const { return config_; }
+  bool secure() const { return participant_.secure(); }
 
  private:
   void publisher_main();
   void command_main();
-  void publish_pending();
+  void publish_pending_state();
   void publish_state(const StateRecord& r);
-  void publish_event(const EventRecord& r);
-  void handle_command(const craned_Command& sample);
-  void answer(bool accepted, const std::string& reason, std::uint32_t sequence, const char* sender,
-              double value);
+  void handle_command(const craned_Command& sample, const dds_sample_info_t& info, bool stop_topic);
+  void reject(const std::string& reason, std::uint32_t sequence, std::string_view sender);
+  bool push_stop(const CommandRecord& r);
+  void retry_deferred_stops();
+  /// The NAME of the writer's partition craned/ID/NAME ("" when unknown).
+  std::string writer_sender(dds_entity_t reader, dds_instance_handle_t writer);
+  void on_command_match(dds_entity_t reader, const dds_subscription_matched_status_t& st);
+  void on_state_writer_match(dds_entity_t reader, const dds_subscription_matched_status_t& st);
+  std::string describe_writer(dds_entity_t reader, dds_instance_handle_t writer);
+  static void command_match_cb(dds_entity_t reader, const dds_subscription_matched_status_t st,
+                               void* self);
+  static void state_match_cb(dds_entity_t reader, const dds_subscription_matched_status_t st,
+                             void* self);
 
   DdsBridgeConfig config_;
   RtChannels& channels_;
+  EventPoster& events_;
   CommandValidator validator_;  // command thread only
-  /// Answers of the command thread, drained by the publisher thread.
-  std::unique_ptr<daemon::SpscQueue<EventRecord, 64>> command_events_;
 
   Participant participant_;
   dds_entity_t state_writer_ = 0;
   dds_entity_t event_writer_ = 0;
   dds_entity_t command_reader_ = 0;
+  dds_entity_t stop_reader_ = 0;
+  dds_entity_t state_watch_ = 0;  // other writers of craned/state for our crane id
   dds_entity_t waitset_ = 0;
   dds_entity_t wake_ = 0;  // guard condition that wakes the command thread on stop
 
-  StateRecord latest_state_;  // publisher thread only: state copied into command answers
-  bool have_state_ = false;
-  std::uint32_t event_sequence_ = 0;  // publisher thread only
+  std::mutex writers_mutex_;  // writer handle -> sender (from the partition)
+  std::unordered_map<dds_instance_handle_t, std::string> writer_senders_;
+
+  std::atomic<int> latest_mode_{static_cast<int>(Mode::kIdle)};
+  std::atomic<bool> started_watch_{false};  // check_unique() done: conflicts become events
+  std::uint32_t event_sequence_ = 0;        // EventHub thread only
+
+  // Stops that found the stop queue full, newest per kind (command thread).
+  std::optional<CommandRecord> deferred_stop_, deferred_estop_;
 
   std::atomic<bool> stopping_{false};  // stop() called; ends the command thread
   bool started_ = false;
@@ -114,8 +167,8 @@ class DdsBridge {
 
   struct AtomicStats {
     std::atomic<std::uint64_t> states_published{0}, events_published{0}, write_errors{0},
-        commands_accepted{0}, commands_rejected{0}, commands_other_crane{0}, events_dropped{0},
-        read_errors{0};
+        commands_passed{0}, stops_passed{0}, commands_rejected{0}, commands_other_crane{0},
+        sender_mismatches{0}, stops_deferred{0}, conflicts{0}, read_errors{0};
   } stats_;
 };
 

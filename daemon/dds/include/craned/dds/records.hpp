@@ -8,8 +8,9 @@
 //
 //   thread                 pushes                 pops
 //   real-time loop         RtChannels::state      DdsBridge publisher thread
-//   real-time loop         RtChannels::events     DdsBridge publisher thread
-//   DdsBridge cmd reader   RtChannels::commands   real-time loop
+//   real-time loop         RtChannels::events     EventHub thread (journal, DDS)
+//   DdsBridge cmd reader   RtChannels::commands   real-time loop (GOTO RESUME RESET)
+//   DdsBridge cmd reader   RtChannels::stops      real-time loop (STOP ESTOP)
 //
 // Every function in this header is noexcept and allocation-free, so it may be
 // called inside the real-time cycle.
@@ -42,17 +43,21 @@ enum class Mode : std::uint8_t {
 /// What an event reports (craned::EventKind in the IDL, same values).
 enum class EventKind : std::uint8_t {
   kInfo = 0,
-  kStarted = 1,
-  kStopping = 2,
+  kStarted = 1,     ///< mode_from = mode_to = the mode the daemon starts in
+  kStopping = 2,    ///< mode_from = mode_to = the last mode
   kModeChange = 3,  ///< mode_from -> mode_to
-  kFault = 4,       ///< reason names the fault
-  kFaultCleared = 5,
-  kBrakeDecision = 6,    ///< value = obstacle distance, m
-  kUnavoidable = 7,      ///< value = predicted impact speed, m/s
-  kCommandAccepted = 8,  ///< command_* name the command; value = GOTO target, m
-  kCommandRejected = 9,  ///< command_* name the command; reason names field and value
-  kOverrun = 10,         ///< value = lateness of the cycle, s
+  kFault = 4,       ///< a fault input was raised; reason names the cause
+  kFaultInputsClear = 5,  ///< every fault input is clear; the FAULT mode stays latched until RESET
+  kFaultCleared = kFaultInputsClear,  ///< the loop's old name (same event; see above)
+  kBrakeDecision = 6,     ///< value = obstacle distance, m; zone_length_m = L
+  kUnavoidable = 7,       ///< value = predicted impact speed, m/s
+  kCommandApplied = 8,    ///< the loop applied command_*; value = GOTO target, m
+  kCommandRejected = 9,   ///< the command reader refused command_* (never reached the loop)
+  kOverrun = 10,          ///< value = lateness of the cycle, s
+  kCommandRefused = 11,   ///< the loop refused command_* in its mode; reason = the loop's reason
+  kCraneIdConflict = 12,  ///< another participant writes craned/state for our crane id
 };
+inline constexpr int kEventKinds = 13;
 
 /// Command kinds (the IDL's COMMAND_* constants, same values).
 enum class CommandKind : std::uint8_t {
@@ -127,18 +132,25 @@ struct EventRecord {
   std::uint32_t command_sequence = 0;
   char command_sender[kIdMaxLength + 1] = {};
   char reason[kReasonMaxLength + 1] = {};  ///< set with set_text()
+  bool obstacle_present = false;           ///< the obstacle at the event (from the state)
+  double obstacle_distance_m = 0.0;
+  double zone_length_m = 0.0;  ///< danger zone length at the event, m
 };
 
 /// A validated command for the loop. Everything in it has been checked
 /// (kind known; for kGoto target_m finite and inside the travel limits), so
-/// the loop only decides whether the command fits the current mode; if it
-/// does not, it pushes a kCommandRejected EventRecord saying why.
+/// the loop only decides whether the command fits the current mode, and
+/// answers it with exactly one verdict (make_verdict: kCommandApplied or
+/// kCommandRefused carrying sequence and sender).
 struct CommandRecord {
   std::uint64_t received_ns = 0;  ///< when the reader took it, ns (CLOCK_MONOTONIC)
   std::uint32_t sequence = 0;     ///< the sender's sequence number
   CommandKind kind = CommandKind::kStop;
   double target_m = 0.0;  ///< kGoto: target position, m
+  /// The sender: the NAME of the writer's partition craned/ID/NAME, which
+  /// DDS Security's permissions tie to the certificate (authenticated true).
   char sender[kIdMaxLength + 1] = {};
+  bool authenticated = false;  ///< the participant ran with DDS Security
 };
 
 static_assert(std::is_trivially_copyable_v<StateRecord>);
@@ -146,18 +158,25 @@ static_assert(std::is_trivially_copyable_v<EventRecord>);
 static_assert(std::is_trivially_copyable_v<CommandRecord>);
 
 /// Queue sizes. State: a few cycles of slack for the publisher thread.
-/// Events: bursts (a brake decision, a mode change, an overrun in one cycle).
+/// Events: bursts (a brake decision, a mode change, an overrun, the verdicts
+/// of the commands taken in one cycle). Commands: GOTO, RESUME, RESET (a
+/// flood fills it and is rejected "queue full"). Stops: STOP and ESTOP only,
+/// never shared with the others; the loop empties it every cycle, and when it
+/// is full the reader keeps the newest STOP and ESTOP and retries (a stop is
+/// never dropped for want of room).
 using StateQueue = daemon::SpscQueue<StateRecord, 64>;
 using EventQueue = daemon::SpscQueue<EventRecord, 256>;
 using CommandQueue = daemon::SpscQueue<CommandRecord, 16>;
+using StopQueue = daemon::SpscQueue<CommandRecord, 64>;
 
-/// The three queues between the loop and the DDS threads. Owned by the
-/// application (it outlives both the loop and the DdsBridge); about 80 KB, so
-/// allocate it once at start-up (e.g. std::make_unique<RtChannels>()).
+/// The queues between the loop and the other threads. Owned by the
+/// application (it outlives the loop, the EventHub and the DdsBridge); about
+/// 90 KB, so allocate it once at start-up (e.g. std::make_unique<RtChannels>()).
 struct RtChannels {
-  StateQueue state;       ///< loop -> publisher
-  EventQueue events;      ///< loop -> publisher
-  CommandQueue commands;  ///< command reader -> loop
+  StateQueue state;       ///< loop -> DDS publisher
+  EventQueue events;      ///< loop -> EventHub (events and command verdicts)
+  CommandQueue commands;  ///< command reader -> loop: GOTO, RESUME, RESET
+  StopQueue stops;        ///< command reader -> loop: STOP, ESTOP (take these first)
 };
 
 /// Builds an event from the current state (allocation-free).
@@ -174,7 +193,26 @@ inline EventRecord make_event(EventKind kind, std::uint64_t stamp_ns, Mode mode_
   e.theta_rad = at.theta_rad;
   e.theta_dot_radps = at.theta_dot_radps;
   e.value = value;
+  e.obstacle_present = at.obstacle_present;
+  e.obstacle_distance_m = at.obstacle_distance_m;
+  e.zone_length_m = at.zone_length_m;
   set_text(e.reason, reason);
+  return e;
+}
+
+/// The loop's verdict on one command it took (allocation-free): kind
+/// kCommandApplied or kCommandRefused, the command's sequence and sender,
+/// mode_from/mode_to around the cycle that decided, and the exact reason
+/// ("GOTO target_m = 3.5 m", "RESUME refused: corridor clear for 0.4 s of
+/// 2.0 s"). Push it on RtChannels::events.
+inline EventRecord make_verdict(const CommandRecord& c, bool applied, std::uint64_t stamp_ns,
+                                Mode mode_from, Mode mode_to, const StateRecord& at,
+                                std::string_view reason) noexcept {
+  EventRecord e = make_event(applied ? EventKind::kCommandApplied : EventKind::kCommandRefused,
+                             stamp_ns, mode_from, mode_to, at,
+                             c.kind == CommandKind::kGoto ? c.target_m : 0.0, reason);
+  e.command_sequence = c.sequence;
+  set_text(e.command_sender, text_view(c.sender));
   return e;
 }
 
