@@ -99,15 +99,14 @@ int run(const Options& o) {
   const char* topic_name = stop ? kStopTopic : kCommandTopic;
   Participant p(o.domain, config, security ? &*security : nullptr);
   const dds_entity_t event_topic = p.create_topic(&craned_Event_desc, kEventTopic, set_event_qos);
-  const dds_entity_t command_topic = p.create_topic(&craned_Command_desc, topic_name,
-                                                    stop ? set_stop_qos : set_command_qos);
+  const dds_entity_t command_topic =
+      p.create_topic(&craned_Command_desc, topic_name, stop ? set_stop_qos : set_command_qos);
   // The reader first, so that it is being matched while we wait for the
   // daemon's command reader (the answer is transient local anyway).
   const dds_entity_t events =
       p.create_reader(event_topic, set_event_qos, kEventTopic, crane_partition(o.crane_id));
-  const dds_entity_t writer =
-      p.create_writer(command_topic, stop ? set_stop_qos : set_command_qos, topic_name,
-                      sender_partition(o.crane_id, o.sender));
+  const dds_entity_t writer = p.create_writer(command_topic, stop ? set_stop_qos : set_command_qos,
+                                              topic_name, sender_partition(o.crane_id, o.sender));
 
   // A volatile sample written before discovery is lost: wait for a reader.
   for (;;) {
@@ -238,9 +237,8 @@ int main(int argc, char** argv) {
     o.kind = CommandKind::kReset;
   }
   if (o.sender.empty()) {
-    o.sender = o.security_dir.empty()
-                   ? default_sender()
-                   : certificate_common_name(o.security_dir + "/cert.pem");
+    o.sender = o.security_dir.empty() ? default_sender()
+                                      : certificate_common_name(o.security_dir + "/cert.pem");
     if (o.sender.empty()) {
       std::fprintf(stderr, "crane-cmd: --security = \"%s\": cannot read the CN of cert.pem\n",
                    o.security_dir.c_str());

@@ -21,8 +21,8 @@
 
 #include <CLI/CLI.hpp>
 #include <csignal>
-#include <optional>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <string_view>
 

@@ -168,8 +168,8 @@ void DdsBridge::on_state_writer_match(dds_entity_t reader,
 }
 
 void DdsBridge::check_unique() {
-  const auto until = std::chrono::steady_clock::now() +
-                     std::chrono::duration<double>(config_.duplicate_check_s);
+  const auto until =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.duplicate_check_s);
   for (;;) {
     std::vector<dds_instance_handle_t> writers(8);
     const dds_return_t n = dds_get_matched_publications(state_watch_, writers.data(), 8);
@@ -310,8 +310,7 @@ void DdsBridge::command_match_cb(dds_entity_t reader, const dds_subscription_mat
   static_cast<DdsBridge*>(self)->on_command_match(reader, st);
 }
 
-void DdsBridge::on_command_match(dds_entity_t reader,
-                                 const dds_subscription_matched_status_t& st) {
+void DdsBridge::on_command_match(dds_entity_t reader, const dds_subscription_matched_status_t& st) {
   // Called by Cyclone when a writer matches (before its data is delivered)
   // or goes: remember its sender, from its partition.
   if (st.current_count_change > 0) {
@@ -396,8 +395,7 @@ void DdsBridge::retry_deferred_stops() {
   }
 }
 
-void DdsBridge::reject(const std::string& reason, std::uint32_t sequence,
-                       std::string_view sender) {
+void DdsBridge::reject(const std::string& reason, std::uint32_t sequence, std::string_view sender) {
   stats_.commands_rejected++;
   EventRecord e;
   e.stamp_ns = monotonic_ns();
@@ -420,8 +418,8 @@ void DdsBridge::handle_command(const craned_Command& c, const dds_sample_info_t&
   const std::string kind = kind_name(c.kind);
   // The sender is the writer's partition craned/ID/NAME (with DDS Security:
   // granted to its certificate only).
-  std::string sender = writer_sender(stop_topic ? stop_reader_ : command_reader_,
-                                     info.publication_handle);
+  std::string sender =
+      writer_sender(stop_topic ? stop_reader_ : command_reader_, info.publication_handle);
   const bool authenticated = participant_.secure() && !sender.empty();
   if (is_stop(c.kind)) {
     // A stop is never refused: at worst it is attributed to the partition.
@@ -433,9 +431,9 @@ void DdsBridge::handle_command(const craned_Command& c, const dds_sample_info_t&
       return;
     }
     if (sender.empty()) {
-      reject(kind + " rejected: the writer's partition is not craned/" + config_.crane_id +
-                 "/SENDER",
-             c.sequence, claimed);
+      reject(
+          kind + " rejected: the writer's partition is not craned/" + config_.crane_id + "/SENDER",
+          c.sequence, claimed);
       return;
     }
     if (sender != claimed) {

@@ -80,8 +80,7 @@ CommandValidator::SenderState* CommandValidator::find_or_add(std::string_view se
 }
 
 std::string CommandValidator::sequence_problem(const SenderState& s, std::string_view sender,
-                                               std::uint32_t sequence,
-                                               std::uint64_t now_ns) const {
+                                               std::uint32_t sequence, std::uint64_t now_ns) const {
   if (!newer(sequence, s.last_sequence)) {
     return "sequence = " + std::to_string(sequence) + " from " + quoted(sender) +
            ": not newer than " + std::to_string(s.last_sequence) + " (repeated or out of order)";
@@ -121,7 +120,8 @@ Verdict CommandValidator::check(const CommandInput& c, std::uint64_t now_ns, boo
   // sender's number is used up when it fits.
   if (kind == CommandKind::kStop || kind == CommandKind::kEstop) {
     const auto it = valid_sender ? senders_.find(std::string(c.sender)) : senders_.end();
-    if (it != senders_.end() && sequence_problem(it->second, c.sender, c.sequence, now_ns).empty()) {
+    if (it != senders_.end() &&
+        sequence_problem(it->second, c.sender, c.sequence, now_ns).empty()) {
       it->second.last_sequence = c.sequence;
       it->second.last_sequence_ns = now_ns;
     }

@@ -49,7 +49,7 @@ spdlog::level::level_enum JournalSink::level(const EventRecord& e) {
   switch (e.kind) {
     case EventKind::kModeChange:
       return e.mode_to == Mode::kFault || e.mode_to == Mode::kEstop ? spdlog::level::warn
-                                                                     : spdlog::level::info;
+                                                                    : spdlog::level::info;
     case EventKind::kFault:
     case EventKind::kUnavoidable:
     case EventKind::kCraneIdConflict:
@@ -97,8 +97,8 @@ std::string JournalSink::line(const EventRecord& e) {
       return "command " + command_of(e) + ": " + reason_of(e) + " (" + to_string(e.mode_from) +
              " -> " + to_string(e.mode_to) + ")";
     case EventKind::kCommandRefused:
-      return "command " + command_of(e) + ": " + reason_of(e) + " (mode " +
-             to_string(e.mode_from) + ")";
+      return "command " + command_of(e) + ": " + reason_of(e) + " (mode " + to_string(e.mode_from) +
+             ")";
     case EventKind::kCommandRejected:
       return "command " + command_of(e) + " rejected: " + reason_of(e);
     case EventKind::kCraneIdConflict:

@@ -155,11 +155,11 @@ std::string certificate_common_name(const std::string& pem_file) {
   std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(pem_file.c_str(), "r"), std::fclose);
   if (!file) return "";
   std::unique_ptr<X509, void (*)(X509*)> cert(PEM_read_X509(file.get(), nullptr, nullptr, nullptr),
-                                             X509_free);
+                                              X509_free);
   if (!cert) return "";
   char cn[256] = {};
-  const int n = X509_NAME_get_text_by_NID(X509_get_subject_name(cert.get()), NID_commonName, cn,
-                                          sizeof cn);
+  const int n =
+      X509_NAME_get_text_by_NID(X509_get_subject_name(cert.get()), NID_commonName, cn, sizeof cn);
   return n > 0 ? std::string(cn, static_cast<std::size_t>(n)) : "";
 }
 
@@ -209,11 +209,10 @@ Participant::Participant(std::uint32_t domain_id, const std::string& config,
     check_security_files(*security, "dds.security");
     set_security_qos(qos.get(), *security);
   }
-  participant_ =
-      Entity(check(dds_create_participant(domain_id, qos.get(), nullptr),
-                   "dds_create_participant(" + std::to_string(domain_id) +
-                       (security != nullptr ? ", DDS Security: " + security->certificate : "") +
-                       ")"));
+  participant_ = Entity(
+      check(dds_create_participant(domain_id, qos.get(), nullptr),
+            "dds_create_participant(" + std::to_string(domain_id) +
+                (security != nullptr ? ", DDS Security: " + security->certificate : "") + ")"));
 }
 
 Participant::~Participant() {

@@ -377,7 +377,9 @@ TEST(ControlLoop, EveryCommandTakenGetsExactlyOneVerdict) {
       EXPECT_EQ(e.kind, dds::EventKind::kCommandRefused);
       EXPECT_THAT(e.reason, ::testing::HasSubstr("superseded by GOTO #11 from operator-7"));
     }
-    if (e.command_sequence == 11) EXPECT_EQ(e.kind, dds::EventKind::kCommandApplied);
+    if (e.command_sequence == 11) {
+      EXPECT_EQ(e.kind, dds::EventKind::kCommandApplied);
+    }
     if (e.command_sequence == 12) {
       EXPECT_EQ(e.kind, dds::EventKind::kCommandRefused);  // nothing to reset in IDLE
     }
@@ -467,7 +469,7 @@ TEST(DelayCompensation, KeepsTheSwingLimitAndTheStopWithDelayedIoLikeWithoutDela
   EXPECT_NEAR(delayed.stop_x_m, ideal.stop_x_m, 0.005);
   // The loop saw the delays it compensated.
   EXPECT_NEAR(delayed.lead_ms, 20.0, 1e-6);
-  EXPECT_NEAR(delayed.drive_age_ms, 5.0, 1.0 + 1e-6);   // 1 ms feedback period
+  EXPECT_NEAR(delayed.drive_age_ms, 5.0, 1.0 + 1e-6);    // 1 ms feedback period
   EXPECT_NEAR(delayed.swing_age_ms, 10.0, 10.0 + 1e-6);  // 10 ms encoder period
   EXPECT_GE(delayed.swing_age_ms, 10.0 - 1e-6);
   std::printf("true max swing: ideal %.6f, delayed+compensated %.6f rad; stop %.4f / %.4f m\n",

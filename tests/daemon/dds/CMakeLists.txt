@@ -1,9 +1,10 @@
-# DDS: the command validator and settings (unit), the loopback round trip
-# through DdsBridge and the tools (integration). Every TEST that opens DDS
-# uses its own domain id (71..89), as ctest runs the TESTs of one executable
-# in parallel processes; all of them on loopback only.
+# DDS: the command validator, settings, verdicts and journal (unit), the
+# loopback round trip through DdsBridge and the tools, DDS Security with keys
+# made at test time (integration). Every TEST that opens DDS uses its own
+# domain id (71..89, 101..114), as ctest runs the TESTs of one executable in
+# parallel processes; all of them on loopback only.
 craned_unit_test(test_dds_unit
-  SOURCES command_validator_test.cpp dds_settings_test.cpp
+  SOURCES command_validator_test.cpp dds_settings_test.cpp journal_test.cpp
   LIBS craned_dds)
 
 craned_integration_test(test_dds_loopback
@@ -15,4 +16,16 @@ craned_integration_test(test_dds_tools
   LIBS craned_dds)
 if(TARGET test_dds_tools)
   add_dependencies(test_dds_tools crane-monitor crane-cmd)
+endif()
+
+# The attacker of the security tests (its own process: one identity each).
+if(NOT CRANED_UNIT_TESTS_ONLY)
+  add_executable(dds-rogue dds_rogue.cpp)
+  target_link_libraries(dds-rogue PRIVATE craned_dds)
+endif()
+craned_integration_test(test_dds_security
+  SOURCES security_test.cpp
+  LIBS craned_dds)
+if(TARGET test_dds_security)
+  add_dependencies(test_dds_security crane-monitor crane-cmd dds-rogue)
 endif()

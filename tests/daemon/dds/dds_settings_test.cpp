@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "craned/dds/participant.hpp"
 #include "craned/dds/records.hpp"
 #include "craned/dds/settings.hpp"
 
@@ -67,6 +68,77 @@ TEST(DdsSettings, ErrorsNameTheKeyAndValue) {
   EXPECT_THAT(error_of("dds:\n  config_file: cyclonedds.xml\n  commands:\n"
                        "    max_per_second: 0\n"),
               HasSubstr("max_per_second"));
+}
+
+// Any existing file stands in for the PEM/S-MIME files: the settings only
+// resolve and check the paths (the participant checks the content).
+const char* kSecurity =
+    "  security:\n    identity_ca: cyclonedds.xml\n    permissions_ca: cyclonedds.xml\n"
+    "    governance: cyclonedds.xml\n    certificate: crane.yaml\n"
+    "    private_key: cyclonedds.xml\n    permissions: cyclonedds.xml\n";
+
+TEST(DdsSettings, SecurityPathsAreRelativeToTheConfigFile) {
+  auto r = section(std::string("dds:\n  config_file: cyclonedds.xml\n  commands:\n"
+                               "    max_senders: 8\n    sequence_window: 1000\n") +
+                   kSecurity);
+  const DdsSettings s = read_dds_settings(r);
+  ASSERT_TRUE(s.security.has_value());
+  EXPECT_EQ(s.security->certificate, CRANED_SOURCE_DIR "/config/crane.yaml");
+  EXPECT_EQ(s.security->identity_ca, CRANED_SOURCE_DIR "/config/cyclonedds.xml");
+  EXPECT_TRUE(s.security->crl.empty());
+  EXPECT_EQ(s.security->plugin_dir, default_security_plugin_dir());
+  const DdsBridgeConfig c = make_bridge_config(s, 0.0, 1.0);
+  ASSERT_TRUE(c.security.has_value());
+  EXPECT_EQ(c.commands.max_senders, 8u);
+  EXPECT_EQ(c.commands.sequence_window, 1000u);
+}
+
+TEST(DdsSettings, NoSecuritySectionMeansAnOpenDomain) {
+  auto r = section("dds:\n  config_file: cyclonedds.xml\n");
+  EXPECT_FALSE(read_dds_settings(r).security.has_value());
+}
+
+TEST(DdsSettings, SecurityErrorsNameTheKeyAndTheFile) {
+  const auto error_of = [](const std::string& yaml) -> std::string {
+    try {
+      auto r = section(yaml);
+      read_dds_settings(r);
+    } catch (const config::ConfigError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  std::string missing = std::string("dds:\n  config_file: cyclonedds.xml\n") + kSecurity;
+  missing.replace(missing.find("certificate: crane.yaml"), 23, "certificate: nope.pem");
+  EXPECT_THAT(error_of(missing), HasSubstr("certificate"));
+  EXPECT_THAT(error_of(missing), HasSubstr("nope.pem\": no such file"));
+  EXPECT_THAT(error_of("dds:\n  config_file: cyclonedds.xml\n  security:\n"
+                       "    identity_ca: cyclonedds.xml\n"),
+              HasSubstr("permissions_ca"));
+  EXPECT_THAT(error_of(std::string("dds:\n  config_file: cyclonedds.xml\n") + kSecurity +
+                       "    colour: red\n"),
+              HasSubstr("colour"));
+  EXPECT_THAT(error_of(std::string("dds:\n  config_file: cyclonedds.xml\n") + kSecurity +
+                       "    plugin_dir: /nowhere\n"),
+              HasSubstr("plugin_dir"));
+}
+
+TEST(Ids, SanitizedKeepsPrintableTextAndEscapesTheRest) {
+  EXPECT_EQ(sanitized("crane-cmd@host"), "crane-cmd@host");
+  EXPECT_EQ(sanitized("a\nb\x1b[2Jc\\"), "a\\x0ab\\x1b[2Jc\\x5c");
+  EXPECT_EQ(sanitized(std::string(100, 'x'), 10), std::string(10, 'x') + "...");
+  EXPECT_EQ(sanitized("\xc3\xa9"), "\\xc3\\xa9");
+}
+
+TEST(Ids, PartitionsNameTheCraneAndTheSender) {
+  EXPECT_EQ(crane_partition("crane-1"), "craned/crane-1");
+  EXPECT_EQ(sender_partition("crane-1", "alice"), "craned/crane-1/alice");
+  EXPECT_EQ(senders_of_partition("crane-1"), "craned/crane-1/*");
+  EXPECT_EQ(sender_of_partition("craned/crane-1/alice", "crane-1"), "alice");
+  EXPECT_EQ(sender_of_partition("craned/crane-1.x/alice", "crane-1"), "");
+  EXPECT_EQ(sender_of_partition("craned/crane-1/", "crane-1"), "");
+  EXPECT_EQ(sender_of_partition("craned/crane-1/a/b", "crane-1"), "");  // '/' is no id char
+  EXPECT_EQ(sender_of_partition("craned/crane-1/al\nice", "crane-1"), "");
 }
 
 TEST(Records, SetTextTruncatesAndTerminates) {

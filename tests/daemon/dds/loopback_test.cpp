@@ -9,8 +9,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <thread>
@@ -249,7 +249,8 @@ TEST(DdsLoopback, AValidCommandReachesTheQueueWithTheSenderOfItsPartitionAndNoAn
   ASSERT_GE(dds_write(writer, &bad), 0);
   std::vector<craned_Event> seen;
   craned_Event e{};
-  ASSERT_TRUE(wait_event(events, [](const craned_Event& x) { return answers(x, 43); }, e, &seen));
+  ASSERT_TRUE(wait_event(
+      events, [](const craned_Event& x) { return answers(x, 43); }, e, &seen));
   EXPECT_EQ(e.kind, craned_EVENT_COMMAND_REJECTED);
   for (const auto& x : seen) EXPECT_FALSE(answers(x, 42)) << x.reason;
 }
@@ -332,7 +333,8 @@ TEST(DdsLoopback, StopsGoToTheirOwnQueueAndOnlyStopsAreTakenFromTheStopTopic) {
   ASSERT_TRUE(eventually([&] { return d.channels->stops.try_pop(got); }));
   EXPECT_EQ(got.kind, CommandKind::kEstop);
   craned_Event e{};
-  ASSERT_TRUE(wait_event(events, [](const craned_Event& x) { return answers(x, 11); }, e));
+  ASSERT_TRUE(wait_event(
+      events, [](const craned_Event& x) { return answers(x, 11); }, e));
   EXPECT_EQ(e.kind, craned_EVENT_COMMAND_REJECTED);
   EXPECT_THAT(e.reason, HasSubstr("only STOP and ESTOP on craned/stop"));
   EXPECT_EQ(d.channels->commands.size(), 0u);
@@ -387,8 +389,8 @@ TEST(DdsLoopback, LateJoiningEventReaderGetsTheHistory) {
   Daemon d(76);
   StateRecord s;
   s.x_m = 4.0;
-  ASSERT_TRUE(d.hub.post(make_event(EventKind::kStarted, 999, Mode::kIdle, Mode::kIdle, s, 0,
-                                    "craned started")));
+  ASSERT_TRUE(d.hub.post(
+      make_event(EventKind::kStarted, 999, Mode::kIdle, Mode::kIdle, s, 0, "craned started")));
   d.start();
   for (int i = 0; i < 3; ++i) {
     const EventRecord e = make_event(EventKind::kModeChange, 1000 + i, Mode::kIdle, Mode::kMoving,
@@ -428,8 +430,8 @@ TEST(DdsLoopback, StoppingTheHubPublishesWhatIsQueued) {
   s.zone_length_m = 1.5;
   s.obstacle_present = true;
   s.obstacle_distance_m = 1.25;
-  ASSERT_TRUE(d.channels->events.try_push(make_event(EventKind::kBrakeDecision, 4, Mode::kMoving,
-                                                     Mode::kMoving, s, 1.25, "obstacle")));
+  ASSERT_TRUE(d.channels->events.try_push(
+      make_event(EventKind::kBrakeDecision, 4, Mode::kMoving, Mode::kMoving, s, 1.25, "obstacle")));
   ASSERT_TRUE(d.channels->events.try_push(
       make_event(EventKind::kFault, 5, Mode::kMoving, Mode::kFault, s, 0, "encoder stale")));
   d.hub.post(make_event(EventKind::kStopping, 6, Mode::kFault, Mode::kFault, s, 0, "stopping"));

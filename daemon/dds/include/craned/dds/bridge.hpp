@@ -80,13 +80,13 @@ struct DdsBridgeStats {
   std::uint64_t states_published = 0;
   std::uint64_t events_published = 0;
   std::uint64_t write_errors = 0;
-  std::uint64_t commands_passed = 0;     ///< into RtChannels::commands
-  std::uint64_t stops_passed = 0;        ///< into RtChannels::stops
-  std::uint64_t commands_rejected = 0;   ///< includes queue-full rejections
+  std::uint64_t commands_passed = 0;       ///< into RtChannels::commands
+  std::uint64_t stops_passed = 0;          ///< into RtChannels::stops
+  std::uint64_t commands_rejected = 0;     ///< includes queue-full rejections
   std::uint64_t commands_other_crane = 0;  ///< addressed to another crane id, ignored
-  std::uint64_t sender_mismatches = 0;   ///< sample sender != the writer's partition
-  std::uint64_t stops_deferred = 0;      ///< stop queue full: kept and pushed later
-  std::uint64_t conflicts = 0;           ///< other writers of our craned/state seen
+  std::uint64_t sender_mismatches = 0;     ///< sample sender != the writer's partition
+  std::uint64_t stops_deferred = 0;        ///< stop queue full: kept and pushed later
+  std::uint64_t conflicts = 0;             ///< other writers of our craned/state seen
   std::uint64_t read_errors = 0;
 };
 

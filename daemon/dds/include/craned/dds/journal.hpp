@@ -62,7 +62,7 @@ class JournalSink : public EventSink {
   struct Budget {
     double tokens = -1.0;  // < 0: not used yet (full)
     std::uint64_t refilled_ns = 0;
-    std::uint64_t held = 0;          // lines held back since the last report
+    std::uint64_t held = 0;  // lines held back since the last report
     std::uint64_t held_since_ns = 0;
     std::string last_line;
     std::uint64_t last_ns = 0;

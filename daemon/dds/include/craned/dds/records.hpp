@@ -43,15 +43,15 @@ enum class Mode : std::uint8_t {
 /// What an event reports (craned::EventKind in the IDL, same values).
 enum class EventKind : std::uint8_t {
   kInfo = 0,
-  kStarted = 1,     ///< mode_from = mode_to = the mode the daemon starts in
-  kStopping = 2,    ///< mode_from = mode_to = the last mode
-  kModeChange = 3,  ///< mode_from -> mode_to
-  kFault = 4,       ///< a fault input was raised; reason names the cause
+  kStarted = 1,           ///< mode_from = mode_to = the mode the daemon starts in
+  kStopping = 2,          ///< mode_from = mode_to = the last mode
+  kModeChange = 3,        ///< mode_from -> mode_to
+  kFault = 4,             ///< a fault input was raised; reason names the cause
   kFaultInputsClear = 5,  ///< every fault input is clear; the FAULT mode stays latched until RESET
   kFaultCleared = kFaultInputsClear,  ///< the loop's old name (same event; see above)
-  kBrakeDecision = 6,     ///< value = obstacle distance, m; zone_length_m = L
-  kUnavoidable = 7,       ///< value = predicted impact speed, m/s
-  kCommandApplied = 8,    ///< the loop applied command_*; value = GOTO target, m
+  kBrakeDecision = 6,                 ///< value = obstacle distance, m; zone_length_m = L
+  kUnavoidable = 7,                   ///< value = predicted impact speed, m/s
+  kCommandApplied = 8,                ///< the loop applied command_*; value = GOTO target, m
   kCommandRejected = 9,   ///< the command reader refused command_* (never reached the loop)
   kOverrun = 10,          ///< value = lateness of the cycle, s
   kCommandRefused = 11,   ///< the loop refused command_* in its mode; reason = the loop's reason
@@ -208,9 +208,9 @@ inline EventRecord make_event(EventKind kind, std::uint64_t stamp_ns, Mode mode_
 inline EventRecord make_verdict(const CommandRecord& c, bool applied, std::uint64_t stamp_ns,
                                 Mode mode_from, Mode mode_to, const StateRecord& at,
                                 std::string_view reason) noexcept {
-  EventRecord e = make_event(applied ? EventKind::kCommandApplied : EventKind::kCommandRefused,
-                             stamp_ns, mode_from, mode_to, at,
-                             c.kind == CommandKind::kGoto ? c.target_m : 0.0, reason);
+  EventRecord e =
+      make_event(applied ? EventKind::kCommandApplied : EventKind::kCommandRefused, stamp_ns,
+                 mode_from, mode_to, at, c.kind == CommandKind::kGoto ? c.target_m : 0.0, reason);
   e.command_sequence = c.sequence;
   set_text(e.command_sender, text_view(c.sender));
   return e;
