@@ -329,8 +329,9 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
       // Where the trolley was when the scan was taken (not extrapolated
       // back at today's speed: that is wrong while it brakes).
       obstacle_.trolley_x_m =
-          have_drive_sample_ ? compensator_.trolley_x_at(m.stamp_ns, now_ns, state(kX), state(kV))
-                             : state(kX);
+          have_drive_sample_
+              ? compensator_.trolley_x_at(m.stamp_ns, now_ns, state(kX), state(kV))
+              : state(kX);
     }
     scan_usable = !scan_degraded_;
   }
