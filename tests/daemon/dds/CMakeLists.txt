@@ -29,3 +29,11 @@ craned_integration_test(test_dds_security
 if(TARGET test_dds_security)
   add_dependencies(test_dds_security crane-monitor crane-cmd dds-rogue)
 endif()
+
+# craned itself: one crane id one daemon, DDS Security from craned.yaml, the
+# journal without DDS (domains 113, 114).
+craned_integration_test(test_craned_process
+  SOURCES craned_process_test.cpp)
+if(TARGET test_craned_process)
+  add_dependencies(test_craned_process craned crane-monitor crane-cmd)
+endif()
