@@ -10,11 +10,13 @@
 # travel: and dds: is config/craned.yaml's (the learned safe-distance model
 # carries the crane's and the controllers' fingerprints). Differences: no
 # world: (no sim driver), loop.staleness.trolley_drive.max_age_s 0.03 (the
-# drive's feedback comes every 10 ms over the bus, not every 1 ms), and the
+# drive's feedback comes every 10 ms over the bus, not every 1 ms), the
 # CAN timeouts below, relaxed for user-mode Linux (see "Timeouts" in
-# docs/drivers.md for the values on a real crane).
+# docs/drivers.md for the values on a real crane), and dds.security: this
+# configuration runs with DDS Security on.
 #
-# Check: craned --check-config config/craned-hw.yaml
+# Check: craned --check-config config/craned-hw.yaml (needs the DDS Security
+# files in /etc/craned/security: docs/security.md)
 crane:
   trolley_mass_kg: 20.0   # M
   payload_mass_kg: 5.0    # m
@@ -213,10 +215,22 @@ travel:
   x_min_m: -0.5
   x_max_m: 3.0
 
-# DDS (craned/dds/settings.hpp): loopback only.
+# DDS (craned/dds/settings.hpp): loopback only here, and with DDS Security:
+# only certificates of our identity CA, with permissions signed by our
+# permissions CA, take part (docs/security.md). The files are those of
+# `tools/craned-pki daemon DIR crane-1` (DIR/craned.crane-1/*), installed in
+# /etc/craned/security (private key readable by the craned user only).
 dds:
   domain_id: 0
   crane_id: crane-1
   config_file: cyclonedds.xml
   commands:
     max_per_second: 5
+  security:
+    identity_ca: /etc/craned/security/identity_ca.pem
+    permissions_ca: /etc/craned/security/permissions_ca.pem
+    governance: /etc/craned/security/governance.p7s
+    certificate: /etc/craned/security/cert.pem
+    private_key: /etc/craned/security/key.pem
+    permissions: /etc/craned/security/permissions.p7s
+    crl: /etc/craned/security/crl.pem

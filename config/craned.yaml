@@ -208,7 +208,10 @@ travel:
   x_min_m: -0.5
   x_max_m: 3.0
 
-# DDS (craned/dds/settings.hpp): loopback only.
+# DDS (craned/dds/settings.hpp): loopback only, and OPEN (no dds.security):
+# the demo accepts commands from anyone on the machine, and craned says so
+# with a warning at start-up. config/craned-hw.yaml shows DDS Security on
+# (docs/security.md).
 dds:
   domain_id: 0
   crane_id: crane-1

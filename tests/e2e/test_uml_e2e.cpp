@@ -85,6 +85,45 @@ std::string log_dir() {
   return d ? d : "/tmp";
 }
 
+/// config/craned-hw.yaml runs with DDS Security from /etc/craned/security:
+/// here a copy whose security files are made at test time (tools/craned-pki:
+/// craned.crane-1, an operator and a monitor) in log_dir()/uml-pki, next to
+/// the files it names. Made once per process.
+std::string uml_pki() {
+  return log_dir() + "/uml-pki";
+}
+
+std::string hw_config() {
+  static const std::string path = [] {
+    namespace fs = std::filesystem;
+    const std::string dir = log_dir() + "/hw-config", pki = uml_pki();
+    fs::create_directories(dir);
+    fs::remove_all(pki);
+    const std::string tool = kSrc + "/tools/craned-pki ";
+    for (const std::string& step :
+         {"init " + pki, "daemon " + pki + " crane-1", "operator " + pki + " operator crane-1",
+          "monitor " + pki + " monitor"}) {
+      if (std::system((tool + step + " >/dev/null 2>&1").c_str()) != 0) {
+        ADD_FAILURE() << "craned-pki " << step << " failed";
+      }
+    }
+    std::ifstream in(kHwConfig);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string yaml = text.str();
+    const std::string from = "/etc/craned/security/", to = pki + "/craned.crane-1/";
+    for (auto at = yaml.find(from); at != std::string::npos; at = yaml.find(from, at + to.size())) {
+      yaml.replace(at, from.size(), to);
+    }
+    std::ofstream(dir + "/craned-hw.yaml") << yaml;
+    for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+      fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
+    }
+    return dir + "/craned-hw.yaml";
+  }();
+  return path;
+}
+
 void sleep_ms(int ms) {
   timespec ts{ms / 1000, (ms % 1000) * 1'000'000L};
   clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, nullptr);
@@ -316,7 +355,7 @@ struct Devices {
 };
 
 std::unique_ptr<Proc> start_craned(const std::string& tag, double duration_s,
-                                   const std::string& config = kHwConfig,
+                                   const std::string& config = hw_config(),
                                    const char* clock = "real", bool dds = false) {
   const std::string dir = log_dir();
   ::unlink((dir + "/" + tag + ".json").c_str());
@@ -520,7 +559,7 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   *stall_us = 0.0;
   const std::string dir = log_dir() + "/dds-config";
   fs::create_directories(dir);
-  std::string yaml = read_file(kHwConfig);
+  std::string yaml = read_file(hw_config());
   const std::string from = "domain_id: 0";
   if (!check(yaml.find(from) != std::string::npos, "craned-hw.yaml has no 'domain_id: 0'"))
     return problems;
@@ -529,9 +568,16 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
   }
+  // DDS Security: the monitor and the operator of uml_pki().
   auto tool = [&](const char* name, std::vector<std::string> args) {
-    std::vector<std::string> argv{kBin + "/" + name, "--domain", "98", "--dds-config",
-                                  dir + "/cyclonedds.xml"};
+    const std::string identity = std::string(name) == "crane-cmd" ? "operator" : "monitor";
+    std::vector<std::string> argv{kBin + "/" + name,
+                                  "--domain",
+                                  "98",
+                                  "--dds-config",
+                                  dir + "/cyclonedds.xml",
+                                  "--security",
+                                  uml_pki() + "/" + identity};
     argv.insert(argv.end(), args.begin(), args.end());
     return std::make_unique<Proc>(argv, tag + "-" + name);
   };
@@ -553,9 +599,8 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   const auto sample_stamp = json_number(sample, "stamp_ns");
   if (!check(sample_cycle && sample_stamp, "sample: " + sample)) return problems;
 
-  // STOP, while the trolley still moves towards the person. The default
-  // sender, crane-cmd@HOSTNAME, on a guest whose hostname is "(none)":
-  // crane-cmd makes it a valid id (crane-cmd@-none-).
+  // STOP, while the trolley still moves towards the person, from the
+  // operator's certificate (its sender is the certificate's CN).
   auto cmd = tool("crane-cmd", {"--timeout", "5", "stop"});
   const auto cmd_rc = cmd->wait(15.0);
   if (!check(cmd_rc.has_value(), "crane-cmd did not exit")) return problems;
@@ -564,7 +609,7 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
                                craned->err()))
     return problems;
   check(answer.find("\"kind\":\"COMMAND_APPLIED\"") != std::string::npos, "answer: " + answer);
-  check(answer.find("\"command_sender\":\"crane-cmd@") != std::string::npos, "answer: " + answer);
+  check(answer.find("\"command_sender\":\"operator\"") != std::string::npos, "answer: " + answer);
   const auto accept_stamp = json_number(answer, "stamp_ns");
   if (!check(accept_stamp.has_value(), "answer: " + answer)) return problems;
 
