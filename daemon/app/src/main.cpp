@@ -182,13 +182,28 @@ int run(const Options& opt) {
     return kExitFailure;
   }
 
+  // The event and DDS threads start before the drivers, so that nothing but
+  // the loop's own set-up lies between a driver's activation and the first
+  // cycle (its staleness budget). A command that arrives now waits in its
+  // queue for the first cycle.
+  events.start();
+  if (bridge) bridge->start();
+  const auto stop_threads = [&] {
+    events.stop();
+    if (bridge) bridge->stop();
+    bridge.reset();  // before the hub it posts into
+  };
+
   // 4. Drivers up: the drive is enabled by its activate().
   MonotonicClock real_clock;
   SimulatedClock sim_clock_source(0);
   LoopClock& clock = sim_clock ? static_cast<LoopClock&>(sim_clock_source) : real_clock;
   const TimeNs start_ns = clock.now();
   if (system.world) system.world->start(start_ns);
-  if (!activate_all(system, start_ns)) return kExitFailure;
+  if (!activate_all(system, start_ns)) {
+    stop_threads();
+    return kExitFailure;
+  }
 
   ControlLoop loop(config, system, *channels, *telemetry);
   if (sim_clock) loop.set_backpressure(true);  // never drop telemetry in simulated time
@@ -216,8 +231,6 @@ int run(const Options& opt) {
     events.post(dds::make_event(dds::EventKind::kStarted, dds::monotonic_ns(), initial, initial,
                                 none, 0.0, what));
   }
-  events.start();
-  if (bridge) bridge->start();
 
   std::atomic<bool> loop_done{false};
   RtThreadOptions rt;
@@ -231,9 +244,7 @@ int run(const Options& opt) {
   if (!started.started) {
     spdlog::error("control thread: {}", started.warning);
     deactivate_all(system, clock.now());
-    events.stop();
-    if (bridge) bridge->stop();
-    bridge.reset();  // before the hub it posts into
+    stop_threads();
     return kExitFailure;
   }
   if (!started.warning.empty()) spdlog::warn("control thread: {}", started.warning);
@@ -289,9 +300,7 @@ int run(const Options& opt) {
     events.post(dds::make_event(dds::EventKind::kStopping, dds::monotonic_ns(), last, last, none,
                                 0.0, "craned stopping"));
   }
-  events.stop();  // the loop's last events and STOPPING, to the journal and DDS
-  if (bridge) bridge->stop();
-  bridge.reset();  // before the hub it posts into
+  stop_threads();  // the loop's last events and STOPPING, to the journal and DDS
   sink->stop();
 
   const LoopCounters& n = loop.counters();

@@ -108,6 +108,17 @@ DdsBridge::DdsBridge(DdsBridgeConfig config, RtChannels& channels, EventPoster& 
   state_writer_ = participant_.create_writer(state_topic, set_state_qos, kStateTopic, own);
   event_writer_ = participant_.create_writer(event_topic, set_event_qos, kEventTopic, own);
 
+  // Before a sample enters a reader's history: a writer may only write its
+  // own sender's instance (key), so that nobody can push another sender's
+  // stop out of that sender's history (the topics are the readers' own).
+  dds_topic_filter filter{};
+  filter.mode = DDS_TOPIC_FILTER_SAMPLE_SAMPLEINFO_ARG;
+  filter.f.sample_sampleinfo_arg = &DdsBridge::sample_filter_cb;
+  filter.arg = this;
+  check(dds_set_topic_filter_extended(stop_topic, &filter), "dds_set_topic_filter(craned/stop)");
+  check(dds_set_topic_filter_extended(command_topic, &filter),
+        "dds_set_topic_filter(craned/command)");
+
   // The readers learn each writer's partition (= its sender) when it matches.
   dds_listener_t* l = dds_create_listener(this);
   dds_lset_subscription_matched(l, command_match_cb);
@@ -129,10 +140,11 @@ DdsBridge::DdsBridge(DdsBridgeConfig config, RtChannels& channels, EventPoster& 
 
 DdsBridge::~DdsBridge() {
   stop();
-  // The listeners point at this object: no callback after it is gone.
-  (void)dds_set_listener(command_reader_, nullptr);
-  (void)dds_set_listener(stop_reader_, nullptr);
-  (void)dds_set_listener(state_watch_, nullptr);
+  // The readers' listeners and the topic filter point at this object: delete
+  // the readers now, before the members they use are gone.
+  for (const dds_entity_t reader : {command_reader_, stop_reader_, state_watch_}) {
+    (void)dds_delete(reader);
+  }
 }
 
 // ------------------------------------------------------ one crane, one daemon
@@ -222,6 +234,7 @@ DdsBridgeStats DdsBridge::stats() const {
   s.sender_mismatches = stats_.sender_mismatches.load();
   s.stops_deferred = stats_.stops_deferred.load();
   s.conflicts = stats_.conflicts.load();
+  s.samples_filtered = stats_.samples_filtered.load();
   s.read_errors = stats_.read_errors.load();
   return s;
 }
@@ -325,6 +338,22 @@ void DdsBridge::on_command_match(dds_entity_t reader, const dds_subscription_mat
   }
 }
 
+bool DdsBridge::sample_filter_cb(const void* sample, const dds_sample_info_t* info, void* self) {
+  return static_cast<DdsBridge*>(self)->keep_sample(*static_cast<const craned_Command*>(sample),
+                                                    *info);
+}
+
+bool DdsBridge::keep_sample(const craned_Command& c, const dds_sample_info_t& info) {
+  // Runs on Cyclone's receive thread: a map look-up, no DDS call.
+  if (text_view(c.crane_id) != config_.crane_id) return true;  // counted by the command thread
+  std::lock_guard<std::mutex> lock(writers_mutex_);
+  const auto it = writer_senders_.find(info.publication_handle);
+  if (it == writer_senders_.end() || it->second.empty()) return true;  // judged when taken
+  if (text_view(c.sender) == it->second) return true;
+  stats_.samples_filtered++;
+  return false;
+}
+
 std::string DdsBridge::writer_sender(dds_entity_t reader, dds_instance_handle_t writer) {
   {
     std::lock_guard<std::mutex> lock(writers_mutex_);
@@ -359,6 +388,7 @@ void DdsBridge::command_main() {
       continue;
     }
     retry_deferred_stops();
+    report_filtered();
     // Every stop first, then one batch of the others, so that a flood on
     // craned/command never delays a stop by more than one batch.
     for (const bool stop_topic : {true, false}) {
@@ -379,6 +409,25 @@ void DdsBridge::command_main() {
       }
     }
   }
+}
+
+void DdsBridge::report_filtered() {
+  // The filter runs on Cyclone's receive thread and only counts: report what
+  // it dropped, at most once a second, as one rejection (the journal shows it).
+  const std::uint64_t n = stats_.samples_filtered.load();
+  const std::uint64_t now = monotonic_ns();
+  if (n == filtered_reported_ || now - filtered_report_ns_ < 1'000'000'000ULL) return;
+  EventRecord e;
+  e.stamp_ns = now;
+  e.kind = EventKind::kCommandRejected;
+  e.mode_from = e.mode_to = static_cast<Mode>(latest_mode_.load());
+  set_text(e.command_sender, "?");
+  set_text(e.reason, std::to_string(n - filtered_reported_) +
+                         " samples dropped before the history: keyed with another sender than "
+                         "their writer's partition");
+  (void)events_.post(e);
+  filtered_reported_ = n;
+  filtered_report_ns_ = now;
 }
 
 bool DdsBridge::push_stop(const CommandRecord& r) {

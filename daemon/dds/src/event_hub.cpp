@@ -55,6 +55,9 @@ void EventHub::deliver(const EventRecord& e, std::uint64_t now_ns) {
 
 void EventHub::drain_once() {
   const std::uint64_t now = monotonic_ns();
+  // The loop's first: what main posts after the loop ended (STOPPING) comes
+  // after the loop's last events. (STARTED, posted before the loop runs, is
+  // delivered at once: post() wakes the hub.)
   EventRecord e;
   while (loop_events_.try_pop(e)) deliver(e, now);
   std::deque<EventRecord> posted;

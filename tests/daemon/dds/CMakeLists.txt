@@ -33,7 +33,16 @@ endif()
 # craned itself: one crane id one daemon, DDS Security from craned.yaml, the
 # journal without DDS (domains 113, 114).
 craned_integration_test(test_craned_process
-  SOURCES craned_process_test.cpp)
+  SOURCES craned_process_test.cpp
+  LIBS craned_dds)
 if(TARGET test_craned_process)
   add_dependencies(test_craned_process craned crane-monitor crane-cmd)
+endif()
+
+# The loop's verdicts allocate nothing (not in sanitizer builds: the counter
+# replaces the allocator).
+if(TARGET craned_alloc_counter)
+  craned_unit_test(test_dds_verdict_alloc
+    SOURCES verdict_alloc_test.cpp
+    LIBS craned_dds craned_alloc_counter)
 endif()

@@ -17,6 +17,8 @@
 #include <string>
 #include <thread>
 
+#include "dds_test_support.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -27,21 +29,10 @@ using namespace std::chrono_literals;
 const std::string kBin = CRANED_BINARY_DIR "/bin/";
 const std::string kSrc = CRANED_SOURCE_DIR;
 
-struct Result {
-  int exit_code = -1;
-  std::string out;
-};
+using craned::dds::testing::Result;
 
 Result run(const std::string& command) {
-  Result r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return craned::dds::testing::run(command + " 2>&1");
 }
 
 std::string read_file(const std::string& path) {

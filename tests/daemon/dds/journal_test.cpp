@@ -123,7 +123,8 @@ TEST(EventHub, FansOutTheLoopsEventsAndPostedOnesToEverySinkInOrder) {
   hub.drain_once();  // what the hub thread does every few ms
   ASSERT_EQ(c1.lines.size(), 2u);
   EXPECT_EQ(c1.lines, c2.lines);
-  EXPECT_THAT(c1.lines[0].second, HasSubstr("scanner stale"));
+  EXPECT_THAT(c1.lines[0].second, HasSubstr("scanner stale"));  // the loop's first
+  EXPECT_THAT(c1.lines[1].second, HasSubstr("craned stopping"));
   EXPECT_EQ(hub.delivered(), 2u);
 }
 

@@ -271,34 +271,43 @@ TEST(DdsLoopback, RejectedCommandsAreAnsweredAndNeverQueued) {
     ASSERT_GE(dds_write(writer, c), 0);
   }
 
+  // The forged one (keyed "someone-else", written by "tester") is dropped
+  // before the reader's history by the topic filter and reported in bulk.
+  const auto dropped = [](const craned_Event& x) {
+    return x.kind == craned_EVENT_COMMAND_REJECTED &&
+           std::string(x.reason).find("dropped before the history") != std::string::npos;
+  };
   std::vector<craned_Event> seen;
   craned_Event last{};
   ASSERT_TRUE(wait_event(
       events,
       [&](const craned_Event&) {
-        int answered = 0;
-        for (const auto& x : seen) answered += answers(x, 2) || answers(x, 3) || answers(x, 4);
-        return answered == 4;
+        int answered = 0, reported = 0;
+        for (const auto& x : seen) {
+          answered += answers(x, 2) || answers(x, 3);
+          reported += dropped(x);
+        }
+        return answered == 3 && reported == 1;
       },
       last, &seen));
   std::vector<std::string> reasons;
   for (const auto& x : seen) {
     EXPECT_FALSE(answers(x, 1)) << "passed to the loop: only the loop answers it";
-    if (!answers(x, 2) && !answers(x, 3) && !answers(x, 4)) continue;
+    EXPECT_FALSE(answers(x, 4)) << "never reached the command reader";
+    if (!answers(x, 2) && !answers(x, 3)) continue;
     EXPECT_EQ(x.kind, craned_EVENT_COMMAND_REJECTED) << x.reason;
     reasons.emplace_back(x.reason);
   }
-  ASSERT_EQ(reasons.size(), 4u);
+  ASSERT_EQ(reasons.size(), 3u);
   EXPECT_EQ(reasons[0], "GOTO rejected: target_m = 12.5: outside the travel limits [0, 10] m");
   EXPECT_THAT(reasons[1], HasSubstr("kind = 9: unknown"));
   EXPECT_THAT(reasons[2], HasSubstr("sequence = 2 from \"tester\": not newer than 2"));
-  EXPECT_THAT(reasons[3],
-              HasSubstr("sender = \"someone-else\" but the writer is \"tester\" (its partition)"));
+  EXPECT_EQ(d.bridge->stats().samples_filtered, 1u);
   CommandRecord r;
   ASSERT_TRUE(d.channels->commands.try_pop(r));  // the RESET, nothing else
   EXPECT_EQ(r.kind, CommandKind::kReset);
   EXPECT_EQ(d.channels->commands.size(), 0u);
-  EXPECT_EQ(d.bridge->stats().commands_rejected, 4u);
+  EXPECT_EQ(d.bridge->stats().commands_rejected, 3u);
 }
 
 TEST(DdsLoopback, CommandsForAnotherCraneAreIgnored) {
@@ -385,6 +394,38 @@ TEST(DdsLoopback, AFloodOfCommandsNeitherDelaysNorDisplacesAStop) {
   EXPECT_GT(d.bridge->stats().stops_passed, 1u);
 }
 
+TEST(DdsLoopback, AWriterCannotFillAnotherSendersInstance) {
+  // "flooder" writes thousands of stops keyed as "operator" (the operator's
+  // instance, history depth 32): they are dropped before the history, and
+  // the operator's own ESTOP, written in the middle of it, arrives.
+  Daemon d(115);
+  Peer flooder(115);
+  Peer op(115);
+  d.start();
+  const dds_entity_t fake = flooder.command_writer("flooder", true);
+  const dds_entity_t mine = op.command_writer("operator", true);
+  std::atomic<bool> stop_flood{false};
+  std::thread t([&] {
+    std::uint32_t seq = 1;
+    while (!stop_flood) {
+      const craned_Command s = command(seq++, craned_COMMAND_STOP, 0.0, kCrane, "operator");
+      (void)dds_write(fake, &s);
+    }
+  });
+  ASSERT_TRUE(eventually([&] { return d.bridge->stats().samples_filtered > 1000; }));
+  const craned_Command estop = command(7, craned_COMMAND_ESTOP, 0.0, kCrane, "operator");
+  ASSERT_GE(dds_write(mine, &estop), 0);
+  bool found = false;
+  ASSERT_TRUE(eventually([&] {
+    CommandRecord r;
+    while (d.channels->stops.try_pop(r)) found |= r.kind == CommandKind::kEstop;
+    return found;
+  }));
+  stop_flood = true;
+  t.join();
+  EXPECT_EQ(d.bridge->stats().stops_passed, 1u) << "only the operator's own stop";
+}
+
 TEST(DdsLoopback, LateJoiningEventReaderGetsTheHistory) {
   Daemon d(76);
   StateRecord s;
@@ -442,6 +483,8 @@ TEST(DdsLoopback, StoppingTheHubPublishesWhatIsQueued) {
   craned_Event e{};
   ASSERT_TRUE(wait_event(
       events, [](const craned_Event& x) { return x.kind == craned_EVENT_STOPPING; }, e, &seen));
+  ASSERT_GE(seen.size(), 3u);
+  EXPECT_EQ(seen.back().kind, craned_EVENT_STOPPING) << "after the loop's last events";
   bool fault_seen = false, brake_seen = false;
   for (const auto& x : seen) {
     fault_seen |= x.kind == craned_EVENT_FAULT;

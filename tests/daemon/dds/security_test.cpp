@@ -27,9 +27,7 @@
 #include <thread>
 #include <vector>
 
-#include "craned/dds/bridge.hpp"
-#include "craned/dds/event_hub.hpp"
-#include "craned/dds/verdicts.hpp"
+#include "dds_test_support.hpp"
 
 namespace craned::dds {
 namespace {
@@ -44,21 +42,11 @@ const std::string kPkiTool = CRANED_SOURCE_DIR "/tools/craned-pki";
 const std::string kConfig = CRANED_SOURCE_DIR "/config/cyclonedds.xml";
 constexpr const char* kCrane = "sec-crane";
 
-struct Result {
-  int exit_code = -1;
-  std::string out;
-};
+using testing::FakeDaemon;
+using testing::Result;
 
 Result run(const std::string& command) {
-  Result r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return testing::run(command + " 2>&1");
 }
 
 // Our CAs and identities, and an attacker's CA with its own "operator".
@@ -96,65 +84,17 @@ std::string tool_args(std::uint32_t domain) {
          kConfig;
 }
 
-// craned's DDS side with its own certificate, plus a stand-in for the loop:
-// a state every 20 ms at x = 1.5 m, every command taken and answered.
-class SecureDaemon {
+// craned's DDS side with its own certificate, plus the stand-in loop.
+class SecureDaemon : public FakeDaemon {
  public:
-  SecureDaemon(std::uint32_t domain, const Pki& pki)
-      : channels_(std::make_unique<RtChannels>()), hub_(channels_->events) {
-    DdsBridgeConfig c;
-    c.domain_id = domain;
-    c.crane_id = kCrane;
-    c.dds_config = loopback_config_xml();
-    c.commands.x_min_m = 0.0;
-    c.commands.x_max_m = 10.0;
-    c.security = security_files_in(pki.identity(std::string("craned.") + kCrane), "test");
-    bridge_ = std::make_unique<DdsBridge>(c, *channels_, hub_);
-    hub_.add_sink(*bridge_);
-    hub_.start();
-    bridge_->start();
-    loop_ = std::thread([this] {
-      StateRecord s;
-      s.mode = Mode::kIdle;
-      CycleCommands cycle;
-      while (!stop_) {
-        s.cycle++;
-        s.stamp_ns = monotonic_ns();
-        s.x_m = 1.5;
-        channels_->state.try_push(s);
-        cycle.clear();
-        CommandRecord cmd;
-        while (channels_->stops.try_pop(cmd) || channels_->commands.try_pop(cmd)) {
-          cycle.add(cmd);
-          std::lock_guard<std::mutex> lock(mutex_);
-          commands_.push_back(cmd);
-        }
-        cycle.finish(s.stamp_ns, s.mode, s.mode, s,
-                     [this](const EventRecord& v) { (void)channels_->events.try_push(v); });
-        std::this_thread::sleep_for(20ms);
-      }
-    });
-  }
-  ~SecureDaemon() {
-    stop_ = true;
-    loop_.join();
-    hub_.stop();
-    bridge_->stop();
-  }
-  std::vector<CommandRecord> commands() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return commands_;
-  }
-  const DdsBridge& bridge() const { return *bridge_; }
+  SecureDaemon(std::uint32_t domain, const Pki& pki) : FakeDaemon(config(domain, pki)) {}
 
  private:
-  std::unique_ptr<RtChannels> channels_;
-  EventHub hub_;
-  std::unique_ptr<DdsBridge> bridge_;
-  std::atomic<bool> stop_{false};
-  std::thread loop_;
-  std::mutex mutex_;
-  std::vector<CommandRecord> commands_;
+  static DdsBridgeConfig config(std::uint32_t domain, const Pki& pki) {
+    DdsBridgeConfig c = testing::test_bridge_config(domain, kCrane);
+    c.security = security_files_in(pki.identity(std::string("craned.") + kCrane), "test");
+    return c;
+  }
 };
 
 // The lines crane-monitor --json prints in `seconds` (as `identity`).

@@ -16,10 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "craned/dds/bridge.hpp"
-#include "craned/dds/event_hub.hpp"
-#include "craned/dds/records.hpp"
-#include "craned/dds/verdicts.hpp"
+#include "dds_test_support.hpp"
 
 namespace craned::dds {
 namespace {
@@ -32,92 +29,18 @@ const std::string kBin = CRANED_BINARY_DIR "/bin/";
 const std::string kConfig = CRANED_SOURCE_DIR "/config/cyclonedds.xml";
 constexpr const char* kCrane = "tools-crane";
 
-struct Result {
-  int exit_code = -1;
-  std::string out;
-};
-
-// Runs a shell command line, returns its exit code and standard output.
-Result run(const std::string& command) {
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using testing::FakeDaemon;
+using testing::Result;
+using testing::run;
 
 std::string dds_args(std::uint32_t domain) {
   return " --domain " + std::to_string(domain) + " --crane-id " + kCrane + " --dds-config " +
          kConfig;
 }
 
-// A DdsBridge plus a stand-in for the real-time loop: it pushes a state
-// every 20 ms and answers every command it takes with the loop's verdict
-// (dds::CycleCommands): applied, except RESUME, which it refuses.
-class FakeDaemon {
- public:
-  explicit FakeDaemon(std::uint32_t domain)
-      : channels_(std::make_unique<RtChannels>()), hub_(channels_->events) {
-    DdsBridgeConfig c;
-    c.domain_id = domain;
-    c.crane_id = kCrane;
-    c.dds_config = loopback_config_xml();
-    c.commands.x_min_m = 0.0;
-    c.commands.x_max_m = 10.0;
-    bridge_ = std::make_unique<DdsBridge>(c, *channels_, hub_);
-    hub_.add_sink(*bridge_);
-    hub_.start();
-    bridge_->start();
-    loop_ = std::thread([this] {
-      StateRecord s;
-      s.mode = Mode::kIdle;
-      CycleCommands cycle;
-      while (!stop_) {
-        s.cycle++;
-        s.stamp_ns = monotonic_ns();
-        s.x_m = 1.5;
-        channels_->state.try_push(s);
-        cycle.clear();
-        CommandRecord cmd;
-        while (channels_->stops.try_pop(cmd) || channels_->commands.try_pop(cmd)) {
-          cycle.add(cmd);
-          std::lock_guard<std::mutex> lock(mutex_);
-          commands_.push_back(cmd);
-        }
-        cycle.refuse(CommandKind::kResume, "RESUME refused: corridor clear for 0.4 s of 2.0 s");
-        cycle.finish(s.stamp_ns, s.mode, s.mode, s,
-                     [this](const EventRecord& v) { (void)channels_->events.try_push(v); });
-        std::this_thread::sleep_for(20ms);
-      }
-    });
-  }
-  ~FakeDaemon() {
-    stop_ = true;
-    loop_.join();
-    hub_.stop();
-    bridge_->stop();
-  }
-  std::vector<CommandRecord> commands() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return commands_;
-  }
-
- private:
-  std::unique_ptr<RtChannels> channels_;
-  EventHub hub_;
-  std::unique_ptr<DdsBridge> bridge_;
-  std::atomic<bool> stop_{false};
-  std::thread loop_;
-  std::mutex mutex_;
-  std::vector<CommandRecord> commands_;
-};
-
+// A DdsBridge plus the stand-in loop (dds_test_support.hpp) on `domain`.
 TEST(CraneMonitor, OnceJsonPrintsOneStateObjectWithEveryField) {
-  FakeDaemon daemon(81);
+  FakeDaemon daemon(testing::test_bridge_config(81, kCrane));
   const Result r = run(kBin + "crane-monitor" + dds_args(81) + " --once --json --timeout 30");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, StartsWith(std::string("{\"crane_id\":\"") + kCrane + "\""));
@@ -139,7 +62,7 @@ TEST(CraneMonitor, OnceFailsWhenNoStateArrives) {
 }
 
 TEST(CraneCmd, GotoInsideTheLimitsIsAppliedByTheLoopAndExitsZero) {
-  FakeDaemon daemon(83);
+  FakeDaemon daemon(testing::test_bridge_config(83, kCrane));
   const Result r = run(kBin + "crane-cmd" + dds_args(83) + " --timeout 30 goto 3.5");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
@@ -156,7 +79,7 @@ TEST(CraneCmd, GotoInsideTheLimitsIsAppliedByTheLoopAndExitsZero) {
 }
 
 TEST(CraneCmd, GotoOutsideTheLimitsIsRejectedWithTheReason) {
-  FakeDaemon daemon(84);
+  FakeDaemon daemon(testing::test_bridge_config(84, kCrane));
   const Result r = run(kBin + "crane-cmd" + dds_args(84) + " --timeout 30 goto 99 2>&1");
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_REJECTED\""));
@@ -165,7 +88,7 @@ TEST(CraneCmd, GotoOutsideTheLimitsIsRejectedWithTheReason) {
 }
 
 TEST(CraneCmd, ACommandTheLoopRefusesExitsOneWithTheLoopsExactReason) {
-  FakeDaemon daemon(105);
+  FakeDaemon daemon(testing::test_bridge_config(105, kCrane));
   const Result r = run(kBin + "crane-cmd" + dds_args(105) + " --timeout 30 resume 2>&1");
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_REFUSED\""));
@@ -174,7 +97,7 @@ TEST(CraneCmd, ACommandTheLoopRefusesExitsOneWithTheLoopsExactReason) {
 }
 
 TEST(CraneCmd, EstopGoesOverTheStopTopicAndIsApplied) {
-  FakeDaemon daemon(106);
+  FakeDaemon daemon(testing::test_bridge_config(106, kCrane));
   const Result r = run(kBin + "crane-cmd" + dds_args(106) + " --timeout 30 estop");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
@@ -211,7 +134,7 @@ TEST(CraneCmd, TimesOutWithoutADaemon) {
 }
 
 TEST(CraneCmd, UsesCycloneddsUriWhenNoConfigIsGiven) {
-  FakeDaemon daemon(86);
+  FakeDaemon daemon(testing::test_bridge_config(86, kCrane));
   const Result r = run("CYCLONEDDS_URI=file://" + kConfig + " " + kBin + "crane-cmd --domain 86" +
                        " --crane-id " + kCrane + " --timeout 30 stop");
   EXPECT_EQ(r.exit_code, 0) << r.out;

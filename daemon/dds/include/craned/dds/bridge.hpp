@@ -17,7 +17,10 @@
 // stops read from craned/ID/* and the sender is the NAME of the writer's
 // craned/ID/NAME, looked up per writer (publication handle) when it is
 // matched. With DDS Security the permissions grant an operator exactly its
-// own partitions, so this sender is its certificate's identity.
+// own partitions, so this sender is its certificate's identity. A topic
+// filter drops, before the reader's history, every sample whose key sender
+// is not its writer's NAME: each sender's instance (and its history depth)
+// can only be filled by that sender's own writers.
 //
 // One crane id, one daemon: a reader of craned/state in craned/ID (ignoring
 // our own writer) sees any other participant that writes state for our crane
@@ -87,6 +90,8 @@ struct DdsBridgeStats {
   std::uint64_t sender_mismatches = 0;     ///< sample sender != the writer's partition
   std::uint64_t stops_deferred = 0;        ///< stop queue full: kept and pushed later
   std::uint64_t conflicts = 0;             ///< other writers of our craned/state seen
+  std::uint64_t samples_filtered = 0;      ///< keyed with another sender than its writer: dropped
+                                           ///< before the reader's history
   std::uint64_t read_errors = 0;
 };
 
@@ -123,6 +128,7 @@ class DdsBridge : public EventSink {
   void reject(const std::string& reason, std::uint32_t sequence, std::string_view sender);
   bool push_stop(const CommandRecord& r);
   void retry_deferred_stops();
+  void report_filtered();
   /// The NAME of the writer's partition craned/ID/NAME ("" when unknown).
   std::string writer_sender(dds_entity_t reader, dds_instance_handle_t writer);
   void on_command_match(dds_entity_t reader, const dds_subscription_matched_status_t& st);
@@ -130,6 +136,10 @@ class DdsBridge : public EventSink {
   std::string describe_writer(dds_entity_t reader, dds_instance_handle_t writer);
   static void command_match_cb(dds_entity_t reader, const dds_subscription_matched_status_t st,
                                void* self);
+  /// Topic filter (Cyclone's receive thread): false drops a sample whose key
+  /// sender is not its writer's partition, before it takes history depth.
+  static bool sample_filter_cb(const void* sample, const dds_sample_info_t* info, void* self);
+  bool keep_sample(const craned_Command& c, const dds_sample_info_t& info);
   static void state_match_cb(dds_entity_t reader, const dds_subscription_matched_status_t st,
                              void* self);
 
@@ -154,6 +164,9 @@ class DdsBridge : public EventSink {
   std::atomic<bool> started_watch_{false};  // check_unique() done: conflicts become events
   std::uint32_t event_sequence_ = 0;        // EventHub thread only
 
+  // What the topic filter dropped and was reported (command thread).
+  std::uint64_t filtered_reported_ = 0;
+  std::uint64_t filtered_report_ns_ = 0;
   // Stops that found the stop queue full, newest per kind (command thread).
   std::optional<CommandRecord> deferred_stop_, deferred_estop_;
 
@@ -168,7 +181,7 @@ class DdsBridge : public EventSink {
   struct AtomicStats {
     std::atomic<std::uint64_t> states_published{0}, events_published{0}, write_errors{0},
         commands_passed{0}, stops_passed{0}, commands_rejected{0}, commands_other_crane{0},
-        sender_mismatches{0}, stops_deferred{0}, conflicts{0}, read_errors{0};
+        sender_mismatches{0}, stops_deferred{0}, conflicts{0}, samples_filtered{0}, read_errors{0};
   } stats_;
 };
 

@@ -1,6 +1,6 @@
 // One-line JSON for the DDS samples (crane-monitor --json, crane-cmd). Keys
 // are the IDL field names; enums are written as their names ("MOVING",
-// "COMMAND_ACCEPTED"); non-finite numbers as null. Not used by the daemon.
+// "COMMAND_APPLIED"); non-finite numbers as null. Not used by the daemon.
 #pragma once
 
 #include <string>

@@ -70,7 +70,7 @@ enum class CommandKind : std::uint8_t {
 
 /// "IDLE", "MOVING", ... ("?" for a value outside the enum).
 const char* to_string(Mode mode) noexcept;
-/// "MODE_CHANGE", "COMMAND_ACCEPTED", ...
+/// "MODE_CHANGE", "COMMAND_APPLIED", ...
 const char* to_string(EventKind kind) noexcept;
 /// "GOTO", "STOP", "RESUME", "ESTOP", "RESET".
 const char* to_string(CommandKind kind) noexcept;
@@ -116,7 +116,8 @@ struct StateRecord {
 };
 
 /// Something that happened. The publisher adds the crane id and the event
-/// sequence number. For kCommandAccepted/kCommandRejected, command_sequence
+/// sequence number. For the command verdicts (kCommandApplied, kCommandRefused,
+/// kCommandRejected), command_sequence
 /// and command_sender name the command answered (copy them from the
 /// CommandRecord), so that the sender can match the answer.
 struct EventRecord {

@@ -16,8 +16,8 @@
 // Threads: the real-time cycle. Fixed size, allocation-free, noexcept.
 #pragma once
 
+#include <charconv>
 #include <cstddef>
-#include <cstdio>
 #include <string_view>
 
 #include "craned/dds/records.hpp"
@@ -62,25 +62,50 @@ class CycleCommands {
     for (std::size_t i = 0; i < count_; ++i) {
       const Item& it = items_[i];
       const CommandRecord& c = it.record;
-      char reason[kReasonMaxLength + 1] = {};
+      Text reason;
       bool applied = !it.refused;
       const CommandRecord* later = superseded_by(i);
       if (later != nullptr) {
         applied = false;
-        std::snprintf(reason, sizeof reason, "%s refused: superseded by %s #%u from %s", name(c),
-                      name(*later), later->sequence, later->sender);
+        reason.add(name(c)).add(" refused: superseded by ").add(name(*later)).add(" #");
+        reason.add_uint(later->sequence).add(" from ").add(text_view(later->sender));
       } else if (it.refused) {
-        set_text(reason, text_view(it.reason));
+        reason.add(text_view(it.reason));
       } else if (c.kind == CommandKind::kGoto) {
-        std::snprintf(reason, sizeof reason, "GOTO target_m = %.9g m applied", c.target_m);
+        reason.add("GOTO target_m = ").add_number(c.target_m).add(" m applied");
       } else {
-        std::snprintf(reason, sizeof reason, "%s applied", name(c));
+        reason.add(name(c)).add(" applied");
       }
-      push(make_verdict(c, applied, stamp_ns, mode_from, mode_to, at, reason));
+      push(make_verdict(c, applied, stamp_ns, mode_from, mode_to, at, reason.view()));
     }
   }
 
  private:
+  // A reason built without allocating (std::to_chars, no printf).
+  struct Text {
+    char buf[kReasonMaxLength + 1] = {};
+    std::size_t n = 0;
+    Text& add(std::string_view t) noexcept {
+      for (char ch : t) {
+        if (n >= kReasonMaxLength) break;
+        buf[n++] = ch;
+      }
+      return *this;
+    }
+    Text& add_uint(std::uint32_t v) noexcept {
+      char tmp[16];
+      const auto r = std::to_chars(tmp, tmp + sizeof tmp, v);
+      return add(std::string_view(tmp, static_cast<std::size_t>(r.ptr - tmp)));
+    }
+    Text& add_number(double v) noexcept {  // as "%.9g"
+      char tmp[32];
+      const auto r = std::to_chars(tmp, tmp + sizeof tmp, v, std::chars_format::general, 9);
+      return add(
+          std::string_view(tmp, r.ec == std::errc() ? static_cast<std::size_t>(r.ptr - tmp) : 0));
+    }
+    std::string_view view() const noexcept { return std::string_view(buf, n); }
+  };
+
   struct Item {
     CommandRecord record;
     bool refused = false;
