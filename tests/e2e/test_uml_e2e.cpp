@@ -585,9 +585,10 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   Devices dev(tag);
   auto craned = start_craned(tag, 7.0, dir + "/craned-hw.yaml", "real", true);
   // A state sample while it moves towards the person (the timeout covers
-  // craned's start-up: activating the drive takes a few seconds in UML).
-  auto monitor = tool("crane-monitor", {"--once", "--json", "--timeout", "20"});
-  const auto mon_rc = monitor->wait(30.0);
+  // craned's start-up: activating the drive takes a few seconds in UML, and
+  // with DDS Security the handshake and dds.duplicate_check_s come first).
+  auto monitor = tool("crane-monitor", {"--once", "--json", "--timeout", "40"});
+  const auto mon_rc = monitor->wait(50.0);
   if (!check(mon_rc.has_value(), "crane-monitor did not exit")) return problems;
   if (!check(*mon_rc == 0, "no craned/state sample over DDS: " + monitor->err() +
                                "\ncraned: " + craned->err()))
@@ -601,8 +602,8 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
 
   // STOP, while the trolley still moves towards the person, from the
   // operator's certificate (its sender is the certificate's CN).
-  auto cmd = tool("crane-cmd", {"--timeout", "5", "stop"});
-  const auto cmd_rc = cmd->wait(15.0);
+  auto cmd = tool("crane-cmd", {"--timeout", "15", "stop"});  // with the handshake
+  const auto cmd_rc = cmd->wait(25.0);
   if (!check(cmd_rc.has_value(), "crane-cmd did not exit")) return problems;
   const std::string answer = cmd->out();
   if (!check(*cmd_rc == 0, "stop not accepted: " + answer + cmd->err() + "\ncraned: " +
