@@ -606,9 +606,13 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   const auto cmd_rc = cmd->wait(25.0);
   if (!check(cmd_rc.has_value(), "crane-cmd did not exit")) return problems;
   const std::string answer = cmd->out();
-  if (!check(*cmd_rc == 0, "stop not accepted: " + answer + cmd->err() + "\ncraned: " +
-                               craned->err()))
+  if (!check(*cmd_rc == 0, "stop not applied: " + answer + cmd->err() + "\ncraned: " +
+                               craned->err())) {
+    // The loop's verdict is honest: a STOP refused because a guest stall
+    // latched a FAULT is a disturbed run (retried), not a failed one.
+    if (craned->wait(40.0)) *stall_us = disturbance_us(read_file(log_dir() + "/" + tag + ".csv"));
     return problems;
+  }
   check(answer.find("\"kind\":\"COMMAND_APPLIED\"") != std::string::npos, "answer: " + answer);
   check(answer.find("\"command_sender\":\"operator\"") != std::string::npos, "answer: " + answer);
   const auto accept_stamp = json_number(answer, "stamp_ns");
