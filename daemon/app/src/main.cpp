@@ -7,7 +7,8 @@
 // Exit status: 0 after a controlled stop (or a valid --check-config); 2 for
 // a configuration or command-line error, including a --duration out of
 // range and a --log / --summary file that cannot be created (nothing was
-// started, nothing moved); 1 for any other start-up failure; 3 after a
+// started, nothing moved); 1 for any other start-up failure; 3 when another craned already runs with the
+// same dds.crane_id on the DDS domain (nothing was started); 4 after a
 // controlled stop when the CSV log or the summary could not be written in
 // full (a write, flush or close failed: disk full, /dev/full, I/O error;
 // the message names the file). A write error does not stop the crane: the
@@ -31,7 +32,8 @@
 // sigtimedwait), feeds the systemd watchdog while the loop's cycle counter
 // advances and prints the status lines. The control thread runs
 // ControlLoop::run; the telemetry thread writes the CSV and the summary; the
-// DDS bridge has its publisher and command threads.
+// event thread (dds::EventHub) gives every event to the journal and, with DDS,
+// to the DDS bridge, which has its publisher and command threads.
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -56,6 +58,8 @@
 #include "craned/daemon/run_summary.hpp"
 #include "craned/daemon/telemetry_sink.hpp"
 #include "craned/dds/bridge.hpp"
+#include "craned/dds/event_hub.hpp"
+#include "craned/dds/journal.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/dds/settings.hpp"
 #include "craned/service/logging.hpp"
@@ -70,7 +74,8 @@ using namespace craned::daemon;
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitConfig = 2;
-constexpr int kExitOutput = 3;
+constexpr int kExitCraneIdConflict = 3;
+constexpr int kExitOutput = 4;
 
 // --duration: at least one period (fewer cycles than one run forever: 0
 // cycles means "no limit" to the loop), at most a week (longer runs are
@@ -252,16 +257,39 @@ int run(const Options& opt) {
   }
 
   auto channels = std::make_unique<dds::RtChannels>();
+  // Every event of the daemon goes through one thread: the journal always,
+  // DDS when it runs (dds::EventHub).
+  // The bridge is destroyed before the hub it posts into; once the hub has
+  // started, every way out stops it first (it delivers to the bridge).
+  dds::JournalSink journal;
+  dds::EventHub events(channels->events);
+  events.add_sink(journal);
   std::unique_ptr<dds::DdsBridge> bridge;
   if (opt.dds) {
     try {
       bridge = std::make_unique<dds::DdsBridge>(
           dds::make_bridge_config(config.dds, config.travel.x_min_m, config.travel.x_max_m),
-          *channels);
+          *channels, events);
+      if (bridge->secure()) {
+        spdlog::info("dds: DDS Security on: identity {} ({})",
+                     dds::certificate_common_name(config.dds.security->certificate),
+                     config.dds.security->certificate);
+      } else {
+        spdlog::warn(
+            "dds: DDS Security is OFF (no dds.security in {}): anyone on DDS domain {} can "
+            "command this crane and forge its state; use it on a closed loopback or lab network "
+            "only (docs/security.md)",
+            opt.config, config.dds.domain_id);
+      }
+      bridge->check_unique();
+    } catch (const dds::CraneIdConflict& e) {
+      spdlog::error("dds: {}; not starting (exit {})", e.what(), kExitCraneIdConflict);
+      return kExitCraneIdConflict;
     } catch (const std::exception& e) {
       spdlog::error("dds: {}", e.what());
       return kExitFailure;
     }
+    events.add_sink(*bridge);
   }
 
   // 4. The other threads first (the DDS bridge, telemetry): nothing slow
@@ -269,8 +297,18 @@ int run(const Options& opt) {
   ControlLoop loop(config, system, *channels, *telemetry);
   if (sim_clock) loop.set_backpressure(true);  // never drop telemetry in simulated time
   loop.set_shutdown_timeout(opt.stop_timeout_s);
+  // The event and DDS threads start before the drivers, so that nothing but
+  // the loop's own set-up lies between a driver's activation and the first
+  // cycle (its staleness budget). A command that arrives now waits in its
+  // queue for the first cycle.
+  events.start();
   sink->start();
   if (bridge) bridge->start();
+  const auto stop_threads = [&] {
+    events.stop();
+    if (bridge) bridge->stop();
+    bridge.reset();  // before the hub it posts into
+  };
 
   // 5. Drivers up: the drive is enabled at the end of its activate().
   MonotonicClock real_clock;
@@ -279,7 +317,7 @@ int run(const Options& opt) {
   const TimeNs start_ns = clock.now();
   if (system.world) system.world->start(start_ns);
   if (!activate_all(system, clock)) {
-    if (bridge) bridge->stop();
+    stop_threads();
     sink->stop();
     return kExitFailure;
   }
@@ -294,6 +332,22 @@ int run(const Options& opt) {
           ? static_cast<std::uint64_t>(std::llround(*opt.duration_s / config.loop.period_s))
           : 0;
 
+  {
+    // The supervisor's mode before the first cycle (IDLE), not a default.
+    const dds::StateRecord none;
+    const dds::Mode initial = to_dds_mode(loop.mode());
+    std::string what = "craned started";
+    if (bridge) {
+      what += ": crane " + config.dds.crane_id + " on DDS domain " +
+              std::to_string(config.dds.domain_id) +
+              (bridge->secure() ? ", DDS Security on" : ", DDS Security OFF");
+    } else {
+      what += " without DDS";
+    }
+    events.post(dds::make_event(dds::EventKind::kStarted, dds::monotonic_ns(), initial, initial,
+                                none, 0.0, what));
+  }
+
   std::atomic<bool> loop_done{false};
   RtThreadOptions rt;
   rt.priority = sim_clock ? 0 : config.loop.priority;  // simulated time: no need to starve others
@@ -306,7 +360,7 @@ int run(const Options& opt) {
   if (!started.started) {
     spdlog::error("control thread: {}", started.warning);
     deactivate_all(system, clock.now());
-    if (bridge) bridge->stop();
+    stop_threads();
     sink->stop();
     return kExitFailure;
   }
@@ -343,12 +397,9 @@ int run(const Options& opt) {
       service::notify_stopping();
       loop.request_shutdown();
     }
-    if (!bridge) {  // nobody publishes: empty the DDS queues so they do not count drops
+    if (!bridge) {  // nobody publishes state: empty its queue so that it counts no drops
       dds::StateRecord st;
       while (channels->state.try_pop(st)) {
-      }
-      dds::EventRecord ev;
-      while (channels->events.try_pop(ev)) {
       }
     }
     const TimeNs now = monotonic_now_ns();
@@ -378,7 +429,13 @@ int run(const Options& opt) {
 
   // 7. Shut down: the loop has already disabled the drive.
   deactivate_all(system, clock.now());
-  if (bridge) bridge->stop();
+  {
+    const dds::StateRecord none;
+    const dds::Mode last = to_dds_mode(loop.mode());
+    events.post(dds::make_event(dds::EventKind::kStopping, dds::monotonic_ns(), last, last, none,
+                                0.0, "craned stopping"));
+  }
+  stop_threads();  // the loop's last events and STOPPING, to the journal and DDS
   sink->stop();
   int exit_code = kExitOk;
   if (const auto err = sink->write_error()) {

@@ -202,7 +202,7 @@ TEST(CranedCli, ASummaryInAMissingFolderFailsAtStartUp) {
   EXPECT_THAT(bad_log.output, HasSubstr("no-such-folder/run.csv"));
 }
 
-TEST(CranedCli, WriteErrorsOfTheLogAndTheSummaryAreReportedWithExitCode3) {
+TEST(CranedCli, WriteErrorsOfTheLogAndTheSummaryAreReportedWithExitCode4) {
   ConfigFixture f;
   const std::string config = f.write();
   // A log that takes nothing at all: found at start-up (the header is flushed).
@@ -211,10 +211,10 @@ TEST(CranedCli, WriteErrorsOfTheLogAndTheSummaryAreReportedWithExitCode3) {
   EXPECT_THAT(o.output, HasSubstr("/dev/full"));
   // A summary that cannot be written: found at exit.
   o = run("--config " + config + " --clock sim --duration 1 --no-dds --summary /dev/full");
-  EXPECT_EQ(o.exit_code, 3) << o.output;
+  EXPECT_EQ(o.exit_code, 4) << o.output;
   EXPECT_THAT(o.output, HasSubstr("/dev/full: cannot write the summary"));
   // A log that fills up mid-run (a 16 KiB file size limit: the 15 s log is
-  // about 60 KiB): the run goes on, the error is reported, exit 3.
+  // about 60 KiB): the run goes on, the error is reported, exit 4.
   const std::string csv = f.dir().file("full.csv");
   const std::string summary = f.dir().file("full.json");
   const std::string out = f.dir().file("full.out");
@@ -235,7 +235,7 @@ TEST(CranedCli, WriteErrorsOfTheLogAndTheSummaryAreReportedWithExitCode3) {
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status)) << read_file(out);
-  EXPECT_EQ(WEXITSTATUS(status), 3) << read_file(out);
+  EXPECT_EQ(WEXITSTATUS(status), 4) << read_file(out);
   EXPECT_THAT(read_file(out), HasSubstr(csv + ": cannot write the log"));
   EXPECT_THAT(read_file(summary), HasSubstr("\"cycles\": 301")) << "the run itself went on";
 }
