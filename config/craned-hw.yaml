@@ -11,11 +11,13 @@
 # (the learned safe-distance model carries the crane's and the controllers'
 # fingerprints). Differences: no
 # world: (no sim driver), loop.staleness.trolley_drive.max_age_s 0.03 (the
-# drive's feedback comes every 10 ms over the bus, not every 1 ms), and the
+# drive's feedback comes every 10 ms over the bus, not every 1 ms), the
 # CAN timeouts below, relaxed for user-mode Linux (see "Timeouts" in
-# docs/drivers.md for the values on a real crane).
+# docs/drivers.md for the values on a real crane), and dds.security: this
+# configuration runs with DDS Security on.
 #
-# Check: craned --check-config config/craned-hw.yaml
+# Check: craned --check-config config/craned-hw.yaml (needs the DDS Security
+# files in /etc/craned/security: docs/security.md)
 
 # The crane and its controllers: ONE file, named here by path (relative to
 # this file) and read strictly (craned/controllers/crane_file.hpp). The
@@ -27,7 +29,7 @@ crane_config: crane.yaml
 # Which controllers run: the nominal one for moves, the braking one when the
 # obstacle is inside the danger zone (or on STOP / FAULT / ESTOP).
 controllers:
-  normal: mpc        # mpc | ua
+  normal: mpc        # fast | mpc | ua
   braking: optimal   # optimal | paper | ua
 
 # The danger zone and the learned braking reach (craned/safety/safety_config.hpp).
@@ -99,8 +101,11 @@ drivers:
       invert_direction: false
       max_torque_permille: 200      # 20 N: twice crane.force_max_n, a backstop only
       quick_stop_option: 2          # 0x605A: quick-stop ramp, then switch on disabled
-      heartbeat_period_ms: 50       # ours, stepped by the 20 Hz loop
+      quick_stop_decel_mps2: 0.3    # 0x6085: the ramp of every quick stop (7.5 N on M + m)
+      abort_connection_option: 3    # 0x6007: quick stop when our heartbeat or RPDO stops
+      heartbeat_period_ms: 50       # ours, sent by the control thread (the 20 Hz loop)
       drive_consumer_timeout_ms: 1000   # 0x1016: the drive stops 1 s after craned died
+      rpdo_timeout_ms: 1000         # 0x1400 sub 5: ... or 1 s after its last command
       drive_heartbeat_period_ms: 50     # 0x1017
       drive_heartbeat_timeout_ms: 1000
       feedback_period_ms: 10
@@ -151,10 +156,22 @@ travel:
   x_min_m: -0.5
   x_max_m: 3.0
 
-# DDS (craned/dds/settings.hpp): loopback only.
+# DDS (craned/dds/settings.hpp): loopback only here, and with DDS Security:
+# only certificates of our identity CA, with permissions signed by our
+# permissions CA, take part (docs/security.md). The files are those of
+# `tools/craned-pki daemon DIR crane-1` (DIR/craned.crane-1/*), installed in
+# /etc/craned/security (private key readable by the craned user only).
 dds:
   domain_id: 0
   crane_id: crane-1
   config_file: cyclonedds.xml
   commands:
     max_per_second: 5
+  security:
+    identity_ca: /etc/craned/security/identity_ca.pem
+    permissions_ca: /etc/craned/security/permissions_ca.pem
+    governance: /etc/craned/security/governance.p7s
+    certificate: /etc/craned/security/cert.pem
+    private_key: /etc/craned/security/key.pem
+    permissions: /etc/craned/security/permissions.p7s
+    crl: /etc/craned/security/crl.pem

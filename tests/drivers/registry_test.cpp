@@ -82,7 +82,7 @@ TEST(DriverRegistry, RejectsTheSameTypeTwiceAndFactoriesThatMakeNothing) {
 TEST(BuiltinDrivers, SimDriversShareTheWorld) {
   auto world = make_world("{}");
   DriverRegistry reg;
-  register_builtin_drivers(reg, world);
+  register_builtin_drivers(reg, world, 0.05);
   for (auto k : {DriverKind::kSwingSensor, DriverKind::kRangeScanner, DriverKind::kTrolleyDrive}) {
     EXPECT_TRUE(reg.has(k, "sim")) << to_string(k);
   }
@@ -95,7 +95,8 @@ TEST(BuiltinDrivers, SimDriversShareTheWorld) {
   const auto r = test::parameters("{}");
   drive->configure(r);
   ASSERT_TRUE(drive->activate(0).ok);
-  drive->command_force(0, 5.0);
+  for (TimeNs t = 0; t < kNsPerSecond; t += 50 * test::kMs)
+    drive->command_force(t, 5.0);  // one a cycle
   drive->read(kNsPerSecond);
   // The drive pushed the world the registry was given.
   EXPECT_GT(world->state()[kV], 0.1);
@@ -105,7 +106,7 @@ TEST(BuiltinDrivers, SimDriversShareTheWorld) {
 
 TEST(BuiltinDrivers, SimWithoutAWorldSaysWhatIsMissing) {
   DriverRegistry reg;
-  register_builtin_drivers(reg, nullptr);
+  register_builtin_drivers(reg, nullptr, 0.05);
   const std::string msg = load_error([&] { reg.make_swing_sensor("sim"); });
   EXPECT_NE(msg.find("world"), std::string::npos) << msg;
 }

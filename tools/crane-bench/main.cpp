@@ -17,7 +17,8 @@
 //                             "warm_to_unconstrained_p99", "cold_to_warm_median",
 //                             "cold_to_warm_p99"}
 //   crane-bench [gbench args] Google Benchmark (BM_Reference, and the
-//                             controller benchmarks when built)
+//                             controller, delay-compensation and recorder
+//                             benchmarks when built)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

@@ -1,6 +1,13 @@
 // Every bad-configuration case of the daemon's reader and of build_system():
 // each must be a config::ConfigError whose message names the file, the line,
 // the key path and (where there is one) the offending value.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -62,9 +69,33 @@ TEST(DaemonConfig, TheShippedFileAndItsLearnedModelMatch) {
 TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {
   // craned.yaml and craned-hw.yaml name config/crane.yaml (crane_config)
   // instead of copying its sections: the values are those of that file.
+  // craned-hw.yaml names its DDS Security files in /etc/craned/security, which
+  // must exist: it is read here from a folder of links to config/ in which the
+  // security folder is one of (empty) files.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("craned-shipped-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "security");
+  for (const auto& e : fs::directory_iterator(testing::source_path("config"))) {
+    fs::create_symlink(e.path(), dir / e.path().filename());
+  }
+  std::ifstream in(testing::source_path("config/craned-hw.yaml"));
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string hw = text.str();
+  const std::string from = "/etc/craned/security/";
+  for (auto at = hw.find(from); at != std::string::npos; at = hw.find(from, at)) {
+    const auto end = hw.find_first_of(" \n#", at);
+    std::ofstream(dir / "security" / hw.substr(at + from.size(), end - at - from.size()));
+    hw.replace(at, from.size(), (dir / "security").string() + "/");
+  }
+  fs::remove(dir / "craned-hw.yaml");
+  std::ofstream(dir / "craned-hw.yaml") << hw;
+
   const CraneFile crane = load_crane_file(testing::source_path("config/crane.yaml"));
-  for (const char* name : {"config/craned.yaml", "config/craned-hw.yaml"}) {
-    const DaemonConfig c = load_daemon_config(testing::source_path(name));
+  for (const fs::path& name : {fs::path(testing::source_path("config/craned.yaml")),
+                               dir / "craned-hw.yaml"}) {
+    const DaemonConfig c = load_daemon_config(name.string());
     EXPECT_EQ(std::filesystem::weakly_canonical(c.crane_file),
               std::filesystem::weakly_canonical(testing::source_path("config/crane.yaml")))
         << name;
@@ -425,7 +456,7 @@ TEST(DaemonConfig, ControllerKindUnknown) {
     ConfigFixture f;
     f.root()["controllers"]["normal"] = "optimal";  // a braking controller only
     EXPECT_THAT(expect_error(f).what(),
-                HasSubstr("controllers.normal: must be one of mpc, ua, got 'optimal'"));
+                HasSubstr("controllers.normal: must be one of fast, mpc, ua, got 'optimal'"));
   }
 }
 

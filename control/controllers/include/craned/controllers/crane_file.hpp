@@ -1,10 +1,10 @@
 // The crane-and-controllers file (config/crane.yaml): the crane's physical
-// parameters and the settings of its four controllers, in ONE file that every
+// parameters and the settings of its controllers, in ONE file that every
 // other configuration names by path instead of copying it:
 //
 //   crane:                 craned::read_crane_params
-//   braking_mpc, paper_braking_mpc, positioning_mpc, uniform_acceleration:
-//                          craned::read_controllers_config
+//   braking_mpc, paper_braking_mpc, positioning_mpc, fast_positioning,
+//   uniform_acceleration:  craned::read_controllers_config
 //
 // Nothing else may be in it (unknown keys are errors). craned.yaml and
 // craned-hw.yaml name it with a top-level `crane_config: crane.yaml`, the
@@ -34,8 +34,9 @@ struct CraneFile {
 };
 
 /// The sections a crane file holds, in order.
-inline constexpr const char* kCraneFileSections[] = {"crane", "braking_mpc", "paper_braking_mpc",
-                                                     "positioning_mpc", "uniform_acceleration"};
+inline constexpr const char* kCraneFileSections[] = {
+    "crane",           "braking_mpc",      "paper_braking_mpc",
+    "positioning_mpc", "fast_positioning", "uniform_acceleration"};
 
 /// Reads a crane file strictly. Throws config::ConfigError (missing file,
 /// invalid YAML, a missing, unknown or bad key: each names file:line: key).

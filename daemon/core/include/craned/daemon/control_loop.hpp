@@ -10,9 +10,10 @@
 //   perceive  the nearest obstacle in the corridor from the newest scan;
 //   decide    the fault input (stale streams, implausible values, drive not
 //             enabled, overruns in a row), the commands from DDS
-//             (RtChannels::commands), and SafetyCycle::step: supervisor,
-//             nominal or braking controller -> force, on the state carried on
-//             to the time this force will act (the solve's start +
+//             (RtChannels::stops first, then ::commands; each answered by one
+//             verdict event, dds::CycleCommands), and SafetyCycle::step:
+//             supervisor, nominal or braking controller -> force, on the state
+//             carried on to the time this force will act (the solve's start +
 //             loop.delay_compensation.actuation_delay_s);
 //   act       command the drive (force), or quick-stop it when it cannot be
 //             controlled (feedback lost, drive fault); the shutdown sequence;
@@ -48,6 +49,7 @@
 #include "craned/daemon/state_estimator.hpp"
 #include "craned/daemon/telemetry.hpp"
 #include "craned/dds/records.hpp"
+#include "craned/dds/verdicts.hpp"
 
 namespace craned::daemon {
 
@@ -181,11 +183,11 @@ class ControlLoop {
   bool backpressure_ = false;
   std::uint32_t fault_flags_ = 0;
   safety::Mode last_mode_ = safety::Mode::kIdle;
-  // The last command of each kind (indexed by dds::CommandKind), to name the
-  // sender and sequence when the supervisor rejects it. Only kinds inside
-  // the enum are stored (a record comes from another thread: checked).
+  // Command kinds inside the enum (a record comes from another thread: checked).
   static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kReset) + 1;
-  dds::CommandRecord last_command_[kCommandKinds] = {};
+  // The commands taken this cycle, answered by one verdict each in publish().
+  dds::CycleCommands cycle_commands_;
+  safety::Mode mode_before_commands_ = safety::Mode::kIdle;
   std::atomic<bool> shutdown_requested_{false};
   std::atomic<std::uint64_t> cycle_count_{0};
 };

@@ -7,13 +7,15 @@
 // Sections (docs/daemon.md lists every key):
 //
 //   crane_config:          the crane-and-controllers file (config/crane.yaml:
-//                          crane: and the four controller sections), by path
-//                          relative to this file (craned/controllers/crane_file.hpp);
-//                          defining one of its sections here as well is an error
+//                          crane: and the controller sections braking_mpc,
+//                          paper_braking_mpc, positioning_mpc, fast_positioning,
+//                          uniform_acceleration), by path relative to this file
+//                          (craned/controllers/crane_file.hpp); defining one of
+//                          its sections here as well is an error
 //   safe_distance, supervisor:
 //                          craned::safety::read_safety_settings (the learned
 //                          model file is safe_distance.file)
-//   controllers:           normal: mpc | ua;  braking: optimal | paper | ua
+//   controllers:           normal: fast | mpc | ua;  braking: optimal | paper | ua
 //   startup:               optional goto_m: a GOTO issued once the drivers are active
 //   drivers:               swing_sensor, range_scanner, trolley_drive; each
 //                          either `type: <built-in>` or `plugin: <path.so>`,
@@ -118,7 +120,7 @@ struct DaemonConfig {
   std::string crane_file;  ///< the crane-and-controllers file named by crane_config (resolved)
   CraneParams crane;
   std::shared_ptr<const ControllersConfig> controllers;
-  std::string normal_kind;   ///< "mpc" | "ua"
+  std::string normal_kind;   ///< "fast" | "mpc" | "ua"
   std::string braking_kind;  ///< "optimal" | "paper" | "ua"
   safety::SafetySettings safety;
   int safe_distance_file_line = 0;  ///< line of safe_distance.file, for the model's errors
