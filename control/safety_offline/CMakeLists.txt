@@ -13,4 +13,4 @@ add_library(craned_safety_offline
   src/scenario.cpp)
 target_include_directories(craned_safety_offline PUBLIC include)
 target_link_libraries(craned_safety_offline PUBLIC craned_safety craned_config craned_model
-                                                   craned_controllers)
+                                                   craned_controllers craned_json)

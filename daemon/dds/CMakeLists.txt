@@ -30,7 +30,7 @@ add_library(craned_dds
   src/settings.cpp
   src/json.cpp)
 target_include_directories(craned_dds PUBLIC include)
-target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_config
+target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_config craned_json
                                  CycloneDDS::ddsc spdlog::spdlog Threads::Threads)
 # Where the tools look for the default Cyclone configuration (loopback).
 target_compile_definitions(craned_dds PRIVATE

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <vector>
 
+#include "craned/json/json.hpp"
 #include "reference_loop.hpp"
 
 namespace craned::bench {
@@ -46,11 +47,13 @@ int run_reference() {
     }
   }
   std::sort(times_us.begin(), times_us.end());
-  std::printf(
-      "{\"median_us\": %.3f, \"p99_us\": %.3f, \"max_us\": %.3f, \"max_violation\": %.3e, "
-      "\"max_iterations\": %d}\n",
-      percentile(times_us, 50.0), percentile(times_us, 99.0), times_us.back(), max_violation,
-      max_iterations);
+  json::Json j;
+  j["median_us"] = json::number(percentile(times_us, 50.0));
+  j["p99_us"] = json::number(percentile(times_us, 99.0));
+  j["max_us"] = json::number(times_us.back());
+  j["max_violation"] = json::number(max_violation);
+  j["max_iterations"] = max_iterations;
+  std::printf("%s\n", json::dump(j).c_str());
   return 0;
 }
 

@@ -17,6 +17,7 @@
 #include "craned/controllers/braking_sim.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
 
@@ -110,14 +111,20 @@ int main(int argc, char** argv) {
     std::fclose(f);
   }
 
-  std::printf(
-      "{\"controller\": \"%s\", \"v0\": %s, \"theta0\": %s, \"thetadot0\": %s, "
-      "\"trolley_distance_m\": %.6f, \"payload_reach_m\": %.6f, \"stop_time_s\": %s, "
-      "\"max_swing_rad\": %.6f, \"residual_swing_rad\": %.6f, \"max_force_n\": %.4f, "
-      "\"solve_us_p50\": %.2f, \"solve_us_p99\": %.2f}\n",
-      controller_kind.c_str(), number_text(v0).c_str(), number_text(theta0).c_str(),
-      number_text(thetadot0).c_str(), r.trolley_distance_m, r.payload_reach_m,
-      r.stopped ? number_text(r.stop_time_s).c_str() : "null", r.max_swing_rad,
-      r.residual_swing_rad, r.max_force_n, r.solve_us_p50, r.solve_us_p99);
+  using craned::json::number;
+  craned::json::Json j;
+  j["controller"] = controller_kind;
+  j["v0"] = number(v0);
+  j["theta0"] = number(theta0);
+  j["thetadot0"] = number(thetadot0);
+  j["trolley_distance_m"] = number(r.trolley_distance_m);
+  j["payload_reach_m"] = number(r.payload_reach_m);
+  j["stop_time_s"] = r.stopped ? number(r.stop_time_s) : nullptr;
+  j["max_swing_rad"] = number(r.max_swing_rad);
+  j["residual_swing_rad"] = number(r.residual_swing_rad);
+  j["max_force_n"] = number(r.max_force_n);
+  j["solve_us_p50"] = number(r.solve_us_p50);
+  j["solve_us_p99"] = number(r.solve_us_p99);
+  std::printf("%s\n", craned::json::dump(j).c_str());
   return 0;
 }

@@ -37,6 +37,7 @@
 #include "craned/drivers/canopen/sim/sim_drive.hpp"
 #include "craned/drivers/canopen/sim/sim_encoder.hpp"
 #include "craned/drivers/canopen/socketcan.hpp"
+#include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/model/plant.hpp"
 
@@ -53,10 +54,30 @@ void on_signal(int) {
 
 TimeNs g_t0 = 0;
 
-void print_event(TimeNs now, int node, const std::string& fields) {
-  std::printf("{\"t_s\":%.4f,\"node\":%d,%s}\n", craned::drivers::to_seconds(now - g_t0), node,
-              fields.c_str());
+/// One event line: {"t_s":...,"node":...,<fields>} (craned_json: every
+/// string escaped, numbers that read back).
+void print_event(TimeNs now, int node, const craned::json::Json& fields) {
+  craned::json::Json line;
+  line["t_s"] = craned::json::number(craned::drivers::to_seconds(now - g_t0));
+  line["node"] = node;
+  for (const auto& [key, value] : fields.items()) line[key] = value;
+  std::printf("%s\n", craned::json::dump_compact(line).c_str());
   std::fflush(stdout);
+}
+
+/// The simulated nodes' events come as JSON members ("\"event\":\"boot-up\"").
+void print_event(TimeNs now, int node, const std::string& members) {
+  craned::json::Json fields;
+  try {
+    fields = craned::json::Json::parse("{" + members + "}");
+  } catch (const craned::json::Json::exception&) {
+    fields = {{"event", "error"}, {"message", "unreadable node event"}, {"text", members}};
+  }
+  print_event(now, node, fields);
+}
+
+craned::json::Json event(const char* name) {
+  return craned::json::Json{{"event", name}};
 }
 
 }  // namespace
@@ -201,7 +222,11 @@ int main(int argc, char** argv) {
     (void)::sendto(udp_fd, buf, static_cast<std::size_t>(n), 0,
                    reinterpret_cast<const sockaddr*>(&udp_to), sizeof udp_to);
   };
-  print_event(g_t0, 0, "\"event\":\"start\",\"iface\":\"" + iface + "\"");
+  {
+    craned::json::Json e = event("start");
+    e["iface"] = iface;
+    print_event(g_t0, 0, e);
+  }
   // The object dictionaries hold the initial state before anything is sent.
   if (drive) {
     drive->set_feedback(state[craned::kX], state[craned::kV], g_t0);
@@ -222,14 +247,14 @@ int main(int argc, char** argv) {
   bool stdin_open = true;
   std::string line_buf;
   const auto status = [&](TimeNs now) {
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "\"event\":\"status\",\"x_m\":%.5f,\"v_mps\":%.5f,\"theta_rad\":%.5f,\"force_n\":"
-                  "%.4f,\"drive\":\"%s\"",
-                  state[craned::kX], state[craned::kV], state[craned::kTheta],
-                  drive ? drive->trolley_force_n() : 0.0,
-                  drive ? co::to_string(drive->state()) : "none");
-    print_event(now, 0, buf);
+    using craned::json::number;
+    craned::json::Json e = event("status");
+    e["x_m"] = number(state[craned::kX]);
+    e["v_mps"] = number(state[craned::kV]);
+    e["theta_rad"] = number(state[craned::kTheta]);
+    e["force_n"] = number(drive ? drive->trolley_force_n() : 0.0);
+    e["drive"] = drive ? co::to_string(drive->state()) : "none";
+    print_event(now, 0, e);
   };
   const auto command = [&](const std::string& line, TimeNs now) {
     std::istringstream in(line);
@@ -242,7 +267,9 @@ int main(int argc, char** argv) {
       if (f && drive) {
         drive->inject(*f, now);
       } else {
-        print_event(now, 0, "\"event\":\"error\",\"message\":\"unknown fault '" + kind + "'\"");
+        craned::json::Json e = event("error");
+        e["message"] = "unknown fault '" + kind + "'";  // user text: escaped
+        print_event(now, 0, e);
       }
     } else if (word == "clear") {
       if (drive) drive->clear_comm_faults(now);
@@ -250,13 +277,17 @@ int main(int argc, char** argv) {
       double rad = 0.0;
       in >> rad;
       if (encoder) encoder->set_jump(rad);
-      print_event(now, 0, "\"event\":\"jump\",\"rad\":" + std::to_string(rad));
+      craned::json::Json e = event("jump");
+      e["rad"] = craned::json::number(rad);
+      print_event(now, 0, e);
     } else if (word == "status") {
       status(now);
     } else if (word == "quit") {
       g_stop = true;
     } else if (!word.empty()) {
-      print_event(now, 0, "\"event\":\"error\",\"message\":\"unknown command '" + word + "'\"");
+      craned::json::Json e = event("error");
+      e["message"] = "unknown command '" + word + "'";  // user text: escaped
+      print_event(now, 0, e);
     }
   };
 
@@ -274,7 +305,9 @@ int main(int argc, char** argv) {
       const co::RxStatus st = bus->receive(now, f);
       if (st == co::RxStatus::kEmpty) break;
       if (st == co::RxStatus::kError) {
-        print_event(now, 0, "\"event\":\"error\",\"message\":\"CAN read failed\"");
+        craned::json::Json e = event("error");
+        e["message"] = "CAN read failed";
+        print_event(now, 0, e);
         g_stop = true;
         break;
       }
@@ -326,7 +359,7 @@ int main(int argc, char** argv) {
     if (duration_s > 0 && craned::drivers::to_seconds(now - g_t0) >= duration_s) break;
   }
   status(co::monotonic_now_ns());
-  print_event(co::monotonic_now_ns(), 0, "\"event\":\"exit\"");
+  print_event(co::monotonic_now_ns(), 0, event("exit"));
   if (udp_fd >= 0) ::close(udp_fd);
   return 0;
 }

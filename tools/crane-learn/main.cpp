@@ -21,6 +21,7 @@
 #include <string>
 
 #include "craned/controllers/factory.hpp"
+#include "craned/json/json.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/safety/learned_model.hpp"
 #include "craned/safety/offline/learning.hpp"
@@ -44,32 +45,30 @@ void fail(const std::string& message) {
   std::exit(2);
 }
 
-std::string samples_json(const SafeDistanceModel& m) {
-  std::string out = "{\"samples\": [";
-  bool first = true;
+json::Json samples_json(const SafeDistanceModel& m) {
+  using json::number;
+  json::Json samples = json::Json::array();
   for (const VelocitySample& s : m.samples()) {
-    out += first ? "" : ", ";
-    first = false;
-    out += "{\"v\": " + num(s.v_mps) + ", \"trolley_distance_m\": " + num(s.trolley_distance_m) +
-           ", \"payload_reach_m\": " + num(s.payload_reach_m) + ", \"stop_time_s\": " +
-           num(s.stop_time_s) + ", \"max_swing_rad\": " + num(s.max_swing_rad) + "}";
+    samples.push_back({{"v", number(s.v_mps)},
+                       {"trolley_distance_m", number(s.trolley_distance_m)},
+                       {"payload_reach_m", number(s.payload_reach_m)},
+                       {"stop_time_s", number(s.stop_time_s)},
+                       {"max_swing_rad", number(s.max_swing_rad)}});
   }
-  out += "], \"coefficients\": [";
-  first = true;
-  for (double c : m.coefficients()) {
-    out += first ? "" : ", ";
-    first = false;
-    out += num(c);
-  }
-  out += "], \"rms_m\": " + num(m.rms_m()) + ", \"max_residual_m\": " + num(m.max_residual_m()) +
-         ", \"margin_m\": " + num(m.margin_m()) + "}";
-  return out;
+  json::Json coefficients = json::Json::array();
+  for (double c : m.coefficients()) coefficients.push_back(number(c));
+  return {{"samples", samples},
+          {"coefficients", coefficients},
+          {"rms_m", number(m.rms_m())},
+          {"max_residual_m", number(m.max_residual_m())},
+          {"margin_m", number(m.margin_m())}};
 }
 
-std::string stats_json(const ErrorStats& s) {
-  return "{\"min_m\": " + num(s.min_m) + ", \"median_m\": " + num(s.median_m) + ", \"p95_m\": " +
-         num(s.p95_m) + ", \"max_m\": " + num(s.max_m) + ", \"optimistic\": " +
-         std::to_string(s.optimistic) + "}";
+json::Json stats_json(const ErrorStats& s) {
+  using json::number;
+  return {{"min_m", number(s.min_m)},   {"median_m", number(s.median_m)},
+          {"p95_m", number(s.p95_m)},   {"max_m", number(s.max_m)},
+          {"optimistic", s.optimistic}};
 }
 
 // Fig. 5/9: the samples and the fitted curve (and the curve with its margin).
@@ -115,7 +114,7 @@ int main(int argc, char** argv) {
   CLI::App app{"crane-learn: learn and evaluate the safe braking distance"};
   std::string config_file, normal = "mpc", braking = "optimal", out_file, plot_file, model_file;
   double vmax = -1.0, dv = 0.02;
-  bool json = false, velocity_only = false, free_intercept = false;
+  bool print_json = false, velocity_only = false, free_intercept = false;
   int degree = 3, evaluate = 0;
   std::uint64_t seed = 2026;
   StateGridSpec grid;
@@ -126,7 +125,7 @@ int main(int argc, char** argv) {
   app.add_option("--dv", dv, "speed step between samples, m/s");
   app.add_option("--out", out_file, "learned model file to write (YAML)");
   app.add_option("--plot", plot_file, "PNG of the samples and the fitted curve");
-  app.add_flag("--json", json, "print the samples and the fit as JSON");
+  app.add_flag("--json", print_json, "print the samples and the fit as JSON");
   app.add_option("--degree", degree, "polynomial degree (1..6)");
   app.add_flag("--free-intercept", free_intercept, "fit a constant term too (default: through the origin)");
   app.add_flag("--velocity-only", velocity_only, "do not learn the state-aware grid");
@@ -158,12 +157,14 @@ int main(int argc, char** argv) {
       const LearnedModel model = load_learned_model(model_file, &expected);
       const PredictorEvaluation e =
           evaluate_predictors(crane, *controllers, braking, model, evaluate, seed, amplitude_max, run);
-      std::cout << "{\"states\": " << evaluate << ", \"seed\": " << seed
-                << ", \"amplitude_max_rad\": " << num(amplitude_max) << ", \"v_max_mps\": "
-                << num(crane.v_max_mps) << ", \"velocity\": " << stats_json(error_stats(e.velocity_error_m))
-                << ", \"state\": "
-                << (model.state ? stats_json(error_stats(e.state_error_m)) : std::string("null"))
-                << "}\n";
+      json::Json j;
+      j["states"] = evaluate;
+      j["seed"] = seed;
+      j["amplitude_max_rad"] = json::number(amplitude_max);
+      j["v_max_mps"] = json::number(crane.v_max_mps);
+      j["velocity"] = stats_json(error_stats(e.velocity_error_m));
+      j["state"] = model.state ? stats_json(error_stats(e.state_error_m)) : json::Json(nullptr);
+      std::cout << json::dump(j) << "\n";
       return 0;
     }
 
@@ -203,7 +204,7 @@ int main(int argc, char** argv) {
            "Safe braking distance: normal " + normal + ", braking " + braking + " (" +
                std::to_string(samples.size()) + " samples)");
     }
-    if (json) std::cout << samples_json(model.velocity) << "\n";
+    if (print_json) std::cout << json::dump(samples_json(model.velocity)) << "\n";
   } catch (const std::exception& e) {
     fail(e.what());
   }

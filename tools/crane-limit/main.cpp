@@ -15,6 +15,7 @@
 
 #include "craned/controllers/braking_limit.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
 
@@ -67,8 +68,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "crane-limit: the LP was not solved (QP status %d)\n", limit.qp_status);
     return 1;
   }
-  std::printf("{\"v0\": %s, \"theta0\": %s, \"thetadot0\": %s, \"limit_payload_reach_m\": %.6f}\n",
-              number_text(v0).c_str(), number_text(theta0).c_str(), number_text(thetadot0).c_str(),
-              limit.payload_reach_m);
+  using craned::json::number;
+  craned::json::Json j;
+  j["v0"] = number(v0);
+  j["theta0"] = number(theta0);
+  j["thetadot0"] = number(thetadot0);
+  j["limit_payload_reach_m"] = number(limit.payload_reach_m);
+  std::printf("%s\n", craned::json::dump(j).c_str());
   return 0;
 }

@@ -122,7 +122,8 @@ int run(const Options& o) {
       const craned_Event& e = event_samples[i];
       if (!infos[i].valid_data || !wanted(text_view(e.crane_id))) continue;
       if (o.json) {
-        std::printf("{\"event\":%s}\n", to_json(e).c_str());
+        const craned::json::Json line = {{"event", to_json_object(e)}};
+        std::printf("%s\n", craned::json::dump_compact(line).c_str());
       } else if (tty) {
         std::printf("\r\033[K%s\n%s", event_line(e).c_str(), last_state.c_str());
       } else {

@@ -45,7 +45,17 @@
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sim/world.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/json/json.hpp"
 #include "sim_world.hpp"
+
+namespace {
+
+/// One event line on stdout (craned_json, compact).
+void print_line(const craned::json::Json& j) {
+  std::printf("%s\n", craned::json::dump_compact(j).c_str());
+}
+
+}  // namespace
 
 namespace {
 
@@ -436,8 +446,8 @@ int main(int argc, char** argv) {
                  std::strerror(errno));
     return 1;
   }
-  std::printf("{\"event\":\"listening\",\"host\":\"127.0.0.1\",\"port\":%d,\"beams\":%d}\n", port,
-              world.scanner.beams());
+  print_line({{"event", "listening"}, {"host", "127.0.0.1"}, {"port", port},
+              {"beams", world.scanner.beams()}});
   std::fflush(stdout);
 
   int follow_fd = -1;
@@ -503,8 +513,8 @@ int main(int argc, char** argv) {
       world.scanner.x_m = base_x_m + trolley_x_m;
       if (!following) {
         following = true;
-        std::printf("{\"event\":\"following\",\"udp_port\":%d,\"x_m\":%.4f}\n",
-                    o.follow_udp_port, trolley_x_m);
+        print_line({{"event", "following"}, {"udp_port", o.follow_udp_port},
+                    {"x_m", craned::json::number(trolley_x_m)}});
         std::fflush(stdout);
       }
     }
@@ -543,8 +553,8 @@ int main(int argc, char** argv) {
   client.reset();
   ::close(listen_fd);
   if (follow_fd >= 0) {
-    std::printf("{\"event\":\"exit\",\"scanner_x_m\":%.4f,\"following\":%s}\n",
-                world.scanner.x_m, following ? "true" : "false");
+    print_line({{"event", "exit"}, {"scanner_x_m", craned::json::number(world.scanner.x_m)},
+                {"following", following}});
     ::close(follow_fd);
   }
   return 0;

@@ -20,8 +20,9 @@ namespace {
 // Clearance, swing and collisions are observed this many times per period.
 constexpr int kObservationsPerPeriod = 10;
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
+// A number in the trace CSV (nan when not finite).
+std::string csv_number(double v) {
+  if (!std::isfinite(v)) return "nan";
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
@@ -202,18 +203,23 @@ ScenarioResult run_scenario(const ScenarioSpec& spec) {
   return run_scenario(spec, crane, std::move(controllers), model);
 }
 
+json::Json summary_object(const ScenarioSummary& s) {
+  using json::number;
+  json::Json j;
+  j["brake_time_s"] = number(s.brake_time_s);
+  j["brake_velocity_mps"] = number(s.brake_velocity_mps);
+  j["zone_length_m"] = number(s.zone_length_m);
+  j["stop_position_m"] = number(s.stop_position_m);
+  j["min_clearance_m"] = number(s.min_clearance_m);
+  j["collision"] = s.collision;
+  j["max_swing_rad"] = number(s.max_swing_rad);
+  j["max_swing_braking_rad"] = number(s.max_swing_braking_rad);
+  j["stop_time_s"] = number(s.stop_time_s);
+  return j;
+}
+
 std::string summary_json(const ScenarioSummary& s) {
-  std::ostringstream os;
-  os << "{\"brake_time_s\": " << json_number(s.brake_time_s)
-     << ", \"brake_velocity_mps\": " << json_number(s.brake_velocity_mps)
-     << ", \"zone_length_m\": " << json_number(s.zone_length_m)
-     << ", \"stop_position_m\": " << json_number(s.stop_position_m)
-     << ", \"min_clearance_m\": " << json_number(s.min_clearance_m)
-     << ", \"collision\": " << (s.collision ? "true" : "false")
-     << ", \"max_swing_rad\": " << json_number(s.max_swing_rad)
-     << ", \"max_swing_braking_rad\": " << json_number(s.max_swing_braking_rad)
-     << ", \"stop_time_s\": " << json_number(s.stop_time_s) << "}";
-  return os.str();
+  return json::dump(summary_object(s));
 }
 
 std::string trace_csv(const ScenarioResult& r) {
@@ -225,9 +231,9 @@ std::string trace_csv(const ScenarioResult& r) {
     std::snprintf(buf, sizeof buf, "%.3f,%.6f,%.6f,%.6f,%.6f,%.4f,%s,%.6f,%.6f,%s,%s,%s,%.6f,%.6f\n",
                   row.t_s, row.state[kX], row.state[kV], row.state[kTheta], row.state[kThetaDot],
                   row.force_n, to_string(row.mode), row.zone_length_m, row.x_d_m,
-                  row.obstacle_present ? json_number(row.obstacle_distance_m).c_str() : "nan",
-                  row.obstacle_present ? json_number(row.obstacle_velocity_mps).c_str() : "nan",
-                  std::isnan(row.true_distance_m) ? "nan" : json_number(row.true_distance_m).c_str(),
+                  row.obstacle_present ? csv_number(row.obstacle_distance_m).c_str() : "nan",
+                  row.obstacle_present ? csv_number(row.obstacle_velocity_mps).c_str() : "nan",
+                  std::isnan(row.true_distance_m) ? "nan" : csv_number(row.true_distance_m).c_str(),
                   row.v_rel_mps, row.payload_front_m);
     os << buf;
   }

@@ -14,13 +14,6 @@ double half_length(const Obstacle& o) {
   return 0.5 * (o.shape == Obstacle::Shape::kBox ? o.length_m : o.width_m);
 }
 
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 }  // namespace
 
 SummaryAccumulator::SummaryAccumulator(const CraneParams& crane,
@@ -92,21 +85,19 @@ safety::ScenarioSummary SummaryAccumulator::summary() const {
 }
 
 std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& t) {
-  std::string j = safety::summary_json(s);  // {"brake_time_s": ..., "stop_time_s": ...}
-  j.pop_back();                             // the closing brace
+  json::Json j = safety::summary_object(s);  // {"brake_time_s": ..., "stop_time_s": ...}
   auto hist = [](const LatencyHistogram* h, double p) {
     return h == nullptr ? 0.0 : (p > 1.0 ? h->max_us() : h->percentile_us(p));
   };
-  j += ", \"cycles\": " + std::to_string(t.cycles);
-  j += ", \"overruns\": " + std::to_string(t.overruns);
-  j += ", \"latency_us_p50\": " + number(hist(t.latency, 0.5));
-  j += ", \"latency_us_p99\": " + number(hist(t.latency, 0.99));
-  j += ", \"latency_us_max\": " + number(hist(t.latency, 2.0));
-  j += ", \"exec_us_p50\": " + number(hist(t.exec, 0.5));
-  j += ", \"exec_us_p99\": " + number(hist(t.exec, 0.99));
-  j += ", \"exec_us_max\": " + number(hist(t.exec, 2.0));
-  j += "}";
-  return j;
+  j["cycles"] = t.cycles;
+  j["overruns"] = t.overruns;
+  j["latency_us_p50"] = json::number(hist(t.latency, 0.5));
+  j["latency_us_p99"] = json::number(hist(t.latency, 0.99));
+  j["latency_us_max"] = json::number(hist(t.latency, 2.0));
+  j["exec_us_p50"] = json::number(hist(t.exec, 0.5));
+  j["exec_us_p99"] = json::number(hist(t.exec, 0.99));
+  j["exec_us_max"] = json::number(hist(t.exec, 2.0));
+  return json::dump(j);
 }
 
 }  // namespace craned::daemon

@@ -1,5 +1,5 @@
 // Small helpers shared by the command-line tools: a usage error that names
-// the flag and the value (exit code 2), number formatting for JSON, and the
+// the flag and the value (exit code 2), number formatting for messages, and the
 // initial-state flags (--v0 --theta0 --thetadot0) of the braking tools.
 #pragma once
 
@@ -17,7 +17,8 @@ namespace craned::tools {
   std::exit(2);
 }
 
-/// Shortest text that reads back as the same double.
+/// A number for a message (9 significant digits; JSON goes through
+/// craned/json/json.hpp, which reads back to the same double).
 inline std::string number_text(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.9g", v);

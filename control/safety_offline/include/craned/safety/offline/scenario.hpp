@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "craned/controllers/controllers_config.hpp"
+#include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/safety/learned_model.hpp"
 #include "craned/safety/safety_config.hpp"
@@ -124,6 +125,8 @@ ScenarioResult run_scenario(const ScenarioSpec& spec);
 /// The summary as one JSON object with exactly the keys brake_time_s,
 /// brake_velocity_mps, zone_length_m, stop_position_m, min_clearance_m,
 /// collision, max_swing_rad, max_swing_braking_rad, stop_time_s (NaN -> null).
+json::Json summary_object(const ScenarioSummary& s);
+/// json::dump(summary_object(s)).
 std::string summary_json(const ScenarioSummary& s);
 /// The trace as CSV with a header line.
 std::string trace_csv(const ScenarioResult& r);
