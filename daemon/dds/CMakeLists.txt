@@ -33,7 +33,7 @@ add_library(craned_dds
   src/event_hub.cpp
   src/journal.cpp)
 target_include_directories(craned_dds PUBLIC include)
-target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_config
+target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_config craned_json
                                  CycloneDDS::ddsc spdlog::spdlog Threads::Threads
                           PRIVATE OpenSSL::Crypto)
 # Cyclone's DDS Security plugins (Debian: libddsc0debian ships them in a
