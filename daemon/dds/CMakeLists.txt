@@ -20,8 +20,8 @@ endif()
 
 # Header-only: the records and queues shared with the real-time loop (no DDS).
 add_library(craned_dds_records INTERFACE)
-target_include_directories(craned_dds_records INTERFACE include
-                           ${PROJECT_SOURCE_DIR}/daemon/core/include)
+target_include_directories(craned_dds_records INTERFACE include)
+target_link_libraries(craned_dds_records INTERFACE craned_records craned_rt)
 
 add_library(craned_dds
   src/records.cpp
@@ -33,7 +33,7 @@ add_library(craned_dds
   src/event_hub.cpp
   src/journal.cpp)
 target_include_directories(craned_dds PUBLIC include)
-target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_model
+target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_config craned_json
                                  CycloneDDS::ddsc spdlog::spdlog Threads::Threads
                           PRIVATE OpenSSL::Crypto)
 # Cyclone's DDS Security plugins (Debian: libddsc0debian ships them in a

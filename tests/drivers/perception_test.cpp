@@ -41,20 +41,24 @@ std::string person(double x, double y, double width = 0.4) {
          ", width_m: " + std::to_string(width) + "}\n";
 }
 
-// One scan of `world_yaml` by a lidar configured with `lidar_yaml`.
-RangeScan take_scan(const std::string& world_yaml, const std::string& lidar_yaml, TimeNs t = 0) {
+// One scan of `world_yaml` by a lidar configured with `lidar_yaml`, mounted at `mount`.
+RangeScan take_scan(const std::string& world_yaml, const std::string& lidar_yaml, TimeNs t = 0,
+                    const drivers::ScannerMount& mount = {}) {
   auto world = make_world(world_yaml);
   SimLidar lidar(world);
   configure(lidar, lidar_yaml);
+  lidar.set_mount(mount);
   EXPECT_TRUE(lidar.activate(0).ok);
   RangeScan s;
   EXPECT_TRUE(lidar.read(t, s));
   return s;
 }
 
-ObstacleDetector detector(const std::string& text = "{}") {
+ObstacleDetector detector(const std::string& text = "{}", const drivers::ScannerMount& mount = {}) {
   auto r = yaml(text);
-  return ObstacleDetector(paper_crane(), kPayload, r);
+  ObstacleDetectorConfig c = read_obstacle_detector_config(r);
+  c.mount = mount;  // the daemon's copy of drivers.range_scanner.mount
+  return ObstacleDetector(paper_crane(), kPayload, c);
 }
 
 TEST(ObstacleDetector, CorridorFollowsThePayloadAndTheDirection) {
@@ -72,7 +76,7 @@ TEST(ObstacleDetector, CorridorFollowsThePayloadAndTheDirection) {
 TEST(ObstacleDetector, APersonAheadIsSeenAtItsNearestPoint) {
   const RangeScan s = take_scan(std::string(kHall) + "obstacles:\n" + person(1.2, 0.0), kFront);
   auto d = detector();
-  const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+  const ObstacleDetection m = d.detect(s, 0.0, +1);
   EXPECT_TRUE(m.present);
   EXPECT_FALSE(m.degraded);
   EXPECT_NEAR(m.distance_m, 1.0, 0.005);
@@ -86,12 +90,12 @@ TEST(ObstacleDetector, APersonAheadIsSeenAtItsNearestPoint) {
 
 TEST(ObstacleDetector, NothingInTheCorridorIsClearOnlyWhenTheCorridorWasSeen) {
   auto d = detector();
-  const ObstacleMeasurement in_hall = d.detect(take_scan(kHall, kFront), 0.0, +1);
+  const ObstacleDetection in_hall = d.detect(take_scan(kHall, kFront), 0.0, +1);
   EXPECT_FALSE(in_hall.present);
   EXPECT_FALSE(in_hall.degraded);
   EXPECT_GT(in_hall.corridor_beams, 300);
   // Open space, nothing within range: every beam is "no echo". Not clear: degraded.
-  const ObstacleMeasurement open = d.detect(take_scan("{}", kFront), 0.0, +1);
+  const ObstacleDetection open = d.detect(take_scan("{}", kFront), 0.0, +1);
   EXPECT_FALSE(open.present);
   EXPECT_TRUE(open.degraded);
   EXPECT_EQ(open.blind_beams, open.corridor_beams);
@@ -101,7 +105,7 @@ TEST(ObstacleDetector, APersonAtTheCorridorsEdgeIsSeen) {
   auto d = detector();
   // Centre 0.38 m to the side, radius 0.2: 1 cm of the person inside the 0.19 m half-width,
   // one or two returns; the rest of the person is outside.
-  const ObstacleMeasurement edge =
+  const ObstacleDetection edge =
       d.detect(take_scan(std::string(kHall) + "obstacles:\n" + person(1.2, 0.38), kFront), 0.0, +1);
   EXPECT_TRUE(edge.present);
   EXPECT_LE(std::abs(edge.lateral_m), 0.19 + 1e-6);
@@ -126,7 +130,7 @@ TEST(ObstacleDetector, AFarPersonSeenByOneBeamIsNotFilteredOut) {
       "angle_min_rad: -1.5707963267948966\nangle_max_rad: 1.5707963267948966\n"
       "angle_step_rad: 0.017453292519943295\nrange_max_m: 30\n";
   auto d = detector("look_ahead_m: 20");
-  const ObstacleMeasurement m = d.detect(take_scan(world, lidar), 0.0, +1);
+  const ObstacleDetection m = d.detect(take_scan(world, lidar), 0.0, +1);
   EXPECT_TRUE(m.present);
   EXPECT_EQ(m.points, 1);  // the case that matters: a single return
   EXPECT_NEAR(m.distance_m, 14.85, 0.01);
@@ -136,12 +140,12 @@ TEST(ObstacleDetector, ALoneSpuriousReturnNearbyIsFilteredButAPersonThereIsNot) 
   auto d = detector();
   RangeScan s = take_scan(kHall, kFront);
   s.range_m[kAhead] = 2.0f;  // dust: one return in the corridor, its neighbours see the far wall
-  const ObstacleMeasurement spurious = d.detect(s, 0.0, +1);
+  const ObstacleDetection spurious = d.detect(s, 0.0, +1);
   EXPECT_FALSE(spurious.present);
   EXPECT_EQ(spurious.clusters, 1);
   EXPECT_EQ(spurious.rejected_clusters, 1);
   // A thin pole at the same place is hit by several beams and is kept.
-  const ObstacleMeasurement pole = d.detect(
+  const ObstacleDetection pole = d.detect(
       take_scan(std::string(kHall) + "obstacles:\n" + person(2.05, 0.0, 0.1), kFront), 0.0, +1);
   EXPECT_TRUE(pole.present);
   EXPECT_NEAR(pole.distance_m, 2.0, 0.005);
@@ -153,7 +157,7 @@ TEST(ObstacleDetector, ReturnsBeyondRangeOrTooCloseAreIgnoredAndCountAsBlind) {
   const int blind_before = d.detect(s, 0.0, +1).blind_beams;
   for (int i = kAhead - 3; i <= kAhead + 3; ++i) s.range_m[i] = 25.0f;  // beyond range_max_m
   s.range_m[kAhead + 10] = 0.05f;                                       // below range_min_m
-  const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+  const ObstacleDetection m = d.detect(s, 0.0, +1);
   EXPECT_FALSE(m.present);
   EXPECT_EQ(m.blind_beams, blind_before + 8);
 }
@@ -166,7 +170,7 @@ TEST(ObstacleDetector, TooManyMissingReturnsDegradeTheScanButNeverHideAPerson) {
       const RangeScan s =
           take_scan(world, std::string(kFront) + "dropout_probability: " + std::to_string(dropout),
                     k * 40 * kMs);
-      const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+      const ObstacleDetection m = d.detect(s, 0.0, +1);
       EXPECT_TRUE(m.present) << "dropout " << dropout << " scan " << k;
       EXPECT_NEAR(m.distance_m, 1.0, 0.01);
       EXPECT_EQ(m.degraded, dropout > 0.2) << "dropout " << dropout << " scan " << k << ": "
@@ -186,7 +190,7 @@ TEST(ObstacleDetector, AnInvalidScanIsDegraded) {
 TEST(ObstacleDetector, HandlesBothDirectionsOfTravel) {
   const RangeScan s = take_scan(std::string(kHall) + "obstacles:\n" + person(-1.2, 0.0), kAllRound);
   auto d = detector();
-  const ObstacleMeasurement backwards = d.detect(s, 0.0, -1);
+  const ObstacleDetection backwards = d.detect(s, 0.0, -1);
   EXPECT_TRUE(backwards.present);
   EXPECT_NEAR(backwards.distance_m, 1.0, 0.005);
   EXPECT_FALSE(d.detect(s, 0.0, +1).present);  // behind us when going forward
@@ -199,7 +203,7 @@ TEST(ObstacleDetector, AFullCircleScanIsJoinedAcrossItsSeam) {
   for (int i = 0; i < s.count; ++i) on_person += s.range_m[i] < 1.5f;
   ASSERT_LT(s.range_m[0], 1.5f);
   ASSERT_LT(s.range_m[s.count - 1], 1.5f);
-  const ObstacleMeasurement m = detector().detect(s, 0.0, -1);
+  const ObstacleDetection m = detector().detect(s, 0.0, -1);
   EXPECT_EQ(m.points, on_person);
   EXPECT_EQ(m.clusters, 1);
 }
@@ -210,7 +214,7 @@ TEST(ObstacleDetector, ASwungPayloadWidensTheCorridorBehind) {
       take_scan(std::string(kHall) + "obstacles:\n" + person(-0.35, 0.0, 0.1), kAllRound);
   auto d = detector();
   EXPECT_FALSE(d.detect(s, 0.0, +1).present);
-  const ObstacleMeasurement swung = d.detect(s, -0.15, +1);  // payload 0.24 m behind the trolley
+  const ObstacleDetection swung = d.detect(s, -0.15, +1);  // payload 0.24 m behind the trolley
   EXPECT_TRUE(swung.present);
   // Its nearest point to the payload's rear edge (1.6 sin(-0.15) - 0.09 = -0.329 m): the
   // smallest s of its returns inside the corridor.
@@ -221,15 +225,16 @@ TEST(ObstacleDetector, ASwungPayloadWidensTheCorridorBehind) {
 TEST(ObstacleDetector, UsesTheScannersMountingPose) {
   const std::string world =
       std::string(kHall) + "obstacles:\n" + person(1.2, 0.0) + person(-1.7, 0.0);
-  const RangeScan ahead = take_scan(world, std::string(kFront) + "x_offset_m: 0.3");
+  const drivers::ScannerMount front_mount{0.3, 0.0, 0.0};
+  const RangeScan ahead = take_scan(world, kFront, 0, front_mount);
   EXPECT_NEAR(ahead.range_m[kAhead], 0.7, 1e-5);
-  EXPECT_NEAR(detector("x_offset_m: 0.3").detect(ahead, 0.0, +1).distance_m, 1.0, 0.005);
+  EXPECT_NEAR(detector("{}", front_mount).detect(ahead, 0.0, +1).distance_m, 1.0, 0.005);
   EXPECT_NEAR(detector().detect(ahead, 0.0, +1).distance_m, 0.7, 0.005);  // a wrong pose shows
 
   // Mounted backwards at the rear of the trolley.
-  const std::string rear = "x_offset_m: -0.2\nyaw_rad: 3.141592653589793\n";
-  const RangeScan back = take_scan(world, std::string(kFront) + rear);
-  const ObstacleMeasurement m = detector(rear).detect(back, 0.0, -1);
+  const drivers::ScannerMount rear{-0.2, 0.0, 3.141592653589793};
+  const RangeScan back = take_scan(world, kFront, 0, rear);
+  const ObstacleDetection m = detector("{}", rear).detect(back, 0.0, -1);
   EXPECT_TRUE(m.present);
   EXPECT_NEAR(m.distance_m, 1.5, 0.005);
 }
@@ -238,7 +243,7 @@ TEST(ObstacleDetector, ReportsTheNearestObjectInTheCorridorOnly) {
   const std::string world = std::string(kHall) + "obstacles:\n" + person(3.0, 0.05) +
                             person(2.0, -0.1, 0.3) +
                             person(0.8, 1.0);  // the last one is beside the corridor
-  const ObstacleMeasurement m = detector().detect(take_scan(world, kFront), 0.0, +1);
+  const ObstacleDetection m = detector().detect(take_scan(world, kFront), 0.0, +1);
   EXPECT_TRUE(m.present);
   EXPECT_NEAR(m.distance_m, 1.85, 0.01);
   EXPECT_EQ(m.clusters, 2);
@@ -254,7 +259,7 @@ TEST(ObstacleDetector, FollowsAnApproachScanByScan) {
   RangeScan s;
   for (int k = 0; k < 40; ++k) {
     ASSERT_TRUE(lidar.read(k * 50 * kMs, s));
-    const ObstacleMeasurement m = d.detect(s, 0.0, +1);
+    const ObstacleDetection m = d.detect(s, 0.0, +1);
     ASSERT_TRUE(m.present);
     EXPECT_NEAR(m.distance_m, 2.8 - 0.2 * 0.05 * k, 0.005) << k;
   }
@@ -272,8 +277,18 @@ TEST(ObstacleDetectorConfig, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("look_ahead: 5"), "look_ahead");
   EXPECT_EQ(key_of("min_cluster_points: 0"), "min_cluster_points");
   EXPECT_EQ(key_of("max_blind_fraction: 1.5"), "max_blind_fraction");
-  EXPECT_EQ(key_of("yaw_rad: 7"), "yaw_rad");
-  EXPECT_EQ(key_of("look_ahead_m: 5\nx_offset_m: 0.2"), "(no error)");
+  EXPECT_EQ(key_of("look_ahead_m: 5\nlateral_margin_m: 0.2"), "(no error)");
+  // The mounting pose is the scanner's (drivers.range_scanner.mount), never perception's.
+  for (const char* key : drivers::kScannerMountKeys) {
+    EXPECT_EQ(key_of(std::string(key) + ": 0.0"), key);
+    try {
+      detector(std::string(key) + ": 0.0");
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("configured once, as drivers.range_scanner.mount"),
+                std::string::npos)
+          << e.what();
+    }
+  }
   auto payload = yaml("width_m: 0.1\nheight_m: 0.1");
   EXPECT_THROW(read_payload_envelope(payload), config::ConfigError);  // expansion_k missing
 }

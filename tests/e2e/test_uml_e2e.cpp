@@ -122,7 +122,7 @@ std::string hw_config() {
       yaml.replace(at, from.size(), to);
     }
     std::ofstream(dir + "/craned-hw.yaml") << yaml;
-    for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+    for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
       fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
     }
     return dir + "/craned-hw.yaml";
@@ -330,7 +330,7 @@ struct Devices {
                                      "--encoder-node",
                                      "2",
                                      "--crane",
-                                     kHwConfig,
+                                     kSrc + "/config/crane.yaml",  // craned-hw.yaml's crane_config
                                      // the drive and encoder of config/craned-hw.yaml
                                      "--drum-radius-m",
                                      "0.05",
@@ -572,7 +572,7 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
     return problems;
   yaml.replace(yaml.find(from), from.size(), "domain_id: 98");
   std::ofstream(dir + "/craned-hw.yaml") << yaml;
-  for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+  for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
   }
   // DDS Security: the monitor and the operator of uml_pki().

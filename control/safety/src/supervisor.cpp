@@ -16,23 +16,23 @@ const char* to_string(Mode m) {
 
 const char* to_string(Command c) {
   switch (c) {
-    case Command::kNone: return "none";
-    case Command::kGoto: return "goto";
-    case Command::kStop: return "stop";
-    case Command::kResume: return "resume";
-    case Command::kEstop: return "estop";
-    case Command::kReset: return "reset";
+    case Command::kNone: return "NONE";
+    case Command::kGoto: return "GOTO";
+    case Command::kStop: return "STOP";
+    case Command::kResume: return "RESUME";
+    case Command::kEstop: return "ESTOP";
+    case Command::kReset: return "RESET";
   }
   return "?";
 }
 
 const char* to_string(EventType e) {
   switch (e) {
-    case EventType::kModeChanged: return "mode_changed";
-    case EventType::kBrakeDecision: return "brake_decision";
-    case EventType::kUnavoidable: return "unavoidable";
-    case EventType::kArrived: return "arrived";
-    case EventType::kCommandRejected: return "command_rejected";
+    case EventType::kModeChange: return "MODE_CHANGE";
+    case EventType::kBrakeDecision: return "BRAKE_DECISION";
+    case EventType::kUnavoidable: return "UNAVOIDABLE";
+    case EventType::kArrived: return "ARRIVED";
+    case EventType::kCommandRejected: return "COMMAND_REJECTED";
   }
   return "?";
 }
@@ -46,7 +46,7 @@ bool braking_runs_in(Mode m) {
 void Supervisor::enter(Mode to, const SupervisorInput& in, SupervisorOutput& out) {
   if (to == mode_) return;
   Event e;
-  e.type = EventType::kModeChanged;
+  e.type = EventType::kModeChange;
   e.t_s = in.t_s;
   e.from = mode_;
   e.to = to;
@@ -74,7 +74,6 @@ bool Supervisor::obstacle_clear(const SupervisorInput& in) const {
 void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
   out.events.clear();
   out.start_nominal = out.start_braking = false;
-  out.clear_for_s = 0.0;
   const Commands& c = in.commands;
   const Mode before = mode_;
 
@@ -168,7 +167,6 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
         }
         const bool clear_long_enough =
             clear_since_s_ >= 0.0 && in.t_s - clear_since_s_ >= s_.clear_time_s - 1e-9;
-        out.clear_for_s = clear_since_s_ >= 0.0 ? in.t_s - clear_since_s_ : 0.0;
         if (clear_long_enough && (s_.auto_resume || c.resume)) {
           reason_ = BrakeReason::kNone;
           enter(Mode::kMoving, in, out);

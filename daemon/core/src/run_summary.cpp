@@ -5,24 +5,6 @@
 #include <limits>
 
 namespace craned::daemon {
-namespace {
-
-using drivers::sim::Obstacle;
-
-/// Half the obstacle's extent along x and across it.
-double half_length(const Obstacle& o) {
-  return 0.5 * (o.shape == Obstacle::Shape::kBox ? o.length_m : o.width_m);
-}
-
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
-}  // namespace
-
 SummaryAccumulator::SummaryAccumulator(const CraneParams& crane,
                                        const safety::SafetySettings& safety,
                                        const drivers::sim::SimWorldConfig* world,
@@ -36,16 +18,7 @@ SummaryAccumulator::SummaryAccumulator(const CraneParams& crane,
 }
 
 double SummaryAccumulator::nearest_face(double t_s, double x_m) const {
-  double best = std::numeric_limits<double>::quiet_NaN();
-  for (const Obstacle& o : world_->obstacles) {
-    if (!o.present_at(t_s)) continue;
-    const double half_y = 0.5 * o.width_m;
-    if (std::abs(o.y_at(t_s)) - half_y > corridor_half_width_m_) continue;  // beside the rail
-    const double face = o.x_at(t_s) - half_length(o);
-    if (face + 2.0 * half_length(o) <= x_m) continue;  // already behind the trolley
-    if (std::isnan(best) || face < best) best = face;
-  }
-  return best;
+  return world_->nearest_face_ahead(x_m, t_s, corridor_half_width_m_);
 }
 
 void SummaryAccumulator::add(const CycleRecord& r) {
@@ -92,21 +65,19 @@ safety::ScenarioSummary SummaryAccumulator::summary() const {
 }
 
 std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& t) {
-  std::string j = safety::summary_json(s);  // {"brake_time_s": ..., "stop_time_s": ...}
-  j.pop_back();                             // the closing brace
+  json::Json j = safety::summary_object(s);  // {"brake_time_s": ..., "stop_time_s": ...}
   auto hist = [](const LatencyHistogram* h, double p) {
     return h == nullptr ? 0.0 : (p > 1.0 ? h->max_us() : h->percentile_us(p));
   };
-  j += ", \"cycles\": " + std::to_string(t.cycles);
-  j += ", \"overruns\": " + std::to_string(t.overruns);
-  j += ", \"latency_us_p50\": " + number(hist(t.latency, 0.5));
-  j += ", \"latency_us_p99\": " + number(hist(t.latency, 0.99));
-  j += ", \"latency_us_max\": " + number(hist(t.latency, 2.0));
-  j += ", \"exec_us_p50\": " + number(hist(t.exec, 0.5));
-  j += ", \"exec_us_p99\": " + number(hist(t.exec, 0.99));
-  j += ", \"exec_us_max\": " + number(hist(t.exec, 2.0));
-  j += "}";
-  return j;
+  j["cycles"] = t.cycles;
+  j["overruns"] = t.overruns;
+  j["latency_us_p50"] = json::number(hist(t.latency, 0.5));
+  j["latency_us_p99"] = json::number(hist(t.latency, 0.99));
+  j["latency_us_max"] = json::number(hist(t.latency, 2.0));
+  j["exec_us_p50"] = json::number(hist(t.exec, 0.5));
+  j["exec_us_p99"] = json::number(hist(t.exec, 0.99));
+  j["exec_us_max"] = json::number(hist(t.exec, 2.0));
+  return json::dump(j);
 }
 
 }  // namespace craned::daemon

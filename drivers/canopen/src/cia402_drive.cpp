@@ -5,8 +5,9 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "craned/config/config_reader.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 #include "craned/drivers/stall_timeout.hpp"
-#include "craned/model/config_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {
@@ -191,7 +192,8 @@ Cia402Drive::~Cia402Drive() {
   close_bus();
 }
 
-void Cia402Drive::configure(config::MapReader& params) {
+void Cia402Drive::configure(const DriverParameters& parameters) {
+  config::MapReader params = read_parameters(parameters);
   configure(read_cia402_config(params, env_.loop_period_s));
 }
 

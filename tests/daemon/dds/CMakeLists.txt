@@ -4,7 +4,7 @@
 # domain id (71..89, 101..114), as ctest runs the TESTs of one executable in
 # parallel processes; all of them on loopback only.
 craned_unit_test(test_dds_unit
-  SOURCES command_validator_test.cpp dds_settings_test.cpp journal_test.cpp
+  SOURCES command_validator_test.cpp dds_settings_test.cpp state_fields_test.cpp journal_test.cpp
   LIBS craned_dds)
 
 craned_integration_test(test_dds_loopback

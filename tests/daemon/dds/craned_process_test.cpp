@@ -65,7 +65,7 @@ std::string make_config(const std::string& name, int domain, const std::string& 
     yaml.replace(yaml.find(key), key.size(), key + extra_dds);
   }
   std::ofstream(dir + "/" + name) << yaml;
-  for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+  for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(kSrc + "/config/" + f, dir + "/" + f);
   }
   return dir;

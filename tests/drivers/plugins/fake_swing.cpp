@@ -7,8 +7,9 @@
 #include <cstring>
 #include <thread>
 
+#include "craned/config/config_reader.hpp"
+#include "craned/drivers/parameter_reader.hpp"
 #include "craned/drivers/plugin.hpp"
-#include "craned/model/config_reader.hpp"
 
 namespace {
 
@@ -16,7 +17,9 @@ using namespace craned::drivers;
 
 class FakeSwing final : public SwingAngleSensor {
  public:
-  void configure(craned::config::MapReader& params) override {
+  void configure(const DriverParameters& parameters) override {
+    // The plugin parses its parameters with its own copy of the reader.
+    craned::config::MapReader params = read_parameters(parameters);
     theta_ = params.number("theta_rad", craned::config::Range::closed(-1.0, 1.0));
     delay_s_ = params.number_or("activate_delay_s", 0.0, craned::config::Range::closed(0.0, 10.0));
     params.finish();

@@ -21,7 +21,9 @@
 #include <string_view>
 #include <type_traits>
 
-#include "craned/daemon/spsc_queue.hpp"
+#include "craned/records/cycle_fields.hpp"
+#include "craned/rt/fixed_text.hpp"
+#include "craned/rt/spsc_queue.hpp"
 
 namespace craned::dds {
 
@@ -75,44 +77,16 @@ const char* to_string(EventKind kind) noexcept;
 /// "GOTO", "STOP", "RESUME", "ESTOP", "RESET".
 const char* to_string(CommandKind kind) noexcept;
 
-/// Copies `text` into a fixed char array, truncating, always NUL-terminated.
-/// Allocation-free: safe in the real-time cycle.
-template <std::size_t N>
-void set_text(char (&dst)[N], std::string_view text) noexcept {
-  static_assert(N > 0);
-  const std::size_t n = text.size() < N - 1 ? text.size() : N - 1;
-  for (std::size_t i = 0; i < n; ++i) dst[i] = text[i];
-  dst[n] = '\0';
-}
+/// The fixed-size text helpers of craned_rt (allocation-free, RT).
+using rt::set_text;
+using rt::text_view;
 
-/// The text in a fixed char array: up to its first NUL, or all of it when
-/// there is none (a sample from the wire). Allocation-free.
-template <std::size_t N>
-std::string_view text_view(const char (&s)[N]) noexcept {
-  std::size_t n = 0;
-  while (n < N && s[n] != '\0') ++n;
-  return std::string_view(s, n);
-}
-
-/// One control cycle, pushed by the loop once per cycle. The crane id is
-/// added by the publisher. Units as in the field names.
+/// One control cycle, pushed by the loop once per cycle: the `dds` fields of
+/// the cycle record's table (craned/records/cycle_fields.hpp; units and
+/// meanings there), the members of craned::State in the IDL. The crane id is
+/// added by the publisher.
 struct StateRecord {
-  std::uint64_t stamp_ns = 0;  ///< time of the cycle, ns (CLOCK_MONOTONIC)
-  std::uint64_t cycle = 0;     ///< control cycle counter since start
-  Mode mode = Mode::kFault;
-  double x_m = 0.0;
-  double v_mps = 0.0;
-  double theta_rad = 0.0;
-  double theta_dot_radps = 0.0;
-  double force_n = 0.0;
-  bool obstacle_present = false;
-  double obstacle_distance_m = 0.0;
-  double obstacle_velocity_mps = 0.0;
-  double zone_length_m = 0.0;
-  double predicted_stop_m = 0.0;
-  double target_m = 0.0;
-  std::uint32_t solve_us = 0;  ///< controller time in this cycle, us
-  std::uint64_t overruns = 0;  ///< missed deadlines since start
+  CRANED_CYCLE_FIELDS(CRANED_RECORD_MEMBER_DDS)
 };
 
 /// Something that happened. The publisher adds the crane id and the event
@@ -165,10 +139,10 @@ static_assert(std::is_trivially_copyable_v<CommandRecord>);
 /// never shared with the others; the loop empties it every cycle, and when it
 /// is full the reader keeps the newest STOP and ESTOP and retries (a stop is
 /// never dropped for want of room).
-using StateQueue = daemon::SpscQueue<StateRecord, 64>;
-using EventQueue = daemon::SpscQueue<EventRecord, 256>;
-using CommandQueue = daemon::SpscQueue<CommandRecord, 16>;
-using StopQueue = daemon::SpscQueue<CommandRecord, 64>;
+using StateQueue = rt::SpscQueue<StateRecord, 64>;
+using EventQueue = rt::SpscQueue<EventRecord, 256>;
+using CommandQueue = rt::SpscQueue<CommandRecord, 16>;
+using StopQueue = rt::SpscQueue<CommandRecord, 64>;
 
 /// The queues between the loop and the other threads. Owned by the
 /// application (it outlives the loop, the EventHub and the DdsBridge); about

@@ -1,6 +1,6 @@
 // Obstacles from a scan: which lidar returns lie in the corridor that the
 // (expanded) payload sweeps ahead of it, grouped into objects, and how far
-// along the rail the nearest object is. One ObstacleMeasurement per scan; the
+// along the rail the nearest object is. One ObstacleDetection per scan; the
 // obstacle's velocity is estimated downstream (craned_safety's ObstacleTracker
 // consumes successive distance_m values).
 //
@@ -39,10 +39,10 @@
 // The size test counts the whole cluster, so a person standing at the
 // corridor's edge with only part of the body inside is not filtered out.
 //
-// YAML (the perception mapping; every key optional):
-//   x_offset_m: 0.0          # the scanner's calibrated mounting pose on the trolley
-//   y_offset_m: 0.0
-//   yaw_rad: 0.0
+// YAML (the perception mapping; every key optional; the scanner's mounting
+// pose is NOT here but with the scanner, drivers.range_scanner.mount, see
+// craned/drivers/scanner_mount.hpp; the daemon copies it into
+// ObstacleDetectorConfig::mount, and giving it here too is an error):
 //   lateral_margin_m: 0.1    # added to the corridor's half-width
 //   look_ahead_m: 10.0       # corridor length ahead of the trolley
 //   cluster_gap_m: 0.2       # the smallest gap between two objects
@@ -59,7 +59,7 @@
 
 #include "craned/drivers/scanner_mount.hpp"
 #include "craned/drivers/types.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned::perception {
@@ -75,7 +75,7 @@ struct PayloadEnvelope {
 PayloadEnvelope read_payload_envelope(config::MapReader& section);
 
 struct ObstacleDetectorConfig {
-  drivers::ScannerMount mount;
+  drivers::ScannerMount mount;  ///< from the scanner's entry (drivers.range_scanner.mount)
   double lateral_margin_m = 0.1;
   double look_ahead_m = 10.0;
   double cluster_gap_m = 0.2;
@@ -84,11 +84,12 @@ struct ObstacleDetectorConfig {
   double max_blind_fraction = 0.2;
 };
 
-/// Reads the perception mapping (strict; calls finish()). Throws config::ConfigError.
+/// Reads the perception mapping (strict; calls finish(); `mount` is left at
+/// its default for the caller to set). Throws config::ConfigError.
 ObstacleDetectorConfig read_obstacle_detector_config(config::MapReader& section);
 
 /// The result for one scan. Fixed size.
-struct ObstacleMeasurement {
+struct ObstacleDetection {
   drivers::TimeNs stamp_ns = 0;  ///< the scan's stamp (when it was measured)
   std::uint32_t sequence = 0;    ///< the scan's sequence
   bool degraded = true;          ///< too little of the corridor seen: treat as stale/invalid
@@ -114,7 +115,7 @@ class ObstacleDetector {
 
   /// RT. `theta_rad`: the present swing angle (moves the payload's rear edge);
   /// `direction`: +1 travelling towards +x, -1 towards -x (0 counts as +1).
-  ObstacleMeasurement detect(const drivers::RangeScan& scan, double theta_rad, int direction);
+  ObstacleDetection detect(const drivers::RangeScan& scan, double theta_rad, int direction);
 
   /// The corridor in (s, y): s from s_rear_m to s_front_m, |y| <= half_width_m.
   struct Corridor {
