@@ -42,7 +42,6 @@ enable_testing()
 include(GoogleTest)
 include(cmake/craned.cmake)
 
-add_subdirectory(common)
 add_subdirectory(control)
 add_subdirectory(drivers)
 add_subdirectory(daemon)

@@ -1,6 +1,10 @@
-# The control core: physics, optimiser, controllers and the safe-distance logic.
-# Pure computation: no threads, no sockets, no clocks; time is always passed in.
+# The control core: physics, optimiser, controllers and the safe-distance logic,
+# and below them the primitives every layer uses (config, json, rt).
+# Pure computation: no sockets, no clocks; time is always passed in.
 craned_add_subdirectories(
+  config       # craned_config: the strict YAML reader (config::MapReader)
+  json         # craned_json: JSON through nlohmann-json (off the real-time path)
+  rt           # craned_rt: SpscQueue, History, fixed-size text (header-only)
   model        # craned_model: parameters, plant, linear model
   qp           # craned_qp: dense active-set QP solver
   controllers  # craned_controllers: braking and nominal controllers
