@@ -31,7 +31,7 @@ supervisor:
   clear_hysteresis_m: 0.2
   clear_time_s: 2.0
 
-# A GOTO issued in the first cycle, once the drivers are active (the paper's
+# A GOTO issued in the first cycle with a scan, once the drivers are active (the paper's
 # scenario). Without it craned waits for commands on craned/command.
 startup:
   goto_m: 1.8

@@ -26,7 +26,8 @@ void run_through_every_mode(PredictorKind kind) {
     in.t_s = t;
     in.state = s;
     // An obstacle at 1.2 m for the first 20 s, then gone; a spurious echo at k = 100.
-    if (t < 20.0) in.obstacle = {true, (k == 100 ? 0.3 : 1.2) - s[kX], t, s[kX]};
+    if (t < 20.0) in.obstacles[0] = {true, (k == 100 ? 0.3 : 1.2) - s[kX], t, s[kX]};
+    in.covered = {true, true};
     in.commands.go_to = k == 0 || k == 700;
     in.commands.target_m = k == 0 ? 1.8 : 0.5;
     in.commands.stop = k == 750;

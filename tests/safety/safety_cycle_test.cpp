@@ -67,7 +67,8 @@ TEST(SafetyCycle, BrakesForAnObstacleAndHoldsBeforeIt) {
     CycleInput in;
     in.t_s = t;
     in.state = s;
-    in.obstacle = {true, 1.2 - s[kX], t, s[kX]};
+    in.obstacles[0] = {true, 1.2 - s[kX], t, s[kX]};
+    in.covered = {true, true};
     in.commands.go_to = k == 0;
     in.commands.target_m = 1.8;
     out = cycle.step(in);

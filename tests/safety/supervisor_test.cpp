@@ -59,6 +59,11 @@ const Event* find(const SupervisorOutput& out, EventType type) {
   return nullptr;
 }
 
+const char* refusal(const SupervisorOutput& out) {
+  const Event* e = find(out, EventType::kCommandRejected);
+  return e != nullptr && e->reason != nullptr ? e->reason : "";
+}
+
 bool rejected(const SupervisorOutput& out, Command c) {
   for (const Event& e : out.events) {
     if (e.type == EventType::kCommandRejected && e.command == c) return true;
@@ -206,56 +211,38 @@ TEST(Supervisor, GotoWhileBrakingIsRejected) {
   EXPECT_DOUBLE_EQ(out.target_m, 1.8);
 }
 
-TEST(Supervisor, HoldingAutoResumesAfterTheObstacleIsClearForTheClearTime) {
+// HOLDING's way out is decided by SafetyCycle (path_clear, goto_allowed: the
+// corridor towards the target covered, clear for clear_time_s, the zone of
+// the move fits; tests/safety/direction_test.cpp); here the supervisor's use of it.
+TEST(Supervisor, HoldingAutoResumesOnlyWhenTheWayIsClear) {
   SupervisorSettings s;
   s.auto_resume = true;
-  s.clear_hysteresis_m = 0.2;
-  s.clear_time_s = 1.0;
   Rig r(s);
   r.to_holding();
-  // The obstacle moves away, but only within the hysteresis: still holding.
-  r.obstacle(0.75, 0.6);
+  r.in.path_clear = false;
   for (int i = 0; i < 40; ++i) EXPECT_EQ(r.step().mode, Mode::kHolding);
-  // Clear by more than the hysteresis: resumes after clear_time_s, not before.
-  r.obstacle(0.85, 0.6);
-  SupervisorOutput out;
-  int cycles = 0;
-  do {
-    out = r.step();
-    ++cycles;
-  } while (out.mode == Mode::kHolding && cycles < 100);
+  r.in.path_clear = true;
+  const SupervisorOutput out = r.step();
   EXPECT_EQ(out.mode, Mode::kMoving);
   EXPECT_TRUE(out.start_nominal);
   EXPECT_DOUBLE_EQ(out.target_m, 2.0);
-  EXPECT_EQ(cycles, 21);  // clear at cycle 1, 1.0 s = 20 periods later
 }
 
-TEST(Supervisor, HoldingClearTimerRestartsWhenTheObstacleReturns) {
-  SupervisorSettings s;
-  s.auto_resume = true;
-  s.clear_time_s = 1.0;
-  Rig r(s);
-  r.to_holding();
-  r.no_obstacle();
-  for (int i = 0; i < 15; ++i) r.step();
-  r.obstacle(0.5, 0.6);
-  EXPECT_EQ(r.step().mode, Mode::kHolding);
-  r.no_obstacle();
-  for (int i = 0; i < 20; ++i) EXPECT_EQ(r.step().mode, Mode::kHolding) << i;
-  EXPECT_EQ(r.step().mode, Mode::kMoving);
-}
-
-TEST(Supervisor, HoldingNeedsAResumeCommandWithoutAutoResume) {
+TEST(Supervisor, HoldingRefusesAResumeWithTheReasonUntilTheWayIsClear) {
   SupervisorSettings s;
   s.auto_resume = false;
-  s.clear_time_s = 0.5;
   Rig r(s);
   r.to_holding();
-  r.no_obstacle();
+  r.in.path_clear = false;
+  r.in.path_refusal = "the corridor is not clear";
   r.in.commands.resume = true;
-  auto out = r.step();  // clear, but not for long enough
+  auto out = r.step();
   EXPECT_EQ(out.mode, Mode::kHolding);
-  EXPECT_TRUE(rejected(out, Command::kResume));
+  ASSERT_TRUE(rejected(out, Command::kResume));
+  const Event* e = find(out, EventType::kCommandRejected);
+  ASSERT_NE(e, nullptr);
+  EXPECT_STREQ(e->reason, "the corridor is not clear");
+  r.in.path_clear = true;
   for (int i = 0; i < 30; ++i) EXPECT_EQ(r.step().mode, Mode::kHolding);  // no auto resume
   r.in.commands.resume = true;
   out = r.step();
@@ -263,15 +250,51 @@ TEST(Supervisor, HoldingNeedsAResumeCommandWithoutAutoResume) {
   EXPECT_TRUE(out.start_nominal);
 }
 
-TEST(Supervisor, HoldingToIdleOnStopAndGotoRetargetsWhileHolding) {
+TEST(Supervisor, GotoWhileHoldingMovesWhenAllowedAndIsRefusedWithTheReasonOtherwise) {
   Rig r;
   r.to_holding();
-  auto out = r.go_to(0.5);
+  r.in.goto_allowed = false;
+  r.in.goto_refusal = "towards the obstacle";
+  auto out = r.go_to(3.0);
   EXPECT_EQ(out.mode, Mode::kHolding);
+  ASSERT_TRUE(rejected(out, Command::kGoto));
+  EXPECT_STREQ(refusal(out), "towards the obstacle");
+  EXPECT_DOUBLE_EQ(out.target_m, 2.0);  // the target is unchanged
+  r.in.goto_allowed = true;
+  out = r.go_to(0.5);
+  EXPECT_EQ(out.mode, Mode::kMoving);
+  EXPECT_TRUE(out.start_nominal);
   EXPECT_DOUBLE_EQ(out.target_m, 0.5);
+  EXPECT_EQ(out.reason, BrakeReason::kNone);
+}
+
+TEST(Supervisor, HoldingToIdleOnStop) {
+  Rig r;
+  r.to_holding();
   r.in.commands.stop = true;
-  out = r.step();
+  const auto out = r.step();
   EXPECT_EQ(out.mode, Mode::kIdle);
+}
+
+TEST(Supervisor, UncoveredTravelBrakesThenHoldsAndAGotoTowardsAnUncoveredSideIsRefused) {
+  Rig r;
+  r.in.goto_allowed = false;
+  r.in.goto_refusal = "no usable scanner covers the corridor towards -x";
+  auto out = r.go_to(-1.0);
+  EXPECT_EQ(out.mode, Mode::kIdle);
+  ASSERT_TRUE(rejected(out, Command::kGoto));
+  EXPECT_STREQ(refusal(out),
+               "no usable scanner covers the corridor towards -x");
+  r.in.goto_allowed = true;
+  EXPECT_EQ(r.go_to(1.0).mode, Mode::kMoving);
+  r.in.uncovered = true;  // the scanner of the direction of travel died
+  out = r.step();
+  EXPECT_EQ(out.mode, Mode::kBraking);
+  EXPECT_TRUE(out.start_braking);
+  EXPECT_EQ(out.reason, BrakeReason::kUncovered);
+  EXPECT_TRUE(has(out, EventType::kCoverageLost));
+  r.in.at_rest = true;
+  EXPECT_EQ(r.step().mode, Mode::kHolding);
 }
 
 TEST(Supervisor, EstopFromEveryModeBrakesAndLatches) {

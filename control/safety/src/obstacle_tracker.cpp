@@ -42,13 +42,15 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
           start_track(z, m.stamp_s, 0.0);
           out.restarted = true;
         } else {
-          if (samples_ == 1) {  // second measurement: two-point start
-            velocity_ = (z - position_) / dt;
-            position_ = z;
-          } else {
-            position_ = predicted + s_.alpha * innovation;
-            velocity_ += s_.beta / dt * innovation;
-          }
+          // Growing-memory gains (the least-squares line through the track's
+          // measurements so far) until they fall to the steady alpha, beta:
+          // n = 2 is the two-point start, and a (re)started track's velocity
+          // settles in a few scans instead of carrying the two-point noise.
+          const double n = samples_ + 1.0;
+          const double alpha = std::max(s_.alpha, 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0)));
+          const double beta = std::max(s_.beta, 6.0 / (n * (n + 1.0)));
+          position_ = predicted + alpha * innovation;
+          velocity_ += beta / dt * innovation;
           velocity_ = std::clamp(velocity_, -s_.max_speed_mps, s_.max_speed_mps);
           stamp_ = m.stamp_s;
           ++samples_;

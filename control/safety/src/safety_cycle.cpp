@@ -21,6 +21,19 @@ ZoneSettings zone_settings(const CraneParams& crane, const SafeDistanceSettings&
 }
 }  // namespace
 
+const char* side_name(int side) { return side == 1 ? "-x" : "+x"; }
+
+namespace {
+constexpr const char* kNotCovered[kSides] = {
+    "no usable scanner covers the corridor towards +x out to the look-ahead",
+    "no usable scanner covers the corridor towards -x out to the look-ahead"};
+constexpr const char* kNotClearLongEnough =
+    "the corridor towards the target has not been clear for supervisor.clear_time_s";
+constexpr const char* kZoneDoesNotFit =
+    "the danger zone of the move does not fit before the obstacle towards the target";
+constexpr const char* kNoTarget = "no target to resume towards";
+}  // namespace
+
 ModelFingerprints SafetyCycle::expected_fingerprints(const CraneParams& crane,
                                                      const ControllersConfig& controllers,
                                                      const std::string& normal_kind,
@@ -43,7 +56,8 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
       settings_(settings),
       model_(std::move(model)),
       zone_(zone_settings(crane, settings.safe_distance)),
-      tracker_(settings.safe_distance.tracker),
+      trackers_{ObstacleTracker(settings.safe_distance.tracker),
+                ObstacleTracker(settings.safe_distance.tracker)},
       supervisor_(settings.supervisor) {
   if (!controllers_config_) throw std::invalid_argument("SafetyCycle: no controllers configuration");
   nominal_ = make_nominal_controller(normal_kind, crane_, *controllers_config_);
@@ -56,51 +70,186 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
   }
 }
 
-CycleOutput SafetyCycle::step(const CycleInput& in) {
-  CycleOutput out;
-  const State& s = in.state;
-  const double x = s[kX], v = s[kV], theta = s[kTheta], theta_dot = s[kThetaDot];
-
-  // 1. The obstacle, filtered and predicted to this cycle.
-  const ObstacleEstimate obstacle = tracker_.update(in.t_s, x, in.obstacle);
-  out.obstacle_present = obstacle.present;
-  out.obstacle_distance_m = obstacle.distance_m;
-  out.obstacle_velocity_mps = obstacle.velocity_mps;
-  out.obstacle_gated = obstacle.gated;
-  out.v_rel_mps = v - (obstacle.present ? obstacle.velocity_mps : 0.0);
-
-  // 2. Predicted braking reach and the danger zone.
+SafetyCycle::SideZone SafetyCycle::side_zone(int side, const State& s,
+                                             double obstacle_velocity_mps) const {
+  // The side's frame: the state mirrored so that its direction is +x.
+  const double d = side_sign(side);
+  const double v = d * s[kV], theta = d * s[kTheta], theta_dot = d * s[kThetaDot];
+  SideZone z{};
+  z.v_rel_mps = v - d * obstacle_velocity_mps;
   if (settings_.safe_distance.model == PredictorKind::kState) {
     const StatePrediction p = model_.state->predict(v, theta, theta_dot);
     // An approaching obstacle keeps coming while the crane brakes.
-    const double closing_mps = std::max(out.v_rel_mps - v, 0.0);
-    out.x_d_m = p.reach_m + closing_mps * p.stop_time_s;
-    out.predicted_stop_time_s = p.stop_time_s;
-    out.in_envelope = p.in_envelope;
+    const double closing_mps = std::max(z.v_rel_mps - v, 0.0);
+    z.x_d_m = p.reach_m + closing_mps * p.stop_time_s;
+    z.stop_time_s = p.stop_time_s;
+    z.in_envelope = p.in_envelope;
   } else {
-    out.x_d_m = model_.velocity.predict(std::max(out.v_rel_mps, 0.0));
-    out.in_envelope = std::abs(v) <= model_.velocity.v_max_mps();
+    z.x_d_m = model_.velocity.predict(std::max(z.v_rel_mps, 0.0));
+    z.stop_time_s = 0.0;
+    z.in_envelope = std::abs(v) <= model_.velocity.v_max_mps();
   }
-  const Zone zone = zone_.compute(out.x_d_m, theta, out.v_rel_mps);
-  out.zone_length_m = zone.length_m;
-  out.predicted_reach_m = x + crane_.rope_length_m * std::sin(theta) + out.x_d_m;
+  z.zone = zone_.compute(z.x_d_m, theta, z.v_rel_mps);
+  return z;
+}
 
-  // 3. The supervisor.
+bool SafetyCycle::way_clear(double target_m, double x_m, const CycleOutput& out,
+                            const char*& why) const {
+  const double to_go = target_m - x_m;
+  const int side = std::abs(to_go) <= kTargetDeadbandM ? travel_side_ : side_index(to_go < 0.0 ? -1 : 1);
+  const CycleOutput::Side& k = out.sides[static_cast<std::size_t>(side)];
+  if (!k.covered) {
+    why = kNotCovered[side];
+    return false;
+  }
+  if (!k.clear || k.clear_for_s < settings_.supervisor.clear_time_s - 1e-9) {
+    why = kNotClearLongEnough;
+    return false;
+  }
+  if (k.present) {
+    const auto i = static_cast<std::size_t>(side);
+    const double need = std::min(std::abs(to_go) + zone_rest_m_[i], zone_cruise_m_[i]) +
+                        settings_.supervisor.clear_hysteresis_m;
+    if (k.distance_m <= need) {
+      why = kZoneDoesNotFit;
+      return false;
+    }
+  }
+  return true;
+}
+
+CycleOutput SafetyCycle::step(const CycleInput& in) {
+  CycleOutput out;
+  const State& s = in.state;
+  const double x = s[kX], v = s[kV], theta = s[kTheta];
+  const Mode mode_before = supervisor_.mode();
+
+  // 1. Both corridors, each tracked in the world frame and predicted to this cycle.
+  std::array<bool, kSides> gated{};
+  for (int side = 0; side < kSides; ++side) {
+    const auto i = static_cast<std::size_t>(side);
+    const double d = side_sign(side);
+    ObstacleMeasurement m = in.obstacles[i];
+    m.distance_m *= d;  // along +x, as the tracker wants it
+    const ObstacleEstimate e = trackers_[i].update(in.t_s, x, m);
+    CycleOutput::Side& k = out.sides[i];
+    k.present = e.present;
+    k.distance_m = d * e.distance_m;
+    k.velocity_mps = e.present ? e.velocity_mps : 0.0;
+    k.covered = in.covered[i];
+    gated[i] = e.gated;
+  }
+
+  // 2. Which sides can brake the crane: the commanded one, and any the
+  // trolley moves towards (with hysteresis).
+  for (int side = 0; side < kSides; ++side) {
+    const double dv = side_sign(side) * v;
+    auto& moving = moving_towards_[static_cast<std::size_t>(side)];
+    if (dv > kMovingOnMps) {
+      moving = true;
+    } else if (dv < kMovingOffMps) {
+      moving = false;
+    }
+  }
+  if (mode_before == Mode::kMoving && sup_out_.has_target) {
+    const double to_go = sup_out_.target_m - x;
+    if (std::abs(to_go) > kTargetDeadbandM) commanded_side_ = side_index(to_go < 0.0 ? -1 : 1);
+  } else {
+    commanded_side_ = -1;
+  }
+  if (commanded_side_ >= 0) {
+    travel_side_ = commanded_side_;
+  } else if (moving_towards_[0] != moving_towards_[1]) {
+    travel_side_ = moving_towards_[0] ? 0 : 1;
+  }
+
+  // 3. The zone of each side, clear timers, and the side with the least margin.
+  std::array<SideZone, kSides> zones{};
+  int governing = -1;
+  bool uncovered = false;
+  for (int side = 0; side < kSides; ++side) {
+    const auto i = static_cast<std::size_t>(side);
+    CycleOutput::Side& k = out.sides[i];
+    zones[i] = side_zone(side, s, k.velocity_mps);
+    State cruise = State::Zero();
+    cruise[kV] = side_sign(side) * crane_.v_max_mps;
+    zone_rest_m_[i] = zones[i].zone.length_m;
+    zone_cruise_m_[i] = side_zone(side, cruise, k.velocity_mps).zone.length_m;
+    k.watched = moving_towards_[i] || (mode_before == Mode::kMoving && commanded_side_ == side);
+    k.clear = k.covered && (!k.present || k.distance_m > zone_rest_m_[i] +
+                                                          settings_.supervisor.clear_hysteresis_m);
+    if (k.clear) {
+      if (clear_since_s_[i] < 0.0) clear_since_s_[i] = in.t_s;
+      k.clear_for_s = in.t_s - clear_since_s_[i];
+    } else {
+      clear_since_s_[i] = -1.0;
+      k.clear_for_s = 0.0;
+    }
+    if (!k.watched) continue;
+    if (!k.covered) uncovered = true;
+    if (k.present) {
+      const double margin = k.distance_m - zones[i].zone.length_m;
+      if (governing < 0 ||
+          margin < out.sides[static_cast<std::size_t>(governing)].distance_m -
+                       zones[static_cast<std::size_t>(governing)].zone.length_m) {
+        governing = side;
+      }
+    }
+  }
+  const int shown = governing >= 0 ? governing : travel_side_;
+  const auto si = static_cast<std::size_t>(shown);
+  const SideZone& sz = zones[si];
+  const double ds = side_sign(shown);
+  out.obstacle_side = shown;
+  out.travel_side = travel_side_;
+  out.obstacle_present = out.sides[si].present;
+  out.obstacle_distance_m = out.sides[si].distance_m;
+  out.obstacle_velocity_mps = out.sides[si].velocity_mps;
+  out.obstacle_gated = gated[si];
+  out.v_rel_mps = sz.v_rel_mps;
+  out.x_d_m = sz.x_d_m;
+  out.predicted_stop_time_s = sz.stop_time_s;
+  out.in_envelope = sz.in_envelope;
+  out.zone_length_m = sz.zone.length_m;
+  out.predicted_reach_m = x + crane_.rope_length_m * std::sin(theta) + ds * sz.x_d_m;
+
+  // 4. The supervisor.
   SupervisorInput sup_in;
   sup_in.t_s = in.t_s;
   sup_in.commands = in.commands;
   sup_in.fault = in.fault;
   sup_in.at_rest = settings_.rest.at_rest(crane_, s);
   sup_in.arrived = arrived_;
-  sup_in.obstacle_present = obstacle.present;
-  sup_in.obstacle_distance_m = obstacle.distance_m;
-  sup_in.zone_length_m = zone.length_m;
-  sup_in.front_reach_m = zone.front_reach_m;
-  sup_in.impact_speed_mps =
-      DangerZone::impact_speed_mps(obstacle.distance_m, zone, out.x_d_m, out.v_rel_mps);
+  if (governing >= 0) {
+    const SideZone& g = zones[static_cast<std::size_t>(governing)];
+    const double d = out.sides[static_cast<std::size_t>(governing)].distance_m;
+    sup_in.obstacle_present = true;
+    sup_in.obstacle_distance_m = d;
+    sup_in.zone_length_m = g.zone.length_m;
+    sup_in.front_reach_m = g.zone.front_reach_m;
+    sup_in.impact_speed_mps = DangerZone::impact_speed_mps(d, g.zone, g.x_d_m, g.v_rel_mps);
+  }
+  sup_in.uncovered = uncovered;
+  if (in.commands.go_to) {
+    if (mode_before == Mode::kHolding) {
+      sup_in.goto_allowed = way_clear(in.commands.target_m, x, out, sup_in.goto_refusal);
+    } else {
+      const double to_go = in.commands.target_m - x;
+      const int side = std::abs(to_go) <= kTargetDeadbandM ? -1 : side_index(to_go < 0.0 ? -1 : 1);
+      sup_in.goto_allowed = side < 0 || in.covered[static_cast<std::size_t>(side)];
+      if (!sup_in.goto_allowed) sup_in.goto_refusal = kNotCovered[side];
+    }
+  }
+  if (mode_before == Mode::kHolding) {
+    if (sup_out_.has_target) {
+      sup_in.path_clear = way_clear(sup_out_.target_m, x, out, sup_in.path_refusal);
+    } else {
+      sup_in.path_refusal = kNoTarget;
+    }
+  }
   supervisor_.step(sup_in, sup_out_);
 
-  // 4. The controller it chose.
+  // 5. The controller it chose.
   if (sup_out_.start_nominal) {
     nominal_->set_target(sup_out_.target_m);
     nominal_->start(s, in.t_s);

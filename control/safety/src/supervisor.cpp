@@ -33,6 +33,7 @@ const char* to_string(EventType e) {
     case EventType::kUnavoidable: return "UNAVOIDABLE";
     case EventType::kArrived: return "ARRIVED";
     case EventType::kCommandRejected: return "COMMAND_REJECTED";
+    case EventType::kCoverageLost: return "COVERAGE_LOST";
   }
   return "?";
 }
@@ -53,22 +54,18 @@ void Supervisor::enter(Mode to, const SupervisorInput& in, SupervisorOutput& out
   out.events.push(e);
   if (to == Mode::kMoving) out.start_nominal = true;
   if (braking_runs_in(to) && !braking_runs_in(mode_)) out.start_braking = true;
-  if (to == Mode::kHolding) clear_since_s_ = -1.0;
   mode_ = to;
 }
 
-void Supervisor::reject(Command c, const SupervisorInput& in, SupervisorOutput& out) {
+void Supervisor::reject(Command c, const SupervisorInput& in, SupervisorOutput& out,
+                        const char* reason) {
   Event e;
+  e.reason = reason;
   e.type = EventType::kCommandRejected;
   e.t_s = in.t_s;
   e.from = e.to = mode_;
   e.command = c;
   out.events.push(e);
-}
-
-bool Supervisor::obstacle_clear(const SupervisorInput& in) const {
-  return !in.obstacle_present ||
-         in.obstacle_distance_m > in.zone_length_m + s_.clear_hysteresis_m;
 }
 
 void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
@@ -96,7 +93,9 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
       case Mode::kIdle:
         if (c.resume) reject(Command::kResume, in, out);
         if (c.reset) reject(Command::kReset, in, out);
-        if (c.go_to) {
+        if (c.go_to && !in.goto_allowed) {
+          reject(Command::kGoto, in, out, in.goto_refusal);
+        } else if (c.go_to) {
           has_target_ = true;
           target_m_ = c.target_m;
           reason_ = BrakeReason::kNone;
@@ -125,10 +124,21 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
           reason_ = c.stop ? BrakeReason::kStop : BrakeReason::kObstacle;
           if (c.go_to) reject(Command::kGoto, in, out);
           enter(Mode::kBraking, in, out);
-        } else if (c.stop) {
-          reason_ = BrakeReason::kStop;
+        } else if (in.uncovered || c.stop) {
+          if (c.stop) {
+            reason_ = BrakeReason::kStop;
+          } else {
+            Event u;
+            u.type = EventType::kCoverageLost;
+            u.t_s = in.t_s;
+            u.from = u.to = mode_;
+            out.events.push(u);
+            reason_ = BrakeReason::kUncovered;
+          }
           if (c.go_to) reject(Command::kGoto, in, out);
           enter(Mode::kBraking, in, out);
+        } else if (c.go_to && !in.goto_allowed) {
+          reject(Command::kGoto, in, out, in.goto_refusal);
         } else if (c.go_to) {
           target_m_ = c.target_m;
           out.start_nominal = true;
@@ -153,25 +163,27 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
 
       case Mode::kHolding: {
         if (c.reset) reject(Command::kReset, in, out);
-        if (c.go_to) target_m_ = c.target_m;
         if (c.stop) {
           if (c.resume) reject(Command::kResume, in, out);
+          if (c.go_to) reject(Command::kGoto, in, out);
           reason_ = BrakeReason::kStop;
           enter(Mode::kIdle, in, out);
           break;
         }
-        if (obstacle_clear(in)) {
-          if (clear_since_s_ < 0.0) clear_since_s_ = in.t_s;
-        } else {
-          clear_since_s_ = -1.0;
+        if (c.go_to) {
+          if (in.goto_allowed) {  // e.g. away from the obstacle: a new move
+            target_m_ = c.target_m;
+            reason_ = BrakeReason::kNone;
+            enter(Mode::kMoving, in, out);
+            break;
+          }
+          reject(Command::kGoto, in, out, in.goto_refusal);
         }
-        const bool clear_long_enough =
-            clear_since_s_ >= 0.0 && in.t_s - clear_since_s_ >= s_.clear_time_s - 1e-9;
-        if (clear_long_enough && (s_.auto_resume || c.resume)) {
+        if (in.path_clear && (s_.auto_resume || c.resume)) {
           reason_ = BrakeReason::kNone;
           enter(Mode::kMoving, in, out);
         } else if (c.resume) {
-          reject(Command::kResume, in, out);
+          reject(Command::kResume, in, out, in.path_refusal);
         }
         break;
       }

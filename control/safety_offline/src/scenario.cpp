@@ -125,11 +125,15 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
     const double tm = km * T;
     const double xm = km < k ? result.trace[static_cast<std::size_t>(km)].state[kX] : s[kX];
     const double face = nearest_face(tm, xm);
+    // The scenario's ideal sensor models the +x corridor only: -x is not
+    // covered, so a move towards -x is refused (craned/safety/safety_cycle.hpp).
+    in.covered = {true, false};
     if (!std::isnan(face)) {
-      in.obstacle.present = true;
-      in.obstacle.distance_m = face - xm + spec.sensor_noise_m * noise(rng);
-      in.obstacle.stamp_s = tm;
-      in.obstacle.trolley_x_m = xm;
+      ObstacleMeasurement& m = in.obstacles[0];
+      m.present = true;
+      m.distance_m = face - xm + spec.sensor_noise_m * noise(rng);
+      m.stamp_s = tm;
+      m.trolley_x_m = xm;
     }
     if (std::abs(t - spec.goto_time_s) < 0.5 * T) {
       in.commands.go_to = true;

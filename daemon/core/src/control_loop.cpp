@@ -123,7 +123,9 @@ void ControlLoop::push_event(const dds::EventRecord& e) {
 }
 
 void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
-  if (startup_goto_pending_) {
+  // The start-up GOTO waits for the first scan: until then no direction is
+  // covered, and it would be refused (craned/safety/safety_cycle.hpp).
+  if (startup_goto_pending_ && have_scan_) {
     commands.go_to = true;
     commands.target_m = *config_.startup_goto_m;
     startup_goto_pending_ = false;
@@ -217,6 +219,10 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
         push_event(dds::make_event(dds::EventKind::kUnavoidable, stamp, s.mode, s.mode, s, e.value,
                                    "obstacle closer than the braking reach"));
         break;
+      case safety::EventType::kCoverageLost:
+        push_event(dds::make_event(dds::EventKind::kBrakeDecision, stamp, s.mode, s.mode, s, 0.0,
+                                   "no usable scanner covers the direction of travel"));
+        break;
       case safety::EventType::kArrived:
         push_event(dds::make_event(dds::EventKind::kInfo, stamp, s.mode, s.mode, s, rec.target_m,
                                    "arrived at the target"));
@@ -226,8 +232,13 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
         const dds::CommandKind kind = to_dds_command(e.command);
         char reason[dds::kReasonMaxLength + 1] = {};
         rt::append_text(reason, dds::to_string(kind));
-        rt::append_text(reason, " refused: does not apply in mode ");
-        rt::append_text(reason, safety::to_string(e.from));
+        if (e.reason != nullptr) {
+          rt::append_text(reason, " refused: ");
+          rt::append_text(reason, e.reason);
+        } else {
+          rt::append_text(reason, " refused: does not apply in mode ");
+          rt::append_text(reason, safety::to_string(e.from));
+        }
         cycle_commands_.refuse(kind, reason);
         break;
       }
@@ -288,22 +299,30 @@ void ControlLoop::estimate(const Inputs& in, TimeNs now_ns) {
 
 // 3. The obstacle from the newest scan (detected once per new scan).
 void ControlLoop::perceive(const Inputs& in, TimeNs now_ns) {
+  // Both corridors on every new scan: which one can brake the crane is the
+  // safety cycle's choice, from the commanded motion (never from the sign
+  // of a noisy speed; craned/safety/safety_cycle.hpp).
   const State& state = estimator_.state();
-  const double v = estimator_.sampled_v_mps();
-  if (std::abs(v) > 1e-3) direction_ = v > 0.0 ? 1 : -1;
-  if (have_target_) direction_ = target_m_ >= estimator_.sampled_x_m() ? 1 : -1;
   bool scan_usable = true;
   if (have_scan_) {
     if (in.new_scan) {
-      const perception::ObstacleDetection m =
-          system_.detector->detect(scan_, state(kTheta), direction_);
-      scan_degraded_ = m.degraded;
-      obstacle_.present = m.present;
-      obstacle_.distance_m = m.distance_m;
-      obstacle_.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
-      // Where the trolley was when the scan was taken (not extrapolated
-      // back at today's speed: that is wrong while it brakes).
-      obstacle_.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
+      scan_degraded_ = false;
+      for (int side = 0; side < safety::kSides; ++side) {
+        const auto i = static_cast<std::size_t>(side);
+        const perception::ObstacleDetection m = system_.detector->detect(
+            scan_, state(kTheta), side == 0 ? 1 : -1);
+        // A scan is unusable (stale) when the corridor of the direction of
+        // travel is degraded; the other side only loses its coverage.
+        if (side == travel_side_) scan_degraded_ = m.degraded;
+        coverage_[i] = m.coverage_mask;
+        safety::ObstacleMeasurement& o = obstacles_[i];
+        o.present = m.present;
+        o.distance_m = m.distance_m;
+        o.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
+        // Where the trolley was when the scan was taken (not extrapolated
+        // back at today's speed: that is wrong while it brakes).
+        o.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
+      }
     }
     scan_usable = !scan_degraded_;
   }
@@ -338,12 +357,18 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
                 : now_ns;
   in.t_s = drivers::to_seconds(d.t_act - epoch_ns_);
   in.state = estimator_.state_at(d.t_act);
-  in.obstacle = obstacle_;
+  in.obstacles = obstacles_;
+  for (int side = 0; side < safety::kSides; ++side) {
+    const auto i = static_cast<std::size_t>(side);
+    in.covered[i] = have_scan_ && !scanner_monitor_.tripped() &&
+                    perception::ObstacleDetector::covered(coverage_[i]);
+  }
   in.fault = d.fault_flags != 0;
   take_commands(in.commands, now_ns);
 
   d.solve_start_wall_ns = monotonic_now_ns();
   d.out = system_.safety->step(in);
+  travel_side_ = d.out.travel_side;
   rec.solve_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
   last_mode_ = d.out.mode;
   have_target_ = d.out.has_target && moving(d.out.mode);

@@ -85,6 +85,41 @@ ObstacleDetector::Corridor ObstacleDetector::corridor(double theta_rad, int dire
   return c;
 }
 
+std::uint64_t ObstacleDetector::coverage_mask(const RangeScan& scan, int direction) const {
+  const int n = std::clamp(scan.count, 0, RangeScan::kMaxBeams);
+  const double step = static_cast<double>(scan.angle_step_rad);
+  if (!scan.header.valid || n == 0 || !std::isfinite(step) || step == 0.0) return 0;
+  const double dir = direction < 0 ? -1.0 : 1.0;
+  const double expand = 1.0 + payload_.expansion_k;
+  const double half_width = 0.5 * payload_.height_m * expand + config_.lateral_margin_m;
+  const double s0 = std::min(0.5 * payload_.width_m * expand, config_.look_ahead_m);
+  const double s1 = config_.look_ahead_m;
+  const double range_min = std::max(0.0, static_cast<double>(scan.range_min_m));
+  const double range_max = scan.range_max_m > 0.0f ? static_cast<double>(scan.range_max_m) : kInf;
+  const double fov = (n - 1) * std::abs(step);
+  const drivers::ScannerMount& m = config_.mount;
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  std::uint64_t mask = 0;
+  for (int line = 0; line < 3; ++line) {
+    const double y = (line - 1) * half_width;
+    for (int k = 0; k < kCoverageStations; ++k) {
+      const double s = s0 + (s1 - s0) * k / (kCoverageStations - 1);
+      const double dx = dir * s - m.x_offset_m, dy = y - m.y_offset_m;
+      const double r = std::hypot(dx, dy);
+      // The point's bearing from the first beam, in the beams' sense of rotation.
+      double a = std::atan2(dy, dx) - m.yaw_rad - static_cast<double>(scan.angle_start_rad);
+      if (step < 0.0) a = -a;
+      a = std::fmod(a, kTwoPi);
+      if (a < 0.0) a += kTwoPi;
+      const bool in_fov = a <= fov + 1e-9 || fov >= kTwoPi - std::abs(step) - 1e-9;
+      if (in_fov && r >= range_min && r <= range_max) {
+        mask |= std::uint64_t{1} << (line * kCoverageStations + k);
+      }
+    }
+  }
+  return mask;
+}
+
 ObstacleDetection ObstacleDetector::detect(const RangeScan& scan, double theta_rad,
                                              int direction) {
   ObstacleDetection out;
@@ -200,6 +235,7 @@ ObstacleDetection ObstacleDetector::detect(const RangeScan& scan, double theta_r
 
   out.degraded = out.corridor_beams == 0 || static_cast<double>(out.blind_beams) >
                                                 config_.max_blind_fraction * out.corridor_beams;
+  out.coverage_mask = out.degraded ? 0 : coverage_mask(scan, direction);
   return out;
 }
 

@@ -19,6 +19,10 @@
 //   * Without an accepted measurement for coast_time_s (counted from its
 //     stamp: absent, stale or only outliers) the track coasts, then is dropped.
 //     coast_time_s must exceed the sensor latency plus its period.
+//   * A track starts with the least-squares gains of n measurements
+//     (alpha_n = 2 (2n - 1) / (n (n + 1)), beta_n = 6 / (n (n + 1)); n = 2 is
+//     the two-point start) and uses max(alpha_n, alpha), max(beta_n, beta):
+//     a reappearing obstacle's velocity settles within a few scans.
 //   * The velocity estimate is limited to +-max_speed_mps.
 // Output is predicted to the cycle time t_s.
 //

@@ -12,9 +12,35 @@
 // step() is allocation-free, lock-free and does no I/O; time comes only from
 // CycleInput::t_s. This library (craned_safety) does no file I/O at all.
 //
+// Both directions of travel. The caller measures both corridors on every
+// cycle (CycleInput::obstacles[side], side 0 = towards +x, 1 = towards -x,
+// with distance_m measured along that direction) and says whether some
+// usable scanner covers each (CycleInput::covered). Each side has its own
+// tracker (world frame), so an obstacle in either corridor stays tracked
+// whatever the crane does. Which side can brake the crane is chosen from
+// the commanded motion, never from the sign of a noisy speed:
+//   * MOVING: the side of the target (sign of target - x; kept while
+//     |target - x| <= kTargetDeadbandM, e.g. on the final approach);
+//   * and any side the trolley actually moves towards: side d is "moving"
+//     once d v > kMovingOnMps and stops being so only when d v < kMovingOffMps
+//     (hysteresis far above speed noise; an overshoot is watched too).
+// For a watched side the zone, the braking reach and the relative speed are
+// computed in that side's frame (the state mirrored: d v, d theta,
+// d theta_dot), and the side with the least margin d - L drives the
+// supervisor. A watched side that is not covered brakes the crane
+// (BrakeReason::kUncovered); a GOTO towards a side that is not covered is
+// refused.
+// HOLDING: the way to the target is clear when the corridor towards it is
+// covered and has been clear (no obstacle, or d > L + clear_hysteresis_m)
+// for clear_time_s, and the zone of the new motion fits: d > min(|target - x|
+// + L, L_cruise) + clear_hysteresis_m, L_cruise the zone at v_max. RESUME
+// and auto_resume need it for the present target, a GOTO for its own
+// target (so a GOTO away from the obstacle is accepted, towards it refused).
+//
 // Threads: construct at start-up; step() from the real-time thread only.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 
@@ -30,10 +56,26 @@
 
 namespace craned::safety {
 
+/// Side 0: the corridor towards +x; side 1: towards -x.
+inline constexpr int kSides = 2;
+inline constexpr int side_index(int direction) { return direction < 0 ? 1 : 0; }
+inline constexpr double side_sign(int side) { return side == 1 ? -1.0 : 1.0; }
+/// "+x" / "-x".
+const char* side_name(int side);
+
+inline constexpr double kMovingOnMps = 0.01;    ///< d v above this: moving towards d
+inline constexpr double kMovingOffMps = 0.003;  ///< ... until d v falls below this
+inline constexpr double kTargetDeadbandM = 0.005;
+
 struct CycleInput {
   double t_s = 0.0;                ///< cycle time (the caller's clock)
   State state = State::Zero();     ///< measured [x, v, theta, theta_dot]
-  ObstacleMeasurement obstacle;    ///< nearest obstacle in the payload's corridor
+  /// The nearest obstacle in each corridor; distance_m along that side's
+  /// direction (positive ahead of the trolley in it).
+  std::array<ObstacleMeasurement, kSides> obstacles{};
+  /// Some usable scanner covers that side's corridor out to the look-ahead.
+  /// Never assumed: false unless the caller says so.
+  std::array<bool, kSides> covered{};
   Commands commands;               ///< one-shot commands of this cycle
   bool fault = false;              ///< a fault input (drive, sensor staleness, ...), level
 };
@@ -51,9 +93,24 @@ struct CycleOutput {
   bool in_envelope = true;         ///< state model: the state is inside its learned envelope
   double zone_length_m = 0.0;      ///< L (from the trolley position x)
 
+  /// The obstacle of the side watched (the one driving the supervisor while
+  /// moving, else the last direction of travel):
+  int obstacle_side = 0;           ///< side_index
+  int travel_side = 0;             ///< the side of the commanded (else last) motion
   bool obstacle_present = false;   ///< a tracked obstacle
-  double obstacle_distance_m = 0.0;   ///< filtered d, from x to its nearest point
-  double obstacle_velocity_mps = 0.0; ///< filtered, world frame
+  double obstacle_distance_m = 0.0;   ///< filtered d, from x to its nearest point, along the side
+  double obstacle_velocity_mps = 0.0; ///< filtered, world frame (+x)
+  /// Both corridors, every cycle.
+  struct Side {
+    bool present = false;
+    double distance_m = 0.0;      ///< along the side's direction
+    double velocity_mps = 0.0;    ///< world frame (+x)
+    bool covered = false;
+    bool watched = false;         ///< this side can brake the crane now
+    bool clear = false;           ///< covered and clear (d > L + hysteresis), now
+    double clear_for_s = 0.0;     ///< how long it has been clear
+  };
+  std::array<Side, kSides> sides{};
   bool obstacle_gated = false;     ///< this cycle's measurement was rejected as a jump
   double v_rel_mps = 0.0;          ///< trolley velocity - obstacle velocity
 
@@ -95,7 +152,22 @@ class SafetyCycle {
   std::unique_ptr<NominalController> nominal_;
   std::unique_ptr<Controller> braking_;
   DangerZone zone_;
-  ObstacleTracker tracker_;
+  struct SideZone {
+    double x_d_m, stop_time_s, v_rel_mps;
+    bool in_envelope;
+    Zone zone;
+  };
+  SideZone side_zone(int side, const State& s, double obstacle_velocity_mps) const;
+  /// Is the way to `target_m` clear (HOLDING)? Sets `why` when not.
+  bool way_clear(double target_m, double x_m, const CycleOutput& out, const char*& why) const;
+
+  std::array<ObstacleTracker, kSides> trackers_;
+  std::array<bool, kSides> moving_towards_{};
+  int commanded_side_ = -1;          // MOVING: the target's side; -1 none yet
+  int travel_side_ = 0;              // the last side travelled towards
+  std::array<double, kSides> clear_since_s_{-1.0, -1.0};
+  std::array<double, kSides> zone_rest_m_{};   // this cycle's L per side
+  std::array<double, kSides> zone_cruise_m_{}; // L at v_max per side
   Supervisor supervisor_;
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold

@@ -8,16 +8,25 @@
 //   MOVING  --obstacle distance d <= zone length L-----------------> BRAKING (obstacle)
 //           (also raises "unavoidable" with the predicted impact speed
 //            when d < the front reach: the payload would get there anyway)
+//   MOVING  --travelling towards a side no scanner covers-----------> BRAKING (uncovered)
+//           (raises "coverage lost")
 //   MOVING  --stop-------------------------------------------------> BRAKING (stop)
 //   MOVING  --the nominal controller arrived------------------------> IDLE
-//   MOVING  --goto: new target, stays MOVING
-//   BRAKING --at rest, braking for an obstacle----------------------> HOLDING
+//   MOVING  --goto: new target, stays MOVING (refused when its direction is
+//             not covered)
+//   IDLE    --goto towards a side no scanner covers: refused with the reason
+//   BRAKING --at rest, braking for an obstacle or lost coverage------> HOLDING
 //   BRAKING --at rest, braking on a stop command---------------------> IDLE
 //   BRAKING --stop: the reason becomes "stop"
-//   HOLDING --clear (no obstacle, or d > L + clear_hysteresis_m) for
-//             clear_time_s AND (auto_resume or a resume command)----> MOVING
+//   HOLDING --the way to the target is clear (path_clear: the corridor
+//             towards it covered and clear for clear_time_s, and the zone
+//             of the new motion fits; SafetyCycle decides) AND
+//             (auto_resume or a resume command)---------------------> MOVING
+//   HOLDING --goto whose way is clear (goto_allowed: e.g. away from the
+//             obstacle)---------------------------------------------> MOVING (new target)
+//   HOLDING --goto whose way is not clear: refused with the reason, stays HOLDING
+//   HOLDING --resume while the way is not clear: refused with the reason
 //   HOLDING --stop-------------------------------------------------> IDLE
-//   HOLDING --goto: new target, stays HOLDING
 //   any     --estop command---------------------------------------> ESTOP  (brakes, latched)
 //   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
 //   FAULT   --reset, at rest and the fault input cleared------------> IDLE
@@ -45,10 +54,11 @@ enum class EventType : std::uint8_t {
   kBrakeDecision,    ///< value: obstacle distance d (m), value2: zone length L (m)
   kUnavoidable,      ///< value: predicted impact speed (m/s), value2: d (m)
   kArrived,          ///< the nominal controller reached its target
-  kCommandRejected,  ///< command: which one
+  kCommandRejected,  ///< command: which one; reason: why (static text, or null: wrong mode)
+  kCoverageLost,     ///< braking: the direction of travel is not covered by any scanner
 };
 /// "MODE_CHANGE", "BRAKE_DECISION", "UNAVOIDABLE", "ARRIVED",
-/// "COMMAND_REJECTED" (the IDL's EVENT_* names where it has one).
+/// "COMMAND_REJECTED", "COVERAGE_LOST" (the IDL's EVENT_* names where it has one).
 const char* to_string(EventType e);
 
 struct Event {
@@ -59,6 +69,9 @@ struct Event {
   Command command = Command::kNone;
   double value = 0.0;
   double value2 = 0.0;
+  /// kCommandRejected: why, when the mode alone does not say (a static string;
+  /// null = "does not apply in this mode").
+  const char* reason = nullptr;
 };
 
 /// A fixed-size list of the events of one cycle (no allocation).
@@ -91,8 +104,8 @@ struct Commands {
 
 struct SupervisorSettings {
   bool auto_resume = false;
-  double clear_hysteresis_m = 0.2;
-  double clear_time_s = 2.0;
+  double clear_hysteresis_m = 0.2;  ///< clear = no obstacle or d > L + this (SafetyCycle) ...
+  double clear_time_s = 2.0;        ///< ... for this long
 };
 
 struct SupervisorInput {
@@ -106,6 +119,13 @@ struct SupervisorInput {
   double zone_length_m = 0.0;        ///< L
   double front_reach_m = 0.0;        ///< unavoidable when d < this
   double impact_speed_mps = 0.0;     ///< reported with "unavoidable"
+  // The directions of travel (SafetyCycle watches both corridors and says):
+  bool uncovered = false;         ///< MOVING: travelling towards a side no scanner covers
+  bool goto_allowed = true;       ///< this cycle's GOTO: IDLE/MOVING its direction is
+                                  ///< covered; HOLDING its way is clear (as path_clear)
+  const char* goto_refusal = nullptr;  ///< why not (static text)
+  bool path_clear = false;        ///< HOLDING: the way to the present target is clear
+  const char* path_refusal = nullptr;  ///< why not (static text)
 };
 
 /// Which controller drives the trolley this cycle.
@@ -116,7 +136,8 @@ enum class Actuation : std::uint8_t {
   kHold,     ///< IDLE: keep the last controller that ran (holds the crane where it is)
 };
 
-enum class BrakeReason : std::uint8_t { kNone, kObstacle, kStop, kFault, kEstop };
+/// kUncovered: the direction of travel lost its scanner coverage.
+enum class BrakeReason : std::uint8_t { kNone, kObstacle, kStop, kFault, kEstop, kUncovered };
 
 struct SupervisorOutput {
   Mode mode = Mode::kIdle;
@@ -144,15 +165,14 @@ class Supervisor {
 
  private:
   void enter(Mode to, const SupervisorInput& in, SupervisorOutput& out);
-  void reject(Command c, const SupervisorInput& in, SupervisorOutput& out);
-  bool obstacle_clear(const SupervisorInput& in) const;
+  void reject(Command c, const SupervisorInput& in, SupervisorOutput& out,
+              const char* reason = nullptr);
 
   SupervisorSettings s_;
   Mode mode_ = Mode::kIdle;
   BrakeReason reason_ = BrakeReason::kNone;
   bool has_target_ = false;
   double target_m_ = 0.0;
-  double clear_since_s_ = -1.0;  // < 0: not clear
 };
 
 }  // namespace craned::safety

@@ -169,11 +169,12 @@ class ControlLoop {
   TimeNs shutdown_timeout_ns_ = 15 * drivers::kNsPerSecond;
   TimeNs shutdown_started_ns_ = -1;
   bool startup_goto_pending_ = false;
-  int direction_ = 1;
   drivers::RangeScan scan_;  // the newest scan (fixed size, ~6 KB)
   bool have_scan_ = false;
   bool scan_degraded_ = true;
-  safety::ObstacleMeasurement obstacle_;
+  std::array<safety::ObstacleMeasurement, safety::kSides> obstacles_{};  // +x, -x
+  std::array<std::uint64_t, safety::kSides> coverage_{};  // the newest scan's masks
+  int travel_side_ = 0;  // the safety cycle's, last cycle
   bool have_target_ = false;
   double target_m_ = 0.0;
   bool quick_stopped_ = false;

@@ -39,6 +39,21 @@
 // The size test counts the whole cluster, so a person standing at the
 // corridor's edge with only part of the body inside is not filtered out.
 //
+// Coverage: the detector never assumes that a scanner sees the corridor.
+// Each scan reports, as coverage_mask, which of kCoverageSamples fixed points
+// of the corridor (three lines: its centre and both lateral edges, each at
+// kCoverageStations stations from the expanded payload's front edge,
+// s = w (1 + K) / 2, out to look_ahead_m) lie inside this scan's field of view
+// (its first to last beam) and between its range_min and range_max. A scan
+// that is invalid or degraded covers nothing (mask 0). Several scanners: a
+// direction is covered when the OR of the masks of its usable scans is
+// kCoverageFull (ObstacleDetector::covered()).
+//
+// Both directions: detect() looks at one corridor (the direction given); the
+// daemon calls it for +x and -x on every scan so that both are watched all
+// the time and the choice of which one brakes the crane is made downstream
+// (craned/safety/safety_cycle.hpp), from the commanded motion.
+//
 // YAML (the perception mapping; every key optional; the scanner's mounting
 // pose is NOT here but with the scanner, drivers.range_scanner.mount, see
 // craned/drivers/scanner_mount.hpp; the daemon copies it into
@@ -104,7 +119,13 @@ struct ObstacleDetection {
   int blind_beams = 0;        ///< of those: no echo, or stopped before the corridor
   int clusters = 0;           ///< clusters touching the corridor
   int rejected_clusters = 0;  ///< of those, too small to be an object
+  /// Which corridor sample points this scan sees (0 when degraded); see above.
+  std::uint64_t coverage_mask = 0;
 };
+
+inline constexpr int kCoverageStations = 21;
+inline constexpr int kCoverageSamples = 3 * kCoverageStations;  ///< <= 64
+inline constexpr std::uint64_t kCoverageFull = (std::uint64_t{1} << kCoverageSamples) - 1;
 
 class ObstacleDetector {
  public:
@@ -124,6 +145,11 @@ class ObstacleDetector {
     double half_width_m;
   };
   Corridor corridor(double theta_rad, int direction) const;
+  /// The coverage mask of `scan` for the corridor towards `direction`
+  /// (geometry only: field of view and range limits). RT.
+  std::uint64_t coverage_mask(const drivers::RangeScan& scan, int direction) const;
+  /// Whether the OR of several scans' masks covers the whole corridor.
+  static bool covered(std::uint64_t mask) { return (mask & kCoverageFull) == kCoverageFull; }
   const ObstacleDetectorConfig& config() const { return config_; }
 
  private:
