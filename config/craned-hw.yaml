@@ -66,26 +66,32 @@ drivers:
       sdo_timeout_ms: 1000
       start_timeout_ms: 3000
   # 2D lidar on the trolley, CoLa A over TCP (drivers/sick/.../cola_scanner.hpp).
-  range_scanner:
-    type: sick_cola
-    # Where the scanner sits on the trolley: configured here only, used by the
-    # driver and the perception alike (craned/drivers/scanner_mount.hpp).
-    mount:
-      x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
-      y_offset_m: 0.0   # to the left of the rail axis
-      yaw_rad: 0.0      # its x axis against +x, counter-clockwise
-    parameters:
-      host: "127.0.0.1"
-      port: 2111
-      connect_timeout_s: 2.0
-      reply_timeout_s: 2.0
-      activate_timeout_s: 10.0
-      stale_after_s: 0.25
-      range_min_m: 0.05
-      range_max_m: 20.0
-      x_axis_angle_deg: 90.0        # LMS1xx: the scanner's x axis at telegram angle 90 deg
-      expected_angle_step_deg: 0.5
-      expected_fov_deg: 180.0       # sick-sim --fov-deg 180 (the sim scanner's -90..90 deg)
+  # The range scanners, a list (see config/craned.yaml). This template has
+  # ONE scanner, looking along +x: the -x corridor is then not covered and
+  # every move towards -x is refused ("no usable scanner covers the corridor
+  # towards -x"). Add a second entry (name: rear, yaw_rad: 3.14159265, its
+  # own host/port) on a crane with a scanner at each end.
+  range_scanners:
+    - name: front
+      type: sick_cola
+      # Where the scanner sits on the trolley: configured here only, used by the
+      # driver and the perception alike (craned/drivers/scanner_mount.hpp).
+      mount:
+        x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
+        y_offset_m: 0.0   # to the left of the rail axis
+        yaw_rad: 0.0      # its x axis against +x, counter-clockwise
+      parameters:
+        host: "127.0.0.1"
+        port: 2111
+        connect_timeout_s: 2.0
+        reply_timeout_s: 2.0
+        activate_timeout_s: 10.0
+        stale_after_s: 0.25
+        range_min_m: 0.05
+        range_max_m: 20.0
+        x_axis_angle_deg: 90.0        # LMS1xx: the scanner's x axis at telegram angle 90 deg
+        expected_angle_step_deg: 0.5
+        expected_fov_deg: 180.0       # sick-sim --fov-deg 180 (the sim scanner's -90..90 deg)
   # CiA 402 servo drive on the trolley's drum, cyclic synchronous torque.
   trolley_drive:
     type: canopen_cia402
@@ -115,7 +121,7 @@ drivers:
       configure_pdos: true
 
 # Obstacle detection in the payload's corridor (craned/perception/obstacle_detector.hpp).
-# The scanner's pose is drivers.range_scanner.mount.
+# Each scanner's pose is its drivers.range_scanners entry's mount.
 perception:
   lateral_margin_m: 0.1
   look_ahead_m: 4.0

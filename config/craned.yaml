@@ -36,7 +36,7 @@ supervisor:
 startup:
   goto_m: 1.8
 
-# The three drivers: `type:` a built-in driver (sim, canopen_cia402,
+# The drivers: `type:` a built-in driver (sim, canopen_cia402,
 # canopen_cia406, sick_cola) or `plugin:` a shared object exporting the
 # craned/drivers/plugin.hpp symbols; `parameters:` go to its configure().
 drivers:
@@ -48,26 +48,49 @@ drivers:
       noise_std_rad: 1.0e-4     # seeded: every run sees the same noise
       counts_per_rev: 0
       seed: 1
-  range_scanner:
-    type: sim
-    # Where the scanner sits on the trolley: configured here only, used by the
-    # driver and the perception alike (craned/drivers/scanner_mount.hpp).
-    mount:
-      x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
-      y_offset_m: 0.0   # to the left of the rail axis
-      yaw_rad: 0.0      # its x axis against +x, counter-clockwise
-    parameters:
-      angle_min_rad: -1.5707963
-      angle_max_rad: 1.5707963
-      angle_step_rad: 0.0087266 # 0.5 deg
-      range_min_m: 0.05
-      range_max_m: 20.0
-      range_noise_std_m: 0.003
-      dropout_probability: 0.0
-      no_echo: nan
-      scan_period_s: 0.04       # 25 Hz
-      latency_s: 0.0
-      seed: 2
+  # The range scanners: a list, one entry per scanner, each with its own
+  # pose on the trolley (configured here only, used by the driver and the
+  # perception alike; craned/drivers/scanner_mount.hpp). The perception fuses
+  # them and checks that each direction of travel is covered out to
+  # perception.look_ahead_m: a direction no usable scanner covers is refused
+  # (docs/daemon.md, "Perception"). One looks along +x, one along -x.
+  range_scanners:
+    - name: front
+      type: sim
+      mount:
+        x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
+        y_offset_m: 0.0   # to the left of the rail axis
+        yaw_rad: 0.0      # its x axis against +x, counter-clockwise
+      parameters:
+        angle_min_rad: -1.5707963
+        angle_max_rad: 1.5707963
+        angle_step_rad: 0.0087266 # 0.5 deg
+        range_min_m: 0.05
+        range_max_m: 20.0
+        range_noise_std_m: 0.003
+        dropout_probability: 0.0
+        no_echo: nan
+        scan_period_s: 0.04       # 25 Hz
+        latency_s: 0.0
+        seed: 2
+    - name: rear
+      type: sim
+      mount:
+        x_offset_m: 0.0
+        y_offset_m: 0.0
+        yaw_rad: 3.14159265   # looking along -x
+      parameters:
+        angle_min_rad: -1.5707963
+        angle_max_rad: 1.5707963
+        angle_step_rad: 0.0087266 # 0.5 deg
+        range_min_m: 0.05
+        range_max_m: 20.0
+        range_noise_std_m: 0.003
+        dropout_probability: 0.0
+        no_echo: nan
+        scan_period_s: 0.04       # 25 Hz
+        latency_s: 0.0
+        seed: 4
   trolley_drive:
     type: sim
     parameters:
@@ -99,7 +122,7 @@ world:
       length_m: 0.4
 
 # Obstacle detection in the payload's corridor (craned/perception/obstacle_detector.hpp).
-# The scanner's pose is drivers.range_scanner.mount.
+# Each scanner's pose is its drivers.range_scanners entry's mount.
 perception:
   lateral_margin_m: 0.1
   look_ahead_m: 4.0

@@ -57,7 +57,7 @@ RangeScan take_scan(const std::string& world_yaml, const std::string& lidar_yaml
 ObstacleDetector detector(const std::string& text = "{}", const drivers::ScannerMount& mount = {}) {
   auto r = yaml(text);
   ObstacleDetectorConfig c = read_obstacle_detector_config(r);
-  c.mount = mount;  // the daemon's copy of drivers.range_scanner.mount
+  c.mount = mount;  // the daemon's copy of drivers.range_scanners[i].mount
   return ObstacleDetector(paper_crane(), kPayload, c);
 }
 
@@ -278,13 +278,13 @@ TEST(ObstacleDetectorConfig, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("min_cluster_points: 0"), "min_cluster_points");
   EXPECT_EQ(key_of("max_blind_fraction: 1.5"), "max_blind_fraction");
   EXPECT_EQ(key_of("look_ahead_m: 5\nlateral_margin_m: 0.2"), "(no error)");
-  // The mounting pose is the scanner's (drivers.range_scanner.mount), never perception's.
+  // The mounting pose is the scanner's (drivers.range_scanners[i].mount), never perception's.
   for (const char* key : drivers::kScannerMountKeys) {
     EXPECT_EQ(key_of(std::string(key) + ": 0.0"), key);
     try {
       detector(std::string(key) + ": 0.0");
     } catch (const config::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find("configured once, as drivers.range_scanner.mount"),
+      EXPECT_NE(std::string(e.what()).find("configured once, as drivers.range_scanners[i].mount"),
                 std::string::npos)
           << e.what();
     }

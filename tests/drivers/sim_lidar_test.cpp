@@ -186,7 +186,7 @@ TEST(SimLidar, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("range_min_m: 5\nrange_max_m: 4"), "range_max_m");
   EXPECT_EQ(key_of("latency_s: 0.99"), "latency_s");
   EXPECT_EQ(key_of("yaw: 1"), "yaw");
-  // The pose is the scanner's (drivers.range_scanner.mount), not a parameter.
+  // The pose is the scanner's (drivers.range_scanners[i].mount), not a parameter.
   EXPECT_EQ(key_of("x_offset_m: 0.3"), "x_offset_m");
   EXPECT_EQ(key_of("yaw_rad: 0.0"), "yaw_rad");
   EXPECT_EQ(key_of("angle_min_rad: -3.14159\nangle_max_rad: 3.14159\nangle_step_rad: 0.004363323"),

@@ -14,7 +14,7 @@
 // sick-sim world file (`scanner:` and `world:`, example-world.yaml);
 // --craned-world adds the `world:` of a craned configuration (or of a
 // scenario), so that the lidar sees exactly the obstacles the sim drivers
-// see, and, when that file has drivers.range_scanner.mount, puts the scanner
+// see, and, when that file has drivers.range_scanners[i].mount, puts the scanner
 // at that mount on the trolley. --follow-udp moves the scanner with the
 // trolley: crane-drive-sim --state-udp PORT sends the plant's state every
 // millisecond, and each scan is cast from x = trolley x + the pose's x
@@ -296,7 +296,7 @@ int main(int argc, char** argv) {
   double trolley_x_m = 0.0;  // the trolley, on which the scanner rides with --follow-udp
   app.add_option("--craned-world", craned_world_file,
                  "add the obstacles and walls of this craned configuration's world: section, and "
-                 "mount the scanner at its drivers.range_scanner.mount")
+                 "mount the scanner at its drivers.range_scanners[i].mount")
       ->check(CLI::ExistingFile);
   app.add_option("--follow-udp", o.follow_udp_port,
                  "move the scanner with the trolley x received on UDP 127.0.0.1:PORT "
@@ -353,7 +353,7 @@ int main(int argc, char** argv) {
       trolley_x_m = cw.trolley_x0_m;
       if (cw.has_mount && !pose.empty()) {
         throw CLI::ValidationError("--pose", "the scanner's pose is " + craned_world_file +
-                                                 "'s drivers.range_scanner.mount; give it once");
+                                                 "'s drivers.range_scanners[i].mount; give it once");
       }
     }
     auto& s = world.scanner;

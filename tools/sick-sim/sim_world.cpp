@@ -113,10 +113,20 @@ CranedWorld add_craned_world(const std::string& file, World& world) {
   out.trolley_x0_m = c.initial_state[kX];
   if (root.has("drivers")) {
     MapReader d = root.map("drivers");
-    if (d.has("range_scanner")) {
-      MapReader r = d.map("range_scanner");
-      if (r.has("mount")) {
-        MapReader m = r.map("mount");
+    if (d.has("range_scanners")) {
+      // The scanner this tool stands in for: the first sick_cola entry of
+      // drivers.range_scanners (else the first entry).
+      std::vector<MapReader> entries = d.maps("range_scanners");
+      MapReader* chosen = nullptr;
+      for (MapReader& e : entries) {
+        if (e.has("type") && e.node("type").IsScalar() && e.node("type").Scalar() == "sick_cola") {
+          chosen = &e;
+          break;
+        }
+      }
+      if (chosen == nullptr && !entries.empty()) chosen = &entries.front();
+      if (chosen != nullptr && chosen->has("mount")) {
+        MapReader m = chosen->map("mount");
         const drivers::ScannerMount mount = drivers::read_scanner_mount(m);
         world.scanner.x_m = mount.x_offset_m;
         world.scanner.y_m = mount.y_offset_m;

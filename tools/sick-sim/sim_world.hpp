@@ -42,13 +42,13 @@ World load_world_file(const std::string& file);
 
 /// What --craned-world took from a file.
 struct CranedWorld {
-  bool has_mount = false;     ///< drivers.range_scanner.mount was there
+  bool has_mount = false;     ///< drivers.range_scanners[i].mount was there
   double trolley_x0_m = 0.0;  ///< world.initial_state.x_m
 };
 /// Adds the `world:` of a craned configuration (or of a scenario or a world
 /// file: the sim drivers' reader, so tick_s, history_s, initial_state are
 /// allowed) to world.layout: its obstacles, and its hall (an error when
-/// world already has one). When the file has drivers.range_scanner.mount,
+/// world already has one). When the file has drivers.range_scanners[i].mount,
 /// the scanner's pose becomes that mount relative to the trolley.
 CranedWorld add_craned_world(const std::string& file, World& world);
 

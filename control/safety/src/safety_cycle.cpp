@@ -28,9 +28,8 @@ constexpr const char* kNotCovered[kSides] = {
     "no usable scanner covers the corridor towards +x out to the look-ahead",
     "no usable scanner covers the corridor towards -x out to the look-ahead"};
 constexpr const char* kNotClearLongEnough =
-    "the corridor towards the target has not been clear for supervisor.clear_time_s";
-constexpr const char* kZoneDoesNotFit =
-    "the danger zone of the move does not fit before the obstacle towards the target";
+    "the corridor towards the target has not been clear (zone at v_max) for "
+    "supervisor.clear_time_s";
 constexpr const char* kNoTarget = "no target to resume towards";
 }  // namespace
 
@@ -106,15 +105,6 @@ bool SafetyCycle::way_clear(double target_m, double x_m, const CycleOutput& out,
     why = kNotClearLongEnough;
     return false;
   }
-  if (k.present) {
-    const auto i = static_cast<std::size_t>(side);
-    const double need = std::min(std::abs(to_go) + zone_rest_m_[i], zone_cruise_m_[i]) +
-                        settings_.supervisor.clear_hysteresis_m;
-    if (k.distance_m <= need) {
-      why = kZoneDoesNotFit;
-      return false;
-    }
-  }
   return true;
 }
 
@@ -173,10 +163,11 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     zones[i] = side_zone(side, s, k.velocity_mps);
     State cruise = State::Zero();
     cruise[kV] = side_sign(side) * crane_.v_max_mps;
-    zone_rest_m_[i] = zones[i].zone.length_m;
     zone_cruise_m_[i] = side_zone(side, cruise, k.velocity_mps).zone.length_m;
     k.watched = moving_towards_[i] || (mode_before == Mode::kMoving && commanded_side_ == side);
-    k.clear = k.covered && (!k.present || k.distance_m > zone_rest_m_[i] +
+    // Clear: nothing inside the zone the move would need at full speed
+    // (plus the hysteresis), so that the zone of the new motion fits.
+    k.clear = k.covered && (!k.present || k.distance_m > zone_cruise_m_[i] +
                                                           settings_.supervisor.clear_hysteresis_m);
     if (k.clear) {
       if (clear_since_s_[i] < 0.0) clear_since_s_[i] = in.t_s;

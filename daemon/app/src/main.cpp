@@ -49,6 +49,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "craned/daemon/clock.hpp"
 #include "craned/daemon/control_loop.hpp"
@@ -155,7 +156,7 @@ class SummaryFile {
 
 void deactivate_all(DaemonSystem& s, TimeNs now) {
   s.trolley_drive->deactivate(now);  // the drive first: it ends disabled
-  s.range_scanner->deactivate(now);
+  for (auto& scanner : s.range_scanners) scanner->deactivate(now);
   s.swing_sensor->deactivate(now);
 }
 
@@ -166,9 +167,9 @@ bool activate_all(DaemonSystem& s, LoopClock& clock) {
     const char* name;
     drivers::Driver* driver;
   };
-  const Step steps[] = {{"swing_sensor", s.swing_sensor.get()},
-                        {"range_scanner", s.range_scanner.get()},
-                        {"trolley_drive", s.trolley_drive.get()}};
+  std::vector<Step> steps = {{"swing_sensor", s.swing_sensor.get()}};
+  for (auto& scanner : s.range_scanners) steps.push_back({"range_scanners", scanner.get()});
+  steps.push_back({"trolley_drive", s.trolley_drive.get()});
   for (const Step& step : steps) {
     const drivers::Result r = step.driver->activate(clock.now());
     if (!r.ok) {
@@ -189,9 +190,8 @@ int run(const Options& opt) {
     config = load_daemon_config(opt.config);
     system = build_system(config);
     if (opt.clock == "sim" &&
-        !(config.drivers.swing_sensor.is_sim() && config.drivers.range_scanner.is_sim() &&
-          config.drivers.trolley_drive.is_sim())) {
-      std::fprintf(stderr, "craned: --clock sim needs all three drivers of type sim (%s)\n",
+        !config.drivers.all_sim()) {
+      std::fprintf(stderr, "craned: --clock sim needs every driver of type sim (%s)\n",
                    opt.config.c_str());
       return kExitConfig;
     }
@@ -234,7 +234,7 @@ int run(const Options& opt) {
   std::unique_ptr<TelemetrySink> sink;
   try {
     summary_file = std::make_unique<SummaryFile>(opt.summary);
-    const perception::ObstacleDetector::Corridor corridor = system.detector->corridor(0.0, 1);
+    const perception::ObstacleDetector::Corridor corridor = system.detectors.front()->corridor(0.0, 1);
     SummaryAccumulator summary(config.crane, config.safety, system.world ? &*config.world : nullptr,
                                corridor.half_width_m);
     sink = std::make_unique<TelemetrySink>(*telemetry, std::move(summary), opt.csv);

@@ -106,12 +106,21 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       channels_(channels),
       telemetry_(telemetry),
       swing_monitor_(config.loop.staleness.swing_sensor),
-      scanner_monitor_(config.loop.staleness.range_scanner),
       drive_monitor_(config.loop.staleness.trolley_drive),
       estimator_(config.crane, config.estimator, config.loop.delay_compensation,
                  StateEstimatorLimits::from_staleness(config.loop.period_s,
                                                       config.loop.staleness.swing_sensor,
-                                                      config.loop.staleness.trolley_drive)) {}
+                                                      config.loop.staleness.trolley_drive)) {
+  scanners_.resize(system_.range_scanners.size());
+  for (ScannerState& k : scanners_) k.monitor = FreshnessMonitor(config.loop.staleness.range_scanner);
+}
+
+bool ControlLoop::all_scanners_tripped() const {
+  for (const ScannerState& k : scanners_) {
+    if (!k.monitor.tripped()) return false;
+  }
+  return true;
+}
 
 void ControlLoop::start(TimeNs epoch_ns) {
   epoch_ns_ = epoch_ns;
@@ -262,10 +271,14 @@ ControlLoop::Inputs ControlLoop::read_inputs(TimeNs now_ns) {
   Inputs in;
   in.swing = system_.swing_sensor->read(now_ns);
   in.drive = system_.trolley_drive->read(now_ns);
-  const std::uint32_t last_scan_sequence = scan_.header.sequence;
-  const bool had_scan = have_scan_;
-  if (system_.range_scanner->read(now_ns, scan_)) have_scan_ = true;
-  in.new_scan = have_scan_ && (!had_scan || scan_.header.sequence != last_scan_sequence);
+  for (std::size_t i = 0; i < scanners_.size(); ++i) {
+    ScannerState& k = scanners_[i];
+    const std::uint32_t last_scan_sequence = k.scan.header.sequence;
+    const bool had_scan = k.have_scan;
+    if (system_.range_scanners[i]->read(now_ns, k.scan)) k.have_scan = true;
+    k.new_scan = k.have_scan && (!had_scan || k.scan.header.sequence != last_scan_sequence);
+    have_scan_ = have_scan_ || k.have_scan;
+  }
 
   const double theta = in.swing.theta_rad;
   const bool swing_plausible = std::isfinite(theta) && std::abs(theta) <= pl.max_swing_rad &&
@@ -298,24 +311,24 @@ void ControlLoop::estimate(const Inputs& in, TimeNs now_ns) {
 }
 
 // 3. The obstacle from the newest scan (detected once per new scan).
-void ControlLoop::perceive(const Inputs& in, TimeNs now_ns) {
-  // Both corridors on every new scan: which one can brake the crane is the
-  // safety cycle's choice, from the commanded motion (never from the sign
-  // of a noisy speed; craned/safety/safety_cycle.hpp).
+void ControlLoop::perceive(const Inputs& /*in*/, TimeNs now_ns) {
+  // Every scanner's new scan, both corridors: which side can brake the crane
+  // is the safety cycle's choice, from the commanded motion (never from the
+  // sign of a noisy speed; craned/safety/safety_cycle.hpp).
   const State& state = estimator_.state();
-  bool scan_usable = true;
-  if (have_scan_) {
-    if (in.new_scan) {
-      scan_degraded_ = false;
+  for (std::size_t i = 0; i < scanners_.size(); ++i) {
+    ScannerState& k = scanners_[i];
+    perception::ObstacleDetector& detector = *system_.detectors[i];
+    if (k.have_scan && k.new_scan) {
+      k.degraded = false;
       for (int side = 0; side < safety::kSides; ++side) {
-        const auto i = static_cast<std::size_t>(side);
-        const perception::ObstacleDetection m = system_.detector->detect(
-            scan_, state(kTheta), side == 0 ? 1 : -1);
-        // A scan is unusable (stale) when the corridor of the direction of
-        // travel is degraded; the other side only loses its coverage.
-        if (side == travel_side_) scan_degraded_ = m.degraded;
-        coverage_[i] = m.coverage_mask;
-        safety::ObstacleMeasurement& o = obstacles_[i];
+        const auto j = static_cast<std::size_t>(side);
+        const int direction = side == 0 ? 1 : -1;
+        const perception::ObstacleDetection m = detector.detect(k.scan, state(kTheta), direction);
+        // Blind where it looks (its field of view reaches that corridor): unusable.
+        if (m.degraded && detector.coverage_mask(k.scan, direction) != 0) k.degraded = true;
+        k.coverage[j] = m.coverage_mask;
+        safety::ObstacleMeasurement& o = k.obstacles[j];
         o.present = m.present;
         o.distance_m = m.distance_m;
         o.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
@@ -324,16 +337,15 @@ void ControlLoop::perceive(const Inputs& in, TimeNs now_ns) {
         o.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
       }
     }
-    scan_usable = !scan_degraded_;
+    k.monitor.check(k.have_scan, k.scan.header, now_ns, !k.have_scan || !k.degraded);
   }
-  scanner_monitor_.check(have_scan_, scan_.header, now_ns, scan_usable);
 }
 
 std::uint32_t ControlLoop::fault_input(const Inputs& in) const {
   std::uint32_t flags = 0;
   if (swing_monitor_.tripped()) flags |= kFaultSwingStale;
   if (in.swing_implausible) flags |= kFaultSwingImplausible;
-  if (scanner_monitor_.tripped()) flags |= kFaultScannerStale;
+  if (all_scanners_tripped()) flags |= kFaultScannerStale;
   if (drive_monitor_.tripped()) flags |= kFaultDriveStale;
   if (in.drive_implausible) flags |= kFaultDriveImplausible;
   if (!in.drive_state_ok && !drive_disabled_) flags |= kFaultDriveState;
@@ -357,18 +369,32 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
                 : now_ns;
   in.t_s = drivers::to_seconds(d.t_act - epoch_ns_);
   in.state = estimator_.state_at(d.t_act);
-  in.obstacles = obstacles_;
+  // Fused in crane coordinates, each scan with its own stamp: per side the
+  // nearest obstacle (in the world frame, at its scan's stamp) among the
+  // scanners that are not tripped, and the OR of their coverage.
   for (int side = 0; side < safety::kSides; ++side) {
-    const auto i = static_cast<std::size_t>(side);
-    in.covered[i] = have_scan_ && !scanner_monitor_.tripped() &&
-                    perception::ObstacleDetector::covered(coverage_[i]);
+    const auto j = static_cast<std::size_t>(side);
+    const double dir = safety::side_sign(side);
+    std::uint64_t mask = 0;
+    const safety::ObstacleMeasurement* nearest = nullptr;
+    for (const ScannerState& k : scanners_) {
+      if (!k.have_scan || k.monitor.tripped()) continue;
+      mask |= k.coverage[j];
+      const safety::ObstacleMeasurement& o = k.obstacles[j];
+      if (!o.present) continue;
+      if (nearest == nullptr || dir * o.trolley_x_m + o.distance_m <
+                                    dir * nearest->trolley_x_m + nearest->distance_m) {
+        nearest = &o;
+      }
+    }
+    in.obstacles[j] = nearest != nullptr ? *nearest : safety::ObstacleMeasurement{};
+    in.covered[j] = perception::ObstacleDetector::covered(mask);
   }
   in.fault = d.fault_flags != 0;
   take_commands(in.commands, now_ns);
 
   d.solve_start_wall_ns = monotonic_now_ns();
   d.out = system_.safety->step(in);
-  travel_side_ = d.out.travel_side;
   rec.solve_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
   last_mode_ = d.out.mode;
   have_target_ = d.out.has_target && moving(d.out.mode);
@@ -481,10 +507,14 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   fill_record(in, d, now_ns, rec);
 
   counters_.swing_stale = swing_monitor_.stale_total();
-  counters_.scanner_stale = scanner_monitor_.stale_total();
+  counters_.scanner_stale = 0;
+  counters_.scanner_lost = 0;
+  for (const ScannerState& k : scanners_) {
+    counters_.scanner_stale += k.monitor.stale_total();
+    counters_.scanner_lost += k.monitor.lost_total();
+  }
   counters_.drive_stale = drive_monitor_.stale_total();
   counters_.swing_lost = swing_monitor_.lost_total();
-  counters_.scanner_lost = scanner_monitor_.lost_total();
   counters_.drive_lost = drive_monitor_.lost_total();
   counters_.estimator_reinitialisations = estimator_.reinitialisations();
   counters_.carries_cut = estimator_.compensator().horizon_limited();

@@ -18,20 +18,22 @@ TimeNs seconds_to_ns(double s) {
   return drivers::from_seconds(s);
 }
 
-DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
-                       const std::string& base_dir, const std::string& document) {
-  const std::string name = drivers::to_string(kind);
-  MapReader r = drivers_section.map(name);
+// One driver entry: `r` is its mapping, `keys` the path to it from the root.
+DriverSpec read_driver_entry(MapReader& r, drivers::DriverKind kind, const std::string& base_dir,
+                             const std::string& document, std::vector<std::string> keys) {
   DriverSpec spec;
   spec.kind = kind;
+  spec.name = drivers::to_string(kind);
   spec.source = r.source();
   spec.key_path = r.path();
   const bool has_type = r.has("type");
   const bool has_plugin = r.has("plugin");
   if (has_type == has_plugin) {
-    drivers_section.fail(name, has_type ? "give either type (a built-in driver) or plugin (a "
-                                          "shared object), not both"
-                                        : "needs type: <built-in driver> or plugin: <path.so>");
+    const char* why = has_type
+                          ? "give either type (a built-in driver) or plugin (a shared object), not both"
+                          : "needs type: <built-in driver> or plugin: <path.so>";
+    if (has_type) r.fail("plugin", why);
+    r.fail("name", why);  // (a line near the entry)
   }
   if (has_type) {
     spec.type = r.string("type");
@@ -48,7 +50,8 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   // The driver reads its parameters itself (configure(), in build_system());
   // it gets the text and where the mapping is in it, nothing of our reader.
   spec.parameters.source = r.source();
-  spec.parameters.keys = {"drivers", name, "parameters"};
+  keys.push_back("parameters");
+  spec.parameters.keys = std::move(keys);
   if (r.has("parameters")) {
     const YAML::Node parameters = r.node("parameters");
     if (!parameters.IsMap() && !parameters.IsNull()) {
@@ -57,6 +60,8 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
     if (parameters.IsMap()) spec.parameters.document = document;
   }
   if (kind == drivers::DriverKind::kRangeScanner) {
+    spec.name = r.string("name");
+    if (spec.name.empty()) r.fail("name", "must name the scanner (e.g. front, rear)");
     MapReader m = r.map("mount");
     spec.mount = drivers::read_scanner_mount(m);
   }
@@ -64,6 +69,46 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   spec.line = r.node(has_type ? "type" : "plugin").Mark().line + 1;
   r.finish();
   return spec;
+}
+
+DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
+                       const std::string& base_dir, const std::string& document) {
+  const std::string name = drivers::to_string(kind);
+  MapReader r = drivers_section.map(name);
+  if (r.has("type") == r.has("plugin")) {
+    drivers_section.fail(name, r.has("type") ? "give either type (a built-in driver) or plugin (a "
+                                               "shared object), not both"
+                                             : "needs type: <built-in driver> or plugin: <path.so>");
+  }
+  return read_driver_entry(r, kind, base_dir, document, {"drivers", name});
+}
+
+// drivers.range_scanners: a non-empty list, names unique, at most kMaxScanners.
+std::vector<DriverSpec> read_range_scanners(MapReader& drivers_section, const std::string& base_dir,
+                                            const std::string& document) {
+  if (drivers_section.has("range_scanner")) {
+    drivers_section.fail("range_scanner",
+                         "is now drivers.range_scanners, a list with one entry (name, type or "
+                         "plugin, mount, parameters) per scanner");
+  }
+  std::vector<MapReader> entries = drivers_section.maps("range_scanners");
+  if (entries.empty() || entries.size() > static_cast<std::size_t>(kMaxScanners)) {
+    drivers_section.fail("range_scanners", "must list 1 to " + std::to_string(kMaxScanners) +
+                                               " scanners, got " + std::to_string(entries.size()));
+  }
+  std::vector<DriverSpec> out;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    DriverSpec spec = read_driver_entry(entries[i], drivers::DriverKind::kRangeScanner, base_dir,
+                                        document,
+                                        {"drivers", "range_scanners[" + std::to_string(i) + "]"});
+    for (const DriverSpec& other : out) {
+      if (other.name == spec.name) {
+        entries[i].fail("name", "'" + spec.name + "' is already the name of " + other.key_path);
+      }
+    }
+    out.push_back(std::move(spec));
+  }
+  return out;
 }
 
 FreshnessLimits read_freshness(MapReader& staleness, const std::string& key,
@@ -181,7 +226,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   {
     MapReader r = root.map("drivers");
     c.drivers.swing_sensor = read_driver(r, drivers::DriverKind::kSwingSensor, c.base_dir, text);
-    c.drivers.range_scanner = read_driver(r, drivers::DriverKind::kRangeScanner, c.base_dir, text);
+    c.drivers.range_scanners = read_range_scanners(r, c.base_dir, text);
     c.drivers.trolley_drive = read_driver(r, drivers::DriverKind::kTrolleyDrive, c.base_dir, text);
     r.finish();
   }
@@ -196,7 +241,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   {
     MapReader r = root.map("perception");
     c.perception = perception::read_obstacle_detector_config(r);
-    c.perception.mount = *c.drivers.range_scanner.mount;  // the scanner's pose, configured once
+    // Each scanner's detector takes that scanner's mount (build_system()).
   }
 
   if (root.has("estimator")) {

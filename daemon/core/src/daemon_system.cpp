@@ -45,20 +45,25 @@ DaemonSystem build_system(const DaemonConfig& c) {
   s.swing_sensor = make_driver<drivers::SwingAngleSensor>(
       d.swing_sensor, [&](const std::string& t) { return registry.make_swing_sensor(t); },
       &drivers::DriverRegistry::load_swing_sensor);
-  s.range_scanner = make_driver<drivers::RangeScanner>(
-      d.range_scanner, [&](const std::string& t) { return registry.make_range_scanner(t); },
-      &drivers::DriverRegistry::load_range_scanner);
-  if (d.range_scanner.is_sim()) {
-    // The simulated scanner sits where the configuration says the scanner is.
-    auto* lidar = dynamic_cast<drivers::sim::SimLidar*>(s.range_scanner.get());
-    if (lidar != nullptr && d.range_scanner.mount) lidar->set_mount(*d.range_scanner.mount);
+  for (const DriverSpec& spec : d.range_scanners) {
+    auto scanner = make_driver<drivers::RangeScanner>(
+        spec, [&](const std::string& t) { return registry.make_range_scanner(t); },
+        &drivers::DriverRegistry::load_range_scanner);
+    if (spec.is_sim()) {
+      // The simulated scanner sits where the configuration says the scanner is.
+      auto* lidar = dynamic_cast<drivers::sim::SimLidar*>(scanner.get());
+      if (lidar != nullptr && spec.mount) lidar->set_mount(*spec.mount);
+    }
+    perception::ObstacleDetectorConfig pc = c.perception;
+    pc.mount = spec.mount.value_or(drivers::ScannerMount{});  // its pose, configured once
+    s.detectors.push_back(
+        std::make_unique<perception::ObstacleDetector>(c.crane, payload_envelope(c), pc));
+    s.range_scanners.push_back(std::move(scanner));
   }
   s.trolley_drive = make_driver<drivers::TrolleyDrive>(
       d.trolley_drive, [&](const std::string& t) { return registry.make_trolley_drive(t); },
       &drivers::DriverRegistry::load_trolley_drive);
 
-  s.detector =
-      std::make_unique<perception::ObstacleDetector>(c.crane, payload_envelope(c), c.perception);
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).
   try {

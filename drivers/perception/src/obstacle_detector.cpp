@@ -45,7 +45,7 @@ PayloadEnvelope read_payload_envelope(config::MapReader& r) {
 
 ObstacleDetectorConfig read_obstacle_detector_config(config::MapReader& r) {
   ObstacleDetectorConfig c;
-  drivers::refuse_scanner_mount_keys(r, "drivers.range_scanner.mount");
+  drivers::refuse_scanner_mount_keys(r, "drivers.range_scanners[i].mount");
   c.lateral_margin_m =
       r.number_or("lateral_margin_m", c.lateral_margin_m, Range::closed(0.0, 10.0));
   c.look_ahead_m = r.number_or("look_ahead_m", c.look_ahead_m, Range::open_closed(0.0, 1000.0));

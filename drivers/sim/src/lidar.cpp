@@ -31,7 +31,7 @@ void SimLidar::configure(const DriverParameters& parameters) {
   constexpr double kPi = std::numbers::pi;
   SimLidarConfig c;
   c.mount = config_.mount;  // set_mount(): the pose is the scanner's, not a parameter
-  refuse_scanner_mount_keys(r, "drivers.range_scanner.mount");
+  refuse_scanner_mount_keys(r, "drivers.range_scanners[i].mount");
   c.angle_min_rad = r.number_or("angle_min_rad", c.angle_min_rad, Range::closed(-2 * kPi, 2 * kPi));
   c.angle_max_rad = r.number_or("angle_max_rad", c.angle_max_rad, Range::closed(-2 * kPi, 2 * kPi));
   c.angle_step_rad = r.number_or("angle_step_rad", c.angle_step_rad, Range::open_closed(0.0, 0.5));

@@ -199,17 +199,22 @@ TEST(DaemonConfig, ErrorsInTheCraneFileNameItsLineAndTheNamingFile) {
 
 TEST(DaemonConfig, TheScannersMountIsConfiguredOnceAndUsedByPerceptionAndTheSimLidar) {
   ConfigFixture f;
-  f.root()["drivers"]["range_scanner"]["mount"]["x_offset_m"] = 0.25;
-  f.root()["drivers"]["range_scanner"]["mount"]["yaw_rad"] = 0.01;
+  f.root()["drivers"]["range_scanners"][0]["mount"]["x_offset_m"] = 0.25;
+  f.root()["drivers"]["range_scanners"][0]["mount"]["yaw_rad"] = 0.01;
   const DaemonConfig c = f.load();
-  ASSERT_TRUE(c.drivers.range_scanner.mount.has_value());
-  EXPECT_DOUBLE_EQ(c.drivers.range_scanner.mount->x_offset_m, 0.25);
-  EXPECT_DOUBLE_EQ(c.perception.mount.x_offset_m, 0.25);
-  EXPECT_DOUBLE_EQ(c.perception.mount.yaw_rad, 0.01);
+  ASSERT_EQ(c.drivers.range_scanners.size(), 2u);  // front and rear
+  ASSERT_TRUE(c.drivers.range_scanners[0].mount.has_value());
+  EXPECT_DOUBLE_EQ(c.drivers.range_scanners[0].mount->x_offset_m, 0.25);
   EXPECT_FALSE(c.drivers.swing_sensor.mount.has_value());
   const DaemonSystem s = build_system(c);
-  EXPECT_DOUBLE_EQ(s.detector->config().mount.x_offset_m, 0.25);
-  const auto* lidar = dynamic_cast<const drivers::sim::SimLidar*>(s.range_scanner.get());
+  ASSERT_EQ(s.detectors.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.detectors[0]->config().mount.x_offset_m, 0.25);
+  EXPECT_DOUBLE_EQ(s.detectors[0]->config().mount.yaw_rad, 0.01);
+  EXPECT_NEAR(s.detectors[1]->config().mount.yaw_rad, 3.14159265, 1e-9);  // each its own
+  EXPECT_NEAR(dynamic_cast<const drivers::sim::SimLidar*>(s.range_scanners[1].get())
+                  ->config().mount.yaw_rad,
+              3.14159265, 1e-9);
+  const auto* lidar = dynamic_cast<const drivers::sim::SimLidar*>(s.range_scanners[0].get());
   ASSERT_NE(lidar, nullptr);
   EXPECT_DOUBLE_EQ(lidar->config().mount.x_offset_m, 0.25);
   EXPECT_DOUBLE_EQ(lidar->config().mount.yaw_rad, 0.01);
@@ -222,14 +227,14 @@ TEST(DaemonConfig, TheScannersMountGivenTwiceIsAnError) {
       f.root()["perception"][key] = 0.0;
       const config::ConfigError e = expect_error(f);
       EXPECT_EQ(e.key_path(), std::string("perception.") + key);
-      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanner.mount"));
+      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanners[i].mount"));
     }
     {
       ConfigFixture f;
-      f.root()["drivers"]["range_scanner"]["parameters"][key] = 0.0;
+      f.root()["drivers"]["range_scanners"][0]["parameters"][key] = 0.0;
       const config::ConfigError e = expect_error(f, true);
-      EXPECT_EQ(e.key_path(), std::string("drivers.range_scanner.parameters.") + key);
-      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanner.mount"));
+      EXPECT_EQ(e.key_path(), std::string("drivers.range_scanners[0].parameters.") + key);
+      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanners[i].mount"));
     }
   }
 }
@@ -237,33 +242,68 @@ TEST(DaemonConfig, TheScannersMountGivenTwiceIsAnError) {
 TEST(DaemonConfig, TheScannersMountIsRequiredKeyByKey) {
   {
     ConfigFixture f;
-    f.root()["drivers"]["range_scanner"].remove("mount");
+    f.root()["drivers"]["range_scanners"][0].remove("mount");
     EXPECT_THAT(expect_error(f).what(),
-                HasSubstr("drivers.range_scanner.mount: required key is missing"));
+                HasSubstr("drivers.range_scanners[0].mount: required key is missing"));
   }
   for (const char* key : drivers::kScannerMountKeys) {
     ConfigFixture f;
-    f.root()["drivers"]["range_scanner"]["mount"].remove(key);
-    EXPECT_THAT(expect_error(f).what(), HasSubstr(std::string("drivers.range_scanner.mount.") +
+    f.root()["drivers"]["range_scanners"][0]["mount"].remove(key);
+    EXPECT_THAT(expect_error(f).what(), HasSubstr(std::string("drivers.range_scanners[0].mount.") +
                                                   key + ": required key is missing"));
   }
   {
     ConfigFixture f;
-    f.root()["drivers"]["range_scanner"]["mount"]["yaw_rad"] = 7;
+    f.root()["drivers"]["range_scanners"][0]["mount"]["yaw_rad"] = 7;
     EXPECT_THAT(expect_error(f).what(),
-                HasSubstr("drivers.range_scanner.mount.yaw_rad: must be in"));
+                HasSubstr("drivers.range_scanners[0].mount.yaw_rad: must be in"));
   }
   {
     ConfigFixture f;
-    f.root()["drivers"]["range_scanner"]["mount"]["z_offset_m"] = 1;
+    f.root()["drivers"]["range_scanners"][0]["mount"]["z_offset_m"] = 1;
     EXPECT_THAT(expect_error(f).what(),
-                HasSubstr("drivers.range_scanner.mount.z_offset_m: unknown key"));
+                HasSubstr("drivers.range_scanners[0].mount.z_offset_m: unknown key"));
   }
   {
     // Only a scanner has a mount.
     ConfigFixture f;
-    f.root()["drivers"]["swing_sensor"]["mount"] = f.root()["drivers"]["range_scanner"]["mount"];
+    f.root()["drivers"]["swing_sensor"]["mount"] = f.root()["drivers"]["range_scanners"][0]["mount"];
     EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.swing_sensor.mount: unknown key"));
+  }
+}
+
+TEST(DaemonConfig, RangeScannersIsANonEmptyListOfUniquelyNamedScanners) {
+  {
+    ConfigFixture f;  // the old single key
+    f.root()["drivers"]["range_scanner"] = f.root()["drivers"]["range_scanners"][0];
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner: is now drivers.range_scanners, a list"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanners"] = YAML::Node(YAML::NodeType::Sequence);
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanners: must list 1 to 4 scanners, got 0"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanners"][1]["name"] = "front";
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanners[1].name: 'front' is already the name of "
+                          "drivers.range_scanners[0]"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanners"][1].remove("name");
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanners[1].name: required key is missing"));
+  }
+  {
+    // The second entry's parameters are its own (and checked as such).
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanners"][1]["parameters"]["colour"] = 1;
+    EXPECT_THAT(expect_error(f, true).what(),
+                HasSubstr("drivers.range_scanners[1].parameters.colour: unknown key"));
   }
 }
 
@@ -428,9 +468,9 @@ TEST(DaemonConfig, MissingRequiredKeys) {
   }
   {
     ConfigFixture f;
-    f.root()["drivers"].remove("range_scanner");
+    f.root()["drivers"].remove("range_scanners");
     EXPECT_THAT(expect_error(f).what(),
-                HasSubstr("drivers.range_scanner: required key is missing"));
+                HasSubstr("drivers.range_scanners: required key is missing"));
   }
   {
     ConfigFixture f;
@@ -462,11 +502,11 @@ TEST(DaemonConfig, ControllerKindUnknown) {
 
 TEST(DaemonConfig, BadDriverType) {
   ConfigFixture f;
-  f.root()["drivers"]["range_scanner"]["type"] = "laser9000";
+  f.root()["drivers"]["range_scanners"][0]["type"] = "laser9000";
   const config::ConfigError e = expect_error(f, true);
-  EXPECT_THAT(e.what(), HasSubstr("drivers.range_scanner.type: unknown range_scanner type "
+  EXPECT_THAT(e.what(), HasSubstr("drivers.range_scanners[0].type: unknown range_scanner type "
                                   "'laser9000'"));
-  EXPECT_EQ(e.key_path(), "drivers.range_scanner.type");
+  EXPECT_EQ(e.key_path(), "drivers.range_scanners[0].type");
 }
 
 TEST(DaemonConfig, TypeAndPluginTogetherAreAmbiguous) {

@@ -130,7 +130,11 @@ TEST(ControlLoop, InvalidEncoderSamplesFault) {
 }
 
 TEST(ControlLoop, AStaleLidarFaults) {
-  LoopRig rig;
+  LoopRig rig([](YAML::Node& root) {  // the only scanner (two: tests/.../perception_loop_test.cpp)
+    YAML::Node one(YAML::NodeType::Sequence);
+    one.push_back(root["drivers"]["range_scanners"][0]);
+    root["drivers"]["range_scanners"] = one;
+  });
   expect_fault_stop(
       rig, [&] { rig.lidar().inject_fault(drivers::sim::SensorFault::kStale); },
       kFaultScannerStale);
@@ -606,7 +610,9 @@ struct TrackedRun {
 TrackedRun run_with_ages(double scan_latency_s, double drive_latency_s) {
   LoopRig rig([&](YAML::Node& root) {
     testing::make_ideal_sensors(root);
-    root["drivers"]["range_scanner"]["parameters"]["latency_s"] = scan_latency_s;
+    for (YAML::Node scanner : root["drivers"]["range_scanners"]) {
+      scanner["parameters"]["latency_s"] = scan_latency_s;
+    }
     root["drivers"]["trolley_drive"]["parameters"]["feedback_latency_s"] = drive_latency_s;
     root["loop"]["staleness"]["trolley_drive"]["max_age_s"] = drive_latency_s + 0.01;
     root["loop"]["staleness"]["range_scanner"]["max_age_s"] = scan_latency_s + 0.06;

@@ -22,8 +22,10 @@ namespace craned::daemon::testing {
 inline void make_ideal_sensors(YAML::Node& root) {
   YAML::Node d = root["drivers"];
   d["swing_sensor"]["parameters"]["noise_std_rad"] = 0.0;
-  d["range_scanner"]["parameters"]["range_noise_std_m"] = 0.0;
-  d["range_scanner"]["parameters"]["scan_period_s"] = 0.05;
+  for (YAML::Node scanner : d["range_scanners"]) {
+    scanner["parameters"]["range_noise_std_m"] = 0.0;
+    scanner["parameters"]["scan_period_s"] = 0.05;
+  }
   d["trolley_drive"]["parameters"]["position_noise_std_m"] = 0.0;
   d["trolley_drive"]["parameters"]["velocity_noise_std_mps"] = 0.0;
 }
@@ -44,7 +46,7 @@ class LoopRig {
 
   void activate(TimeNs now) {
     system_.swing_sensor->activate(now);
-    system_.range_scanner->activate(now);
+    for (auto& scanner : system_.range_scanners) scanner->activate(now);
     system_.trolley_drive->activate(now);
   }
 
@@ -91,8 +93,9 @@ class LoopRig {
   drivers::sim::SimEncoder& encoder() {
     return dynamic_cast<drivers::sim::SimEncoder&>(*system_.swing_sensor);
   }
-  drivers::sim::SimLidar& lidar() {
-    return dynamic_cast<drivers::sim::SimLidar&>(*system_.range_scanner);
+  /// Scanner i of drivers.range_scanners (0: front, 1: rear in config/craned.yaml).
+  drivers::sim::SimLidar& lidar(std::size_t i = 0) {
+    return dynamic_cast<drivers::sim::SimLidar&>(*system_.range_scanners.at(i));
   }
   drivers::sim::SimDrive& drive() {
     return dynamic_cast<drivers::sim::SimDrive&>(*system_.trolley_drive);

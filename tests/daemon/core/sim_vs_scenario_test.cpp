@@ -43,7 +43,7 @@ Comparison run_both(bool ideal_sensors) {
   EXPECT_EQ(fingerprint(scenario_crane), fingerprint(c.crane));
   const safety::ScenarioResult expected = safety::run_scenario(spec, c.crane, c.controllers, model);
 
-  const auto corridor = rig.system().detector->corridor(0.0, 1);
+  const auto corridor = rig.system().detectors.front()->corridor(0.0, 1);
   SummaryAccumulator acc(c.crane, c.safety, &*c.world, corridor.half_width_m);
   const int cycles = static_cast<int>(std::lround(spec.duration_s / c.loop.period_s));
   for (int i = 0; i <= cycles; ++i) rig.step();

@@ -16,6 +16,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <string>
+#include <vector>
+
 #include "craned/config/config_reader.hpp"
 #include "craned/drivers/parameters.hpp"
 
@@ -26,7 +29,17 @@ inline config::MapReader read_parameters(const DriverParameters& p) {
     return config::MapReader(YAML::Node(YAML::NodeType::Map), p.source, p.key_path());
   }
   config::MapReader r = config::MapReader::from_string(p.document, p.source);
-  for (const std::string& key : p.keys) r = r.map(key);
+  for (const std::string& key : p.keys) {
+    // "name[i]": entry i of the sequence `name` (drivers.range_scanners[1]).
+    const std::size_t open = key.find('[');
+    if (open != std::string::npos && key.back() == ']') {
+      const std::size_t index = std::stoul(key.substr(open + 1, key.size() - open - 2));
+      std::vector<config::MapReader> entries = r.maps(key.substr(0, open));
+      r = entries.at(index);
+    } else {
+      r = r.map(key);
+    }
+  }
   return r;
 }
 

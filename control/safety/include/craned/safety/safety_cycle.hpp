@@ -31,11 +31,12 @@
 // (BrakeReason::kUncovered); a GOTO towards a side that is not covered is
 // refused.
 // HOLDING: the way to the target is clear when the corridor towards it is
-// covered and has been clear (no obstacle, or d > L + clear_hysteresis_m)
-// for clear_time_s, and the zone of the new motion fits: d > min(|target - x|
-// + L, L_cruise) + clear_hysteresis_m, L_cruise the zone at v_max. RESUME
-// and auto_resume need it for the present target, a GOTO for its own
-// target (so a GOTO away from the obstacle is accepted, towards it refused).
+// covered and has been clear for clear_time_s: no obstacle, or d >
+// L_cruise + clear_hysteresis_m, L_cruise the zone at v_max (so the zone of
+// the new motion fits whatever speed it reaches: it would not brake again at
+// once). RESUME and auto_resume need it for the present target, a GOTO for
+// its own target (a GOTO away from the obstacle is accepted, towards it
+// refused with the reason).
 //
 // Threads: construct at start-up; step() from the real-time thread only.
 #pragma once
@@ -107,7 +108,7 @@ struct CycleOutput {
     double velocity_mps = 0.0;    ///< world frame (+x)
     bool covered = false;
     bool watched = false;         ///< this side can brake the crane now
-    bool clear = false;           ///< covered and clear (d > L + hysteresis), now
+    bool clear = false;           ///< covered and clear (d > L_cruise + hysteresis), now
     double clear_for_s = 0.0;     ///< how long it has been clear
   };
   std::array<Side, kSides> sides{};
@@ -166,7 +167,6 @@ class SafetyCycle {
   int commanded_side_ = -1;          // MOVING: the target's side; -1 none yet
   int travel_side_ = 0;              // the last side travelled towards
   std::array<double, kSides> clear_since_s_{-1.0, -1.0};
-  std::array<double, kSides> zone_rest_m_{};   // this cycle's L per side
   std::array<double, kSides> zone_cruise_m_{}; // L at v_max per side
   Supervisor supervisor_;
   SupervisorOutput sup_out_;

@@ -126,7 +126,6 @@ class ControlLoop {
     bool drive_fresh = false;
     bool drive_implausible = false;
     bool drive_state_ok = false;  ///< enabled or enabling
-    bool new_scan = false;        ///< scan_ holds a scan not seen before
   };
   /// What decide() gives act() and publish().
   struct Decision {
@@ -156,7 +155,6 @@ class ControlLoop {
   dds::RtChannels& channels_;
   TelemetryQueue& telemetry_;
   FreshnessMonitor swing_monitor_;
-  FreshnessMonitor scanner_monitor_;
   FreshnessMonitor drive_monitor_;
   StateEstimator estimator_;
   PeriodicSchedule* schedule_ = nullptr;  // set while run() is active
@@ -169,12 +167,22 @@ class ControlLoop {
   TimeNs shutdown_timeout_ns_ = 15 * drivers::kNsPerSecond;
   TimeNs shutdown_started_ns_ = -1;
   bool startup_goto_pending_ = false;
-  drivers::RangeScan scan_;  // the newest scan (fixed size, ~6 KB)
-  bool have_scan_ = false;
-  bool scan_degraded_ = true;
-  std::array<safety::ObstacleMeasurement, safety::kSides> obstacles_{};  // +x, -x
-  std::array<std::uint64_t, safety::kSides> coverage_{};  // the newest scan's masks
-  int travel_side_ = 0;  // the safety cycle's, last cycle
+  /// One per range scanner (sized at construction): its newest scan, what
+  /// was seen in it towards +x and -x, and its own freshness monitor. A
+  /// scanner that is stale or blind (tripped) contributes neither obstacles
+  /// nor coverage; only when every scanner has tripped is it a loop fault.
+  struct ScannerState {
+    drivers::RangeScan scan;  // the newest scan (fixed size, ~6 KB)
+    bool have_scan = false;
+    bool new_scan = false;    // scan holds a scan not seen before
+    bool degraded = true;     // a corridor it looks into is too blind
+    FreshnessMonitor monitor;
+    std::array<safety::ObstacleMeasurement, safety::kSides> obstacles{};  // +x, -x
+    std::array<std::uint64_t, safety::kSides> coverage{};                // its masks
+  };
+  std::vector<ScannerState> scanners_;
+  bool have_scan_ = false;  // some scanner has delivered a scan
+  bool all_scanners_tripped() const;
   bool have_target_ = false;
   double target_m_ = 0.0;
   bool quick_stopped_ = false;

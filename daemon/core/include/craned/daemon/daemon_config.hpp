@@ -17,14 +17,15 @@
 //                          model file is safe_distance.file)
 //   controllers:           normal: fast | mpc | ua;  braking: optimal | paper | ua
 //   startup:               optional goto_m: a GOTO issued once the drivers are active
-//   drivers:               swing_sensor, range_scanner, trolley_drive; each
+//   drivers:               swing_sensor, range_scanners (a list), trolley_drive; each
 //                          either `type: <built-in>` or `plugin: <path.so>`,
 //                          plus an optional `parameters:` mapping for configure();
-//                          the range scanner also its required `mount:` (its
-//                          pose on the trolley, craned/drivers/scanner_mount.hpp)
+//                          each range scanner also its required `name:`
+//                          (unique) and `mount:` (its pose on the trolley,
+//                          craned/drivers/scanner_mount.hpp)
 //   world:                 the simulated hall (required when a driver is "sim")
 //   perception:            the obstacle detector (corridor, clusters; its scanner
-//                          pose is drivers.range_scanner.mount)
+//                          poses are drivers.range_scanners[i].mount)
 //   estimator:             the swing-rate observer's noise model
 //   loop:                  period, priority, CPU, overrun and staleness limits,
 //                          delay compensation (craned/daemon/delay_compensator.hpp)
@@ -39,6 +40,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "craned/config/config_reader.hpp"
 #include "craned/controllers/controllers_config.hpp"
@@ -65,21 +67,36 @@ struct DriverSpec {
   /// (the configuration's text and the keys to the mapping; no text when absent).
   drivers::DriverParameters parameters;
   std::string source;       ///< the configuration file, for messages
-  std::string key_path;     ///< "drivers.swing_sensor"
+  std::string key_path;     ///< "drivers.swing_sensor", "drivers.range_scanners[1]"
   int line = 0;             ///< line of `type:` / `plugin:`
   /// A range scanner's mounting pose on the trolley (its required `mount:`;
   /// absent for the other kinds, where `mount:` is an unknown key). The one
   /// place the pose is configured: perception and the sim lidar use it.
   std::optional<drivers::ScannerMount> mount;
+  std::string name;         ///< a range scanner's `name:` ("front"); else the kind
   bool is_sim() const { return plugin_path.empty() && type == "sim"; }
 };
 
+/// The most range scanners a crane may list (the loop's buffers are sized for it).
+inline constexpr int kMaxScanners = 4;
+
 struct DriversConfig {
   DriverSpec swing_sensor;
-  DriverSpec range_scanner;
+  /// One or more (drivers.range_scanners, a list): each with its own mount;
+  /// the perception fuses them and checks that they cover each direction.
+  std::vector<DriverSpec> range_scanners;
   DriverSpec trolley_drive;
   bool any_sim() const {
-    return swing_sensor.is_sim() || range_scanner.is_sim() || trolley_drive.is_sim();
+    for (const DriverSpec& d : range_scanners) {
+      if (d.is_sim()) return true;
+    }
+    return swing_sensor.is_sim() || trolley_drive.is_sim();
+  }
+  bool all_sim() const {
+    for (const DriverSpec& d : range_scanners) {
+      if (!d.is_sim()) return false;
+    }
+    return swing_sensor.is_sim() && trolley_drive.is_sim();
   }
 };
 

@@ -1,5 +1,5 @@
 // Everything the control loop drives, built from a DaemonConfig at start-up:
-// the three drivers (built-in or plugin, configured but NOT activated: nothing
+// the drivers (built-in or plugin, configured but NOT activated: nothing
 // moves and the drive is not enabled), the simulated world when a driver is
 // "sim", the obstacle detector and the SafetyCycle (controllers and the
 // learned safe-distance model, fingerprints checked).
@@ -14,6 +14,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/drivers/registry.hpp"
@@ -26,9 +27,11 @@ namespace craned::daemon {
 struct DaemonSystem {
   std::shared_ptr<drivers::sim::SimWorld> world;  ///< null unless the config has `world:`
   drivers::DriverPtr<drivers::SwingAngleSensor> swing_sensor;
-  drivers::DriverPtr<drivers::RangeScanner> range_scanner;
+  /// One per drivers.range_scanners entry, in its order, each with its own
+  /// detector (the shared perception settings and that scanner's mount).
+  std::vector<drivers::DriverPtr<drivers::RangeScanner>> range_scanners;
   drivers::DriverPtr<drivers::TrolleyDrive> trolley_drive;
-  std::unique_ptr<perception::ObstacleDetector> detector;
+  std::vector<std::unique_ptr<perception::ObstacleDetector>> detectors;
   std::unique_ptr<safety::SafetyCycle> safety;
 };
 

@@ -3,20 +3,21 @@
 // scanner's entry in the daemon's configuration:
 //
 //   drivers:
-//     range_scanner:
-//       type: sim | sick_cola | plugin: ...
-//       mount:              # required, every key required
-//         x_offset_m: 0.0   # scanner origin ahead of the trolley reference point (+x, along the
-//         rail) y_offset_m: 0.0   # scanner origin to the left of the rail axis (+y, lateral)
-//         yaw_rad:    0.0   # scanner x axis relative to +x, counter-clockwise
-//       parameters: {...}
+//     range_scanners:         # a list: one entry per scanner
+//       - name: front         # required, unique
+//         type: sim | sick_cola | plugin: ...
+//         mount:              # required, every key required
+//           x_offset_m: 0.0   # scanner origin ahead of the trolley reference point (+x, along the rail)
+//           y_offset_m: 0.0   # scanner origin to the left of the rail axis (+y, lateral)
+//           yaw_rad:    0.0   # scanner x axis relative to +x, counter-clockwise
+//         parameters: {...}
 //
 // The perception uses it to place each return in crane coordinates, and the
 // simulated lidar (driver type sim) casts its rays from it; the drivers
 // themselves report ranges in the scanner's own frame. Neither perception:
 // nor a driver's parameters may give the pose again (an error naming the
-// key). Several scanners (one at each end of the trolley) will each carry
-// their own mount in their entry.
+// key). Several scanners (one at each end of the trolley) each carry their
+// own mount in their entry.
 //
 // Crane coordinates: x along the rail relative to the trolley (the direction
 // of positive trolley velocity), y lateral; both in metres.
@@ -54,7 +55,7 @@ ScannerMount read_scanner_mount(config::MapReader& mount_section);
 inline constexpr const char* kScannerMountKeys[] = {"x_offset_m", "y_offset_m", "yaw_rad"};
 
 /// Throws a ConfigError when `section` gives one of the mount's keys: the pose
-/// is configured once, as `where` (e.g. "drivers.range_scanner.mount").
+/// is configured once, as `where` (e.g. "drivers.range_scanners[i].mount").
 void refuse_scanner_mount_keys(const config::MapReader& section, const std::string& where);
 
 }  // namespace craned::drivers

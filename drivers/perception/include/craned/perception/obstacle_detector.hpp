@@ -55,7 +55,7 @@
 // (craned/safety/safety_cycle.hpp), from the commanded motion.
 //
 // YAML (the perception mapping; every key optional; the scanner's mounting
-// pose is NOT here but with the scanner, drivers.range_scanner.mount, see
+// pose is NOT here but with the scanner, drivers.range_scanners[i].mount, see
 // craned/drivers/scanner_mount.hpp; the daemon copies it into
 // ObstacleDetectorConfig::mount, and giving it here too is an error):
 //   lateral_margin_m: 0.1    # added to the corridor's half-width
@@ -90,7 +90,7 @@ struct PayloadEnvelope {
 PayloadEnvelope read_payload_envelope(config::MapReader& section);
 
 struct ObstacleDetectorConfig {
-  drivers::ScannerMount mount;  ///< from the scanner's entry (drivers.range_scanner.mount)
+  drivers::ScannerMount mount;  ///< from the scanner's entry (drivers.range_scanners[i].mount)
   double lateral_margin_m = 0.1;
   double look_ahead_m = 10.0;
   double cluster_gap_m = 0.2;

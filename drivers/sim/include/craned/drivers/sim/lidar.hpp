@@ -5,7 +5,7 @@
 // missing one (probability dropout_probability per beam), is reported as "no
 // echo" (NaN or 0, see no_echo). Noise is reproducible per (seed, scan, beam).
 //
-// Its mounting pose on the trolley is the scanner's (drivers.range_scanner.mount,
+// Its mounting pose on the trolley is the scanner's (drivers.range_scanners[i].mount,
 // craned/drivers/scanner_mount.hpp), handed over with set_mount() by the
 // daemon; the parameters may not give it again.
 //

@@ -1,0 +1,335 @@
+// Perception in every direction of travel (issue 10), on the simulated
+// crane: the nonlinear plant of the sim world, the sim lidars of
+// config/craned.yaml (one looking along +x, one along -x), the real
+// detectors, SafetyCycle and ControlLoop, stepped in simulated time.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+
+#include "loop_rig.hpp"
+
+namespace craned::daemon {
+namespace {
+
+using safety::Mode;
+using testing::LoopRig;
+
+constexpr double kHalfPayload = 0.5 * 0.1 * 1.8;  // w (1 + K) / 2 of config/craned.yaml
+
+struct Box {
+  double x_m, y_m = 0.0, length_m = 0.4, width_m = 0.4;
+  bool circle = false;
+  double appear_s = 0.0;
+  double disappear_s = -1.0;  // < 0: never
+};
+
+void set_world(YAML::Node& root, double x0_m, const std::vector<Box>& boxes) {
+  root["world"]["initial_state"]["x_m"] = x0_m;
+  YAML::Node obstacles(YAML::NodeType::Sequence);
+  for (const Box& b : boxes) {
+    YAML::Node o;
+    o["shape"] = b.circle ? "circle" : "box";
+    o["x_m"] = b.x_m;
+    o["y_m"] = b.y_m;
+    o["width_m"] = b.width_m;
+    if (!b.circle) o["length_m"] = b.length_m;
+    if (b.appear_s > 0.0) o["appear_s"] = b.appear_s;
+    if (b.disappear_s >= 0.0) o["disappear_s"] = b.disappear_s;
+    obstacles.push_back(o);
+  }
+  root["world"]["obstacles"] = obstacles;
+}
+
+void only_front_scanner(YAML::Node& root) {
+  YAML::Node one(YAML::NodeType::Sequence);
+  one.push_back(root["drivers"]["range_scanners"][0]);
+  root["drivers"]["range_scanners"] = one;
+}
+
+void startup_goto(YAML::Node& root, double target_m) { root["startup"]["goto_m"] = target_m; }
+
+dds::CommandRecord command(dds::CommandKind kind, std::uint32_t seq, double target = 0.0) {
+  dds::CommandRecord c;
+  c.kind = kind;
+  c.sequence = seq;
+  c.target_m = target;
+  dds::set_text(c.sender, "operator-3");
+  return c;
+}
+
+/// The verdict of command `seq` ("" when none yet); `applied` says which.
+std::string verdict(const LoopRig& rig, std::uint32_t seq, bool* applied = nullptr) {
+  for (const dds::EventRecord& e : rig.events()) {
+    if (e.command_sequence != seq) continue;
+    if (e.kind == dds::EventKind::kCommandApplied || e.kind == dds::EventKind::kCommandRefused) {
+      if (applied != nullptr) *applied = e.kind == dds::EventKind::kCommandApplied;
+      return e.reason;
+    }
+  }
+  return "";
+}
+
+/// The payload's edges (expanded) in the world, from the true state.
+double payload_min_x(LoopRig& rig) {
+  const State& s = rig.truth();
+  return s(kX) + rig.config().crane.rope_length_m * std::sin(s(kTheta)) - kHalfPayload;
+}
+double payload_max_x(LoopRig& rig) {
+  const State& s = rig.truth();
+  return s(kX) + rig.config().crane.rope_length_m * std::sin(s(kTheta)) + kHalfPayload;
+}
+
+bool holding_at_rest(const CycleRecord& r) { return r.mode == Mode::kHolding && r.at_rest; }
+
+// ------------------------------------------------------------ reverse travel
+// The issue's case: start at x = 2.0, a box from 0.4 to 0.8 m, GOTO 0. The
+// rear scanner sees it; the crane brakes and holds before it.
+TEST(Perception, ReverseTravelTowardsABoxBrakesInTimeAndHolds) {
+  LoopRig rig([](YAML::Node& root) {
+    set_world(root, 2.0, {Box{0.6}});
+    startup_goto(root, 0.0);
+  });
+  double closest_m = 1e9;
+  bool braked = false;
+  for (int i = 0; i < 800 && !(rig.records().size() > 0 && holding_at_rest(rig.records().back()));
+       ++i) {
+    rig.step();
+    const CycleRecord& r = rig.records().back();
+    EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+    braked |= r.braking_started;
+    closest_m = std::min(closest_m, payload_min_x(rig) - 0.8);
+  }
+  const CycleRecord& r = rig.records().back();
+  ASSERT_TRUE(braked);
+  EXPECT_TRUE(holding_at_rest(r)) << "mode " << safety::to_string(r.mode);
+  EXPECT_EQ(r.brake_reason, static_cast<std::uint32_t>(safety::BrakeReason::kObstacle));
+  EXPECT_GT(closest_m, 0.0) << "the payload reached into the box";
+  EXPECT_LT(rig.truth()(kX), 2.0 - 0.3) << "it did travel";
+  EXPECT_TRUE(r.obstacle_present);
+  EXPECT_NEAR(r.obstacle_distance_m, r.x_m - 0.8, 0.02);  // along -x
+  std::printf("reverse: holds with the payload %.3f m before the box\n", closest_m);
+}
+
+TEST(Perception, WithOnlyAForwardScannerReverseMotionIsRefusedWithTheReason) {
+  LoopRig rig([](YAML::Node& root) {
+    only_front_scanner(root);
+    set_world(root, 2.0, {Box{0.6}});
+    root.remove("startup");
+  });
+  for (int i = 0; i < 5; ++i) rig.step();
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.0)));
+  for (int i = 0; i < 20; ++i) rig.step();
+  bool applied = true;
+  EXPECT_THAT(verdict(rig, 1, &applied),
+              ::testing::HasSubstr(
+                  "GOTO refused: no usable scanner covers the corridor towards -x"));
+  EXPECT_FALSE(applied);
+  EXPECT_EQ(rig.loop().mode(), Mode::kIdle);
+  EXPECT_NEAR(rig.truth()(kX), 2.0, 1e-3);
+  // Forward is covered.
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 2, 2.5)));
+  rig.step();
+  EXPECT_EQ(verdict(rig, 2, &applied), "GOTO target_m = 2.5 m applied");
+  EXPECT_TRUE(applied);
+  EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+}
+
+// A person steps in behind the reversing crane, ~1 m behind it.
+TEST(Perception, APersonSteppingInBehindAReversingCraneIsBrakedFor) {
+  LoopRig rig([](YAML::Node& root) {
+    set_world(root, 2.8, {});
+    startup_goto(root, -0.4);
+  });
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.x_m < 1.9; }, 400));
+  ASSERT_EQ(rig.loop().mode(), Mode::kMoving);
+  world::Obstacle person;
+  person.shape = world::Obstacle::Shape::kBox;
+  person.x_m = rig.truth()(kX) - 1.0 - 0.2;  // its face towards the crane 1 m behind the trolley
+  person.appear_s = drivers::to_seconds(rig.now());
+  const double face_m = person.x_m + 0.2;
+  rig.system().world->add_obstacle(person);
+  double closest_m = 1e9;
+  bool braked = false;
+  for (int i = 0; i < 400 && !holding_at_rest(rig.records().back()); ++i) {
+    rig.step();
+    braked |= rig.records().back().braking_started;
+    closest_m = std::min(closest_m, payload_min_x(rig) - face_m);
+  }
+  EXPECT_TRUE(braked);
+  EXPECT_TRUE(holding_at_rest(rig.records().back()));
+  EXPECT_GT(closest_m, 0.0);
+  std::printf("stepping in behind: holds %.3f m before the person\n", closest_m);
+}
+
+// The rear scanner dies while the crane reverses: its coverage is gone, the
+// crane brakes (BrakeReason::kUncovered) and holds; no loop fault (the front
+// scanner is fine); moving away (+x) is allowed, towards -x refused.
+TEST(Perception, AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredWayIsOpen) {
+  LoopRig rig([](YAML::Node& root) {
+    set_world(root, 2.5, {});
+    startup_goto(root, 0.0);
+  });
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps < -0.1; }, 400));
+  rig.lidar(1).inject_fault(drivers::sim::SensorFault::kStale);
+  const int limit = rig.config().loop.staleness.range_scanner.max_stale_cycles;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kBraking; },
+                             limit + 5));
+  EXPECT_EQ(rig.records().back().brake_reason,
+            static_cast<std::uint32_t>(safety::BrakeReason::kUncovered));
+  bool event = false;
+  for (const auto& e : rig.events()) {
+    event |= e.kind == dds::EventKind::kBrakeDecision &&
+             std::string(e.reason).find("no usable scanner covers") != std::string::npos;
+  }
+  EXPECT_TRUE(event);
+  ASSERT_TRUE(rig.step_until(holding_at_rest, 400));
+  for (const CycleRecord& r : rig.records()) EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.0)));
+  rig.step();
+  bool applied = true;
+  EXPECT_THAT(verdict(rig, 1, &applied),
+              ::testing::HasSubstr("no usable scanner covers the corridor towards -x"));
+  EXPECT_FALSE(applied);
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 2)));
+  rig.step();
+  EXPECT_THAT(verdict(rig, 2, &applied),
+              ::testing::HasSubstr("RESUME refused: no usable scanner covers the corridor "
+                                   "towards -x"));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 3, 2.5)));
+  rig.step();
+  EXPECT_EQ(verdict(rig, 3, &applied), "GOTO target_m = 2.5 m applied");
+  EXPECT_TRUE(applied);
+  EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+}
+
+TEST(Perception, TheOnlyScannerDyingIsALoopFault) {
+  LoopRig rig([](YAML::Node& root) { only_front_scanner(root); });
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  rig.lidar(0).inject_fault(drivers::sim::SensorFault::kStale);
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kFault; }, 20));
+  EXPECT_NE(rig.records().back().fault_flags & kFaultScannerStale, 0u);
+}
+
+// ------------------------------------------------------------- long holds
+// Randomised: a person (box or circle, size, lateral offset, distance) ahead
+// with noisy scanners; the crane brakes, then holds for a simulated minute
+// with auto_resume on. The person is reported in every cycle of the hold,
+// standing still, and the crane never restarts towards them.
+TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) {
+  const char* env = std::getenv("CRANED_TEST_SEED");
+  const unsigned seed = env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : 10u;
+  std::printf("seed %u (CRANED_TEST_SEED)\n", seed);
+  std::mt19937 rng(seed);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  for (int trial = 0; trial < 3; ++trial) {
+    Box b{0.0};
+    b.circle = rng() % 2 == 0;
+    b.width_m = uniform(0.2, 0.6);
+    b.length_m = uniform(0.2, 0.6);
+    b.y_m = uniform(-0.1, 0.1);
+    const double face = uniform(0.8, 2.0);
+    b.x_m = face + 0.5 * (b.circle ? b.width_m : b.length_m);
+    const double noise = uniform(0.001, 0.01);
+    const double drive_noise = uniform(1e-4, 1e-3);
+    LoopRig rig([&](YAML::Node& root) {
+      set_world(root, 0.0, {b});
+      startup_goto(root, 2.9);
+      root["supervisor"]["auto_resume"] = true;
+      for (YAML::Node s : root["drivers"]["range_scanners"]) {
+        s["parameters"]["range_noise_std_m"] = noise;
+        s["parameters"]["seed"] = static_cast<int>(rng() % 1000);
+      }
+      root["drivers"]["trolley_drive"]["parameters"]["velocity_noise_std_mps"] = drive_noise;
+    });
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + (b.circle ? "circle" : "box") +
+                 " face " + std::to_string(face) + " m, y " + std::to_string(b.y_m) +
+                 ", noise " + std::to_string(noise));
+    ASSERT_TRUE(rig.step_until(holding_at_rest, 800));
+    int absent = 0, moving = 0;
+    double worst_v = 0.0, sum_v = 0.0;
+    // The tracker's steady velocity noise for this range noise (alpha-beta
+    // filter, one update per scan): sigma_v^2 = (sigma / T)^2 2 beta^2 /
+    // (alpha (4 - 2 alpha - beta)).
+    const safety::TrackerSettings& k = rig.config().safety.safe_distance.tracker;
+    const double scan_s = 0.04;
+    const double sigma_v = noise / scan_s *
+                           std::sqrt(2.0 * k.beta * k.beta /
+                                     (k.alpha * (4.0 - 2.0 * k.alpha - k.beta)));
+    for (int i = 0; i < 1200; ++i) {  // 60 s
+      rig.step();
+      const CycleRecord& r = rig.records().back();
+      absent += !r.obstacle_present;
+      moving += r.mode != Mode::kHolding;
+      if (r.obstacle_present) worst_v = std::max(worst_v, std::abs(r.obstacle_velocity_mps));
+      sum_v += r.obstacle_velocity_mps;
+      if (i % 100 == 0) {
+        ASSERT_TRUE(rig.channels().commands.try_push(
+            command(dds::CommandKind::kResume, static_cast<std::uint32_t>(i + 1))));
+      }
+    }
+    EXPECT_EQ(absent, 0) << "cycles without the person";
+    EXPECT_EQ(moving, 0) << "cycles not holding";
+    EXPECT_LT(worst_v, 5.0 * sigma_v + 0.002) << "the standing person seemed to move";
+    EXPECT_LT(std::abs(sum_v / 1200.0), 0.003) << "a bias in the standing person's velocity";
+    EXPECT_LT(payload_max_x(rig), face);
+    bool applied = true;
+    EXPECT_THAT(verdict(rig, 1, &applied),
+                ::testing::HasSubstr("RESUME refused: the corridor towards the target has not "
+                                     "been clear"));
+    EXPECT_FALSE(applied);
+    std::printf("trial %d: %s face %.2f m, noise %.4f m: hold 60 s, |v| <= %.4f m/s "
+                "(sigma_v %.4f), mean %+.5f m/s\n",
+                trial, b.circle ? "circle" : "box", face, noise, worst_v, sigma_v, sum_v / 1200.0);
+  }
+}
+
+// --------------------------------------------------- leaving HOLDING
+TEST(Perception, AGotoWhileHoldingIsAcceptedAwayFromThePersonAndRefusedTowardsThem) {
+  LoopRig rig;  // the paper's scenario: the person at 1.2 m, GOTO 1.8
+  ASSERT_TRUE(rig.step_until(holding_at_rest, 800));
+  for (int i = 0; i < 50; ++i) rig.step();  // the -x corridor has been clear all along
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 2.5)));
+  rig.step();
+  bool applied = true;
+  EXPECT_THAT(verdict(rig, 1, &applied),
+              ::testing::HasSubstr("GOTO refused: the corridor towards the target has not "
+                                   "been clear"));
+  EXPECT_FALSE(applied);
+  EXPECT_EQ(rig.loop().mode(), Mode::kHolding);
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 2, 0.0)));
+  rig.step();
+  EXPECT_EQ(verdict(rig, 2, &applied), "GOTO target_m = 0 m applied");
+  EXPECT_TRUE(applied);
+  EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kIdle; }, 600));
+  EXPECT_NEAR(rig.truth()(kX), 0.0, 0.01);
+}
+
+TEST(Perception, ResumeIsAcceptedOnlyAfterThePersonHasBeenGoneForTheClearTime) {
+  LoopRig rig([](YAML::Node& root) { set_world(root, 0.0, {Box{1.4, 0.0, 0.4, 0.4, false, 0.0, 8.0}}); });
+  ASSERT_TRUE(rig.step_until(holding_at_rest, 160));  // before 8 s
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.t_s >= 8.0 + 1.0; }, 400));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 1)));
+  rig.step();
+  bool applied = true;
+  EXPECT_THAT(verdict(rig, 1, &applied),
+              ::testing::HasSubstr("has not been clear (zone at v_max) for "
+                                   "supervisor.clear_time_s"));
+  EXPECT_FALSE(applied);
+  const double clear_time = rig.config().safety.supervisor.clear_time_s;
+  ASSERT_TRUE(rig.step_until(
+      [&](const CycleRecord& r) { return r.t_s >= 8.0 + clear_time + 0.5; }, 400));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 2)));
+  rig.step();
+  EXPECT_THAT(verdict(rig, 2, &applied), ::testing::HasSubstr("applied"));
+  EXPECT_TRUE(applied);
+  EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+}
+
+}  // namespace
+}  // namespace craned::daemon
