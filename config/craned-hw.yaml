@@ -45,10 +45,11 @@ supervisor:
   clear_hysteresis_m: 0.2
   clear_time_s: 2.0
 
-# A GOTO issued in the first cycle, once the drivers are active (the paper's
-# scenario).
-startup:
-  goto_m: 1.8
+# No startup section: craned starts latched in FAULT with the drive held at
+# rest, and moves only after an operator's RESET (crane-cmd reset) at rest
+# with every fault input clear, then a GOTO. (startup.armed and goto_m are
+# for the simulated demo, config/craned.yaml; a test asserts that this file
+# has neither.)
 
 drivers:
   # CiA 406 absolute encoder on the rope's pivot (drivers/canopen/README.md).
@@ -135,6 +136,7 @@ loop:
   priority: 80            # SCHED_FIFO of the control thread; 0 = normal scheduling
   cpu: -1                 # CPU of the control thread; -1 = any
   overrun_fault_count: 3  # overruns in a row -> FAULT (controlled stop)
+  controller_fault_cycles: 3  # the active controller failing this many cycles in a row -> FAULT, quick stop
   heap_prefault_mb: 16
   stack_prefault_kb: 256
   staleness:              # a late, repeated or invalid sample is stale

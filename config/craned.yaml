@@ -31,9 +31,14 @@ supervisor:
   clear_hysteresis_m: 0.2
   clear_time_s: 2.0
 
-# A GOTO issued in the first cycle, once the drivers are active (the paper's
-# scenario). Without it craned waits for commands on craned/command.
+# The simulated demo only. craned starts latched in FAULT (no motion after a
+# start or a restart until an operator's RESET at rest, with every fault
+# input clear); `armed: true` starts it in IDLE instead, so that the paper's
+# scenario runs by itself: a GOTO to `goto_m` in the first cycle (goto_m
+# needs armed: true). A crane's configuration (craned-hw.yaml) has no
+# startup section: an operator arms it with `crane-cmd reset`.
 startup:
+  armed: true
   goto_m: 1.8
 
 # The three drivers: `type:` a built-in driver (sim, canopen_cia402,
@@ -119,6 +124,7 @@ loop:
   priority: 80            # SCHED_FIFO of the control thread; 0 = normal scheduling
   cpu: -1                 # CPU of the control thread; -1 = any
   overrun_fault_count: 3  # overruns in a row -> FAULT (controlled stop)
+  controller_fault_cycles: 3  # the active controller failing this many cycles in a row -> FAULT, quick stop
   heap_prefault_mb: 16
   stack_prefault_kb: 256
   staleness:              # a late, repeated or invalid sample is stale

@@ -121,6 +121,9 @@ std::string hw_config() {
     for (auto at = yaml.find(from); at != std::string::npos; at = yaml.find(from, at + to.size())) {
       yaml.replace(at, from.size(), to);
     }
+    // The shipped file starts latched (no startup section); this bench run
+    // arms itself and drives the paper's scenario, as config/craned.yaml does.
+    yaml += "\nstartup:\n  armed: true\n  goto_m: 1.8\n";
     std::ofstream(dir + "/craned-hw.yaml") << yaml;
     for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
       fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);

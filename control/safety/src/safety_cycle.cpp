@@ -106,7 +106,10 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     nominal_->start(s, in.t_s);
     arrived_ = false;
   }
-  if (sup_out_.start_braking) braking_->start(s, in.t_s);
+  if (sup_out_.start_braking || (braking_start_pending_ && sup_out_.actuation == Actuation::kBraking)) {
+    braking_->start(s, in.t_s);
+  }
+  braking_start_pending_ = false;
   Actuation act = sup_out_.actuation;
   if (act == Actuation::kHold) act = last_actuation_;
   double force = 0.0;

@@ -57,12 +57,16 @@ void Supervisor::enter(Mode to, const SupervisorInput& in, SupervisorOutput& out
   mode_ = to;
 }
 
-void Supervisor::reject(Command c, const SupervisorInput& in, SupervisorOutput& out) {
+void Supervisor::reject(Command c, const SupervisorInput& in, SupervisorOutput& out, Refusal why,
+                        double value, double value2) {
   Event e;
   e.type = EventType::kCommandRejected;
+  e.refusal = why;
   e.t_s = in.t_s;
   e.from = e.to = mode_;
   e.command = c;
+  e.value = value;
+  e.value2 = value2;
   out.events.push(e);
 }
 
@@ -87,10 +91,10 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
   const bool tripped = mode_ != before;  // e-stop or fault this cycle: other commands wait
 
   if (tripped) {
-    if (c.go_to) reject(Command::kGoto, in, out);
-    if (c.stop && !c.estop) reject(Command::kStop, in, out);
-    if (c.resume) reject(Command::kResume, in, out);
-    if (c.reset) reject(Command::kReset, in, out);
+    if (c.go_to) reject(Command::kGoto, in, out, Refusal::kTripped);
+    if (c.stop && !c.estop) reject(Command::kStop, in, out, Refusal::kTripped);
+    if (c.resume) reject(Command::kResume, in, out, Refusal::kTripped);
+    if (c.reset) reject(Command::kReset, in, out, Refusal::kTripped);
   } else {
     switch (mode_) {
       case Mode::kIdle:
@@ -171,19 +175,22 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
           reason_ = BrakeReason::kNone;
           enter(Mode::kMoving, in, out);
         } else if (c.resume) {
-          reject(Command::kResume, in, out);
+          reject(Command::kResume, in, out, Refusal::kNotClearLongEnough,
+                 clear_since_s_ >= 0.0 ? in.t_s - clear_since_s_ : 0.0, s_.clear_time_s);
         }
         break;
       }
 
       case Mode::kFault:
       case Mode::kEstop:
-        if (c.go_to) reject(Command::kGoto, in, out);
-        if (c.stop) reject(Command::kStop, in, out);
-        if (c.resume) reject(Command::kResume, in, out);
+        if (c.go_to) reject(Command::kGoto, in, out, Refusal::kLatched);
+        if (c.stop) reject(Command::kStop, in, out, Refusal::kLatched);
+        if (c.resume) reject(Command::kResume, in, out, Refusal::kLatched);
         if (c.reset) {
-          if (!in.at_rest || (mode_ == Mode::kFault && in.fault)) {
-            reject(Command::kReset, in, out);
+          if (!in.at_rest) {
+            reject(Command::kReset, in, out, Refusal::kNotAtRest);
+          } else if (mode_ == Mode::kFault && in.fault) {
+            reject(Command::kReset, in, out, Refusal::kFaultPresent);
           } else if (in.fault) {  // reset of an e-stop while a fault is present
             reason_ = BrakeReason::kFault;
             enter(Mode::kFault, in, out);

@@ -12,7 +12,11 @@
 // controlled stop when the CSV log or the summary could not be written in
 // full (a write, flush or close failed: disk full, /dev/full, I/O error;
 // the message names the file). A write error does not stop the crane: the
-// log is a record, not a safety function.
+// log is a record, not a safety function. 5 after a --clock sim run that
+// ended latched in FAULT or ESTOP (the summary's final_mode; a write error's
+// 4 takes precedence). A start is latched in FAULT until an operator's
+// RESET unless the configuration has startup.armed: true (the simulated
+// demo, config/craned.yaml).
 //
 // Start-up order: configuration, output files, DDS and telemetry threads,
 // then the drivers' activation (the drive is enabled at its end), then the
@@ -76,6 +80,7 @@ constexpr int kExitFailure = 1;
 constexpr int kExitConfig = 2;
 constexpr int kExitCraneIdConflict = 3;
 constexpr int kExitOutput = 4;
+constexpr int kExitLatched = 5;
 
 // --duration: at least one period (fewer cycles than one run forever: 0
 // cycles means "no limit" to the loop), at most a week (longer runs are
@@ -216,6 +221,12 @@ int run(const Options& opt) {
                  opt.stop_timeout_s, config.loop.period_s, kMaxStopTimeoutS);
     return kExitConfig;
   }
+  if (config.startup_armed && !config.drivers.any_sim()) {
+    spdlog::warn(
+        "{}: startup.armed: true on hardware drivers: craned starts (and restarts) without an "
+        "operator's RESET; for a test bench only, never on a crane in service",
+        opt.config);
+  }
   if (opt.check_only) {
     std::printf("%s: configuration OK\n", opt.config.c_str());
     return kExitOk;
@@ -344,6 +355,8 @@ int run(const Options& opt) {
     } else {
       what += " without DDS";
     }
+    what += config.startup_armed ? "; armed at start (startup.armed)"
+                                 : "; latched in FAULT until an operator's RESET";
     events.post(dds::make_event(dds::EventKind::kStarted, dds::monotonic_ns(), initial, initial,
                                 none, 0.0, what));
   }
@@ -449,6 +462,8 @@ int run(const Options& opt) {
   timing.overruns = n.overruns;
   timing.latency = &loop.latency();
   timing.exec = &loop.exec_time();
+  timing.final_mode = loop.mode();
+  timing.faults_raised = n.faults_raised;
   const std::string json = summary_json(sink->summary(), timing);
   spdlog::info(
       "stopped after {} cycles: overruns {}, latency p99 {} us max {} us, exec p99 {} us "
@@ -460,9 +475,31 @@ int run(const Options& opt) {
       n.event_records_dropped, n.telemetry_dropped, n.supervisor_events_dropped, n.swing_stale,
       n.swing_lost, n.scanner_stale, n.scanner_lost, n.drive_stale, n.drive_lost, n.commands,
       n.commands_invalid, n.estimator_reinitialisations, n.carries_cut);
+  std::string causes;
+  for (int bit = 0; bit < kFaultFlagCount; ++bit) {
+    const auto count = n.faults_raised[static_cast<std::size_t>(bit)];
+    if (count == 0) continue;
+    causes += (causes.empty() ? "" : ", ") + std::string(fault_flag_name(1u << bit)) + " " +
+              std::to_string(count);
+  }
+  const bool latched = loop.mode() == safety::Mode::kFault || loop.mode() == safety::Mode::kEstop;
+  if (latched) {
+    spdlog::warn("final mode {} (latched until RESET); faults raised: {}; drive quick stops {}",
+                 safety::to_string(loop.mode()), causes.empty() ? "none" : causes,
+                 n.drive_quick_stops);
+  } else {
+    spdlog::info("final mode {}; faults raised: {}; drive quick stops {}",
+                 safety::to_string(loop.mode()), causes.empty() ? "none" : causes,
+                 n.drive_quick_stops);
+  }
   if (const std::string err = summary_file->write(json); !err.empty()) {
     spdlog::error("{}", err);
     exit_code = kExitOutput;
+  }
+  if (exit_code == kExitOk && sim_clock && latched) {
+    spdlog::error("the simulated run ended latched in {}: exit {}", safety::to_string(loop.mode()),
+                  kExitLatched);
+    exit_code = kExitLatched;
   }
   return exit_code;
 }
@@ -471,6 +508,13 @@ int run(const Options& opt) {
 
 int main(int argc, char** argv) {
   CLI::App app{"craned: real-time servo daemon of a bridge crane"};
+  app.footer(
+      "Starts latched in FAULT (no motion) until an operator's RESET at rest with every fault\n"
+      "input clear, unless the configuration says startup.armed: true (the simulated demo).\n"
+      "Exit status: 0 after a controlled stop (or a valid --check-config); 1 start-up failure;\n"
+      "2 configuration or command-line error; 3 another craned runs with this dds.crane_id;\n"
+      "4 the CSV log or the summary could not be written in full; 5 a --clock sim run ended\n"
+      "latched in FAULT or ESTOP.");
   Options opt;
   std::string level = "info";
   app.add_option("--config", opt.config, "configuration file (config/craned.yaml)")

@@ -3,6 +3,7 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <string_view>
 
@@ -41,7 +42,89 @@ bool moving(Mode m) {
   return m == Mode::kMoving || m == Mode::kBraking;
 }
 
+/// `v` with `decimals` digits after the point (no allocation).
+template <std::size_t N>
+void append_fixed(char (&dst)[N], double v, int decimals) {
+  char tmp[32];
+  const auto r = std::to_chars(tmp, tmp + sizeof tmp, v, std::chars_format::fixed, decimals);
+  rt::append_text(dst, std::string_view(tmp, r.ec == std::errc() ? static_cast<std::size_t>(r.ptr - tmp) : 0u));
+}
+
 }  // namespace
+
+namespace {
+// The loop's exact reason for a refused command (the verdict's text):
+// "RESUME refused: corridor clear for 0.40 s of 2.00 s", "RESET refused: not
+// at rest (v = 0.120 m/s, swing = 0.0100 rad)", ...
+template <std::size_t N>
+void refusal_text(char (&reason)[N], const safety::Event& e, const CycleRecord& rec) {
+  rt::append_text(reason, safety::to_string(e.command));
+  rt::append_text(reason, " refused: ");
+  switch (e.refusal) {
+    case safety::Refusal::kNotInMode:
+      rt::append_text(reason, "does not apply in mode ");
+      rt::append_text(reason, safety::to_string(e.from));
+      break;
+    case safety::Refusal::kTripped:
+      rt::append_text(reason, safety::to_string(e.from));
+      rt::append_text(reason, " took over in this cycle");
+      break;
+    case safety::Refusal::kLatched:
+      rt::append_text(reason, "latched in ");
+      rt::append_text(reason, safety::to_string(e.from));
+      rt::append_text(reason, "; RESET at rest first");
+      break;
+    case safety::Refusal::kNotAtRest:
+      if (!rec.estimate_valid) {
+        rt::append_text(reason, "the state estimate is invalid, rest cannot be shown");
+        break;
+      }
+      rt::append_text(reason, "not at rest (v = ");
+      append_fixed(reason, rec.v_mps, 3);
+      rt::append_text(reason, " m/s, swing = ");
+      append_fixed(reason, rec.theta_rad, 4);
+      rt::append_text(reason, " rad)");
+      break;
+    case safety::Refusal::kFaultPresent: {
+      rt::append_text(reason, "the fault is still present: ");
+      bool first = true;
+      for (int bit = 0; bit < kFaultFlagCount; ++bit) {
+        const std::uint32_t f = 1u << bit;
+        if ((rec.fault_flags & f) == 0) continue;
+        if (!first) rt::append_text(reason, "; ");
+        rt::append_text(reason, fault_flag_text(f));
+        first = false;
+      }
+      if (first) rt::append_text(reason, "fault input set");
+      break;
+    }
+    case safety::Refusal::kNotClearLongEnough:
+      rt::append_text(reason, "corridor clear for ");
+      append_fixed(reason, e.value, 2);
+      rt::append_text(reason, " s of ");
+      append_fixed(reason, e.value2, 2);
+      rt::append_text(reason, " s");
+      break;
+  }
+}
+}  // namespace
+
+const char* fault_flag_name(std::uint32_t flag) {
+  switch (flag) {
+    case kFaultSwingStale: return "swing_stale";
+    case kFaultSwingImplausible: return "swing_implausible";
+    case kFaultScannerStale: return "scanner_stale";
+    case kFaultDriveStale: return "drive_stale";
+    case kFaultDriveImplausible: return "drive_implausible";
+    case kFaultDriveState: return "drive_state";
+    case kFaultOverruns: return "overruns";
+    case kFaultEstimateInvalid: return "estimate_invalid";
+    case kFaultController: return "controller";
+    case kFaultDriveCommandTimeout: return "drive_command_timeout";
+    case kFaultDriveHeartbeat: return "drive_heartbeat";
+    default: return "fault";
+  }
+}
 
 const char* fault_flag_text(std::uint32_t flag) {
   switch (flag) {
@@ -59,6 +142,14 @@ const char* fault_flag_text(std::uint32_t flag) {
       return "drive not enabled";
     case kFaultOverruns:
       return "control cycle overruns in a row";
+    case kFaultEstimateInvalid:
+      return "state estimate invalid (not finite or too old)";
+    case kFaultController:
+      return "controller failed cycles in a row";
+    case kFaultDriveCommandTimeout:
+      return "drive stopped itself: command timeout (EMCY 0x8250)";
+    case kFaultDriveHeartbeat:
+      return "drive stopped itself: heartbeat lost (EMCY 0x8130)";
     default:
       return "fault";
   }
@@ -111,11 +202,24 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       estimator_(config.crane, config.estimator, config.loop.delay_compensation,
                  StateEstimatorLimits::from_staleness(config.loop.period_s,
                                                       config.loop.staleness.swing_sensor,
-                                                      config.loop.staleness.trolley_drive)) {}
+                                                      config.loop.staleness.trolley_drive)) {
+  // Before the first valid estimate an invalid one is a fault only after the
+  // streams had the time their monitors allow them.
+  const auto& st = config.loop.staleness;
+  estimate_grace_cycles_ = static_cast<std::uint64_t>(
+      std::max(st.swing_sensor.max_stale_cycles, st.trolley_drive.max_stale_cycles) + 1);
+}
 
 void ControlLoop::start(TimeNs epoch_ns) {
   epoch_ns_ = epoch_ns;
-  startup_goto_pending_ = config_.startup_goto_m.has_value();
+  if (config_.startup_armed) {
+    startup_goto_pending_ = config_.startup_goto_m.has_value();
+  } else {
+    // No motion after a start or a restart until an operator's RESET.
+    system_.safety->start_latched();
+    last_mode_ = Mode::kFault;
+    startup_goto_pending_ = false;
+  }
 }
 
 void ControlLoop::push_event(const dds::EventRecord& e) {
@@ -167,10 +271,9 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
         commands.estop = true;
         break;
       case dds::CommandKind::kReset:
+        // The operator's acknowledgement; at rest it also re-arms a drive
+        // that tripped or was stopped (never by itself): decide().
         commands.reset = true;
-        // The operator's acknowledgement also re-arms a drive that tripped or
-        // was quick-stopped (never by itself); done with the actuation below.
-        rearm_drive_ = !shutdown_requested();
         break;
     }
   }
@@ -186,11 +289,12 @@ void ControlLoop::report_faults(std::uint32_t flags, TimeNs now_ns, const dds::S
   for (int bit = 0; bit < kFaultFlagCount; ++bit) {
     const std::uint32_t f = 1u << bit;
     if ((raised & f) == 0) continue;
+    ++counters_.faults_raised[static_cast<std::size_t>(bit)];
     push_event(dds::make_event(dds::EventKind::kFault, static_cast<std::uint64_t>(now_ns), at.mode,
                                at.mode, at, 0.0, fault_flag_text(f)));
   }
   if (fault_flags_ != 0 && flags == 0) {
-    push_event(dds::make_event(dds::EventKind::kFaultCleared, static_cast<std::uint64_t>(now_ns),
+    push_event(dds::make_event(dds::EventKind::kFaultInputsClear, static_cast<std::uint64_t>(now_ns),
                                at.mode, at.mode, at, 0.0, "fault inputs cleared"));
   }
   fault_flags_ = flags;
@@ -225,9 +329,11 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
         // The supervisor's refusal becomes this command's verdict (below).
         const dds::CommandKind kind = to_dds_command(e.command);
         char reason[dds::kReasonMaxLength + 1] = {};
-        rt::append_text(reason, dds::to_string(kind));
-        rt::append_text(reason, " refused: does not apply in mode ");
-        rt::append_text(reason, safety::to_string(e.from));
+        refusal_text(reason, e, rec);
+        if (rearmed_this_cycle_ && e.command == safety::Command::kReset) {
+          rt::append_text(reason, "; the drive is re-armed: the braking controller brings the "
+                                  "crane to rest, RESET again then");
+        }
         cycle_commands_.refuse(kind, reason);
         break;
       }
@@ -317,7 +423,10 @@ std::uint32_t ControlLoop::fault_input(const Inputs& in) const {
   if (scanner_monitor_.tripped()) flags |= kFaultScannerStale;
   if (drive_monitor_.tripped()) flags |= kFaultDriveStale;
   if (in.drive_implausible) flags |= kFaultDriveImplausible;
-  if (!in.drive_state_ok && !drive_disabled_) flags |= kFaultDriveState;
+  // The drive off on purpose (shutdown, ESTOP at rest) is no fault.
+  if (!in.drive_state_ok && !drive_disabled_ && !estop_disabled_) flags |= kFaultDriveState;
+  if (in.drive.fault_code == kDriveCodeCommandTimeout) flags |= kFaultDriveCommandTimeout;
+  if (in.drive.fault_code == kDriveCodeHeartbeat) flags |= kFaultDriveHeartbeat;
   if (schedule_ != nullptr &&
       schedule_->consecutive_overruns() >= config_.loop.overrun_fault_count) {
     flags |= kFaultOverruns;
@@ -337,41 +446,96 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
                 ? estimator_.compensator().acting_time(d.t_solve)
                 : now_ns;
   in.t_s = drivers::to_seconds(d.t_act - epoch_ns_);
-  in.state = estimator_.state_at(d.t_act);
+  // Never a controller on an invalid state: the safety cycle gets the last
+  // valid one (its supervisor must still step, latch and answer), and
+  // act() does not use its force.
+  const State state = estimator_.state_at(d.t_act);
+  d.estimate_ok = estimator_.valid() && state.allFinite();
+  if (d.estimate_ok) {
+    last_valid_state_ = state;
+    estimate_seen_valid_ = true;
+  } else if (estimate_seen_valid_ || counters_.cycles >= estimate_grace_cycles_) {
+    d.fault_flags |= kFaultEstimateInvalid;
+  }
+  in.state = d.estimate_ok ? state : last_valid_state_;
+  d.at_rest = d.estimate_ok && config_.safety.rest.at_rest(config_.crane, estimator_.state());
   in.obstacle = obstacle_;
-  in.fault = d.fault_flags != 0;
   take_commands(in.commands, now_ns);
+
+  // A RESET at rest with nothing wrong but the drive's own state (tripped,
+  // stopped by itself, quick-stopped or disabled by the loop) re-arms the
+  // drive now, so that one RESET clears it; the drive's causes are not
+  // handed to the supervisor this cycle (a drive that does not come back
+  // raises them again in the next one).
+  // The trolley must be still (the drive's own ramp over); a payload still
+  // swinging under a held trolley is damped by the braking controller once
+  // the drive is re-armed (FAULT stays until a RESET at rest).
+  std::uint32_t supervisor_faults = d.fault_flags;
+  const bool trolley_still =
+      d.estimate_ok && std::abs(estimator_.state()(kV)) <= kRearmSpeedFactor *
+                                                               config_.safety.rest.velocity_mps;
+  if (in.commands.reset && !shutdown_requested() && trolley_still &&
+      (d.fault_flags & ~kFaultsDriveOwn) == 0 &&
+      (quick_stopped_ || estop_disabled_ || (d.fault_flags & kFaultsDriveOwn) != 0)) {
+    d.rearm = true;
+    supervisor_faults = 0;
+  }
+  rearmed_this_cycle_ = d.rearm;
+  in.fault = supervisor_faults != 0;
 
   d.solve_start_wall_ns = monotonic_now_ns();
   d.out = system_.safety->step(in);
   rec.solve_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
+  // The controller's verdict acts in this very cycle (act() quick-stops);
+  // the supervisor latches it from the next. (A state outside the learned
+  // envelope is not a fault: the shipped state model's grid ends at a swing
+  // amplitude of 0.015 rad, below theta_max, so every acceleration leaves
+  // it, and the predictor extrapolates from the edge, never below it; the
+  // record's in_envelope says so.)
+  if (d.out.actuation != safety::Actuation::kNone && !d.out.controller_ok) {
+    ++controller_failures_;
+  } else {
+    controller_failures_ = 0;
+  }
+  if (controller_failures_ >= config_.loop.controller_fault_cycles) d.fault_flags |= kFaultController;
   last_mode_ = d.out.mode;
   have_target_ = d.out.has_target && moving(d.out.mode);
   target_m_ = d.out.target_m;
   return d;
 }
 
-// 5. The drive. When it can no longer be controlled (feedback lost or
-// implausible, tripped), it stops on its own quick-stop ramp. Then the
-// shutdown sequence. Returns false once the drive is disabled for good.
+// 5. The drive. When the state or the drive cannot be trusted it stops on
+// its own quick-stop ramp (latched until a RESET re-arms it); in ESTOP it is
+// disabled once at rest. Then the shutdown sequence. Returns false once the
+// drive is disabled for good.
 bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleRecord& rec) {
   const drivers::DriveFeedback& drive = in.drive;
-  const bool uncontrollable = (d.fault_flags & (kFaultDriveStale | kFaultDriveImplausible)) != 0 ||
-                              drive.state == DriveState::kFault;
+  const bool quick = (d.fault_flags & kFaultsQuickStop) != 0 || drive.state == DriveState::kFault ||
+                     drive.state == DriveState::kQuickStop;
   double commanded = 0.0;
   bool commanding = false;
   if (!drive_disabled_) {
-    if (rearm_drive_) {
-      rearm_drive_ = false;
+    if (d.rearm) {
+      // Out of a held quick stop first (the drive ignores enable() in it).
+      if (drive.state == DriveState::kQuickStop) system_.trolley_drive->disable(now_ns);
       system_.trolley_drive->fault_reset(now_ns);
       system_.trolley_drive->enable(now_ns);
       quick_stopped_ = false;
-    } else if (uncontrollable && !quick_stopped_) {
+      estop_disabled_ = false;
+    } else if (quick && !quick_stopped_) {
       system_.trolley_drive->quick_stop(now_ns);
       quick_stopped_ = true;
-    } else if (!quick_stopped_ && in.drive_state_ok) {
-      system_.trolley_drive->command_force(now_ns, d.out.force_n);
-      commanded = d.out.force_n;
+      ++counters_.drive_quick_stops;
+    }
+    if (!d.rearm && d.out.mode == Mode::kEstop && d.at_rest && !estop_disabled_) {
+      // Stop category 1: the power off once the crane is at rest.
+      system_.trolley_drive->disable(now_ns);
+      estop_disabled_ = true;
+    } else if (!d.rearm && !quick_stopped_ && !estop_disabled_ && in.drive_state_ok) {
+      // The force of a valid estimate only (0 N in the start-up cycles
+      // before the first one: the drive's command timeout stays fed).
+      commanded = d.estimate_ok ? d.out.force_n : 0.0;
+      system_.trolley_drive->command_force(now_ns, commanded);
       commanding = true;
       rec.command_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
     }
@@ -382,15 +546,27 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
                           commanding ? commanded : (in.drive_fresh ? drive.force_n : 0.0));
 
   // Shutdown: disable the drive once the crane is at rest (or it is
-  // quick-stopping by itself and has finished, or the time is up).
+  // quick-stopping by itself and has finished). Out of time: the drive's
+  // quick stop, then disabled at rest or kQuickStopAllowanceS later.
   rec.at_rest = config_.safety.rest.at_rest(config_.crane, estimator_.state());
   if (!shutdown_requested() || drive_disabled_) return true;
   const bool braked = rec.at_rest && !moving(d.out.mode);
   const bool ramp_done =
       quick_stopped_ && (drive.state == DriveState::kDisabled ||
-                         drive.state == DriveState::kFault || drive_monitor_.tripped());
+                         drive.state == DriveState::kFault || drive_monitor_.tripped() ||
+                         (d.at_rest && drive.state == DriveState::kQuickStop));
   const bool timed_out = now_ns - shutdown_started_ns_ >= shutdown_timeout_ns_;
-  if (braked || ramp_done || timed_out) {
+  if (timed_out && !quick_stopped_ && !braked) {
+    system_.trolley_drive->quick_stop(now_ns);
+    quick_stopped_ = true;
+    ++counters_.drive_quick_stops;
+    shutdown_quick_stop_ns_ = now_ns;
+    return true;
+  }
+  const bool allowance_over =
+      timed_out && (shutdown_quick_stop_ns_ < 0 ||
+                    now_ns - shutdown_quick_stop_ns_ >= drivers::from_seconds(kQuickStopAllowanceS));
+  if (braked || ramp_done || allowance_over || estop_disabled_) {
     system_.trolley_drive->disable(now_ns);
     drive_disabled_ = true;
     return false;

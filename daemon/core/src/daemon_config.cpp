@@ -88,6 +88,8 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
   c.priority = static_cast<int>(r.integer("priority", 0, 99));
   c.cpu = static_cast<int>(r.integer("cpu", -1, 1023));
   c.overrun_fault_count = static_cast<int>(r.integer("overrun_fault_count", 1, 1000));
+  c.controller_fault_cycles = static_cast<int>(
+      r.integer_or("controller_fault_cycles", c.controller_fault_cycles, 1, 10));
   c.heap_prefault_bytes =
       static_cast<std::size_t>(r.integer_or(
           "heap_prefault_mb", static_cast<std::int64_t>(c.heap_prefault_bytes >> 20), 0, 4096))
@@ -171,8 +173,14 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
 
   if (root.has("startup")) {
     MapReader r = root.map("startup");
+    c.startup_armed = r.boolean_or("armed", false);
     if (r.has("goto_m")) {
       const double target = r.number("goto_m", Range::closed(c.travel.x_min_m, c.travel.x_max_m));
+      if (!c.startup_armed) {
+        r.fail("goto_m", "needs startup.armed: true (craned starts latched in FAULT and refuses "
+                         "every motion until an operator's RESET), got goto_m = " +
+                             std::to_string(target) + " without it");
+      }
       c.startup_goto_m = target;
     }
     r.finish();

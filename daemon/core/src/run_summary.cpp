@@ -77,6 +77,12 @@ std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& t) 
   j["exec_us_p50"] = json::number(hist(t.exec, 0.5));
   j["exec_us_p99"] = json::number(hist(t.exec, 0.99));
   j["exec_us_max"] = json::number(hist(t.exec, 2.0));
+  j["final_mode"] = safety::to_string(t.final_mode);
+  json::Json faults = json::Json::object();
+  for (int bit = 0; bit < kFaultFlagCount; ++bit) {
+    faults[fault_flag_name(1u << bit)] = t.faults_raised[static_cast<std::size_t>(bit)];
+  }
+  j["faults_by_cause"] = faults;
   return json::dump(j);
 }
 

@@ -12,6 +12,16 @@ craned_unit_test(daemon_control_loop_test
   SOURCES control_loop_test.cpp
   LIBS craned_daemon_core)
 
+# The fail-safe loop (issue 9): each test writes its row of docs/safety.md's
+# fault matrix to build/fault-matrix/ (fault_matrix.hpp).
+craned_unit_test(daemon_control_loop_fault_test
+  SOURCES control_loop_fault_test.cpp
+  LIBS craned_daemon_core)
+if(TARGET daemon_control_loop_fault_test)
+  target_compile_definitions(daemon_control_loop_fault_test PRIVATE
+    CRANED_FAULT_MATRIX_DIR="${PROJECT_BINARY_DIR}/fault-matrix")
+endif()
+
 # The cycle allocates nothing (the counter replaces the allocator, so not in
 # sanitizer builds).
 if(TARGET craned_alloc_counter)

@@ -124,9 +124,11 @@ TEST(ControlLoop, AStaleEncoderTripsAfterMaxStaleCyclesAndBrakes) {
 
 TEST(ControlLoop, InvalidEncoderSamplesFault) {
   LoopRig rig;
+  // The swing estimate then gets too old: the drive's quick stop (never a
+  // controller on an invalid state), not the braking controller.
   expect_fault_stop(
       rig, [&] { rig.encoder().inject_fault(drivers::sim::SensorFault::kInvalid); },
-      kFaultSwingStale);
+      kFaultSwingStale, /*drive_controllable=*/false);
 }
 
 TEST(ControlLoop, AStaleLidarFaults) {
@@ -334,7 +336,7 @@ TEST(ControlLoop, ShutdownWhileMovingBrakesToRestThenDisablesTheDrive) {
 }
 
 TEST(ControlLoop, ShutdownWhenIdleDisablesAtOnce) {
-  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  LoopRig rig(testing::armed_without_goto);
   rig.step();
   rig.loop().request_shutdown();
   EXPECT_FALSE(rig.step());
@@ -351,7 +353,7 @@ dds::CommandRecord command(dds::CommandKind kind, std::uint32_t seq, double targ
 }
 
 TEST(ControlLoop, CommandsFromTheQueueDriveTheSupervisor) {
-  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  LoopRig rig(testing::armed_without_goto);
   rig.step();
   EXPECT_EQ(rig.loop().mode(), Mode::kIdle);
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.5)));
@@ -391,7 +393,7 @@ TEST(ControlLoop, CommandsFromTheQueueDriveTheSupervisor) {
 }
 
 TEST(ControlLoop, EveryCommandTakenGetsExactlyOneVerdict) {
-  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  LoopRig rig(testing::armed_without_goto);
   rig.step();
   // Two GOTOs in one cycle: the later one acts, the earlier is superseded.
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 10, 0.4)));
@@ -422,7 +424,7 @@ TEST(ControlLoop, EveryCommandTakenGetsExactlyOneVerdict) {
 TEST(ControlLoop, ACommandOfAnUnknownKindIsAnsweredAndNeverIndexedWith) {
   // The validator lets no such record through; the loop must still not
   // index its table with a value from another thread.
-  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  LoopRig rig(testing::armed_without_goto);
   rig.step();
   for (const int kind : {5, 200, 255}) {
     dds::CommandRecord c = command(dds::CommandKind::kGoto, 10 + kind, 0.5);
@@ -479,7 +481,7 @@ TEST(ControlLoop, AStallOf5sLeavesAFiniteEstimate) {
 }
 
 TEST(ControlLoop, ResetAfterADriveTripReArmsTheDriveAtRest) {
-  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  LoopRig rig(testing::armed_without_goto);
   rig.step();
   rig.drive().inject_fault(rig.now(), drivers::sim::kFaultOverspeed);
   rig.step();
@@ -494,7 +496,7 @@ TEST(ControlLoop, ResetAfterADriveTripReArmsTheDriveAtRest) {
   rig.step();
   EXPECT_EQ(rig.loop().mode(), Mode::kIdle);
   EXPECT_EQ(rig.drive().state(), drivers::DriveState::kEnabled);
-  EXPECT_TRUE(rig.has_event(dds::EventKind::kFaultCleared));
+  EXPECT_TRUE(rig.has_event(dds::EventKind::kFaultInputsClear));
 }
 
 // ---------------------------------------------------------------- delays

@@ -28,6 +28,13 @@ inline void make_ideal_sensors(YAML::Node& root) {
   d["trolley_drive"]["parameters"]["velocity_noise_std_mps"] = 0.0;
 }
 
+/// craned starts latched in FAULT unless startup.armed: armed, in IDLE,
+/// without the demo's GOTO (a test that sends its own commands).
+inline void armed_without_goto(YAML::Node& root) {
+  root["startup"] = YAML::Node(YAML::NodeType::Map);
+  root["startup"]["armed"] = true;
+}
+
 class LoopRig {
  public:
   explicit LoopRig(const std::function<void(YAML::Node&)>& edit = {}) {

@@ -83,6 +83,12 @@ class SafetyCycle {
   CycleOutput step(const CycleInput& in);
 
   Mode mode() const { return supervisor_.mode(); }
+  /// Before the first step: the supervisor starts latched in FAULT
+  /// (Supervisor::start_latched; the daemon does, unless startup.armed).
+  void start_latched() {
+    supervisor_.start_latched();
+    braking_start_pending_ = true;  // the braking controller holds it from the first step
+  }
   const LearnedModel& model() const { return model_; }
   const SafetySettings& settings() const { return settings_; }
   const CraneParams& crane() const { return crane_; }
@@ -100,6 +106,7 @@ class SafetyCycle {
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold
   bool arrived_ = false;                        // the nominal controller's at_rest, last step
+  bool braking_start_pending_ = false;          // started latched: start braking at the first step
 };
 
 }  // namespace craned::safety

@@ -22,7 +22,11 @@
 //   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
 //   FAULT   --reset, at rest and the fault input cleared------------> IDLE
 //   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input is set)
-// A command that does not apply in the current mode is rejected with an event.
+//   (start) --start_latched(): FAULT before the first step, so that a
+//             daemon comes up (and restarts) with no motion until a RESET
+// A command that does not apply in the current mode is rejected with an
+// event that says why (Refusal, and for RESUME how long the corridor has
+// been clear of how long it must be).
 // Priority within one cycle: estop > fault > everything else.
 //
 // Threads: real-time cycle.
@@ -51,8 +55,19 @@ enum class EventType : std::uint8_t {
 /// "COMMAND_REJECTED" (the IDL's EVENT_* names where it has one).
 const char* to_string(EventType e);
 
+/// Why a command was rejected (EventType::kCommandRejected).
+enum class Refusal : std::uint8_t {
+  kNotInMode,      ///< the command does not apply in this mode
+  kTripped,        ///< an ESTOP or a fault took over in this very cycle
+  kLatched,        ///< FAULT / ESTOP: only RESET applies
+  kNotAtRest,      ///< RESET while the crane still moves or swings
+  kFaultPresent,   ///< RESET of FAULT while the fault input is still set
+  kNotClearLongEnough,  ///< RESUME: value = clear so far (s), value2 = clear_time_s
+};
+
 struct Event {
   EventType type = EventType::kModeChange;
+  Refusal refusal = Refusal::kNotInMode;  ///< kCommandRejected only
   double t_s = 0.0;
   Mode from = Mode::kIdle;
   Mode to = Mode::kIdle;
@@ -141,10 +156,19 @@ class Supervisor {
   }
   Mode mode() const { return mode_; }
   const SupervisorSettings& settings() const { return s_; }
+  /// Before the first step: start latched in FAULT (no event; the caller
+  /// reports the mode it starts in). Only a RESET at rest with the fault
+  /// input clear leaves it.
+  void start_latched() {
+    mode_ = Mode::kFault;
+    reason_ = BrakeReason::kFault;
+    has_target_ = false;
+  }
 
  private:
   void enter(Mode to, const SupervisorInput& in, SupervisorOutput& out);
-  void reject(Command c, const SupervisorInput& in, SupervisorOutput& out);
+  void reject(Command c, const SupervisorInput& in, SupervisorOutput& out,
+              Refusal why = Refusal::kNotInMode, double value = 0.0, double value2 = 0.0);
   bool obstacle_clear(const SupervisorInput& in) const;
 
   SupervisorSettings s_;

@@ -9,14 +9,24 @@
 //             instead of predicted across a gap;
 //   perceive  the nearest obstacle in the corridor from the newest scan;
 //   decide    the fault input (stale streams, implausible values, drive not
-//             enabled, overruns in a row), the commands from DDS
+//             enabled or stopped by itself (EMCY 0x8250 / 0x8130), overruns
+//             in a row, an invalid estimate, a state outside the learned
+//             envelope, the controller failing controller_fault_cycles in a
+//             row), the commands from DDS
 //             (RtChannels::stops first, then ::commands; each answered by one
 //             verdict event, dds::CycleCommands), and SafetyCycle::step:
 //             supervisor, nominal or braking controller -> force, on the state
 //             carried on to the time this force will act (the solve's start +
 //             loop.delay_compensation.actuation_delay_s);
-//   act       command the drive (force), or quick-stop it when it cannot be
-//             controlled (feedback lost, drive fault); the shutdown sequence;
+//   act       command the drive (force), or quick-stop it when the state or
+//             the drive cannot be trusted (kFaultsQuickStop, a drive fault):
+//             no controller is ever fed an invalid state (the safety cycle
+//             gets the last valid one, and its force is not used); latched
+//             until a RESET at rest re-arms the drive. ESTOP (IEC 60204-1
+//             stop category 1): the braking controller while the state is
+//             valid and the drive controllable (else the quick stop), then
+//             the drive disabled at rest, until a RESET at rest. The
+//             shutdown sequence;
 //   publish   the cycle's StateRecord and EventRecords to the DDS publisher
 //             and a CycleRecord to the telemetry thread (SpscQueue, never
 //             blocking).
@@ -26,16 +36,23 @@
 // counted and re-synchronised (PeriodicSchedule); overrun_fault_count in a row
 // raise the fault input, which the supervisor latches into FAULT and brakes.
 //
+// Start: latched in FAULT (Supervisor::start_latched) unless the
+// configuration says startup.armed: true (the simulated demo): no motion
+// until an operator's RESET at rest with every fault input clear.
+//
 // Shutdown (request_shutdown(), e.g. on SIGTERM): the loop issues a STOP, so
 // a moving crane brakes with the braking controller; once it is at rest (or
-// after shutdown_timeout_s, or at once when the drive cannot be controlled)
-// the drive is disabled and run() returns.
+// when the drive's own quick stop has finished) the drive is disabled and
+// run() returns. After shutdown_timeout_s without rest the drive is
+// quick-stopped (never just disabled while it moves), and disabled at rest
+// or kQuickStopAllowanceS later at the latest.
 //
 // Threads: construction, start() and the stats after run() returned: the
 // start-up thread. run()/step(): the control thread only; they do not
 // allocate, lock, log or call DDS. request_shutdown() and cycles(): any thread.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 
@@ -71,6 +88,9 @@ struct LoopCounters {
   std::uint64_t estimator_reinitialisations = 0;  ///< after a gap or a non-finite estimate
   std::uint64_t carries_cut = 0;            ///< carries cut to max_horizon_s (DelayCompensator)
   std::uint64_t supervisor_events_dropped = 0;  ///< more events in one cycle than EventList holds
+  std::uint64_t drive_quick_stops = 0;      ///< quick stops the loop ordered
+  /// Raises of each fault input (index = the FaultFlag's bit).
+  std::array<std::uint64_t, kFaultFlagCount> faults_raised{};
 };
 
 class ControlLoop {
@@ -111,6 +131,12 @@ class ControlLoop {
   const LatencyHistogram& latency() const { return latency_; }
   const LatencyHistogram& exec_time() const { return exec_; }
   const LoopCounters& counters() const { return counters_; }
+  /// After a shutdown timeout the quick stop gets this long before the drive
+  /// is disabled anyway.
+  static constexpr double kQuickStopAllowanceS = 1.5;
+  /// A RESET re-arms a stopped drive once |v| <= this x the rest velocity
+  /// (its own ramp is over; the payload may still swing).
+  static constexpr double kRearmSpeedFactor = 10.0;
   const DelayCompensator& compensator() const { return estimator_.compensator(); }
   const StateEstimator& estimator() const { return estimator_; }
   safety::Mode mode() const { return last_mode_; }
@@ -131,6 +157,9 @@ class ControlLoop {
   /// What decide() gives act() and publish().
   struct Decision {
     std::uint32_t fault_flags = 0;
+    bool estimate_ok = false;  ///< the estimate was valid: the safety cycle ran on it
+    bool at_rest = false;      ///< the valid estimate is at rest
+    bool rearm = false;        ///< a RESET at rest re-arms the drive this cycle
     TimeNs t_solve = 0;  ///< when the solve started (the loop's clock)
     TimeNs t_act = 0;    ///< when this cycle's force takes over
     TimeNs solve_start_wall_ns = 0;  ///< CLOCK_MONOTONIC at the solve's start (timing only)
@@ -176,9 +205,15 @@ class ControlLoop {
   safety::ObstacleMeasurement obstacle_;
   bool have_target_ = false;
   double target_m_ = 0.0;
-  bool quick_stopped_ = false;
-  bool rearm_drive_ = false;  // a RESET arrived: fault_reset + enable the drive
-  bool drive_disabled_ = false;
+  bool quick_stopped_ = false;  // the loop quick-stopped the drive: latched until a re-arm
+  bool estop_disabled_ = false;  // ESTOP at rest: the drive disabled until a RESET
+  bool drive_disabled_ = false;  // the shutdown disabled the drive for good
+  TimeNs shutdown_quick_stop_ns_ = -1;  // when the shutdown timeout quick-stopped the drive
+  State last_valid_state_ = State::Zero();  // what the safety cycle gets while the estimate is invalid
+  bool estimate_seen_valid_ = false;
+  std::uint64_t estimate_grace_cycles_ = 0;  // start-up: cycles before an invalid estimate faults
+  int controller_failures_ = 0;  // the active controller's failed steps in a row
+  bool rearmed_this_cycle_ = false;  // for the RESET's verdict
   bool stop_issued_ = false;
   bool backpressure_ = false;
   std::uint32_t fault_flags_ = 0;

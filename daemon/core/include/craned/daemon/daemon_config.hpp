@@ -16,7 +16,10 @@
 //                          craned::safety::read_safety_settings (the learned
 //                          model file is safe_distance.file)
 //   controllers:           normal: fast | mpc | ua;  braking: optimal | paper | ua
-//   startup:               optional goto_m: a GOTO issued once the drivers are active
+//   startup:               optional armed (default false: craned starts latched
+//                          in FAULT, no motion until an operator's RESET; true:
+//                          IDLE, for the simulated demo only) and goto_m (a
+//                          GOTO in the first cycle; needs armed: true)
 //   drivers:               swing_sensor, range_scanner, trolley_drive; each
 //                          either `type: <built-in>` or `plugin: <path.so>`,
 //                          plus an optional `parameters:` mapping for configure();
@@ -102,6 +105,7 @@ struct LoopConfig {
   int priority = 80;            ///< SCHED_FIFO 1..99; 0 = normal scheduling on purpose
   int cpu = -1;                 ///< CPU of the control thread; -1 = any
   int overrun_fault_count = 3;  ///< this many overruns in a row: FAULT
+  int controller_fault_cycles = 3;  ///< the active controller failing this many cycles in a row: FAULT
   std::size_t heap_prefault_bytes = 16u << 20;
   std::size_t stack_prefault_bytes = 256u << 10;
   StalenessConfig staleness;
@@ -124,7 +128,10 @@ struct DaemonConfig {
   std::string braking_kind;  ///< "optimal" | "paper" | "ua"
   safety::SafetySettings safety;
   int safe_distance_file_line = 0;  ///< line of safe_distance.file, for the model's errors
-  std::optional<double> startup_goto_m;
+  /// startup.armed: true: start in IDLE (the simulated demo); otherwise (the
+  /// default, and every crane) start latched in FAULT until an operator's RESET.
+  bool startup_armed = false;
+  std::optional<double> startup_goto_m;  ///< only with startup_armed
   DriversConfig drivers;
   std::optional<drivers::sim::SimWorldConfig> world;  ///< present iff `world:` is
   perception::ObstacleDetectorConfig perception;

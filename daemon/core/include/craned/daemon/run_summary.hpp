@@ -23,6 +23,7 @@
 // Threads: the telemetry thread (allocates nothing per record, but is not RT).
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 
@@ -62,16 +63,21 @@ class SummaryAccumulator {
   std::uint64_t records_ = 0;
 };
 
-/// Timing figures of the loop for the summary.
+/// Timing figures and the outcome of the loop for the summary.
 struct LoopTiming {
   std::uint64_t cycles = 0;
   std::uint64_t overruns = 0;
   const LatencyHistogram* latency = nullptr;
   const LatencyHistogram* exec = nullptr;
+  safety::Mode final_mode = safety::Mode::kIdle;  ///< the supervisor's mode at the end
+  /// Raises of each fault input (index = FaultFlag bit; LoopCounters::faults_raised).
+  std::array<std::uint64_t, kFaultFlagCount> faults_raised{};
 };
 
 /// One JSON object: the keys of crane-scenario's summary, then cycles,
-/// overruns, latency_us_p50/p99/max, exec_us_p50/p99/max.
+/// overruns, latency_us_p50/p99/max, exec_us_p50/p99/max, final_mode ("IDLE",
+/// ... "FAULT", "ESTOP") and faults_by_cause ({"swing_stale": n, ...}: how
+/// often each fault input was raised, every cause listed).
 std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& timing);
 
 }  // namespace craned::daemon

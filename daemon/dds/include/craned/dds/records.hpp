@@ -50,7 +50,6 @@ enum class EventKind : std::uint8_t {
   kModeChange = 3,        ///< mode_from -> mode_to
   kFault = 4,             ///< a fault input was raised; reason names the cause
   kFaultInputsClear = 5,  ///< every fault input is clear; the FAULT mode stays latched until RESET
-  kFaultCleared = kFaultInputsClear,  ///< the loop's old name (same event; see above)
   kBrakeDecision = 6,                 ///< value = obstacle distance, m; zone_length_m = L
   kUnavoidable = 7,                   ///< value = predicted impact speed, m/s
   kCommandApplied = 8,                ///< the loop applied command_*; value = GOTO target, m
