@@ -66,13 +66,29 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   return spec;
 }
 
+// Ceilings that keep a stream's monitor a safety function: a sample may be
+// at most kMaxAgePeriods periods old, and a stream silent for at most
+// (kMaxStaleCycles + 1) periods + max_age before it trips (at 20 Hz 0.8 s,
+// the longest a state may be carried: below the 1 s the estimator predicts
+// over at most; at v_max 0.3 m/s 0.24 m of travel on an old picture).
+constexpr double kMaxAgePeriods = 5.0;
+constexpr int kMaxStaleCycles = 10;
+constexpr int kMaxOverrunFaultCount = 10;
+
 FreshnessLimits read_freshness(MapReader& staleness, const std::string& key,
-                               FreshnessLimits fallback) {
+                               FreshnessLimits fallback, double period_s) {
   if (!staleness.has(key)) return fallback;
   MapReader r = staleness.map(key);
   FreshnessLimits f;
-  f.max_age_ns = seconds_to_ns(r.number("max_age_s", Range::open_closed(0.0, 10.0)));
-  f.max_stale_cycles = static_cast<int>(r.integer("max_stale_cycles", 1, 1000));
+  const double age_s = r.number("max_age_s", Range::open_closed(0.0, 10.0));
+  if (age_s > kMaxAgePeriods * period_s + 1e-12) {
+    r.fail("max_age_s", "must be at most " + std::to_string(static_cast<int>(kMaxAgePeriods)) +
+                            " loop periods (" + std::to_string(kMaxAgePeriods * period_s) +
+                            " s): an older sample is no picture of the crane, got " +
+                            std::to_string(age_s));
+  }
+  f.max_age_ns = seconds_to_ns(age_s);
+  f.max_stale_cycles = static_cast<int>(r.integer("max_stale_cycles", 1, kMaxStaleCycles));
   r.finish();
   return f;
 }
@@ -87,7 +103,8 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
   }
   c.priority = static_cast<int>(r.integer("priority", 0, 99));
   c.cpu = static_cast<int>(r.integer("cpu", -1, 1023));
-  c.overrun_fault_count = static_cast<int>(r.integer("overrun_fault_count", 1, 1000));
+  c.overrun_fault_count =
+      static_cast<int>(r.integer("overrun_fault_count", 1, kMaxOverrunFaultCount));
   c.controller_fault_cycles = static_cast<int>(
       r.integer_or("controller_fault_cycles", c.controller_fault_cycles, 1, 10));
   c.heap_prefault_bytes =
@@ -100,9 +117,12 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
       << 10;
   if (r.has("staleness")) {
     MapReader s = r.map("staleness");
-    c.staleness.swing_sensor = read_freshness(s, "swing_sensor", c.staleness.swing_sensor);
-    c.staleness.range_scanner = read_freshness(s, "range_scanner", c.staleness.range_scanner);
-    c.staleness.trolley_drive = read_freshness(s, "trolley_drive", c.staleness.trolley_drive);
+    c.staleness.swing_sensor =
+        read_freshness(s, "swing_sensor", c.staleness.swing_sensor, c.period_s);
+    c.staleness.range_scanner =
+        read_freshness(s, "range_scanner", c.staleness.range_scanner, c.period_s);
+    c.staleness.trolley_drive =
+        read_freshness(s, "trolley_drive", c.staleness.trolley_drive, c.period_s);
     s.finish();
   }
   if (r.has("plausibility")) {
@@ -132,6 +152,24 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
   if (c.plausibility.max_speed_mps <= crane.v_max_mps) {
     r.fail("plausibility", "max_speed_mps = " + std::to_string(c.plausibility.max_speed_mps) +
                                " must exceed crane.v_max_mps = " + std::to_string(crane.v_max_mps));
+  }
+  // Ceilings tied to the crane: a drive twice as fast as it may go, a swing
+  // beyond the pendulum model's range, a swing step larger than the swing
+  // allowed: none of them is plausible any more.
+  if (c.plausibility.max_speed_mps > 2.0 * crane.v_max_mps + 1e-12) {
+    r.fail("plausibility", "max_speed_mps = " + std::to_string(c.plausibility.max_speed_mps) +
+                               " must be at most 2 x crane.v_max_mps = " +
+                               std::to_string(2.0 * crane.v_max_mps));
+  }
+  if (c.plausibility.max_swing_rad > 0.5) {
+    r.fail("plausibility", "max_swing_rad = " + std::to_string(c.plausibility.max_swing_rad) +
+                               " must be at most 0.5 rad (the swing models' range)");
+  }
+  if (c.plausibility.max_swing_step_rad > c.plausibility.max_swing_rad) {
+    r.fail("plausibility", "max_swing_step_rad = " +
+                               std::to_string(c.plausibility.max_swing_step_rad) +
+                               " must be at most max_swing_rad = " +
+                               std::to_string(c.plausibility.max_swing_rad));
   }
   r.finish();
   return c;
@@ -205,6 +243,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     MapReader r = root.map("perception");
     c.perception = perception::read_obstacle_detector_config(r);
     c.perception.mount = *c.drivers.range_scanner.mount;  // the scanner's pose, configured once
+    c.look_ahead_line = r.node("look_ahead_m").Mark().line + 1;
   }
 
   if (root.has("estimator")) {

@@ -1,5 +1,11 @@
 #include "craned/daemon/daemon_system.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "craned/safety/danger_zone.hpp"
+
 #include "craned/drivers/builtin.hpp"
 #include "craned/drivers/sim/lidar.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
@@ -70,7 +76,58 @@ DaemonSystem build_system(const DaemonConfig& c) {
         "safe_distance.file", line,
         c.file + ":" + std::to_string(line) + ": safe_distance.file: " + e.what());
   }
+  check_look_ahead(c, *s.safety);
   return s;
+}
+
+double largest_zone_m(const DaemonConfig& c, const safety::SafetyCycle& cycle) {
+  const CraneParams& crane = c.crane;
+  const safety::SafeDistanceSettings& sd = c.safety.safe_distance;
+  safety::ZoneSettings z;
+  z.payload_width_m = sd.payload_width_m;
+  z.payload_height_m = sd.payload_height_m;
+  z.expansion_k = sd.expansion_k;
+  z.period_s = crane.period_s;
+  z.sensor_latency_s = sd.sensor_latency_s;
+  z.rope_length_m = crane.rope_length_m;
+  const safety::DangerZone zone(z);
+  // Every speed up to v_max, every phase of a swing at the limit theta_max
+  // (a standing obstacle: the closing speed of a moving one comes on top).
+  const double omega = std::sqrt(crane.gravity_mps2 / crane.rope_length_m);
+  double largest = 0.0;
+  constexpr int kSpeeds = 61, kPhases = 32;
+  for (int i = 0; i < kSpeeds; ++i) {
+    const double v = crane.v_max_mps * i / (kSpeeds - 1);
+    for (int k = 0; k < kPhases; ++k) {
+      const double phase = 2.0 * M_PI * k / kPhases;
+      const double theta = crane.theta_max_rad * std::cos(phase);
+      const double theta_dot = -crane.theta_max_rad * omega * std::sin(phase);
+      const double x_d = sd.model == safety::PredictorKind::kState && cycle.model().state
+                             ? cycle.model().state->predict(v, theta, theta_dot).reach_m
+                             : cycle.model().velocity.predict(v);
+      largest = std::max(largest, zone.compute(x_d, theta, v).length_m);
+    }
+  }
+  return largest;
+}
+
+void check_look_ahead(const DaemonConfig& c, const safety::SafetyCycle& cycle) {
+  const double zone_m = largest_zone_m(c, cycle);
+  // The obstacle must be seen before the zone reaches it, with room for
+  // the hysteresis of clearing and two cycles of travel at full speed.
+  const double margin_m =
+      std::max(c.safety.supervisor.clear_hysteresis_m, 2.0 * c.crane.v_max_mps * c.crane.period_s);
+  const double look_ahead_m = c.perception.look_ahead_m;
+  if (look_ahead_m < zone_m + margin_m) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "%s:%d: perception.look_ahead_m: = %g m is shorter than the largest danger zone "
+                  "the learned model can produce (%.3f m, up to v_max %g m/s with a swing of "
+                  "theta_max %g rad) plus a margin of %.3f m: at least %.3f m",
+                  c.file.c_str(), c.look_ahead_line, look_ahead_m, zone_m, c.crane.v_max_mps,
+                  c.crane.theta_max_rad, margin_m, zone_m + margin_m);
+    throw config::ConfigError("perception.look_ahead_m", c.look_ahead_line, buf);
+  }
 }
 
 }  // namespace craned::daemon

@@ -380,10 +380,13 @@ TEST(DaemonConfig, OutOfRangeValues) {
   const Case cases[] = {
       {"loop", "priority", "120", "loop.priority: must be in [0, 99], got 120"},
       {"loop", "cpu", "-2", "loop.cpu: must be in [-1, 1023], got -2"},
-      {"loop", "overrun_fault_count", "0", "loop.overrun_fault_count: must be in [1, 1000]"},
+      {"loop", "overrun_fault_count", "0", "loop.overrun_fault_count: must be in [1, 10]"},
       {"loop", "period_s", "0.02", "loop.period_s: = 0.020000 s must equal crane.period_s"},
       {"estimator", "angle_noise_rad", "0", "estimator.angle_noise_rad: must be in (0, 0.1]"},
       {"startup", "goto_m", "7.5", "startup.goto_m: must be in [-0.5, 3], got 7.5"},
+      {"loop", "controller_fault_cycles", "0", "loop.controller_fault_cycles: must be in [1, 10], got 0"},
+      {"loop", "controller_fault_cycles", "11", "loop.controller_fault_cycles: must be in [1, 10], got 11"},
+      {"loop", "overrun_fault_count", "11", "loop.overrun_fault_count: must be in [1, 10], got 11"},
       {"travel", "x_max_m", "-1", "travel.x_max_m: must be greater than x_min_m"},
       {"dds", "domain_id", "400", "dds.domain_id: must be in [0, 230], got 400"},
   };
@@ -398,6 +401,7 @@ TEST(DaemonConfig, OutOfRangeValues) {
     EXPECT_THAT(expect_error(f).what(),
                 HasSubstr("loop.staleness.swing_sensor.max_age_s: must be in (0, 10], got 0"));
   }
+
   {
     ConfigFixture f;
     f.root()["loop"]["plausibility"]["max_speed_mps"] = 0.2;  // below crane.v_max_mps 0.3
@@ -409,6 +413,102 @@ TEST(DaemonConfig, OutOfRangeValues) {
     EXPECT_THAT(expect_error(f, true).what(),
                 HasSubstr("drivers.swing_sensor.parameters.sample_period_s"));
   }
+}
+
+
+// Issue 9, item 5: the values that would switch safety off are refused, each
+// with its field and value.
+TEST(DaemonConfig, CeilingsThatKeepTheMonitorsSafe) {
+  struct Case {
+    const char* path;  // a.b.c
+    const char* value;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"loop.staleness.swing_sensor.max_age_s", "10",
+       "loop.staleness.swing_sensor.max_age_s: must be at most 5 loop periods (0.250000 s)"},
+      {"loop.staleness.trolley_drive.max_age_s", "0.3",
+       "loop.staleness.trolley_drive.max_age_s: must be at most 5 loop periods"},
+      {"loop.staleness.range_scanner.max_stale_cycles", "1000",
+       "loop.staleness.range_scanner.max_stale_cycles: must be in [1, 10], got 1000"},
+      {"loop.plausibility.max_speed_mps", "100",
+       "max_speed_mps = 100.000000 must be at most 2 x crane.v_max_mps = 0.600000"},
+      {"loop.plausibility.max_swing_rad", "1.2", "max_swing_rad = 1.200000 must be at most 0.5 rad"},
+      {"loop.plausibility.max_swing_step_rad", "0.4",
+       "max_swing_step_rad = 0.400000 must be at most max_swing_rad = 0.350000"},
+  };
+  for (const Case& c : cases) {
+    ConfigFixture f;
+    std::string path = c.path;
+    YAML::Node node = f.root();
+    std::vector<std::string> keys;
+    for (std::size_t at = 0, dot; at <= path.size(); at = dot + 1) {
+      dot = path.find('.', at);
+      if (dot == std::string::npos) dot = path.size();
+      keys.push_back(path.substr(at, dot - at));
+    }
+    YAML::Node parent = f.root();
+    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
+      if (!parent[keys[i]]) {
+        parent[keys[i]] = YAML::Node(YAML::NodeType::Map);
+        if (keys[i] == "swing_sensor" || keys[i] == "trolley_drive" || keys[i] == "range_scanner") {
+          parent[keys[i]]["max_age_s"] = 0.05;
+          parent[keys[i]]["max_stale_cycles"] = 3;
+        }
+      }
+      parent.reset(parent[keys[i]]);
+    }
+    parent[keys.back()] = YAML::Load(c.value);
+    EXPECT_THAT(expect_error(f).what(), HasSubstr(c.expect)) << c.path;
+  }
+}
+
+TEST(DaemonConfig, ALookAheadShorterThanTheLargestZoneIsRefused) {
+  // The issue's case: 0.3 m, shorter than the zone; it collided.
+  ConfigFixture f;
+  f.root()["perception"]["look_ahead_m"] = 0.3;
+  const DaemonConfig c = f.load();
+  try {
+    build_system(c);
+    FAIL() << "accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(":" + std::to_string(c.look_ahead_line) +
+                                    ": perception.look_ahead_m: = 0.3 m is shorter than the "
+                                    "largest danger zone the learned model can produce"));
+  }
+  // The shipped one is far longer than the zone (about 0.6 m).
+  ConfigFixture shipped;
+  const DaemonConfig ok = shipped.load();
+  const DaemonSystem s = build_system(ok);
+  const double zone = largest_zone_m(ok, *s.safety);
+  EXPECT_GT(zone, 0.3);
+  EXPECT_LT(zone, ok.perception.look_ahead_m);
+}
+
+TEST(DaemonConfig, StartupGotoNeedsArmedAndTheCraneConfigHasNoStartup) {
+  {
+    ConfigFixture f;
+    f.root()["startup"].remove("armed");
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("startup.goto_m: needs startup.armed: true"));
+  }
+  {
+    ConfigFixture f;
+    f.root().remove("startup");
+    const DaemonConfig c = f.load();
+    EXPECT_FALSE(c.startup_armed) << "the default: latched";
+    EXPECT_FALSE(c.startup_goto_m.has_value());
+  }
+  {
+    ConfigFixture f;
+    f.root()["startup"]["armed"] = "yes please";
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("startup.armed"));
+  }
+  // The crane's configuration never arms itself.
+  std::ifstream in(testing::source_path("config/craned-hw.yaml"));
+  const YAML::Node hw = YAML::Load(in);
+  EXPECT_FALSE(hw["startup"].IsDefined()) << "config/craned-hw.yaml must not have a startup section";
+  const DaemonConfig sim = load_daemon_config(testing::source_path("config/craned.yaml"));
+  EXPECT_TRUE(sim.startup_armed) << "the simulated demo arms itself";
 }
 
 TEST(DaemonConfig, MissingRequiredKeys) {

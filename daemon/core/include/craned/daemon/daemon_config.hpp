@@ -135,6 +135,7 @@ struct DaemonConfig {
   DriversConfig drivers;
   std::optional<drivers::sim::SimWorldConfig> world;  ///< present iff `world:` is
   perception::ObstacleDetectorConfig perception;
+  int look_ahead_line = 0;  ///< line of perception.look_ahead_m (checked against the model in build_system)
   SwingObserverConfig estimator;
   LoopConfig loop;
   TravelLimits travel;

@@ -7,7 +7,8 @@
 // build_system() is the second half of `craned --check-config`: a driver
 // type that is not built in, a plugin that cannot be loaded, bad driver
 // parameters or a learned model for another crane are config::ConfigError
-// naming the key path and line. It starts no thread and opens no device
+// naming the key path and line, and so is a perception.look_ahead_m shorter
+// than the largest danger zone the model can produce. It starts no thread and opens no device
 // beyond what a driver's configure() does.
 //
 // Threads: start-up only.
@@ -34,6 +35,15 @@ struct DaemonSystem {
 
 /// Throws config::ConfigError (with file:line:key) for every problem.
 DaemonSystem build_system(const DaemonConfig& config);
+
+/// The longest danger zone L the loaded model can produce: every speed up to
+/// crane.v_max_mps and every phase of a swing at theta_max, for a standing
+/// obstacle.
+double largest_zone_m(const DaemonConfig& config, const safety::SafetyCycle& cycle);
+/// perception.look_ahead_m >= largest_zone_m + max(supervisor.clear_hysteresis_m,
+/// two cycles at v_max); else config::ConfigError naming the field and value
+/// (build_system() calls it).
+void check_look_ahead(const DaemonConfig& config, const safety::SafetyCycle& cycle);
 
 /// The payload envelope of the detector: the safe_distance section's w, h, K.
 perception::PayloadEnvelope payload_envelope(const DaemonConfig& config);
