@@ -90,6 +90,27 @@ TEST(CranedCli, BadCommandLineIsExitCode2) {
       << "simulated time needs --duration";
 }
 
+TEST(CranedCli, ASimulatedRunThatEndsLatchedInFaultExits5) {
+  // Without startup.armed craned starts latched and nobody sends a RESET.
+  ConfigFixture f;
+  f.root().remove("startup");
+  const std::string summary = f.dir().file("run.json");
+  const Outcome o =
+      run("--config " + f.write() + " --clock sim --duration 2 --no-dds --summary " + summary);
+  EXPECT_EQ(o.exit_code, 5) << o.output;
+  EXPECT_THAT(o.output, HasSubstr("latched in FAULT until an operator's RESET"));
+  EXPECT_THAT(o.output, HasSubstr("the simulated run ended latched in FAULT: exit 5"));
+  const std::string json = read_file(summary);
+  EXPECT_THAT(json, HasSubstr("\"final_mode\": \"FAULT\""));
+}
+
+TEST(CranedCli, HelpDocumentsTheExitCodes) {
+  const Outcome o = run("--help");
+  EXPECT_EQ(o.exit_code, 0);
+  EXPECT_THAT(o.output, HasSubstr("5 a --clock sim run ended"));
+  EXPECT_THAT(o.output, HasSubstr("startup.armed"));
+}
+
 TEST(CranedCli, SimulatedTimeRunWritesTheSummaryAndTheLog) {
   ConfigFixture f;
   const std::string summary = f.dir().file("run.json");
@@ -101,9 +122,15 @@ TEST(CranedCli, SimulatedTimeRunWritesTheSummaryAndTheLog) {
   for (const char* key : {"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m",
                           "min_clearance_m", "collision", "max_swing_rad", "max_swing_braking_rad",
                           "stop_time_s", "cycles", "overruns", "latency_us_p50", "latency_us_p99",
-                          "latency_us_max", "exec_us_p50", "exec_us_p99", "exec_us_max"}) {
+                          "latency_us_max", "exec_us_p50", "exec_us_p99", "exec_us_max",
+                          "final_mode", "faults_by_cause"}) {
     EXPECT_THAT(json, HasSubstr(std::string("\"") + key + "\": ")) << key;
   }
+  // The demo arms itself, holds in front of the person, and the shutdown's
+  // STOP leaves it IDLE; no fault was raised.
+  EXPECT_THAT(json, HasSubstr("\"final_mode\": \"IDLE\""));
+  EXPECT_THAT(json, HasSubstr("\"drive_command_timeout\": 0"));
+  EXPECT_THAT(json, HasSubstr("\"estimate_invalid\": 0"));
   EXPECT_THAT(json, HasSubstr("\"collision\": false"));
   EXPECT_THAT(json, HasSubstr("\"overruns\": 0"));
   EXPECT_THAT(json, ::testing::Not(HasSubstr("\"brake_time_s\": null")));
