@@ -204,8 +204,8 @@ int main(int argc, char** argv) {
   go->add_option("X", target_text, "target position, m")->required();
   app.add_subcommand("stop", "anti-swing stop");
   app.add_subcommand("resume", "continue after HOLDING");
-  app.add_subcommand("estop", "emergency stop");
-  app.add_subcommand("reset", "acknowledge a FAULT or ESTOP");
+  app.add_subcommand("estop", "emergency stop (stop category 1: braking, then the drive off)");
+  app.add_subcommand("reset", "acknowledge a FAULT or ESTOP, or arm after craned's start");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

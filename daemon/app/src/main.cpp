@@ -27,9 +27,11 @@
 // come between the activation and the first cycle.
 //
 // --stop-timeout S (default 6 s): SIGTERM -> at rest at most this long,
-// else the loop disables the drive anyway. It must stay below the unit's
-// TimeoutStopSec with a margin for deactivating the drivers and writing the
-// files (systemd/craned.service; tests/daemon/service/verify_unit.sh checks it).
+// else the drive's own quick stop (never just disabled while it moves), and
+// the drive disabled at rest or ControlLoop::kQuickStopAllowanceS (1.5 s)
+// later. It must stay below the unit's TimeoutStopSec with a margin for that
+// quick stop, deactivating the drivers and writing the files
+// (systemd/craned.service; tests/daemon/service/verify_unit.sh checks it).
 //
 // Threads (docs/daemon.md has the table): this main thread sets everything
 // up, then waits for SIGTERM/SIGINT (blocked everywhere, taken with
@@ -529,8 +531,8 @@ int main(int argc, char** argv) {
   app.add_option("--summary", opt.summary, "JSON summary written at exit");
   app.add_flag("--status", opt.status, "print a live status line on stdout");
   app.add_option("--stop-timeout", opt.stop_timeout_s,
-                 "SIGTERM: longest controlled stop (s) before the drive is disabled anyway; keep "
-                 "it below the unit's TimeoutStopSec")
+                 "SIGTERM: longest controlled stop (s); then the drive's quick stop, disabled at "
+                 "rest or 1.5 s later; keep it 3 s below the unit's TimeoutStopSec")
       ->capture_default_str();
   bool no_dds = false;
   app.add_flag("--no-dds", no_dds, "do not start DDS (simulation runs)");

@@ -12,14 +12,18 @@ craned_unit_test(daemon_control_loop_test
   SOURCES control_loop_test.cpp
   LIBS craned_daemon_core)
 
-# The fail-safe loop (issue 9): each test writes its row of docs/safety.md's
-# fault matrix to build/fault-matrix/ (fault_matrix.hpp).
+# The fail-safe loop (issue 9). This and daemon_control_loop_test write the
+# rows of docs/safety.md's fault matrix when tools/fault-matrix runs them
+# (fault_matrix.hpp); the ctest below checks the doc against them.
 craned_unit_test(daemon_control_loop_fault_test
   SOURCES control_loop_fault_test.cpp
   LIBS craned_daemon_core)
-if(TARGET daemon_control_loop_fault_test)
-  target_compile_definitions(daemon_control_loop_fault_test PRIVATE
-    CRANED_FAULT_MATRIX_DIR="${PROJECT_BINARY_DIR}/fault-matrix")
+find_program(CRANED_PYTHON3 python3)
+if(CRANED_PYTHON3 AND TARGET daemon_control_loop_fault_test)
+  add_test(NAME fault_matrix_matches_the_tests
+           COMMAND ${CRANED_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/fault-matrix --check
+                   --build-dir ${PROJECT_BINARY_DIR})
+  set_tests_properties(fault_matrix_matches_the_tests PROPERTIES LABELS unit TIMEOUT 300)
 endif()
 
 # The cycle allocates nothing (the counter replaces the allocator, so not in

@@ -257,6 +257,10 @@ TEST(FailSafeLoop, EstopWithAnInvalidStateIsTheDrivesQuickStop) {
   rig.step();
   EXPECT_EQ(verdict(rig, 2)->kind, dds::EventKind::kCommandRefused);
   EXPECT_THAT(verdict(rig, 2)->reason, HasSubstr("RESET refused"));
+  record_fault_row("ESTOP with an invalid state", "ESTOP command; estimate invalid",
+                   "the drive's quick stop (stop category 1 without a valid state)",
+                   "ESTOP until RESET at rest",
+                   "FailSafeLoop.EstopWithAnInvalidStateIsTheDrivesQuickStop");
 }
 
 // ----------------------------------------------------------------- RESET reasons
@@ -348,6 +352,32 @@ TEST(FailSafeLoop, TheDrivesCommandTimeoutCodeIsAFaultOfItsOwnAndOneResetAtRestR
   // the drive, the braking controller damps the swing, a second RESET at
   // rest leaves FAULT.
   expect_reset_rearms_then_clears(rig, 1);
+  record_fault_row("drive command timeout (EMCY 0x8250)", "DriveFeedback.fault_code 0x8250",
+                   "the drive's own quick stop, held; the loop commands nothing",
+                   "FAULT until RESET at rest (re-arms the drive)",
+                   "FailSafeLoop.TheDrivesCommandTimeoutCodeIsAFaultOfItsOwnAndOneResetAtRestReArms");
+}
+
+TEST(FailSafeLoop, TheDrivesHeartbeatCodeIsAFaultOfItsOwn) {
+  // The CiA 402 drive's heartbeat consumer (0x1016) stopped it: EMCY 0x8130.
+  LoopRig rig;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.25; }, 200));
+  rig.drive().inject_fault(rig.now(), kDriveCodeHeartbeat);
+  rig.step();
+  EXPECT_NE(rig.records().back().fault_flags & kFaultDriveHeartbeat, 0u)
+      << rig.records().back().fault_flags;
+  EXPECT_EQ(rig.loop().mode(), Mode::kFault);
+  EXPECT_EQ(rig.loop().counters().faults_raised[10], 1u) << "counted by cause (bit 10)";
+  bool named = false;
+  for (const dds::EventRecord& e : rig.events()) {
+    named |= e.kind == dds::EventKind::kFault &&
+             std::string(e.reason).find("heartbeat lost (EMCY 0x8130)") != std::string::npos;
+  }
+  EXPECT_TRUE(named) << "the FAULT event names the cause";
+  record_fault_row("drive heartbeat lost (EMCY 0x8130)", "DriveFeedback.fault_code 0x8130",
+                   "the loop commands nothing (the drive has stopped)",
+                   "FAULT until RESET at rest (re-arms the drive)",
+                   "FailSafeLoop.TheDrivesHeartbeatCodeIsAFaultOfItsOwn");
 }
 
 // --------------------------------------------------------------------- stalls
@@ -438,6 +468,10 @@ TEST(FailSafeLoop, AtTheStopTimeoutTheDriveIsQuickStoppedNotDisabledWhileMoving)
   EXPECT_EQ(rig.loop().counters().drive_quick_stops, 1u);
   EXPECT_LT(std::abs(rig.truth()(kV)), 0.02) << "disabled only once the ramp had stopped it";
   EXPECT_LE(cycles, 2 + static_cast<int>((0.1 + ControlLoop::kQuickStopAllowanceS) / 0.05) + 1);
+  record_fault_row("SIGTERM, not at rest after --stop-timeout", "the shutdown's time is up",
+                   "the drive's quick stop, disabled at rest or 1.5 s later",
+                   "drive disabled, craned exits",
+                   "FailSafeLoop.AtTheStopTimeoutTheDriveIsQuickStoppedNotDisabledWhileMoving");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <map>
 
 #include "craned/drivers/sim/drive.hpp"
+#include "fault_matrix.hpp"
 #include "loop_rig.hpp"
 
 namespace craned::daemon {
@@ -120,6 +121,11 @@ TEST(ControlLoop, AStaleEncoderTripsAfterMaxStaleCyclesAndBrakes) {
   rig.step();
   EXPECT_NE(rig.records().back().fault_flags & kFaultSwingStale, 0u);
   EXPECT_EQ(rig.records().back().mode, Mode::kFault);
+  record_fault_row("swing encoder stale (late or repeated samples)",
+                   "loop.staleness.swing_sensor.max_stale_cycles stale samples in a row",
+                   "braking MPC",
+                   "FAULT until RESET at rest",
+                   "ControlLoop.AStaleEncoderTripsAfterMaxStaleCyclesAndBrakes");
 }
 
 TEST(ControlLoop, InvalidEncoderSamplesFault) {
@@ -129,6 +135,10 @@ TEST(ControlLoop, InvalidEncoderSamplesFault) {
   expect_fault_stop(
       rig, [&] { rig.encoder().inject_fault(drivers::sim::SensorFault::kInvalid); },
       kFaultSwingStale, /*drive_controllable=*/false);
+  record_fault_row("swing encoder invalid samples", "invalid samples are stale: the stream trips",
+                   "braking MPC, the drive's quick stop once the estimate is too old",
+                   "FAULT until RESET at rest, trolley stopped",
+                   "ControlLoop.InvalidEncoderSamplesFault");
 }
 
 TEST(ControlLoop, AStaleLidarFaults) {
@@ -136,6 +146,11 @@ TEST(ControlLoop, AStaleLidarFaults) {
   expect_fault_stop(
       rig, [&] { rig.lidar().inject_fault(drivers::sim::SensorFault::kStale); },
       kFaultScannerStale);
+  record_fault_row("range scanner stale or blind",
+                   "loop.staleness.range_scanner.max_stale_cycles stale or degraded scans",
+                   "braking MPC (state valid, drive controllable)",
+                   "FAULT until RESET at rest, drive enabled holding",
+                   "ControlLoop.AStaleLidarFaults");
 }
 
 TEST(ControlLoop, ATrippedDriveFaultsAndIsNoLongerCommanded) {
@@ -153,6 +168,10 @@ TEST(ControlLoop, ATrippedDriveFaultsAndIsNoLongerCommanded) {
     EXPECT_EQ(rig.records().back().mode, Mode::kFault);
   }
   EXPECT_TRUE(rig.has_event(dds::EventKind::kFault));
+  record_fault_row("drive fault (tripped)", "DriveFeedback.state = fault",
+                   "no more commands (the drive's power stage is off)",
+                   "FAULT until RESET at rest (re-arms the drive)",
+                   "ControlLoop.ATrippedDriveFaultsAndIsNoLongerCommanded");
 }
 
 TEST(ControlLoop, LostDriveFeedbackQuickStopsTheDrive) {
@@ -194,6 +213,10 @@ TEST(ControlLoop, LostDriveFeedbackQuickStopsTheDrive) {
   for (int i = 0; i < 100; ++i) rig.step();
   EXPECT_LT(std::abs(rig.truth()(kV)), 0.01) << "the drive's own ramp stopped the trolley";
   EXPECT_NE(sim->state(), drivers::DriveState::kEnabled);
+  record_fault_row("drive feedback lost (repeated samples)",
+                   "loop.staleness.trolley_drive.max_stale_cycles stale samples",
+                   "drive quick stop", "FAULT until RESET at rest, trolley stopped",
+                   "ControlLoop.LostDriveFeedbackQuickStopsTheDrive");
 }
 
 /// Forwards to the real encoder, but reports `theta_rad` once armed.
@@ -229,6 +252,9 @@ TEST(ControlLoop, AnImplausibleSwingAngleFaultsAtOnce) {
   EXPECT_EQ(rig.records().back().mode, Mode::kFault);
   // The implausible value was not used by the estimate.
   EXPECT_LT(std::abs(rig.records().back().theta_rad), 0.05);
+  record_fault_row("swing angle implausible (|theta| > max_swing_rad)",
+                   "loop.plausibility.max_swing_rad, at once", "the sample is not used; braking MPC",
+                   "FAULT until RESET at rest", "ControlLoop.AnImplausibleSwingAngleFaultsAtOnce");
 }
 
 TEST(ControlLoop, AJumpOfTheSwingAngleIsImplausible) {
@@ -241,6 +267,9 @@ TEST(ControlLoop, AJumpOfTheSwingAngleIsImplausible) {
   wrapper->theta_rad = rig.records().back().theta_measured_rad + 0.1;  // below max, but a jump
   rig.step();
   EXPECT_NE(rig.records().back().fault_flags & kFaultSwingImplausible, 0u);
+  record_fault_row("swing angle jump", "loop.plausibility.max_swing_step_rad, at once",
+                   "the sample is not used; braking MPC", "FAULT until RESET at rest",
+                   "ControlLoop.AJumpOfTheSwingAngleIsImplausible");
 }
 
 /// A clock whose cycles take `cycle_ns` from the `slow_from`-th wake-up on.
@@ -279,6 +308,10 @@ TEST(ControlLoop, OverrunsInARowFaultWithAControlledStopAndAreResynced) {
   EXPECT_TRUE(rig.has_event(dds::EventKind::kOverrun));
   // The fault braked the crane; at shutdown the drive was disabled.
   EXPECT_TRUE(rig.loop().drive_disabled());
+  record_fault_row("control cycle overruns", "loop.overrun_fault_count overruns in a row",
+                   "braking MPC; each overrun re-synchronised on the period grid",
+                   "FAULT until RESET at rest",
+                   "ControlLoop.OverrunsInARowFaultWithAControlledStopAndAreResynced");
 }
 
 TEST(ControlLoop, AFewOverrunsAreCountedButDoNotFault) {

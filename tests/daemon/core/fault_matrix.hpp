@@ -1,7 +1,6 @@
 // The fault matrix of docs/safety.md is produced by the tests that show each
 // row: record_fault_row() writes the row (fault, detection, reaction, final
-// state, test) to $CRANED_FAULT_MATRIX_DIR, else the build's CRANED_FAULT_MATRIX_DIR
-// (build/fault-matrix/), one file per
+// state, test) to $CRANED_FAULT_MATRIX_DIR (nothing when it is not set), one file per
 // fault, only when the calling test has not failed so far; tools/fault-matrix
 // makes the table from those files and `tools/fault-matrix --check` (a ctest)
 // fails when docs/safety.md's table differs from it.
