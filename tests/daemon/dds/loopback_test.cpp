@@ -432,6 +432,9 @@ TEST(DdsLoopback, LateJoiningEventReaderGetsTheHistory) {
   ASSERT_TRUE(d.hub.post(
       make_event(EventKind::kStarted, 999, Mode::kIdle, Mode::kIdle, s, 0, "craned started")));
   d.start();
+  // The hub's STARTED and the loop's events reach the bridge by two queues:
+  // the loop's are pushed once STARTED is out, so that the order is known.
+  ASSERT_TRUE(eventually([&] { return d.bridge->stats().events_published >= 1; }));
   for (int i = 0; i < 3; ++i) {
     const EventRecord e = make_event(EventKind::kModeChange, 1000 + i, Mode::kIdle, Mode::kMoving,
                                      s, i, "event " + std::to_string(i));
