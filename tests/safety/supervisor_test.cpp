@@ -59,9 +59,9 @@ const Event* find(const SupervisorOutput& out, EventType type) {
   return nullptr;
 }
 
-const char* refusal(const SupervisorOutput& out) {
+RefusalInfo refusal(const SupervisorOutput& out) {
   const Event* e = find(out, EventType::kCommandRejected);
-  return e != nullptr && e->reason != nullptr ? e->reason : "";
+  return e != nullptr ? RefusalInfo{e->refusal, e->value, e->value2} : RefusalInfo{};
 }
 
 bool rejected(const SupervisorOutput& out, Command c) {
@@ -234,14 +234,14 @@ TEST(Supervisor, HoldingRefusesAResumeWithTheReasonUntilTheWayIsClear) {
   Rig r(s);
   r.to_holding();
   r.in.path_clear = false;
-  r.in.path_refusal = "the corridor is not clear";
+  r.in.path_refusal = {Refusal::kNotClearLongEnough, 0.4, 2.0};
   r.in.commands.resume = true;
   auto out = r.step();
   EXPECT_EQ(out.mode, Mode::kHolding);
   ASSERT_TRUE(rejected(out, Command::kResume));
-  const Event* e = find(out, EventType::kCommandRejected);
-  ASSERT_NE(e, nullptr);
-  EXPECT_STREQ(e->reason, "the corridor is not clear");
+  EXPECT_EQ(refusal(out).why, Refusal::kNotClearLongEnough);
+  EXPECT_DOUBLE_EQ(refusal(out).value, 0.4);
+  EXPECT_DOUBLE_EQ(refusal(out).value2, 2.0);
   r.in.path_clear = true;
   for (int i = 0; i < 30; ++i) EXPECT_EQ(r.step().mode, Mode::kHolding);  // no auto resume
   r.in.commands.resume = true;
@@ -254,11 +254,11 @@ TEST(Supervisor, GotoWhileHoldingMovesWhenAllowedAndIsRefusedWithTheReasonOtherw
   Rig r;
   r.to_holding();
   r.in.goto_allowed = false;
-  r.in.goto_refusal = "towards the obstacle";
+  r.in.goto_refusal = {Refusal::kNotClearLongEnough, 0.0, 2.0};
   auto out = r.go_to(3.0);
   EXPECT_EQ(out.mode, Mode::kHolding);
   ASSERT_TRUE(rejected(out, Command::kGoto));
-  EXPECT_STREQ(refusal(out), "towards the obstacle");
+  EXPECT_EQ(refusal(out).why, Refusal::kNotClearLongEnough);
   EXPECT_DOUBLE_EQ(out.target_m, 2.0);  // the target is unchanged
   r.in.goto_allowed = true;
   out = r.go_to(0.5);
@@ -279,12 +279,12 @@ TEST(Supervisor, HoldingToIdleOnStop) {
 TEST(Supervisor, UncoveredTravelBrakesThenHoldsAndAGotoTowardsAnUncoveredSideIsRefused) {
   Rig r;
   r.in.goto_allowed = false;
-  r.in.goto_refusal = "no usable scanner covers the corridor towards -x";
+  r.in.goto_refusal = {Refusal::kNotCovered, -1.0, 0.0};
   auto out = r.go_to(-1.0);
   EXPECT_EQ(out.mode, Mode::kIdle);
   ASSERT_TRUE(rejected(out, Command::kGoto));
-  EXPECT_STREQ(refusal(out),
-               "no usable scanner covers the corridor towards -x");
+  EXPECT_EQ(refusal(out).why, Refusal::kNotCovered);
+  EXPECT_DOUBLE_EQ(refusal(out).value, -1.0);
   r.in.goto_allowed = true;
   EXPECT_EQ(r.go_to(1.0).mode, Mode::kMoving);
   r.in.uncovered = true;  // the scanner of the direction of travel died

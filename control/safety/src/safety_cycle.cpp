@@ -23,15 +23,6 @@ ZoneSettings zone_settings(const CraneParams& crane, const SafeDistanceSettings&
 
 const char* side_name(int side) { return side == 1 ? "-x" : "+x"; }
 
-namespace {
-constexpr const char* kNotCovered[kSides] = {
-    "no usable scanner covers the corridor towards +x out to the look-ahead",
-    "no usable scanner covers the corridor towards -x out to the look-ahead"};
-constexpr const char* kNotClearLongEnough =
-    "the corridor towards the target has not been clear (zone at v_max) for "
-    "supervisor.clear_time_s";
-constexpr const char* kNoTarget = "no target to resume towards";
-}  // namespace
 
 ModelFingerprints SafetyCycle::expected_fingerprints(const CraneParams& crane,
                                                      const ControllersConfig& controllers,
@@ -93,16 +84,16 @@ SafetyCycle::SideZone SafetyCycle::side_zone(int side, const State& s,
 }
 
 bool SafetyCycle::way_clear(double target_m, double x_m, const CycleOutput& out,
-                            const char*& why) const {
+                            RefusalInfo& why) const {
   const double to_go = target_m - x_m;
   const int side = std::abs(to_go) <= kTargetDeadbandM ? travel_side_ : side_index(to_go < 0.0 ? -1 : 1);
   const CycleOutput::Side& k = out.sides[static_cast<std::size_t>(side)];
   if (!k.covered) {
-    why = kNotCovered[side];
+    why = {Refusal::kNotCovered, side_sign(side), 0.0};
     return false;
   }
   if (!k.clear || k.clear_for_s < settings_.supervisor.clear_time_s - 1e-9) {
-    why = kNotClearLongEnough;
+    why = {Refusal::kNotClearLongEnough, k.clear_for_s, settings_.supervisor.clear_time_s};
     return false;
   }
   return true;
@@ -228,14 +219,14 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
       const double to_go = in.commands.target_m - x;
       const int side = std::abs(to_go) <= kTargetDeadbandM ? -1 : side_index(to_go < 0.0 ? -1 : 1);
       sup_in.goto_allowed = side < 0 || in.covered[static_cast<std::size_t>(side)];
-      if (!sup_in.goto_allowed) sup_in.goto_refusal = kNotCovered[side];
+      if (!sup_in.goto_allowed) sup_in.goto_refusal = {Refusal::kNotCovered, side_sign(side), 0.0};
     }
   }
   if (mode_before == Mode::kHolding) {
     if (sup_out_.has_target) {
       sup_in.path_clear = way_clear(sup_out_.target_m, x, out, sup_in.path_refusal);
     } else {
-      sup_in.path_refusal = kNoTarget;
+      sup_in.path_refusal = {Refusal::kNotInMode, 0.0, 0.0};
     }
   }
   supervisor_.step(sup_in, sup_out_);
@@ -246,7 +237,10 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     nominal_->start(s, in.t_s);
     arrived_ = false;
   }
-  if (sup_out_.start_braking) braking_->start(s, in.t_s);
+  if (sup_out_.start_braking || (braking_start_pending_ && sup_out_.actuation == Actuation::kBraking)) {
+    braking_->start(s, in.t_s);
+  }
+  braking_start_pending_ = false;
   Actuation act = sup_out_.actuation;
   if (act == Actuation::kHold) act = last_actuation_;
   double force = 0.0;

@@ -57,14 +57,16 @@ void Supervisor::enter(Mode to, const SupervisorInput& in, SupervisorOutput& out
   mode_ = to;
 }
 
-void Supervisor::reject(Command c, const SupervisorInput& in, SupervisorOutput& out,
-                        const char* reason) {
+void Supervisor::reject(Command c, const SupervisorInput& in, SupervisorOutput& out, Refusal why,
+                        double value, double value2) {
   Event e;
-  e.reason = reason;
   e.type = EventType::kCommandRejected;
+  e.refusal = why;
   e.t_s = in.t_s;
   e.from = e.to = mode_;
   e.command = c;
+  e.value = value;
+  e.value2 = value2;
   out.events.push(e);
 }
 
@@ -84,17 +86,18 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
   const bool tripped = mode_ != before;  // e-stop or fault this cycle: other commands wait
 
   if (tripped) {
-    if (c.go_to) reject(Command::kGoto, in, out);
-    if (c.stop && !c.estop) reject(Command::kStop, in, out);
-    if (c.resume) reject(Command::kResume, in, out);
-    if (c.reset) reject(Command::kReset, in, out);
+    if (c.go_to) reject(Command::kGoto, in, out, Refusal::kTripped);
+    if (c.stop && !c.estop) reject(Command::kStop, in, out, Refusal::kTripped);
+    if (c.resume) reject(Command::kResume, in, out, Refusal::kTripped);
+    if (c.reset) reject(Command::kReset, in, out, Refusal::kTripped);
   } else {
     switch (mode_) {
       case Mode::kIdle:
         if (c.resume) reject(Command::kResume, in, out);
         if (c.reset) reject(Command::kReset, in, out);
         if (c.go_to && !in.goto_allowed) {
-          reject(Command::kGoto, in, out, in.goto_refusal);
+          reject(Command::kGoto, in, out, in.goto_refusal.why, in.goto_refusal.value,
+                 in.goto_refusal.value2);
         } else if (c.go_to) {
           has_target_ = true;
           target_m_ = c.target_m;
@@ -138,7 +141,8 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
           if (c.go_to) reject(Command::kGoto, in, out);
           enter(Mode::kBraking, in, out);
         } else if (c.go_to && !in.goto_allowed) {
-          reject(Command::kGoto, in, out, in.goto_refusal);
+          reject(Command::kGoto, in, out, in.goto_refusal.why, in.goto_refusal.value,
+                 in.goto_refusal.value2);
         } else if (c.go_to) {
           target_m_ = c.target_m;
           out.start_nominal = true;
@@ -177,25 +181,29 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
             enter(Mode::kMoving, in, out);
             break;
           }
-          reject(Command::kGoto, in, out, in.goto_refusal);
+          reject(Command::kGoto, in, out, in.goto_refusal.why, in.goto_refusal.value,
+                 in.goto_refusal.value2);
         }
         if (in.path_clear && (s_.auto_resume || c.resume)) {
           reason_ = BrakeReason::kNone;
           enter(Mode::kMoving, in, out);
         } else if (c.resume) {
-          reject(Command::kResume, in, out, in.path_refusal);
+          reject(Command::kResume, in, out, in.path_refusal.why, in.path_refusal.value,
+                 in.path_refusal.value2);
         }
         break;
       }
 
       case Mode::kFault:
       case Mode::kEstop:
-        if (c.go_to) reject(Command::kGoto, in, out);
-        if (c.stop) reject(Command::kStop, in, out);
-        if (c.resume) reject(Command::kResume, in, out);
+        if (c.go_to) reject(Command::kGoto, in, out, Refusal::kLatched);
+        if (c.stop) reject(Command::kStop, in, out, Refusal::kLatched);
+        if (c.resume) reject(Command::kResume, in, out, Refusal::kLatched);
         if (c.reset) {
-          if (!in.at_rest || (mode_ == Mode::kFault && in.fault)) {
-            reject(Command::kReset, in, out);
+          if (!in.at_rest) {
+            reject(Command::kReset, in, out, Refusal::kNotAtRest);
+          } else if (mode_ == Mode::kFault && in.fault) {
+            reject(Command::kReset, in, out, Refusal::kFaultPresent);
           } else if (in.fault) {  // reset of an e-stop while a fault is present
             reason_ = BrakeReason::kFault;
             enter(Mode::kFault, in, out);

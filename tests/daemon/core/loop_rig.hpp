@@ -30,6 +30,13 @@ inline void make_ideal_sensors(YAML::Node& root) {
   d["trolley_drive"]["parameters"]["velocity_noise_std_mps"] = 0.0;
 }
 
+/// craned starts latched in FAULT unless startup.armed: armed, in IDLE,
+/// without the demo's GOTO (a test that sends its own commands).
+inline void armed_without_goto(YAML::Node& root) {
+  root["startup"] = YAML::Node(YAML::NodeType::Map);
+  root["startup"]["armed"] = true;
+}
+
 class LoopRig {
  public:
   explicit LoopRig(const std::function<void(YAML::Node&)>& edit = {}) {
@@ -96,6 +103,10 @@ class LoopRig {
   /// Scanner i of drivers.range_scanners (0: front, 1: rear in config/craned.yaml).
   drivers::sim::SimLidar& lidar(std::size_t i = 0) {
     return dynamic_cast<drivers::sim::SimLidar&>(*system_.range_scanners.at(i));
+  }
+  /// The same fault in every scanner (all of them stale: no perception at all).
+  void fault_all_lidars(drivers::sim::SensorFault fault) {
+    for (std::size_t i = 0; i < system_.range_scanners.size(); ++i) lidar(i).inject_fault(fault);
   }
   drivers::sim::SimDrive& drive() {
     return dynamic_cast<drivers::sim::SimDrive&>(*system_.trolley_drive);

@@ -11,6 +11,7 @@
 #include <random>
 #include <string>
 
+#include "fault_matrix.hpp"
 #include "loop_rig.hpp"
 
 namespace craned::daemon {
@@ -113,13 +114,18 @@ TEST(Perception, ReverseTravelTowardsABoxBrakesInTimeAndHolds) {
   EXPECT_TRUE(r.obstacle_present);
   EXPECT_NEAR(r.obstacle_distance_m, r.x_m - 0.8, 0.02);  // along -x
   std::printf("reverse: holds with the payload %.3f m before the box\n", closest_m);
+  record_fault_row("obstacle in the way of reverse (-x) travel",
+                   "rear scanner: the -x corridor, watched as the side of the target",
+                   "braking controller when d <= L (zone computed in the -x frame)",
+                   "HOLDING before the obstacle",
+                   "Perception.ReverseTravelTowardsABoxBrakesInTimeAndHolds");
 }
 
 TEST(Perception, WithOnlyAForwardScannerReverseMotionIsRefusedWithTheReason) {
   LoopRig rig([](YAML::Node& root) {
     only_front_scanner(root);
     set_world(root, 2.0, {Box{0.6}});
-    root.remove("startup");
+    root["startup"].remove("goto_m");  // armed, no move
   });
   for (int i = 0; i < 5; ++i) rig.step();
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.0)));
@@ -137,6 +143,12 @@ TEST(Perception, WithOnlyAForwardScannerReverseMotionIsRefusedWithTheReason) {
   EXPECT_EQ(verdict(rig, 2, &applied), "GOTO target_m = 2.5 m applied");
   EXPECT_TRUE(applied);
   EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+  record_fault_row("GOTO towards a direction no scanner covers",
+                   "coverage check: the corridor's sample points out to look_ahead_m are in no "
+                   "usable scanner's field of view",
+                   "GOTO refused: no usable scanner covers the corridor towards -x",
+                   "unchanged (IDLE), no motion",
+                   "Perception.WithOnlyAForwardScannerReverseMotionIsRefusedWithTheReason");
 }
 
 // A person steps in behind the reversing crane, ~1 m behind it.
@@ -164,6 +176,10 @@ TEST(Perception, APersonSteppingInBehindAReversingCraneIsBrakedFor) {
   EXPECT_TRUE(holding_at_rest(rig.records().back()));
   EXPECT_GT(closest_m, 0.0);
   std::printf("stepping in behind: holds %.3f m before the person\n", closest_m);
+  record_fault_row("person stepping in behind a reversing crane",
+                   "rear scanner, -x corridor (both corridors tracked every scan)",
+                   "braking controller when d <= L", "HOLDING before the person",
+                   "Perception.APersonSteppingInBehindAReversingCraneIsBrakedFor");
 }
 
 // The rear scanner dies while the crane reverses: its coverage is gone, the
@@ -205,6 +221,12 @@ TEST(Perception, AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredW
   EXPECT_EQ(verdict(rig, 3, &applied), "GOTO target_m = 2.5 m applied");
   EXPECT_TRUE(applied);
   EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+  record_fault_row("one of two scanners stale or blind during travel towards its side",
+                   "its freshness monitor trips (max_stale_cycles): its coverage is removed",
+                   "braking controller (BrakeReason uncovered, event \"no usable scanner covers "
+                   "the direction of travel\"); no loop fault",
+                   "HOLDING; GOTO/RESUME towards that side refused, away accepted",
+                   "Perception.AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredWayIsOpen");
 }
 
 TEST(Perception, TheOnlyScannerDyingIsALoopFault) {
@@ -279,9 +301,13 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
     EXPECT_LT(payload_max_x(rig), face);
     bool applied = true;
     EXPECT_THAT(verdict(rig, 1, &applied),
-                ::testing::HasSubstr("RESUME refused: the corridor towards the target has not "
-                                     "been clear"));
+                ::testing::HasSubstr("RESUME refused: corridor clear for 0.00 s of 2.00 s"));
     EXPECT_FALSE(applied);
+    record_fault_row("long hold in front of a standing person (speed noise, sensor noise)",
+                     "both corridors tracked every scan, whatever the speed's sign",
+                     "RESUME refused (corridor clear for 0 s of clear_time_s), auto_resume waits",
+                     "HOLDING, the person reported in every cycle",
+                     "Perception.ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld");
     std::printf("trial %d: %s face %.2f m, noise %.4f m: hold 60 s, |v| <= %.4f m/s "
                 "(sigma_v %.4f), mean %+.5f m/s\n",
                 trial, b.circle ? "circle" : "box", face, noise, worst_v, sigma_v, sum_v / 1200.0);
@@ -297,8 +323,7 @@ TEST(Perception, AGotoWhileHoldingIsAcceptedAwayFromThePersonAndRefusedTowardsTh
   rig.step();
   bool applied = true;
   EXPECT_THAT(verdict(rig, 1, &applied),
-              ::testing::HasSubstr("GOTO refused: the corridor towards the target has not "
-                                   "been clear"));
+              ::testing::HasSubstr("GOTO refused: corridor clear for 0.00 s of 2.00 s"));
   EXPECT_FALSE(applied);
   EXPECT_EQ(rig.loop().mode(), Mode::kHolding);
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 2, 0.0)));
@@ -318,8 +343,7 @@ TEST(Perception, ResumeIsAcceptedOnlyAfterThePersonHasBeenGoneForTheClearTime) {
   rig.step();
   bool applied = true;
   EXPECT_THAT(verdict(rig, 1, &applied),
-              ::testing::HasSubstr("has not been clear (zone at v_max) for "
-                                   "supervisor.clear_time_s"));
+              ::testing::HasSubstr("RESUME refused: corridor clear for 0."));
   EXPECT_FALSE(applied);
   const double clear_time = rig.config().safety.supervisor.clear_time_s;
   ASSERT_TRUE(rig.step_until(

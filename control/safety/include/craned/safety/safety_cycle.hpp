@@ -141,6 +141,12 @@ class SafetyCycle {
   CycleOutput step(const CycleInput& in);
 
   Mode mode() const { return supervisor_.mode(); }
+  /// Before the first step: the supervisor starts latched in FAULT
+  /// (Supervisor::start_latched; the daemon does, unless startup.armed).
+  void start_latched() {
+    supervisor_.start_latched();
+    braking_start_pending_ = true;  // the braking controller holds it from the first step
+  }
   const LearnedModel& model() const { return model_; }
   const SafetySettings& settings() const { return settings_; }
   const CraneParams& crane() const { return crane_; }
@@ -160,7 +166,7 @@ class SafetyCycle {
   };
   SideZone side_zone(int side, const State& s, double obstacle_velocity_mps) const;
   /// Is the way to `target_m` clear (HOLDING)? Sets `why` when not.
-  bool way_clear(double target_m, double x_m, const CycleOutput& out, const char*& why) const;
+  bool way_clear(double target_m, double x_m, const CycleOutput& out, RefusalInfo& why) const;
 
   std::array<ObstacleTracker, kSides> trackers_;
   std::array<bool, kSides> moving_towards_{};
@@ -172,6 +178,7 @@ class SafetyCycle {
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold
   bool arrived_ = false;                        // the nominal controller's at_rest, last step
+  bool braking_start_pending_ = false;          // started latched: start braking at the first step
 };
 
 }  // namespace craned::safety

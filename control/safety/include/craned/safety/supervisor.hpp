@@ -31,7 +31,11 @@
 //   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
 //   FAULT   --reset, at rest and the fault input cleared------------> IDLE
 //   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input is set)
-// A command that does not apply in the current mode is rejected with an event.
+//   (start) --start_latched(): FAULT before the first step, so that a
+//             daemon comes up (and restarts) with no motion until a RESET
+// A command that does not apply in the current mode is rejected with an
+// event that says why (Refusal, and for RESUME how long the corridor has
+// been clear of how long it must be).
 // Priority within one cycle: estop > fault > everything else.
 //
 // Threads: real-time cycle.
@@ -54,24 +58,42 @@ enum class EventType : std::uint8_t {
   kBrakeDecision,    ///< value: obstacle distance d (m), value2: zone length L (m)
   kUnavoidable,      ///< value: predicted impact speed (m/s), value2: d (m)
   kArrived,          ///< the nominal controller reached its target
-  kCommandRejected,  ///< command: which one; reason: why (static text, or null: wrong mode)
+  kCommandRejected,  ///< command: which one; refusal: why
   kCoverageLost,     ///< braking: the direction of travel is not covered by any scanner
 };
 /// "MODE_CHANGE", "BRAKE_DECISION", "UNAVOIDABLE", "ARRIVED",
 /// "COMMAND_REJECTED", "COVERAGE_LOST" (the IDL's EVENT_* names where it has one).
 const char* to_string(EventType e);
 
+/// Why a command was rejected (EventType::kCommandRejected).
+enum class Refusal : std::uint8_t {
+  kNotInMode,      ///< the command does not apply in this mode
+  kTripped,        ///< an ESTOP or a fault took over in this very cycle
+  kLatched,        ///< FAULT / ESTOP: only RESET applies
+  kNotAtRest,      ///< RESET while the crane still moves or swings
+  kFaultPresent,   ///< RESET of FAULT while the fault input is still set
+  kNotClearLongEnough,  ///< RESUME, GOTO while HOLDING: the corridor towards the target;
+                        ///< value = clear so far (s), value2 = clear_time_s
+  kNotCovered,          ///< GOTO, RESUME: no usable scanner covers the corridor towards the
+                        ///< target; value = its direction (+1: +x, -1: -x)
+};
+
+/// A refusal with its values (as in Event), for SupervisorInput.
+struct RefusalInfo {
+  Refusal why = Refusal::kNotInMode;
+  double value = 0.0;
+  double value2 = 0.0;
+};
+
 struct Event {
   EventType type = EventType::kModeChange;
+  Refusal refusal = Refusal::kNotInMode;  ///< kCommandRejected only
   double t_s = 0.0;
   Mode from = Mode::kIdle;
   Mode to = Mode::kIdle;
   Command command = Command::kNone;
   double value = 0.0;
   double value2 = 0.0;
-  /// kCommandRejected: why, when the mode alone does not say (a static string;
-  /// null = "does not apply in this mode").
-  const char* reason = nullptr;
 };
 
 /// A fixed-size list of the events of one cycle (no allocation).
@@ -123,9 +145,9 @@ struct SupervisorInput {
   bool uncovered = false;         ///< MOVING: travelling towards a side no scanner covers
   bool goto_allowed = true;       ///< this cycle's GOTO: IDLE/MOVING its direction is
                                   ///< covered; HOLDING its way is clear (as path_clear)
-  const char* goto_refusal = nullptr;  ///< why not (static text)
+  RefusalInfo goto_refusal;       ///< why not
   bool path_clear = false;        ///< HOLDING: the way to the present target is clear
-  const char* path_refusal = nullptr;  ///< why not (static text)
+  RefusalInfo path_refusal;       ///< why not
 };
 
 /// Which controller drives the trolley this cycle.
@@ -162,11 +184,19 @@ class Supervisor {
   }
   Mode mode() const { return mode_; }
   const SupervisorSettings& settings() const { return s_; }
+  /// Before the first step: start latched in FAULT (no event; the caller
+  /// reports the mode it starts in). Only a RESET at rest with the fault
+  /// input clear leaves it.
+  void start_latched() {
+    mode_ = Mode::kFault;
+    reason_ = BrakeReason::kFault;
+    has_target_ = false;
+  }
 
  private:
   void enter(Mode to, const SupervisorInput& in, SupervisorOutput& out);
   void reject(Command c, const SupervisorInput& in, SupervisorOutput& out,
-              const char* reason = nullptr);
+              Refusal why = Refusal::kNotInMode, double value = 0.0, double value2 = 0.0);
 
   SupervisorSettings s_;
   Mode mode_ = Mode::kIdle;

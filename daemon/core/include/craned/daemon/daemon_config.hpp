@@ -16,7 +16,10 @@
 //                          craned::safety::read_safety_settings (the learned
 //                          model file is safe_distance.file)
 //   controllers:           normal: fast | mpc | ua;  braking: optimal | paper | ua
-//   startup:               optional goto_m: a GOTO issued once the drivers are active
+//   startup:               optional armed (default false: craned starts latched
+//                          in FAULT, no motion until an operator's RESET; true:
+//                          IDLE, for the simulated demo only) and goto_m (a
+//                          GOTO in the first cycle with a scan; needs armed: true)
 //   drivers:               swing_sensor, range_scanners (a list), trolley_drive; each
 //                          either `type: <built-in>` or `plugin: <path.so>`,
 //                          plus an optional `parameters:` mapping for configure();
@@ -119,6 +122,7 @@ struct LoopConfig {
   int priority = 80;            ///< SCHED_FIFO 1..99; 0 = normal scheduling on purpose
   int cpu = -1;                 ///< CPU of the control thread; -1 = any
   int overrun_fault_count = 3;  ///< this many overruns in a row: FAULT
+  int controller_fault_cycles = 3;  ///< the active controller failing this many cycles in a row: FAULT
   std::size_t heap_prefault_bytes = 16u << 20;
   std::size_t stack_prefault_bytes = 256u << 10;
   StalenessConfig staleness;
@@ -141,10 +145,14 @@ struct DaemonConfig {
   std::string braking_kind;  ///< "optimal" | "paper" | "ua"
   safety::SafetySettings safety;
   int safe_distance_file_line = 0;  ///< line of safe_distance.file, for the model's errors
-  std::optional<double> startup_goto_m;
+  /// startup.armed: true: start in IDLE (the simulated demo); otherwise (the
+  /// default, and every crane) start latched in FAULT until an operator's RESET.
+  bool startup_armed = false;
+  std::optional<double> startup_goto_m;  ///< only with startup_armed
   DriversConfig drivers;
   std::optional<drivers::sim::SimWorldConfig> world;  ///< present iff `world:` is
   perception::ObstacleDetectorConfig perception;
+  int look_ahead_line = 0;  ///< line of perception.look_ahead_m (checked against the model in build_system)
   SwingObserverConfig estimator;
   LoopConfig loop;
   TravelLimits travel;
