@@ -7,7 +7,8 @@
 //             theta_dot from the swing observer at the encoder's stamp; each
 //             carried from its own stamp to the cycle's time; re-initialised
 //             instead of predicted across a gap;
-//   perceive  the nearest obstacle in the corridor from the newest scan;
+//   perceive  the nearest obstacle in both corridors (+x, -x) from every
+//             scanner's newest scan, and which corridors are covered;
 //   decide    the fault input (stale streams, implausible values, drive not
 //             enabled or stopped by itself (EMCY 0x8250 / 0x8130), overruns
 //             in a row, an invalid estimate, a state outside the learned
