@@ -105,6 +105,11 @@ void refusal_text(char (&reason)[N], const safety::Event& e, const CycleRecord& 
       append_fixed(reason, e.value2, 2);
       rt::append_text(reason, " s");
       break;
+    case safety::Refusal::kNotCovered:
+      rt::append_text(reason, "no usable scanner covers the corridor towards ");
+      rt::append_text(reason, e.value < 0.0 ? "-x" : "+x");
+      rt::append_text(reason, " out to the look-ahead");
+      break;
   }
 }
 }  // namespace
@@ -197,7 +202,6 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       channels_(channels),
       telemetry_(telemetry),
       swing_monitor_(config.loop.staleness.swing_sensor),
-      scanner_monitor_(config.loop.staleness.range_scanner),
       drive_monitor_(config.loop.staleness.trolley_drive),
       estimator_(config.crane, config.estimator, config.loop.delay_compensation,
                  StateEstimatorLimits::from_staleness(config.loop.period_s,
@@ -208,6 +212,15 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
   const auto& st = config.loop.staleness;
   estimate_grace_cycles_ = static_cast<std::uint64_t>(
       std::max(st.swing_sensor.max_stale_cycles, st.trolley_drive.max_stale_cycles) + 1);
+  scanners_.resize(system_.range_scanners.size());
+  for (ScannerState& k : scanners_) k.monitor = FreshnessMonitor(config.loop.staleness.range_scanner);
+}
+
+bool ControlLoop::all_scanners_tripped() const {
+  for (const ScannerState& k : scanners_) {
+    if (!k.monitor.tripped()) return false;
+  }
+  return true;
 }
 
 void ControlLoop::start(TimeNs epoch_ns) {
@@ -227,7 +240,9 @@ void ControlLoop::push_event(const dds::EventRecord& e) {
 }
 
 void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
-  if (startup_goto_pending_) {
+  // The start-up GOTO waits for the first scan: until then no direction is
+  // covered, and it would be refused (craned/safety/safety_cycle.hpp).
+  if (startup_goto_pending_ && have_scan_) {
     commands.go_to = true;
     commands.target_m = *config_.startup_goto_m;
     startup_goto_pending_ = false;
@@ -321,6 +336,10 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
         push_event(dds::make_event(dds::EventKind::kUnavoidable, stamp, s.mode, s.mode, s, e.value,
                                    "obstacle closer than the braking reach"));
         break;
+      case safety::EventType::kCoverageLost:
+        push_event(dds::make_event(dds::EventKind::kBrakeDecision, stamp, s.mode, s.mode, s, 0.0,
+                                   "no usable scanner covers the direction of travel"));
+        break;
       case safety::EventType::kArrived:
         push_event(dds::make_event(dds::EventKind::kInfo, stamp, s.mode, s.mode, s, rec.target_m,
                                    "arrived at the target"));
@@ -357,10 +376,14 @@ ControlLoop::Inputs ControlLoop::read_inputs(TimeNs now_ns) {
   Inputs in;
   in.swing = system_.swing_sensor->read(now_ns);
   in.drive = system_.trolley_drive->read(now_ns);
-  const std::uint32_t last_scan_sequence = scan_.header.sequence;
-  const bool had_scan = have_scan_;
-  if (system_.range_scanner->read(now_ns, scan_)) have_scan_ = true;
-  in.new_scan = have_scan_ && (!had_scan || scan_.header.sequence != last_scan_sequence);
+  for (std::size_t i = 0; i < scanners_.size(); ++i) {
+    ScannerState& k = scanners_[i];
+    const std::uint32_t last_scan_sequence = k.scan.header.sequence;
+    const bool had_scan = k.have_scan;
+    if (system_.range_scanners[i]->read(now_ns, k.scan)) k.have_scan = true;
+    k.new_scan = k.have_scan && (!had_scan || k.scan.header.sequence != last_scan_sequence);
+    have_scan_ = have_scan_ || k.have_scan;
+  }
 
   const double theta = in.swing.theta_rad;
   const bool swing_plausible = std::isfinite(theta) && std::abs(theta) <= pl.max_swing_rad &&
@@ -393,34 +416,41 @@ void ControlLoop::estimate(const Inputs& in, TimeNs now_ns) {
 }
 
 // 3. The obstacle from the newest scan (detected once per new scan).
-void ControlLoop::perceive(const Inputs& in, TimeNs now_ns) {
+void ControlLoop::perceive(const Inputs& /*in*/, TimeNs now_ns) {
+  // Every scanner's new scan, both corridors: which side can brake the crane
+  // is the safety cycle's choice, from the commanded motion (never from the
+  // sign of a noisy speed; craned/safety/safety_cycle.hpp).
   const State& state = estimator_.state();
-  const double v = estimator_.sampled_v_mps();
-  if (std::abs(v) > 1e-3) direction_ = v > 0.0 ? 1 : -1;
-  if (have_target_) direction_ = target_m_ >= estimator_.sampled_x_m() ? 1 : -1;
-  bool scan_usable = true;
-  if (have_scan_) {
-    if (in.new_scan) {
-      const perception::ObstacleDetection m =
-          system_.detector->detect(scan_, state(kTheta), direction_);
-      scan_degraded_ = m.degraded;
-      obstacle_.present = m.present;
-      obstacle_.distance_m = m.distance_m;
-      obstacle_.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
-      // Where the trolley was when the scan was taken (not extrapolated
-      // back at today's speed: that is wrong while it brakes).
-      obstacle_.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
+  for (std::size_t i = 0; i < scanners_.size(); ++i) {
+    ScannerState& k = scanners_[i];
+    perception::ObstacleDetector& detector = *system_.detectors[i];
+    if (k.have_scan && k.new_scan) {
+      k.degraded = false;
+      for (int side = 0; side < safety::kSides; ++side) {
+        const auto j = static_cast<std::size_t>(side);
+        const int direction = side == 0 ? 1 : -1;
+        const perception::ObstacleDetection m = detector.detect(k.scan, state(kTheta), direction);
+        // Blind where it looks (its field of view reaches that corridor): unusable.
+        if (m.degraded && detector.coverage_mask(k.scan, direction) != 0) k.degraded = true;
+        k.coverage[j] = m.coverage_mask;
+        safety::ObstacleMeasurement& o = k.obstacles[j];
+        o.present = m.present;
+        o.distance_m = m.distance_m;
+        o.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
+        // Where the trolley was when the scan was taken (not extrapolated
+        // back at today's speed: that is wrong while it brakes).
+        o.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
+      }
     }
-    scan_usable = !scan_degraded_;
+    k.monitor.check(k.have_scan, k.scan.header, now_ns, !k.have_scan || !k.degraded);
   }
-  scanner_monitor_.check(have_scan_, scan_.header, now_ns, scan_usable);
 }
 
 std::uint32_t ControlLoop::fault_input(const Inputs& in) const {
   std::uint32_t flags = 0;
   if (swing_monitor_.tripped()) flags |= kFaultSwingStale;
   if (in.swing_implausible) flags |= kFaultSwingImplausible;
-  if (scanner_monitor_.tripped()) flags |= kFaultScannerStale;
+  if (all_scanners_tripped()) flags |= kFaultScannerStale;
   if (drive_monitor_.tripped()) flags |= kFaultDriveStale;
   if (in.drive_implausible) flags |= kFaultDriveImplausible;
   // The drive off on purpose (shutdown, ESTOP at rest) is no fault.
@@ -459,7 +489,27 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   }
   in.state = d.estimate_ok ? state : last_valid_state_;
   d.at_rest = d.estimate_ok && config_.safety.rest.at_rest(config_.crane, estimator_.state());
-  in.obstacle = obstacle_;
+  // Fused in crane coordinates, each scan with its own stamp: per side the
+  // nearest obstacle (in the world frame, at its scan's stamp) among the
+  // scanners that are not tripped, and the OR of their coverage.
+  for (int side = 0; side < safety::kSides; ++side) {
+    const auto j = static_cast<std::size_t>(side);
+    const double dir = safety::side_sign(side);
+    std::uint64_t mask = 0;
+    const safety::ObstacleMeasurement* nearest = nullptr;
+    for (const ScannerState& k : scanners_) {
+      if (!k.have_scan || k.monitor.tripped()) continue;
+      mask |= k.coverage[j];
+      const safety::ObstacleMeasurement& o = k.obstacles[j];
+      if (!o.present) continue;
+      if (nearest == nullptr || dir * o.trolley_x_m + o.distance_m <
+                                    dir * nearest->trolley_x_m + nearest->distance_m) {
+        nearest = &o;
+      }
+    }
+    in.obstacles[j] = nearest != nullptr ? *nearest : safety::ObstacleMeasurement{};
+    in.covered[j] = perception::ObstacleDetector::covered(mask);
+  }
   take_commands(in.commands, now_ns);
 
   // A RESET at rest with nothing wrong but the drive's own state (tripped,
@@ -632,10 +682,14 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   fill_record(in, d, now_ns, rec);
 
   counters_.swing_stale = swing_monitor_.stale_total();
-  counters_.scanner_stale = scanner_monitor_.stale_total();
+  counters_.scanner_stale = 0;
+  counters_.scanner_lost = 0;
+  for (const ScannerState& k : scanners_) {
+    counters_.scanner_stale += k.monitor.stale_total();
+    counters_.scanner_lost += k.monitor.lost_total();
+  }
   counters_.drive_stale = drive_monitor_.stale_total();
   counters_.swing_lost = swing_monitor_.lost_total();
-  counters_.scanner_lost = scanner_monitor_.lost_total();
   counters_.drive_lost = drive_monitor_.lost_total();
   counters_.estimator_reinitialisations = estimator_.reinitialisations();
   counters_.carries_cut = estimator_.compensator().horizon_limited();

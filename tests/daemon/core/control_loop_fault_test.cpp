@@ -268,7 +268,7 @@ TEST(FailSafeLoop, EstopWithAnInvalidStateIsTheDrivesQuickStop) {
 TEST(FailSafeLoop, ResetWhileTheFaultIsPresentNamesTheCause) {
   LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
   rig.step();
-  rig.lidar().inject_fault(drivers::sim::SensorFault::kStale);
+  rig.fault_all_lidars(drivers::sim::SensorFault::kStale);
   for (int i = 0; i < 10; ++i) rig.step();
   send(rig, dds::CommandKind::kReset, 1);
   rig.step();
@@ -293,9 +293,9 @@ TEST(FailSafeLoop, ResumeRefusedSaysHowLongTheCorridorHasBeenClear) {
 TEST(FailSafeLoop, ResetWhileMovingSaysNotAtRest) {
   LoopRig rig;
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.25; }, 200));
-  rig.lidar().inject_fault(drivers::sim::SensorFault::kStale);
+  rig.fault_all_lidars(drivers::sim::SensorFault::kStale);
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kFault; }, 20));
-  rig.lidar().inject_fault(drivers::sim::SensorFault::kNone);
+  rig.fault_all_lidars(drivers::sim::SensorFault::kNone);
   send(rig, dds::CommandKind::kReset, 1);
   rig.step();
   ASSERT_NE(verdict(rig, 1), nullptr);
