@@ -34,6 +34,13 @@ if(TARGET craned_alloc_counter)
     LIBS craned_daemon_core craned_alloc_counter)
 endif()
 
+# The busy soak: one simulated hour, random obstacles and GOTOs both ways
+# (not in the sanitizer pass: an hour of cycles).
+craned_integration_test(daemon_soak_test
+  SOURCES soak_test.cpp
+  LIBS craned_daemon_core
+  LABELS soak)
+
 # craned's loop in simulated time against crane-scenario on the paper's scenario.
 craned_integration_test(daemon_sim_vs_scenario_test
   SOURCES sim_vs_scenario_test.cpp

@@ -83,6 +83,12 @@ class LoopRig {
     dds::StateRecord s;
     while (channels_->state.try_pop(s)) states_.push_back(s);
   }
+  /// Forgets what was collected (a long run keeps only the newest cycle).
+  void clear_collected() {
+    records_.clear();
+    events_.clear();
+    states_.clear();
+  }
   bool has_event(dds::EventKind kind) const {
     for (const auto& e : events_) {
       if (e.kind == kind) return true;
