@@ -106,7 +106,8 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     nominal_->start(s, in.t_s);
     arrived_ = false;
   }
-  if (sup_out_.start_braking || (braking_start_pending_ && sup_out_.actuation == Actuation::kBraking)) {
+  if (sup_out_.start_braking ||
+      (braking_start_pending_ && sup_out_.actuation == Actuation::kBraking)) {
     braking_->start(s, in.t_s);
   }
   braking_start_pending_ = false;

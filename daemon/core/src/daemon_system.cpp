@@ -4,10 +4,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "craned/safety/danger_zone.hpp"
-
 #include "craned/drivers/builtin.hpp"
 #include "craned/drivers/sim/lidar.hpp"
+#include "craned/safety/danger_zone.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
 
 namespace craned::daemon {

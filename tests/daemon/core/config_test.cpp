@@ -384,8 +384,10 @@ TEST(DaemonConfig, OutOfRangeValues) {
       {"loop", "period_s", "0.02", "loop.period_s: = 0.020000 s must equal crane.period_s"},
       {"estimator", "angle_noise_rad", "0", "estimator.angle_noise_rad: must be in (0, 0.1]"},
       {"startup", "goto_m", "7.5", "startup.goto_m: must be in [-0.5, 3], got 7.5"},
-      {"loop", "controller_fault_cycles", "0", "loop.controller_fault_cycles: must be in [1, 10], got 0"},
-      {"loop", "controller_fault_cycles", "11", "loop.controller_fault_cycles: must be in [1, 10], got 11"},
+      {"loop", "controller_fault_cycles", "0",
+       "loop.controller_fault_cycles: must be in [1, 10], got 0"},
+      {"loop", "controller_fault_cycles", "11",
+       "loop.controller_fault_cycles: must be in [1, 10], got 11"},
       {"loop", "overrun_fault_count", "11", "loop.overrun_fault_count: must be in [1, 10], got 11"},
       {"travel", "x_max_m", "-1", "travel.x_max_m: must be greater than x_min_m"},
       {"dds", "domain_id", "400", "dds.domain_id: must be in [0, 230], got 400"},
@@ -415,7 +417,6 @@ TEST(DaemonConfig, OutOfRangeValues) {
   }
 }
 
-
 // Issue 9, item 5: the values that would switch safety off are refused, each
 // with its field and value.
 TEST(DaemonConfig, CeilingsThatKeepTheMonitorsSafe) {
@@ -433,7 +434,8 @@ TEST(DaemonConfig, CeilingsThatKeepTheMonitorsSafe) {
        "loop.staleness.range_scanner.max_stale_cycles: must be in [1, 10], got 1000"},
       {"loop.plausibility.max_speed_mps", "100",
        "max_speed_mps = 100.000000 must be at most 2 x crane.v_max_mps = 0.600000"},
-      {"loop.plausibility.max_swing_rad", "1.2", "max_swing_rad = 1.200000 must be at most 0.5 rad"},
+      {"loop.plausibility.max_swing_rad", "1.2",
+       "max_swing_rad = 1.200000 must be at most 0.5 rad"},
       {"loop.plausibility.max_swing_step_rad", "0.4",
        "max_swing_step_rad = 0.400000 must be at most max_swing_rad = 0.350000"},
   };
@@ -506,7 +508,8 @@ TEST(DaemonConfig, StartupGotoNeedsArmedAndTheCraneConfigHasNoStartup) {
   // The crane's configuration never arms itself.
   std::ifstream in(testing::source_path("config/craned-hw.yaml"));
   const YAML::Node hw = YAML::Load(in);
-  EXPECT_FALSE(hw["startup"].IsDefined()) << "config/craned-hw.yaml must not have a startup section";
+  EXPECT_FALSE(hw["startup"].IsDefined())
+      << "config/craned-hw.yaml must not have a startup section";
   const DaemonConfig sim = load_daemon_config(testing::source_path("config/craned.yaml"));
   EXPECT_TRUE(sim.startup_armed) << "the simulated demo arms itself";
 }

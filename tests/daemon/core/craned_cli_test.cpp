@@ -119,11 +119,11 @@ TEST(CranedCli, SimulatedTimeRunWritesTheSummaryAndTheLog) {
                         summary + " --log " + csv);
   ASSERT_EQ(o.exit_code, 0) << o.output;
   const std::string json = read_file(summary);
-  for (const char* key : {"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m",
-                          "min_clearance_m", "collision", "max_swing_rad", "max_swing_braking_rad",
-                          "stop_time_s", "cycles", "overruns", "latency_us_p50", "latency_us_p99",
-                          "latency_us_max", "exec_us_p50", "exec_us_p99", "exec_us_max",
-                          "final_mode", "faults_by_cause"}) {
+  for (const char* key :
+       {"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m", "min_clearance_m",
+        "collision", "max_swing_rad", "max_swing_braking_rad", "stop_time_s", "cycles", "overruns",
+        "latency_us_p50", "latency_us_p99", "latency_us_max", "exec_us_p50", "exec_us_p99",
+        "exec_us_max", "final_mode", "faults_by_cause"}) {
     EXPECT_THAT(json, HasSubstr(std::string("\"") + key + "\": ")) << key;
   }
   // The demo arms itself, holds in front of the person, and the shutdown's
@@ -177,6 +177,51 @@ TEST(CranedCli, SigtermInRealTimeIsAControlledStopWithExitCode0) {
   std::string line, last;
   while (std::getline(in, line)) last = line;
   EXPECT_THAT(last, ::testing::AnyOf(HasSubstr(",IDLE,"), HasSubstr(",HOLDING,"))) << last;
+}
+
+// Issue 9, item 1, as the issue tried it: the real process stopped by
+// SIGSTOP while it moves towards the person, then continued. The sim drive's
+// command timeout stops the trolley during the stall; the loop comes back
+// to FAULT latched with that cause, never a NaN state, no collision.
+TEST(CranedCli, ASigstopOfTheRealProcessWhileMovingEndsLatchedWithoutCollision) {
+  for (const int stall_ms : {300, 1100}) {
+    SCOPED_TRACE("SIGSTOP for " + std::to_string(stall_ms) + " ms");
+    ConfigFixture f;
+    const std::string summary = f.dir().file("run.json");
+    const std::string csv = f.dir().file("run.csv");
+    const std::string config = f.write();
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      execl(kCraned.c_str(), "craned", "--config", config.c_str(), "--clock", "real", "--no-dds",
+            "--duration", "7", "--summary", summary.c_str(), "--log", csv.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    // About 1.75 s in (35 cycles logged): moving at speed towards the person.
+    for (int i = 0; i < 400; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      std::ifstream in(csv);
+      std::string line;
+      int rows = 0;
+      while (std::getline(in, line)) ++rows;
+      if (rows > 35) break;
+    }
+    ASSERT_EQ(kill(pid, SIGSTOP), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(stall_ms));
+    ASSERT_EQ(kill(pid, SIGCONT), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << "a real-time run: the final mode does not set the code";
+    const std::string json = read_file(summary);
+    EXPECT_THAT(json, HasSubstr("\"collision\": false")) << json;
+    EXPECT_THAT(json, HasSubstr("\"final_mode\": \"FAULT\"")) << json;
+    EXPECT_THAT(json, HasSubstr("\"drive_command_timeout\": 1")) << json;
+    std::ifstream in(csv);
+    std::string line;
+    while (std::getline(in, line)) EXPECT_THAT(line, ::testing::Not(HasSubstr("nan"))) << line;
+  }
 }
 
 TEST(CranedCli, ADurationOutOfRangeIsRefusedBeforeAnythingStarts) {

@@ -18,6 +18,7 @@
 // CRANED_SOAK_SEED (default 20261217) and CRANED_SOAK_HOURS (default 1) change
 // the run (the obstacles and the GOTOs come from the seed).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -25,7 +26,6 @@
 #include <fstream>
 #include <random>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "craned/daemon/control_loop.hpp"
@@ -164,9 +164,10 @@ TEST(BusySoak, OneSimulatedHourWithRandomObstaclesAndGotosInBothDirections) {
                           << " s, trolley x = " << r.true_x_m << ", v = " << r.true_v_mps
                           << ", mode " << safety::to_string(r.mode);
           } else {
-            std::printf("reverse-travel collision (issue 10, not yet protected) with %s at t = "
-                        "%.2f s, trolley x = %.3f m, v = %.3f m/s, mode %s\n",
-                        o.name.c_str(), t, r.true_x_m, r.true_v_mps, safety::to_string(r.mode));
+            std::printf(
+                "reverse-travel collision (issue 10, not yet protected) with %s at t = "
+                "%.2f s, trolley x = %.3f m, v = %.3f m/s, mode %s\n",
+                o.name.c_str(), t, r.true_x_m, r.true_v_mps, safety::to_string(r.mode));
           }
         }
       }

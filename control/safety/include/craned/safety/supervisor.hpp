@@ -22,8 +22,8 @@
 //   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
 //   FAULT   --reset, at rest and the fault input cleared------------> IDLE
 //   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input is set)
-//   (start) --start_latched(): FAULT before the first step, so that a
-//             daemon comes up (and restarts) with no motion until a RESET
+//   (start) --start_latched()------------------------------------> FAULT before the first step:
+//             a daemon comes up (and restarts) with no motion until a RESET
 // A command that does not apply in the current mode is rejected with an
 // event that says why (Refusal, and for RESUME how long the corridor has
 // been clear of how long it must be).
@@ -57,11 +57,11 @@ const char* to_string(EventType e);
 
 /// Why a command was rejected (EventType::kCommandRejected).
 enum class Refusal : std::uint8_t {
-  kNotInMode,      ///< the command does not apply in this mode
-  kTripped,        ///< an ESTOP or a fault took over in this very cycle
-  kLatched,        ///< FAULT / ESTOP: only RESET applies
-  kNotAtRest,      ///< RESET while the crane still moves or swings
-  kFaultPresent,   ///< RESET of FAULT while the fault input is still set
+  kNotInMode,           ///< the command does not apply in this mode
+  kTripped,             ///< an ESTOP or a fault took over in this very cycle
+  kLatched,             ///< FAULT / ESTOP: only RESET applies
+  kNotAtRest,           ///< RESET while the crane still moves or swings
+  kFaultPresent,        ///< RESET of FAULT while the fault input is still set
   kNotClearLongEnough,  ///< RESUME: value = clear so far (s), value2 = clear_time_s
 };
 

@@ -105,7 +105,8 @@ struct LoopConfig {
   int priority = 80;            ///< SCHED_FIFO 1..99; 0 = normal scheduling on purpose
   int cpu = -1;                 ///< CPU of the control thread; -1 = any
   int overrun_fault_count = 3;  ///< this many overruns in a row: FAULT
-  int controller_fault_cycles = 3;  ///< the active controller failing this many cycles in a row: FAULT
+  int controller_fault_cycles =
+      3;  ///< the active controller failing this many cycles in a row: FAULT
   std::size_t heap_prefault_bytes = 16u << 20;
   std::size_t stack_prefault_bytes = 256u << 10;
   StalenessConfig staleness;
@@ -135,7 +136,8 @@ struct DaemonConfig {
   DriversConfig drivers;
   std::optional<drivers::sim::SimWorldConfig> world;  ///< present iff `world:` is
   perception::ObstacleDetectorConfig perception;
-  int look_ahead_line = 0;  ///< line of perception.look_ahead_m (checked against the model in build_system)
+  int look_ahead_line =
+      0;  ///< line of perception.look_ahead_m (checked against the model in build_system)
   SwingObserverConfig estimator;
   LoopConfig loop;
   TravelLimits travel;
