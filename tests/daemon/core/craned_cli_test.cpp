@@ -13,9 +13,11 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "test_config.hpp"
 
@@ -218,9 +220,30 @@ TEST(CranedCli, ASigstopOfTheRealProcessWhileMovingEndsLatchedWithoutCollision) 
     EXPECT_THAT(json, HasSubstr("\"collision\": false")) << json;
     EXPECT_THAT(json, HasSubstr("\"final_mode\": \"FAULT\"")) << json;
     EXPECT_THAT(json, HasSubstr("\"drive_command_timeout\": 1")) << json;
+    // The estimate and the force stay finite in every cycle (the obstacle
+    // columns are NaN by design while nothing is tracked).
     std::ifstream in(csv);
     std::string line;
-    while (std::getline(in, line)) EXPECT_THAT(line, ::testing::Not(HasSubstr("nan"))) << line;
+    std::getline(in, line);
+    std::vector<std::string> header;
+    for (std::stringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+    std::vector<std::size_t> columns;
+    for (const char* name : {"x_m", "v_mps", "theta_rad", "theta_dot_radps", "force_n"}) {
+      const auto it = std::find(header.begin(), header.end(), name);
+      ASSERT_NE(it, header.end()) << name;
+      columns.push_back(static_cast<std::size_t>(it - header.begin()));
+    }
+    int rows = 0;
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells;
+      for (std::stringstream r(line); std::getline(r, line, ',');) cells.push_back(line);
+      for (const std::size_t c : columns) {
+        ASSERT_LT(c, cells.size());
+        EXPECT_TRUE(std::isfinite(std::stod(cells[c]))) << header[c] << " in row " << rows;
+      }
+      ++rows;
+    }
+    EXPECT_GT(rows, 100);
   }
 }
 
