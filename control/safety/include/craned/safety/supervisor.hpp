@@ -31,8 +31,8 @@
 //   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
 //   FAULT   --reset, at rest and the fault input cleared------------> IDLE
 //   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input is set)
-//   (start) --start_latched(): FAULT before the first step, so that a
-//             daemon comes up (and restarts) with no motion until a RESET
+//   (start) --start_latched()------------------------------------> FAULT before the first step:
+//             a daemon comes up (and restarts) with no motion until a RESET
 // A command that does not apply in the current mode is rejected with an
 // event that says why (Refusal, and for RESUME how long the corridor has
 // been clear of how long it must be).
