@@ -15,3 +15,6 @@ add_library(craned_safety
   src/scenario.cpp)
 target_include_directories(craned_safety PUBLIC include)
 target_link_libraries(craned_safety PUBLIC craned_model craned_controllers)
+# SHA-256 of the learned model's content (learned_model.cpp), OpenSSL's EVP API.
+find_package(OpenSSL REQUIRED)
+target_link_libraries(craned_safety PRIVATE OpenSSL::Crypto Threads::Threads)

@@ -2,7 +2,7 @@
 craned_unit_test(safety_unit_test
   SOURCES safe_distance_model_test.cpp learned_model_test.cpp danger_zone_test.cpp
           obstacle_tracker_test.cpp supervisor_test.cpp safety_config_test.cpp
-          safety_cycle_test.cpp
+          safety_cycle_test.cpp state_predictor_test.cpp
   LIBS craned_safety)
 
 # SafetyCycle::step allocates nothing (the allocation counter replaces the
@@ -15,5 +15,5 @@ endif()
 
 # Closed loop on the nonlinear plant with the committed learned models.
 craned_integration_test(safety_scenario_test
-  SOURCES scenario_test.cpp predictor_test.cpp
+  SOURCES scenario_test.cpp predictor_test.cpp model_integrity_test.cpp
   LIBS craned_safety)

@@ -1,12 +1,15 @@
-// The learned-model file: round trip, fingerprints refused, bad YAML named.
+// The learned-model file: round trip, fingerprints refused, bad YAML named,
+// the digest over every learned value.
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <string>
 
 #include "craned/safety/learned_model.hpp"
+#include "test_models.hpp"
 
 using namespace craned::safety;
+using craned::CraneParams;
 using craned::config::ConfigError;
 
 namespace {
@@ -30,18 +33,10 @@ LearnedModel small_model(bool with_state) {
   m.dv_mps = 0.3 / 11;
   m.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{});
   if (with_state) {
-    StateGridSpec g;
-    g.v_nodes = 3;
-    g.amplitude_nodes = 2;
-    g.phase_nodes = 4;
-    g.amplitude_max_rad = 0.015;
-    const std::size_t n = 3 * 2 * 4;
-    std::vector<double> reach(n), stop(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      reach[i] = 0.01 * static_cast<double>(i);
-      stop[i] = 1.0 + 0.1 * static_cast<double>(i);
-    }
-    m.state = StatePredictor::from_parts(0.3, 1.6, 9.8, g, reach, stop, 0.004, 0.2, 0.002);
+    CraneParams crane;
+    crane.rope_length_m = 1.6;
+    crane.gravity_mps2 = 9.8;
+    m.state = test::synthetic_state(crane);
   }
   return m;
 }
@@ -121,7 +116,10 @@ TEST(LearnedModel, BadYamlNamesTheKey) {
       {"through_origin: true", "through_origin: maybe", "safe_distance_model.velocity.through_origin"},
       {"margin_m: ", "margin_m: -1 #", "safe_distance_model.velocity.margin_m"},
       {"  dv_mps: ", "  surprise: 1\n  dv_mps: ", "safe_distance_model.surprise"},
-      {"phase_nodes: 4", "phase_nodes: 5", "safe_distance_model.state.reach_m"},
+      {"theta_nodes: 3", "theta_nodes: 4", "safe_distance_model.state.reach_m"},
+      {"format: 2", "format: 1", "safe_distance_model.format"},
+      {"  format: 2\n", "", "safe_distance_model.format"},
+      {"content_sha256: ", "content_sha256: 00", "safe_distance_model.content_sha256"},
   };
   for (const Case& c : cases) {
     const std::string file = write("safety_bad.yaml", replace(good, c.from, c.to));

@@ -1,7 +1,15 @@
-// The committed learned model (config/safe-distance.yaml): the state-aware
-// predictor is never optimistic on held-out states of the envelope, the
-// actual reach measured on the nonlinear plant with the braking controller.
+// The shipped learned models: the state predictor is never short on random
+// held-out states of its envelope nor at the states an adversarial search
+// finds from the worst of them, the actual reach measured on the nonlinear
+// plant with the braking controller in the loop, for both cranes. The seed
+// is chosen at run time and printed (a failure names it; rerun with
+// CRANED_TEST_SEED=S to repeat it). The 10 000-state evaluation is
+// `crane-learn --evaluate` (docs/safe-distance.md).
 #include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <random>
 
 #include "craned/safety/learning.hpp"
 #include "test_models.hpp"
@@ -9,28 +17,77 @@
 using namespace craned;
 using namespace craned::safety;
 
-TEST(StatePredictor, NeverOptimisticOnHeldOutStates) {
-  const auto setup = test::paper_crane();
-  const ModelFingerprints expected =
-      SafetyCycle::expected_fingerprints(setup.crane, *setup.controllers, "mpc", "optimal");
-  const LearnedModel model = load_learned_model(test::source_path("config/safe-distance.yaml"), &expected);
-  ASSERT_TRUE(model.state.has_value());
-  // A seed used neither for the calibration (7) nor for the documented evaluation (2026).
-  const PredictorEvaluation e = evaluate_predictors(setup.crane, *setup.controllers, "optimal", model,
-                                                    60, 11, 0.75 * setup.crane.theta_max_rad,
-                                                    BrakingRunSettings{});
-  ASSERT_EQ(e.state_error_m.size(), 60u);
-  for (std::size_t i = 0; i < e.state_error_m.size(); ++i) {
-    EXPECT_GE(e.state_error_m[i], 0.0) << "state " << e.states[i].transpose() << " actual "
-                                       << e.actual_m[i];
-  }
-  // And it is informative: on average well below the worst case over the envelope.
-  const ErrorStats st = error_stats(e.state_error_m);
-  EXPECT_LT(st.median_m, 0.05);
+namespace {
+
+std::uint64_t run_time_seed() {
+  if (const char* s = std::getenv("CRANED_TEST_SEED")) return std::strtoull(s, nullptr, 10);
+  return std::random_device{}();
 }
 
+struct Shipped {
+  const char* crane_file;
+  const char* model_file;
+  const char* normal;
+  const char* braking;
+};
+
+void PrintTo(const Shipped& s, std::ostream* os) { *os << s.model_file; }
+
+class ShippedModel : public ::testing::TestWithParam<Shipped> {};
+
+TEST_P(ShippedModel, IsNeverShortOnHeldOutStatesNorUnderAdversarialSearch) {
+  const Shipped p = GetParam();
+  const CraneParams crane = load_crane_params(test::source_path(p.crane_file));
+  config::MapReader root = config::MapReader::from_file(test::source_path(p.crane_file));
+  const auto controllers = read_controllers_config(root, crane);
+  const ModelFingerprints expected =
+      SafetyCycle::expected_fingerprints(crane, *controllers, p.normal, p.braking);
+  const LearnedModel model = load_checked_model(test::source_path(p.model_file), crane, expected);
+  ASSERT_TRUE(model.state.has_value());
+  const std::uint64_t seed = run_time_seed();
+  std::cout << "[ seed     ] " << p.model_file << ": CRANED_TEST_SEED=" << seed << "\n";
+  RecordProperty("seed", std::to_string(seed));
+  const int n = 300;
+  const PredictorEvaluation e = evaluate_predictors(crane, *controllers, p.braking, model,
+                                                    model.state->envelope(), n, seed,
+                                                    BrakingRunSettings{}, 2);
+  ASSERT_EQ(e.state_error_m.size(), static_cast<std::size_t>(n));
+  for (std::size_t i = 0; i < e.state_error_m.size(); ++i) {
+    EXPECT_GE(e.state_error_m[i], 0.0) << "seed " << seed << ": state " << e.states[i].transpose()
+                                       << " actual " << e.actual_m[i];
+  }
+  // And it is informative: the target on the over-prediction.
+  const OverPredictionStats over = over_prediction_stats(e.state_error_m, e.actual_m);
+  EXPECT_LE(over.median_ratio, 1.0) << "seed " << seed;
+  EXPECT_LE(over.p95_ratio, 2.0) << "seed " << seed;
+  // Every held-out state lies inside the envelope it was drawn from.
+  for (const State& s : e.states) EXPECT_TRUE(model.state->predict(s[kV], s[kTheta], s[kThetaDot]).in_envelope);
+
+  const AdversarialResult adv =
+      adversarial_search(crane, *controllers, p.braking, model, e, 3, 40, BrakingRunSettings{}, 2);
+  EXPECT_GT(adv.evaluations, 60);
+  EXPECT_EQ(adv.optimistic, 0) << "seed " << seed << ": worst state " << adv.worst.transpose()
+                               << " short by " << adv.worst_shortfall_m << " m";
+  EXPECT_LT(adv.worst_shortfall_m, 0.0) << "seed " << seed;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cranes, ShippedModel,
+    ::testing::Values(Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc", "optimal"},
+                      Shipped{"config/crane.yaml", "config/safe-distance-ua.yaml", "ua", "optimal"},
+                      Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc",
+                              "optimal"}),
+    [](const ::testing::TestParamInfo<Shipped>& info) {
+      std::string name = info.param.model_file;
+      name = name.substr(name.rfind('/') + 1);
+      name = name.substr(0, name.find('.'));
+      for (char& c : name) {
+        if (c == '-') c = '_';
+      }
+      return name;
+    });
+
 TEST(VelocityModel, MarginCoversEveryLearnedSample) {
-  const auto setup = test::paper_crane();
   const LearnedModel model = load_learned_model(test::source_path("config/safe-distance.yaml"), nullptr);
   ASSERT_GE(model.velocity.samples().size(), 12u);
   EXPECT_DOUBLE_EQ(model.velocity.samples().front().v_mps, 0.0);
@@ -39,3 +96,19 @@ TEST(VelocityModel, MarginCoversEveryLearnedSample) {
     EXPECT_GE(model.velocity.predict(s.v_mps), s.payload_reach_m);
   }
 }
+
+// The paper's velocity curve stays what it is: on held-out states of the
+// same envelope it is short in a sizeable share (docs/safe-distance.md
+// quotes the figure of the 10 000-state evaluation).
+TEST(VelocityModel, IsShortOnSwingingHeldOutStates) {
+  const auto setup = test::paper_crane();
+  const LearnedModel model = load_learned_model(test::source_path("config/safe-distance.yaml"), nullptr);
+  const std::uint64_t seed = run_time_seed();
+  const PredictorEvaluation e = evaluate_predictors(setup.crane, *setup.controllers, "optimal", model,
+                                                    model.state->envelope(), 200, seed,
+                                                    BrakingRunSettings{}, 2);
+  const ErrorStats st = error_stats(e.velocity_error_m);
+  EXPECT_GT(st.optimistic, 0) << "seed " << seed;
+}
+
+}  // namespace

@@ -2,6 +2,7 @@
 // settings from config/crane.yaml, and a small synthetic learned model.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -29,7 +30,33 @@ inline CraneSetup paper_crane() {
   return s;
 }
 
-/// A plausible model (x_d ~ v + 2 v^2, a flat state grid) with the right fingerprints.
+/// A small state grid over the crane's envelope (2 x 5 x 3 x 3 nodes): reach
+/// 2.5 v + 0.05 m for v > 0 (above the physical limit everywhere, so the
+/// physics check at load accepts it), 0.02 m otherwise, whatever the swing.
+inline StatePredictor synthetic_state(const CraneParams& crane) {
+  StateEnvelope env{crane.v_max_mps + 0.001, crane.theta_max_rad, 1.5 * crane.theta_max_rad};
+  StateGridSpec g;
+  g.v_nodes = 5;
+  g.theta_nodes = 3;
+  g.omega_nodes = 3;
+  g.region_v = 2;
+  g.region_theta = 1;
+  g.region_omega = 1;
+  StateGridData d;
+  for (int iv = 0; iv < 10; ++iv) {  // 5 nodes per direction of travel
+    const double v = iv < 5 ? -env.v_mps + env.v_mps * iv / 4.0 : env.v_mps * (iv - 5) / 4.0;
+    for (int k = 0; k < 9; ++k) {
+      d.reach_m.push_back(v > 0.0 ? 2.5 * v + 0.05 : 0.02);
+      d.stop_time_s.push_back(10.0 * std::abs(v));
+      d.max_swing_rad.push_back(0.05);
+    }
+  }
+  d.reach_margin_m.assign(8 * 2 * 2, 0.01);
+  d.stop_time_margin_s.assign(8 * 2 * 2, 0.2);
+  return StatePredictor::from_parts(crane.rope_length_m, crane.gravity_mps2, env, g, std::move(d));
+}
+
+/// A plausible model (x_d ~ v + 2 v^2, the synthetic state grid) with the right fingerprints.
 inline LearnedModel synthetic_model(const CraneSetup& c, const std::string& normal,
                                     const std::string& braking) {
   std::vector<VelocitySample> samples;
@@ -46,21 +73,7 @@ inline LearnedModel synthetic_model(const CraneSetup& c, const std::string& norm
   m.v_max_mps = c.crane.v_max_mps;
   m.dv_mps = 0.02;
   m.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{});
-  StateGridSpec g;
-  g.v_nodes = 5;
-  g.amplitude_nodes = 2;
-  g.phase_nodes = 4;
-  const std::size_t n = 5 * 2 * 4;
-  std::vector<double> reach(n), stop(n);
-  for (int iv = 0; iv < 5; ++iv) {
-    const double v = -0.3 + 0.15 * iv;
-    for (int k = 0; k < 8; ++k) {
-      reach[static_cast<std::size_t>(iv * 8 + k)] = std::max(0.0, v + 2.0 * v * v);
-      stop[static_cast<std::size_t>(iv * 8 + k)] = 10.0 * std::abs(v);
-    }
-  }
-  m.state = StatePredictor::from_parts(c.crane.v_max_mps, c.crane.rope_length_m, c.crane.gravity_mps2,
-                                       g, reach, stop, 0.01, 0.2, 0.0);
+  m.state = synthetic_state(c.crane);
   return m;
 }
 

@@ -13,3 +13,8 @@ if(TARGET craned_daemon_core)
   target_sources(crane-bench PRIVATE bench_delay.cpp)
   target_link_libraries(crane-bench PRIVATE craned_daemon_core)
 endif()
+# The state predictor's predict() and the learned model's start-up checks.
+if(TARGET craned_safety)
+  target_sources(crane-bench PRIVATE bench_predictor.cpp)
+  target_link_libraries(crane-bench PRIVATE craned_safety)
+endif()

@@ -1,15 +1,24 @@
 // crane-learn: offline learning of the safe braking distance on the
-// nonlinear plant (paper Fig. 3a, section 4.1) and evaluation of the
-// predictors. See docs/safe-distance.md.
+// nonlinear plant (paper Fig. 3a, section 4.1), the never-short state
+// predictor, and the evaluation of both. See docs/safe-distance.md.
 //
 //   crane-learn --config config/crane.yaml [--normal mpc|ua] [--braking optimal|paper|ua]
 //               [--vmax 0.3] [--dv 0.02] --out FILE.yaml [--plot FILE.png] [--json]
 //               [--degree 3] [--free-intercept] [--velocity-only]
+//               [--grid-v 49] [--grid-theta 9] [--grid-omega 13] [--check-refinement 2]
+//               [--envelope-theta RAD] [--envelope-omega RAD] [--jobs N]
 //   crane-learn --config config/crane.yaml --evaluate N --model FILE.yaml [--seed S]
+//               [--adversarial-starts 10] [--adversarial-evaluations 60] [--jobs N]
 //
 // Learning prints (with --json) {"samples": [...], "coefficients": [...],
-// "rms_m", "max_residual_m", "margin_m"}; evaluation prints the error
-// distributions (predicted - actual) of both predictors.
+// "rms_m", "max_residual_m", "margin_m"} and a summary of the state grid on
+// stderr. Evaluation prints one JSON object (keys in docs/safe-distance.md):
+// the error distributions (predicted - actual) of both predictors on N
+// held-out states drawn uniformly from the model's envelope with seed S
+// (chosen at run time and printed when not given), the adversarial search
+// and the physics check of the file. Exit status 0 (also when the evaluation
+// finds an optimistic state: read "optimistic"), 2 for bad arguments or a
+// model that is refused.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -18,6 +27,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <random>
 #include <string>
 
 #include "craned/controllers/factory.hpp"
@@ -32,12 +42,13 @@ using namespace craned;
 using namespace craned::safety;
 
 std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
 }
 
-void fail(const std::string& message) {
+[[noreturn]] void fail(const std::string& message) {
   std::cerr << "crane-learn: " << message << "\n";
   std::exit(2);
 }
@@ -68,6 +79,11 @@ std::string stats_json(const ErrorStats& s) {
   return "{\"min_m\": " + num(s.min_m) + ", \"median_m\": " + num(s.median_m) + ", \"p95_m\": " +
          num(s.p95_m) + ", \"max_m\": " + num(s.max_m) + ", \"optimistic\": " +
          std::to_string(s.optimistic) + "}";
+}
+
+std::string state_json(const State& s) {
+  return "{\"v\": " + num(s[kV]) + ", \"theta\": " + num(s[kTheta]) + ", \"theta_dot\": " +
+         num(s[kThetaDot]) + "}";
 }
 
 // Fig. 5/9: the samples and the fitted curve (and the curve with its margin).
@@ -112,10 +128,10 @@ void plot(const SafeDistanceModel& m, const std::string& png, const std::string&
 int main(int argc, char** argv) {
   CLI::App app{"crane-learn: learn and evaluate the safe braking distance"};
   std::string config_file, normal = "mpc", braking = "optimal", out_file, plot_file, model_file;
-  double vmax = -1.0, dv = 0.02;
+  double vmax = -1.0, dv = 0.02, envelope_theta = 0.0, envelope_omega = 0.0;
   bool json = false, velocity_only = false, free_intercept = false;
-  int degree = 3, evaluate = 0;
-  std::uint64_t seed = 2026;
+  int degree = 3, evaluate = 0, jobs = 1, adversarial_starts = 10, adversarial_evaluations = 60;
+  std::uint64_t seed = 0;
   StateGridSpec grid;
   app.add_option("--config", config_file, "crane configuration (crane: and the controller sections)")->required();
   app.add_option("--normal", normal, "normal controller that accelerates the crane: mpc | ua");
@@ -128,14 +144,25 @@ int main(int argc, char** argv) {
   app.add_option("--degree", degree, "polynomial degree (1..6)");
   app.add_flag("--free-intercept", free_intercept, "fit a constant term too (default: through the origin)");
   app.add_flag("--velocity-only", velocity_only, "do not learn the state-aware grid");
-  app.add_option("--grid-v", grid.v_nodes, "state grid: speed nodes over [-v_max, v_max]");
-  app.add_option("--grid-amplitude", grid.amplitude_nodes, "state grid: swing amplitude nodes");
-  app.add_option("--grid-phase", grid.phase_nodes, "state grid: swing phase nodes");
-  app.add_option("--calibration", grid.calibration_states, "state grid: random calibration states");
-  app.add_option("--calibration-seed", grid.calibration_seed, "state grid: calibration seed");
+  app.add_option("--grid-v", grid.v_nodes, "state grid: speed nodes over [-v, v] of the envelope");
+  app.add_option("--grid-theta", grid.theta_nodes, "state grid: swing angle nodes");
+  app.add_option("--grid-omega", grid.omega_nodes, "state grid: swing rate nodes");
+  app.add_option("--check-refinement", grid.check_refinement,
+                 "state grid: sub-intervals per cell edge of the check lattice (even: rough cells can be refined)");
+  app.add_option("--refine-above", grid.refine_above_m,
+                 "state grid: refine a cell whose reach margin exceeds this, m (<= 0: never)");
+  app.add_option("--envelope-theta", envelope_theta,
+                 "state envelope: |theta| bound, rad (default: from the normal controller's survey)");
+  app.add_option("--envelope-omega", envelope_omega,
+                 "state envelope: |sqrt(l/g) theta_dot| bound, rad (default: from the survey)");
+  app.add_option("--jobs", jobs, "threads for the braking runs (the result does not depend on it)");
   app.add_option("--evaluate", evaluate, "evaluate both predictors on N held-out random states");
   app.add_option("--model", model_file, "learned model to evaluate");
-  app.add_option("--seed", seed, "held-out seed for --evaluate");
+  app.add_option("--seed", seed, "held-out seed for --evaluate (default: chosen at run time)");
+  app.add_option("--adversarial-starts", adversarial_starts,
+                 "--evaluate: adversarial searches, from the worst held-out states");
+  app.add_option("--adversarial-evaluations", adversarial_evaluations,
+                 "--evaluate: braking runs per adversarial search");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -146,22 +173,66 @@ int main(int argc, char** argv) {
     if (braking != "optimal" && braking != "paper" && braking != "ua") {
       fail("--braking must be optimal, paper or ua, got '" + braking + "'");
     }
-    const double amplitude_max = 0.75 * crane.theta_max_rad;
+    if (jobs < 1 || jobs > 64) fail("--jobs must be in [1, 64], got " + std::to_string(jobs));
     BrakingRunSettings run;
 
     if (evaluate > 0) {
       if (model_file.empty()) fail("--evaluate needs --model FILE.yaml");
+      if (adversarial_starts < 0 || adversarial_evaluations < 0) {
+        fail("--adversarial-starts and --adversarial-evaluations must be >= 0");
+      }
+      if (app.count("--seed") == 0) seed = std::random_device{}();
+      std::cerr << "crane-learn: evaluating " << model_file << " on " << evaluate
+                << " held-out states, seed " << seed << "\n";
       const ModelFingerprints expected =
           SafetyCycle::expected_fingerprints(crane, *controllers, normal, braking);
-      const LearnedModel model = load_learned_model(model_file, &expected);
-      const PredictorEvaluation e =
-          evaluate_predictors(crane, *controllers, braking, model, evaluate, seed, amplitude_max, run);
+      PhysicsCheckReport physics;
+      const LearnedModel model = load_checked_model(model_file, crane, expected, &physics);
+      StateEnvelope envelope;
+      if (model.state) {
+        envelope = model.state->envelope();
+      } else {
+        envelope = default_envelope(crane, survey_normal_controller(crane, *controllers, normal));
+      }
+      const PredictorEvaluation e = evaluate_predictors(crane, *controllers, braking, model, envelope,
+                                                        evaluate, seed, run, jobs);
+      const double sqrt_g_over_l = std::sqrt(crane.gravity_mps2 / crane.rope_length_m);
       std::cout << "{\"states\": " << evaluate << ", \"seed\": " << seed
-                << ", \"amplitude_max_rad\": " << num(amplitude_max) << ", \"v_max_mps\": "
-                << num(crane.v_max_mps) << ", \"velocity\": " << stats_json(error_stats(e.velocity_error_m))
+                << ", \"amplitude_max_rad\": " << num(std::hypot(envelope.theta_rad, envelope.omega_rad))
+                << ", \"v_max_mps\": " << num(crane.v_max_mps) << ", \"normal\": \"" << normal
+                << "\", \"braking\": \"" << braking << "\", \"envelope\": {\"v_mps\": "
+                << num(envelope.v_mps) << ", \"theta_rad\": " << num(envelope.theta_rad)
+                << ", \"theta_dot_radps\": " << num(envelope.omega_rad * sqrt_g_over_l)
+                << "}, \"velocity\": " << stats_json(error_stats(e.velocity_error_m))
                 << ", \"state\": "
-                << (model.state ? stats_json(error_stats(e.state_error_m)) : std::string("null"))
-                << "}\n";
+                << (model.state ? stats_json(error_stats(e.state_error_m)) : std::string("null"));
+      if (model.state) {
+        const OverPredictionStats over = over_prediction_stats(e.state_error_m, e.actual_m);
+        const ErrorStats stop = error_stats(e.state_stop_error_s);
+        std::cout << ", \"state_stop_time\": {\"min_s\": " << num(stop.min_m) << ", \"median_s\": "
+                  << num(stop.median_m) << ", \"p95_s\": " << num(stop.p95_m) << ", \"max_s\": "
+                  << num(stop.max_m) << ", \"optimistic\": " << stop.optimistic << "}";
+        std::cout << ", \"state_target\": {\"median_ratio\": " << num(over.median_ratio)
+                  << ", \"p95_ratio\": " << num(over.p95_ratio)
+                  << ", \"met\": " << (over.target_met ? "true" : "false") << "}";
+        const AdversarialResult adv = adversarial_search(crane, *controllers, braking, model, e,
+                                                         adversarial_starts,
+                                                         adversarial_evaluations, run, jobs);
+        if (adv.starts.empty()) {
+          std::cout << ", \"adversarial\": null";
+        } else {
+          std::cout << ", \"adversarial\": {\"starts\": " << adv.starts.size()
+                  << ", \"evaluations\": " << adv.evaluations
+                  << ", \"worst_shortfall_m\": " << num(adv.worst_shortfall_m)
+                  << ", \"worst_state\": " << state_json(adv.worst)
+                  << ", \"optimistic\": " << adv.optimistic << "}";
+        }
+      } else {
+        std::cout << ", \"state_stop_time\": null, \"state_target\": null, \"adversarial\": null";
+      }
+      std::cout << ", \"physics_check\": {\"checked\": " << physics.checked
+                << ", \"unknown\": " << physics.unknown << ", \"seconds\": " << num(physics.seconds)
+                << "}}\n";
       return 0;
     }
 
@@ -172,6 +243,10 @@ int main(int argc, char** argv) {
     }
     if (!(dv > 0.0) || dv > vmax) fail("--dv must be in (0, --vmax], got " + num(dv));
     if (degree < 1 || degree > 6) fail("--degree must be in [1, 6], got " + std::to_string(degree));
+    if (!std::isfinite(envelope_theta) || envelope_theta < 0.0 || !std::isfinite(envelope_omega) ||
+        envelope_omega < 0.0) {
+      fail("--envelope-theta and --envelope-omega must be finite and > 0");
+    }
 
     VelocityLearnSettings learn;
     learn.v_max_mps = vmax;
@@ -191,10 +266,40 @@ int main(int argc, char** argv) {
     model.dv_mps = dv;
     model.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{degree, !free_intercept});
     if (!velocity_only) {
-      grid.amplitude_max_rad = amplitude_max;
-      auto brake = make_braking_controller(braking, crane, *controllers);
-      model.state = StatePredictor::learn(*brake, NonlinearPlant(crane), grid, run);
+      const EnvelopeSurvey survey = survey_normal_controller(crane, *controllers, normal);
+      StateEnvelope envelope = default_envelope(crane, survey);
+      if (envelope_theta > 0.0) envelope.theta_rad = envelope_theta;
+      if (envelope_omega > 0.0) envelope.omega_rad = envelope_omega;
+      std::cerr << "crane-learn: normal controller '" << normal << "' over " << survey.moves
+                << " moves: |v| <= " << num(survey.max_speed_mps) << " m/s, |theta| <= "
+                << num(survey.max_theta_rad) << " rad, |sqrt(l/g) theta_dot| <= "
+                << num(survey.max_omega_rad) << " rad (amplitude " << num(survey.max_amplitude_rad)
+                << ")\ncrane-learn: envelope |v| <= " << num(envelope.v_mps) << " m/s, |theta| <= "
+                << num(envelope.theta_rad) << " rad, |sqrt(l/g) theta_dot| <= "
+                << num(envelope.omega_rad) << " rad\n";
+      StateLearnReport report;
+      model.state = StatePredictor::learn(
+          [&]() { return make_braking_controller(braking, crane, *controllers); }, crane, envelope,
+          grid, run, jobs, &report);
+      std::cerr << "crane-learn: state grid " << grid.v_nodes << " x " << grid.theta_nodes << " x "
+                << grid.omega_nodes << " nodes, " << report.lattice_runs
+                << " braking runs on the check lattice, " << report.refined_cells
+                << " cells refined with " << report.refinement_runs << " more runs, in "
+                << num(report.seconds)
+                << " s; cell reach margin (refined: mean of the sub-cells) median " << num(report.median_reach_margin_m)
+                << " m, largest " << num(report.largest_reach_margin_m)
+                << " m; largest lattice error " << num(report.largest_lattice_error_m)
+                << " m; largest stop-time margin " << num(report.largest_stop_margin_s)
+                << " s; largest swing " << num(report.largest_swing_rad) << " rad; reversal "
+                << num(model.state->data().reversal_mps) << " m/s\n";
     }
+    // The self-check: every learned reach at or above what physics allows
+    // (all nodes; start-up checks the subset of default_load_physics_check()).
+    PhysicsCheckOptions all;
+    all.stride = 1;
+    const PhysicsCheckReport physics = check_learned_physics(model, crane, out_file, all);
+    std::cerr << "crane-learn: physics check passed (" << physics.checked << " LP questions, "
+              << physics.unknown << " undecided, " << num(physics.seconds) << " s)\n";
     save_learned_model(model, out_file);
     if (!plot_file.empty()) {
       plot(model.velocity, plot_file,

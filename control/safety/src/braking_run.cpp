@@ -14,22 +14,35 @@ bool RestCriterion::at_rest(const CraneParams& p, const State& s) const {
          p.swing_amplitude_rad(s[kTheta], s[kThetaDot]) <= swing_rad;
 }
 
+bool RestCriterion::still_at_rest(const CraneParams& p, const State& s) const {
+  return std::abs(s[kV]) <= leave_factor * velocity_mps &&
+         p.swing_amplitude_rad(s[kTheta], s[kThetaDot]) <= leave_factor * swing_rad;
+}
+
 BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const State& s0,
                        double t0_s, const BrakingRunSettings& settings) {
   const CraneParams& p = plant.params();
   const double T = p.period_s;
   BrakingRun run;
   run.sample.v_mps = s0[kV];
+  run.sample.theta_rad = s0[kTheta];
+  run.sample.theta_dot_radps = s0[kThetaDot];
   const double front0 = plant.payload_position(s0);
   double front_max = front0;
   double swing_max = std::abs(s0[kTheta]);
   double rest_since = -1.0;  // elapsed time at which rest began, < 0: moving
+  const double direction = s0[kV] < 0.0 ? -1.0 : 1.0;
+  const int max_steps = static_cast<int>(std::ceil(settings.max_time_s / T));
+  // The furthest payload position when the settle window began.
+  const int window_start = max_steps - static_cast<int>(std::ceil(settings.settle_window_s / T));
+  double front_max_at_window = front0;
   State s = s0;
   braking.start(s, t0_s);
-  const int max_steps = static_cast<int>(std::ceil(settings.max_time_s / T));
-  for (int k = 0; k < max_steps; ++k) {
+  int k = 0;
+  for (; k < max_steps; ++k) {
     const double elapsed = k * T;
-    if (settings.rest.at_rest(p, s)) {
+    if (k == window_start) front_max_at_window = front_max;
+    if (rest_since >= 0.0 ? settings.rest.still_at_rest(p, s) : settings.rest.at_rest(p, s)) {
       if (rest_since < 0.0) rest_since = elapsed;
       if (elapsed - rest_since >= settings.settle_s) break;
     } else {
@@ -41,14 +54,18 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
       s = plant.step(s, force, T / kObservationsPerPeriod);
       front_max = std::max(front_max, plant.payload_position(s));
       swing_max = std::max(swing_max, std::abs(s[kTheta]));
+      run.reversal_mps = std::max(run.reversal_mps, -direction * s[kV]);
     }
   }
   run.reached_rest = rest_since >= 0.0;
+  run.reach_settled = run.reached_rest || (k >= max_steps && window_start > 0 &&
+                                           front_max - front_max_at_window <= settings.settle_tolerance_m);
   run.final_state = s;
   run.sample.trolley_distance_m = s[kX] - s0[kX];
   run.sample.payload_reach_m = front_max - front0;
   run.sample.stop_time_s = run.reached_rest ? rest_since : settings.max_time_s;
   run.sample.max_swing_rad = swing_max;
+  run.sample.reversal_mps = run.reversal_mps;
   return run;
 }
 
@@ -72,15 +89,6 @@ AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant
     s = plant.step(s, normal.step(s, t), T);
   }
   return best;
-}
-
-State random_envelope_state(std::mt19937_64& rng, const CraneParams& p, double amplitude_max_rad) {
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double v = (2.0 * unit(rng) - 1.0) * p.v_max_mps;
-  const double r = amplitude_max_rad * std::sqrt(unit(rng));  // uniform over the disc
-  const double phi = 2.0 * M_PI * unit(rng);
-  const double sqrt_l_over_g = std::sqrt(p.rope_length_m / p.gravity_mps2);
-  return make_state(0.0, v, r * std::cos(phi), r * std::sin(phi) / sqrt_l_over_g);
 }
 
 }  // namespace craned::safety

@@ -1,20 +1,43 @@
 #include "craned/safety/learned_model.hpp"
 
+#include <openssl/evp.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
+
+#include "craned/controllers/braking_limit.hpp"
 
 namespace craned::safety {
 namespace {
 
+using config::ConfigError;
 using config::MapReader;
 using config::Range;
 
+// Every number is written so that it reads back as the same double: with 9
+// significant digits where that is exact (learn() rounds the grid's values
+// so, state_predictor.cpp, which keeps the files small), else with 17.
+bool exact_in_9_digits(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return std::strtod(buf, nullptr) == v;
+}
+
 void emit_numbers(YAML::Emitter& e, const std::vector<double>& values) {
   e << YAML::Flow << YAML::BeginSeq;
-  for (double v : values) e << v;
+  for (double v : values) {
+    e.SetDoublePrecision(exact_in_9_digits(v) ? 9 : 17);
+    e << v;
+  }
   e << YAML::EndSeq;
+  e.SetDoublePrecision(17);
 }
 
 void check_fingerprint(MapReader& r, const std::string& key, const std::string& expected) {
@@ -25,12 +48,127 @@ void check_fingerprint(MapReader& r, const std::string& key, const std::string& 
   }
 }
 
+std::string g17(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+void line(std::string& out, const std::string& key, const std::string& value) {
+  out += key;
+  out += '=';
+  out += value;
+  out += '\n';
+}
+void line(std::string& out, const std::string& key, double value) { line(out, key, g17(value)); }
+void line(std::string& out, const std::string& key, const std::vector<double>& values) {
+  std::string v = std::to_string(values.size()) + ":";
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) v += ',';
+    v += g17(values[i]);
+  }
+  line(out, key, v);
+}
+
+/// Periods of the physics check's LP: 1.5 swing periods of the loaded
+/// pendulum (the payload's furthest point comes within about one), 40..200.
+int physics_horizon(const CraneParams& c) {
+  const double omega = std::sqrt((c.trolley_mass_kg + c.payload_mass_kg) * c.gravity_mps2 /
+                                 (c.rope_length_m * c.trolley_mass_kg));
+  const int n = static_cast<int>(std::ceil(1.5 * 2.0 * M_PI / omega / c.period_s));
+  return std::clamp(n, 40, 200);
+}
+
+std::string state_text(const State& s) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "v = %.6g m/s, theta = %.6g rad, theta_dot = %.6g rad/s", s[kV],
+                s[kTheta], s[kThetaDot]);
+  return buf;
+}
+
 }  // namespace
+
+std::string sha256_hex(const std::string& bytes) {
+  std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int size = 0;
+  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1 ||
+      EVP_DigestUpdate(ctx.get(), bytes.data(), bytes.size()) != 1 ||
+      EVP_DigestFinal_ex(ctx.get(), digest, &size) != 1 || size != 32) {
+    throw std::runtime_error("SHA-256 (OpenSSL EVP) failed");
+  }
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < size; ++i) {
+    out += hex[digest[i] >> 4];
+    out += hex[digest[i] & 15];
+  }
+  return out;
+}
+
+std::string content_text(const LearnedModel& m) {
+  std::string out = "craned learned safe-distance model, format " + std::to_string(kLearnedModelFormat) + "\n";
+  line(out, "crane_fingerprint", m.fingerprints.crane);
+  line(out, "normal_controller", m.fingerprints.normal_kind);
+  line(out, "normal_fingerprint", m.fingerprints.normal);
+  line(out, "braking_controller", m.fingerprints.braking_kind);
+  line(out, "braking_fingerprint", m.fingerprints.braking);
+  line(out, "rope_length_m", m.rope_length_m);
+  line(out, "gravity_mps2", m.gravity_mps2);
+  line(out, "v_max_mps", m.v_max_mps);
+  line(out, "dv_mps", m.dv_mps);
+  const SafeDistanceModel& v = m.velocity;
+  line(out, "velocity.degree", std::to_string(v.spec().degree));
+  line(out, "velocity.through_origin", v.spec().through_origin ? "true" : "false");
+  line(out, "velocity.coefficients", v.coefficients());
+  line(out, "velocity.rms_m", v.rms_m());
+  line(out, "velocity.max_residual_m", v.max_residual_m());
+  line(out, "velocity.margin_m", v.margin_m());
+  for (std::size_t i = 0; i < v.samples().size(); ++i) {
+    const VelocitySample& s = v.samples()[i];
+    line(out, "velocity.samples." + std::to_string(i),
+         std::vector<double>{s.v_mps, s.trolley_distance_m, s.payload_reach_m, s.stop_time_s,
+                             s.max_swing_rad, s.theta_rad, s.theta_dot_radps, s.reversal_mps});
+  }
+  if (m.state) {
+    const StatePredictor& sp = *m.state;
+    const StateGridSpec& g = sp.spec();
+    const StateGridData& d = sp.data();
+    line(out, "state.envelope", std::vector<double>{sp.envelope().v_mps, sp.envelope().theta_rad,
+                                                    sp.envelope().omega_rad});
+    line(out, "state.nodes",
+         std::to_string(g.v_nodes) + "," + std::to_string(g.theta_nodes) + "," + std::to_string(g.omega_nodes));
+    line(out, "state.check_refinement", std::to_string(g.check_refinement));
+    line(out, "state.variation_factor", g.variation_factor);
+    line(out, "state.reach_extra_m", g.reach_extra_m);
+    line(out, "state.stop_time_extra_s", g.stop_time_extra_s);
+    line(out, "state.refine", std::vector<double>{g.refine_above_m, g.refine_fraction});
+    line(out, "state.regions",
+         std::to_string(g.region_v) + "," + std::to_string(g.region_theta) + "," + std::to_string(g.region_omega));
+    line(out, "state.reversal_mps", d.reversal_mps);
+    line(out, "state.largest_swing_rad", d.largest_swing_rad);
+    line(out, "state.reach_m", d.reach_m);
+    line(out, "state.stop_time_s", d.stop_time_s);
+    line(out, "state.max_swing_rad", d.max_swing_rad);
+    line(out, "state.reach_margin_m", d.reach_margin_m);
+    line(out, "state.stop_time_margin_s", d.stop_time_margin_s);
+    line(out, "state.refined_cells",
+         std::vector<double>(d.refined_cells.begin(), d.refined_cells.end()));
+    line(out, "state.sub_reach_m", d.sub_reach_m);
+    line(out, "state.sub_reach_margin_m", d.sub_reach_margin_m);
+  } else {
+    line(out, "state", "none");
+  }
+  return out;
+}
+
+std::string content_digest(const LearnedModel& m) { return sha256_hex(content_text(m)); }
 
 std::string to_yaml(const LearnedModel& m) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);  // round-trips every double exactly
   e << YAML::BeginMap << YAML::Key << "safe_distance_model" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "format" << YAML::Value << kLearnedModelFormat;
   e << YAML::Key << "crane_fingerprint" << YAML::Value << m.fingerprints.crane;
   e << YAML::Key << "normal_controller" << YAML::Value << m.fingerprints.normal_kind;
   e << YAML::Key << "normal_fingerprint" << YAML::Value << m.fingerprints.normal;
@@ -59,6 +197,9 @@ std::string to_yaml(const LearnedModel& m) {
     e << YAML::Key << "payload_reach_m" << YAML::Value << s.payload_reach_m;
     e << YAML::Key << "stop_time_s" << YAML::Value << s.stop_time_s;
     e << YAML::Key << "max_swing_rad" << YAML::Value << s.max_swing_rad;
+    e << YAML::Key << "theta_rad" << YAML::Value << s.theta_rad;
+    e << YAML::Key << "theta_dot_radps" << YAML::Value << s.theta_dot_radps;
+    e << YAML::Key << "reversal_mps" << YAML::Value << s.reversal_mps;
     e << YAML::EndMap;
   }
   e << YAML::EndSeq << YAML::EndMap;
@@ -66,24 +207,51 @@ std::string to_yaml(const LearnedModel& m) {
   if (m.state) {
     const StatePredictor& sp = *m.state;
     const StateGridSpec& g = sp.spec();
+    const StateGridData& d = sp.data();
     e << YAML::Key << "state" << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "envelope" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    e << YAML::Key << "v_mps" << YAML::Value << sp.envelope().v_mps;
+    e << YAML::Key << "theta_rad" << YAML::Value << sp.envelope().theta_rad;
+    e << YAML::Key << "omega_rad" << YAML::Value << sp.envelope().omega_rad;
+    e << YAML::EndMap;
+    e << YAML::Comment("|v|, |theta|, |sqrt(l/g) theta_dot| bounds of the learned box");
     e << YAML::Key << "v_nodes" << YAML::Value << g.v_nodes;
-    e << YAML::Key << "amplitude_nodes" << YAML::Value << g.amplitude_nodes;
-    e << YAML::Key << "phase_nodes" << YAML::Value << g.phase_nodes;
-    e << YAML::Key << "amplitude_max_rad" << YAML::Value << g.amplitude_max_rad;
-    e << YAML::Key << "calibration_states" << YAML::Value << g.calibration_states;
-    e << YAML::Key << "calibration_seed" << YAML::Value << g.calibration_seed;
-    e << YAML::Key << "calibration_max_error_m" << YAML::Value << sp.calibration_max_error_m();
-    e << YAML::Key << "margin_extra_m" << YAML::Value << g.margin_extra_m;
+    e << YAML::Key << "theta_nodes" << YAML::Value << g.theta_nodes;
+    e << YAML::Key << "omega_nodes" << YAML::Value << g.omega_nodes;
+    e << YAML::Key << "check_refinement" << YAML::Value << g.check_refinement;
+    e << YAML::Key << "variation_factor" << YAML::Value << g.variation_factor;
+    e << YAML::Key << "reach_extra_m" << YAML::Value << g.reach_extra_m;
     e << YAML::Key << "stop_time_extra_s" << YAML::Value << g.stop_time_extra_s;
-    e << YAML::Key << "margin_m" << YAML::Value << sp.margin_m();
-    e << YAML::Key << "stop_time_margin_s" << YAML::Value << sp.stop_margin_s();
+    e << YAML::Key << "refine_above_m" << YAML::Value << g.refine_above_m;
+    e << YAML::Key << "refine_fraction" << YAML::Value << g.refine_fraction;
+    e << YAML::Key << "region_v" << YAML::Value << g.region_v;
+    e << YAML::Key << "region_theta" << YAML::Value << g.region_theta;
+    e << YAML::Key << "region_omega" << YAML::Value << g.region_omega;
+    e << YAML::Key << "reversal_mps" << YAML::Value << d.reversal_mps;
+    e << YAML::Key << "largest_swing_rad" << YAML::Value << d.largest_swing_rad;
     e << YAML::Key << "reach_m" << YAML::Value;
-    emit_numbers(e, sp.reach_nodes());
+    emit_numbers(e, d.reach_m);
+    e << YAML::Comment("per node, index (iv * theta_nodes + it) * omega_nodes + io");
     e << YAML::Key << "stop_time_s" << YAML::Value;
-    emit_numbers(e, sp.stop_time_nodes());
+    emit_numbers(e, d.stop_time_s);
+    e << YAML::Key << "max_swing_rad" << YAML::Value;
+    emit_numbers(e, d.max_swing_rad);
+    e << YAML::Key << "reach_margin_m" << YAML::Value;
+    emit_numbers(e, d.reach_margin_m);
+    e << YAML::Comment("per cell, index (iv * (theta_nodes-1) + it) * (omega_nodes-1) + io");
+    e << YAML::Key << "stop_time_margin_s" << YAML::Value;
+    emit_numbers(e, d.stop_time_margin_s);
+    e << YAML::Key << "refined_cells" << YAML::Value << YAML::Flow << d.refined_cells;
+    e << YAML::Key << "sub_reach_m" << YAML::Value;
+    emit_numbers(e, d.sub_reach_m);
+    e << YAML::Comment("27 per refined cell, index (a * 3 + b) * 3 + c");
+    e << YAML::Key << "sub_reach_margin_m" << YAML::Value;
+    emit_numbers(e, d.sub_reach_margin_m);
+    e << YAML::Comment("8 per refined cell, index (a * 2 + b) * 2 + c");
     e << YAML::EndMap;
   }
+  e << YAML::Key << "content_sha256" << YAML::Value << content_digest(m);
+  e << YAML::Comment("SHA-256 of every learned value (learned_model.hpp: content_text)");
   e << YAML::EndMap << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }
@@ -92,7 +260,8 @@ void save_learned_model(const LearnedModel& model, const std::string& file) {
   std::ofstream out(file);
   if (!out) throw std::runtime_error(file + ": cannot write the file");
   out << "# Learned safe-distance model, written by crane-learn (see docs/safe-distance.md).\n"
-         "# Distances in m, speeds in m/s, angles in rad, times in s.\n"
+         "# Distances in m, speeds in m/s, angles in rad, times in s. Do not edit: the\n"
+         "# digest (content_sha256) and the physics check at load refuse a changed value.\n"
       << to_yaml(model);
   if (!out) throw std::runtime_error(file + ": write failed");
 }
@@ -100,6 +269,15 @@ void save_learned_model(const LearnedModel& model, const std::string& file) {
 LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expected) {
   MapReader r = root.map("safe_distance_model");
   LearnedModel m;
+  if (!r.has("format")) {
+    r.fail("format", "missing: this model was written by an older crane-learn (format 1, no "
+                     "digest); learn it again with crane-learn");
+  }
+  const std::int64_t format = r.integer("format", 1, 1000);
+  if (format != kLearnedModelFormat) {
+    r.fail("format", "is " + std::to_string(format) + ", this craned reads format " +
+                         std::to_string(kLearnedModelFormat) + "; learn the model again with crane-learn");
+  }
   if (expected) {
     check_fingerprint(r, "crane_fingerprint", expected->crane);
     m.fingerprints.crane = expected->crane;
@@ -147,6 +325,9 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
       b.payload_reach_m = s.number("payload_reach_m", Range::non_negative());
       b.stop_time_s = s.number("stop_time_s", Range::non_negative());
       b.max_swing_rad = s.number("max_swing_rad", Range::non_negative());
+      b.theta_rad = s.number("theta_rad");
+      b.theta_dot_radps = s.number("theta_dot_radps");
+      b.reversal_mps = s.number("reversal_mps", Range::non_negative());
       s.finish();
       samples.push_back(b);
     }
@@ -160,41 +341,187 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
 
   if (r.has("state")) {
     MapReader s = r.map("state");
+    StateEnvelope env;
+    {
+      MapReader en = s.map("envelope");
+      env.v_mps = en.number("v_mps", Range::positive());
+      env.theta_rad = en.number("theta_rad", Range::positive());
+      env.omega_rad = en.number("omega_rad", Range::positive());
+      en.finish();
+    }
     StateGridSpec g;
     g.v_nodes = static_cast<int>(s.integer("v_nodes", 2, 1000));
-    g.amplitude_nodes = static_cast<int>(s.integer("amplitude_nodes", 2, 1000));
-    g.phase_nodes = static_cast<int>(s.integer("phase_nodes", 3, 1000));
-    g.amplitude_max_rad = s.number("amplitude_max_rad", Range::positive());
-    g.calibration_states = static_cast<int>(s.integer("calibration_states", 0, 1000000));
-    g.calibration_seed = static_cast<std::uint64_t>(s.integer("calibration_seed", 0, INT64_MAX));
-    const double calibration_error = s.number("calibration_max_error_m");
-    g.margin_extra_m = s.number("margin_extra_m", Range::non_negative());
+    g.theta_nodes = static_cast<int>(s.integer("theta_nodes", 2, 1000));
+    g.omega_nodes = static_cast<int>(s.integer("omega_nodes", 2, 1000));
+    g.check_refinement = static_cast<int>(s.integer("check_refinement", 1, 100));
+    g.variation_factor = s.number("variation_factor", Range::non_negative());
+    g.reach_extra_m = s.number("reach_extra_m", Range::non_negative());
     g.stop_time_extra_s = s.number("stop_time_extra_s", Range::non_negative());
-    const double margin = s.number("margin_m", Range::non_negative());
-    const double stop_margin = s.number("stop_time_margin_s", Range::non_negative());
-    const std::size_t n = static_cast<std::size_t>(g.v_nodes * g.amplitude_nodes * g.phase_nodes);
-    std::vector<double> reach = s.numbers("reach_m", Range::any(), n, n);
-    std::vector<double> stop = s.numbers("stop_time_s", Range::non_negative(), n, n);
-    if (margin < calibration_error + g.margin_extra_m - 1e-9) {
-      s.fail("margin_m", "must be at least calibration_max_error_m + margin_extra_m");
+    g.refine_above_m = s.number("refine_above_m");
+    g.refine_fraction = s.number("refine_fraction", Range::non_negative());
+    g.region_v = static_cast<int>(s.integer("region_v", 1, 2 * (g.v_nodes - 1)));
+    g.region_theta = static_cast<int>(s.integer("region_theta", 1, g.theta_nodes - 1));
+    g.region_omega = static_cast<int>(s.integer("region_omega", 1, g.omega_nodes - 1));
+    StateGridData d;
+    d.reversal_mps = s.number("reversal_mps", Range::non_negative());
+    d.largest_swing_rad = s.number("largest_swing_rad", Range::non_negative());
+    // Two halves of the speed axis (v < 0 and v > 0), v_nodes nodes each.
+    const std::size_t nodes = static_cast<std::size_t>(2 * g.v_nodes * g.theta_nodes * g.omega_nodes);
+    const std::size_t cells =
+        static_cast<std::size_t>(2 * (g.v_nodes - 1) * (g.theta_nodes - 1) * (g.omega_nodes - 1));
+    d.reach_m = s.numbers("reach_m", Range::non_negative(), nodes, nodes);
+    d.stop_time_s = s.numbers("stop_time_s", Range::non_negative(), nodes, nodes);
+    d.max_swing_rad = s.numbers("max_swing_rad", Range::non_negative(), nodes, nodes);
+    d.reach_margin_m = s.numbers("reach_margin_m", Range::non_negative(), cells, cells);
+    d.stop_time_margin_s = s.numbers("stop_time_margin_s", Range::non_negative(), cells, cells);
+    for (double c : s.numbers("refined_cells", Range::closed(0.0, static_cast<double>(cells) - 1.0), 0, cells)) {
+      if (c != std::floor(c)) s.fail("refined_cells", "must be cell indices (integers)");
+      d.refined_cells.push_back(static_cast<int>(c));
     }
+    const std::size_t refined = d.refined_cells.size();
+    d.sub_reach_m = s.numbers("sub_reach_m", Range::non_negative(), 27 * refined, 27 * refined);
+    d.sub_reach_margin_m = s.numbers("sub_reach_margin_m", Range::non_negative(), 8 * refined, 8 * refined);
     try {
-      m.state = StatePredictor::from_parts(m.v_max_mps, m.rope_length_m, m.gravity_mps2, g,
-                                           std::move(reach), std::move(stop), margin, stop_margin,
-                                           calibration_error);
+      m.state = StatePredictor::from_parts(m.rope_length_m, m.gravity_mps2, env, g, std::move(d));
     } catch (const std::invalid_argument& e) {
       s.fail("reach_m", e.what());
     }
     s.finish();
   }
+  const std::string digest = r.string("content_sha256");
   r.finish();
   root.finish();
+  const std::string computed = content_digest(m);
+  if (digest != computed) {
+    r.fail("content_sha256",
+           "the learned content does not match its digest (the file says " + digest +
+               ", the content is " + computed +
+               "): a value was changed after crane-learn wrote the file; learn the model again "
+               "with crane-learn");
+  }
+  m.content_sha256 = digest;
   return m;
 }
 
 LearnedModel load_learned_model(const std::string& file, const ModelFingerprints* expected) {
   MapReader root = MapReader::from_file(file);
   return read_learned_model(root, expected);
+}
+
+PhysicsCheckReport check_learned_physics(const LearnedModel& model, const CraneParams& crane,
+                                         const std::string& source,
+                                         const PhysicsCheckOptions& options, bool compute_bounds) {
+  const auto started = std::chrono::steady_clock::now();
+  PhysicsCheckReport report;
+  BrakingLimitOptions lp;
+  lp.horizon_steps = physics_horizon(crane);
+  lp.tolerance_m = 1e-5;
+  BrakingLimitProblem problem(crane, lp, /*warm_start=*/true);
+  const double l = crane.rope_length_m;
+  report.smallest_ratio = compute_bounds ? std::numeric_limits<double>::infinity() : 0.0;
+
+  // One question: can any plan within the relaxed limits reach no more than
+  // the learned value (plus the tolerances)? Proven "no" refuses the model.
+  auto ask = [&](const State& s, double learned_m, double swing_rad, double reversal_mps,
+                 const std::string& key, const std::string& what) {
+    LimitConstraints c;
+    // Relaxed by the same tolerances (a larger bound only lowers the LP).
+    c.theta_bound_rad =
+        std::max(crane.theta_max_rad, swing_rad) * (1.0 + options.relative_tolerance) + 1e-4;
+    c.reversal_mps = reversal_mps * (1.0 + options.relative_tolerance) + 1e-4;
+    c.require_rest = false;
+    // The LP's reach is from the trolley position, the learned one from the payload's.
+    const double from_trolley = learned_m + l * std::sin(s[kTheta]);
+    const double question =
+        from_trolley * (1.0 + options.relative_tolerance) + options.absolute_tolerance_m;
+    ++report.checked;
+    const Feasibility f = problem.reach_feasible(s, question, c);
+    if (f == Feasibility::kUnknown) ++report.unknown;
+    if (f == Feasibility::kInfeasible) {
+      const BrakingLimit bound = problem.limit(s, c);
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "%s (%s) = %.6g m is physically impossible: within |F| <= %g N, |theta| <= "
+                    "%.4g rad and reversing at most %.3g m/s no braking reaches less than %.6g m "
+                    "(the braking-limit LP, crane-limit); the learned table is corrupted or "
+                    "scaled: learn the model again with crane-learn",
+                    what.c_str(), state_text(s).c_str(), learned_m, crane.force_max_n,
+                    c.theta_bound_rad, c.reversal_mps,
+                    bound.ok ? bound.payload_reach_m - l * std::sin(s[kTheta]) : question);
+      throw ConfigError("safe_distance_model." + key, 0,
+                        source + ": safe_distance_model." + key + ": " + buf);
+    }
+    if (compute_bounds) {
+      const BrakingLimit bound = problem.limit(s, c);
+      if (bound.ok && bound.payload_reach_m > 1e-4) {
+        report.smallest_ratio = std::min(report.smallest_ratio, from_trolley / bound.payload_reach_m);
+      }
+    }
+  };
+
+  if (options.check_velocity_samples) {
+    const auto& samples = model.velocity.samples();
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const VelocitySample& v = samples[i];
+      if (!(v.v_mps > 0.0)) continue;
+      ask(make_state(0.0, v.v_mps, v.theta_rad, v.theta_dot_radps), v.payload_reach_m,
+          v.max_swing_rad, v.reversal_mps, "velocity.samples",
+          "sample " + std::to_string(i) + " payload_reach_m");
+    }
+  }
+  if (model.state) {
+    const StatePredictor& sp = *model.state;
+    const StateGridSpec& g = sp.spec();
+    const int stride = std::max(1, options.stride);
+    auto picks = [&](int n) {
+      std::vector<int> out;
+      for (int i = 0; i < n; i += stride) out.push_back(i);
+      if (out.back() != n - 1) out.push_back(n - 1);
+      return out;
+    };
+    const std::vector<int> pv = picks(sp.v_node_count()), pt = picks(g.theta_nodes), po = picks(g.omega_nodes);
+    for (int iv : pv) {
+      if (!(sp.node_v(iv) > 0.0)) continue;  // braking in +x only: reaches are along +x
+      for (int it : pt) {
+        for (int io : po) {
+          const std::size_t n = sp.node_index(iv, it, io);
+          ask(sp.node_state(iv, it, io), sp.data().reach_m[n], sp.data().max_swing_rad[n],
+              sp.data().reversal_mps, "state.reach_m", "node " + std::to_string(n));
+        }
+      }
+    }
+    // The sub-nodes of refined cells (their runs' swing is not kept: the
+    // largest swing of the whole learning bounds it): all, or the centre of
+    // each refined cell.
+    for (std::size_t blk = 0; blk < sp.data().refined_cells.size(); ++blk) {
+      for (int i = 0; i < 27; ++i) {
+        if (!options.all_sub_nodes && i != 13) continue;
+        const State s = sp.sub_node_state(static_cast<int>(blk), i / 9, (i / 3) % 3, i % 3);
+        if (!(s[kV] > 1e-6)) continue;
+        ask(s, sp.data().sub_reach_m[27 * blk + static_cast<std::size_t>(i)], sp.data().largest_swing_rad,
+            sp.data().reversal_mps, "state.sub_reach_m",
+            "refined cell " + std::to_string(sp.data().refined_cells[blk]) + " sub-node " + std::to_string(i));
+      }
+    }
+  }
+  if (compute_bounds && !std::isfinite(report.smallest_ratio)) report.smallest_ratio = 0.0;
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return report;
+}
+
+PhysicsCheckOptions default_load_physics_check() {
+  PhysicsCheckOptions o;
+  o.stride = 1;             // every node of the grid with v > 0 ...
+  o.all_sub_nodes = false;  // ... and the centre of every refined cell
+  return o;
+}
+
+LearnedModel load_checked_model(const std::string& file, const CraneParams& crane,
+                                const ModelFingerprints& expected, PhysicsCheckReport* report) {
+  LearnedModel m = load_learned_model(file, &expected);
+  const PhysicsCheckReport r = check_learned_physics(m, crane, file, default_load_physics_check());
+  if (report) *report = r;
+  return m;
 }
 
 }  // namespace craned::safety

@@ -64,7 +64,7 @@ std::unique_ptr<SafetyCycle> SafetyCycle::create(const CraneParams& crane,
   if (!controllers) throw std::invalid_argument("SafetyCycle: no controllers configuration");
   const ModelFingerprints expected =
       expected_fingerprints(crane, *controllers, normal_kind, braking_kind);
-  LearnedModel model = load_learned_model(settings.safe_distance.file, &expected);
+  LearnedModel model = load_checked_model(settings.safe_distance.file, crane, expected);
   return std::make_unique<SafetyCycle>(crane, std::move(controllers), normal_kind, braking_kind,
                                        settings, std::move(model));
 }
@@ -90,9 +90,13 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     out.x_d_m = p.reach_m + closing_mps * p.stop_time_s;
     out.predicted_stop_time_s = p.stop_time_s;
     out.in_envelope = p.in_envelope;
+    out.envelope_exit = p.outside;
+    out.prediction_region = p.region;
   } else {
     out.x_d_m = model_.velocity.predict(std::max(out.v_rel_mps, 0.0));
     out.in_envelope = std::abs(v) <= model_.velocity.v_max_mps();
+    out.envelope_exit = std::isfinite(v) ? (out.in_envelope ? kInsideEnvelope : kSpeedOutside) : kNotFinite;
+    out.in_envelope = out.envelope_exit == kInsideEnvelope;
   }
   const Zone zone = zone_.compute(out.x_d_m, theta, out.v_rel_mps);
   out.zone_length_m = zone.length_m;

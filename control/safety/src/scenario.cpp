@@ -197,7 +197,7 @@ ScenarioResult run_scenario(const ScenarioSpec& spec) {
   std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
   const ModelFingerprints expected =
       SafetyCycle::expected_fingerprints(crane, *controllers, spec.normal_kind, spec.braking_kind);
-  const LearnedModel model = load_learned_model(spec.safety.safe_distance.file, &expected);
+  const LearnedModel model = load_checked_model(spec.safety.safe_distance.file, crane, expected);
   return run_scenario(spec, crane, std::move(controllers), model);
 }
 

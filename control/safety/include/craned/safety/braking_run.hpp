@@ -25,6 +25,11 @@ struct RestCriterion {
   double velocity_mps = 0.002;
   double swing_rad = 0.001;
   bool at_rest(const CraneParams& p, const State& s) const;
+  /// Once at rest, a braking run (run_braking) counts as moving again only
+  /// beyond leave_factor times these bounds: a payload held within 1 mrad
+  /// whose measured amplitude flickers about the bound is at rest.
+  double leave_factor = 1.5;
+  bool still_at_rest(const CraneParams& p, const State& s) const;
 };
 
 struct BrakingRunSettings {
@@ -33,12 +38,24 @@ struct BrakingRunSettings {
   double max_time_s = 30.0;
   /// Keep simulating this long after rest to catch a late payload excursion.
   double settle_s = 1.0;
+  /// A run that never comes to rest (a braking controller that leaves the
+  /// payload swinging, e.g. ua from a swinging state) still has a final
+  /// reach if the payload's furthest position grew by at most
+  /// settle_tolerance_m over the last settle_window_s of the run.
+  double settle_window_s = 5.0;
+  double settle_tolerance_m = 1.0e-4;
 };
 
 struct BrakingRun {
   VelocitySample sample;      ///< v, trolley distance, payload reach, stop time, max swing
   State final_state;
   bool reached_rest = false;
+  /// reached_rest, or the reach stopped growing (see settle_window_s): the
+  /// payload_reach_m is final.
+  bool reach_settled = false;
+  /// Largest speed against the initial direction of travel (sign of v at the
+  /// decision, +x at v = 0), observed every 5 ms; 0 if it never reversed.
+  double reversal_mps = 0.0;
   double max_abs_force_n = 0.0;
 };
 
@@ -60,10 +77,5 @@ struct AccelerationRun {
 AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant& plant,
                                  const State& s0, double target_m, double v_target_mps,
                                  double max_time_s);
-
-/// A random state of the operating envelope (x = 0): v uniform in
-/// [-v_max, v_max], the swing uniform over the disc of amplitude
-/// sqrt(theta^2 + (l/g) theta_dot^2) <= amplitude_max_rad.
-State random_envelope_state(std::mt19937_64& rng, const CraneParams& p, double amplitude_max_rad);
 
 }  // namespace craned::safety

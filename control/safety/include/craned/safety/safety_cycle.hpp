@@ -13,6 +13,7 @@
 // Threads: construct at start-up; step() from the real-time thread only.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -46,7 +47,9 @@ struct CycleOutput {
   double x_d_m = 0.0;              ///< predicted braking reach used in the zone
   double predicted_stop_time_s = 0.0;  ///< state model: time to rest; velocity model: 0
   double predicted_reach_m = 0.0;  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
-  bool in_envelope = true;         ///< state model: the state is inside its learned envelope
+  bool in_envelope = true;         ///< the state is inside the predictor's learned envelope
+  std::uint8_t envelope_exit = 0;  ///< EnvelopeExit bits (state_predictor.hpp), 0 inside
+  int prediction_region = -1;      ///< state model: region of the envelope (monitor margins)
   double zone_length_m = 0.0;      ///< L (from the trolley position x)
   double zone_area_m2 = 0.0;       ///< L h (1+K)
   double front_reach_m = 0.0;      ///< L - w(1+K)/2
@@ -73,8 +76,9 @@ class SafetyCycle {
               const std::string& normal_kind, const std::string& braking_kind,
               const SafetySettings& settings, LearnedModel model);
 
-  /// Loads settings.safe_distance.file and checks its fingerprints against
-  /// this crane and these controllers (config::ConfigError naming both).
+  /// Loads settings.safe_distance.file with load_checked_model(): its
+  /// fingerprints against this crane and these controllers, its digest and
+  /// the physics check (config::ConfigError naming the key and the values).
   static std::unique_ptr<SafetyCycle> create(const CraneParams& crane,
                                              std::shared_ptr<const ControllersConfig> controllers,
                                              const std::string& normal_kind,
@@ -92,6 +96,10 @@ class SafetyCycle {
 
   Mode mode() const { return supervisor_.mode(); }
   const LearnedModel& model() const { return model_; }
+  /// The state predictor's region margins are widened through this (the
+  /// stop-performance monitor; nullptr for a velocity-only model). From the
+  /// thread that calls step().
+  StatePredictor* state_predictor() { return model_.state ? &*model_.state : nullptr; }
   const SafetySettings& settings() const { return settings_; }
   const CraneParams& crane() const { return crane_; }
 
