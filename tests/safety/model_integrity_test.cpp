@@ -79,20 +79,16 @@ TEST(ModelIntegrity, ShippedModelsPassTheDigestAndThePhysicsCheckAtEveryNode) {
 
 TEST(ModelIntegrity, AChangedNumberAnywhereIsRefusedByTheDigest) {
   const std::string text = read_text(test::source_path("config/safe-distance.yaml"));
-  // One digit of: a grid node, a cell margin, a velocity sample, the envelope, a fingerprint.
-  for (const std::string key : {"    reach_m: [", "    reach_margin_m: [", "payload_reach_m: 0.0",
-                                "v_mps: 0.301", "crane_fingerprint: M=20"}) {
+  // The leading digit of the first number after: a grid node, a cell margin,
+  // a velocity sample, the envelope, a fingerprint.
+  for (const std::string key : {"    reach_m: [", "    reach_margin_m: [", "payload_reach_m: 0.00",
+                                "envelope: {v_mps: ", "crane_fingerprint: M="}) {
     std::string edited = text;
     const std::size_t at = edited.find(key);
     ASSERT_NE(at, std::string::npos) << key;
-    // The last digit of the first number after the key changes.
-    std::size_t i = at + key.size();
-    while (i < edited.size() && (std::isdigit(static_cast<unsigned char>(edited[i])) || edited[i] == '.' ||
-                                 edited[i] == '-' || edited[i] == 'e' || edited[i] == '=')) {
-      ++i;
-    }
-    ASSERT_TRUE(std::isdigit(static_cast<unsigned char>(edited[i - 1]))) << key;
-    edited[i - 1] = edited[i - 1] == '9' ? '8' : static_cast<char>(edited[i - 1] + 1);
+    const std::size_t i = at + key.size();
+    ASSERT_TRUE(std::isdigit(static_cast<unsigned char>(edited[i]))) << key;
+    edited[i] = edited[i] == '9' ? '8' : static_cast<char>(edited[i] + 1);
     const std::string file = temp_file("integrity_edited.yaml");
     std::ofstream(file) << edited;
     try {
@@ -167,20 +163,29 @@ TEST(ModelIntegrity, ScaledVelocitySamplesAreRefused) {
   }
 }
 
-// A table scaled by less is still refused where physics is tight; the
-// factor at which the check starts to refuse is printed for the docs.
-TEST(ModelIntegrity, TheCheckRefusesEveryScaleBelowSeventyPercent) {
+// A table scaled by less is still refused: every scale from 0.3 to 0.9 (the
+// learned reaches are within a few per cent of the physical limit where the
+// swing limit binds); the largest refused factor is printed for the docs.
+TEST(ModelIntegrity, TheCheckRefusesEveryScaleUpToNinetyPercent) {
   CraneParams crane;
   std::shared_ptr<const ControllersConfig> controllers;
   const LearnedModel m = load_shipped(kShipped[0], crane, controllers);
   double largest_refused = 0.0;
-  for (double f = 0.30; f <= 0.995; f += 0.05) {
+  for (int percent = 30; percent <= 100; percent += 5) {
+    const double f = percent / 100.0;
+    bool refused = false;
     try {
       check_learned_physics(scaled_state(m, f), crane, "scaled", default_load_physics_check());
     } catch (const config::ConfigError&) {
+      refused = true;
       largest_refused = f;
+    }
+    if (percent <= 90) {
+      EXPECT_TRUE(refused) << "scale " << f;
+    }
+    if (percent == 100) {
+      EXPECT_FALSE(refused) << "the model itself";
     }
   }
   std::cout << "[ physics  ] largest refused scale factor (steps of 0.05): " << largest_refused << "\n";
-  EXPECT_GE(largest_refused, 0.7);
 }

@@ -47,7 +47,9 @@ TEST_P(ShippedModel, IsNeverShortOnHeldOutStatesNorUnderAdversarialSearch) {
   const std::uint64_t seed = run_time_seed();
   std::cout << "[ seed     ] " << p.model_file << ": CRANED_TEST_SEED=" << seed << "\n";
   RecordProperty("seed", std::to_string(seed));
-  const int n = 300;
+  // 1000: the 95th percentile of the target then rests on 50 states (on 300,
+  // one seed in a few dozen put the larger crane's p95 just above 2).
+  const int n = 1000;
   const PredictorEvaluation e = evaluate_predictors(crane, *controllers, p.braking, model,
                                                     model.state->envelope(), n, seed,
                                                     BrakingRunSettings{}, 2);
@@ -77,8 +79,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Shipped{"config/crane.yaml", "config/safe-distance-ua.yaml", "ua", "optimal"},
                       Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc",
                               "optimal"}),
-    [](const ::testing::TestParamInfo<Shipped>& info) {
-      std::string name = info.param.model_file;
+    [](const ::testing::TestParamInfo<Shipped>& shipped) {
+      std::string name = shipped.param.model_file;
       name = name.substr(name.rfind('/') + 1);
       name = name.substr(0, name.find('.'));
       for (char& c : name) {

@@ -2,7 +2,7 @@
 # message with a non-zero exit for bad arguments.
 craned_integration_test(test_tools_cli
   SOURCES test_tools_cli.cpp test_craned_dds.cpp
-  LIBS craned_model)
+  LIBS craned_model craned_safety yaml-cpp)
 if(TARGET test_tools_cli)
   add_dependencies(test_tools_cli crane-brake crane-limit crane-bench crane-learn crane-scenario
                    craned crane-monitor crane-cmd)

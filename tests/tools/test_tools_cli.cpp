@@ -4,12 +4,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <yaml-cpp/yaml.h>
+
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <regex>
 #include <set>
 #include <string>
 #include <sys/wait.h>
+
+#include "craned/controllers/factory.hpp"
+#include "craned/safety/learned_model.hpp"
+#include "craned/safety/safety_cycle.hpp"
 
 namespace {
 
@@ -127,8 +135,9 @@ TEST(CraneScenarioCli, PaperScenarioSummaryHasExactlyTheIssuesKeys) {
 
 TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   const std::string out = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_learned.yaml";
-  const ToolRun r = run("crane-learn --config config/crane.yaml --dv 0.05 --json --out " + out +
-                    " 2>/dev/null");
+  // A small state grid keeps it short (the shipped grids take minutes).
+  const ToolRun r = run("crane-learn --config config/crane.yaml --dv 0.05 --grid-v 3 --grid-theta 2 "
+                        "--grid-omega 2 --json --out " + out + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(top_level_keys(r.out),
             keys({"samples", "coefficients", "rms_m", "max_residual_m", "margin_m"}))
@@ -143,6 +152,77 @@ TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   const ToolRun bad = run("crane-learn --config config/crane.yaml --normal fancy --out " + out);
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_THAT(bad.out, ::testing::HasSubstr("fancy"));
+}
+
+// The evaluation's JSON keys (docs/safe-distance.md), and the seed chosen at
+// run time is printed when none is given.
+TEST(CraneLearnCli, EvaluateJsonHasTheDocumentedKeys) {
+  const ToolRun r = run("crane-learn --config config/crane.yaml --evaluate 20 --model "
+                        "config/safe-distance.yaml --adversarial-starts 1 --adversarial-evaluations 8");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("held-out states, seed [0-9]+"));
+  const std::string json = r.out.substr(r.out.find("{\"states\""));
+  EXPECT_EQ(top_level_keys(json),
+            keys({"states", "seed", "amplitude_max_rad", "v_max_mps", "normal", "braking", "envelope",
+                  "velocity", "state", "state_stop_time", "margin_use", "state_target", "adversarial",
+                  "physics_check"}))
+      << json;
+  const ToolRun seeded = run("crane-learn --config config/crane.yaml --evaluate 5 --model "
+                             "config/safe-distance.yaml --seed 77 --adversarial-starts 0");
+  EXPECT_THAT(seeded.out, ::testing::HasSubstr("\"seed\": 77"));
+  const ToolRun bad = run("crane-learn --config config/crane.yaml --evaluate 5 --model "
+                          "config/safe-distance.yaml --normal ua");
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
+  EXPECT_THAT(bad.out, ::testing::HasSubstr("normal_controller"));
+}
+
+// Issue 9: state.reach_m scaled by 0.3 and given a fresh digest passed
+// --check-config and the scenario then collided. Now both refuse it, naming
+// the key; the unscaled copy of the same model passes (so the refusal is the
+// scale's doing).
+TEST(ToolsCli, AScaledLearnedModelIsRefusedByCheckConfigAndCraneScenario) {
+  using namespace craned;
+  const std::string src = CRANED_SOURCE_DIR;
+  const std::string dir = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_scaled";
+  std::filesystem::create_directories(dir);
+  const CraneParams crane = load_crane_params(src + "/config/crane.yaml");
+  config::MapReader root = config::MapReader::from_file(src + "/config/crane.yaml");
+  const auto controllers = read_controllers_config(root, crane);
+  const safety::ModelFingerprints expected =
+      safety::SafetyCycle::expected_fingerprints(crane, *controllers, "mpc", "optimal");
+  const safety::LearnedModel model = safety::load_learned_model(src + "/config/safe-distance.yaml", &expected);
+  ASSERT_TRUE(model.state.has_value());
+  for (const double factor : {1.0, 0.3}) {
+    safety::LearnedModel m = model;
+    safety::StateGridData d = m.state->data();
+    for (double& r : d.reach_m) r *= factor;
+    for (double& r : d.sub_reach_m) r *= factor;
+    m.state = safety::StatePredictor::from_parts(m.rope_length_m, m.gravity_mps2, m.state->envelope(),
+                                                 m.state->spec(), std::move(d));
+    const std::string model_file = dir + "/model.yaml";
+    safety::save_learned_model(m, model_file);  // a fresh digest
+    YAML::Node daemon = YAML::LoadFile(src + "/config/craned.yaml");
+    daemon["safe_distance"]["file"] = model_file;
+    daemon["dds"]["config_file"] = src + "/config/cyclonedds.xml";
+    std::ofstream(dir + "/craned.yaml") << daemon;
+    YAML::Node scenario = YAML::LoadFile(src + "/config/scenarios/paper-sim.yaml");
+    scenario["scenario"]["crane_config"] = src + "/config/crane.yaml";
+    scenario["safe_distance"]["file"] = model_file;
+    std::ofstream(dir + "/scenario.yaml") << scenario;
+
+    const ToolRun check = run("craned --config " + dir + "/craned.yaml --check-config");
+    const ToolRun sim = run("crane-scenario --scenario " + dir + "/scenario.yaml");
+    if (factor == 1.0) {
+      EXPECT_EQ(check.exit_code, 0) << check.out;
+      EXPECT_EQ(sim.exit_code, 0) << sim.out;
+    } else {
+      EXPECT_EQ(check.exit_code, 2) << check.out;
+      EXPECT_THAT(check.out, ::testing::HasSubstr("safe_distance_model.state.reach_m"));
+      EXPECT_THAT(check.out, ::testing::HasSubstr("physically impossible"));
+      EXPECT_NE(sim.exit_code, 0) << sim.out;
+      EXPECT_THAT(sim.out, ::testing::HasSubstr("safe_distance_model.state.reach_m"));
+    }
+  }
 }
 
 }  // namespace

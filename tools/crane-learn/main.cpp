@@ -5,7 +5,7 @@
 //   crane-learn --config config/crane.yaml [--normal mpc|ua] [--braking optimal|paper|ua]
 //               [--vmax 0.3] [--dv 0.02] --out FILE.yaml [--plot FILE.png] [--json]
 //               [--degree 3] [--free-intercept] [--velocity-only]
-//               [--grid-v 49] [--grid-theta 9] [--grid-omega 13] [--check-refinement 2]
+//               [--grid-v 25] [--grid-theta 9] [--grid-omega 13] [--check-refinement 2] [--refine-above M]
 //               [--envelope-theta RAD] [--envelope-omega RAD] [--jobs N]
 //   crane-learn --config config/crane.yaml --evaluate N --model FILE.yaml [--seed S]
 //               [--adversarial-starts 10] [--adversarial-evaluations 60] [--jobs N]
@@ -21,6 +21,7 @@
 // model that is refused.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -144,7 +145,7 @@ int main(int argc, char** argv) {
   app.add_option("--degree", degree, "polynomial degree (1..6)");
   app.add_flag("--free-intercept", free_intercept, "fit a constant term too (default: through the origin)");
   app.add_flag("--velocity-only", velocity_only, "do not learn the state-aware grid");
-  app.add_option("--grid-v", grid.v_nodes, "state grid: speed nodes over [-v, v] of the envelope");
+  app.add_option("--grid-v", grid.v_nodes, "state grid: speed nodes per direction of travel, over [0, v]");
   app.add_option("--grid-theta", grid.theta_nodes, "state grid: swing angle nodes");
   app.add_option("--grid-omega", grid.omega_nodes, "state grid: swing rate nodes");
   app.add_option("--check-refinement", grid.check_refinement,
@@ -212,6 +213,9 @@ int main(int argc, char** argv) {
         std::cout << ", \"state_stop_time\": {\"min_s\": " << num(stop.min_m) << ", \"median_s\": "
                   << num(stop.median_m) << ", \"p95_s\": " << num(stop.p95_m) << ", \"max_s\": "
                   << num(stop.max_m) << ", \"optimistic\": " << stop.optimistic << "}";
+        const ErrorStats use = error_stats(e.state_margin_use);
+        std::cout << ", \"margin_use\": {\"median\": " << num(use.median_m) << ", \"p95\": "
+                  << num(use.p95_m) << ", \"max\": " << num(use.max_m) << "}";
         std::cout << ", \"state_target\": {\"median_ratio\": " << num(over.median_ratio)
                   << ", \"p95_ratio\": " << num(over.p95_ratio)
                   << ", \"met\": " << (over.target_met ? "true" : "false") << "}";
@@ -228,7 +232,8 @@ int main(int argc, char** argv) {
                   << ", \"optimistic\": " << adv.optimistic << "}";
         }
       } else {
-        std::cout << ", \"state_stop_time\": null, \"state_target\": null, \"adversarial\": null";
+        std::cout << ", \"state_stop_time\": null, \"margin_use\": null, \"state_target\": null, "
+                     "\"adversarial\": null";
       }
       std::cout << ", \"physics_check\": {\"checked\": " << physics.checked
                 << ", \"unknown\": " << physics.unknown << ", \"seconds\": " << num(physics.seconds)
@@ -277,6 +282,11 @@ int main(int argc, char** argv) {
                 << ")\ncrane-learn: envelope |v| <= " << num(envelope.v_mps) << " m/s, |theta| <= "
                 << num(envelope.theta_rad) << " rad, |sqrt(l/g) theta_dot| <= "
                 << num(envelope.omega_rad) << " rad\n";
+      // The default region counts fit the default grid; a smaller grid gets
+      // as many regions as it has cells along an axis (never more).
+      grid.region_v = std::min(grid.region_v, 2 * (grid.v_nodes - 1));
+      grid.region_theta = std::min(grid.region_theta, grid.theta_nodes - 1);
+      grid.region_omega = std::min(grid.region_omega, grid.omega_nodes - 1);
       StateLearnReport report;
       model.state = StatePredictor::learn(
           [&]() { return make_braking_controller(braking, crane, *controllers); }, crane, envelope,

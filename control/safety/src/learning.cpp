@@ -56,9 +56,12 @@ LearnedSamples learn_velocity_samples(const CraneParams& crane,
     }
     previous_t = acc.t_s;
     const BrakingRun run = run_braking(*braking, plant, acc.state, acc.t_s, settings.run);
-    if (!run.reached_rest) {
-      char msg[160];
-      std::snprintf(msg, sizeof msg, "braking with '%s' from %.4f m/s did not come to rest in %.0f s",
+    // A braking that leaves the payload swinging (ua) never comes to rest,
+    // but its reach is final once it stops growing (run_braking).
+    if (!run.reach_settled) {
+      char msg[200];
+      std::snprintf(msg, sizeof msg,
+                    "braking with '%s' from %.4f m/s neither came to rest nor settled its reach in %.0f s",
                     braking_kind.c_str(), acc.state[kV], settings.run.max_time_s);
       throw std::runtime_error(msg);
     }
@@ -167,6 +170,9 @@ PredictorEvaluation evaluate_predictors(const CraneParams& crane,
       const StatePrediction p = model.state->predict(s[kV], s[kTheta], s[kThetaDot]);
       e.state_error_m.push_back(p.reach_m - e.actual_m[i]);
       e.state_stop_error_s.push_back(p.stop_time_s - e.actual_stop_s[i]);
+      const double interpolated = model.state->interpolate(s[kV], s[kTheta], s[kThetaDot]).reach_m;
+      e.state_margin_use.push_back((e.actual_m[i] - interpolated) /
+                                   std::max(1e-12, p.reach_m - interpolated));
     }
   }
   return e;
@@ -196,14 +202,8 @@ AdversarialResult adversarial_search(const CraneParams& crane, const Controllers
   // the shortfall alone picks states of zero reach, where the prediction is
   // the flat extra, from which no search gets anywhere.)
   std::vector<std::size_t> order(held_out.state_error_m.size());
-  std::vector<double> use(order.size());
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    order[i] = i;
-    const State& s = held_out.states[i];
-    const double interpolated = sp.interpolate(s[kV], s[kTheta], s[kThetaDot]).reach_m;
-    const double predicted = held_out.state_error_m[i] + held_out.actual_m[i];
-    use[i] = (held_out.actual_m[i] - interpolated) / std::max(1e-12, predicted - interpolated);
-  }
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const std::vector<double>& use = held_out.state_margin_use;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return use[a] > use[b]; });
   const int count = std::min<int>(starts, static_cast<int>(order.size()));
   out.starts.resize(static_cast<std::size_t>(count));

@@ -42,7 +42,8 @@ struct LearnedSamples {
 /// v_k = 0, dv, 2 dv, ... up to v_max (v_max itself included): start at rest,
 /// accelerate with the normal controller until v >= v_k, then brake with the
 /// braking controller. Throws std::runtime_error naming v_k when the normal
-/// controller cannot reach a speed or the braking never comes to rest.
+/// controller cannot reach a speed or the braking's reach never settles
+/// (BrakingRun::reach_settled: at rest, or no longer growing).
 LearnedSamples learn_velocity_samples(const CraneParams& crane,
                                                    const ControllersConfig& controllers,
                                                    const std::string& normal_kind,
@@ -79,6 +80,10 @@ struct PredictorEvaluation {
   std::vector<double> actual_m;
   std::vector<double> velocity_error_m;  ///< velocity model: predict(max(v, 0)) - actual
   std::vector<double> state_error_m;     ///< state model (empty without a state grid)
+  /// State model: the share of the state's margin the actual reach used,
+  /// (actual - interpolated) / (predicted - interpolated); >= 1 is short.
+  /// It tests the resolution assumption of the construction (state_predictor.hpp).
+  std::vector<double> state_margin_use;
   std::vector<double> actual_stop_s;     ///< time to rest of each run
   std::vector<double> state_stop_error_s;  ///< state model: predicted - actual stop time
 };
