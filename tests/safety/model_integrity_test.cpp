@@ -57,6 +57,7 @@ LearnedModel scaled_state(const LearnedModel& m, double factor) {
 const Shipped kShipped[] = {
     {"config/crane.yaml", "config/safe-distance.yaml", "mpc", "optimal"},
     {"config/crane.yaml", "config/safe-distance-ua.yaml", "ua", "optimal"},
+    {"config/crane.yaml", "config/safe-distance-fast.yaml", "fast", "optimal"},
     {"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc", "optimal"},
 };
 

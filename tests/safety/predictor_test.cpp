@@ -77,6 +77,7 @@ INSTANTIATE_TEST_SUITE_P(
     Cranes, ShippedModel,
     ::testing::Values(Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc", "optimal"},
                       Shipped{"config/crane.yaml", "config/safe-distance-ua.yaml", "ua", "optimal"},
+                      Shipped{"config/crane.yaml", "config/safe-distance-fast.yaml", "fast", "optimal"},
                       Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc",
                               "optimal"}),
     [](const ::testing::TestParamInfo<Shipped>& shipped) {

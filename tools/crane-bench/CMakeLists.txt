@@ -19,3 +19,8 @@ if(TARGET craned_safety)
   target_link_libraries(crane-bench PRIVATE craned_safety)
   target_compile_definitions(crane-bench PRIVATE CRANED_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+# What recording costs the cycle (the recorder's push).
+if(TARGET craned_mcap)
+  target_sources(crane-bench PRIVATE bench_recorder.cpp)
+  target_link_libraries(crane-bench PRIVATE craned_mcap)
+endif()

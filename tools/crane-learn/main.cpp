@@ -2,7 +2,7 @@
 // nonlinear plant (paper Fig. 3a, section 4.1), the never-short state
 // predictor, and the evaluation of both. See docs/safe-distance.md.
 //
-//   crane-learn --config config/crane.yaml [--normal mpc|ua] [--braking optimal|paper|ua]
+//   crane-learn --config config/crane.yaml [--normal fast|mpc|ua] [--braking optimal|paper|ua]
 //               [--vmax 0.3] [--dv 0.02] --out FILE.yaml [--plot FILE.png] [--json]
 //               [--degree 3] [--free-intercept] [--velocity-only]
 //               [--grid-v 25] [--grid-theta 9] [--grid-omega 13] [--check-refinement 2] [--refine-above M]
@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 0;
   StateGridSpec grid;
   app.add_option("--config", config_file, "crane configuration (crane: and the controller sections)")->required();
-  app.add_option("--normal", normal, "normal controller that accelerates the crane: mpc | ua");
+  app.add_option("--normal", normal, "normal controller that accelerates the crane: fast | mpc | ua");
   app.add_option("--braking", braking, "braking controller: optimal | paper | ua");
   app.add_option("--vmax", vmax, "largest braking speed sampled, m/s (default: crane.v_max_mps)");
   app.add_option("--dv", dv, "speed step between samples, m/s");
@@ -152,6 +152,7 @@ int main(int argc, char** argv) {
                  "state grid: sub-intervals per cell edge of the check lattice (even: rough cells can be refined)");
   app.add_option("--refine-above", grid.refine_above_m,
                  "state grid: refine a cell whose reach margin exceeds this, m (<= 0: never)");
+  app.add_option("--refine-depth", grid.refine_depth, "state grid: levels of refinement (0-3)");
   app.add_option("--envelope-theta", envelope_theta,
                  "state envelope: |theta| bound, rad (default: from the normal controller's survey)");
   app.add_option("--envelope-omega", envelope_omega,
@@ -170,7 +171,9 @@ int main(int argc, char** argv) {
     const CraneParams crane = load_crane_params(config_file);
     config::MapReader root = config::MapReader::from_file(config_file);
     const std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
-    if (normal != "mpc" && normal != "ua") fail("--normal must be mpc or ua, got '" + normal + "'");
+    if (normal != "fast" && normal != "mpc" && normal != "ua") {
+      fail("--normal must be fast, mpc or ua, got '" + normal + "'");
+    }
     if (braking != "optimal" && braking != "paper" && braking != "ua") {
       fail("--braking must be optimal, paper or ua, got '" + braking + "'");
     }
@@ -294,7 +297,8 @@ int main(int argc, char** argv) {
       std::cerr << "crane-learn: state grid " << grid.v_nodes << " x " << grid.theta_nodes << " x "
                 << grid.omega_nodes << " nodes, " << report.lattice_runs
                 << " braking runs on the check lattice, " << report.refined_cells
-                << " cells refined with " << report.refinement_runs << " more runs, in "
+                << " cells refined (" << report.refinement_blocks << " blocks over "
+                << grid.refine_depth << " levels) with " << report.refinement_runs << " more runs, in "
                 << num(report.seconds)
                 << " s; cell reach margin (refined: mean of the sub-cells) median " << num(report.median_reach_margin_m)
                 << " m, largest " << num(report.largest_reach_margin_m)

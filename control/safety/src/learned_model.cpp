@@ -142,7 +142,8 @@ std::string content_text(const LearnedModel& m) {
     line(out, "state.variation_factor", g.variation_factor);
     line(out, "state.reach_extra_m", g.reach_extra_m);
     line(out, "state.stop_time_extra_s", g.stop_time_extra_s);
-    line(out, "state.refine", std::vector<double>{g.refine_above_m, g.refine_fraction});
+    line(out, "state.refine", std::vector<double>{g.refine_above_m, g.refine_fraction,
+                                                  static_cast<double>(g.refine_depth)});
     line(out, "state.regions",
          std::to_string(g.region_v) + "," + std::to_string(g.region_theta) + "," + std::to_string(g.region_omega));
     line(out, "state.reversal_mps", d.reversal_mps);
@@ -156,6 +157,7 @@ std::string content_text(const LearnedModel& m) {
          std::vector<double>(d.refined_cells.begin(), d.refined_cells.end()));
     line(out, "state.sub_reach_m", d.sub_reach_m);
     line(out, "state.sub_reach_margin_m", d.sub_reach_margin_m);
+    line(out, "state.sub_children", std::vector<double>(d.sub_children.begin(), d.sub_children.end()));
   } else {
     line(out, "state", "none");
   }
@@ -224,6 +226,7 @@ std::string to_yaml(const LearnedModel& m) {
     e << YAML::Key << "stop_time_extra_s" << YAML::Value << g.stop_time_extra_s;
     e << YAML::Key << "refine_above_m" << YAML::Value << g.refine_above_m;
     e << YAML::Key << "refine_fraction" << YAML::Value << g.refine_fraction;
+    e << YAML::Key << "refine_depth" << YAML::Value << g.refine_depth;
     e << YAML::Key << "region_v" << YAML::Value << g.region_v;
     e << YAML::Key << "region_theta" << YAML::Value << g.region_theta;
     e << YAML::Key << "region_omega" << YAML::Value << g.region_omega;
@@ -244,10 +247,12 @@ std::string to_yaml(const LearnedModel& m) {
     e << YAML::Key << "refined_cells" << YAML::Value << YAML::Flow << d.refined_cells;
     e << YAML::Key << "sub_reach_m" << YAML::Value;
     emit_numbers(e, d.sub_reach_m);
-    e << YAML::Comment("27 per refined cell, index (a * 3 + b) * 3 + c");
+    e << YAML::Comment("27 per block (the first: one per refined cell), index (a * 3 + b) * 3 + c");
     e << YAML::Key << "sub_reach_margin_m" << YAML::Value;
     emit_numbers(e, d.sub_reach_margin_m);
-    e << YAML::Comment("8 per refined cell, index (a * 2 + b) * 2 + c");
+    e << YAML::Comment("8 per block, index (a * 2 + b) * 2 + c");
+    e << YAML::Key << "sub_children" << YAML::Value << YAML::Flow << d.sub_children;
+    e << YAML::Comment("8 per block: the block that splits that sub-cell again, -1 none");
     e << YAML::EndMap;
   }
   e << YAML::Key << "content_sha256" << YAML::Value << content_digest(m);
@@ -298,7 +303,7 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
     m.fingerprints = *expected;
   } else {
     m.fingerprints.crane = r.string("crane_fingerprint");
-    m.fingerprints.normal_kind = r.choice("normal_controller", {"mpc", "ua"});
+    m.fingerprints.normal_kind = r.choice("normal_controller", {"fast", "mpc", "ua"});
     m.fingerprints.normal = r.string("normal_fingerprint");
     m.fingerprints.braking_kind = r.choice("braking_controller", {"optimal", "paper", "ua"});
     m.fingerprints.braking = r.string("braking_fingerprint");
@@ -359,6 +364,7 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
     g.stop_time_extra_s = s.number("stop_time_extra_s", Range::non_negative());
     g.refine_above_m = s.number("refine_above_m");
     g.refine_fraction = s.number("refine_fraction", Range::non_negative());
+    g.refine_depth = static_cast<int>(s.integer("refine_depth", 0, kMaxRefineDepth));
     g.region_v = static_cast<int>(s.integer("region_v", 1, 2 * (g.v_nodes - 1)));
     g.region_theta = static_cast<int>(s.integer("region_theta", 1, g.theta_nodes - 1));
     g.region_omega = static_cast<int>(s.integer("region_omega", 1, g.omega_nodes - 1));
@@ -378,9 +384,14 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
       if (c != std::floor(c)) s.fail("refined_cells", "must be cell indices (integers)");
       d.refined_cells.push_back(static_cast<int>(c));
     }
-    const std::size_t refined = d.refined_cells.size();
-    d.sub_reach_m = s.numbers("sub_reach_m", Range::non_negative(), 27 * refined, 27 * refined);
-    d.sub_reach_margin_m = s.numbers("sub_reach_margin_m", Range::non_negative(), 8 * refined, 8 * refined);
+    const std::size_t refined = d.refined_cells.size(), most = 27 * cells * 73;  // 1 + 8 + 64 blocks per cell
+    d.sub_reach_m = s.numbers("sub_reach_m", Range::non_negative(), 27 * refined, most);
+    const std::size_t blocks = d.sub_reach_m.size() / 27;
+    d.sub_reach_margin_m = s.numbers("sub_reach_margin_m", Range::non_negative(), 8 * blocks, 8 * blocks);
+    for (double c : s.numbers("sub_children", Range::closed(-1.0, static_cast<double>(blocks)), 8 * blocks, 8 * blocks)) {
+      if (c != std::floor(c)) s.fail("sub_children", "must be block indices or -1 (integers)");
+      d.sub_children.push_back(static_cast<int>(c));
+    }
     try {
       m.state = StatePredictor::from_parts(m.rope_length_m, m.gravity_mps2, env, g, std::move(d));
     } catch (const std::invalid_argument& e) {
@@ -490,17 +501,17 @@ PhysicsCheckReport check_learned_physics(const LearnedModel& model, const CraneP
         }
       }
     }
-    // The sub-nodes of refined cells (their runs' swing is not kept: the
-    // largest swing of the whole learning bounds it): all, or the centre of
-    // each refined cell.
-    for (std::size_t blk = 0; blk < sp.data().refined_cells.size(); ++blk) {
+    // The sub-nodes of the refinement blocks (their runs' swing is not kept:
+    // the largest swing of the whole learning bounds it): all, or the centre
+    // of each block.
+    for (std::size_t blk = 0; blk < sp.data().sub_reach_m.size() / 27; ++blk) {
       for (int i = 0; i < 27; ++i) {
         if (!options.all_sub_nodes && i != 13) continue;
         const State s = sp.sub_node_state(static_cast<int>(blk), i / 9, (i / 3) % 3, i % 3);
         if (!(s[kV] > 1e-6)) continue;
         ask(s, sp.data().sub_reach_m[27 * blk + static_cast<std::size_t>(i)], sp.data().largest_swing_rad,
             sp.data().reversal_mps, "state.sub_reach_m",
-            "refined cell " + std::to_string(sp.data().refined_cells[blk]) + " sub-node " + std::to_string(i));
+            "refinement block " + std::to_string(blk) + " sub-node " + std::to_string(i));
       }
     }
   }

@@ -1,6 +1,7 @@
 #include "craned/safety/state_predictor.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <unordered_map>
 
 #include "craned/model/plant.hpp"
 
@@ -84,15 +86,19 @@ State StatePredictor::node_state(int iv, int it, int io) const {
 }
 
 State StatePredictor::sub_node_state(int block, int a, int b, int c) const {
-  const int cell = data_.refined_cells[static_cast<std::size_t>(block)];
+  const std::size_t blk = static_cast<std::size_t>(block);
+  const int cell = block_cell_[blk];
   const int no = spec_.omega_nodes - 1, nt = spec_.theta_nodes - 1;
   const int io = cell % no, it = (cell / no) % nt, iv = v_cell_node(cell / (no * nt));
-  auto mid = [](double lo, double hi, int i) { return lo + 0.5 * i * (hi - lo); };
-  double v = mid(node_v(iv), node_v(iv + 1), a);
-  if (iv == spec_.v_nodes && a == 0) v = kZeroSpeedBandMps;
-  if (iv + 1 == spec_.v_nodes - 1 && a == 2) v = -kZeroSpeedBandMps;
-  return make_state(0.0, v, mid(node_theta(it), node_theta(it + 1), b),
-                    mid(node_omega(io), node_omega(io + 1), c) / sqrt_l_over_g_);
+  const double size = block_size_[blk];
+  auto at = [&](double lo, double hi, int axis, int i) {
+    return lo + (block_origin_[blk][static_cast<std::size_t>(axis)] + 0.5 * size * i) * (hi - lo);
+  };
+  double v = at(node_v(iv), node_v(iv + 1), 0, a);
+  if (iv == spec_.v_nodes && v <= 0.0) v = kZeroSpeedBandMps;        // the +0 plane
+  if (iv + 1 == spec_.v_nodes - 1 && v >= 0.0) v = -kZeroSpeedBandMps;  // the -0 plane
+  return make_state(0.0, v, at(node_theta(it), node_theta(it + 1), 1, b),
+                    at(node_omega(io), node_omega(io + 1), 2, c) / sqrt_l_over_g_);
 }
 
 std::size_t StatePredictor::node_index(int iv, int it, int io) const {
@@ -161,12 +167,20 @@ double StatePredictor::blend(const std::vector<double>& nodes, const Locate& at)
 }
 
 double StatePredictor::refined_reach(int b, const double f[3], bool margin) const {
-  int j[3];
-  double g[3];
-  for (int a = 0; a < 3; ++a) {
-    const double u = 2.0 * f[a];
-    j[a] = std::min(static_cast<int>(u), 1);
-    g[a] = u - j[a];
+  double g[3] = {f[0], f[1], f[2]};
+  int j[3] = {0, 0, 0};
+  // Descend to the block whose sub-cell holds the state: j is the sub-cell,
+  // g the fractions in it (which are the fractions in its child block).
+  for (int level = 1;; ++level) {
+    for (int a = 0; a < 3; ++a) {
+      const double u = 2.0 * g[a];
+      j[a] = std::min(static_cast<int>(u), 1);
+      g[a] = u - j[a];
+    }
+    const int child =
+        data_.sub_children[static_cast<std::size_t>(b) * 8 + static_cast<std::size_t>((j[0] * 2 + j[1]) * 2 + j[2])];
+    if (child < 0 || level >= kMaxRefineDepth) break;  // (from_parts refuses deeper trees)
+    b = child;
   }
   const std::size_t base = static_cast<std::size_t>(b) * 27;
   double acc = 0.0;
@@ -237,9 +251,9 @@ StatePrediction StatePredictor::interpolate(double v_mps, double theta_rad,
     p.stop_time_s = max_stop_s_;
     return p;
   }
-  if (std::abs(v_mps) <= kZeroSpeedBandMps) {
-    return larger(predict_side(v_mps, theta_rad, theta_dot_radps, -1, false),
-                  predict_side(v_mps, theta_rad, theta_dot_radps, 1, false));
+  if (std::abs(v_mps) <= kZeroSpeedBandMps) {  // both node planes at 0 (learned at -/+ the band)
+    return larger(predict_side(0.0, theta_rad, theta_dot_radps, -1, false),
+                  predict_side(0.0, theta_rad, theta_dot_radps, 1, false));
   }
   return predict_side(v_mps, theta_rad, theta_dot_radps, 0, false);
 }
@@ -253,8 +267,8 @@ StatePrediction StatePredictor::predict(double v_mps, double theta_rad,
     return p;
   }
   if (std::abs(v_mps) <= kZeroSpeedBandMps) {
-    return larger(predict_side(v_mps, theta_rad, theta_dot_radps, -1, true),
-                  predict_side(v_mps, theta_rad, theta_dot_radps, 1, true));
+    return larger(predict_side(0.0, theta_rad, theta_dot_radps, -1, true),
+                  predict_side(0.0, theta_rad, theta_dot_radps, 1, true));
   }
   return predict_side(v_mps, theta_rad, theta_dot_radps, 0, true);
 }
@@ -324,6 +338,10 @@ void StatePredictor::check_and_finish() {
     throw std::invalid_argument("state grid needs >= 2 nodes on every axis");
   }
   if (g.check_refinement < 1) throw std::invalid_argument("state grid: check_refinement must be >= 1");
+  if (g.refine_depth < 0 || g.refine_depth > kMaxRefineDepth) {
+    throw std::invalid_argument("state grid: refine_depth must be in [0, " + std::to_string(kMaxRefineDepth) +
+                                "], got " + std::to_string(g.refine_depth));
+  }
   if (!(g.variation_factor >= 0.0) || !(g.reach_extra_m >= 0.0) || !(g.stop_time_extra_s >= 0.0) ||
       !std::isfinite(g.variation_factor + g.reach_extra_m + g.stop_time_extra_s)) {
     throw std::invalid_argument("state grid: variation_factor and the extras must be finite and >= 0");
@@ -383,10 +401,53 @@ void StatePredictor::check_and_finish() {
     }
     cell_refined_[static_cast<std::size_t>(c)] = static_cast<int>(b);
   }
-  sized(data_.sub_reach_m, 27 * data_.refined_cells.size(), "sub_reach_m (27 per refined cell)");
-  sized(data_.sub_reach_margin_m, 8 * data_.refined_cells.size(), "sub_reach_margin_m (8 per refined cell)");
+  if (data_.sub_reach_m.size() % 27 != 0 || data_.sub_reach_m.size() / 27 < data_.refined_cells.size()) {
+    throw std::invalid_argument("state grid: sub_reach_m must hold 27 values per block, at least one "
+                                "block per refined cell, got " + std::to_string(data_.sub_reach_m.size()));
+  }
+  const std::size_t blocks = data_.sub_reach_m.size() / 27;
+  sized(data_.sub_reach_margin_m, 8 * blocks, "sub_reach_margin_m (8 per block)");
+  if (data_.sub_children.size() != 8 * blocks) {
+    throw std::invalid_argument("state grid: expected " + std::to_string(8 * blocks) +
+                                " sub_children values (8 per block), got " +
+                                std::to_string(data_.sub_children.size()));
+  }
   non_negative(data_.sub_reach_m, 0.0, "sub_reach_m");
   non_negative(data_.sub_reach_margin_m, g.reach_extra_m * (1.0 - 1e-9), "sub_reach_margin_m");
+  // The blocks form a tree below the refined cells: children later than
+  // their parent, every block below the first level named exactly once,
+  // at most kMaxRefineDepth levels.
+  block_level_.assign(blocks, 0);
+  block_cell_.assign(blocks, -1);
+  block_origin_.assign(blocks, {0.0, 0.0, 0.0});
+  block_size_.assign(blocks, 1.0);
+  for (std::size_t b = 0; b < data_.refined_cells.size(); ++b) {
+    block_level_[b] = 1;
+    block_cell_[b] = data_.refined_cells[b];
+  }
+  for (std::size_t b = 0; b < blocks; ++b) {
+    if (block_level_[b] == 0) {
+      throw std::invalid_argument("state grid: block " + std::to_string(b) + " is not reached from a refined cell");
+    }
+    for (int i = 0; i < 8; ++i) {
+      const int child = data_.sub_children[8 * b + static_cast<std::size_t>(i)];
+      if (child < 0) continue;
+      if (static_cast<std::size_t>(child) <= b || static_cast<std::size_t>(child) >= blocks ||
+          static_cast<std::size_t>(child) < data_.refined_cells.size() ||
+          block_level_[static_cast<std::size_t>(child)] != 0 || block_level_[b] >= kMaxRefineDepth) {
+        throw std::invalid_argument("state grid: sub_children[" + std::to_string(8 * b + static_cast<std::size_t>(i)) +
+                                    "] = " + std::to_string(child) +
+                                    " is not a later, unused block within the depth limit");
+      }
+      const std::size_t c = static_cast<std::size_t>(child);
+      block_level_[c] = block_level_[b] + 1;
+      block_cell_[c] = block_cell_[b];
+      block_size_[c] = 0.5 * block_size_[b];
+      block_origin_[c] = {block_origin_[b][0] + block_size_[c] * (i >> 2),
+                          block_origin_[b][1] + block_size_[c] * ((i >> 1) & 1),
+                          block_origin_[b][2] + block_size_[c] * (i & 1)};
+    }
+  }
 
   cell_region_.assign(cells, 0);
   max_reach_m_ = 0.0;
@@ -404,18 +465,16 @@ void StatePredictor::check_and_finish() {
           corner_reach = std::max(corner_reach, data_.reach_m[n]);
           corner_stop = std::max(corner_stop, data_.stop_time_s[n]);
         }
-        const int b = cell_refined_[c];
-        if (b >= 0) {
-          const auto first = data_.sub_reach_m.begin() + 27 * b;
-          const auto margins = data_.sub_reach_margin_m.begin() + 8 * b;
-          max_reach_m_ = std::max(max_reach_m_, *std::max_element(first, first + 27) +
-                                                    *std::max_element(margins, margins + 8));
-        } else {
-          max_reach_m_ = std::max(max_reach_m_, corner_reach + data_.reach_margin_m[c]);
-        }
+        if (cell_refined_[c] < 0) max_reach_m_ = std::max(max_reach_m_, corner_reach + data_.reach_margin_m[c]);
         max_stop_s_ = std::max(max_stop_s_, corner_stop + data_.stop_time_margin_s[c]);
       }
     }
+  }
+  for (std::size_t b = 0; b < blocks; ++b) {  // every block, a bound on its cells' predictions
+    const auto first = data_.sub_reach_m.begin() + static_cast<std::ptrdiff_t>(27 * b);
+    const auto margins = data_.sub_reach_margin_m.begin() + static_cast<std::ptrdiff_t>(8 * b);
+    max_reach_m_ = std::max(max_reach_m_, *std::max_element(first, first + 27) +
+                                              *std::max_element(margins, margins + 8));
   }
   region_margin_m_.assign(static_cast<std::size_t>(region_count()), 0.0);
   max_region_margin_m_ = 0.0;
@@ -614,107 +673,138 @@ StatePredictor StatePredictor::learn(const BrakingFactory& make_braking, const C
     }
   }
 
-  // 3. Refinement of the rough cells: sub-nodes at the cell's lattice points
-  //    0, k/2, k; each sub-cell's check lattice at resolution 2k.
-  std::vector<int> refined;
-  if (spec.refine_above_m > 0.0 && k % 2 == 0) {
-    for (int iv = 0; iv < sp.v_cell_count(); ++iv) {
-      for (int it = 0; it < nt - 1; ++it) {
-        for (int io = 0; io < no - 1; ++io) {
-          const std::size_t cell = sp.cell_index(iv, it, io);
-          double corner = 0.0;
-          for (int d = 0; d < 8; ++d) {
-            corner = std::max(corner, sp.data_.reach_m[sp.node_index(sp.v_cell_node(iv) + (d >> 2),
-                                                                     it + ((d >> 1) & 1), io + (d & 1))]);
-          }
-          if (sp.data_.reach_margin_m[cell] > std::max(spec.refine_above_m, spec.refine_fraction * corner)) {
-            refined.push_back(static_cast<int>(cell));
+  // 3. Refinement of the rough cells, level by level. Points are named on
+  //    one global lattice of resolution Q = k 2^depth per cell edge (so a
+  //    level-L block of edge S = Q / 2^(L-1) has its 27 nodes at steps S/2
+  //    and its sub-cells' check lattices at steps S/(2k) >= 1); the runs
+  //    are kept by point, the coarse lattice's among them.
+  const int depth = (spec.refine_above_m > 0.0 && k % 2 == 0) ? spec.refine_depth : 0;
+  const int Q = k << depth;
+  const std::uint64_t QJ = static_cast<std::uint64_t>(Q * (nv - 1) + 1), QB = static_cast<std::uint64_t>(Q * (nt - 1) + 1),
+                      QC = static_cast<std::uint64_t>(Q * (no - 1) + 1);
+  auto key = [&](int h, int j, int b, int c) {
+    return ((static_cast<std::uint64_t>(h) * QJ + static_cast<std::uint64_t>(j)) * QB + static_cast<std::uint64_t>(b)) * QC +
+           static_cast<std::uint64_t>(c);
+  };
+  std::unordered_map<std::uint64_t, double> reach_at;
+  {
+    const int step = Q / k;
+    for (int h = 0; h < 2; ++h) {
+      for (int j = 0; j < coarse.J; ++j) {
+        for (int b = 0; b < coarse.B; ++b) {
+          for (int c = 0; c < coarse.C; ++c) {
+            reach_at[key(h, j * step, b * step, c * step)] = runs[coarse.index(h, j, b, c)].reach_m;
           }
         }
       }
     }
   }
-  const int q = 2 * k;
-  const Dims fine{q * (nv - 1) + 1, q * (nt - 1) + 1, q * (no - 1) + 1};
-  // Cell index -> (half, lower j, it, io) at resolution q.
-  struct CellAt {
-    int h, j, b, c;
+  struct Region {
+    int h, j, b, c;  ///< lower corner on the Q lattice
+    int size;        ///< edge on the Q lattice
+    int parent;      ///< parent block (-1: a coarse cell)
+    int slot;        ///< parent's sub-cell (or the coarse cell index)
   };
-  auto cell_at = [&](int cell) {
-    const int io = cell % (no - 1), it = (cell / (no - 1)) % (nt - 1), iv = cell / ((no - 1) * (nt - 1));
+  std::vector<Region> level_regions;
+  for (int iv = 0; iv < sp.v_cell_count() && depth > 0; ++iv) {
     const int lower = sp.v_cell_node(iv);
-    return CellAt{node_half(lower), q * node_j(lower), q * it, q * io};
-  };
-  std::vector<std::size_t> needed;  // fine points off the coarse lattice
-  for (int cell : refined) {
-    const CellAt at = cell_at(cell);
-    for (int a = 0; a <= q; ++a) {
-      for (int b = 0; b <= q; ++b) {
-        for (int c = 0; c <= q; ++c) {
-          if ((a | b | c) % 2 == 0) continue;  // (at.j, at.b, at.c are even)
-          needed.push_back(fine.index(at.h, at.j + a, at.b + b, at.c + c));
+    for (int it = 0; it < nt - 1; ++it) {
+      for (int io = 0; io < no - 1; ++io) {
+        const std::size_t cell = sp.cell_index(iv, it, io);
+        double corner = 0.0;
+        for (int d = 0; d < 8; ++d) {
+          corner = std::max(corner, sp.data_.reach_m[sp.node_index(lower + (d >> 2), it + ((d >> 1) & 1), io + (d & 1))]);
+        }
+        if (sp.data_.reach_margin_m[cell] > std::max(spec.refine_above_m, spec.refine_fraction * corner)) {
+          level_regions.push_back({node_half(lower), Q * node_j(lower), Q * it, Q * io, Q, -1, static_cast<int>(cell)});
         }
       }
     }
   }
-  std::sort(needed.begin(), needed.end());
-  needed.erase(std::unique(needed.begin(), needed.end()), needed.end());
-  std::vector<State> fine_states;
-  fine_states.reserve(needed.size());
-  for (std::size_t i : needed) {
-    const int c = static_cast<int>(i % static_cast<std::size_t>(fine.C));
-    const int b = static_cast<int>((i / static_cast<std::size_t>(fine.C)) % static_cast<std::size_t>(fine.B));
-    const std::size_t hj = i / (static_cast<std::size_t>(fine.C) * static_cast<std::size_t>(fine.B));
-    fine_states.push_back(lattice_state(q, static_cast<int>(hj / static_cast<std::size_t>(fine.J)),
-                                        static_cast<int>(hj % static_cast<std::size_t>(fine.J)), b, c));
-  }
-  const std::vector<LatticeRun> fine_runs = run_all(fine_states, make_braking, plant, run, jobs);
-  for (const LatticeRun& r : fine_runs) {
-    reversal = std::max(reversal, r.reversal_mps);
-    swing = std::max(swing, r.swing_rad);
-  }
-  auto fine_reach = [&](int h, int j, int b, int c) {
-    if ((j | b | c) % 2 == 0) return runs[coarse.index(h, j / 2, b / 2, c / 2)].reach_m;
-    const std::size_t key = fine.index(h, j, b, c);
-    const auto it = std::lower_bound(needed.begin(), needed.end(), key);
-    return fine_runs[static_cast<std::size_t>(it - needed.begin())].reach_m;
-  };
-  sp.data_.refined_cells = refined;
-  sp.data_.sub_reach_m.assign(27 * refined.size(), 0.0);
-  sp.data_.sub_reach_margin_m.assign(8 * refined.size(), 0.0);
-  for (std::size_t blk = 0; blk < refined.size(); ++blk) {
-    const CellAt at = cell_at(refined[blk]);
-    double* sub = &sp.data_.sub_reach_m[27 * blk];
-    for (int a = 0; a < 3; ++a) {
-      for (int b = 0; b < 3; ++b) {
-        for (int c = 0; c < 3; ++c) sub[(a * 3 + b) * 3 + c] = fine_reach(at.h, at.j + a * k, at.b + b * k, at.c + c * k);
+  std::vector<int>& refined = sp.data_.refined_cells;
+  refined.clear();
+  for (const Region& r : level_regions) refined.push_back(r.slot);
+  sp.data_.sub_reach_m.clear();
+  sp.data_.sub_reach_margin_m.clear();
+  sp.data_.sub_children.clear();
+  int refinement_runs = 0;
+  for (int level = 1; level <= depth && !level_regions.empty(); ++level) {
+    // The runs this level needs: every check-lattice point of every sub-cell.
+    std::vector<std::uint64_t> needed;
+    std::vector<std::array<int, 4>> needed_at;
+    for (const Region& r : level_regions) {
+      const int step = r.size / (2 * k);
+      for (int a = 0; a <= 2 * k; ++a) {
+        for (int b = 0; b <= 2 * k; ++b) {
+          for (int c = 0; c <= 2 * k; ++c) {
+            const std::array<int, 4> at = {r.h, r.j + a * step, r.b + b * step, r.c + c * step};
+            const std::uint64_t id = key(at[0], at[1], at[2], at[3]);
+            if (reach_at.count(id)) continue;
+            reach_at[id] = -1.0;  // reserved (dedupe)
+            needed.push_back(id);
+            needed_at.push_back(at);
+          }
+        }
       }
     }
-    for (int sa = 0; sa < 2; ++sa) {
-      for (int sb = 0; sb < 2; ++sb) {
-        for (int sc = 0; sc < 2; ++sc) {
-          for (int a = 0; a < m; ++a) {
-            for (int b = 0; b < m; ++b) {
-              for (int c = 0; c < m; ++c) {
-                // Trilinear in the sub-cell from its 8 sub-nodes.
-                const double f[3] = {static_cast<double>(a) / k, static_cast<double>(b) / k,
-                                     static_cast<double>(c) / k};
-                double interpolated = 0.0;
-                for (int d = 0; d < 8; ++d) {
-                  const int da = d >> 2, db = (d >> 1) & 1, dc = d & 1;
-                  interpolated += (da ? f[0] : 1.0 - f[0]) * (db ? f[1] : 1.0 - f[1]) * (dc ? f[2] : 1.0 - f[2]) *
-                                  sub[((sa + da) * 3 + sb + db) * 3 + sc + dc];
-                }
-                const double actual = fine_reach(at.h, at.j + sa * k + a, at.b + sb * k + b, at.c + sc * k + c);
-                e_reach[static_cast<std::size_t>((a * m + b) * m + c)] = actual - interpolated;
+    std::vector<State> fine_states;
+    fine_states.reserve(needed_at.size());
+    for (const auto& at : needed_at) fine_states.push_back(lattice_state(Q, at[0], at[1], at[2], at[3]));
+    const std::vector<LatticeRun> fine_runs = run_all(fine_states, make_braking, plant, run, jobs);
+    refinement_runs += static_cast<int>(fine_runs.size());
+    for (std::size_t i = 0; i < fine_runs.size(); ++i) {
+      reach_at[needed[i]] = fine_runs[i].reach_m;
+      reversal = std::max(reversal, fine_runs[i].reversal_mps);
+      swing = std::max(swing, fine_runs[i].swing_rad);
+    }
+    // The blocks of this level: nodes, sub-cell margins, the next level.
+    std::vector<Region> next;
+    for (const Region& r : level_regions) {
+      const int blk = static_cast<int>(sp.data_.sub_reach_m.size() / 27);
+      if (r.parent >= 0) sp.data_.sub_children[static_cast<std::size_t>(8 * r.parent + r.slot)] = blk;
+      const int half = r.size / 2, step = r.size / (2 * k);
+      auto reach_of = [&](int a, int b, int c) {  // offsets in Q units from the corner
+        return reach_at.at(key(r.h, r.j + a, r.b + b, r.c + c));
+      };
+      double sub[27];
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) {
+          for (int c = 0; c < 3; ++c) sub[(a * 3 + b) * 3 + c] = reach_of(a * half, b * half, c * half);
+        }
+      }
+      sp.data_.sub_reach_m.insert(sp.data_.sub_reach_m.end(), sub, sub + 27);
+      for (int i = 0; i < 8; ++i) sp.data_.sub_children.push_back(-1);
+      for (int si = 0; si < 8; ++si) {
+        const int sa = si >> 2, sb = (si >> 1) & 1, sc = si & 1;
+        double corner = 0.0;
+        for (int d = 0; d < 8; ++d) {
+          corner = std::max(corner, sub[((sa + (d >> 2)) * 3 + sb + ((d >> 1) & 1)) * 3 + sc + (d & 1)]);
+        }
+        for (int a = 0; a < m; ++a) {
+          for (int b = 0; b < m; ++b) {
+            for (int c = 0; c < m; ++c) {
+              // Trilinear in the sub-cell from its 8 sub-nodes.
+              const double f[3] = {static_cast<double>(a) / k, static_cast<double>(b) / k,
+                                   static_cast<double>(c) / k};
+              double interpolated = 0.0;
+              for (int d = 0; d < 8; ++d) {
+                const int da = d >> 2, db = (d >> 1) & 1, dc = d & 1;
+                interpolated += (da ? f[0] : 1.0 - f[0]) * (db ? f[1] : 1.0 - f[1]) * (dc ? f[2] : 1.0 - f[2]) *
+                                sub[((sa + da) * 3 + sb + db) * 3 + sc + dc];
               }
+              const double actual = reach_of(sa * half + a * step, sb * half + b * step, sc * half + c * step);
+              e_reach[static_cast<std::size_t>((a * m + b) * m + c)] = actual - interpolated;
             }
           }
-          sp.data_.sub_reach_margin_m[8 * blk + static_cast<std::size_t>((sa * 2 + sb) * 2 + sc)] =
-              quantise_up(cell_margin(e_reach, k, spec.variation_factor, spec.reach_extra_m));
+        }
+        const double margin = quantise_up(cell_margin(e_reach, k, spec.variation_factor, spec.reach_extra_m));
+        sp.data_.sub_reach_margin_m.push_back(margin);
+        if (level < depth && margin > std::max(spec.refine_above_m, spec.refine_fraction * corner)) {
+          next.push_back({r.h, r.j + sa * half, r.b + sb * half, r.c + sc * half, half, blk, si});
         }
       }
     }
+    level_regions = std::move(next);
   }
   sp.data_.reversal_mps = quantise_up(reversal);
   sp.data_.largest_swing_rad = quantise_up(swing);
@@ -722,13 +812,21 @@ StatePredictor StatePredictor::learn(const BrakingFactory& make_braking, const C
   if (report) {
     report->lattice_runs = static_cast<int>(runs.size());
     report->refined_cells = static_cast<int>(refined.size());
-    report->refinement_runs = static_cast<int>(fine_runs.size());
-    // The margin each cell applies (a refined cell: its sub-cells' mean).
+    report->refinement_blocks = static_cast<int>(sp.data_.sub_reach_m.size() / 27);
+    report->refinement_runs = refinement_runs;
+    // The margin each coarse cell applies on average (refined: its blocks' leaves).
     std::vector<double> margins = sp.data_.reach_margin_m;
     for (std::size_t blk = 0; blk < refined.size(); ++blk) {
-      double sum = 0.0;
-      for (int i = 0; i < 8; ++i) sum += sp.data_.sub_reach_margin_m[8 * blk + static_cast<std::size_t>(i)];
-      margins[static_cast<std::size_t>(refined[blk])] = sum / 8.0;
+      // Mean over the leaves, each weighted by its volume (8^-level).
+      std::function<double(int)> mean = [&](int b) {
+        double sum = 0.0;
+        for (int i = 0; i < 8; ++i) {
+          const int child = sp.data_.sub_children[static_cast<std::size_t>(8 * b + i)];
+          sum += child >= 0 ? mean(child) : sp.data_.sub_reach_margin_m[static_cast<std::size_t>(8 * b + i)];
+        }
+        return sum / 8.0;
+      };
+      margins[static_cast<std::size_t>(refined[blk])] = mean(static_cast<int>(blk));
     }
     std::sort(margins.begin(), margins.end());
     report->largest_reach_margin_m = margins.back();

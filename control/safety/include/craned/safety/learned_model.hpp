@@ -37,7 +37,7 @@ inline constexpr int kLearnedModelFormat = 2;
 /// Who the model was learned for.
 struct ModelFingerprints {
   std::string crane;           ///< craned::fingerprint(CraneParams)
-  std::string normal_kind;     ///< "mpc" | "ua": accelerated the crane before braking
+  std::string normal_kind;     ///< "fast" | "mpc" | "ua": accelerated the crane before braking
   std::string normal;          ///< craned::fingerprint(normal_kind, ControllersConfig)
   std::string braking_kind;    ///< "optimal" | "paper" | "ua"
   std::string braking;         ///< craned::fingerprint(braking_kind, ControllersConfig)

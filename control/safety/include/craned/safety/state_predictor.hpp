@@ -28,18 +28,20 @@
 //     the cell is at most max e + 1/2 sum max |delta e|; variation_factor = 1
 //     doubles that allowance. Where the reach jumps or kinks inside a cell,
 //     the jump shows in delta e and the cell's margin grows by it.
-//   * Rough cells are refined once: a cell whose reach margin exceeds
+//   * Rough cells are refined: a cell whose reach margin exceeds
 //     max(refine_above_m, refine_fraction x its largest corner reach) is split
 //     into 2 x 2 x 2 sub-cells whose 27 nodes are its check-lattice points
-//     (check_refinement even); each sub-cell gets a check lattice of its own
-//     (the cell's lattice refined twice more) and its margin by the same rule.
+//     (check_refinement 2); each sub-cell gets a check lattice of its own
+//     (the cell's lattice refined twice more) and its margin by the same
+//     rule, and a sub-cell that still exceeds it is split again, down to
+//     refine_depth levels.
 //     Where the closed loop bifurcates (the braking plan changes character
 //     when the swing limit binds, e.g. v = 0.28 m/s, theta = -0.015 rad,
-//     omega = 0.022 rad: 4 cm of reach within 1 mrad of omega), this cuts the
-//     over-prediction of the cell by about 4. The stop time is not refined.
+//     omega = 0.022 rad: 4 cm of reach within 1 mrad of omega), one level cuts
+//     the over-prediction of the cell by about 4. The stop time is not refined.
 //   * Online: predict() = I(state) + margin_c + region margin (below),
 //     O(1) and allocation-free: three axis look-ups, 8 node reads per
-//     quantity (16 for the reach of a refined cell), one margin read each.
+//     quantity (8 more per refinement level for the reach), one margin read.
 // The claim "never short" is then tested independently on random held-out
 // states and by an adversarial search (crane-learn --evaluate, tests/safety).
 //
@@ -67,6 +69,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <array>
 #include <random>
 #include <vector>
 
@@ -98,6 +101,7 @@ struct StateGridSpec {
   /// refine_fraction x its largest corner reach); refine_above_m <= 0: never.
   double refine_above_m = 0.003;
   double refine_fraction = 0.015;
+  int refine_depth = 2;  ///< levels of refinement (0: none; at most kMaxRefineDepth)
   /// Regions of the stop-performance monitor: bands of cells per axis
   /// (region_v bands over the 2 (v_nodes - 1) speed cells; even keeps the
   /// two directions of travel apart).
@@ -132,12 +136,16 @@ struct StateGridData {
   std::vector<double> max_swing_rad; ///< per node: largest |theta| while braking
   std::vector<double> reach_margin_m;      ///< per cell, index (iv * (nt-1) + it) * (no-1) + io, iv < 2 (v_nodes-1)
   std::vector<double> stop_time_margin_s;  ///< per cell
-  /// Refined cells (ascending) and, per refined cell, its 3 x 3 x 3 sub-node
-  /// reaches (index (a * 3 + b) * 3 + c along v, theta, omega) and its
-  /// 2 x 2 x 2 sub-cell reach margins (index (a * 2 + b) * 2 + c).
+  /// Refinement blocks. refined_cells (ascending) are the coarse cells split
+  /// once; block b < refined_cells.size() is refined_cells[b]'s. Every block
+  /// has 3 x 3 x 3 sub-node reaches (index (a * 3 + b) * 3 + c along v,
+  /// theta, omega), 2 x 2 x 2 sub-cell reach margins (index (a * 2 + b) * 2
+  /// + c) and, per sub-cell, the block that splits it again (-1: none;
+  /// always a later block, each block below the first level named once).
   std::vector<int> refined_cells;
   std::vector<double> sub_reach_m;
   std::vector<double> sub_reach_margin_m;
+  std::vector<int> sub_children;
   /// Largest |theta| of any run of the learning (the physics check's swing
   /// bound for the sub-nodes, whose own runs' swing is not kept).
   double largest_swing_rad = 0.0;
@@ -150,6 +158,7 @@ struct StateGridData {
 struct StateLearnReport {
   int lattice_runs = 0;
   int refined_cells = 0;
+  int refinement_blocks = 0;  ///< all levels
   int refinement_runs = 0;
   double largest_reach_margin_m = 0.0;
   double median_reach_margin_m = 0.0;
@@ -230,9 +239,11 @@ class StatePredictor {
   /// Lower speed node of speed cell ic (the upper one is that + 1).
   int v_cell_node(int ic) const { return ic < spec_.v_nodes - 1 ? ic : ic + 1; }
   std::size_t node_index(int iv, int it, int io) const;
-  /// The state of sub-node (a, b, c) in {0, 1, 2}^3 of refined block `block`
-  /// (the cell data().refined_cells[block]); x = 0.
+  /// The state of sub-node (a, b, c) in {0, 1, 2}^3 of refinement block
+  /// `block` (any level); x = 0.
   State sub_node_state(int block, int a, int b, int c) const;
+  /// Refinement level of a block (1: splits a coarse cell).
+  int block_level(int block) const { return block_level_[static_cast<std::size_t>(block)]; }
   std::size_t cell_index(int iv, int it, int io) const;
 
  private:
@@ -260,11 +271,18 @@ class StatePredictor {
   StateGridData data_;
   std::vector<int> cell_region_;          ///< region of each cell
   std::vector<int> cell_refined_;         ///< per cell: index into refined_cells, -1 if coarse
+  std::vector<int> block_level_;          ///< per block: 1 for a root
+  std::vector<int> block_cell_;           ///< per block: the coarse cell it lies in
+  std::vector<std::array<double, 3>> block_origin_;  ///< per block: lower corner, fractions of the cell
+  std::vector<double> block_size_;        ///< per block: edge, fraction of the cell
   std::vector<double> region_margin_m_;   ///< widened by a monitor, 0 as learned
   double max_region_margin_m_ = 0.0;
   double max_reach_m_ = 0.0;
   double max_stop_s_ = 0.0;
 };
+
+/// Deepest refinement predict() descends (bounds its cost).
+inline constexpr int kMaxRefineDepth = 3;
 
 /// Half-width of the speed band about 0 in which both directions of braking
 /// are predicted (the larger); the two node planes at 0 are learned at its
