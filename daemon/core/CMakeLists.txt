@@ -8,6 +8,7 @@ add_library(craned_daemon_core
   src/sample_monitor.cpp
   src/swing_observer.cpp
   src/delay_compensator.cpp
+  src/state_estimator.cpp
   src/daemon_config.cpp
   src/daemon_system.cpp
   src/control_loop.cpp
@@ -17,4 +18,5 @@ target_include_directories(craned_daemon_core PUBLIC include)
 target_link_libraries(craned_daemon_core
   PUBLIC craned_model craned_driver_api craned_drivers_common craned_drivers_sim
          craned_drivers_builtin craned_perception craned_controllers craned_safety
-         craned_dds_records craned_dds Threads::Threads)
+         craned_safety_offline
+         craned_dds_records craned_dds craned_rt Threads::Threads)

@@ -12,8 +12,6 @@ add_library(craned_mcap
   src/json_writer.cpp
   src/schema.cpp
   src/recorder.cpp)
-target_include_directories(craned_mcap PUBLIC include
-                           # SpscQueue (moves to the real-time primitives library)
-                           ${PROJECT_SOURCE_DIR}/daemon/core/include)
+target_include_directories(craned_mcap PUBLIC include)
 target_compile_definitions(craned_mcap PRIVATE CRANED_VERSION="${PROJECT_VERSION}")
-target_link_libraries(craned_mcap PRIVATE PkgConfig::ZSTD PUBLIC Threads::Threads)
+target_link_libraries(craned_mcap PRIVATE PkgConfig::ZSTD PUBLIC craned_rt Threads::Threads)

@@ -6,6 +6,8 @@
 #include <string>
 
 #include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 #include "test_models.hpp"
 
 using namespace craned::safety;
@@ -31,7 +33,7 @@ LearnedModel small_model(bool with_state) {
   m.gravity_mps2 = 9.8;
   m.v_max_mps = 0.3;
   m.dv_mps = 0.3 / 11;
-  m.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{});
+  m.velocity = fit_safe_distance_model(samples, PolynomialSpec{});
   if (with_state) {
     CraneParams crane;
     crane.rope_length_m = 1.6;

@@ -1,7 +1,7 @@
 // Integrity of the shipped learned models at load: the digest refuses any
 // changed number, and the physics check refuses a table that was scaled and
 // given a fresh digest (issue 9: state.reach_m x 0.3 passed --check-config
-// and the scenario then collided). Both through SafetyCycle::create (the
+// and the scenario then collided). Both through load_safety_cycle (the
 // daemon's and --check-config's path) and run_scenario (crane-scenario's).
 #include <gtest/gtest.h>
 
@@ -9,8 +9,9 @@
 #include <iostream>
 #include <sstream>
 
-#include "craned/safety/learned_model.hpp"
-#include "craned/safety/scenario.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
+#include "craned/safety/offline/scenario.hpp"
 #include "test_models.hpp"
 
 using namespace craned;
@@ -121,11 +122,11 @@ TEST(ModelIntegrity, AScaledTableWithAFreshDigestIsRefusedByThePhysicsCheck) {
     save_learned_model(scaled_state(m, 0.3), file);
     // The digest alone accepts it (it was recomputed) ...
     EXPECT_NO_THROW(load_learned_model(file, nullptr));
-    // ... the start-up path does not: SafetyCycle::create (craned, --check-config).
+    // ... the start-up path does not: load_safety_cycle (craned, --check-config).
     SafetySettings s = test::default_settings(PredictorKind::kState);
     s.safe_distance.file = file;
     try {
-      SafetyCycle::create(crane, controllers, p.normal, p.braking, s);
+      load_safety_cycle(crane, controllers, p.normal, p.braking, s);
       ADD_FAILURE() << p.model_file << " scaled by 0.3 was accepted";
     } catch (const config::ConfigError& e) {
       const std::string what = e.what();
@@ -153,7 +154,7 @@ TEST(ModelIntegrity, ScaledVelocitySamplesAreRefused) {
   LearnedModel m = load_shipped(kShipped[0], crane, controllers);
   std::vector<VelocitySample> samples = m.velocity.samples();
   for (VelocitySample& s : samples) s.payload_reach_m *= 0.3;
-  m.velocity = SafeDistanceModel::fit(samples, m.velocity.spec());
+  m.velocity = fit_safe_distance_model(samples, m.velocity.spec());
   m.state.reset();
   try {
     check_learned_physics(m, crane, "scaled", default_load_physics_check());

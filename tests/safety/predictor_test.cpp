@@ -11,7 +11,8 @@
 #include <iostream>
 #include <random>
 
-#include "craned/safety/learning.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/learning.hpp"
 #include "test_models.hpp"
 
 using namespace craned;

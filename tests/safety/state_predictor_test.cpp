@@ -9,7 +9,8 @@
 
 #include "craned/controllers/factory.hpp"
 #include "craned/model/plant.hpp"
-#include "craned/safety/braking_run.hpp"
+#include "craned/safety/offline/braking_run.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 #include "test_models.hpp"
 
 using namespace craned;
@@ -179,8 +180,8 @@ TEST(StatePredictor, LearnedGridCoversItsCheckLatticeAndIgnoresTheThreadCount) {
   g.region_omega = 1;
   const auto make = [&]() { return make_braking_controller("optimal", setup.crane, *setup.controllers); };
   StateLearnReport report;
-  const StatePredictor one = StatePredictor::learn(make, setup.crane, env, g, BrakingRunSettings{}, 1, &report);
-  const StatePredictor two = StatePredictor::learn(make, setup.crane, env, g, BrakingRunSettings{}, 2);
+  const StatePredictor one = learn_state_predictor(make, setup.crane, env, g, BrakingRunSettings{}, 1, &report);
+  const StatePredictor two = learn_state_predictor(make, setup.crane, env, g, BrakingRunSettings{}, 2);
   EXPECT_EQ(report.lattice_runs, 6 * 3 * 3);
   EXPECT_EQ(one.data().reach_m, two.data().reach_m);
   EXPECT_EQ(one.data().reach_margin_m, two.data().reach_margin_m);

@@ -9,6 +9,7 @@
 #include "craned/controllers/factory.hpp"
 #include "craned/safety/learned_model.hpp"
 #include "craned/safety/safety_cycle.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 
 namespace craned::safety::test {
 
@@ -72,7 +73,7 @@ inline LearnedModel synthetic_model(const CraneSetup& c, const std::string& norm
   m.gravity_mps2 = c.crane.gravity_mps2;
   m.v_max_mps = c.crane.v_max_mps;
   m.dv_mps = 0.02;
-  m.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{});
+  m.velocity = fit_safe_distance_model(samples, PolynomialSpec{});
   m.state = synthetic_state(c.crane);
   return m;
 }

@@ -16,7 +16,7 @@
 #include <sys/wait.h>
 
 #include "craned/controllers/factory.hpp"
-#include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/safety/safety_cycle.hpp"
 
 namespace {

@@ -12,7 +12,8 @@
 #include <vector>
 
 #include "craned/model/crane_params.hpp"
-#include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/braking_run.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 
 namespace craned::bench {
 namespace {

@@ -32,9 +32,12 @@
 #include <string>
 
 #include "craned/controllers/factory.hpp"
+#include "craned/json/json.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/safety/learned_model.hpp"
-#include "craned/safety/learning.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/learning.hpp"
+#include "craned/safety/offline/model_fitting.hpp"
 #include "craned/safety/safety_cycle.hpp"
 
 namespace {
@@ -54,37 +57,35 @@ std::string num(double v) {
   std::exit(2);
 }
 
-std::string samples_json(const SafeDistanceModel& m) {
-  std::string out = "{\"samples\": [";
-  bool first = true;
+json::Json samples_json(const SafeDistanceModel& m) {
+  using json::number;
+  json::Json samples = json::Json::array();
   for (const VelocitySample& s : m.samples()) {
-    out += first ? "" : ", ";
-    first = false;
-    out += "{\"v\": " + num(s.v_mps) + ", \"trolley_distance_m\": " + num(s.trolley_distance_m) +
-           ", \"payload_reach_m\": " + num(s.payload_reach_m) + ", \"stop_time_s\": " +
-           num(s.stop_time_s) + ", \"max_swing_rad\": " + num(s.max_swing_rad) + "}";
+    samples.push_back({{"v", number(s.v_mps)},
+                       {"trolley_distance_m", number(s.trolley_distance_m)},
+                       {"payload_reach_m", number(s.payload_reach_m)},
+                       {"stop_time_s", number(s.stop_time_s)},
+                       {"max_swing_rad", number(s.max_swing_rad)}});
   }
-  out += "], \"coefficients\": [";
-  first = true;
-  for (double c : m.coefficients()) {
-    out += first ? "" : ", ";
-    first = false;
-    out += num(c);
-  }
-  out += "], \"rms_m\": " + num(m.rms_m()) + ", \"max_residual_m\": " + num(m.max_residual_m()) +
-         ", \"margin_m\": " + num(m.margin_m()) + "}";
-  return out;
+  json::Json coefficients = json::Json::array();
+  for (double c : m.coefficients()) coefficients.push_back(number(c));
+  return {{"samples", samples},
+          {"coefficients", coefficients},
+          {"rms_m", number(m.rms_m())},
+          {"max_residual_m", number(m.max_residual_m())},
+          {"margin_m", number(m.margin_m())}};
 }
 
-std::string stats_json(const ErrorStats& s) {
-  return "{\"min_m\": " + num(s.min_m) + ", \"median_m\": " + num(s.median_m) + ", \"p95_m\": " +
-         num(s.p95_m) + ", \"max_m\": " + num(s.max_m) + ", \"optimistic\": " +
-         std::to_string(s.optimistic) + "}";
+json::Json stats_json(const ErrorStats& s) {
+  using json::number;
+  return {{"min_m", number(s.min_m)},   {"median_m", number(s.median_m)},
+          {"p95_m", number(s.p95_m)},   {"max_m", number(s.max_m)},
+          {"optimistic", s.optimistic}};
 }
 
-std::string state_json(const State& s) {
-  return "{\"v\": " + num(s[kV]) + ", \"theta\": " + num(s[kTheta]) + ", \"theta_dot\": " +
-         num(s[kThetaDot]) + "}";
+json::Json state_json(const State& s) {
+  using json::number;
+  return {{"v", number(s[kV])}, {"theta", number(s[kTheta])}, {"theta_dot", number(s[kThetaDot])}};
 }
 
 // Fig. 5/9: the samples and the fitted curve (and the curve with its margin).
@@ -130,7 +131,7 @@ int main(int argc, char** argv) {
   CLI::App app{"crane-learn: learn and evaluate the safe braking distance"};
   std::string config_file, normal = "mpc", braking = "optimal", out_file, plot_file, model_file;
   double vmax = -1.0, dv = 0.02, envelope_theta = 0.0, envelope_omega = 0.0;
-  bool json = false, velocity_only = false, free_intercept = false;
+  bool print_json = false, velocity_only = false, free_intercept = false;
   int degree = 3, evaluate = 0, jobs = 1, adversarial_starts = 10, adversarial_evaluations = 60;
   std::uint64_t seed = 0;
   StateGridSpec grid;
@@ -141,7 +142,7 @@ int main(int argc, char** argv) {
   app.add_option("--dv", dv, "speed step between samples, m/s");
   app.add_option("--out", out_file, "learned model file to write (YAML)");
   app.add_option("--plot", plot_file, "PNG of the samples and the fitted curve");
-  app.add_flag("--json", json, "print the samples and the fit as JSON");
+  app.add_flag("--json", print_json, "print the samples and the fit as JSON");
   app.add_option("--degree", degree, "polynomial degree (1..6)");
   app.add_flag("--free-intercept", free_intercept, "fit a constant term too (default: through the origin)");
   app.add_flag("--velocity-only", velocity_only, "do not learn the state-aware grid");
@@ -201,46 +202,49 @@ int main(int argc, char** argv) {
       const PredictorEvaluation e = evaluate_predictors(crane, *controllers, braking, model, envelope,
                                                         evaluate, seed, run, jobs);
       const double sqrt_g_over_l = std::sqrt(crane.gravity_mps2 / crane.rope_length_m);
-      std::cout << "{\"states\": " << evaluate << ", \"seed\": " << seed
-                << ", \"amplitude_max_rad\": " << num(std::hypot(envelope.theta_rad, envelope.omega_rad))
-                << ", \"v_max_mps\": " << num(crane.v_max_mps) << ", \"normal\": \"" << normal
-                << "\", \"braking\": \"" << braking << "\", \"envelope\": {\"v_mps\": "
-                << num(envelope.v_mps) << ", \"theta_rad\": " << num(envelope.theta_rad)
-                << ", \"theta_dot_radps\": " << num(envelope.omega_rad * sqrt_g_over_l)
-                << "}, \"velocity\": " << stats_json(error_stats(e.velocity_error_m))
-                << ", \"state\": "
-                << (model.state ? stats_json(error_stats(e.state_error_m)) : std::string("null"));
+      using json::number;
+      json::Json j;
+      j["states"] = evaluate;
+      j["seed"] = seed;
+      j["amplitude_max_rad"] = number(std::hypot(envelope.theta_rad, envelope.omega_rad));
+      j["v_max_mps"] = number(crane.v_max_mps);
+      j["normal"] = normal;
+      j["braking"] = braking;
+      j["envelope"] = {{"v_mps", number(envelope.v_mps)},
+                       {"theta_rad", number(envelope.theta_rad)},
+                       {"theta_dot_radps", number(envelope.omega_rad * sqrt_g_over_l)}};
+      j["velocity"] = stats_json(error_stats(e.velocity_error_m));
+      j["state"] = model.state ? stats_json(error_stats(e.state_error_m)) : json::Json(nullptr);
+      j["state_stop_time"] = nullptr;
+      j["margin_use"] = nullptr;
+      j["state_target"] = nullptr;
+      j["adversarial"] = nullptr;
       if (model.state) {
-        const OverPredictionStats over = over_prediction_stats(e.state_error_m, e.actual_m);
         const ErrorStats stop = error_stats(e.state_stop_error_s);
-        std::cout << ", \"state_stop_time\": {\"min_s\": " << num(stop.min_m) << ", \"median_s\": "
-                  << num(stop.median_m) << ", \"p95_s\": " << num(stop.p95_m) << ", \"max_s\": "
-                  << num(stop.max_m) << ", \"optimistic\": " << stop.optimistic << "}";
+        j["state_stop_time"] = {{"min_s", number(stop.min_m)},
+                                {"median_s", number(stop.median_m)},
+                                {"p95_s", number(stop.p95_m)},
+                                {"max_s", number(stop.max_m)},
+                                {"optimistic", stop.optimistic}};
         const ErrorStats use = error_stats(e.state_margin_use);
-        std::cout << ", \"margin_use\": {\"median\": " << num(use.median_m) << ", \"p95\": "
-                  << num(use.p95_m) << ", \"max\": " << num(use.max_m) << "}";
-        std::cout << ", \"state_target\": {\"median_ratio\": " << num(over.median_ratio)
-                  << ", \"p95_ratio\": " << num(over.p95_ratio)
-                  << ", \"met\": " << (over.target_met ? "true" : "false") << "}";
+        j["margin_use"] = {{"median", number(use.median_m)}, {"p95", number(use.p95_m)}, {"max", number(use.max_m)}};
+        const OverPredictionStats over = over_prediction_stats(e.state_error_m, e.actual_m);
+        j["state_target"] = {{"median_ratio", number(over.median_ratio)},
+                             {"p95_ratio", number(over.p95_ratio)},
+                             {"met", over.target_met}};
         const AdversarialResult adv = adversarial_search(crane, *controllers, braking, model, e,
-                                                         adversarial_starts,
-                                                         adversarial_evaluations, run, jobs);
-        if (adv.starts.empty()) {
-          std::cout << ", \"adversarial\": null";
-        } else {
-          std::cout << ", \"adversarial\": {\"starts\": " << adv.starts.size()
-                  << ", \"evaluations\": " << adv.evaluations
-                  << ", \"worst_shortfall_m\": " << num(adv.worst_shortfall_m)
-                  << ", \"worst_state\": " << state_json(adv.worst)
-                  << ", \"optimistic\": " << adv.optimistic << "}";
+                                                         adversarial_starts, adversarial_evaluations, run, jobs);
+        if (!adv.starts.empty()) {
+          j["adversarial"] = {{"starts", adv.starts.size()},
+                              {"evaluations", adv.evaluations},
+                              {"worst_shortfall_m", number(adv.worst_shortfall_m)},
+                              {"worst_state", state_json(adv.worst)},
+                              {"optimistic", adv.optimistic}};
         }
-      } else {
-        std::cout << ", \"state_stop_time\": null, \"margin_use\": null, \"state_target\": null, "
-                     "\"adversarial\": null";
       }
-      std::cout << ", \"physics_check\": {\"checked\": " << physics.checked
-                << ", \"unknown\": " << physics.unknown << ", \"seconds\": " << num(physics.seconds)
-                << "}}\n";
+      j["physics_check"] = {{"checked", physics.checked}, {"unknown", physics.unknown},
+                            {"seconds", number(physics.seconds)}};
+      std::cout << json::dump(j) << "\n";
       return 0;
     }
 
@@ -272,7 +276,7 @@ int main(int argc, char** argv) {
     model.gravity_mps2 = crane.gravity_mps2;
     model.v_max_mps = crane.v_max_mps;
     model.dv_mps = dv;
-    model.velocity = SafeDistanceModel::fit(samples, PolynomialSpec{degree, !free_intercept});
+    model.velocity = fit_safe_distance_model(samples, PolynomialSpec{degree, !free_intercept});
     if (!velocity_only) {
       const EnvelopeSurvey survey = survey_normal_controller(crane, *controllers, normal);
       StateEnvelope envelope = default_envelope(crane, survey);
@@ -291,7 +295,7 @@ int main(int argc, char** argv) {
       grid.region_theta = std::min(grid.region_theta, grid.theta_nodes - 1);
       grid.region_omega = std::min(grid.region_omega, grid.omega_nodes - 1);
       StateLearnReport report;
-      model.state = StatePredictor::learn(
+      model.state = learn_state_predictor(
           [&]() { return make_braking_controller(braking, crane, *controllers); }, crane, envelope,
           grid, run, jobs, &report);
       std::cerr << "crane-learn: state grid " << grid.v_nodes << " x " << grid.theta_nodes << " x "
@@ -320,7 +324,7 @@ int main(int argc, char** argv) {
            "Safe braking distance: normal " + normal + ", braking " + braking + " (" +
                std::to_string(samples.size()) + " samples)");
     }
-    if (json) std::cout << samples_json(model.velocity) << "\n";
+    if (print_json) std::cout << json::dump(samples_json(model.velocity)) << "\n";
   } catch (const std::exception& e) {
     fail(e.what());
   }

@@ -56,19 +56,6 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
   }
 }
 
-std::unique_ptr<SafetyCycle> SafetyCycle::create(const CraneParams& crane,
-                                                 std::shared_ptr<const ControllersConfig> controllers,
-                                                 const std::string& normal_kind,
-                                                 const std::string& braking_kind,
-                                                 const SafetySettings& settings) {
-  if (!controllers) throw std::invalid_argument("SafetyCycle: no controllers configuration");
-  const ModelFingerprints expected =
-      expected_fingerprints(crane, *controllers, normal_kind, braking_kind);
-  LearnedModel model = load_checked_model(settings.safe_distance.file, crane, expected);
-  return std::make_unique<SafetyCycle>(crane, std::move(controllers), normal_kind, braking_kind,
-                                       settings, std::move(model));
-}
-
 CycleOutput SafetyCycle::step(const CycleInput& in) {
   CycleOutput out;
   const State& s = in.state;
@@ -100,8 +87,6 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
   }
   const Zone zone = zone_.compute(out.x_d_m, theta, out.v_rel_mps);
   out.zone_length_m = zone.length_m;
-  out.zone_area_m2 = zone.area_m2;
-  out.front_reach_m = zone.front_reach_m;
   out.predicted_reach_m = x + crane_.rope_length_m * std::sin(theta) + out.x_d_m;
 
   // 3. The supervisor.

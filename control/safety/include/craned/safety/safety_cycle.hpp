@@ -2,13 +2,15 @@
 // time) and the daemon's real-time loop: obstacle filter -> danger zone ->
 // supervisor -> the nominal or the braking controller -> trolley force.
 //
-//   auto cycle = craned::safety::SafetyCycle::create(crane, controllers, "mpc", "optimal", settings);
+//   auto cycle = craned::safety::load_safety_cycle(crane, controllers, "mpc", "optimal", settings);
 //   each period:  CycleOutput out = cycle->step(input);   // apply out.force_n for one period
 //
-// Construction (start-up, allocates, may throw) builds both controllers and
-// loads the learned model, refusing one learned for another crane or other
-// controller settings. step() is allocation-free, lock-free and does no I/O;
-// time comes only from CycleInput::t_s.
+// Construction (start-up, allocates, may throw) builds both controllers on a
+// learned model; load_safety_cycle() (craned_safety_offline,
+// craned/safety/offline/learned_model_io.hpp) loads the model file first,
+// refusing one learned for another crane or other controller settings.
+// step() is allocation-free, lock-free and does no I/O; time comes only from
+// CycleInput::t_s. This library (craned_safety) does no file I/O at all.
 //
 // Threads: construct at start-up; step() from the real-time thread only.
 #pragma once
@@ -51,8 +53,6 @@ struct CycleOutput {
   std::uint8_t envelope_exit = 0;  ///< EnvelopeExit bits (state_predictor.hpp), 0 inside
   int prediction_region = -1;      ///< state model: region of the envelope (monitor margins)
   double zone_length_m = 0.0;      ///< L (from the trolley position x)
-  double zone_area_m2 = 0.0;       ///< L h (1+K)
-  double front_reach_m = 0.0;      ///< L - w(1+K)/2
 
   bool obstacle_present = false;   ///< a tracked obstacle
   double obstacle_distance_m = 0.0;   ///< filtered d, from x to its nearest point
@@ -75,15 +75,6 @@ class SafetyCycle {
   SafetyCycle(const CraneParams& crane, std::shared_ptr<const ControllersConfig> controllers,
               const std::string& normal_kind, const std::string& braking_kind,
               const SafetySettings& settings, LearnedModel model);
-
-  /// Loads settings.safe_distance.file with load_checked_model(): its
-  /// fingerprints against this crane and these controllers, its digest and
-  /// the physics check (config::ConfigError naming the key and the values).
-  static std::unique_ptr<SafetyCycle> create(const CraneParams& crane,
-                                             std::shared_ptr<const ControllersConfig> controllers,
-                                             const std::string& normal_kind,
-                                             const std::string& braking_kind,
-                                             const SafetySettings& settings);
 
   /// The fingerprints a model must carry for these settings.
   static ModelFingerprints expected_fingerprints(const CraneParams& crane,

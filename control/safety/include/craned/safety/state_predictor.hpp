@@ -60,22 +60,19 @@
 // region. Persisting the widened margins is the caller's business (key them
 // to LearnedModel::content_sha256, so that a relearned model starts clean).
 //
-// Threads: learn() offline; from_parts() at start-up; predict(),
+// Threads: from_parts() at start-up (learning is offline, craned_safety_offline:
+// learn_state_predictor(), craned/safety/offline/model_fitting.hpp); predict(),
 // interpolate(), region_of(), widen_region() and reset_region_margins() are
 // allocation-free and run inside the real-time cycle (one thread owns the
 // region margins: widen them from the thread that calls predict()).
 #pragma once
 
-#include <cstdint>
-#include <functional>
-#include <memory>
 #include <array>
-#include <random>
+#include <cstddef>
+#include <cstdint>
 #include <vector>
 
-#include "craned/controllers/controller.hpp"
-#include "craned/model/crane_params.hpp"
-#include "craned/safety/braking_run.hpp"
+#include "craned/model/state.hpp"
 
 namespace craned::safety {
 
@@ -154,20 +151,6 @@ struct StateGridData {
   double reversal_mps = 0.0;
 };
 
-/// What learn() measured (crane-learn prints it).
-struct StateLearnReport {
-  int lattice_runs = 0;
-  int refined_cells = 0;
-  int refinement_blocks = 0;  ///< all levels
-  int refinement_runs = 0;
-  double largest_reach_margin_m = 0.0;
-  double median_reach_margin_m = 0.0;
-  double largest_lattice_error_m = 0.0;  ///< largest (actual - interpolated) on the lattice
-  double largest_stop_margin_s = 0.0;
-  double largest_swing_rad = 0.0;
-  double seconds = 0.0;
-};
-
 /// Geometry of one region (for listing a monitor's history).
 struct RegionBounds {
   double v_lo_mps, v_hi_mps, theta_lo_rad, theta_hi_rad, omega_lo_rad, omega_hi_rad;
@@ -175,22 +158,10 @@ struct RegionBounds {
 
 class StatePredictor {
  public:
-  using BrakingFactory = std::function<std::unique_ptr<Controller>()>;
-
   StatePredictor() = default;
 
-  /// Runs the braking controller (a fresh one from `make_braking` per block
-  /// of runs, so the result does not depend on `jobs`) from every lattice
-  /// point on the nonlinear plant, in `jobs` threads. Throws
-  /// std::runtime_error naming the state when a run neither comes to rest
-  /// nor settles its reach within run.max_time_s (the controller cannot stop
-  /// from part of this envelope: learn a smaller one).
-  static StatePredictor learn(const BrakingFactory& make_braking, const CraneParams& crane,
-                              const StateEnvelope& envelope, const StateGridSpec& spec,
-                              const BrakingRunSettings& run, int jobs = 1,
-                              StateLearnReport* report = nullptr);
-
-  /// From stored values; throws std::invalid_argument naming the first
+  /// From stored values (a loaded file, or what learn_state_predictor()
+  /// computed); throws std::invalid_argument naming the first
   /// inconsistency (sizes, non-finite or negative values, margins below the
   /// spec's extras).
   static StatePredictor from_parts(double rope_length_m, double gravity_mps2,
@@ -201,6 +172,11 @@ class StatePredictor {
   StatePrediction predict(double v_mps, double theta_rad, double theta_dot_radps) const;
   /// The interpolated node values without any margin (clamped to the box).
   StatePrediction interpolate(double v_mps, double theta_rad, double theta_dot_radps) const;
+  /// The coarse trilinear interpolant of the nodes inside cell `cell` at the
+  /// fractions f (each in [0, 1], along v, theta, omega), no margin, no
+  /// refinement (the learning's residuals; each side of v = 0 separately).
+  double reach_in_cell(std::size_t cell, const std::array<double, 3>& f) const;
+  double stop_time_in_cell(std::size_t cell, const std::array<double, 3>& f) const;
   /// EnvelopeExit bits of a state (0: inside).
   std::uint8_t envelope_exit(double v_mps, double theta_rad, double theta_dot_radps) const;
 
@@ -288,9 +264,5 @@ inline constexpr int kMaxRefineDepth = 3;
 /// are predicted (the larger); the two node planes at 0 are learned at its
 /// edges. Above BrakingMpc's 1e-6 m/s, below any speed that matters.
 inline constexpr double kZeroSpeedBandMps = 1e-5;
-
-/// A random state uniform in the envelope box (x = 0).
-State random_state_in(std::mt19937_64& rng, const StateEnvelope& envelope, double rope_length_m,
-                      double gravity_mps2);
 
 }  // namespace craned::safety

@@ -1,4 +1,4 @@
-#include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 
 #include <openssl/evp.h>
 #include <yaml-cpp/yaml.h>
@@ -533,6 +533,19 @@ LearnedModel load_checked_model(const std::string& file, const CraneParams& cran
   const PhysicsCheckReport r = check_learned_physics(m, crane, file, default_load_physics_check());
   if (report) *report = r;
   return m;
+}
+
+std::unique_ptr<SafetyCycle> load_safety_cycle(const CraneParams& crane,
+                                               std::shared_ptr<const ControllersConfig> controllers,
+                                               const std::string& normal_kind,
+                                               const std::string& braking_kind,
+                                               const SafetySettings& settings) {
+  if (!controllers) throw std::invalid_argument("SafetyCycle: no controllers configuration");
+  const ModelFingerprints expected =
+      SafetyCycle::expected_fingerprints(crane, *controllers, normal_kind, braking_kind);
+  LearnedModel model = load_checked_model(settings.safe_distance.file, crane, expected);
+  return std::make_unique<SafetyCycle>(crane, std::move(controllers), normal_kind, braking_kind,
+                                       settings, std::move(model));
 }
 
 }  // namespace craned::safety

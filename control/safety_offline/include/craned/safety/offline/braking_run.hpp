@@ -6,7 +6,7 @@
 // Both step the controller once per period T with the force held over the
 // period, exactly as the real-time loop does.
 //
-// Threads: offline tools and tests only (they allocate nothing per step, but
+// Library craned_safety_offline. Threads: offline tools and tests only (they allocate nothing per step, but
 // a run takes many periods of computation).
 #pragma once
 
@@ -15,22 +15,11 @@
 
 #include "craned/controllers/controller.hpp"
 #include "craned/model/plant.hpp"
+#include "craned/safety/rest_criterion.hpp"
 #include "craned/safety/safe_distance_model.hpp"
+#include "craned/safety/state_predictor.hpp"
 
 namespace craned::safety {
-
-/// When the crane counts as stopped: |v| and the swing amplitude
-/// sqrt(theta^2 + (l/g) theta_dot^2) both at or below these values.
-struct RestCriterion {
-  double velocity_mps = 0.002;
-  double swing_rad = 0.001;
-  bool at_rest(const CraneParams& p, const State& s) const;
-  /// Once at rest, a braking run (run_braking) counts as moving again only
-  /// beyond leave_factor times these bounds: a payload held within 1 mrad
-  /// whose measured amplitude flickers about the bound is at rest.
-  double leave_factor = 1.5;
-  bool still_at_rest(const CraneParams& p, const State& s) const;
-};
 
 struct BrakingRunSettings {
   RestCriterion rest;
@@ -77,5 +66,10 @@ struct AccelerationRun {
 AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant& plant,
                                  const State& s0, double target_m, double v_target_mps,
                                  double max_time_s);
+
+/// A random state uniform in the envelope box (x = 0; v, theta and
+/// omega = sqrt(l/g) theta_dot each uniform), as the evaluation draws them.
+State random_state_in(std::mt19937_64& rng, const StateEnvelope& envelope, double rope_length_m,
+                      double gravity_mps2);
 
 }  // namespace craned::safety
