@@ -67,6 +67,27 @@ positioning_mpc:
   rest_velocity_mps: 0.001
   rest_swing_rad: 0.002
 
+# FastPositioningMpc ("fast"): the settings of crane.yaml; its horizon follows
+# the crane (swing period and stopping time of this one).
+fast_positioning:
+  # Horizon = horizon_swing_periods x the swing period 2 pi / omega plus the
+  # stopping time v_max / min(F_max / (M + m), g theta_max): it follows the
+  # crane. Too short a
+  # horizon for the crane is refused (it must stop from v_max within the
+  # swing limit from every swing state of the envelope).
+  horizon_swing_periods: 1.5
+  control_moves: 24               # free moves over the horizon (input blocking)
+  fine_moves: 12                  # the first 12 last one period each, the rest grow
+  swing_margin_rad: 0.0003        # sampled swing bound = theta_max - margin
+  swing_penalty_per_rad: 1.0e7    # exact-penalty weight on the swing slack
+  position_penalty_per_m: 1.0e6   # exact-penalty weight on the overshoot / travel slack
+  progress_weight_per_m: 100.0    # linear cost per m of distance to go, per predicted step
+  input_weight_per_fmax2: 1.0     # quadratic regularisation on (F / F_max)^2 per period (1e-2: LP-like, the solver cycles at cruise)
+  arrive_tolerance_m: 0.002       # at rest: within this of the target ...
+  rest_velocity_mps: 0.001        # ... |v| below this ...
+  rest_swing_rad: 0.001           # ... and swing amplitude below this
+  hold_time_s: 1.0                # at rest: time constant of the position hold
+
 # Uniform acceleration: the velocity gain scaled with the mass (ten times).
 uniform_acceleration:
   accel_mps2: 0.2

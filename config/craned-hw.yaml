@@ -6,116 +6,25 @@
 # person is in sick-sim's world: sick-sim --craned-world config/craned.yaml).
 # docs/drivers.md explains how to wire and bring up the real devices.
 #
-# Everything from crane: to supervisor:, perception:, estimator:, loop:,
-# travel: and dds: is config/craned.yaml's (the learned safe-distance model
-# carries the crane's and the controllers' fingerprints). Differences: no
+# The crane file (crane_config), controllers:, safe_distance:, supervisor:,
+# perception:, estimator:, loop:, travel: and dds: are config/craned.yaml's
+# (the learned safe-distance model carries the crane's and the controllers'
+# fingerprints). Differences: no
 # world: (no sim driver), loop.staleness.trolley_drive.max_age_s 0.03 (the
-# drive's feedback comes every 10 ms over the bus, not every 1 ms), and the
+# drive's feedback comes every 10 ms over the bus, not every 1 ms), the
 # CAN timeouts below, relaxed for user-mode Linux (see "Timeouts" in
-# docs/drivers.md for the values on a real crane).
+# docs/drivers.md for the values on a real crane), and dds.security: this
+# configuration runs with DDS Security on.
 #
-# Check: craned --check-config config/craned-hw.yaml
-crane:
-  trolley_mass_kg: 20.0   # M
-  payload_mass_kg: 5.0    # m
-  rope_length_m: 1.6      # l
-  gravity_mps2: 9.8       # g
-  period_s: 0.05          # T, control period
-  theta_max_rad: 0.02     # swing limit
-  force_max_n: 10.0       # |F| limit
-  v_max_mps: 0.3          # trolley speed limit
+# Check: craned --check-config config/craned-hw.yaml (needs the DDS Security
+# files in /etc/craned/security: docs/security.md)
 
-# BrakingMpc ("optimal"): stops the payload as short as the force and swing
-# limits allow (docs/control.md). The QP minimises the predicted payload reach
-# (plus a small weight on the energy left, so that it comes to rest early)
-# subject to |theta| <= theta_max - swing_margin_rad at every predicted step
-# (soft, exact penalty), |F| <= F_max, no reversing and rest at the end of
-# the horizon.
-braking_mpc:
-  # Input blocking: move j is held for block_lengths[j] periods; their sum is
-  # the horizon (80 periods = 4 s).
-  block_lengths: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 4, 4, 4, 4, 4, 8, 8, 8, 8, 8]
-  swing_margin_rad: 0.0003      # sampled swing bound = theta_max - margin
-  swing_penalty_per_rad: 1.0e7  # exact-penalty weight on the swing slack
-  reach_weight_per_m: 1.0e4     # linear cost on the predicted payload reach
-  energy_weight_per_j: 1.0      # cost per joule of energy left, per predicted step
-  input_weight_per_n2: 1.0e-4   # quadratic regularisation of the force
-  rest_velocity_mps: 0.001      # at rest: |v| below this ...
-  rest_swing_rad: 0.001         # ... and swing amplitude below this
-
-# PaperBrakingMpc ("paper"): the paper's section 3 as written: tanh reference
-# (12) from the braking state, cost (14)/(15), constraints (17)/(18) on the
-# first move only.
-paper_braking_mpc:
-  lambda_per_s: 0.6          # convergence coefficient of reference (12)
-  horizon_steps: 40          # Np
-  control_moves: 10          # Nc (moves after Nc are zero, eq. 10)
-  weight_theta: 100.0        # Q on theta (1/rad^2)
-  weight_velocity: 100.0     # Q on v (s^2/m^2)
-  weight_theta_dot: 10.0     # Q on theta_dot (s^2/rad^2)
-  input_weight_per_n2: 1.0e-4  # not in the paper: makes the Hessian regular
-  rest_velocity_mps: 0.001
-  rest_swing_rad: 0.001
-
-# PositioningMpc ("mpc"): the nominal MPC of section 5.1.1 with the softened
-# reference (22)/(23), r(k) = c r(k-1) + (1-c) y_f, c = c0 exp(-beta (kT)^2).
-positioning_mpc:
-  c0: 0.97                    # initial soften factor
-  beta_per_s2: 0.05           # exponential convergence factor
-  horizon_steps: 40           # Np
-  control_moves: 10           # Nc (the last move is held to the horizon end)
-  weight_position_per_m2: 10.0
-  weight_velocity: 1.0
-  weight_theta: 100.0
-  weight_theta_dot: 10.0
-  input_weight_per_n2: 1.0e-3
-  swing_margin_rad: 0.001
-  swing_penalty_per_rad: 1.0e4
-  velocity_penalty_per_mps: 1.0e4
-  arrive_tolerance_m: 0.005   # at rest: within this of the target ...
-  rest_velocity_mps: 0.001    # ... |v| below this ...
-  rest_swing_rad: 0.002       # ... and swing amplitude below this
-
-# FastPositioningMpc ("fast"): brings the payload to rest at the target as
-# early as the force, speed and swing limits allow (docs/control.md). Each
-# period a QP maximises the progress towards the target (sum of predicted
-# positions) subject to |F| <= F_max, |v| <= v_max, |theta| <= theta_max -
-# swing_margin_rad (soft, exact penalty) and no overshoot of the target / the
-# travel limits (soft, exact penalty) at every predicted step; far away the
-# plan must be able to stop within the horizon, near the target it must be at
-# rest at the target from the earliest block end that allows it (searched
-# each period: the shrinking-horizon minimum-time problem).
-fast_positioning:
-  # Horizon = horizon_swing_periods x the swing period 2 pi / omega plus the
-  # stopping time v_max / min(F_max / (M + m), g theta_max): it follows the
-  # crane (here 1.5 x 2.27 s + 1.53 s = 4.95 s = 99 periods). Too short a
-  # horizon for the crane is refused (it must stop from v_max within the
-  # swing limit from every swing state of the envelope).
-  horizon_swing_periods: 1.5
-  control_moves: 24               # free moves over the horizon (input blocking)
-  fine_moves: 12                  # the first 12 last one period each, the rest grow
-  swing_margin_rad: 0.0003        # sampled swing bound = theta_max - margin
-  swing_penalty_per_rad: 1.0e7    # exact-penalty weight on the swing slack
-  position_penalty_per_m: 1.0e6   # exact-penalty weight on the overshoot / travel slack
-  progress_weight_per_m: 100.0    # linear cost per m of distance to go, per predicted step
-  input_weight_per_fmax2: 1.0     # quadratic regularisation on (F / F_max)^2 per period (1e-2: LP-like, the solver cycles at cruise)
-  arrive_tolerance_m: 0.002       # at rest: within this of the target ...
-  rest_velocity_mps: 0.001        # ... |v| below this ...
-  rest_swing_rad: 0.001           # ... and swing amplitude below this
-  hold_time_s: 1.0                # at rest: time constant of the position hold
-
-# UniformAcceleration ("ua"): trapezoidal velocity profile at accel_mps2 up to
-# v_max, each change of acceleration ramped over ramp_swing_periods swing
-# periods 2 pi / omega (no residual swing), tracked by a velocity loop with
-# force feed-forward (M + m) a_ref.
-uniform_acceleration:
-  accel_mps2: 0.2
-  ramp_swing_periods: 1.0
-  velocity_gain_n_per_mps: 20.0   # feedback on the centre-of-mass velocity
-  position_gain_per_s: 0.5        # nominal only: position error -> velocity
-  arrive_tolerance_m: 0.005
-  rest_velocity_mps: 0.001
-  rest_swing_rad: 0.002
+# The crane and its controllers: ONE file, named here by path (relative to
+# this file) and read strictly (craned/controllers/crane_file.hpp). The
+# learned safe-distance model (safe_distance.file) carries the fingerprints
+# of its values and is refused if they differ. Defining crane: or a
+# controller section here as well is an error.
+crane_config: crane.yaml
 
 # Which controllers run: the nominal one for moves, the braking one when the
 # obstacle is inside the danger zone (or on STOP / FAULT / ESTOP).
@@ -159,6 +68,12 @@ drivers:
   # 2D lidar on the trolley, CoLa A over TCP (drivers/sick/.../cola_scanner.hpp).
   range_scanner:
     type: sick_cola
+    # Where the scanner sits on the trolley: configured here only, used by the
+    # driver and the perception alike (craned/drivers/scanner_mount.hpp).
+    mount:
+      x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
+      y_offset_m: 0.0   # to the left of the rail axis
+      yaw_rad: 0.0      # its x axis against +x, counter-clockwise
     parameters:
       host: "127.0.0.1"
       port: 2111
@@ -186,8 +101,11 @@ drivers:
       invert_direction: false
       max_torque_permille: 200      # 20 N: twice crane.force_max_n, a backstop only
       quick_stop_option: 2          # 0x605A: quick-stop ramp, then switch on disabled
-      heartbeat_period_ms: 50       # ours, stepped by the 20 Hz loop
+      quick_stop_decel_mps2: 0.3    # 0x6085: the ramp of every quick stop (7.5 N on M + m)
+      abort_connection_option: 3    # 0x6007: quick stop when our heartbeat or RPDO stops
+      heartbeat_period_ms: 50       # ours, sent by the control thread (the 20 Hz loop)
       drive_consumer_timeout_ms: 1000   # 0x1016: the drive stops 1 s after craned died
+      rpdo_timeout_ms: 1000         # 0x1400 sub 5: ... or 1 s after its last command
       drive_heartbeat_period_ms: 50     # 0x1017
       drive_heartbeat_timeout_ms: 1000
       feedback_period_ms: 10
@@ -197,11 +115,8 @@ drivers:
       configure_pdos: true
 
 # Obstacle detection in the payload's corridor (craned/perception/obstacle_detector.hpp).
-# The mounting pose must match the scanner's.
+# The scanner's pose is drivers.range_scanner.mount.
 perception:
-  x_offset_m: 0.0
-  y_offset_m: 0.0
-  yaw_rad: 0.0
   lateral_margin_m: 0.1
   look_ahead_m: 4.0
   cluster_gap_m: 0.2
@@ -241,10 +156,22 @@ travel:
   x_min_m: -0.5
   x_max_m: 3.0
 
-# DDS (craned/dds/settings.hpp): loopback only.
+# DDS (craned/dds/settings.hpp): loopback only here, and with DDS Security:
+# only certificates of our identity CA, with permissions signed by our
+# permissions CA, take part (docs/security.md). The files are those of
+# `tools/craned-pki daemon DIR crane-1` (DIR/craned.crane-1/*), installed in
+# /etc/craned/security (private key readable by the craned user only).
 dds:
   domain_id: 0
   crane_id: crane-1
   config_file: cyclonedds.xml
   commands:
     max_per_second: 5
+  security:
+    identity_ca: /etc/craned/security/identity_ca.pem
+    permissions_ca: /etc/craned/security/permissions_ca.pem
+    governance: /etc/craned/security/governance.p7s
+    certificate: /etc/craned/security/cert.pem
+    private_key: /etc/craned/security/key.pem
+    permissions: /etc/craned/security/permissions.p7s
+    crl: /etc/craned/security/crl.pem

@@ -28,6 +28,12 @@
 //    Cyclone on loopback only) is seen by crane-monitor --once --json and
 //    stopped by crane-cmd stop: it brakes on the command, well before the
 //    person's decision (~3.3 s), ends IDLE, exits 0, the drive disabled.
+// 4. A stalled craned (SIGSTOP while the trolley moves towards the person,
+//    then SIGCONT): for a stall longer than the drive's timeouts
+//    (craned-hw.yaml: RPDO 1000 ms, heartbeat consumer 1000 ms), the drive
+//    quick-stops by itself on its ramp and sends its EMCY, without craned;
+//    no collision (the plant's true state); craned, resumed, ends in a
+//    defined state with the drive not enabled (printed as [ info ]).
 //
 // Real time under UML: a timeout only bounds waiting; nothing asserts how
 // long something took. Every file a run leaves is in CRANED_UML_LOG_DIR.
@@ -83,6 +89,45 @@ constexpr double kBrakeTolS = 0.25;  // 5 cycles
 std::string log_dir() {
   const char* d = std::getenv("CRANED_UML_LOG_DIR");
   return d ? d : "/tmp";
+}
+
+/// config/craned-hw.yaml runs with DDS Security from /etc/craned/security:
+/// here a copy whose security files are made at test time (tools/craned-pki:
+/// craned.crane-1, an operator and a monitor) in log_dir()/uml-pki, next to
+/// the files it names. Made once per process.
+std::string uml_pki() {
+  return log_dir() + "/uml-pki";
+}
+
+std::string hw_config() {
+  static const std::string path = [] {
+    namespace fs = std::filesystem;
+    const std::string dir = log_dir() + "/hw-config", pki = uml_pki();
+    fs::create_directories(dir);
+    fs::remove_all(pki);
+    const std::string tool = kSrc + "/tools/craned-pki ";
+    for (const std::string& step :
+         {"init " + pki, "daemon " + pki + " crane-1", "operator " + pki + " operator crane-1",
+          "monitor " + pki + " monitor"}) {
+      if (std::system((tool + step + " >/dev/null 2>&1").c_str()) != 0) {
+        ADD_FAILURE() << "craned-pki " << step << " failed";
+      }
+    }
+    std::ifstream in(kHwConfig);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string yaml = text.str();
+    const std::string from = "/etc/craned/security/", to = pki + "/craned.crane-1/";
+    for (auto at = yaml.find(from); at != std::string::npos; at = yaml.find(from, at + to.size())) {
+      yaml.replace(at, from.size(), to);
+    }
+    std::ofstream(dir + "/craned-hw.yaml") << yaml;
+    for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
+      fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
+    }
+    return dir + "/craned-hw.yaml";
+  }();
+  return path;
 }
 
 void sleep_ms(int ms) {
@@ -173,6 +218,7 @@ class Proc {
     return false;
   }
   const std::string& name() const { return name_; }
+  pid_t pid() const { return pid_; }
 
  private:
   std::string name_, out_, err_;
@@ -284,7 +330,7 @@ struct Devices {
                                      "--encoder-node",
                                      "2",
                                      "--crane",
-                                     kHwConfig,
+                                     kSrc + "/config/crane.yaml",  // craned-hw.yaml's crane_config
                                      // the drive and encoder of config/craned-hw.yaml
                                      "--drum-radius-m",
                                      "0.05",
@@ -316,7 +362,7 @@ struct Devices {
 };
 
 std::unique_ptr<Proc> start_craned(const std::string& tag, double duration_s,
-                                   const std::string& config = kHwConfig,
+                                   const std::string& config = hw_config(),
                                    const char* clock = "real", bool dds = false) {
   const std::string dir = log_dir();
   ::unlink((dir + "/" + tag + ".json").c_str());
@@ -520,18 +566,25 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   *stall_us = 0.0;
   const std::string dir = log_dir() + "/dds-config";
   fs::create_directories(dir);
-  std::string yaml = read_file(kHwConfig);
+  std::string yaml = read_file(hw_config());
   const std::string from = "domain_id: 0";
   if (!check(yaml.find(from) != std::string::npos, "craned-hw.yaml has no 'domain_id: 0'"))
     return problems;
   yaml.replace(yaml.find(from), from.size(), "domain_id: 98");
   std::ofstream(dir + "/craned-hw.yaml") << yaml;
-  for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+  for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(kSrc + "/config/" + f, dir + "/" + f, fs::copy_options::overwrite_existing);
   }
+  // DDS Security: the monitor and the operator of uml_pki().
   auto tool = [&](const char* name, std::vector<std::string> args) {
-    std::vector<std::string> argv{kBin + "/" + name, "--domain", "98", "--dds-config",
-                                  dir + "/cyclonedds.xml"};
+    const std::string identity = std::string(name) == "crane-cmd" ? "operator" : "monitor";
+    std::vector<std::string> argv{kBin + "/" + name,
+                                  "--domain",
+                                  "98",
+                                  "--dds-config",
+                                  dir + "/cyclonedds.xml",
+                                  "--security",
+                                  uml_pki() + "/" + identity};
     argv.insert(argv.end(), args.begin(), args.end());
     return std::make_unique<Proc>(argv, tag + "-" + name);
   };
@@ -539,9 +592,10 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   Devices dev(tag);
   auto craned = start_craned(tag, 7.0, dir + "/craned-hw.yaml", "real", true);
   // A state sample while it moves towards the person (the timeout covers
-  // craned's start-up: activating the drive takes a few seconds in UML).
-  auto monitor = tool("crane-monitor", {"--once", "--json", "--timeout", "20"});
-  const auto mon_rc = monitor->wait(30.0);
+  // craned's start-up: activating the drive takes a few seconds in UML, and
+  // with DDS Security the handshake and dds.duplicate_check_s come first).
+  auto monitor = tool("crane-monitor", {"--once", "--json", "--timeout", "40"});
+  const auto mon_rc = monitor->wait(50.0);
   if (!check(mon_rc.has_value(), "crane-monitor did not exit")) return problems;
   if (!check(*mon_rc == 0, "no craned/state sample over DDS: " + monitor->err() +
                                "\ncraned: " + craned->err()))
@@ -553,18 +607,21 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   const auto sample_stamp = json_number(sample, "stamp_ns");
   if (!check(sample_cycle && sample_stamp, "sample: " + sample)) return problems;
 
-  // STOP, while the trolley still moves towards the person. The default
-  // sender, crane-cmd@HOSTNAME, on a guest whose hostname is "(none)":
-  // crane-cmd makes it a valid id (crane-cmd@-none-).
-  auto cmd = tool("crane-cmd", {"--timeout", "5", "stop"});
-  const auto cmd_rc = cmd->wait(15.0);
+  // STOP, while the trolley still moves towards the person, from the
+  // operator's certificate (its sender is the certificate's CN).
+  auto cmd = tool("crane-cmd", {"--timeout", "15", "stop"});  // with the handshake
+  const auto cmd_rc = cmd->wait(25.0);
   if (!check(cmd_rc.has_value(), "crane-cmd did not exit")) return problems;
   const std::string answer = cmd->out();
-  if (!check(*cmd_rc == 0, "stop not accepted: " + answer + cmd->err() + "\ncraned: " +
-                               craned->err()))
+  if (!check(*cmd_rc == 0, "stop not applied: " + answer + cmd->err() + "\ncraned: " +
+                               craned->err())) {
+    // The loop's verdict is honest: a STOP refused because a guest stall
+    // latched a FAULT is a disturbed run (retried), not a failed one.
+    if (craned->wait(40.0)) *stall_us = disturbance_us(read_file(log_dir() + "/" + tag + ".csv"));
     return problems;
-  check(answer.find("\"kind\":\"COMMAND_ACCEPTED\"") != std::string::npos, "answer: " + answer);
-  check(answer.find("\"command_sender\":\"crane-cmd@") != std::string::npos, "answer: " + answer);
+  }
+  check(answer.find("\"kind\":\"COMMAND_APPLIED\"") != std::string::npos, "answer: " + answer);
+  check(answer.find("\"command_sender\":\"operator\"") != std::string::npos, "answer: " + answer);
   const auto accept_stamp = json_number(answer, "stamp_ns");
   if (!check(accept_stamp.has_value(), "answer: " + answer)) return problems;
 
@@ -678,6 +735,99 @@ INSTANTIATE_TEST_SUITE_P(Faults, UmlE2eFault,
                            for (char& c : n)
                              if (c == '-') c = '_';
                            return n;
+                         });
+
+// ---------------------------------------------------------------- a stalled craned
+
+/// The last status event's number `key` (crane-drive-sim), or nullopt.
+std::optional<double> last_status(const std::string& jsonl, const std::string& key) {
+  const auto pos = jsonl.rfind("\"event\":\"status\"");
+  if (pos == std::string::npos) return std::nullopt;
+  return json_number(jsonl, key, pos);
+}
+
+/// The t_s of the first line holding `needle` after `from`, or nullopt.
+std::optional<double> event_time(const std::string& jsonl, const std::string& needle,
+                                 std::size_t from = 0) {
+  const auto pos = jsonl.find(needle, from);
+  if (pos == std::string::npos) return std::nullopt;
+  const auto line = jsonl.rfind('\n', pos);
+  return json_number(jsonl, "t_s", line == std::string::npos ? 0 : line);
+}
+
+class UmlE2eStall : public ::testing::TestWithParam<double> {};
+
+TEST_P(UmlE2eStall, TheDriveStopsByItselfWhileCranedIsStopped) {
+  const double stall_s = GetParam();
+  const std::string tag = "stall-" + std::to_string(static_cast<int>(stall_s * 1000)) + "ms";
+  // craned-hw.yaml: rpdo_timeout_ms and drive_consumer_timeout_ms.
+  constexpr double kDriveTimeoutS = 1.0;
+  Devices dev(tag);
+  auto craned = start_craned(tag, 14.0);
+  // Moving towards the person, at speed (the plant's true state).
+  bool moving = false;
+  for (int i = 0; i < 3000 && !moving && craned->running(); ++i) {
+    const std::string out = dev.drive->out();
+    moving = last_status(out, "v_mps").value_or(0.0) >= 0.2 &&
+             out.find("\"state\":\"operation enabled\"") != std::string::npos;
+    if (!moving) sleep_ms(10);
+  }
+  ASSERT_TRUE(moving) << "the trolley never reached 0.2 m/s: " << craned->err();
+  const std::size_t mark = dev.drive->out().size();
+  const double x_stall = last_status(dev.drive->out(), "x_m").value_or(-1.0);
+  ASSERT_EQ(kill(craned->pid(), SIGSTOP), 0);
+  sleep_ms(static_cast<int>(stall_s * 1000));
+  // Still stopped: what did the drive do meanwhile, on its own?
+  const std::string during = dev.drive->out().substr(mark);
+  const std::string state_during = drive_state(*dev.drive);
+  ASSERT_EQ(kill(craned->pid(), SIGCONT), 0);
+
+  const bool rpdo_timeout = during.find("\"event\":\"rpdo-timeout\"") != std::string::npos;
+  const bool hb_timeout =
+      during.find("\"event\":\"consumer-heartbeat-timeout\"") != std::string::npos;
+  const bool emcy = during.find("\"code\":\"0x8250\"") != std::string::npos ||
+                    during.find("\"code\":\"0x8130\"") != std::string::npos;
+  const bool quick_stop = during.find("\"state\":\"quick stop active\"") != std::string::npos;
+  const auto t_first = event_time(during, "\"event\":\"status\"");
+  const auto t_trip = event_time(during, "timeout\"");
+  if (stall_s > kDriveTimeoutS + 0.3) {
+    EXPECT_TRUE(rpdo_timeout || hb_timeout) << tag << ": the drive did not notice: " << during;
+    EXPECT_TRUE(emcy) << tag << ": no EMCY 0x8250 / 0x8130";
+    EXPECT_TRUE(quick_stop) << tag << ": no quick stop (0x6007 = 3)";
+    EXPECT_NE(state_during, "operation enabled") << tag;
+  } else {
+    // Shorter than the drive's timeouts: the drive does nothing by itself.
+    EXPECT_FALSE(rpdo_timeout || hb_timeout) << tag << ": tripped on a short stall";
+  }
+
+  const auto rc = craned->wait(60.0);
+  ASSERT_TRUE(rc.has_value()) << "craned did not stop after SIGCONT";
+  const std::string csv = read_file(log_dir() + "/" + tag + ".csv");
+  const std::string json = read_file(log_dir() + "/" + tag + ".json");
+  std::string flags = "?";
+  const std::string last_mode = final_mode(csv, 14.0, &flags);
+  const auto modes = csv_column(csv, "mode");
+  const std::string state_after = drive_state(*dev.drive);
+  const Truth t = truth(dev.drive->out());
+  EXPECT_LT(t.max_front_m, kPersonFaceM) << tag << ": the payload reached the person (true state)";
+  EXPECT_NE(state_after, "operation enabled") << tag << ": after craned's exit";
+  EXPECT_FALSE(json.empty()) << tag << ": no summary: " << craned->err();
+  std::printf(
+      "[ info ] %s: stall at x = %.3f m; drive during the stall: %s%s%s -> %s (trip %.2f s "
+      "after the stall began); craned: exit %d, final mode %s (fault_flags %s), FAULT "
+      "cycles %ld of %zu; drive after exit: %s; true front max %.3f m, last x %.3f m\n",
+      tag.c_str(), x_stall, rpdo_timeout ? "rpdo-timeout " : "",
+      hb_timeout ? "heartbeat-timeout " : "", emcy ? "EMCY" : "no EMCY", state_during.c_str(),
+      t_trip && t_first ? *t_trip - *t_first : -1.0, *rc, last_mode.c_str(), flags.c_str(),
+      static_cast<long>(std::count(modes.begin(), modes.end(), "FAULT")), modes.size(),
+      state_after.c_str(), t.max_front_m, t.last_x);
+  std::printf("[ info ] %s summary: %s\n", tag.c_str(), json.c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(Stalls, UmlE2eStall, ::testing::Values(0.3, 1.5, 5.0),
+                         [](const ::testing::TestParamInfo<double>& i) {
+                           return "stall_" + std::to_string(static_cast<int>(i.param * 1000)) +
+                                  "ms";
                          });
 
 }  // namespace

@@ -254,6 +254,7 @@ TEST(ToolsCli, AScaledLearnedModelIsRefusedByCheckConfigAndCraneScenario) {
     safety::save_learned_model(m, model_file);  // a fresh digest
     YAML::Node daemon = YAML::LoadFile(src + "/config/craned.yaml");
     daemon["safe_distance"]["file"] = model_file;
+    daemon["crane_config"] = src + "/config/crane.yaml";
     daemon["dds"]["config_file"] = src + "/config/cyclonedds.xml";
     std::ofstream(dir + "/craned.yaml") << daemon;
     YAML::Node scenario = YAML::LoadFile(src + "/config/scenarios/paper-sim.yaml");

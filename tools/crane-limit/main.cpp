@@ -20,8 +20,8 @@
 #include <string>
 
 #include "craned/controllers/braking_limit.hpp"
-#include "craned/controllers/move_limit.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/controllers/move_limit.hpp"
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "craned/controllers/crane_file.hpp"
 #include "craned/controllers/factory.hpp"
 
 namespace craned::daemon {
@@ -54,6 +55,10 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
       r.fail("parameters", "must be a mapping of the driver's parameters");
     }
     if (parameters.IsMap()) spec.parameters.document = document;
+  }
+  if (kind == drivers::DriverKind::kRangeScanner) {
+    MapReader m = r.map("mount");
+    spec.mount = drivers::read_scanner_mount(m);
   }
   // The line of `type:`/`plugin:`, for the errors of build_system().
   spec.line = r.node(has_type ? "type" : "plugin").Mark().line + 1;
@@ -139,10 +144,11 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   c.base_dir = safety::folder_of(source);
 
   {
-    MapReader crane = root.map("crane");
-    c.crane = read_crane_params(crane);
+    const CraneFile crane = read_crane_file_reference(root, "crane_config", c.base_dir, root);
+    c.crane_file = crane.file;
+    c.crane = crane.crane;
+    c.controllers = crane.controllers;
   }
-  c.controllers = read_controllers_config(root, c.crane);
   c.safety = safety::read_safety_settings(root, c.base_dir);
   c.safe_distance_file_line = root.map("safe_distance").node("file").Mark().line + 1;
 
@@ -190,6 +196,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   {
     MapReader r = root.map("perception");
     c.perception = perception::read_obstacle_detector_config(r);
+    c.perception.mount = *c.drivers.range_scanner.mount;  // the scanner's pose, configured once
   }
 
   if (root.has("estimator")) {

@@ -33,7 +33,7 @@ const char* mode_name(craned_Mode mode) {
 }
 
 const char* event_kind_name(craned_EventKind kind) {
-  if (kind < craned_EVENT_INFO || kind > craned_EVENT_OVERRUN) return "?";
+  if (kind < craned_EVENT_INFO || kind > craned_EVENT_CRANE_ID_CONFLICT) return "?";
   return to_string(static_cast<EventKind>(kind));
 }
 
@@ -62,6 +62,9 @@ Json to_json_object(const craned_Event& e) {
   j["command_sequence"] = e.command_sequence;
   j["command_sender"] = text(e.command_sender);
   j["reason"] = text(e.reason);
+  j["obstacle_present"] = e.obstacle_present;
+  j["obstacle_distance_m"] = json::number(e.obstacle_distance_m);
+  j["zone_length_m"] = json::number(e.zone_length_m);
   return j;
 }
 

@@ -2,7 +2,7 @@
 // the one JSON form of craned_json (DEVELOPERS.md, "JSON"): keys are the IDL
 // field names (State: crane_id, then the `dds` fields of the cycle record's
 // table in its order); enums are written as their names ("MOVING",
-// "COMMAND_ACCEPTED"); non-finite numbers as null; strings escaped. Not used
+// "COMMAND_APPLIED"); non-finite numbers as null; strings escaped. Not used
 // by the daemon.
 #pragma once
 
