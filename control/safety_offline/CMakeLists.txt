@@ -10,7 +10,8 @@ add_library(craned_safety_offline
   src/model_fitting.cpp
   src/learning.cpp
   src/learned_model_io.cpp
-  src/scenario.cpp)
+  src/scenario.cpp
+  src/stop_monitor.cpp)
 target_include_directories(craned_safety_offline PUBLIC include)
 target_link_libraries(craned_safety_offline PUBLIC craned_safety craned_config craned_model
                                                    craned_controllers craned_world craned_json)

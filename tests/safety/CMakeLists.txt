@@ -16,4 +16,5 @@ endif()
 # Closed loop on the nonlinear plant with the committed learned models.
 craned_integration_test(safety_scenario_test
   SOURCES scenario_test.cpp scenario_fast_test.cpp predictor_test.cpp model_integrity_test.cpp
+          stop_monitor_test.cpp
   LIBS craned_safety craned_safety_offline)

@@ -4,7 +4,7 @@ craned_integration_test(test_tools_cli
   SOURCES test_tools_cli.cpp test_craned_dds.cpp
   LIBS craned_model craned_safety_offline yaml-cpp)
 if(TARGET test_tools_cli)
-  add_dependencies(test_tools_cli crane-brake crane-move crane-limit crane-bench crane-learn crane-scenario
+  add_dependencies(test_tools_cli crane-brake crane-move crane-limit crane-bench crane-learn crane-scenario crane-stops
                    craned crane-monitor crane-cmd)
 endif()
 

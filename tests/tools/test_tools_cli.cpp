@@ -17,6 +17,8 @@
 
 #include "craned/controllers/factory.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/json/json.hpp"
+#include "craned/safety/offline/stop_monitor.hpp"
 #include "craned/safety/safety_cycle.hpp"
 
 namespace {
@@ -278,3 +280,50 @@ TEST(ToolsCli, AScaledLearnedModelIsRefusedByCheckConfigAndCraneScenario) {
 }
 
 }  // namespace
+
+// crane-stops lists what the stop-performance monitor wrote: the stops with
+// predicted and observed reach (text and --json), a plot, and a clear error
+// for a broken history.
+TEST(ToolsCli, CraneStopsListsPlotsAndRefusesABrokenHistory) {
+  using namespace craned::safety;
+  const std::string dir = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_stops";
+  std::filesystem::create_directories(dir);
+  const std::string file = dir + "/stop-history.json";
+  std::filesystem::remove(file);
+  {
+    StopMonitor m(file, "feed", 4);
+    StopRecord a;
+    a.v_mps = 0.2;
+    a.predicted_reach_m = 0.25;
+    a.observed_reach_m = 0.27;  // short by 2 cm
+    a.region = 2;
+    m.record(a);
+    a.predicted_reach_m = 0.295;
+    m.record(a);
+    m.reset("tester");
+  }
+  const ToolRun text = run("crane-stops --history " + file);
+  EXPECT_EQ(text.exit_code, 0) << text.out;
+  EXPECT_THAT(text.out, ::testing::HasSubstr("2 stops, 1 resets"));
+  EXPECT_THAT(text.out, ::testing::HasSubstr("SHORT"));
+  EXPECT_THAT(text.out, ::testing::HasSubstr("by tester"));
+  const ToolRun j = run("crane-stops --history " + file + " --json");
+  ASSERT_EQ(j.exit_code, 0) << j.out;
+  const craned::json::Json parsed = craned::json::Json::parse(j.out);
+  ASSERT_EQ(parsed["stops"].size(), 2u);
+  EXPECT_EQ(parsed["stops"][0]["short"], true);
+  EXPECT_NEAR(parsed["stops"][0]["shortfall_m"].get<double>(), 0.02, 1e-12);
+  EXPECT_NEAR(parsed["stops"][0]["region_margin_m"].get<double>(), 0.025, 1e-12);
+  EXPECT_EQ(parsed["stops"][1]["short"], false);
+  EXPECT_EQ(parsed["resets"][0]["by"], "tester");
+  const std::string png = dir + "/stops.png";
+  std::filesystem::remove(png);
+  const ToolRun p = run("crane-stops --history " + file + " --plot " + png);
+  EXPECT_EQ(p.exit_code, 0) << p.out;
+  EXPECT_GT(std::filesystem::file_size(png), 1000u);
+  std::ofstream(file) << R"({"format": 1, "model_sha256": "feed", "region_margin_m": [0, 0],
+                          "stops": [{"t_s": 0}], "resets": []})";
+  const ToolRun broken = run("crane-stops --history " + file);
+  EXPECT_EQ(broken.exit_code, 1) << broken.out;
+  EXPECT_THAT(broken.out, ::testing::HasSubstr("stops[0].v_mps"));
+}

@@ -1,0 +1,99 @@
+// The stop-performance monitor (issue 13): every real braking is compared
+// with what the state predictor promised at the decision. A stop that needed
+// more than predicted widens the reach margin of that region of the
+// envelope so that the next stop from the same state is predicted long
+// enough: new region margin = old + (observed - predicted) + widen_extra_m.
+// Margins are only ever raised here; reset() (an operator command) is the
+// only way back to the learned model, and it is logged in the history.
+//
+// Persistence: one JSON file in craned's state directory
+// (StateDirectory= of the unit), rewritten atomically (temporary file +
+// rename) after every stop and every reset:
+//   {"format": 1, "model_sha256": "...", "region_margin_m": [...],
+//    "stops": [{t_s, v_mps, theta_rad, theta_dot_radps, region, predicted_reach_m,
+//               observed_reach_m, stop_time_s, short, shortfall_m, region_margin_m}, ...],
+//    "resets": [{"wall_time": "...", "by": "...", "region_margin_m": [...]}, ...]}
+// The margins are keyed to the model's content digest: a file written for
+// another model (relearned) keeps its history but its margins are not
+// applied (the new model starts from its own learned margins).
+//
+// Threads: the monitor's own thread (file I/O, allocation); never the
+// real-time cycle. The region margins it computes are applied to the
+// StatePredictor by the thread that owns it (StatePredictor::widen_region).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "craned/safety/stop_record.hpp"
+
+namespace craned::safety {
+
+struct StopVerdict {
+  bool short_stop = false;   ///< observed > predicted
+  double shortfall_m = 0.0;  ///< observed - predicted (> 0: short)
+  int region = -1;
+  double region_margin_m = 0.0;  ///< the region's margin after this stop
+};
+
+struct StopEntry {
+  StopRecord record;
+  StopVerdict verdict;
+};
+
+struct ResetEntry {
+  std::string wall_time;                ///< UTC, ISO 8601
+  std::string by;                       ///< who ordered it
+  std::vector<double> region_margin_m;  ///< the margins it removed
+};
+
+/// The file's content (crane-stops lists it).
+struct StopHistory {
+  std::string model_sha256;
+  std::vector<double> region_margin_m;
+  std::vector<StopEntry> stops;
+  std::vector<ResetEntry> resets;
+};
+
+/// Reads a history file; throws std::runtime_error naming the file and the
+/// field when it is unreadable or malformed.
+StopHistory read_stop_history(const std::string& file);
+
+class StopMonitor {
+ public:
+  /// `file`: the history in the state directory; `model_sha256`: the
+  /// learned model's content digest; `regions`: StatePredictor::region_count().
+  /// Reads the file if it exists (throws std::runtime_error naming the file
+  /// and the field when it is unreadable or malformed: a corrupt history is
+  /// not silently dropped).
+  StopMonitor(std::string file, std::string model_sha256, int regions,
+              double widen_extra_m = 0.005);
+
+  /// Judges one braking, widens its region's margin when it was short,
+  /// appends it to the history and writes the file. Throws on a bad record
+  /// (non-finite values, region out of range) or a write error.
+  StopVerdict record(const StopRecord& stop);
+
+  /// Operator command: every region margin back to 0 (the learned model),
+  /// logged with `by` and the margins it removed; written at once.
+  void reset(const std::string& by);
+
+  const std::vector<double>& region_margins_m() const { return margins_; }
+  const std::vector<StopEntry>& history() const { return stops_; }
+  const std::vector<ResetEntry>& resets() const { return resets_; }
+  /// True when the file's margins were written for another model (ignored).
+  bool margins_from_other_model() const { return other_model_; }
+
+ private:
+  void write() const;
+
+  std::string file_;
+  std::string sha_;
+  double extra_m_;
+  std::vector<double> margins_;
+  std::vector<StopEntry> stops_;
+  std::vector<ResetEntry> resets_;
+  bool other_model_ = false;
+};
+
+}  // namespace craned::safety
