@@ -10,7 +10,12 @@ add_library(craned_safety_offline
   src/model_fitting.cpp
   src/learning.cpp
   src/learned_model_io.cpp
-  src/scenario.cpp)
+  src/scenario.cpp
+  src/stop_monitor.cpp)
 target_include_directories(craned_safety_offline PUBLIC include)
 target_link_libraries(craned_safety_offline PUBLIC craned_safety craned_config craned_model
                                                    craned_controllers craned_world craned_json)
+# SHA-256 of the learned model's content (learned_model_io.cpp), OpenSSL's
+# EVP API; the learning runs its braking runs in threads (model_fitting.cpp).
+find_package(OpenSSL REQUIRED)
+target_link_libraries(craned_safety_offline PRIVATE OpenSSL::Crypto Threads::Threads)

@@ -13,6 +13,12 @@ if(TARGET craned_daemon_core)
   target_sources(crane-bench PRIVATE bench_delay.cpp)
   target_link_libraries(crane-bench PRIVATE craned_daemon_core)
 endif()
+# The state predictor's predict() and the learned model's start-up checks.
+if(TARGET craned_safety_offline)
+  target_sources(crane-bench PRIVATE bench_predictor.cpp)
+  target_link_libraries(crane-bench PRIVATE craned_safety_offline)
+  target_compile_definitions(crane-bench PRIVATE CRANED_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 # What recording costs the cycle (the recorder's push).
 if(TARGET craned_mcap)
   target_sources(crane-bench PRIVATE bench_recorder.cpp)

@@ -73,11 +73,17 @@ SafetyCycle::SideZone SafetyCycle::side_zone(int side, const State& s,
     const double closing_mps = std::max(z.v_rel_mps - v, 0.0);
     z.x_d_m = p.reach_m + closing_mps * p.stop_time_s;
     z.stop_time_s = p.stop_time_s;
+    z.envelope_exit = p.outside;
     z.in_envelope = p.in_envelope;
+    z.region = p.region;
   } else {
     z.x_d_m = model_.velocity.predict(std::max(z.v_rel_mps, 0.0));
     z.stop_time_s = 0.0;
-    z.in_envelope = std::abs(v) <= model_.velocity.v_max_mps();
+    z.envelope_exit = !std::isfinite(v)                            ? kNotFinite
+                      : std::abs(v) <= model_.velocity.v_max_mps() ? kInsideEnvelope
+                                                                   : kSpeedOutside;
+    z.in_envelope = z.envelope_exit == kInsideEnvelope;
+    z.region = -1;
   }
   z.zone = zone_.compute(z.x_d_m, theta, z.v_rel_mps);
   return z;
@@ -192,6 +198,8 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
   out.x_d_m = sz.x_d_m;
   out.predicted_stop_time_s = sz.stop_time_s;
   out.in_envelope = sz.in_envelope;
+  out.envelope_exit = sz.envelope_exit;
+  out.prediction_region = sz.region;
   out.zone_length_m = sz.zone.length_m;
   out.predicted_reach_m = x + crane_.rope_length_m * std::sin(theta) + ds * sz.x_d_m;
 

@@ -192,7 +192,8 @@ ScenarioResult run_scenario(const ScenarioSpec& spec) {
   const CraneFile crane = load_crane_file(spec.crane_config);
   const ModelFingerprints expected = SafetyCycle::expected_fingerprints(
       crane.crane, *crane.controllers, spec.normal_kind, spec.braking_kind);
-  const LearnedModel model = load_learned_model(spec.safety.safe_distance.file, &expected);
+  const LearnedModel model =
+      load_checked_model(spec.safety.safe_distance.file, crane.crane, expected);
   return run_scenario(spec, crane.crane, crane.controllers, model);
 }
 

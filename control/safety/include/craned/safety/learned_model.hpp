@@ -1,9 +1,10 @@
 // The learned safe-distance model as the safety cycle uses it: the velocity
 // model (samples as in the paper's Table 1, coefficients, residuals, margin),
-// the optional state-aware grid, and the fingerprints of the crane and of the
-// controllers it was learned with. Reading and writing the file crane-learn
-// writes (config/safe-distance*.yaml) is craned_safety_offline's
-// (craned/safety/offline/learned_model_io.hpp).
+// the optional state-aware grid (state_predictor.hpp), the fingerprints of
+// the crane and of the controllers it was learned with, and the digest of
+// its content. Reading and writing the file crane-learn writes
+// (config/safe-distance*.yaml), with its digest and the physics check at
+// load, is craned_safety_offline's (craned/safety/offline/learned_model_io.hpp).
 //
 // Threads: built at start-up; the predictors' predict() runs in the cycle.
 #pragma once
@@ -19,7 +20,7 @@ namespace craned::safety {
 /// Who the model was learned for.
 struct ModelFingerprints {
   std::string crane;           ///< craned::fingerprint(CraneParams)
-  std::string normal_kind;     ///< "mpc" | "ua": accelerated the crane before braking
+  std::string normal_kind;     ///< "fast" | "mpc" | "ua": accelerated the crane before braking
   std::string normal;          ///< craned::fingerprint(normal_kind, ControllersConfig)
   std::string braking_kind;    ///< "optimal" | "paper" | "ua"
   std::string braking;         ///< craned::fingerprint(braking_kind, ControllersConfig)
@@ -33,6 +34,10 @@ struct LearnedModel {
   double dv_mps = 0.0;          ///< sample spacing used by crane-learn
   SafeDistanceModel velocity;
   std::optional<StatePredictor> state;
+  /// Hex SHA-256 of the content (learned_model_io.hpp: content_text()), as
+  /// checked at load; "" for a model built in memory. A stop-performance
+  /// monitor keys its persisted region margins to it.
+  std::string content_sha256;
 };
 
 }  // namespace craned::safety

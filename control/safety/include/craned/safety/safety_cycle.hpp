@@ -42,6 +42,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -91,7 +92,9 @@ struct CycleOutput {
   double x_d_m = 0.0;              ///< predicted braking reach used in the zone
   double predicted_stop_time_s = 0.0;  ///< state model: time to rest; velocity model: 0
   double predicted_reach_m = 0.0;  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
-  bool in_envelope = true;         ///< state model: the state is inside its learned envelope
+  bool in_envelope = true;         ///< the state is inside the predictor's learned envelope
+  std::uint8_t envelope_exit = 0;  ///< EnvelopeExit bits (state_predictor.hpp), 0 inside
+  int prediction_region = -1;      ///< state model: region of the envelope (monitor margins)
   double zone_length_m = 0.0;      ///< L (from the trolley position x)
 
   /// The obstacle of the side watched (the one driving the supervisor while
@@ -148,6 +151,10 @@ class SafetyCycle {
     braking_start_pending_ = true;  // the braking controller holds it from the first step
   }
   const LearnedModel& model() const { return model_; }
+  /// The state predictor's region margins are widened through this (the
+  /// stop-performance monitor; nullptr for a velocity-only model). From the
+  /// thread that calls step().
+  StatePredictor* state_predictor() { return model_.state ? &*model_.state : nullptr; }
   const SafetySettings& settings() const { return settings_; }
   const CraneParams& crane() const { return crane_; }
 
@@ -162,6 +169,8 @@ class SafetyCycle {
   struct SideZone {
     double x_d_m, stop_time_s, v_rel_mps;
     bool in_envelope;
+    std::uint8_t envelope_exit;  // EnvelopeExit bits, 0 inside
+    int region;                  // state model: the envelope region (monitor margins); else -1
     Zone zone;
   };
   SideZone side_zone(int side, const State& s, double obstacle_velocity_mps) const;

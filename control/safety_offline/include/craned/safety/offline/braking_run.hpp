@@ -17,6 +17,7 @@
 #include "craned/model/plant.hpp"
 #include "craned/safety/rest_criterion.hpp"
 #include "craned/safety/safe_distance_model.hpp"
+#include "craned/safety/state_predictor.hpp"
 
 namespace craned::safety {
 
@@ -26,12 +27,24 @@ struct BrakingRunSettings {
   double max_time_s = 30.0;
   /// Keep simulating this long after rest to catch a late payload excursion.
   double settle_s = 1.0;
+  /// A run that never comes to rest (a braking controller that leaves the
+  /// payload swinging, e.g. ua from a swinging state) still has a final
+  /// reach if the payload's furthest position grew by at most
+  /// settle_tolerance_m over the last settle_window_s of the run.
+  double settle_window_s = 5.0;
+  double settle_tolerance_m = 1.0e-4;
 };
 
 struct BrakingRun {
   VelocitySample sample;      ///< v, trolley distance, payload reach, stop time, max swing
   State final_state;
   bool reached_rest = false;
+  /// reached_rest, or the reach stopped growing (see settle_window_s): the
+  /// payload_reach_m is final.
+  bool reach_settled = false;
+  /// Largest speed against the initial direction of travel (sign of v at the
+  /// decision, +x at v = 0), observed every 5 ms; 0 if it never reversed.
+  double reversal_mps = 0.0;
   double max_abs_force_n = 0.0;
 };
 
@@ -54,9 +67,9 @@ AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant
                                  const State& s0, double target_m, double v_target_mps,
                                  double max_time_s);
 
-/// A random state of the operating envelope (x = 0): v uniform in
-/// [-v_max, v_max], the swing uniform over the disc of amplitude
-/// sqrt(theta^2 + (l/g) theta_dot^2) <= amplitude_max_rad.
-State random_envelope_state(std::mt19937_64& rng, const CraneParams& p, double amplitude_max_rad);
+/// A random state uniform in the envelope box (x = 0; v, theta and
+/// omega = sqrt(l/g) theta_dot each uniform), as the evaluation draws them.
+State random_state_in(std::mt19937_64& rng, const StateEnvelope& envelope, double rope_length_m,
+                      double gravity_mps2);
 
 }  // namespace craned::safety
