@@ -47,3 +47,6 @@ add_subdirectory(drivers)
 add_subdirectory(daemon)
 add_subdirectory(tools)
 add_subdirectory(tests)
+
+include(cmake/install.cmake)  # what cmake --install and the Debian package install
+include(cmake/package.cmake)  # the Debian package (CPack DEB; tools/package)

@@ -2,6 +2,7 @@
 # and below them the primitives every layer uses (config, json, rt).
 # Pure computation: no sockets, no clocks; time is always passed in.
 craned_add_subdirectories(
+  version      # craned_version: project(VERSION) + git describe (--version, STARTED, summary)
   config       # craned_config: the strict YAML reader (config::MapReader)
   json         # craned_json: JSON through nlohmann-json (off the real-time path)
   rt           # craned_rt: SpscQueue, History, fixed-size text (header-only)

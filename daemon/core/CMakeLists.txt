@@ -19,4 +19,5 @@ target_link_libraries(craned_daemon_core
   PUBLIC craned_model craned_driver_api craned_drivers_common craned_drivers_sim
          craned_drivers_builtin craned_perception craned_controllers craned_safety
          craned_safety_offline
-         craned_dds_records craned_dds craned_rt Threads::Threads)
+         craned_dds_records craned_dds craned_rt Threads::Threads
+  PRIVATE craned_version)

@@ -50,5 +50,5 @@ target_compile_definitions(craned_dds PRIVATE
   CRANED_INSTALLED_DDS_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/craned/cyclonedds.xml"
   CRANED_SECURITY_PLUGIN_DIR="${CRANED_SECURITY_PLUGIN_DIR}")
 
-# The PKI tool of DDS Security (docs/security.md).
-install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/craned-pki DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The PKI tool of DDS Security (docs/security.md) is installed by
+# cmake/install.cmake (with its version line).

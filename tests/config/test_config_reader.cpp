@@ -10,6 +10,7 @@ using craned::config::ConfigError;
 using craned::config::MapReader;
 using craned::config::Range;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 namespace {
 
@@ -111,6 +112,31 @@ TEST(ConfigReader, SequenceElementErrorsNameTheIndex) {
   auto r = MapReader::from_string("q: [1, -1]\n", "t.yaml");
   EXPECT_THAT(error_of([&] { r.numbers("q", Range::non_negative(), 1, 4); }),
               HasSubstr("q: element 1 must be >= 0, got -1"));
+}
+
+// The installed template (/etc/craned of the Debian package) holds FILL-IN
+// placeholders: reading it fails, naming every one by line and key path,
+// wherever it sits (nested, in a sequence) and whatever follows the marker.
+TEST(ConfigReader, ATemplatePlaceholderIsRefusedNamingEveryOne) {
+  const std::string text =
+      "crane:\n"
+      "  trolley_mass_kg: FILL-IN\n"
+      "  rope_length_m: 1.6\n"
+      "drivers:\n"
+      "  trolley_drive:\n"
+      "    parameters:\n"
+      "      interface: \"FILL-IN the drive's CAN interface\"\n"
+      "list: [1, FILL-IN]\n";
+  const std::string e = error_of([&] { MapReader::from_string(text, "/etc/craned/crane.yaml"); });
+  EXPECT_THAT(e, HasSubstr("3 values are not filled in"));
+  EXPECT_THAT(e, HasSubstr("/etc/craned/crane.yaml:2: crane.trolley_mass_kg: not filled in (FILL-IN)"));
+  EXPECT_THAT(e, HasSubstr("/etc/craned/crane.yaml:7: drivers.trolley_drive.parameters.interface: "
+                           "not filled in (FILL-IN the drive's CAN interface)"));
+  EXPECT_THAT(e, HasSubstr("/etc/craned/crane.yaml:8: list[1]: not filled in"));
+  EXPECT_THAT(e, Not(HasSubstr("rope_length_m")));
+  // The marker must start the value: a value that merely contains it is data.
+  EXPECT_NO_THROW(MapReader::from_string("note: not FILL-IN\n", "t.yaml"));
+  EXPECT_NO_THROW(MapReader::from_string("note: fill-in\n", "t.yaml"));
 }
 
 }  // namespace

@@ -16,3 +16,19 @@ if(CRANED_PYTHON3)
            COMMAND ${CRANED_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/figures --check)
   set_tests_properties(figures_blocks_have_their_places PROPERTIES LABELS unit)
 endif()
+
+# crane-monitor's live view: the layout at several terminal sizes (unit), and
+# the ncurses program under tmux against a running craned (integration: DDS
+# domain 210, under the integration lock like every DDS test).
+if(TARGET craned_monitor_view)
+  craned_integration_test(test_monitor_view
+    SOURCES monitor_view_test.cpp
+    LIBS craned_monitor_view)
+endif()
+find_program(CRANED_TMUX tmux)
+if(TARGET crane-monitor AND TARGET craned)
+  add_test(NAME monitor_tmux
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_tmux_test.sh
+                   $<TARGET_FILE:crane-monitor> $<TARGET_FILE:craned> ${PROJECT_SOURCE_DIR} 210)
+  set_tests_properties(monitor_tmux PROPERTIES LABELS "integration" TIMEOUT 180)
+endif()

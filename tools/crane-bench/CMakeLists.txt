@@ -2,7 +2,7 @@
 # JSON object; otherwise Google Benchmark runs (arguments forwarded).
 find_package(benchmark REQUIRED)
 add_executable(crane-bench main.cpp reference_loop.cpp bench_qp.cpp)
-target_link_libraries(crane-bench PRIVATE craned_qp craned_model craned_json benchmark::benchmark)
+target_link_libraries(crane-bench PRIVATE craned_tool_cli craned_qp craned_model craned_json benchmark::benchmark)
 # The controllers' benchmarks, once they exist.
 if(TARGET craned_controllers AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_controllers.cpp)
   target_sources(crane-bench PRIVATE bench_controllers.cpp)

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "craned/json/json.hpp"
+#include "craned/tools/cli.hpp"
 #include "reference_loop.hpp"
 
 namespace craned::bench {
@@ -117,6 +118,31 @@ int run_reference_baselines() {
 
 int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--version") == 0) {
+      std::printf("%s\n", craned::version::version_line("crane-bench").c_str());
+      return 0;
+    }
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
+      std::printf(
+          "crane-bench: benchmarks of the QP solver, the controllers' step, the delay\n"
+          "compensation and the recorder (Google Benchmark).\n"
+          "Usage: crane-bench [--reference | --reference-baselines | --version | BENCHMARK OPTIONS]\n"
+          "\n"
+          "Options:\n"
+          "  --reference            the reference MPC problem: warm/cold solves against the\n"
+          "                         unconstrained solve in the same process (docs/qp.md); no\n"
+          "                         other arguments\n"
+          "  --reference-baselines  the baselines of --reference; no other arguments\n"
+          "  --version              print the version (project version and git describe) and exit\n"
+          "  --benchmark_filter=RE, --benchmark_repetitions=N, ...: Google Benchmark's options\n"
+          "                         (below)\n"
+          "\n%s\n",
+          craned::tools::exit_codes_text(
+              {{0, "the benchmarks ran"}, {1, "a reference run failed"}, {2, "bad arguments"}})
+              .c_str());
+      std::fflush(stdout);
+      break;  // benchmark::Initialize prints its own flags and exits 0
+    }
     const bool reference = std::strcmp(argv[i], "--reference") == 0;
     const bool baselines = std::strcmp(argv[i], "--reference-baselines") == 0;
     if (!reference && !baselines) continue;

@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   flags.add_to(app);
   app.add_option("--controller", controller_kind, "braking controller: optimal, paper or ua");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
+  craned::tools::add_standard_flags(app, "crane-brake", {{0, "the braking ran; its JSON on stdout"}, {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

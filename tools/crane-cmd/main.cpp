@@ -31,6 +31,7 @@
 #include "craned/dds/json.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/dds/records.hpp"
+#include "craned/tools/cli.hpp"
 
 namespace {
 
@@ -178,12 +179,15 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   CLI::App app{"crane-cmd: send one command to craned and print its verdict as JSON"};
-  app.footer(
+  craned::tools::add_standard_flags(
+      app, "crane-cmd",
+      {{0, "applied (COMMAND_APPLIED)"},
+       {1, "refused or rejected (the reason on stderr)"},
+       {2, "bad arguments or DDS configuration"},
+       {3, "timeout: no verdict within --timeout"},
+       {4, "DDS error (also: the DDS Security permissions do not allow this command)"}},
       "Waits for the verdict that carries this command's sequence: COMMAND_APPLIED or\n"
-      "COMMAND_REFUSED (the control loop), COMMAND_REJECTED (craned's command reader).\n"
-      "Exit codes: 0 applied; 1 refused or rejected (the reason on stderr); 2 bad arguments\n"
-      "or DDS configuration; 3 timeout (no verdict within --timeout); 4 DDS error (also:\n"
-      "the DDS Security permissions do not allow this command).");
+      "COMMAND_REFUSED (the control loop), COMMAND_REJECTED (craned's command reader).");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--crane-id", o.crane_id, "the crane that must execute the command")
       ->capture_default_str();

@@ -48,6 +48,7 @@
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/model/plant.hpp"
+#include "craned/tools/cli.hpp"
 
 namespace co = craned::drivers::canopen;
 namespace sim = craned::drivers::canopen::sim;
@@ -153,7 +154,8 @@ int main(int argc, char** argv) {
   app.add_option("--state-udp", state_udp_port,
                  "send the plant state to 127.0.0.1:PORT after every tick (0: off)")
       ->check(CLI::Range(0, 65535));
-  CLI11_PARSE(app, argc, argv);
+  craned::tools::add_standard_flags(app, "crane-drive-sim", {{0, "stopped by SIGINT/SIGTERM"}, {1, "the CAN interface cannot be opened or used"}, {2, "bad arguments or crane file"}});
+  CRANED_TOOL_PARSE(app, argc, argv);
 
   std::optional<sim::DriveFault> scheduled;
   if (!fault_name.empty()) {

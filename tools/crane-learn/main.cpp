@@ -28,6 +28,8 @@
 #include "craned/safety/safety_cycle.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/safety/offline/model_fitting.hpp"
+#include "craned/tools/cli.hpp"
+#include "craned/tools/plot.hpp"
 
 namespace {
 
@@ -73,18 +75,6 @@ json::Json stats_json(const ErrorStats& s) {
 
 // Fig. 5/9: the samples and the fitted curve (and the curve with its margin).
 void plot(const SafeDistanceModel& m, const std::string& png, const std::string& title) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("crane-learn-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  {
-    std::ofstream d(dir / "samples.dat");
-    for (const VelocitySample& s : m.samples()) d << s.v_mps << " " << s.payload_reach_m << "\n";
-    std::ofstream c(dir / "curve.dat");
-    for (int i = 0; i <= 200; ++i) {
-      const double v = m.v_max_mps() * i / 200.0;
-      c << v << " " << m.fitted(v) << " " << m.predict(v) << "\n";
-    }
-  }
   std::string coeffs;
   for (std::size_t i = 0; i < m.coefficients().size(); ++i) {
     const int power = static_cast<int>(i) + (m.spec().through_origin ? 1 : 0);
@@ -92,20 +82,31 @@ void plot(const SafeDistanceModel& m, const std::string& png, const std::string&
     coeffs += std::string(i == 0 ? (c < 0 ? "-" : "") : (c < 0 ? " - " : " + ")) + num(std::abs(c)) +
               (power ? " v^" + std::to_string(power) : "");
   }
-  std::ofstream gp(dir / "plot.gp");
-  gp << "set terminal pngcairo size 900,600\n"
-     << "set output '" << png << "'\n"
-     << "set title \"" << title << "\\nx_d = " << coeffs << "\"\n"
-     << "set xlabel 'braking speed v (m/s)'\nset ylabel 'payload reach x_d (m)'\nset grid\n"
-     << "set key left top\n"
-     << "plot '" << (dir / "samples.dat").string() << "' with points pt 3 ps 2 lc 'black' title 'samples (nonlinear plant)', "
-     << "'" << (dir / "curve.dat").string() << "' using 1:2 with lines lw 2 lc 'red' title 'least-squares fit', "
-     << "'" << (dir / "curve.dat").string() << "' using 1:3 with lines dt 2 lc 'red' title 'fit + margin (used online)'\n";
-  gp.close();
-  const std::string cmd = "gnuplot '" + (dir / "plot.gp").string() + "'";
-  const int rc = std::system(cmd.c_str());
-  fs::remove_all(dir);
-  if (rc != 0) fail("gnuplot failed (exit status " + std::to_string(rc) + ") writing " + png);
+  // The tools' one plotting module (craned/tools/plot.hpp).
+  plotting::Curve samples{"samples (nonlinear plant)", {}, {}, "points pt 3 ps 2 lc 'black'"};
+  for (const VelocitySample& s : m.samples()) {
+    samples.x.push_back(s.v_mps);
+    samples.y.push_back(s.payload_reach_m);
+  }
+  plotting::Curve fit{"least-squares fit", {}, {}, "lines lw 2 lc 'red'"};
+  plotting::Curve used{"fit + margin (used online)", {}, {}, "lines dt 2 lw 2 lc 'red'"};
+  for (int i = 0; i <= 200; ++i) {
+    const double v = m.v_max_mps() * i / 200.0;
+    fit.x.push_back(v);
+    fit.y.push_back(m.fitted(v));
+    used.x.push_back(v);
+    used.y.push_back(m.predict(v));
+  }
+  plotting::Figure f;
+  f.title = title + "\nx_d = " + coeffs;
+  f.xlabel = "braking speed v (m/s)";
+  f.height_px = 600;
+  f.panels.push_back(plotting::Panel{"payload reach x_d (m)", {samples, fit, used}, {}});
+  try {
+    plotting::render_png(f, png);
+  } catch (const std::exception& e) {
+    fail(e.what());
+  }
 }
 
 }  // namespace
@@ -137,7 +138,8 @@ int main(int argc, char** argv) {
   app.add_option("--evaluate", evaluate, "evaluate both predictors on N held-out random states");
   app.add_option("--model", model_file, "learned model to evaluate");
   app.add_option("--seed", seed, "held-out seed for --evaluate");
-  CLI11_PARSE(app, argc, argv);
+  craned::tools::add_standard_flags(app, "crane-learn", {{0, "learned (or evaluated); the model file written"}, {2, "bad arguments, configuration, model file, or a file that cannot be written"}});
+  CRANED_TOOL_PARSE(app, argc, argv);
 
   try {
     const CraneParams crane = load_crane_params(config_file);

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   initial.add_to(app, false);
   app.add_option("--horizon-steps", horizon, "periods until rest is required (braking)");
   app.add_option("--move", move_m, "minimum rest-to-rest time over this distance, m (signed)");
+  craned::tools::add_standard_flags(app, "crane-limit", {{0, "the limit was found; its JSON on stdout"}, {1, "the LP has no solution (no feasible braking or move)"}, {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

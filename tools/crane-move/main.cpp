@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
   flags.add_to(app, false);
   app.add_option("--max-duration", max_duration_s, "longest simulated time, s");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
+  craned::tools::add_standard_flags(app, "crane-move", {{0, "the move ran; its JSON on stdout"}, {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -19,58 +19,65 @@
 #include <iostream>
 
 #include "craned/safety/offline/scenario.hpp"
+#include "craned/tools/cli.hpp"
+#include "craned/tools/plot.hpp"
 
 namespace {
 
 using namespace craned::safety;
 
+// Fig. 6/7 of the paper: position (trolley, payload front edge, obstacle
+// faces, target), velocity, swing against its limit, zone against distance;
+// the braking decision marked (the tools' one plotting module).
 void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& png) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("crane-scenario-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string data = (dir / "trace.csv").string();
-  std::ofstream(data) << trace_csv(r);
-  // Obstacle faces over time.
-  const std::string obst = (dir / "obstacles.dat").string();
-  {
-    std::ofstream o(obst);
-    for (const craned::world::Obstacle& ob : spec.world.obstacles) {
-      for (const TraceRow& row : r.trace) {
-        if (ob.present_at(row.t_s, kScenarioTimeTolerance_s)) {
-          o << row.t_s << "," << ob.x_near_at(row.t_s) << "\n";
-        }
-      }
-      o << "\n\n";
+  using craned::plotting::Curve;
+  using craned::plotting::Figure;
+  using craned::plotting::HLine;
+  using craned::plotting::Panel;
+  std::vector<double> t, x, v, theta, front, zone, distance;
+  for (const TraceRow& row : r.trace) {
+    t.push_back(row.t_s);
+    x.push_back(row.state[craned::kX]);
+    v.push_back(row.state[craned::kV]);
+    theta.push_back(row.state[craned::kTheta]);
+    front.push_back(row.payload_front_m);
+    zone.push_back(row.zone_length_m);
+    distance.push_back(row.obstacle_present ? row.obstacle_distance_m : std::nan(""));
+  }
+  Figure f;
+  f.title = spec.name + " (normal " + spec.normal_kind + ", braking " + spec.braking_kind + ", " +
+            to_string(spec.safety.safe_distance.model) + " predictor)";
+  f.marker_x = r.summary.brake_time_s;
+  Panel position{"position (m)",
+                 {Curve{"trolley x", t, x, "lines lw 2 lc 'blue'"},
+                  Curve{"payload front edge x + l sin(theta) + w(1+K)/2", t, front,
+                        "lines lw 1.5 lc 'dark-cyan'"}},
+                 {HLine{spec.target_m, "target", "lines dt 3 lw 2 lc 'dark-green'"}}};
+  for (const craned::world::Obstacle& ob : spec.world.obstacles) {
+    Curve face{"obstacle face", {}, {}, "lines lw 2 lc 'red'"};
+    for (const TraceRow& row : r.trace) {
+      face.x.push_back(row.t_s);
+      face.y.push_back(ob.present_at(row.t_s, kScenarioTimeTolerance_s) ? ob.x_near_at(row.t_s)
+                                                                        : std::nan(""));
     }
+    position.curves.push_back(std::move(face));
   }
-  const double tb = r.summary.brake_time_s;
-  std::ofstream gp(dir / "plot.gp");
-  gp << "set terminal pngcairo size 800,800 font \",9\"\nset output '" << png << "'\n"
-     << "set datafile separator ','\nset datafile missing 'nan'\nset grid\nset key left top\n"
-     << "set multiplot layout 4,1 title \"" << spec.name << " (normal " << spec.normal_kind
-     << ", braking " << spec.braking_kind << ", " << to_string(spec.safety.safe_distance.model)
-     << " predictor)\"\n";
-  if (std::isfinite(tb)) {
-    gp << "set arrow 1 from " << tb << ", graph 0 to " << tb << ", graph 1 nohead dt 2 lc 'gray'\n";
-  }
-  gp << "set key below\nset ylabel 'position (m)'\n"
-     << "plot '" << data << "' using 1:2 with lines lw 2 title 'trolley x', "
-     << "'' using 1:14 with lines title 'payload front edge x + l sin(theta) + w(1+K)/2', "
-     << "'" << obst << "' using 1:2 with lines lw 2 lc 'red' title 'obstacle' \n"
-     << "set key inside right top opaque\nset ylabel 'velocity (m/s)'\n"
-     << "plot '" << data << "' using 1:3 with lines lw 2 title 'trolley v'\n"
-     << "set ylabel 'swing (rad)'\nset yrange [-0.025:0.025]\n"
-     << "plot '" << data << "' using 1:4 with lines lw 2 title 'theta', 0.02 dt 2 lc 'red' title 'swing limit', -0.02 dt 2 lc 'red' notitle\n"
-     << "set autoscale y\nset ylabel 'distance (m)'\nset xlabel 't (s)'\n"
-     << "plot '" << data << "' using 1:8 with lines lw 2 title 'danger zone length L', "
-     << "'' using 1:10 with lines title 'obstacle distance d (filtered)'\n"
-     << "unset multiplot\n";
-  gp.close();
-  const std::string cmd = "gnuplot '" + (dir / "plot.gp").string() + "'";
-  const int rc = std::system(cmd.c_str());
-  fs::remove_all(dir);
-  if (rc != 0) {
-    std::cerr << "crane-scenario: gnuplot failed (exit status " << rc << ") writing " << png << "\n";
+  f.panels.push_back(std::move(position));
+  f.panels.push_back(Panel{"velocity (m/s)", {Curve{"trolley v", t, v, "lines lw 2 lc 'blue'"}}, {}});
+  const double theta_max = craned::load_crane_params(spec.crane_config).theta_max_rad;
+  f.panels.push_back(Panel{"swing (rad)",
+                           {Curve{"theta", t, theta, "lines lw 2 lc 'blue'"}},
+                           {HLine{theta_max, "swing limit", "lines dt 2 lw 1.5 lc 'red'"},
+                            HLine{-theta_max, "", "lines dt 2 lw 1.5 lc 'red'"}}});
+  f.panels.push_back(Panel{"distance (m)",
+                           {Curve{"danger zone length L", t, zone, "lines lw 2 lc 'orange'"},
+                            Curve{"obstacle distance d (filtered)", t, distance,
+                                  "lines lw 2 lc 'red'"}},
+                           {}});
+  try {
+    craned::plotting::render_png(f, png);
+  } catch (const std::exception& e) {
+    std::cerr << "crane-scenario: " << e.what() << "\n";
     std::exit(2);
   }
 }
@@ -83,7 +90,8 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", scenario_file, "scenario file (config/scenarios/*.yaml)")->required();
   app.add_option("--csv", csv_file, "write the trace as CSV");
   app.add_option("--plot", plot_file, "PNG of position, velocity, swing and zone against time");
-  CLI11_PARSE(app, argc, argv);
+  craned::tools::add_standard_flags(app, "crane-scenario", {{0, "the scenario ran (also with a collision: see the summary's collision key)"}, {2, "bad arguments, scenario file or output file"}});
+  CRANED_TOOL_PARSE(app, argc, argv);
   try {
     const ScenarioSpec spec = load_scenario(scenario_file);
     const ScenarioResult r = run_scenario(spec);

@@ -51,6 +51,7 @@
 #include "craned/config/config_reader.hpp"
 #include "craned/json/json.hpp"
 #include "sim_world.hpp"
+#include "craned/tools/cli.hpp"
 
 namespace {
 
@@ -343,7 +344,8 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", o.duration_s, "exit after this long (0: run until SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--verbose", o.verbose, "log requests and connections to stderr");
-  CLI11_PARSE(app, argc, argv);
+  craned::tools::add_standard_flags(app, "sick-sim", {{0, "stopped by SIGINT/SIGTERM"}, {1, "cannot listen on the port, or a socket error"}, {2, "bad arguments or world file"}});
+  CRANED_TOOL_PARSE(app, argc, argv);
 
   try {
     if (!world_file.empty()) world = craned::sicksim::load_world_file(world_file);
@@ -386,7 +388,7 @@ int main(int argc, char** argv) {
     }
     if (s.beams() > 1441) throw CLI::ValidationError("--fov-deg", "more than 1441 beams");
   } catch (const CLI::Error& e) {
-    return app.exit(e);
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sick-sim: %s\n", e.what());
     return 2;

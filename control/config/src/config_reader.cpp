@@ -3,6 +3,9 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <vector>
+
+#include "craned/config/template_check.hpp"
 
 namespace craned::config {
 namespace {
@@ -21,7 +24,46 @@ std::string scalar_text(const YAML::Node& n) {
   return "nothing";
 }
 
+struct Placeholder {
+  int line;
+  std::string path;
+  std::string value;
+};
+
+void find_placeholders(const YAML::Node& n, const std::string& path, std::vector<Placeholder>& out) {
+  if (n.IsScalar()) {
+    const std::string& v = n.Scalar();
+    if (v.rfind(kTemplateMarker, 0) == 0) {
+      out.push_back({n.Mark().line >= 0 ? n.Mark().line + 1 : 0, path.empty() ? "(root)" : path, v});
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      find_placeholders(n[i], path + "[" + std::to_string(i) + "]", out);
+    }
+  } else if (n.IsMap()) {
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
+      find_placeholders(it->second, path.empty() ? key : path + "." + key, out);
+    }
+  }
+}
+
 }  // namespace
+
+void require_filled_in(const YAML::Node& root, const std::string& source) {
+  std::vector<Placeholder> found;
+  find_placeholders(root, "", found);
+  if (found.empty()) return;
+  std::string message = source + ": " + std::to_string(found.size()) +
+                        (found.size() == 1 ? " value is" : " values are") +
+                        " not filled in (this is the installed template: measure the crane and "
+                        "set them, docs/commissioning.md):";
+  for (const Placeholder& p : found) {
+    message += "\n  " + source + ":" + std::to_string(p.line) + ": " + p.path +
+               ": not filled in (" + p.value + ")";
+  }
+  throw ConfigError(found.front().path, found.front().line, message);
+}
 
 ConfigError::ConfigError(std::string path, int line, const std::string& message)
     : std::runtime_error(message), path_(std::move(path)), line_(line) {}
@@ -85,6 +127,7 @@ MapReader MapReader::from_string(const std::string& text, const std::string& sou
     throw ConfigError("", e.mark.line + 1,
                       source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
+  require_filled_in(root, source);
   return MapReader(root, source, "");
 }
 

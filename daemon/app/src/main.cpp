@@ -1,5 +1,6 @@
 // craned: the crane's real-time servo daemon.
 //
+//   craned --check-config FILE | --version
 //   craned --config FILE [--check-config] [--clock real|sim] [--duration S]
 //          [--log run.csv] [--summary run.json] [--status] [--no-dds]
 //          [--stop-timeout S]
@@ -65,6 +66,8 @@
 #include "craned/service/logging.hpp"
 #include "craned/service/notify.hpp"
 #include "craned/service/watchdog_gate.hpp"
+#include "craned/tools/cli.hpp"
+#include "craned/version/version.hpp"
 
 namespace {
 
@@ -336,7 +339,7 @@ int run(const Options& opt) {
     // The supervisor's mode before the first cycle (IDLE), not a default.
     const dds::StateRecord none;
     const dds::Mode initial = to_dds_mode(loop.mode());
-    std::string what = "craned started";
+    std::string what = version::version_line("craned") + " started";
     if (bridge) {
       what += ": crane " + config.dds.crane_id + " on DDS domain " +
               std::to_string(config.dds.domain_id) +
@@ -473,10 +476,15 @@ int main(int argc, char** argv) {
   CLI::App app{"craned: real-time servo daemon of a bridge crane"};
   Options opt;
   std::string level = "info";
-  app.add_option("--config", opt.config, "configuration file (config/craned.yaml)")
-      ->required()
+  app.add_option("--config", opt.config, "configuration file (config/craned.yaml); required")
       ->check(CLI::ExistingFile);
-  app.add_flag("--check-config", opt.check_only, "validate the configuration and exit (0 / 2)");
+  // Both forms: `--check-config FILE` and `--config FILE --check-config`.
+  std::string check_file;
+  app.add_option("--check-config", check_file,
+                 "validate the configuration (FILE, else --config's) and exit (0 / 2); "
+                 "nothing is started")
+      ->expected(0, 1)
+      ->check(CLI::ExistingFile);
   app.add_option("--clock", opt.clock, "real: CLOCK_MONOTONIC; sim: simulated time, no sleeping")
       ->check(CLI::IsMember({"real", "sim"}));
   app.add_option("--duration", opt.duration_s,
@@ -492,11 +500,31 @@ int main(int argc, char** argv) {
   app.add_flag("--no-dds", no_dds, "do not start DDS (simulation runs)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitConfig;
+  tools::add_standard_flags(
+      app, "craned",
+      {{kExitOk, "a controlled stop (SIGTERM, --duration), or a valid --check-config"},
+       {kExitFailure, "a start-up failure (a driver that does not activate, DDS)"},
+       {kExitConfig, "a configuration or command-line error (file:line: key: problem); "
+                     "nothing was started"},
+       {kExitCraneIdConflict, "another craned runs with the same dds.crane_id on the domain"},
+       {kExitOutput, "after a controlled stop: the CSV log or the summary could not be "
+                     "written in full"}},
+      "docs/daemon.md (/usr/share/doc/craned/daemon.md) describes every option.");
+  CRANED_TOOL_PARSE(app, argc, argv);
+  if (app.count("--check-config") > 0) {
+    opt.check_only = true;
+    if (!check_file.empty()) {
+      if (!opt.config.empty() && opt.config != check_file) {
+        std::fprintf(stderr, "craned: --check-config %s and --config %s name different files\n",
+                     check_file.c_str(), opt.config.c_str());
+        return kExitConfig;
+      }
+      opt.config = check_file;
+    }
+  }
+  if (opt.config.empty()) {
+    std::fprintf(stderr, "craned: --config FILE is required (or --check-config FILE)\n");
+    return kExitConfig;
   }
   opt.dds = !no_dds;
   service::setup_logging("craned", spdlog::level::from_str(level));

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "craned/version/version.hpp"
+
 namespace craned::daemon {
 SummaryAccumulator::SummaryAccumulator(const CraneParams& crane,
                                        const safety::SafetySettings& safety,
@@ -77,6 +79,8 @@ std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& t) 
   j["exec_us_p50"] = json::number(hist(t.exec, 0.5));
   j["exec_us_p99"] = json::number(hist(t.exec, 0.99));
   j["exec_us_max"] = json::number(hist(t.exec, 2.0));
+  j["version"] = version::project_version();
+  j["git_describe"] = version::git_describe();
   return json::dump(j);
 }
 

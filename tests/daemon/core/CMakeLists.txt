@@ -29,7 +29,7 @@ craned_integration_test(daemon_sim_vs_scenario_test
 if(TARGET craned)
   craned_integration_test(daemon_craned_cli_test
     SOURCES craned_cli_test.cpp
-    LIBS craned_daemon_core)
+    LIBS craned_daemon_core craned_version)
   if(TARGET daemon_craned_cli_test)
     add_dependencies(daemon_craned_cli_test craned craned_test_plugin_fake_swing)
     # A swing sensor whose activation takes its time (activate_delay_s).

@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "craned/version/version.hpp"
 #include "test_config.hpp"
 
 namespace craned::daemon {
@@ -82,6 +83,48 @@ TEST(CranedCli, ABadDriverTypeStopsTheDaemonBeforeAnythingStarts) {
   EXPECT_FALSE(std::filesystem::exists(csv)) << "nothing was started";
 }
 
+// README's form, --check-config FILE, and the flag form with --config give
+// the same verdict; two different files are a usage error.
+TEST(CranedCli, CheckConfigTakesTheFileOrTheConfigOption) {
+  ConfigFixture f;
+  const std::string file = f.write();
+  const Outcome own = run("--check-config " + file);
+  EXPECT_EQ(own.exit_code, 0) << own.output;
+  EXPECT_THAT(own.output, HasSubstr("configuration OK"));
+  f.root()["loop"]["prioritee"] = 80;
+  const std::string bad = f.write();
+  const Outcome refused = run("--check-config " + bad);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.output, HasSubstr("loop.prioritee: unknown key"));
+  const Outcome both = run("--config " + bad + " --check-config");
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_THAT(both.output, HasSubstr("loop.prioritee: unknown key"));
+  ConfigFixture other;
+  const Outcome two = run("--config " + other.write() + " --check-config " + bad);
+  EXPECT_EQ(two.exit_code, 2);
+  EXPECT_THAT(two.output, HasSubstr("name different files"));
+  const Outcome none = run("--clock sim");
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_THAT(none.output, HasSubstr("--config FILE is required"));
+}
+
+// --version: the project version and git describe of this build; --help
+// ends with every exit code.
+TEST(CranedCli, VersionAndExitCodesInHelp) {
+  const Outcome v = run("--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_EQ(v.output, std::string("craned ") + version::project_version() + " (git " +
+                          version::git_describe() + ")\n");
+  const Outcome h = run("--help");
+  EXPECT_EQ(h.exit_code, 0);
+  EXPECT_THAT(h.output, HasSubstr("Exit status:"));
+  for (const char* code : {"  0  a controlled stop", "  1  a start-up failure",
+                           "  2  a configuration or command-line error",
+                           "  3  another craned runs", "  4  after a controlled stop"}) {
+    EXPECT_THAT(h.output, HasSubstr(code)) << code;
+  }
+}
+
 TEST(CranedCli, BadCommandLineIsExitCode2) {
   EXPECT_EQ(run("--config /nonexistent.yaml").exit_code, 2);
   ConfigFixture f;
@@ -104,6 +147,8 @@ TEST(CranedCli, SimulatedTimeRunWritesTheSummaryAndTheLog) {
                           "latency_us_max", "exec_us_p50", "exec_us_p99", "exec_us_max"}) {
     EXPECT_THAT(json, HasSubstr(std::string("\"") + key + "\": ")) << key;
   }
+  EXPECT_THAT(json, HasSubstr(std::string("\"version\": \"") + version::project_version() + "\""));
+  EXPECT_THAT(json, HasSubstr(std::string("\"git_describe\": \"") + version::git_describe() + "\""));
   EXPECT_THAT(json, HasSubstr("\"collision\": false"));
   EXPECT_THAT(json, HasSubstr("\"overruns\": 0"));
   EXPECT_THAT(json, ::testing::Not(HasSubstr("\"brake_time_s\": null")));

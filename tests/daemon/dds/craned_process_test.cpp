@@ -175,7 +175,9 @@ TEST(CranedProcess, WithoutDdsTheJournalStillTellsTheStory) {
   const Result r =
       run(kBin + "craned --config " + dir + "/craned.yaml --clock sim --duration 8 --no-dds");
   EXPECT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr("craned started without DDS (mode IDLE)"));
+  // The STARTED event carries the version (craned X.Y.Z (git DESCRIBE) started ...).
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("craned [0-9]+\\.[0-9]+\\.[0-9]+ \\(git [^)]+\\) "
+                                              "started without DDS \\(mode IDLE\\)"));
   EXPECT_THAT(r.out, HasSubstr("mode IDLE -> MOVING"));
   EXPECT_THAT(r.out, HasSubstr("brake decision: obstacle at"));
   EXPECT_THAT(r.out, HasSubstr("inside the danger zone of"));

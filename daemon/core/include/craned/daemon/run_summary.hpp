@@ -71,7 +71,8 @@ struct LoopTiming {
 };
 
 /// One JSON object: the keys of crane-scenario's summary, then cycles,
-/// overruns, latency_us_p50/p99/max, exec_us_p50/p99/max.
+/// overruns, latency_us_p50/p99/max, exec_us_p50/p99/max, version (project
+/// version) and git_describe (craned/version/version.hpp).
 std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& timing);
 
 }  // namespace craned::daemon
