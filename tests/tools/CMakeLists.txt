@@ -25,10 +25,14 @@ if(TARGET craned_monitor_view)
     SOURCES monitor_view_test.cpp
     LIBS craned_monitor_view)
 endif()
-find_program(CRANED_TMUX tmux)
 if(TARGET crane-monitor AND TARGET craned)
   add_test(NAME monitor_tmux
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_tmux_test.sh
                    $<TARGET_FILE:crane-monitor> $<TARGET_FILE:craned> ${PROJECT_SOURCE_DIR} 210)
   set_tests_properties(monitor_tmux PROPERTIES LABELS "integration" TIMEOUT 180)
+endif()
+if(TARGET craned_plot)
+  craned_integration_test(test_plot
+    SOURCES plot_test.cpp
+    LIBS craned_plot)
 endif()

@@ -88,6 +88,11 @@ TEST(MonitorView, ShowsTheSampleWhereTheOperatorLooks) {
   EXPECT_THAT(all, HasSubstr("   1.263 m  (payload reach if braking now)"));
   EXPECT_THAT(all, HasSubstr("faults     none"));
   EXPECT_EQ(line_with(lines, "zone 0.45 m")->style, ViewLine::Style::kNormal);
+  // Outside the learned envelope: said, in a line that still fits 80 columns.
+  m.state->in_envelope = false;
+  const ViewLine* stop = line_with(render(m, 80, 24), "OUTSIDE the envelope)");
+  ASSERT_NE(stop, nullptr);
+  EXPECT_EQ(stop->style, ViewLine::Style::kWarning);
 }
 
 TEST(MonitorView, BarsMeasureTheirFraction) {
@@ -97,6 +102,7 @@ TEST(MonitorView, BarsMeasureTheirFraction) {
   EXPECT_EQ(bar(1.5, 10), "[#########!]");
   EXPECT_EQ(bar(std::nan(""), 4), "[###!]");
   EXPECT_EQ(bar(0.2, 11, 0.5), "[##   |     ]");
+  EXPECT_EQ(bar(3.0, 6, 0.5, '>'), "[###|#>]");  // an obstacle beyond the scale, the zone marked
   // The swing bar of a 75 % swing is three quarters full, at any width.
   ViewModel m;
   m.state = moving_state();

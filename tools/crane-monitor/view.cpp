@@ -47,7 +47,7 @@ void ViewModel::add_event(const craned_Event& e, std::string time_text) {
   while (events.size() > kMaxEvents) events.pop_back();
 }
 
-std::string bar(double fraction, int cells, double marker) {
+std::string bar(double fraction, int cells, double marker, char over_mark) {
   cells = std::max(cells, 1);
   const bool over = !(fraction <= 1.0);  // also NaN: drawn as over the limit
   const double f = over ? 1.0 : std::max(fraction, 0.0);
@@ -58,7 +58,7 @@ std::string bar(double fraction, int cells, double marker) {
     const int at = std::min(cells - 1, static_cast<int>(std::lround(marker * (cells - 1))));
     inner[static_cast<std::size_t>(at)] = '|';
   }
-  if (over) inner.back() = '!';
+  if (over) inner.back() = over_mark;
   return "[" + inner + "]";
 }
 
@@ -128,14 +128,16 @@ std::vector<ViewLine> render(const ViewModel& m, int width, int height) {
                               fmt("%.2f m", s.zone_length_m) + (inside ? " INSIDE" : "");
       const int cells = std::max(10, width - label_w - static_cast<int>(num.size()) - 2);
       add(labelled("obstacle", label_w,
-                   bar(s.obstacle_distance_m / scale_m, cells, s.zone_length_m / scale_m) + num),
+                   bar(s.obstacle_distance_m / scale_m, cells, s.zone_length_m / scale_m, '>') +
+                       num),
           inside ? Style::kAlarm : Style::kNormal);
     } else {
       add(labelled("obstacle", label_w, "none in the corridor; zone " + fmt("%.2f m", s.zone_length_m)));
     }
     add(labelled("stop at", label_w,
-                 fmt("%8.3f m", s.predicted_reach_m) + "  (payload reach if braking now" +
-                     (s.in_envelope ? ")" : "; OUTSIDE the learned envelope)")),
+                 fmt("%8.3f m", s.predicted_reach_m) +
+                     (s.in_envelope ? "  (payload reach if braking now)"
+                                    : "  (reach if braking now; OUTSIDE the envelope)")),
         s.in_envelope ? Style::kNormal : Style::kWarning);
     add(labelled("estimate", label_w,
                  std::string(s.estimate_valid ? "valid" : "INVALID") + "   controller " +

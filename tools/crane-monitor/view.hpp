@@ -50,9 +50,10 @@ inline constexpr double kStaleAfterS = 1.0;
 std::vector<ViewLine> render(const ViewModel& m, int width, int height);
 
 /// `fraction` of a bar `cells` wide, as "[####    ]" with an optional
-/// marker '|' at `marker` (0..1; < 0: none). Fractions outside [0, 1] are
-/// drawn full with '!' at the end (over the limit).
-std::string bar(double fraction, int cells, double marker = -1.0);
+/// marker '|' at `marker` (0..1; < 0: none). A fraction above 1 (or NaN) is
+/// drawn full with `over` at the end: '!' over a limit (the swing), '>'
+/// beyond the scale (an obstacle far away).
+std::string bar(double fraction, int cells, double marker = -1.0, char over = '!');
 
 /// The names of the set bits of State.fault_flags ("none" when 0).
 std::string fault_text(std::uint32_t flags);

@@ -50,7 +50,7 @@ void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& 
   f.marker_x = r.summary.brake_time_s;
   Panel position{"position (m)",
                  {Curve{"trolley x", t, x, "lines lw 2 lc 'blue'"},
-                  Curve{"payload front edge x + l sin(theta) + w(1+K)/2", t, front,
+                  Curve{"payload front, x + l sin(theta) + w(1+K)/2", t, front,
                         "lines lw 1.5 lc 'dark-cyan'"}},
                  {HLine{spec.target_m, "target", "lines dt 3 lw 2 lc 'dark-green'"}}};
   for (const craned::world::Obstacle& ob : spec.world.obstacles) {

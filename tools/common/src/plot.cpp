@@ -53,8 +53,8 @@ std::string gnuplot_script(const Figure& f, const std::string& png) {
   }
   // Fixed margins (the panels' x axes align whatever their labels), the
   // legends outside on the right, the y range padded by 8 % of the data.
-  gp << "set lmargin 12\nset rmargin 42\n"
-     << "set key outside right top Left reverse samplen 3 width -2\n"
+  gp << "set lmargin 12\nset rmargin 50\n"
+     << "set key outside right top Left reverse samplen 3\n"
      << "set offsets 0, 0, graph 0.08, graph 0.08\n";
   if (std::isfinite(f.marker_x)) {
     gp << "set arrow 1 from " << number(f.marker_x) << ", graph 0 to " << number(f.marker_x)
