@@ -42,6 +42,10 @@ supervisor:
   clear_hysteresis_m: 0.2
   clear_time_s: 2.0
 
+# No startup section: craned starts latched in FAULT with the drive held at
+# rest, and moves only after an operator's RESET (crane-cmd reset) at rest
+# with every fault input clear, then a GOTO.
+
 drivers:
   # CiA 406 absolute encoder on the rope's pivot (drivers/canopen/README.md).
   swing_sensor:
@@ -127,6 +131,7 @@ loop:
   priority: 80            # SCHED_FIFO of the control thread; 0 = normal scheduling
   cpu: -1                 # CPU of the control thread; -1 = any
   overrun_fault_count: 3  # overruns in a row -> FAULT (controlled stop)
+  controller_fault_cycles: 3  # the active controller failing this many cycles in a row -> FAULT, quick stop
   heap_prefault_mb: 16
   stack_prefault_kb: 256
   staleness:              # a late, repeated or invalid sample is stale
