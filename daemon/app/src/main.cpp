@@ -554,7 +554,8 @@ int main(int argc, char** argv) {
                      "nothing was started"},
        {kExitCraneIdConflict, "another craned runs with the same dds.crane_id on the domain"},
        {kExitOutput, "after a controlled stop: the CSV log or the summary could not be "
-                     "written in full"}},
+                     "written in full"},
+       {kExitLatched, "a --clock sim run that ended latched in FAULT or ESTOP"}},
       "docs/daemon.md (/usr/share/doc/craned/daemon.md) describes every option.");
   CRANED_TOOL_PARSE(app, argc, argv);
   if (app.count("--check-config") > 0) {

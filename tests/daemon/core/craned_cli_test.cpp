@@ -120,7 +120,8 @@ TEST(CranedCli, VersionAndExitCodesInHelp) {
   EXPECT_THAT(h.output, HasSubstr("Exit status:"));
   for (const char* code : {"  0  a controlled stop", "  1  a start-up failure",
                            "  2  a configuration or command-line error",
-                           "  3  another craned runs", "  4  after a controlled stop"}) {
+                           "  3  another craned runs", "  4  after a controlled stop",
+                           "  5  a --clock sim run that ended latched"}) {
     EXPECT_THAT(h.output, HasSubstr(code)) << code;
   }
 }
