@@ -61,7 +61,7 @@ for what in "position" "speed" "swing" " of 0.0200 rad" "obstacle" "stop at" "fa
   grep -qF -- "$what" <<<"$shot" || fail "the view lacks '$what'"
 done
 grep -Eq '^swing +\[[# ]*\] ' <<<"$shot" || fail "no swing bar"
-grep -Eq '(^obstacle +\[[#| !]*\] |^obstacle +none)' <<<"$shot" || fail "no obstacle bar"
+grep -Eq '(^obstacle +\[[#| >]*\] |^obstacle +none)' <<<"$shot" || fail "no obstacle bar"
 lines=$(wc -l <<<"$shot")
 [ "$lines" -le 24 ] || fail "$lines lines on a 24-line terminal"
 while IFS= read -r l; do

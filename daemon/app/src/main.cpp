@@ -513,13 +513,6 @@ int run(const Options& opt) {
 
 int main(int argc, char** argv) {
   CLI::App app{"craned: real-time servo daemon of a bridge crane"};
-  app.footer(
-      "Starts latched in FAULT (no motion) until an operator's RESET at rest with every fault\n"
-      "input clear, unless the configuration says startup.armed: true (the simulated demo).\n"
-      "Exit status: 0 after a controlled stop (or a valid --check-config); 1 start-up failure;\n"
-      "2 configuration or command-line error; 3 another craned runs with this dds.crane_id;\n"
-      "4 the CSV log or the summary could not be written in full; 5 a --clock sim run ended\n"
-      "latched in FAULT or ESTOP.");
   Options opt;
   std::string level = "info";
   app.add_option("--config", opt.config, "configuration file (config/craned.yaml); required")
@@ -556,6 +549,8 @@ int main(int argc, char** argv) {
        {kExitOutput, "after a controlled stop: the CSV log or the summary could not be "
                      "written in full"},
        {kExitLatched, "a --clock sim run that ended latched in FAULT or ESTOP"}},
+      "Starts latched in FAULT (no motion) until an operator's RESET at rest with every fault\n"
+      "input clear, unless the configuration says startup.armed: true (the simulated demo).\n"
       "docs/daemon.md (/usr/share/doc/craned/daemon.md) describes every option.");
   CRANED_TOOL_PARSE(app, argc, argv);
   if (app.count("--check-config") > 0) {

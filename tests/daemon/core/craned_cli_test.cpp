@@ -151,7 +151,7 @@ TEST(CranedCli, ASimulatedRunThatEndsLatchedInFaultExits5) {
 TEST(CranedCli, HelpDocumentsTheExitCodes) {
   const Outcome o = run("--help");
   EXPECT_EQ(o.exit_code, 0);
-  EXPECT_THAT(o.output, HasSubstr("5 a --clock sim run ended"));
+  EXPECT_THAT(o.output, HasSubstr("  5  a --clock sim run that ended latched in FAULT or ESTOP"));
   EXPECT_THAT(o.output, HasSubstr("startup.armed"));
 }
 

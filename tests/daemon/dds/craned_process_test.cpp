@@ -177,7 +177,8 @@ TEST(CranedProcess, WithoutDdsTheJournalStillTellsTheStory) {
   EXPECT_EQ(r.exit_code, 0) << r.out;
   // The STARTED event carries the version (craned X.Y.Z (git DESCRIBE) started ...).
   EXPECT_THAT(r.out, ::testing::ContainsRegex("craned [0-9]+\\.[0-9]+\\.[0-9]+ \\(git [^)]+\\) "
-                                              "started without DDS \\(mode IDLE\\)"));
+                                              "started without DDS; armed at start "
+                                              "\\(startup.armed\\) \\(mode IDLE\\)"));
   EXPECT_THAT(r.out, HasSubstr("mode IDLE -> MOVING"));
   EXPECT_THAT(r.out, HasSubstr("brake decision: obstacle at"));
   EXPECT_THAT(r.out, HasSubstr("inside the danger zone of"));

@@ -107,8 +107,9 @@ TEST(CraneCmd, EstopGoesOverTheStopTopicAndIsApplied) {
 TEST(CraneCmd, HelpDocumentsTheExitCodes) {
   const Result r = run(kBin + "crane-cmd --help");
   EXPECT_EQ(r.exit_code, 0);
-  EXPECT_THAT(r.out, HasSubstr("Exit codes: 0 applied; 1 refused or rejected"));
-  EXPECT_THAT(r.out, HasSubstr("3 timeout"));
+  EXPECT_THAT(r.out, HasSubstr("Exit status:\n  0  applied (COMMAND_APPLIED)\n"
+                               "  1  refused or rejected"));
+  EXPECT_THAT(r.out, HasSubstr("  3  timeout"));
 }
 
 TEST(CraneCmd, BadArgumentsExitWithTwo) {
