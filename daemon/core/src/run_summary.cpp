@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "craned/version/version.hpp"
+
 namespace craned::daemon {
 SummaryAccumulator::SummaryAccumulator(const CraneParams& crane,
                                        const safety::SafetySettings& safety,
@@ -83,6 +85,8 @@ std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& t) 
     faults[fault_flag_name(1u << bit)] = t.faults_raised[static_cast<std::size_t>(bit)];
   }
   j["faults_by_cause"] = faults;
+  j["version"] = version::project_version();
+  j["git_describe"] = version::git_describe();
   return json::dump(j);
 }
 
