@@ -61,27 +61,30 @@ drivers:
       stale_ms: 500
       sdo_timeout_ms: 1000
       start_timeout_ms: 3000
-  # 2D lidar on the trolley, CoLa A over TCP (drivers/sick/.../cola_scanner.hpp).
-  range_scanner:
-    type: sick_cola
-    # Where the scanner sits on the trolley: configured here only, used by the
-    # driver and the perception alike (craned/drivers/scanner_mount.hpp).
-    mount:
-      x_offset_m: FILL-IN   # ahead of the trolley's reference point (the rope's suspension)
-      y_offset_m: FILL-IN   # to the left of the rail axis
-      yaw_rad: FILL-IN      # its x axis against +x, counter-clockwise
-    parameters:
-      host: FILL-IN                 # the scanner's IP address
-      port: 2111
-      connect_timeout_s: 2.0
-      reply_timeout_s: 2.0
-      activate_timeout_s: 10.0
-      stale_after_s: 0.25
-      range_min_m: 0.05
-      range_max_m: 20.0
-      x_axis_angle_deg: 90.0        # LMS1xx: the scanner's x axis at telegram angle 90 deg
-      expected_angle_step_deg: 0.5
-      expected_fov_deg: FILL-IN     # the field of view configured in the scanner, deg
+  # 2D lidars on the trolley, CoLa A over TCP (drivers/sick/.../cola_scanner.hpp); one
+  # looking along +x here: motion towards -x is refused until a second entry (its own
+  # name, mount with yaw_rad 3.14159, host) covers it (docs/daemon.md, perception).
+  range_scanners:
+    - name: front
+      type: sick_cola
+      # Where the scanner sits on the trolley: configured here only, used by the
+      # driver and the perception alike (craned/drivers/scanner_mount.hpp).
+      mount:
+        x_offset_m: FILL-IN   # ahead of the trolley's reference point (the rope's suspension)
+        y_offset_m: FILL-IN   # to the left of the rail axis
+        yaw_rad: FILL-IN      # its x axis against +x, counter-clockwise
+      parameters:
+        host: FILL-IN                 # the scanner's IP address
+        port: 2111
+        connect_timeout_s: 2.0
+        reply_timeout_s: 2.0
+        activate_timeout_s: 10.0
+        stale_after_s: 0.25
+        range_min_m: 0.05
+        range_max_m: 20.0
+        x_axis_angle_deg: 90.0        # LMS1xx: the scanner's x axis at telegram angle 90 deg
+        expected_angle_step_deg: 0.5
+        expected_fov_deg: FILL-IN     # the field of view configured in the scanner, deg
   # CiA 402 servo drive on the trolley's drum, cyclic synchronous torque.
   trolley_drive:
     type: canopen_cia402
@@ -111,7 +114,7 @@ drivers:
       configure_pdos: true
 
 # Obstacle detection in the payload's corridor (craned/perception/obstacle_detector.hpp).
-# The scanner's pose is drivers.range_scanner.mount.
+# Each scanner's pose is its drivers.range_scanners entry's mount.
 perception:
   lateral_margin_m: 0.1
   look_ahead_m: 4.0

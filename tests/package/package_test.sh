@@ -130,7 +130,7 @@ set -e
 n=$(grep -c 'FILL-IN' <(sed 's/#.*//' "$root/etc/craned/craned.yaml"))
 [[ $out == *"$n values are not filled in"* ]] || fail "the template's error does not count $n values: $out"
 for key in drivers.swing_sensor.parameters.interface drivers.trolley_drive.parameters.node_id \
-           drivers.range_scanner.parameters.host drivers.range_scanner.mount.x_offset_m \
+           drivers.range_scanners[0].parameters.host drivers.range_scanners[0].mount.x_offset_m \
            safe_distance.file travel.x_max_m dds.crane_id; do
   [[ $out == *"craned.yaml:"*": $key: not filled in"* ]] || fail "the error does not name $key: $out"
 done

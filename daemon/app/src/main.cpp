@@ -358,7 +358,8 @@ int run(const Options& opt) {
     } else {
       what += " without DDS";
     }
-    if (!config.startup_armed) what += "; latched in FAULT until an operator's RESET";
+    what += config.startup_armed ? "; armed at start (startup.armed)"
+                                 : "; latched in FAULT until an operator's RESET";
     events.post(dds::make_event(dds::EventKind::kStarted, dds::monotonic_ns(), initial, initial,
                                 none, 0.0, what));
   }
