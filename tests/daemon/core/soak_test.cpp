@@ -37,8 +37,9 @@ namespace {
 using safety::Mode;
 using testing::LoopRig;
 
-// Issue 10 (reverse travel) is not on this branch: see the assertion below.
-constexpr bool kReverseTravelProtected = false;
+// Reverse travel is protected (issue 10: both corridors watched, a scanner
+// at each end of the trolley in config/craned.yaml): asserted like forward.
+constexpr bool kReverseTravelProtected = true;
 
 long rss_kb() {
   std::ifstream in("/proc/self/statm");
@@ -221,10 +222,8 @@ TEST(BusySoak, OneSimulatedHourWithRandomObstaclesAndGotosInBothDirections) {
       avoidable, avoidable_reverse, unavoidable_hits, swing_violations,
       static_cast<unsigned long long>(n.overruns), faults.c_str(),
       safety::to_string(rig.loop().mode()), rss_growth);
-  // Forward travel: none, ever. Reverse travel: the loop does not protect it
-  // yet (issue 10: the obstacle detector and the supervisor on the perception
-  // branch); until that lands the collisions are counted and printed, not
-  // asserted. kReverseTravelProtected = true makes them fail like the others.
+  // No avoidable collision, ever, in either direction of travel (forward and
+  // reverse are counted apart to say which side failed).
   EXPECT_EQ(avoidable - avoidable_reverse, 0) << "avoidable collisions in forward travel";
   if (kReverseTravelProtected) {
     EXPECT_EQ(avoidable_reverse, 0) << "avoidable collisions in reverse travel";
