@@ -468,8 +468,11 @@ std::uint32_t ControlLoop::fault_input(const Inputs& in) const {
   if (all_scanners_tripped()) flags |= kFaultScannerStale;
   if (drive_monitor_.tripped()) flags |= kFaultDriveStale;
   if (in.drive_implausible) flags |= kFaultDriveImplausible;
-  // The drive off on purpose (shutdown, ESTOP at rest) is no fault.
-  if (!in.drive_state_ok && !drive_disabled_ && !estop_disabled_) flags |= kFaultDriveState;
+  // The drive off on purpose (shutdown, ESTOP at rest, the shutdown's own
+  // quick stop when time ran out) is no fault.
+  const bool stopped_on_purpose =
+      drive_disabled_ || estop_disabled_ || (shutdown_requested() && shutdown_quick_stop_ns_ >= 0);
+  if (!in.drive_state_ok && !stopped_on_purpose) flags |= kFaultDriveState;
   if (in.drive.fault_code == kDriveCodeCommandTimeout) flags |= kFaultDriveCommandTimeout;
   if (in.drive.fault_code == kDriveCodeHeartbeat) flags |= kFaultDriveHeartbeat;
   if (schedule_ != nullptr &&

@@ -10,6 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <string>
 
@@ -468,6 +469,11 @@ TEST(FailSafeLoop, AtTheStopTimeoutTheDriveIsQuickStoppedNotDisabledWhileMoving)
   }
   ASSERT_FALSE(running);
   EXPECT_EQ(rig.loop().counters().drive_quick_stops, 1u);
+  // The shutdown's own quick stop leaves the drive not enabled on purpose: no fault.
+  EXPECT_EQ(rig.loop().counters().faults_raised[static_cast<std::size_t>(
+                std::countr_zero(static_cast<std::uint32_t>(kFaultDriveState)))],
+            0u);
+  EXPECT_NE(rig.loop().mode(), Mode::kFault);
   EXPECT_LT(std::abs(rig.truth()(kV)), 0.02) << "disabled only once the ramp had stopped it";
   EXPECT_LE(cycles, 2 + static_cast<int>((0.1 + ControlLoop::kQuickStopAllowanceS) / 0.05) + 1);
   record_fault_row("SIGTERM, not at rest after --stop-timeout", "the shutdown's time is up",
