@@ -178,6 +178,9 @@ grep -q '"collision": false' "$tmp/summary.json" || fail "the example run collid
 
 step "6. dpkg --root: maintainer scripts, conffiles"
 if [ "$(id -u)" -ne 0 ]; then
+  # CI runs as root (tools/deps installs with apt-get): there a missing step
+  # is a failure, never a skip. A developer's non-root run skips it, saying so.
+  [ -z "${CI:-}" ] || fail "dpkg --root needs root, and CI is set: the maintainer scripts were not tested"
   echo "SKIP: dpkg --root needs root (the rest passed)"
   exit 77
 fi

@@ -88,6 +88,8 @@ TEST(RtThread, ANonexistentCpuIsDroppedWithAWarningAndTheThreadStillRuns) {
 
 TEST(LockMemory, ReportsFailureWithAReasonOrSucceeds) {
 #if defined(__SANITIZE_ADDRESS__)
+  // Only the sanitizer build (build-asan/) skips: the Release build of
+  // tools/test runs this test.
   GTEST_SKIP() << "mlockall would try to lock AddressSanitizer's shadow memory";
 #endif
   const MemoryLockResult r = lock_memory(1 << 20);
