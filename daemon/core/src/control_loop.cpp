@@ -617,7 +617,7 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
   // Shutdown: disable the drive once the crane is at rest (or it is
   // quick-stopping by itself and has finished). Out of time: the drive's
   // quick stop, then disabled at rest or kQuickStopAllowanceS later.
-  rec.at_rest = config_.safety.rest.at_rest(config_.crane, estimator_.state());
+  rec.at_rest = d.at_rest;  // of a valid estimate only: a stale one never proves rest
   if (!shutdown_requested() || drive_disabled_) return true;
   const bool braked = rec.at_rest && !moving(d.out.mode);
   const bool ramp_done =
