@@ -28,6 +28,7 @@
 #include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
+#include "craned/tools/crane_input.hpp"
 
 namespace {
 
@@ -82,28 +83,10 @@ int main(int argc, char** argv) {
   flags.require_finite("crane-move");
   const double v0 = flags.v0, theta0 = flags.theta0, thetadot0 = flags.thetadot0;
 
-  craned::CraneParams crane;
-  std::shared_ptr<const craned::ControllersConfig> config;
-  try {
-    auto root = craned::config::MapReader::from_file(config_file);
-    auto section = root.map("crane");
-    crane = craned::read_crane_params(section);
-    config = craned::read_controllers_config(root, crane);
-  } catch (const craned::config::ConfigError& e) {
-    usage_error(std::string("--config ") + config_file + ": " + e.what());
-  }
-  if (std::abs(v0) > crane.v_max_mps) {
-    usage_error("--v0: |v0| must be <= v_max = " + number_text(crane.v_max_mps) + " m/s, got " +
-                number_text(v0));
-  }
-  const double amplitude = crane.swing_amplitude_rad(theta0, thetadot0);
-  const double envelope = 0.75 * crane.theta_max_rad;
-  if (amplitude > envelope * (1.0 + 1e-9)) {
-    usage_error("--theta0 " + number_text(theta0) + " --thetadot0 " + number_text(thetadot0) +
-                ": swing amplitude sqrt(theta^2 + l/g theta_dot^2) = " + number_text(amplitude) +
-                " rad is outside the operating envelope (<= 0.75 theta_max = " +
-                number_text(envelope) + " rad)");
-  }
+  const craned::CraneFile crane_file = craned::tools::load_crane_or_exit("crane-move", config_file);
+  const craned::CraneParams& crane = crane_file.crane;
+  const std::shared_ptr<const craned::ControllersConfig>& config = crane_file.controllers;
+  craned::tools::require_in_envelope("crane-move", crane, flags);
 
   std::unique_ptr<craned::NominalController> controller;
   try {
