@@ -119,7 +119,8 @@ double StatePredictor::blend(const std::vector<double>& nodes, const Locate& at)
   return acc;
 }
 
-double StatePredictor::reach_in_cell(std::size_t cell, const std::array<double, 3>& f) const {
+StatePredictor::Locate StatePredictor::locate_in_cell(std::size_t cell,
+                                                      const std::array<double, 3>& f) const {
   const int co = spec_.omega_nodes - 1, ct = spec_.theta_nodes - 1;
   const int c = static_cast<int>(cell);
   Locate l{};
@@ -128,19 +129,15 @@ double StatePredictor::reach_in_cell(std::size_t cell, const std::array<double, 
   l.cell[2] = l.node[2] = c % co;
   l.node[0] = v_cell_node(l.cell[0]);
   for (int a = 0; a < 3; ++a) l.f[a] = f[static_cast<std::size_t>(a)];
-  return blend(data_.reach_m, l);
+  return l;
+}
+
+double StatePredictor::reach_in_cell(std::size_t cell, const std::array<double, 3>& f) const {
+  return blend(data_.reach_m, locate_in_cell(cell, f));
 }
 
 double StatePredictor::stop_time_in_cell(std::size_t cell, const std::array<double, 3>& f) const {
-  const int co = spec_.omega_nodes - 1, ct = spec_.theta_nodes - 1;
-  const int c = static_cast<int>(cell);
-  Locate l{};
-  l.cell[0] = c / (co * ct);
-  l.cell[1] = l.node[1] = (c / co) % ct;
-  l.cell[2] = l.node[2] = c % co;
-  l.node[0] = v_cell_node(l.cell[0]);
-  for (int a = 0; a < 3; ++a) l.f[a] = f[static_cast<std::size_t>(a)];
-  return blend(data_.stop_time_s, l);
+  return blend(data_.stop_time_s, locate_in_cell(cell, f));
 }
 
 double StatePredictor::refined_reach(int b, const double f[3], bool margin) const {

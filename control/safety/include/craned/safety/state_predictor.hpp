@@ -231,6 +231,8 @@ class StatePredictor {
   };
   /// v_side: -1 the negative half, +1 the positive one, 0 by the sign of v.
   Locate locate(double v_mps, double theta_rad, double theta_dot_radps, int v_side = 0) const;
+  /// Cell `cell` (flat index) at fractions `f` inside it.
+  Locate locate_in_cell(std::size_t cell, const std::array<double, 3>& f) const;
   StatePrediction predict_side(double v_mps, double theta_rad, double theta_dot_radps, int v_side,
                                bool margins) const;
   double blend(const std::vector<double>& nodes, const Locate& at) const;
