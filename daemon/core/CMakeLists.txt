@@ -13,7 +13,8 @@ add_library(craned_daemon_core
   src/daemon_system.cpp
   src/control_loop.cpp
   src/run_summary.cpp
-  src/telemetry_sink.cpp)
+  src/telemetry_sink.cpp
+  src/stop_monitor_service.cpp)
 target_include_directories(craned_daemon_core PUBLIC include)
 target_link_libraries(craned_daemon_core
   PUBLIC craned_model craned_driver_api craned_drivers_common craned_drivers_sim

@@ -89,6 +89,14 @@ SafetyCycle::SideZone SafetyCycle::side_zone(int side, const State& s,
   return z;
 }
 
+std::uint8_t SafetyCycle::envelope_exit(const State& s) const {
+  if (uses_state_model()) return model_.state->envelope_exit(s[kV], s[kTheta], s[kThetaDot]);
+  const double v = s[kV];
+  return !std::isfinite(v)                            ? kNotFinite
+         : std::abs(v) <= model_.velocity.v_max_mps() ? kInsideEnvelope
+                                                      : kSpeedOutside;
+}
+
 bool SafetyCycle::way_clear(double target_m, double x_m, const CycleOutput& out,
                             RefusalInfo& why) const {
   const double to_go = target_m - x_m;

@@ -130,7 +130,7 @@ StopMonitor::StopMonitor(std::string file, std::string model_sha256, int regions
   }
   margins_.assign(static_cast<std::size_t>(regions), 0.0);
   std::error_code ec;
-  if (!std::filesystem::exists(file_, ec)) return;
+  if (file_.empty() || !std::filesystem::exists(file_, ec)) return;
   StopHistory h = read_stop_history(file_);
   if (h.region_margin_m.size() != margins_.size()) {
     bad(file_, "region_margin_m: has " + std::to_string(h.region_margin_m.size()) +
@@ -176,6 +176,7 @@ void StopMonitor::reset(const std::string& by) {
 }
 
 void StopMonitor::write() const {
+  if (file_.empty()) return;  // kept in memory only
   Json j;
   j["format"] = 1;
   j["model_sha256"] = sha_;

@@ -58,6 +58,7 @@
 
 #include "craned/daemon/clock.hpp"
 #include "craned/daemon/control_loop.hpp"
+#include "craned/daemon/stop_monitor_service.hpp"
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/daemon/rt_setup.hpp"
@@ -309,6 +310,40 @@ int run(const Options& opt) {
   // 4. The other threads first (the DDS bridge, telemetry): nothing slow
   // may come between the drive's activation and the first cycle.
   ControlLoop loop(config, system, *channels, *telemetry);
+  // The stop-performance monitor (state model only): its history read now
+  // (a corrupt file is a start-up error naming it), this model's persisted
+  // region margins onto the predictor before the first cycle.
+  std::unique_ptr<StopMonitorService> stop_monitor;
+  if (safety::StatePredictor* predictor = system.safety->state_predictor();
+      predictor != nullptr && system.safety->uses_state_model()) {
+    try {
+      stop_monitor = std::make_unique<StopMonitorService>(
+          stop_history_file(config.stop_state_directory), system.safety->model().content_sha256,
+          predictor->region_count(), loop.stop_channels(), events);
+    } catch (const std::exception& e) {
+      spdlog::error("stop monitor: {}; not starting", e.what());
+      return kExitFailure;
+    }
+    const int widened = stop_monitor->apply_startup_margins(*predictor);
+    if (config.stop_state_directory.empty()) {
+      const std::string what =
+          "stop monitor: no stop_monitor.state_directory: the stop history and its widened "
+          "margins are kept in memory only and lost at exit";
+      if (config.drivers.any_sim() && config.drivers.all_sim()) {
+        spdlog::info("{}", what);
+      } else {
+        spdlog::warn("{} (set it to systemd's StateDirectory, /var/lib/craned)", what);
+      }
+    } else if (stop_monitor->monitor().margins_from_other_model()) {
+      spdlog::warn(
+          "stop monitor: {} was written for another model: its history is kept, its region "
+          "margins are not applied (this model starts from its learned margins)",
+          stop_monitor->history_file());
+    } else {
+      spdlog::info("stop monitor: {}: {} stops, {} region margin(s) widened applied",
+                   stop_monitor->history_file(), stop_monitor->monitor().history().size(), widened);
+    }
+  }
   if (sim_clock) loop.set_backpressure(true);  // never drop telemetry in simulated time
   loop.set_shutdown_timeout(opt.stop_timeout_s);
   // The event and DDS threads start before the drivers, so that nothing but
@@ -318,7 +353,9 @@ int run(const Options& opt) {
   events.start();
   sink->start();
   if (bridge) bridge->start();
+  if (stop_monitor) stop_monitor->start();
   const auto stop_threads = [&] {
+    if (stop_monitor) stop_monitor->stop();  // its last events before the hub stops
     events.stop();
     if (bridge) bridge->stop();
     bridge.reset();  // before the hub it posts into
@@ -478,6 +515,13 @@ int run(const Options& opt) {
       n.event_records_dropped, n.telemetry_dropped, n.supervisor_events_dropped, n.swing_stale,
       n.swing_lost, n.scanner_stale, n.scanner_lost, n.drive_stale, n.drive_lost, n.commands,
       n.commands_invalid, n.estimator_reinitialisations, n.carries_cut);
+  if (stop_monitor) {
+    spdlog::info(
+        "stop monitor: {} stops judged ({} short), {} abandoned (quick stop, invalid estimate), "
+        "{} lost (queue full), {} region margins applied, {} resets",
+        stop_monitor->stops(), stop_monitor->short_stops(), n.stops_abandoned, n.stops_dropped,
+        n.stop_margins_applied, n.stop_margins_resets);
+  }
   std::string causes;
   for (int bit = 0; bit < kFaultFlagCount; ++bit) {
     const auto count = n.faults_raised[static_cast<std::size_t>(bit)];

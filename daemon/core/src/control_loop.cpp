@@ -139,6 +139,8 @@ const char* fault_flag_name(std::uint32_t flag) {
       return "drive_command_timeout";
     case kFaultDriveHeartbeat:
       return "drive_heartbeat";
+    case kFaultOutsideEnvelope:
+      return "outside_envelope";
     default:
       return "fault";
   }
@@ -168,6 +170,8 @@ const char* fault_flag_text(std::uint32_t flag) {
       return "drive stopped itself: command timeout (EMCY 0x8250)";
     case kFaultDriveHeartbeat:
       return "drive stopped itself: heartbeat lost (EMCY 0x8130)";
+    case kFaultOutsideEnvelope:
+      return "state outside the learned envelope";
     default:
       return "fault";
   }
@@ -318,6 +322,15 @@ void ControlLoop::report_faults(std::uint32_t flags, TimeNs now_ns, const dds::S
     const std::uint32_t f = 1u << bit;
     if ((raised & f) == 0) continue;
     ++counters_.faults_raised[static_cast<std::size_t>(bit)];
+    if (f == kFaultOutsideEnvelope) {
+      // Which bound, and the value beyond it.
+      char reason[dds::kReasonMaxLength + 1] = {};
+      double value = 0.0;
+      envelope_text(reason, value);
+      push_event(dds::make_event(dds::EventKind::kFault, static_cast<std::uint64_t>(now_ns),
+                                 at.mode, at.mode, at, value, reason));
+      continue;
+    }
     push_event(dds::make_event(dds::EventKind::kFault, static_cast<std::uint64_t>(now_ns), at.mode,
                                at.mode, at, 0.0, fault_flag_text(f)));
   }
@@ -327,6 +340,127 @@ void ControlLoop::report_faults(std::uint32_t flags, TimeNs now_ns, const dds::S
                                "fault inputs cleared"));
   }
   fault_flags_ = flags;
+}
+
+void ControlLoop::envelope_text(char (&reason)[dds::kReasonMaxLength + 1], double& value) const {
+  rt::append_text(reason, fault_flag_text(kFaultOutsideEnvelope));
+  const State& s = envelope_state_;
+  const safety::SafetyCycle& cycle = *system_.safety;
+  const bool state_model = cycle.uses_state_model() && cycle.model().state.has_value();
+  const safety::StateEnvelope box =
+      state_model ? cycle.model().state->envelope()
+                  : safety::StateEnvelope{cycle.model().velocity.v_max_mps(), 0.0, 0.0};
+  const double scale = std::sqrt(config_.crane.rope_length_m / config_.crane.gravity_mps2);
+  const char* name = "";
+  double bound = 0.0;
+  int decimals = 3;
+  if ((envelope_exit_ & safety::kNotFinite) != 0) {
+    rt::append_text(reason, ": a state value is not finite");
+    value = 0.0;
+    return;
+  }
+  if ((envelope_exit_ & safety::kSpeedOutside) != 0) {
+    name = ": |v| = ";
+    value = std::abs(s(kV));
+    bound = box.v_mps;
+  } else if ((envelope_exit_ & safety::kSwingAngleOutside) != 0) {
+    name = ": |theta| = ";
+    value = std::abs(s(kTheta));
+    bound = box.theta_rad;
+    decimals = 4;
+  } else {
+    name = ": |sqrt(l/g) theta_dot| = ";
+    value = scale * std::abs(s(kThetaDot));
+    bound = box.omega_rad;
+    decimals = 4;
+  }
+  const bool speed = (envelope_exit_ & safety::kSpeedOutside) != 0;
+  rt::append_text(reason, name);
+  append_fixed(reason, value, decimals);
+  rt::append_text(reason, speed ? " m/s > " : " rad > ");
+  append_fixed(reason, bound, decimals);
+  rt::append_text(reason, speed ? " m/s" : " rad");
+}
+
+bool ControlLoop::push_stop_item(const StopItem& item) {
+  if (stop_channels_.items.try_push(item)) return true;
+  ++counters_.stops_dropped;
+  stop_channels_.items_dropped.fetch_add(1, std::memory_order_relaxed);
+  return false;
+}
+
+void ControlLoop::apply_stop_margins() {
+  safety::StatePredictor* predictor = system_.safety->state_predictor();
+  MarginUpdate u;
+  while (stop_channels_.margins.try_pop(u)) {
+    // Judged before the last reset: that reset removed it.
+    if (u.reset_generation < margin_reset_generation_) continue;
+    if (predictor != nullptr && predictor->widen_region(u.region, u.margin_m)) {
+      ++counters_.stop_margins_applied;
+    }
+  }
+}
+
+// The stop-performance monitor's part of the cycle: follow a real braking
+// from its decision to rest and hand the record to the monitor's thread.
+// A braking is followed only with the state model. It starts at the braking
+// decision (braking_started) of a valid estimate that is not at rest; the
+// prediction is the state predictor's on the state the safety cycle got,
+// in the frame of the side the cycle watched (CycleOutput::obstacle_side).
+// Each cycle the payload's advance x + l sin(theta) of the loop's own
+// estimate (in that frame, from its value at the decision) raises the
+// observed reach; at rest the remaining free swing counts too (the payload
+// of a held trolley swings out to x + l sin(amplitude)), and the record is
+// queued. A braking that ends otherwise is abandoned and counted, never
+// judged: the drive's own quick stop (not the braking controller's stop),
+// an invalid estimate, a new motion or the drive disabled. An ESTOP or a
+// FAULT during the braking keeps it followed while the braking controller
+// drives the trolley (those modes brake with it).
+void ControlLoop::monitor_stop(const Decision& d, TimeNs now_ns) {
+  StopTrack& k = stop_track_;
+  safety::StatePredictor* predictor = system_.safety->state_predictor();
+  if (predictor == nullptr || !system_.safety->uses_state_model()) return;
+  const double l = config_.crane.rope_length_m;
+  if (!k.active && d.out.braking_started && d.estimate_ok && !d.at_rest) {
+    const double ds = safety::side_sign(d.out.obstacle_side);
+    const State& s = d.state;
+    const safety::StatePrediction p =
+        predictor->predict(ds * s(kV), ds * s(kTheta), ds * s(kThetaDot));
+    k = StopTrack{};
+    k.active = true;
+    k.side_sign = ds;
+    k.start_m = ds * (s(kX) + l * std::sin(s(kTheta)));
+    k.record.decision_t_s = drivers::to_seconds(d.t_act - epoch_ns_);
+    k.record.v_mps = ds * s(kV);
+    k.record.theta_rad = ds * s(kTheta);
+    k.record.theta_dot_radps = ds * s(kThetaDot);
+    k.record.predicted_reach_m = p.reach_m;
+    k.record.region = p.region;
+  }
+  if (!k.active) return;
+  if (!d.estimate_ok || quick_stopped_ || drive_disabled_ || d.out.mode == Mode::kMoving ||
+      d.out.actuation == safety::Actuation::kNominal) {
+    k.active = false;
+    ++counters_.stops_abandoned;
+    return;
+  }
+  const State& e = estimator_.state();
+  const double ds = k.side_sign;
+  k.max_m = std::max(k.max_m, ds * (e(kX) + l * std::sin(e(kTheta))) - k.start_m);
+  if (!d.at_rest) return;
+  const double amplitude =
+      std::sqrt(e(kTheta) * e(kTheta) +
+                l / config_.crane.gravity_mps2 * e(kThetaDot) * e(kThetaDot));
+  k.max_m = std::max(k.max_m, ds * e(kX) + l * std::sin(amplitude) - k.start_m);
+  k.record.observed_reach_m = k.max_m;
+  k.record.stop_time_s = drivers::to_seconds(now_ns - epoch_ns_) - k.record.decision_t_s;
+  StopItem item;
+  item.kind = StopItem::Kind::kStop;
+  item.record = k.record;
+  item.stamp_ns = static_cast<std::uint64_t>(now_ns);
+  item.mode = to_dds_mode(d.out.mode);
+  if (push_stop_item(item)) ++counters_.stops_recorded;
+  k.active = false;
 }
 
 void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out, TimeNs now_ns) {
@@ -506,6 +640,32 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
     d.fault_flags |= kFaultEstimateInvalid;
   }
   in.state = d.estimate_ok ? state : last_valid_state_;
+  d.state = in.state;
+  // Outside the learned envelope the predictor's reach is no bound (it is
+  // the value at the nearest state of the box): a fault input, in this very
+  // cycle, wherever a braking decision may still rest on it (IDLE, MOVING,
+  // HOLDING). Not once the braking controller already brings the crane to
+  // rest (BRAKING, FAULT, ESTOP): that braking's reach was bounded at its
+  // decision, and its own run leaves the box on the way (the swing rate
+  // peaks while it brakes; the learning ran it from inside to rest). Not a
+  // quick stop: the estimate is valid and the drive controllable, so the
+  // supervisor latches FAULT and the braking controller brings the crane to
+  // rest (stop category 1), the shortest payload stop there is
+  // (docs/safety.md, "Outside the envelope"). The state model only: the
+  // velocity model (the paper's method, safe_distance.model: velocity) is
+  // no bound anywhere (docs/safe-distance.md), its |v| <= v_max flag
+  // (speed noise at cruise crosses it) stays in the record.
+  const Mode mode_now = system_.safety->mode();
+  const bool braking_now =
+      mode_now == Mode::kBraking || mode_now == Mode::kFault || mode_now == Mode::kEstop;
+  envelope_exit_ = d.estimate_ok && !braking_now && system_.safety->uses_state_model()
+                       ? system_.safety->envelope_exit(state)
+                       : 0;
+  if (envelope_exit_ != 0) {
+    d.fault_flags |= kFaultOutsideEnvelope;
+    envelope_state_ = state;
+  }
+  apply_stop_margins();
   d.at_rest = d.estimate_ok && config_.safety.rest.at_rest(config_.crane, estimator_.state());
   // Fused in crane coordinates, each scan with its own stamp: per side the
   // nearest obstacle (in the world frame, at its scan's stamp) among the
@@ -555,11 +715,7 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   d.out = system_.safety->step(in);
   rec.solve_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
   // The controller's verdict acts in this very cycle (act() quick-stops);
-  // the supervisor latches it from the next. (A state outside the learned
-  // envelope is not a fault: the shipped state model's grid ends at a swing
-  // amplitude of 0.015 rad, below theta_max, so every acceleration leaves
-  // it, and the predictor extrapolates from the edge, never below it; the
-  // record's in_envelope says so.)
+  // the supervisor latches it from the next.
   if (d.out.actuation != safety::Actuation::kNone && !d.out.controller_ok) {
     ++controller_failures_;
   } else {
@@ -699,6 +855,7 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   perceive(in, now_ns);
   const Decision d = decide(in, now_ns, rec);
   const bool keep_running = act(in, d, now_ns, rec);
+  monitor_stop(d, now_ns);
   fill_record(in, d, now_ns, rec);
 
   counters_.swing_stale = swing_monitor_.stale_total();

@@ -311,6 +311,14 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     c.dds = dds::read_dds_settings(r);
   }
 
+  if (root.has("stop_monitor")) {
+    MapReader r = root.map("stop_monitor");
+    const std::string dir = r.string("state_directory");
+    if (dir.empty()) r.fail("state_directory", "must not be empty");
+    c.stop_state_directory = safety::resolve_path(c.base_dir, dir);
+    r.finish();
+  }
+
   root.finish();
   return c;
 }

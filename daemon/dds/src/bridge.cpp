@@ -21,7 +21,8 @@ static_assert(craned_EVENT_COMMAND_REJECTED == static_cast<int>(EventKind::kComm
 static_assert(craned_EVENT_COMMAND_REFUSED == static_cast<int>(EventKind::kCommandRefused));
 static_assert(craned_EVENT_FAULT_INPUTS_CLEAR == static_cast<int>(EventKind::kFaultInputsClear));
 static_assert(craned_EVENT_CRANE_ID_CONFLICT == static_cast<int>(EventKind::kCraneIdConflict));
-static_assert(craned_EVENT_CRANE_ID_CONFLICT + 1 == kEventKinds);
+static_assert(craned_EVENT_STOP_SHORT == static_cast<int>(EventKind::kStopShort));
+static_assert(craned_EVENT_STOP_SHORT + 1 == kEventKinds);
 static_assert(craned_COMMAND_RESET == static_cast<int>(CommandKind::kReset));
 static_assert(sizeof(craned_Event::reason) == kReasonMaxLength + 1);
 static_assert(sizeof(craned_Command::sender) == kIdMaxLength + 1);

@@ -54,6 +54,10 @@ spdlog::level::level_enum JournalSink::level(const EventRecord& e) {
     case EventKind::kUnavoidable:
     case EventKind::kCraneIdConflict:
       return spdlog::level::err;
+    case EventKind::kStopShort:
+      return spdlog::level::warn;
+    case EventKind::kStopReport:
+      return spdlog::level::info;
     case EventKind::kFaultInputsClear:
     case EventKind::kBrakeDecision:
     case EventKind::kOverrun:
@@ -103,6 +107,10 @@ std::string JournalSink::line(const EventRecord& e) {
       return "command " + command_of(e) + " rejected: " + reason_of(e);
     case EventKind::kCraneIdConflict:
       return "crane id conflict: " + reason_of(e);
+    case EventKind::kStopReport:
+      return "stop: " + reason_of(e);
+    case EventKind::kStopShort:
+      return "stop short: " + reason_of(e);
   }
   return reason_of(e);
 }

@@ -46,6 +46,10 @@ const char* to_string(EventKind kind) noexcept {
       return "OVERRUN";
     case EventKind::kCommandRefused:
       return "COMMAND_REFUSED";
+    case EventKind::kStopReport:
+      return "STOP_REPORT";
+    case EventKind::kStopShort:
+      return "STOP_SHORT";
     case EventKind::kCraneIdConflict:
       return "CRANE_ID_CONFLICT";
   }

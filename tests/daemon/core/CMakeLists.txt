@@ -58,3 +58,8 @@ if(TARGET craned)
       CRANED_TEST_PLUGIN_FAKE_SWING="$<TARGET_FILE:craned_test_plugin_fake_swing>")
   endif()
 endif()
+
+# The stop-performance monitor through the loop, and the envelope fault (issue 13).
+craned_unit_test(daemon_stop_monitor_test
+  SOURCES stop_monitor_loop_test.cpp
+  LIBS craned_daemon_core)

@@ -155,6 +155,12 @@ class SafetyCycle {
   /// stop-performance monitor; nullptr for a velocity-only model). From the
   /// thread that calls step().
   StatePredictor* state_predictor() { return model_.state ? &*model_.state : nullptr; }
+  /// The predictor in use is the state model (safe_distance.model: state).
+  bool uses_state_model() const { return settings_.safe_distance.model == PredictorKind::kState; }
+  /// EnvelopeExit bits of `s` for the predictor in use (0: inside; the
+  /// velocity model's envelope is |v| <= its v_max). The same test that sets
+  /// CycleOutput::in_envelope, before step(). Allocation-free.
+  std::uint8_t envelope_exit(const State& s) const;
   const SafetySettings& settings() const { return settings_; }
   const CraneParams& crane() const { return crane_; }
 

@@ -65,6 +65,7 @@
 #include "craned/daemon/periodic_schedule.hpp"
 #include "craned/daemon/sample_monitor.hpp"
 #include "craned/daemon/state_estimator.hpp"
+#include "craned/daemon/stop_channels.hpp"
 #include "craned/daemon/telemetry.hpp"
 #include "craned/dds/records.hpp"
 #include "craned/dds/verdicts.hpp"
@@ -90,6 +91,12 @@ struct LoopCounters {
   std::uint64_t carries_cut = 0;            ///< carries cut to max_horizon_s (DelayCompensator)
   std::uint64_t supervisor_events_dropped = 0;  ///< more events in one cycle than EventList holds
   std::uint64_t drive_quick_stops = 0;          ///< quick stops the loop ordered
+  // The stop-performance monitor (stop_channels.hpp).
+  std::uint64_t stops_recorded = 0;   ///< real brakings that ended at rest, queued
+  std::uint64_t stops_abandoned = 0;  ///< brakings not judged (quick stop, invalid estimate, ...)
+  std::uint64_t stops_dropped = 0;    ///< stop / reset items the full queue could not take
+  std::uint64_t stop_margins_applied = 0;  ///< region margins widened from the monitor
+  std::uint64_t stop_margins_resets = 0;   ///< RESET_STOP_MARGINS applied
   /// Raises of each fault input (index = the FaultFlag's bit).
   std::array<std::uint64_t, kFaultFlagCount> faults_raised{};
 };
@@ -142,6 +149,9 @@ class ControlLoop {
   const StateEstimator& estimator() const { return estimator_; }
   safety::Mode mode() const { return last_mode_; }
   bool drive_disabled() const { return drive_disabled_; }
+  /// The stop-performance monitor's queues (the monitor thread pops the
+  /// stops and pushes the widened margins; StopMonitorService).
+  StopChannels& stop_channels() { return stop_channels_; }
 
  private:
   /// This cycle's samples as read and judged.
@@ -163,6 +173,7 @@ class ControlLoop {
     TimeNs t_solve = 0;  ///< when the solve started (the loop's clock)
     TimeNs t_act = 0;    ///< when this cycle's force takes over
     TimeNs solve_start_wall_ns = 0;  ///< CLOCK_MONOTONIC at the solve's start (timing only)
+    State state = State::Zero();     ///< what the safety cycle got (carried on to t_act)
     safety::CycleOutput out;
   };
 
@@ -179,6 +190,12 @@ class ControlLoop {
   void push_event(const dds::EventRecord& e);
   void publish(const CycleRecord& rec, const safety::CycleOutput& out, TimeNs now_ns);
   void report_faults(std::uint32_t flags, TimeNs now_ns, const dds::StateRecord& at);
+  // The stop-performance monitor's part of the cycle (allocation-free).
+  void apply_stop_margins();
+  void monitor_stop(const Decision& d, TimeNs now_ns);
+  bool push_stop_item(const StopItem& item);  ///< false: full, dropped and counted
+  /// "state outside the learned envelope: |v| = 0.312 m/s > 0.301 m/s" (the first bound exceeded).
+  void envelope_text(char (&reason)[dds::kReasonMaxLength + 1], double& value) const;
 
   const DaemonConfig& config_;
   DaemonSystem& system_;
@@ -236,6 +253,21 @@ class ControlLoop {
   safety::Mode mode_before_commands_ = safety::Mode::kIdle;
   std::atomic<bool> shutdown_requested_{false};
   std::atomic<std::uint64_t> cycle_count_{0};
+
+  // Outside the envelope: the exit bits and the state of the cycle that raised it.
+  std::uint8_t envelope_exit_ = 0;
+  State envelope_state_ = State::Zero();
+  // The braking the stop monitor follows (from its decision to rest).
+  struct StopTrack {
+    bool active = false;
+    double side_sign = 1.0;  ///< the braking's side frame (+1: towards +x)
+    double start_m = 0.0;    ///< payload x + l sin(theta) at the decision, in that frame
+    double max_m = 0.0;      ///< largest payload advance since (observed reach)
+    safety::StopRecord record;
+  };
+  StopTrack stop_track_;
+  std::uint64_t margin_reset_generation_ = 0;  ///< RESET_STOP_MARGINS applied so far
+  StopChannels stop_channels_;
 };
 
 /// safety::Mode -> the DDS mode (same meaning).

@@ -34,6 +34,8 @@
 //                          delay compensation (craned/daemon/delay_compensator.hpp)
 //   travel:                x_min_m, x_max_m (GOTO targets, plausibility)
 //   dds:                   craned::dds::read_dds_settings
+//   stop_monitor:          optional: state_directory (the stop-performance
+//                          monitor's history; stop_monitor_service.hpp)
 //
 // Threads: start-up only.
 #pragma once
@@ -151,6 +153,12 @@ struct DaemonConfig {
   bool startup_armed = false;
   std::optional<double> startup_goto_m;  ///< only with startup_armed
   DriversConfig drivers;
+  /// stop_monitor.state_directory (resolved): where the stop-performance
+  /// monitor keeps its history (stop-history.json; systemd's
+  /// StateDirectory=craned gives /var/lib/craned). Empty (no stop_monitor
+  /// section): the history is kept in memory only, never persisted (the
+  /// simulated demo; craned warns on hardware drivers).
+  std::string stop_state_directory;
   std::optional<drivers::sim::SimWorldConfig> world;  ///< present iff `world:` is
   perception::ObstacleDetectorConfig perception;
   int look_ahead_line =

@@ -35,8 +35,10 @@ enum FaultFlag : std::uint32_t {
       1u << 9,  ///< the drive stopped itself: no command in time (EMCY 0x8250)
   kFaultDriveHeartbeat =
       1u << 10,  ///< the drive stopped itself: craned's heartbeat lost (EMCY 0x8130)
+  kFaultOutsideEnvelope =
+      1u << 11,  ///< the estimate left the learned envelope: the reach is no longer bounded
 };
-inline constexpr int kFaultFlagCount = 11;
+inline constexpr int kFaultFlagCount = 12;
 /// The drive's fault codes (DriveFeedback::fault_code, CiA 301 EMCY codes)
 /// that mean "the drive stopped by itself because craned went silent".
 inline constexpr std::uint32_t kDriveCodeCommandTimeout = 0x8250;  ///< RPDO timeout

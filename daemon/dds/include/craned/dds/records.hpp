@@ -57,8 +57,10 @@ enum class EventKind : std::uint8_t {
   kOverrun = 10,          ///< value = lateness of the cycle, s
   kCommandRefused = 11,   ///< the loop refused command_* in its mode; reason = the loop's reason
   kCraneIdConflict = 12,  ///< another participant writes craned/state for our crane id
+  kStopReport = 13,  ///< a real braking ended at rest; value = observed reach, m (reason: both)
+  kStopShort = 14,   ///< the diagnostic: that stop needed more than predicted; value = shortfall, m
 };
-inline constexpr int kEventKinds = 13;
+inline constexpr int kEventKinds = 15;
 
 /// Command kinds (the IDL's COMMAND_* constants, same values).
 enum class CommandKind : std::uint8_t {

@@ -61,7 +61,8 @@ StopHistory read_stop_history(const std::string& file);
 
 class StopMonitor {
  public:
-  /// `file`: the history in the state directory; `model_sha256`: the
+  /// `file`: the history in the state directory (empty: kept in memory
+  /// only, never persisted: the simulated demo without a state directory); `model_sha256`: the
   /// learned model's content digest; `regions`: StatePredictor::region_count().
   /// Reads the file if it exists (throws std::runtime_error naming the file
   /// and the field when it is unreadable or malformed: a corrupt history is

@@ -1,0 +1,101 @@
+// The stop-performance monitor's thread (issue 13; docs/safe-distance.md,
+// "The stop-performance monitor"): the non-real-time half of the monitor.
+//
+//   control loop --StopChannels::items--> this thread:
+//     a stop   -> safety::StopMonitor::record (judge, widen the region's
+//                 margin when the stop needed more than predicted, persist
+//                 the history atomically), an EVENT_STOP_REPORT with the
+//                 predicted and the observed reach, an EVENT_STOP_SHORT
+//                 (the diagnostic) when it was short, and the widened
+//                 margin back to the loop (StopChannels::margins), which
+//                 applies it with StatePredictor::widen_region;
+//     a reset  -> StopMonitor::reset (who, when, the margins it removed;
+//                 persisted) and an EVENT_INFO; the loop has already reset
+//                 the predictor (RESET_STOP_MARGINS, at rest only).
+//   Loss: items the loop could not queue (StopChannels::items_dropped) are
+//   reported by an EVENT_INFO (value = items lost so far; reason: how many
+//   are new) and a warning in the journal, and counted in items_lost().
+//
+// The history file is stop_monitor.state_directory/stop-history.json
+// (systemd: StateDirectory=craned, /var/lib/craned); with no state
+// directory (the simulated demo) the history is kept in memory only.
+// Start-up (constructor): a file that cannot be read or is malformed throws
+// (the message names the file and the field): craned does not start. A file
+// written for another model (LearnedModel::content_sha256) keeps its
+// history, its margins are not applied. apply_startup_margins() then puts
+// the file's margins onto the predictor, before the loop runs.
+//
+// Threads: construction, apply_startup_margins() and the counters: the
+// start-up thread; start()/stop(): the start-up thread; poll_once(): the
+// monitor thread (or a test, not while started). Never the real-time cycle.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "craned/daemon/stop_channels.hpp"
+#include "craned/dds/event_hub.hpp"
+#include "craned/safety/offline/stop_monitor.hpp"
+#include "craned/safety/state_predictor.hpp"
+
+namespace craned::daemon {
+
+/// The history file in `state_directory` (empty directory: none).
+std::string stop_history_file(const std::string& state_directory);
+
+class StopMonitorService {
+ public:
+  /// `history_file` empty: in memory only. Throws std::runtime_error (the
+  /// file and the field) for an unreadable or corrupt history, or when the
+  /// file's directory does not exist.
+  StopMonitorService(const std::string& history_file, const std::string& model_sha256,
+                     int regions, StopChannels& channels, dds::EventPoster& events);
+  ~StopMonitorService();
+  StopMonitorService(const StopMonitorService&) = delete;
+  StopMonitorService& operator=(const StopMonitorService&) = delete;
+
+  /// The persisted margins of this model onto `predictor` (start-up, before
+  /// the loop runs); returns how many regions were widened.
+  int apply_startup_margins(safety::StatePredictor& predictor) const;
+
+  void start();
+  /// Handles what is still queued, then joins. Idempotent.
+  void stop();
+  /// Handles every queued item once; returns how many (tests step it).
+  int poll_once();
+
+  const safety::StopMonitor& monitor() const { return monitor_; }
+  const std::string& history_file() const { return file_; }
+  std::uint64_t stops() const { return stops_.load(); }
+  std::uint64_t short_stops() const { return short_stops_.load(); }
+  std::uint64_t items_lost() const { return lost_reported_.load(); }
+  /// Margin updates still waiting for room in the loop's queue.
+  std::size_t margins_pending() const { return pending_count_; }
+
+ private:
+  void handle(const StopItem& item);
+  void send_margins();
+  void post(dds::EventKind kind, double value, const std::string& reason, dds::Mode mode);
+
+  std::string file_;
+  safety::StopMonitor monitor_;
+  StopChannels& channels_;
+  dds::EventPoster& events_;
+  std::uint64_t reset_generation_ = 0;
+  // Regions whose margin must still reach the loop (its queue was full).
+  std::vector<bool> pending_;
+  std::size_t pending_count_ = 0;
+  std::atomic<std::uint64_t> stops_{0};
+  std::atomic<std::uint64_t> short_stops_{0};
+  std::atomic<std::uint64_t> lost_reported_{0};
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stop_ = false;  // guarded by mutex_
+  std::thread thread_;
+};
+
+}  // namespace craned::daemon

@@ -1,0 +1,184 @@
+#include "craned/daemon/stop_monitor_service.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include "craned/dds/participant.hpp"
+
+namespace craned::daemon {
+namespace {
+
+std::string mm(double m) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f mm", m * 1e3);
+  return b;
+}
+std::string metres(double m) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4f m", m);
+  return b;
+}
+
+std::string checked_file(const std::string& file) {
+  if (file.empty()) return file;
+  const std::filesystem::path dir = std::filesystem::path(file).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !std::filesystem::is_directory(dir, ec)) {
+    throw std::runtime_error("stop_monitor.state_directory: " + dir.string() +
+                             " is not a directory (systemd's StateDirectory=craned creates "
+                             "/var/lib/craned)");
+  }
+  return file;
+}
+
+}  // namespace
+
+std::string stop_history_file(const std::string& state_directory) {
+  if (state_directory.empty()) return {};
+  return (std::filesystem::path(state_directory) / "stop-history.json").string();
+}
+
+StopMonitorService::StopMonitorService(const std::string& history_file,
+                                       const std::string& model_sha256, int regions,
+                                       StopChannels& channels, dds::EventPoster& events)
+    : file_(checked_file(history_file)),
+      monitor_(file_, model_sha256, regions),
+      channels_(channels),
+      events_(events),
+      pending_(static_cast<std::size_t>(regions), false) {}
+
+StopMonitorService::~StopMonitorService() { stop(); }
+
+int StopMonitorService::apply_startup_margins(safety::StatePredictor& predictor) const {
+  if (monitor_.margins_from_other_model()) return 0;
+  int widened = 0;
+  const auto& m = monitor_.region_margins_m();
+  for (std::size_t r = 0; r < m.size(); ++r) {
+    if (m[r] > 0.0 && predictor.widen_region(static_cast<int>(r), m[r])) ++widened;
+  }
+  return widened;
+}
+
+void StopMonitorService::start() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = false;
+  }
+  thread_ = std::thread([this] {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!stop_) {
+      lock.unlock();
+      try {
+        poll_once();
+      } catch (const std::exception& e) {
+        // A history that cannot be written is logged; the stops still reach
+        // the loop's predictor (the margins are in memory).
+        spdlog::error("stop monitor: {}", e.what());
+      }
+      lock.lock();
+      cv_.wait_for(lock, std::chrono::milliseconds(50), [this] { return stop_; });
+    }
+  });
+}
+
+void StopMonitorService::stop() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+  try {
+    poll_once();
+  } catch (const std::exception& e) {
+    spdlog::error("stop monitor: {}", e.what());
+  }
+}
+
+void StopMonitorService::post(dds::EventKind kind, double value, const std::string& reason,
+                              dds::Mode mode) {
+  dds::StateRecord at;
+  at.mode = mode;
+  events_.post(dds::make_event(kind, dds::monotonic_ns(), mode, mode, at, value, reason));
+}
+
+int StopMonitorService::poll_once() {
+  int n = 0;
+  StopItem item;
+  while (channels_.items.try_pop(item)) {
+    handle(item);
+    ++n;
+  }
+  const std::uint64_t lost = channels_.items_dropped.load(std::memory_order_relaxed);
+  if (lost > lost_reported_.load()) {
+    post(dds::EventKind::kInfo, static_cast<double>(lost),
+         "stop monitor: " + std::to_string(lost - lost_reported_.load()) +
+             " stop record(s) lost (the loop's queue was full; " + std::to_string(lost) +
+             " in all): those stops are not judged",
+         dds::Mode::kIdle);
+    spdlog::warn("stop monitor: {} stop record(s) lost in all (queue full)", lost);
+    lost_reported_ = lost;
+  }
+  send_margins();
+  return n;
+}
+
+void StopMonitorService::handle(const StopItem& item) {
+  if (item.kind == StopItem::Kind::kReset) {
+    const std::string by(item.by);
+    monitor_.reset(by);
+    ++reset_generation_;
+    pending_.assign(pending_.size(), false);  // nothing of before the reset is sent any more
+    pending_count_ = 0;
+    post(dds::EventKind::kInfo, 0.0,
+         "stop monitor: region margins reset to the learned model by " + by + " (logged in " +
+             (file_.empty() ? std::string("memory only") : file_) + ")",
+         item.mode);
+    return;
+  }
+  const safety::StopRecord& r = item.record;
+  safety::StopVerdict v;
+  try {
+    v = monitor_.record(r);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("stop monitor: record refused: {}", e.what());
+    return;
+  }
+  ++stops_;
+  post(dds::EventKind::kStopReport, r.observed_reach_m,
+       "predicted reach " + metres(r.predicted_reach_m) + ", observed " +
+           metres(r.observed_reach_m) + ", region " + std::to_string(r.region) + ", stop " +
+           std::to_string(r.stop_time_s).substr(0, 5) + " s",
+       item.mode);
+  if (v.short_stop) {
+    ++short_stops_;
+    post(dds::EventKind::kStopShort, v.shortfall_m,
+         "observed " + metres(r.observed_reach_m) + " > predicted " +
+             metres(r.predicted_reach_m) + " by " + mm(v.shortfall_m) + "; region " +
+             std::to_string(v.region) + " margin widened to " + mm(v.region_margin_m),
+         item.mode);
+    auto p = pending_[static_cast<std::size_t>(v.region)];
+    if (!p) ++pending_count_;
+    pending_[static_cast<std::size_t>(v.region)] = true;
+  }
+}
+
+void StopMonitorService::send_margins() {
+  if (pending_count_ == 0) return;
+  const auto& m = monitor_.region_margins_m();
+  for (std::size_t r = 0; r < pending_.size(); ++r) {
+    if (!pending_[r]) continue;
+    // The loop's queue full: this region waits for the next poll (its
+    // latest margin is sent then; nothing is lost).
+    if (!channels_.margins.try_push({static_cast<int>(r), m[r], reset_generation_})) return;
+    pending_[r] = false;
+    --pending_count_;
+  }
+}
+
+}  // namespace craned::daemon
