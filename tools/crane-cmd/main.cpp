@@ -210,6 +210,9 @@ int main(int argc, char** argv) {
   app.add_subcommand("resume", "continue after HOLDING");
   app.add_subcommand("estop", "emergency stop (stop category 1: braking, then the drive off)");
   app.add_subcommand("reset", "acknowledge a FAULT or ESTOP, or arm after craned's start");
+  app.add_subcommand("reset-stop-margins",
+                     "the stop monitor's widened region margins back to the learned model "
+                     "(at rest only; logged with the sender)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -237,6 +240,8 @@ int main(int argc, char** argv) {
     o.kind = CommandKind::kResume;
   } else if (action == "estop") {
     o.kind = CommandKind::kEstop;
+  } else if (action == "reset-stop-margins") {
+    o.kind = CommandKind::kResetStopMargins;
   } else {
     o.kind = CommandKind::kReset;
   }

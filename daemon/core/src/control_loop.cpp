@@ -307,6 +307,13 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
         // that tripped or was stopped (never by itself): decide().
         commands.reset = true;
         break;
+      case dds::CommandKind::kResetStopMargins:
+        // Not the supervisor's: the loop answers it (reset_stop_margins()).
+        margins_reset_requested_ = true;
+        for (std::size_t i = 0; i < sizeof margins_reset_by_; ++i)
+          margins_reset_by_[i] = c.sender[i];
+        margins_reset_by_[sizeof margins_reset_by_ - 1] = '\0';
+        break;
     }
   }
   if (shutdown_requested() && !stop_issued_) {
@@ -387,6 +394,54 @@ bool ControlLoop::push_stop_item(const StopItem& item) {
   ++counters_.stops_dropped;
   stop_channels_.items_dropped.fetch_add(1, std::memory_order_relaxed);
   return false;
+}
+
+// RESET_STOP_MARGINS: the predictor's region margins back to the learned
+// model, only at rest (a valid estimate, not MOVING or BRAKING: no braking
+// decision may rest on a margin that changes under it) and only when the
+// monitor's queue takes the reset, so that it is logged (who, when) before
+// it acts. Refused otherwise, with the reason; answered like every command.
+void ControlLoop::reset_stop_margins(const Decision& d, TimeNs now_ns) {
+  if (!margins_reset_requested_) return;
+  margins_reset_requested_ = false;
+  constexpr auto kind = dds::CommandKind::kResetStopMargins;
+  safety::StatePredictor* predictor = system_.safety->state_predictor();
+  char reason[dds::kReasonMaxLength + 1] = {};
+  rt::append_text(reason, "RESET_STOP_MARGINS refused: ");
+  if (predictor == nullptr || !system_.safety->uses_state_model()) {
+    rt::append_text(reason, "the velocity model has no region margins");
+    cycle_commands_.refuse(kind, reason);
+    return;
+  }
+  if (!d.at_rest || moving(d.out.mode)) {
+    rt::append_text(reason, "not at rest (mode ");
+    rt::append_text(reason, safety::to_string(d.out.mode));
+    if (d.estimate_ok) {
+      rt::append_text(reason, ", v = ");
+      append_fixed(reason, estimator_.state()(kV), 3);
+      rt::append_text(reason, " m/s");
+    } else {
+      rt::append_text(reason, ", estimate invalid");
+    }
+    rt::append_text(reason, ")");
+    cycle_commands_.refuse(kind, reason);
+    return;
+  }
+  StopItem item;
+  item.kind = StopItem::Kind::kReset;
+  for (std::size_t i = 0; i < sizeof item.by; ++i) item.by[i] = margins_reset_by_[i];
+  item.by[sizeof item.by - 1] = '\0';
+  item.stamp_ns = static_cast<std::uint64_t>(now_ns);
+  item.mode = to_dds_mode(d.out.mode);
+  if (!push_stop_item(item)) {
+    rt::append_text(reason, "the stop monitor's queue is full (the reset could not be logged); "
+                            "send it again");
+    cycle_commands_.refuse(kind, reason);
+    return;
+  }
+  predictor->reset_region_margins();
+  ++margin_reset_generation_;
+  ++counters_.stop_margins_resets;
 }
 
 void ControlLoop::apply_stop_margins() {
@@ -856,6 +911,7 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   const Decision d = decide(in, now_ns, rec);
   const bool keep_running = act(in, d, now_ns, rec);
   monitor_stop(d, now_ns);
+  reset_stop_margins(d, now_ns);
   fill_record(in, d, now_ns, rec);
 
   counters_.swing_stale = swing_monitor_.stale_total();

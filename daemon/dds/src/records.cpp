@@ -68,6 +68,8 @@ const char* to_string(CommandKind kind) noexcept {
       return "ESTOP";
     case CommandKind::kReset:
       return "RESET";
+    case CommandKind::kResetStopMargins:
+      return "RESET_STOP_MARGINS";
   }
   return "?";
 }

@@ -40,6 +40,13 @@ craned_integration_test(daemon_soak_test
   SOURCES soak_test.cpp
   LIBS craned_daemon_core
   LABELS soak)
+# The same hour on the shipped state model: its envelope is a fault input,
+# normal operation must stay inside it (no outside_envelope fault).
+if(TARGET daemon_soak_test)
+  add_test(NAME daemon_soak_state_model_test COMMAND daemon_soak_test)
+  set_tests_properties(daemon_soak_state_model_test PROPERTIES
+    ENVIRONMENT CRANED_SOAK_MODEL=state LABELS "integration;soak" TIMEOUT 600)
+endif()
 
 # craned's loop in simulated time against crane-scenario on the paper's scenario.
 craned_integration_test(daemon_sim_vs_scenario_test

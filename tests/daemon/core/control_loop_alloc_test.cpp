@@ -60,6 +60,42 @@ TEST(ControlLoopAllocations, TheTimedLoopWithFullQueuesAndShutdownAllocatesNothi
   EXPECT_TRUE(rig.loop().drive_disabled());
 }
 
+// The stop-performance monitor's part of the cycle (the state model): a
+// braking followed to rest, its record queued, region margins applied.
+TEST(ControlLoopAllocations, TheStopMonitorsPartOfTheCycleAllocatesNothing) {
+  testing::LoopRig rig([](YAML::Node& root) {
+    root["safe_distance"]["model"] = "state";
+    root["safe_distance"]["file"] = testing::source_path("config/safe-distance.yaml");
+  });
+  StopChannels& ch = rig.loop().stop_channels();
+  ASSERT_TRUE(ch.margins.try_push({3, 0.004, 0}));
+  ASSERT_TRUE(ch.margins.try_push({5, 0.002, 0}));
+  TimeNs now = 0;
+  std::size_t allocations = 0;
+  {
+    craned::testing::AllocationScope scope;
+    for (int i = 0; i < 1000; ++i) {
+      rig.loop().step(now);
+      now += rig.period_ns();
+      CycleRecord r;
+      while (rig.telemetry().try_pop(r)) {
+      }
+      dds::EventRecord e;
+      while (rig.channels().events.try_pop(e)) {
+      }
+      dds::StateRecord s;
+      while (rig.channels().state.try_pop(s)) {
+      }
+    }
+    allocations = scope.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(rig.loop().counters().stops_recorded, 1u) << "the braking to the hold";
+  EXPECT_EQ(rig.loop().counters().stop_margins_applied, 2u);
+  StopItem item;
+  EXPECT_TRUE(ch.items.try_pop(item));
+}
+
 TEST(ControlLoopAllocations, TheCounterSeesAnAllocation) {
   // The check above can fail: an allocation on this thread is counted.
   std::size_t n = 0;

@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -83,8 +84,17 @@ TEST(BusySoak, OneSimulatedHourWithRandomObstaclesAndGotosInBothDirections) {
   std::mt19937_64 rng(seed);
   const std::vector<Spawn> spawns = make_obstacles(rng, duration_s);
 
+  // CRANED_SOAK_MODEL=state: the shipped state model instead of the rig's
+  // velocity model (its envelope is a fault input: normal operation must
+  // stay inside it; the ctest daemon_soak_state_model_test).
+  const char* model = std::getenv("CRANED_SOAK_MODEL");
+  const bool state_model = model != nullptr && std::string(model) == "state";
   LoopRig rig([&](YAML::Node& root) {
     testing::armed_without_goto(root);
+    if (state_model) {
+      root["safe_distance"]["model"] = "state";
+      root["safe_distance"]["file"] = testing::source_path("config/safe-distance.yaml");
+    }
     root["supervisor"]["auto_resume"] = true;
     YAML::Node obstacles(YAML::NodeType::Sequence);
     for (std::size_t i = 0; i < spawns.size(); ++i) {
@@ -231,6 +241,12 @@ TEST(BusySoak, OneSimulatedHourWithRandomObstaclesAndGotosInBothDirections) {
   EXPECT_GT(gotos, 50) << "a busy hour";
   EXPECT_GT(holds, 10) << "obstacles in the way";
   EXPECT_EQ(n.overruns, 0u) << "simulated time";
+  if (state_model) {
+    EXPECT_EQ(n.faults_raised[static_cast<std::size_t>(std::countr_zero(
+                  static_cast<std::uint32_t>(kFaultOutsideEnvelope)))],
+              0u)
+        << "normal operation left the learned envelope";
+  }
   EXPECT_LT(rss_growth, 4096) << "kB: no growth per cycle";
   (void)fault_total;
 }

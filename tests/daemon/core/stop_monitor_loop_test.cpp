@@ -303,3 +303,75 @@ TEST(StopMonitorLoop, TheDemoScenarioStaysInsideTheEnvelope) {
 
 }  // namespace
 }  // namespace craned::daemon
+
+namespace craned::daemon {
+namespace {
+
+const dds::EventRecord* verdict_of(const LoopRig& rig, std::uint32_t seq) {
+  const dds::EventRecord* found = nullptr;
+  for (const dds::EventRecord& e : rig.events()) {
+    if ((e.kind == dds::EventKind::kCommandApplied || e.kind == dds::EventKind::kCommandRefused) &&
+        e.command_sequence == seq)
+      found = &e;
+  }
+  return found;
+}
+
+// RESET_STOP_MARGINS through the loop's command path (the validator and the
+// DDS bridge pass it like RESET): refused while moving with the reason,
+// applied at rest; the reset is logged in the history with its sender, and
+// a margin the monitor judged before the reset does not widen again.
+TEST(StopMonitorLoop, ResetStopMarginsIsRefusedWhileMovingAppliedAtRestAndLogged) {
+  TempDir dir;
+  const std::string file = stop_history_file(dir.path().string());
+  LoopRig rig(open_hall(0.0));
+  Events events;
+  StopMonitorService service(file, model_sha(rig), predictor(rig).region_count(),
+                             rig.loop().stop_channels(), events);
+  ASSERT_TRUE(predictor(rig).widen_region(2, 0.01));
+  std::uint32_t seq = 0;
+  send(rig, dds::CommandKind::kGoto, ++seq, 2.0);
+  for (int i = 0; i < 20; ++i) rig.step();
+  send(rig, dds::CommandKind::kResetStopMargins, ++seq);
+  rig.step();
+  const dds::EventRecord* refused = verdict_of(rig, seq);
+  ASSERT_NE(refused, nullptr);
+  EXPECT_EQ(refused->kind, dds::EventKind::kCommandRefused);
+  EXPECT_THAT(refused->reason, HasSubstr("RESET_STOP_MARGINS refused: not at rest (mode MOVING"));
+  EXPECT_DOUBLE_EQ(predictor(rig).region_margin_m(2), 0.01);
+
+  ASSERT_TRUE(rig.step_until(
+      [](const CycleRecord& r) { return r.mode == Mode::kIdle && r.at_rest; }, 600));
+  // A margin judged before the reset, still in the queue when it acts.
+  ASSERT_TRUE(rig.loop().stop_channels().margins.try_push({4, 0.02, 0}));
+  send(rig, dds::CommandKind::kResetStopMargins, ++seq);
+  rig.step();
+  const dds::EventRecord* applied = verdict_of(rig, seq);
+  ASSERT_NE(applied, nullptr);
+  EXPECT_EQ(applied->kind, dds::EventKind::kCommandApplied) << applied->reason;
+  EXPECT_EQ(predictor(rig).region_margin_m(2), 0.0);
+  // The stale margin was applied before the reset in that cycle, then reset;
+  // one sent after with the old generation is ignored.
+  EXPECT_EQ(predictor(rig).region_margin_m(4), 0.0);
+  ASSERT_TRUE(rig.loop().stop_channels().margins.try_push({4, 0.02, 0}));
+  rig.step();
+  EXPECT_EQ(predictor(rig).region_margin_m(4), 0.0);
+  EXPECT_EQ(rig.loop().counters().stop_margins_resets, 1u);
+
+  service.poll_once();
+  ASSERT_EQ(service.monitor().resets().size(), 1u);
+  EXPECT_EQ(service.monitor().resets()[0].by, "operator-7");
+  const safety::StopHistory h = safety::read_stop_history(file);
+  ASSERT_EQ(h.resets.size(), 1u);
+  EXPECT_EQ(h.resets[0].by, "operator-7");
+  EXPECT_FALSE(h.resets[0].wall_time.empty());
+  bool logged = false;
+  for (const auto& e : events.events)
+    logged = logged || (e.kind == dds::EventKind::kInfo &&
+                        std::string(e.reason).find("reset") != std::string::npos &&
+                        std::string(e.reason).find("operator-7") != std::string::npos);
+  EXPECT_TRUE(logged);
+}
+
+}  // namespace
+}  // namespace craned::daemon

@@ -247,7 +247,7 @@ class ControlLoop {
   std::uint32_t fault_flags_ = 0;
   safety::Mode last_mode_ = safety::Mode::kIdle;
   // Command kinds inside the enum (a record comes from another thread: checked).
-  static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kReset) + 1;
+  static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kResetStopMargins) + 1;
   // The commands taken this cycle, answered by one verdict each in publish().
   dds::CycleCommands cycle_commands_;
   safety::Mode mode_before_commands_ = safety::Mode::kIdle;
@@ -267,6 +267,9 @@ class ControlLoop {
   };
   StopTrack stop_track_;
   std::uint64_t margin_reset_generation_ = 0;  ///< RESET_STOP_MARGINS applied so far
+  bool margins_reset_requested_ = false;       ///< this cycle's RESET_STOP_MARGINS ...
+  char margins_reset_by_[dds::kIdMaxLength + 1] = {};  ///< ... and its sender
+  void reset_stop_margins(const Decision& d, TimeNs now_ns);
   StopChannels stop_channels_;
 };
 

@@ -69,6 +69,7 @@ enum class CommandKind : std::uint8_t {
   kResume = 2,
   kEstop = 3,
   kReset = 4,
+  kResetStopMargins = 5,  ///< the stop monitor's widened region margins back to the learned model
 };
 
 /// "IDLE", "MOVING", ... ("?" for a value outside the enum).
