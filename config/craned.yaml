@@ -179,3 +179,8 @@ dds:
   config_file: cyclonedds.xml
   commands:
     max_per_second: 5
+
+# No stop_monitor section: the simulated demo keeps the stop-performance
+# monitor's history in memory only (craned says so at start-up). On a crane:
+#   stop_monitor:
+#     state_directory: /var/lib/craned   # systemd's StateDirectory=craned

@@ -175,3 +175,10 @@ dds:
     private_key: /etc/craned/security/key.pem
     permissions: /etc/craned/security/permissions.p7s
     crl: /etc/craned/security/crl.pem
+
+# The stop-performance monitor's history (docs/safe-distance.md): every real
+# braking against its prediction, the region margins short stops widened
+# (re-applied at start-up for the same learned model) and the operator's
+# resets (crane-cmd reset-stop-margins). The unit's StateDirectory=craned.
+stop_monitor:
+  state_directory: /var/lib/craned

@@ -107,6 +107,30 @@ TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {
   }
 }
 
+TEST(DaemonConfig, TheStopMonitorsStateDirectoryIsOptionalResolvedAndStrict) {
+  {
+    ConfigFixture f;
+    EXPECT_EQ(f.load().stop_state_directory, "") << "the demo: in memory only";
+  }
+  {
+    ConfigFixture f;
+    f.root()["stop_monitor"]["state_directory"] = "state";
+    EXPECT_EQ(f.load().stop_state_directory, f.dir().file("state"));
+    f.root()["stop_monitor"]["state_directory"] = "/var/lib/craned";
+    EXPECT_EQ(f.load().stop_state_directory, "/var/lib/craned");
+  }
+  {
+    ConfigFixture f;
+    f.root()["stop_monitor"]["state_dir"] = "/var/lib/craned";
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("stop_monitor"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["stop_monitor"]["state_directory"] = "";
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("stop_monitor.state_directory"));
+  }
+}
+
 TEST(DaemonConfig, TheCraneFileIsReadFromTheNamedPath) {
   ConfigFixture f;
   f.crane()["crane"]["rope_length_m"] = 2.5;
