@@ -17,6 +17,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <filesystem>
 #include <vector>
 
 #include "craned/version/version.hpp"
@@ -148,6 +149,32 @@ TEST(CranedCli, ASimulatedRunThatEndsLatchedInFaultExits5) {
   EXPECT_THAT(o.output, HasSubstr("the simulated run ended latched in FAULT: exit 5"));
   const std::string json = read_file(summary);
   EXPECT_THAT(json, HasSubstr("\"final_mode\": \"FAULT\""));
+}
+
+// The stop monitor's history end to end (the state model): the demo's
+// braking is judged and persisted in stop_monitor.state_directory; a corrupt
+// history there is a start-up error naming the file and the field (exit 1).
+TEST(CranedCli, TheStopHistoryIsPersistedAndACorruptOneStopsTheStart) {
+  ConfigFixture f;
+  f.root()["safe_distance"]["model"] = "state";
+  f.root()["safe_distance"]["file"] = testing::source_path("config/safe-distance.yaml");
+  const std::string state = f.dir().file("state");
+  std::filesystem::create_directory(state);
+  f.root()["stop_monitor"]["state_directory"] = state;
+  const std::string config = f.write();
+  const std::string history = state + "/stop-history.json";
+  const Outcome o = run("--config " + config + " --clock sim --duration 20 --no-dds");
+  EXPECT_EQ(o.exit_code, 0) << o.output;
+  EXPECT_THAT(o.output, HasSubstr("stop: predicted reach"));
+  const std::string json = read_file(history);
+  EXPECT_THAT(json, HasSubstr("\"stops\": [{"));
+  EXPECT_THAT(json, HasSubstr("\"predicted_reach_m\""));
+
+  std::ofstream(history) << R"({"format": 1, "model_sha256": "x", "region_margin_m": [1, "a"]})";
+  const Outcome bad = run("--config " + config + " --clock sim --duration 2 --no-dds");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_THAT(bad.output, HasSubstr(history));
+  EXPECT_THAT(bad.output, HasSubstr("region_margin_m"));
 }
 
 TEST(CranedCli, HelpDocumentsTheExitCodes) {
