@@ -11,7 +11,9 @@
 #include <fstream>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "craned/controllers/factory.hpp"
@@ -140,6 +142,22 @@ TEST(FastPositioning, KeepsInsideTheTravelLimits) {
   for (const BrakingSample& s : t.trajectory) x_max = std::max(x_max, s.state[kX]);
   EXPECT_LE(x_max, 0.4 + 0.002);
   EXPECT_GT(x_max, 0.2);  // it did have to brake from v_max
+}
+
+TEST(FastPositioning, BadTravelLimitsAreRefusedNamingBothValues) {
+  const Crane k = load(kRef);
+  FastPositioningMpc fast(k.crane, k.controllers->fast_positioning);
+  for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{
+           {1.0, 1.0}, {2.0, -1.0}, {std::nan(""), 1.0}, {0.0, INFINITY}}) {
+    try {
+      fast.set_travel_limits(lo, hi);
+      ADD_FAILURE() << "accepted x_min_m = " << lo << ", x_max_m = " << hi;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("x_min_m"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("x_max_m"), std::string::npos) << e.what();
+    }
+  }
+  fast.set_travel_limits(-1.0, 1.0);  // valid limits are taken
 }
 
 TEST(FastPositioning, ANewTargetWhileMovingIsFollowed) {

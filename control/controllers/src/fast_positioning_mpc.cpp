@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -201,10 +202,16 @@ void FastPositioningMpc::set_target(double x_target_m) {
 }
 
 void FastPositioningMpc::set_travel_limits(double x_min_m, double x_max_m) {
-  if (x_min_m < x_max_m) {
-    x_min_m_ = x_min_m;
-    x_max_m_ = x_max_m;
+  if (!std::isfinite(x_min_m) || !std::isfinite(x_max_m) || !(x_min_m < x_max_m)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "FastPositioningMpc: travel limits x_min_m = %g, x_max_m = %g: both must be "
+                  "finite and x_min_m < x_max_m",
+                  x_min_m, x_max_m);
+    throw std::invalid_argument(buf);
   }
+  x_min_m_ = x_min_m;
+  x_max_m_ = x_max_m;
 }
 
 void FastPositioningMpc::start(const State& state, double /*t_s*/) {

@@ -39,8 +39,10 @@
 //
 // Threads: construction at start-up (builds and factorises the QP, checks
 // that the horizon can stop the crane from v_max with the swing limit held,
-// else throws std::invalid_argument); set_target / set_travel_limits /
-// start / step in the real-time cycle, allocation-free.
+// else throws std::invalid_argument); set_travel_limits at start-up (throws
+// std::invalid_argument naming both values unless they are finite with
+// x_min_m < x_max_m); set_target / start / step in the real-time cycle,
+// allocation-free.
 #pragma once
 
 #include <Eigen/Core>
