@@ -329,7 +329,7 @@ int run(const Options& opt) {
       const std::string what =
           "stop monitor: no stop_monitor.state_directory: the stop history and its widened "
           "margins are kept in memory only and lost at exit";
-      if (config.drivers.any_sim() && config.drivers.all_sim()) {
+      if (config.drivers.all_sim()) {
         spdlog::info("{}", what);
       } else {
         spdlog::warn("{} (set it to systemd's StateDirectory, /var/lib/craned)", what);

@@ -468,7 +468,8 @@ void ControlLoop::apply_stop_margins() {
 // of a held trolley swings out to x + l sin(amplitude)), and the record is
 // queued. A braking that ends otherwise is abandoned and counted, never
 // judged: the drive's own quick stop (not the braking controller's stop),
-// an invalid estimate, a new motion or the drive disabled. An ESTOP or a
+// an invalid estimate, a new motion or the drive disabled; so is one decided
+// outside the envelope (no bound was predicted). An ESTOP or a
 // FAULT during the braking keeps it followed while the braking controller
 // drives the trolley (those modes brake with it).
 void ControlLoop::monitor_stop(const Decision& d, TimeNs now_ns) {
@@ -481,6 +482,12 @@ void ControlLoop::monitor_stop(const Decision& d, TimeNs now_ns) {
     const State& s = d.state;
     const safety::StatePrediction p =
         predictor->predict(ds * s(kV), ds * s(kTheta), ds * s(kThetaDot));
+    if (!p.in_envelope) {
+      // Its prediction was no bound (the envelope fault brakes it): judging
+      // it would widen a region for a promise never made.
+      ++counters_.stops_abandoned;
+      return;
+    }
     k = StopTrack{};
     k.active = true;
     k.side_sign = ds;

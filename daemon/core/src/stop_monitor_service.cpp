@@ -142,12 +142,23 @@ void StopMonitorService::handle(const StopItem& item) {
     return;
   }
   const safety::StopRecord& r = item.record;
+  const auto& margins = monitor_.region_margins_m();
+  const bool region_ok = r.region >= 0 && r.region < static_cast<int>(margins.size());
+  const double before = region_ok ? margins[static_cast<std::size_t>(r.region)] : 0.0;
   safety::StopVerdict v;
   try {
     v = monitor_.record(r);
   } catch (const std::invalid_argument& e) {
     spdlog::error("stop monitor: record refused: {}", e.what());
     return;
+  } catch (const std::exception& e) {
+    // The history could not be written; the stop is judged in memory all
+    // the same, and a widened margin still goes to the loop.
+    spdlog::error("stop monitor: {} (the widened margin applies; the file is behind)", e.what());
+    v.region = r.region;
+    v.shortfall_m = r.observed_reach_m - r.predicted_reach_m;
+    v.region_margin_m = margins[static_cast<std::size_t>(r.region)];
+    v.short_stop = v.region_margin_m > before || v.shortfall_m > 0.0;
   }
   ++stops_;
   post(dds::EventKind::kStopReport, r.observed_reach_m,

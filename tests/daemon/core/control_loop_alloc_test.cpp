@@ -12,6 +12,19 @@
 namespace craned::daemon {
 namespace {
 
+/// Consumes what the other threads would (popping never allocates).
+template <typename OnRecord>
+void consume(testing::LoopRig& rig, OnRecord&& on_record) {
+  CycleRecord r;
+  while (rig.telemetry().try_pop(r)) on_record(r);
+  dds::EventRecord e;
+  while (rig.channels().events.try_pop(e)) {
+  }
+  dds::StateRecord s;
+  while (rig.channels().state.try_pop(s)) {
+  }
+}
+
 TEST(ControlLoopAllocations, ThousandCyclesWithABrakingAllocateNothing) {
   testing::LoopRig rig;
   int braking_decisions = 0, braking_cycles = 0, holding_cycles = 0;
@@ -22,19 +35,11 @@ TEST(ControlLoopAllocations, ThousandCyclesWithABrakingAllocateNothing) {
     for (int i = 0; i < 1000; ++i) {
       rig.loop().step(now);
       now += rig.period_ns();
-      // Consume what the other threads would (popping never allocates).
-      CycleRecord r;
-      while (rig.telemetry().try_pop(r)) {
+      consume(rig, [&](const CycleRecord& r) {
         braking_decisions += r.braking_started ? 1 : 0;
         braking_cycles += r.mode == safety::Mode::kBraking ? 1 : 0;
         holding_cycles += r.mode == safety::Mode::kHolding ? 1 : 0;
-      }
-      dds::EventRecord e;
-      while (rig.channels().events.try_pop(e)) {
-      }
-      dds::StateRecord s;
-      while (rig.channels().state.try_pop(s)) {
-      }
+      });
     }
     allocations = scope.count();
   }
@@ -77,15 +82,7 @@ TEST(ControlLoopAllocations, TheStopMonitorsPartOfTheCycleAllocatesNothing) {
     for (int i = 0; i < 1000; ++i) {
       rig.loop().step(now);
       now += rig.period_ns();
-      CycleRecord r;
-      while (rig.telemetry().try_pop(r)) {
-      }
-      dds::EventRecord e;
-      while (rig.channels().events.try_pop(e)) {
-      }
-      dds::StateRecord s;
-      while (rig.channels().state.try_pop(s)) {
-      }
+      consume(rig, [](const CycleRecord&) {});
     }
     allocations = scope.count();
   }

@@ -269,6 +269,10 @@ TEST(StopMonitorLoop, AStateOutsideTheEnvelopeFaultsAndBrakesToRest) {
   EXPECT_THAT(fault->reason, HasSubstr("|theta| = "));
   EXPECT_GT(fault->value, theta_box);
   EXPECT_EQ(rig.loop().counters().drive_quick_stops, 0u) << "a controlled stop, no quick stop";
+  // Its braking was decided outside the box: no bound was predicted, so the
+  // stop monitor does not judge it.
+  EXPECT_EQ(rig.loop().counters().stops_abandoned, 1u);
+  EXPECT_EQ(rig.loop().counters().stops_recorded, 0u);
   // The braking controller damps it to rest; the flag clears inside the box.
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.at_rest; }, 600));
   EXPECT_EQ(rig.records().back().mode, Mode::kFault) << "latched until RESET";
