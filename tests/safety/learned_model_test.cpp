@@ -119,8 +119,8 @@ TEST(LearnedModel, BadYamlNamesTheKey) {
       {"margin_m: ", "margin_m: -1 #", "safe_distance_model.velocity.margin_m"},
       {"  dv_mps: ", "  surprise: 1\n  dv_mps: ", "safe_distance_model.surprise"},
       {"theta_nodes: 3", "theta_nodes: 4", "safe_distance_model.state.reach_m"},
-      {"format: 2", "format: 1", "safe_distance_model.format"},
-      {"  format: 2\n", "", "safe_distance_model.format"},
+      {"format: 3", "format: 2", "safe_distance_model.format"},
+      {"  format: 3\n", "", "safe_distance_model.format"},
       {"content_sha256: ", "content_sha256: 00", "safe_distance_model.content_sha256"},
   };
   for (const Case& c : cases) {

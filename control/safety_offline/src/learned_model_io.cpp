@@ -142,20 +142,8 @@ std::string content_text(const LearnedModel& m) {
     line(out, "state.variation_factor", g.variation_factor);
     line(out, "state.reach_extra_m", g.reach_extra_m);
     line(out, "state.stop_time_extra_s", g.stop_time_extra_s);
-    // A model of one refinement level without children (what every format-2
-    // file held before refine_depth existed, and what the reader assumes when
-    // refine_depth and sub_children are absent) enters the digest without
-    // them, so those files keep their digest; any other depth or any child
-    // enters it (adding, removing or changing either is detected).
-    const bool one_level = g.refine_depth == 1 &&
-                           std::all_of(d.sub_children.begin(), d.sub_children.end(),
-                                       [](int c) { return c < 0; });
-    if (one_level) {
-      line(out, "state.refine", std::vector<double>{g.refine_above_m, g.refine_fraction});
-    } else {
-      line(out, "state.refine", std::vector<double>{g.refine_above_m, g.refine_fraction,
-                                                    static_cast<double>(g.refine_depth)});
-    }
+    line(out, "state.refine", std::vector<double>{g.refine_above_m, g.refine_fraction,
+                                                  static_cast<double>(g.refine_depth)});
     line(out, "state.regions",
          std::to_string(g.region_v) + "," + std::to_string(g.region_theta) + "," + std::to_string(g.region_omega));
     line(out, "state.reversal_mps", d.reversal_mps);
@@ -169,10 +157,7 @@ std::string content_text(const LearnedModel& m) {
          std::vector<double>(d.refined_cells.begin(), d.refined_cells.end()));
     line(out, "state.sub_reach_m", d.sub_reach_m);
     line(out, "state.sub_reach_margin_m", d.sub_reach_margin_m);
-    if (!one_level) {
-      line(out, "state.sub_children",
-           std::vector<double>(d.sub_children.begin(), d.sub_children.end()));
-    }
+    line(out, "state.sub_children", std::vector<double>(d.sub_children.begin(), d.sub_children.end()));
   } else {
     line(out, "state", "none");
   }
@@ -379,10 +364,7 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
     g.stop_time_extra_s = s.number("stop_time_extra_s", Range::non_negative());
     g.refine_above_m = s.number("refine_above_m");
     g.refine_fraction = s.number("refine_fraction", Range::non_negative());
-    // Absent in the format-2 files learned before deeper refinement existed:
-    // one level (their blocks have no children).
-    g.refine_depth =
-        s.has("refine_depth") ? static_cast<int>(s.integer("refine_depth", 0, kMaxRefineDepth)) : 1;
+    g.refine_depth = static_cast<int>(s.integer("refine_depth", 0, kMaxRefineDepth));
     g.region_v = static_cast<int>(s.integer("region_v", 1, 2 * (g.v_nodes - 1)));
     g.region_theta = static_cast<int>(s.integer("region_theta", 1, g.theta_nodes - 1));
     g.region_omega = static_cast<int>(s.integer("region_omega", 1, g.omega_nodes - 1));
@@ -406,15 +388,10 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
     d.sub_reach_m = s.numbers("sub_reach_m", Range::non_negative(), 27 * refined, most);
     const std::size_t blocks = d.sub_reach_m.size() / 27;
     d.sub_reach_margin_m = s.numbers("sub_reach_margin_m", Range::non_negative(), 8 * blocks, 8 * blocks);
-    if (!s.has("sub_children")) {
-      if (g.refine_depth > 1) s.fail("refine_depth", "is above 1 but sub_children is missing");
-      d.sub_children.assign(8 * blocks, -1);  // one level: no block has children
-    } else {
-      for (double c : s.numbers("sub_children", Range::closed(-1.0, static_cast<double>(blocks)),
-                                8 * blocks, 8 * blocks)) {
-        if (c != std::floor(c)) s.fail("sub_children", "must be block indices or -1 (integers)");
-        d.sub_children.push_back(static_cast<int>(c));
-      }
+    for (double c : s.numbers("sub_children", Range::closed(-1.0, static_cast<double>(blocks)),
+                              8 * blocks, 8 * blocks)) {
+      if (c != std::floor(c)) s.fail("sub_children", "must be block indices or -1 (integers)");
+      d.sub_children.push_back(static_cast<int>(c));
     }
     try {
       m.state = StatePredictor::from_parts(m.rope_length_m, m.gravity_mps2, env, g, std::move(d));

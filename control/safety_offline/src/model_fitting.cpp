@@ -73,22 +73,39 @@ std::string state_text(double v, double theta, double theta_dot) {
 
 /// Margin of one cell from the residuals e on its (k+1)^3 lattice points,
 /// index (a * (k+1) + b) * (k+1) + c: max e + variation_factor x sum over
-/// the axes of the largest difference between neighbours, + extra.
+/// the axes of the largest difference between neighbours + sum over the
+/// axes of the largest second difference |e(i) - 2 e(i+1) + e(i+2)|, + extra.
+/// The second differences cover a kink of e between lattice points (the
+/// closed loop's active set changing): along a line of lattice points with
+/// one kink between two of them, e rises above both by at most the second
+/// difference across the kink, whatever the slopes (a symmetric kink leaves
+/// the first differences near 0; docs/safe-distance.md, section 2).
 double cell_margin(const std::vector<double>& e, int k, double variation_factor, double extra) {
   const int m = k + 1;
   auto at = [&](int a, int b, int c) { return e[static_cast<std::size_t>((a * m + b) * m + c)]; };
-  double largest = 0.0, var_a = 0.0, var_b = 0.0, var_c = 0.0;
+  double largest = 0.0;
+  std::array<double, 3> var{}, curv{};
   for (int a = 0; a < m; ++a) {
     for (int b = 0; b < m; ++b) {
       for (int c = 0; c < m; ++c) {
         largest = std::max(largest, at(a, b, c));
-        if (a + 1 < m) var_a = std::max(var_a, std::abs(at(a + 1, b, c) - at(a, b, c)));
-        if (b + 1 < m) var_b = std::max(var_b, std::abs(at(a, b + 1, c) - at(a, b, c)));
-        if (c + 1 < m) var_c = std::max(var_c, std::abs(at(a, b, c + 1) - at(a, b, c)));
+        if (a + 1 < m) var[0] = std::max(var[0], std::abs(at(a + 1, b, c) - at(a, b, c)));
+        if (b + 1 < m) var[1] = std::max(var[1], std::abs(at(a, b + 1, c) - at(a, b, c)));
+        if (c + 1 < m) var[2] = std::max(var[2], std::abs(at(a, b, c + 1) - at(a, b, c)));
+        if (a + 2 < m) {
+          curv[0] = std::max(curv[0], std::abs(at(a, b, c) - 2.0 * at(a + 1, b, c) + at(a + 2, b, c)));
+        }
+        if (b + 2 < m) {
+          curv[1] = std::max(curv[1], std::abs(at(a, b, c) - 2.0 * at(a, b + 1, c) + at(a, b + 2, c)));
+        }
+        if (c + 2 < m) {
+          curv[2] = std::max(curv[2], std::abs(at(a, b, c) - 2.0 * at(a, b, c + 1) + at(a, b, c + 2)));
+        }
       }
     }
   }
-  return largest + variation_factor * (var_a + var_b + var_c) + extra;
+  return largest + variation_factor * (var[0] + var[1] + var[2]) + (curv[0] + curv[1] + curv[2]) +
+         extra;
 }
 
 }  // namespace

@@ -19,9 +19,13 @@
 //     (reach, stop time) define a trilinear interpolant I.
 //   * Per cell c, with e = actual - I at the lattice points of the closed
 //     cell (e = 0 at its corners):
-//         margin_c = max e + variation_factor * sum_axes max |delta_axis e| + extra
+//         margin_c = max e + variation_factor * sum_axes max |delta_axis e|
+//                    + sum_axes max |delta2_axis e| + extra
 //     where delta_axis e is the difference of e between neighbouring lattice
-//     points along that axis inside the cell. Any state of the cell lies
+//     points along that axis inside the cell and delta2_axis e the second
+//     difference of three in a row (it bounds the peak of a kink between
+//     lattice points, which the first differences miss when its two
+//     slopes are equal and opposite). Any state of the cell lies
 //     within half a lattice step of a lattice point in each axis, so if e
 //     varies between lattice neighbours by no more than the largest such
 //     difference seen in the cell (the lattice resolves e), the sup of e over

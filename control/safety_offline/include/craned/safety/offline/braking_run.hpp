@@ -50,7 +50,10 @@ struct BrakingRun {
 
 /// Starts `braking` at `t0_s` from `s0` and simulates until rest (+settle_s).
 /// payload_reach_m = max over the run of (x + l sin theta) minus its initial
-/// value; trolley_distance_m = x at rest minus x at the decision.
+/// value, and, when the run ends at rest, at least x + l sin(A) at its end
+/// minus that value (A = sqrt(theta^2 + (l/g) theta_dot^2), the amplitude
+/// the payload goes on swinging with about the stopped trolley);
+/// trolley_distance_m = x at rest minus x at the decision.
 BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const State& s0,
                        double t0_s, const BrakingRunSettings& settings);
 

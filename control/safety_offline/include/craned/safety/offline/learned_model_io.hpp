@@ -12,7 +12,7 @@
 //     relaxed to the swing and reversing the learned runs showed), or a
 //     velocity sample below it; this catches a scaled or corrupted table that
 //     was given a fresh digest.
-// File format 2 (format: 2); format 1 files (no digest, the polar grid) are
+// File format 3 (format: 3); format 1 and 2 files (no digest, the polar grid) are
 // refused with a request to relearn. docs/safe-distance.md, section 4.
 //
 // Library craned_safety_offline. Threads: start-up and offline tools only.
@@ -28,7 +28,10 @@
 namespace craned::safety {
 
 /// The format this craned reads and crane-learn writes (`format:`).
-inline constexpr int kLearnedModelFormat = 2;
+/// 3: a braking that ends at rest counts the payload's remaining free swing
+/// in its reach (run_braking); format-2 reaches may be short by up to
+/// l x 1.5 mrad near rest and are refused.
+inline constexpr int kLearnedModelFormat = 3;
 
 /// The canonical text the digest is taken over: one line per learned field,
 /// numbers as %.17g (exact), in a fixed order. Formatting, comments and key
