@@ -1,7 +1,10 @@
 // ObstacleTracker: alpha-beta filter with a gate.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include "craned/safety/obstacle_tracker.hpp"
@@ -108,7 +111,9 @@ namespace {
 // trolley's x at the stamp, exact or (`extrapolate`) carried back from the
 // cycle at the present speed. Returns the track at the end.
 ObstacleEstimate brake_towards_a_standing_obstacle(bool extrapolate, double (*age)(int)) {
-  ObstacleTracker tr{TrackerSettings{}};
+  TrackerSettings s;
+  s.range_noise_m = 0.0;  // noise-free scans: every velocity is significant
+  ObstacleTracker tr{s};
   auto x_at = [](double t) { return t < 0.3 ? 0.3 * t - 0.5 * t * t : 0.045; };
   auto v_at = [](double t) { return t < 0.3 ? 0.3 - t : 0.0; };
   ObstacleEstimate e;
@@ -138,4 +143,151 @@ TEST(ObstacleTracker, AnOldScanWhileTheTrolleyBrakesStaysWhereTheObstacleStands)
   EXPECT_GT(steady.position_m, 1.2 + 0.004);
   const ObstacleEstimate staler = brake_towards_a_standing_obstacle(true, growing_staler);
   EXPECT_GT(staler.velocity_mps, 0.02) << "seems to move away from the crane";
+}
+
+// ------------------------------------------------------------ reappearance
+namespace {
+unsigned run_time_seed() {
+  const char* env = std::getenv("CRANED_TEST_SEED");
+  const unsigned seed =
+      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
+  std::printf("seed %u (rerun with CRANED_TEST_SEED=%u)\n", seed, seed);
+  return seed;
+}
+
+/// The largest steady velocity noise of the filter for range noise `sigma`
+/// and scan period `T`: the least-squares slope at the end of settling, or
+/// the steady alpha-beta filter's (sigma / T sqrt(2 beta^2 / (alpha (4 - 2
+/// alpha - beta)))), whichever is larger.
+double steady_sigma_v(const TrackerSettings& s, double sigma, double T, int n_steady) {
+  const double n = n_steady;
+  const double ls = sigma * std::sqrt(12.0 * (n - 1.0) / (n * (n + 1.0))) / ((n - 1.0) * T);
+  const double ab = sigma / T *
+                    std::sqrt(2.0 * s.beta * s.beta / (s.alpha * (4.0 - 2.0 * s.alpha - s.beta)));
+  return std::max(ls, ab);
+}
+}  // namespace
+
+// A person standing still, seen by a noisy scanner at its own period and
+// latency, sampled by a 20 Hz cycle; some scans dropped at random, then the
+// person unseen for a while (occluded, out of range or the scanner
+// repeating its last scan), then seen again; the trolley standing or moving
+// either way. The velocity the tracker reports never looks like walking:
+// not before the gap, not at the reappearance (the issue's -0.063 m/s),
+// not after. Randomised positions, speeds, noise, periods, gaps and kinds of
+// gap over a seed chosen at run time.
+TEST(ObstacleTracker, AStandingPersonWhoReappearsIsNotReadAsMoving) {
+  std::mt19937 rng(run_time_seed());
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  constexpr double kCycle = 0.05;
+  for (int trial = 0; trial < 40; ++trial) {
+    TrackerSettings s;
+    const double sigma = uniform(0.001, 0.01);
+    s.range_noise_m = sigma;  // the scanner's noise, as configured
+    const double T = uniform(0.03, 0.08), latency = uniform(0.0, 0.06);
+    s.coast_time_s = std::max(0.25, latency + 2.0 * T);
+    const double v_trolley = trial % 3 == 0 ? 0.0 : uniform(-0.3, 0.3);
+    const double person = uniform(0.8, 5.0) + std::max(v_trolley, 0.0) * 9.0;
+    const double gap_from = uniform(2.0, 3.0), gap_s = uniform(0.3, 3.0);
+    const int gap_kind = static_cast<int>(rng() % 3);  // 0 absent, 1 repeated scan, 2 both
+    const double drop = uniform(0.0, 0.15);
+    std::normal_distribution<double> noise(0.0, sigma), x_noise(0.0, 1e-4);
+    ObstacleTracker tr{s};
+    int n_steady = 2;
+    while (6.0 / (n_steady * (n_steady + 1.0)) > s.beta) ++n_steady;
+    const double bound = 6.0 * steady_sigma_v(s, sigma, T, n_steady) + 0.002;
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": sigma " + std::to_string(sigma) +
+                 " T " + std::to_string(T) + " latency " + std::to_string(latency) +
+                 " v " + std::to_string(v_trolley) + " gap " + std::to_string(gap_s) +
+                 " s kind " + std::to_string(gap_kind) + " drop " + std::to_string(drop));
+    ObstacleMeasurement last{};
+    double worst = 0.0, worst_after = 0.0;
+    int restarts = 0, present_after = 0;
+    const double reappear = gap_from + gap_s;
+    for (int k = 0; k * kCycle < reappear + 3.0; ++k) {
+      const double t = k * kCycle;
+      const double stamp = std::floor((t - latency) / T) * T;
+      ObstacleMeasurement m{};
+      const bool in_gap = stamp >= gap_from && stamp < reappear;
+      if (stamp >= 0.0 && stamp > last.stamp_s) {
+        const bool dropped = uniform(0.0, 1.0) < drop;
+        if (in_gap || dropped) {
+          const bool repeat = gap_kind == 1 || (gap_kind == 2 && (k / 4) % 2 == 0);
+          if (repeat && in_gap) m = last;  // the scanner repeats its last scan
+        } else {
+          const double x_stamp = v_trolley * stamp;
+          m = {true, person - x_stamp + noise(rng), stamp, x_stamp + x_noise(rng)};
+          last = m;
+        }
+      } else if (!in_gap) {
+        m = last;  // no new scan this cycle: the same one again
+      }
+      const ObstacleEstimate e = tr.update(t, v_trolley * t, m);
+      restarts += e.restarted;
+      if (!e.present) continue;
+      EXPECT_NEAR(e.position_m, person, 0.05 + 5.0 * sigma) << "t " << t;
+      worst = std::max(worst, std::abs(e.velocity_mps));
+      if (t >= reappear) {
+        ++present_after;
+        worst_after = std::max(worst_after, std::abs(e.velocity_mps));
+      }
+    }
+    EXPECT_GE(restarts, 2) << "the gap is longer than coast_time_s: the track restarts";
+    EXPECT_GT(present_after, 0);
+    EXPECT_LT(worst, bound) << "a standing person seemed to walk (after the gap "
+                            << worst_after << " m/s)";
+  }
+}
+
+// The same filter still sees a person who really walks in, from the second
+// scan at 1.6 m/s (ISO 13855's walking speed) with the sim scanner's noise,
+// and every walker above 0.5 m/s within a few scans whatever the noise
+// (from the scan where 5 sigma_v falls below half its speed: the second to
+// the seventh for 1 to 10 mm of noise at 12-33 Hz).
+TEST(ObstacleTracker, APersonWalkingInIsReadAsWalkingFromTheFirstScans) {
+  {
+    TrackerSettings s;
+    s.range_noise_m = 0.003;
+    ObstacleTracker tr{s};
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.003);
+    constexpr double T = 0.04;
+    for (int k = 0; k < 6; ++k) {
+      const ObstacleEstimate e = tr.update(k * T, 0.0, at(4.0 - 1.6 * k * T + noise(rng), k * T));
+      ASSERT_TRUE(e.present);
+      if (k >= 1) {
+        EXPECT_NEAR(e.velocity_mps, -1.6, 0.4) << "scan " << k + 1;
+      }
+    }
+  }
+  std::mt19937 rng(run_time_seed());
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  for (int trial = 0; trial < 40; ++trial) {
+    TrackerSettings s;
+    const double sigma = uniform(0.001, 0.01), T = uniform(0.03, 0.08);
+    const double u = (rng() % 2 == 0 ? -1.0 : 1.0) * uniform(0.5, 1.6);
+    s.range_noise_m = sigma;
+    std::normal_distribution<double> noise(0.0, sigma);
+    ObstacleTracker tr{s};
+    // The scan from which 5 sigma_v is below half the walking speed.
+    int first_sure = 2;
+    while (s.velocity_significance * sigma *
+               std::sqrt(12.0 * (first_sure - 1.0) / (first_sure * (first_sure + 1.0))) /
+               ((first_sure - 1.0) * T) >
+           0.5 * std::abs(u)) {
+      ++first_sure;
+    }
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": u " + std::to_string(u) + " sigma " +
+                 std::to_string(sigma) + " T " + std::to_string(T) + " sure from scan " +
+                 std::to_string(first_sure));
+    EXPECT_LE(first_sure, 8) << "reported by the end of settling at the latest";
+    for (int k = 0; k < 12; ++k) {
+      const double t = k * T;
+      const ObstacleEstimate e = tr.update(t, 0.0, at(5.0 + u * t + noise(rng), t));
+      ASSERT_TRUE(e.present);
+      if (k + 1 >= first_sure) {
+        EXPECT_NEAR(e.velocity_mps, u, 0.5 * std::abs(u)) << "scan " << k + 1;
+      }
+    }
+  }
 }

@@ -20,6 +20,7 @@ const char* kGood = R"(safe_distance:
   sensor_latency_s: 0.05
   tracker:
     gate_m: 0.4
+    range_noise_m: 0.003
 supervisor:
   auto_resume: true
   clear_hysteresis_m: 0.3
@@ -52,6 +53,9 @@ TEST(SafetyConfig, ReadsEveryKeyAndResolvesTheModelFile) {
   EXPECT_DOUBLE_EQ(s.safe_distance.sensor_latency_s, 0.05);
   EXPECT_DOUBLE_EQ(s.safe_distance.tracker.gate_m, 0.4);
   EXPECT_DOUBLE_EQ(s.safe_distance.tracker.alpha, TrackerSettings{}.alpha);  // default
+  EXPECT_DOUBLE_EQ(s.safe_distance.tracker.range_noise_m, 0.003);
+  EXPECT_DOUBLE_EQ(s.safe_distance.tracker.velocity_significance,
+                   TrackerSettings{}.velocity_significance);
   EXPECT_TRUE(s.supervisor.auto_resume);
   EXPECT_DOUBLE_EQ(s.supervisor.clear_hysteresis_m, 0.3);
   EXPECT_DOUBLE_EQ(s.supervisor.clear_time_s, 1.5);
@@ -69,6 +73,8 @@ TEST(SafetyConfig, ErrorsNameTheKeyAndValue) {
       {"  sensor_latency_s: 0.05\n", "", "safe_distance.sensor_latency_s: required key is missing"},
       {"gate_m: 0.4", "gate_m: 0", "safe_distance.tracker.gate_m: must be > 0, got 0"},
       {"gate_m: 0.4", "gate: 0.4", "safe_distance.tracker.gate: unknown key"},
+      {"range_noise_m: 0.003", "range_noise_m: -0.003",
+       "safe_distance.tracker.range_noise_m: must be in [0, 1], got -0.003"},
       {"auto_resume: true", "auto_resume: yes", "supervisor.auto_resume: must be true or false"},
       {"clear_time_s: 1.5", "clear_time_s: -1", "supervisor.clear_time_s: must be >= 0, got -1"},
       {"sensor_latency_s: 0.05", "sensor_latency_s: 0.5", "safe_distance.tracker.coast_time_s: must exceed"},

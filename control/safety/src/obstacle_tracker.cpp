@@ -5,6 +5,22 @@
 
 namespace craned::safety {
 
+ObstacleTracker::ObstacleTracker(const TrackerSettings& s) : s_(s) {
+  // The least n whose growing-memory beta_n = 6 / (n (n + 1)) is down to beta.
+  steady_samples_ = 2;
+  while (steady_samples_ < 1000 &&
+         6.0 / (steady_samples_ * (steady_samples_ + 1.0)) > s_.beta) {
+    ++steady_samples_;
+  }
+}
+
+double ObstacleTracker::reported_velocity() const {
+  if (samples_ >= steady_samples_) return velocity_;
+  if (samples_ < 2) return 0.0;
+  const double sigma_v = std::sqrt(std::max(p_vv_, 0.0));
+  return std::abs(velocity_) > s_.velocity_significance * sigma_v ? velocity_ : 0.0;
+}
+
 void ObstacleTracker::reset() {
   tracking_ = false;
   have_last_stamp_ = false;
@@ -12,13 +28,18 @@ void ObstacleTracker::reset() {
   samples_ = 0;
 }
 
-void ObstacleTracker::start_track(double z, double stamp, double velocity) {
+void ObstacleTracker::start_track(double z, double stamp, double velocity, int samples,
+                                  double span_s) {
   tracking_ = true;
   position_ = z;
   velocity_ = std::clamp(velocity, -s_.max_speed_mps, s_.max_speed_mps);
   stamp_ = stamp;
   outliers_ = 0;
-  samples_ = 1;
+  samples_ = samples;
+  const double r = s_.range_noise_m * s_.range_noise_m;
+  p_pp_ = r;
+  p_pv_ = samples >= 2 && span_s > 0.0 ? r / span_s : 0.0;
+  p_vv_ = samples >= 2 && span_s > 0.0 ? 2.0 * r / (span_s * span_s) : 0.0;
 }
 
 ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
@@ -31,7 +52,7 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
     // Where the obstacle was at the stamp, in the world frame.
     const double z = m.trolley_x_m + m.distance_m;
     if (!tracking_) {
-      start_track(z, m.stamp_s, 0.0);
+      start_track(z, m.stamp_s, 0.0, 1, 0.0);
       out.restarted = true;
     } else {
       const double dt = m.stamp_s - stamp_;
@@ -39,7 +60,7 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
       const double innovation = z - predicted;
       if (std::abs(innovation) <= s_.gate_m || s_.reacquire_count <= 1) {
         if (std::abs(innovation) > s_.gate_m) {  // gate disabled: a jump restarts the track
-          start_track(z, m.stamp_s, 0.0);
+          start_track(z, m.stamp_s, 0.0, 1, 0.0);
           out.restarted = true;
         } else {
           // Growing-memory gains (the least-squares line through the track's
@@ -51,6 +72,15 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
           const double beta = std::max(s_.beta, 6.0 / (n * (n + 1.0)));
           position_ = predicted + alpha * innovation;
           velocity_ += beta / dt * innovation;
+          // The covariance through the same step (prediction over dt, then
+          // the gains alpha, b = beta / dt on a measurement of variance r).
+          const double r = s_.range_noise_m * s_.range_noise_m, b = beta / dt;
+          const double pp = p_pp_ + 2.0 * dt * p_pv_ + dt * dt * p_vv_;
+          const double pv = p_pv_ + dt * p_vv_;
+          const double vv = p_vv_;
+          p_pp_ = (1.0 - alpha) * (1.0 - alpha) * pp + alpha * alpha * r;
+          p_pv_ = (1.0 - alpha) * (pv - b * pp) + alpha * b * r;
+          p_vv_ = vv - 2.0 * b * pv + b * b * pp + b * b * r;
           velocity_ = std::clamp(velocity_, -s_.max_speed_mps, s_.max_speed_mps);
           stamp_ = m.stamp_s;
           ++samples_;
@@ -63,11 +93,15 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
         const bool agrees =
             outliers_ > 0 && std::abs(z - outlier_z_) <= s_.gate_m + s_.max_speed_mps * since;
         const double implied_velocity = outliers_ > 0 && since > 0.0 ? (z - outlier_z_) / since : 0.0;
+        const double previous_outlier_stamp = outlier_stamp_;
         outliers_ = agrees ? outliers_ + 1 : 1;
         outlier_z_ = z;
         outlier_stamp_ = m.stamp_s;
         if (outliers_ >= s_.reacquire_count) {
-          start_track(z, m.stamp_s, implied_velocity);
+          // The line through the last two outliers: a two-measurement track.
+          const bool two = outliers_ >= 2 && since > 0.0;
+          start_track(z, m.stamp_s, two ? implied_velocity : 0.0, two ? 2 : 1,
+                      two ? m.stamp_s - previous_outlier_stamp : 0.0);
           out.restarted = true;
           out.gated = false;
         }
@@ -81,8 +115,9 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
     return out;
   }
   out.present = true;
-  out.velocity_mps = velocity_;
-  out.position_m = position_ + velocity_ * (t_s - stamp_);
+  out.settling = samples_ < steady_samples_;
+  out.velocity_mps = reported_velocity();
+  out.position_m = position_ + out.velocity_mps * (t_s - stamp_);
   out.distance_m = out.position_m - trolley_x_m;
   return out;
 }

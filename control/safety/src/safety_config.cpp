@@ -37,6 +37,9 @@ SafeDistanceSettings read_safe_distance_settings(MapReader& r, const std::string
     k.reacquire_count = static_cast<int>(t.integer_or("reacquire_count", k.reacquire_count, 1, 100));
     k.coast_time_s = t.number_or("coast_time_s", k.coast_time_s, Range::positive());
     k.max_speed_mps = t.number_or("max_speed_mps", k.max_speed_mps, Range::positive());
+    k.range_noise_m = t.number_or("range_noise_m", k.range_noise_m, Range::closed(0.0, 1.0));
+    k.velocity_significance =
+        t.number_or("velocity_significance", k.velocity_significance, Range::closed(0.0, 100.0));
     if (k.coast_time_s <= s.sensor_latency_s) {
       t.fail("coast_time_s", "must exceed safe_distance.sensor_latency_s = " +
                                  std::to_string(s.sensor_latency_s) + " s, or every track is dropped");

@@ -314,6 +314,103 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
   }
 }
 
+// ------------------------------------------------------------ reappearance
+// A standing person who is unseen for a while (occluded: the box leaves the
+// world and an identical one comes back at the same place) and seen again
+// is not read as moving: not while the crane holds in front of them (with
+// auto_resume on: the gaps are shorter than clear_time_s, so it never
+// restarts), and not while the crane still travels towards them. Run-time
+// seed (printed; CRANED_TEST_SEED reruns it), random sizes, shapes, places,
+// gaps and range noise (the tracker's range_noise_m set to it, as an
+// integrator configures the scanner's noise).
+TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding) {
+  const char* env = std::getenv("CRANED_TEST_SEED");
+  const unsigned seed =
+      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
+  std::printf("seed %u (CRANED_TEST_SEED)\n", seed);
+  std::mt19937 rng(seed);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  for (int trial = 0; trial < 3; ++trial) {
+    const bool circle = rng() % 2 == 0;
+    const double width = uniform(0.2, 0.6), length = uniform(0.2, 0.6), y = uniform(-0.1, 0.1);
+    const double face = uniform(1.6, 2.6);
+    const double centre = face + 0.5 * (circle ? width : length);
+    const double noise = uniform(0.001, 0.006);
+    // Gaps: one while travelling (at 0.6-1.2 s), then six while holding.
+    std::vector<std::pair<double, double>> gaps;
+    gaps.emplace_back(uniform(0.6, 1.2), uniform(0.3, 0.8));
+    double t_gap = 14.0;
+    for (int g = 0; g < 6; ++g) {
+      gaps.emplace_back(t_gap, uniform(0.3, 1.5));
+      t_gap += 3.0;
+    }
+    std::vector<Box> boxes;
+    double appear = 0.0;
+    for (const auto& [from, len] : gaps) {
+      boxes.push_back(Box{centre, y, length, width, circle, appear, from});
+      appear = from + len;
+    }
+    boxes.push_back(Box{centre, y, length, width, circle, appear, -1.0});
+    LoopRig rig([&](YAML::Node& root) {
+      set_world(root, 0.0, boxes);
+      startup_goto(root, 2.9);
+      root["supervisor"]["auto_resume"] = true;
+      for (YAML::Node s : root["drivers"]["range_scanners"]) {
+        s["parameters"]["range_noise_std_m"] = noise;
+        s["parameters"]["seed"] = static_cast<int>(rng() % 1000);
+      }
+      root["safe_distance"]["tracker"]["range_noise_m"] = noise;
+    });
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + (circle ? "circle" : "box") +
+                 " face " + std::to_string(face) + " m, y " + std::to_string(y) + ", noise " +
+                 std::to_string(noise) + ", first gap " + std::to_string(gaps[0].first) + " s");
+    const safety::TrackerSettings& k = rig.config().safety.safe_distance.tracker;
+    // The filter's largest steady velocity noise (obstacle_tracker_test.cpp)
+    // at the scanner's 25 Hz, with the margin of a seed-independent test.
+    constexpr double kScan = 0.04, kNSteady = 8.0;
+    const double ls = noise * std::sqrt(12.0 * (kNSteady - 1.0) / (kNSteady * (kNSteady + 1.0))) /
+                      ((kNSteady - 1.0) * kScan);
+    const double ab = noise / kScan *
+                      std::sqrt(2.0 * k.beta * k.beta / (k.alpha * (4.0 - 2.0 * k.alpha - k.beta)));
+    const double bound = 6.0 * std::max(ls, ab) + 0.005;
+    double worst_travel = 0.0, worst_hold = 0.0;
+    int seen_after_gaps = 0, restarts_while_holding = 0;
+    bool holding = false;
+    for (int i = 0; i < 720; ++i) {  // 36 s
+      rig.step();
+      const CycleRecord& r = rig.records().back();
+      EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+      holding |= holding_at_rest(r);
+      if (holding) {
+        restarts_while_holding += r.mode == Mode::kMoving;
+      }
+      if (!r.obstacle_present || r.mode == Mode::kBraking) continue;
+      bool after_gap = false;
+      for (const auto& [from, len] : gaps) after_gap |= r.t_s >= from + len && r.t_s < from + len + 1.0;
+      if (!after_gap) continue;
+      ++seen_after_gaps;
+      double& worst = holding ? worst_hold : worst_travel;
+      worst = std::max(worst, std::abs(r.obstacle_velocity_mps));
+    }
+    EXPECT_TRUE(holding);
+    EXPECT_EQ(restarts_while_holding, 0) << "a gap shorter than clear_time_s restarted the crane";
+    EXPECT_GT(seen_after_gaps, 40);
+    EXPECT_LT(worst_travel, bound) << "travelling: the reappearing person seemed to walk";
+    EXPECT_LT(worst_hold, bound) << "holding: the reappearing person seemed to walk";
+    EXPECT_LT(payload_max_x(rig), face);
+    std::printf("trial %d: %s face %.2f m, noise %.4f m: after a gap |v| <= %.4f m/s travelling, "
+                "%.4f m/s holding (bound %.4f)\n",
+                trial, circle ? "circle" : "box", face, noise, worst_travel, worst_hold, bound);
+  }
+  record_fault_row("a standing person unseen for a while (occluded, out of range, dropped scans) "
+                   "and seen again",
+                   "the track restarts; its velocity is reported only when significant against "
+                   "the noise until the filter has settled (tracker.range_noise_m)",
+                   "no false approach/recession: the zone is that of a standing person",
+                   "unchanged (travel, or HOLDING; a gap shorter than clear_time_s never resumes)",
+                   "Perception.AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding");
+}
+
 // --------------------------------------------------- leaving HOLDING
 TEST(Perception, AGotoWhileHoldingIsAcceptedAwayFromThePersonAndRefusedTowardsThem) {
   LoopRig rig;  // the paper's scenario: the person at 1.2 m, GOTO 1.8

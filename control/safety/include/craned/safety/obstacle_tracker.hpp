@@ -23,6 +23,28 @@
 //     (alpha_n = 2 (2n - 1) / (n (n + 1)), beta_n = 6 / (n (n + 1)); n = 2 is
 //     the two-point start) and uses max(alpha_n, alpha), max(beta_n, beta):
 //     a reappearing obstacle's velocity settles within a few scans.
+//   * Settling: while those gains are above the steady ones (the first
+//     n_steady = the least n with 6 / (n (n + 1)) <= beta measurements of a
+//     track; 8 for beta = 0.1), the velocity is reported only when it is
+//     significant: |v| > velocity_significance * sigma_v, sigma_v the
+//     standard deviation the filter's velocity would have for an obstacle
+//     standing still, measured with noise range_noise_m: its error
+//     covariance, propagated through the very gains and intervals used (so
+//     dropped scans and uneven stamps are counted; for n evenly spaced scans
+//     it is the least-squares slope's, range_noise_m sqrt(12 / (n (n^2 - 1)))
+//     / T, sqrt(2) range_noise_m / T for two). Below it the velocity reported
+//     (and used to predict the position to t_s) is 0: a standing person who
+//     reappears after an occlusion, dropped scans or a gap is not read as
+//     approaching or receding from the noise of two or three scans (the
+//     two-point start alone gives sigma_v = 0.11 m/s for 3 mm of noise at
+//     25 Hz), while a person walking in at 1.6 m/s is far above it from the
+//     second scan (5 sigma_v = 0.53 m/s there) and is braked for as early
+//     as before. A slow walker is reported a few scans later (0.5 m/s: from
+//     the third scan at 3 mm, the seventh at 10 mm). After settling the
+//     estimate is the steady alpha-beta filter's, reported as it is (the
+//     long hold's standing person: unbiased, sigma_v ~ 9 mm/s at 3 mm). The
+//     test is symmetric: a false approach costs availability, a false
+//     recession shortens the zone.
 //   * The velocity estimate is limited to +-max_speed_mps.
 // Output is predicted to the cycle time t_s.
 //
@@ -38,6 +60,8 @@ struct TrackerSettings {
   int reacquire_count = 2;       ///< consecutive agreeing outliers that restart the track
   double coast_time_s = 0.25;    ///< keep a track this long without measurements
   double max_speed_mps = 2.0;    ///< |obstacle velocity| limit (ISO 13855 walking: 1.6)
+  double range_noise_m = 0.005;  ///< 1-sigma noise of a measured distance (settling test)
+  double velocity_significance = 5.0;  ///< settling: report |v| above this many sigma_v
 };
 
 struct ObstacleMeasurement {
@@ -54,11 +78,12 @@ struct ObstacleEstimate {
   double velocity_mps = 0.0; ///< world frame, +x away from the crane
   bool gated = false;        ///< this cycle's measurement was rejected
   bool restarted = false;    ///< the track (re)started this cycle
+  bool settling = false;     ///< the track is settling (velocity reported only when significant)
 };
 
 class ObstacleTracker {
  public:
-  explicit ObstacleTracker(const TrackerSettings& s) : s_(s) {}
+  explicit ObstacleTracker(const TrackerSettings& s);
 
   /// t_s: cycle time; trolley_x_m: the trolley's x at t_s.
   ObstacleEstimate update(double t_s, double trolley_x_m, const ObstacleMeasurement& m);
@@ -66,7 +91,11 @@ class ObstacleTracker {
   const TrackerSettings& settings() const { return s_; }
 
  private:
-  void start_track(double z, double stamp, double velocity);
+  /// A track on `samples` measurements (1, or 2 for two agreeing outliers
+  /// `span_s` apart) whose least-squares line ends at z, velocity.
+  void start_track(double z, double stamp, double velocity, int samples, double span_s);
+  /// The velocity to report: 0 while settling unless significant.
+  double reported_velocity() const;
 
   TrackerSettings s_;
   bool tracking_ = false;
@@ -79,6 +108,10 @@ class ObstacleTracker {
   double outlier_z_ = 0.0;
   double outlier_stamp_ = 0.0;
   int samples_ = 0;           // accepted measurements in this track
+  // The error covariance of (position_, velocity_) for a standing obstacle
+  // measured with noise range_noise_m (the settling test's sigma_v).
+  double p_pp_ = 0.0, p_pv_ = 0.0, p_vv_ = 0.0;
+  int steady_samples_ = 2;    // n_steady: settling ends here
 };
 
 }  // namespace craned::safety
