@@ -130,6 +130,7 @@ perception:
   min_cluster_points: 3
   min_object_width_m: 0.2
   max_blind_fraction: 0.2
+  fusion_tolerance_m: 0.05   # several scanners: nearest points this close are one object
 
 # The swing-rate observer (steady-state Kalman filter on theta, theta_dot).
 estimator:

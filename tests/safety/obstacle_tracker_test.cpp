@@ -291,3 +291,51 @@ TEST(ObstacleTracker, APersonWalkingInIsReadAsWalkingFromTheFirstScans) {
     }
   }
 }
+
+// ------------------------------------------------------------ fusion
+TEST(FuseMeasurements, TheNearestObjectWinsAndOfItTheNewestScan) {
+  // Scanner A saw the person at 1.20 m (world) at 1.00 s; B at 1.21 m at 1.03 s.
+  const ObstacleMeasurement a{true, 1.20, 1.00, 0.0}, b{true, 1.11, 1.03, 0.1};
+  const ObstacleMeasurement both[] = {a, b};
+  ObstacleMeasurement f = fuse_measurements(both, 2, 1.0, 0.05);
+  EXPECT_EQ(f.stamp_s, 1.03) << "the same object: B's newer scan, so the tracker gets it";
+  // A frozen scanner's old scan of a nearer point never masks B's newer one.
+  const ObstacleMeasurement frozen{true, 1.18, 0.70, 0.0};
+  const ObstacleMeasurement with_frozen[] = {frozen, b};
+  EXPECT_EQ(fuse_measurements(with_frozen, 2, 1.0, 0.05).stamp_s, 1.03);
+  // A farther object seen by a newer scan never replaces the nearer one.
+  const ObstacleMeasurement wall{true, 3.0, 1.05, 0.0};
+  const ObstacleMeasurement with_wall[] = {a, wall};
+  f = fuse_measurements(with_wall, 2, 1.0, 0.05);
+  EXPECT_EQ(f.stamp_s, 1.00);
+  EXPECT_EQ(f.distance_m, 1.20);
+  // Compared in the world frame at each stamp: a scan taken when the
+  // trolley stood 0.5 m further on shows a smaller distance to an object
+  // farther away (world 1.4 m): A's 1.2 m wins.
+  const ObstacleMeasurement far_back{true, 0.9, 1.04, 0.5};  // world 1.4
+  const ObstacleMeasurement moving[] = {a, far_back};
+  EXPECT_EQ(fuse_measurements(moving, 2, 1.0, 0.05).stamp_s, 1.00);
+  // Towards -x: distance counts along -x (world -x_trolley + d).
+  const ObstacleMeasurement r1{true, 0.8, 2.0, 2.0}, r2{true, 0.5, 2.01, 2.0};
+  const ObstacleMeasurement rear[] = {r1, r2};
+  EXPECT_EQ(fuse_measurements(rear, 2, -1.0, 0.05).distance_m, 0.5);
+  // Nothing present, or not finite: none.
+  const ObstacleMeasurement nan{true, std::nan(""), 2.0, 0.0}, none{};
+  const ObstacleMeasurement bad[] = {nan, none};
+  EXPECT_FALSE(fuse_measurements(bad, 2, 1.0, 0.05).present);
+  EXPECT_FALSE(fuse_measurements(bad, 0, 1.0, 0.05).present);
+}
+
+TEST(ObstacleTracker, AScanAMillisecondAfterTheLastCorrectsThePositionOnly) {
+  TrackerSettings s;
+  s.range_noise_m = 0.0;
+  ObstacleTracker tr{s};
+  ObstacleEstimate e;
+  for (int k = 0; k < 20; ++k) e = tr.update(k * kT, 0.0, at(2.0, k * kT));
+  ASSERT_NEAR(e.velocity_mps, 0.0, 1e-9);
+  // Another scanner, 1 ms later, 4 mm nearer (its noise): no velocity from it.
+  e = tr.update(19 * kT + 0.001, 0.0, at(1.996, 19 * kT + 0.001));
+  EXPECT_NEAR(e.velocity_mps, 0.0, 1e-9);
+  EXPECT_LT(e.position_m, 2.0);
+  EXPECT_GT(e.position_m, 1.996);
+}

@@ -67,14 +67,21 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
           // measurements so far) until they fall to the steady alpha, beta:
           // n = 2 is the two-point start, and a (re)started track's velocity
           // settles in a few scans instead of carrying the two-point noise.
-          const double n = samples_ + 1.0;
+          // A measurement less than min_velocity_interval_s after the last
+          // one (another scanner's scan of the same person a millisecond
+          // later) corrects the position only: beta / dt would blow its
+          // noise up into a velocity.
+          const bool velocity_update = dt >= s_.min_velocity_interval_s;
+          const double n = velocity_update ? samples_ + 1.0 : std::max(samples_, 1) + 0.0;
           const double alpha = std::max(s_.alpha, 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0)));
-          const double beta = std::max(s_.beta, 6.0 / (n * (n + 1.0)));
+          const double beta =
+              velocity_update ? std::max(s_.beta, 6.0 / (n * (n + 1.0))) : 0.0;
+          const double b = dt > 0.0 ? beta / dt : 0.0;
           position_ = predicted + alpha * innovation;
-          velocity_ += beta / dt * innovation;
+          velocity_ += b * innovation;
           // The covariance through the same step (prediction over dt, then
           // the gains alpha, b = beta / dt on a measurement of variance r).
-          const double r = s_.range_noise_m * s_.range_noise_m, b = beta / dt;
+          const double r = s_.range_noise_m * s_.range_noise_m;
           const double pp = p_pp_ + 2.0 * dt * p_pv_ + dt * dt * p_vv_;
           const double pv = p_pv_ + dt * p_vv_;
           const double vv = p_vv_;
@@ -83,7 +90,7 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
           p_vv_ = vv - 2.0 * b * pv + b * b * pp + b * b * r;
           velocity_ = std::clamp(velocity_, -s_.max_speed_mps, s_.max_speed_mps);
           stamp_ = m.stamp_s;
-          ++samples_;
+          if (velocity_update) ++samples_;
           outliers_ = 0;
         }
       } else {
@@ -99,7 +106,7 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
         outlier_stamp_ = m.stamp_s;
         if (outliers_ >= s_.reacquire_count) {
           // The line through the last two outliers: a two-measurement track.
-          const bool two = outliers_ >= 2 && since > 0.0;
+          const bool two = outliers_ >= 2 && since >= s_.min_velocity_interval_s && since > 0.0;
           start_track(z, m.stamp_s, two ? implied_velocity : 0.0, two ? 2 : 1,
                       two ? m.stamp_s - previous_outlier_stamp : 0.0);
           out.restarted = true;
@@ -120,6 +127,31 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
   out.position_m = position_ + out.velocity_mps * (t_s - stamp_);
   out.distance_m = out.position_m - trolley_x_m;
   return out;
+}
+
+ObstacleMeasurement fuse_measurements(const ObstacleMeasurement* measurements, std::size_t count,
+                                      double direction, double same_object_m) {
+  const double dir = direction < 0.0 ? -1.0 : 1.0;
+  auto usable = [](const ObstacleMeasurement& m) {
+    return m.present && std::isfinite(m.distance_m) && std::isfinite(m.trolley_x_m) &&
+           std::isfinite(m.stamp_s);
+  };
+  auto ahead = [dir](const ObstacleMeasurement& m) { return dir * m.trolley_x_m + m.distance_m; };
+  const ObstacleMeasurement* nearest = nullptr;
+  for (std::size_t i = 0; i < count; ++i) {
+    const ObstacleMeasurement& m = measurements[i];
+    if (usable(m) && (nearest == nullptr || ahead(m) < ahead(*nearest))) nearest = &m;
+  }
+  if (nearest == nullptr) return ObstacleMeasurement{};
+  const double nearest_at = ahead(*nearest);
+  const ObstacleMeasurement* chosen = nearest;
+  for (std::size_t i = 0; i < count; ++i) {
+    const ObstacleMeasurement& m = measurements[i];
+    if (usable(m) && ahead(m) <= nearest_at + same_object_m && m.stamp_s > chosen->stamp_s) {
+      chosen = &m;
+    }
+  }
+  return *chosen;
 }
 
 }  // namespace craned::safety

@@ -40,6 +40,8 @@ SafeDistanceSettings read_safe_distance_settings(MapReader& r, const std::string
     k.range_noise_m = t.number_or("range_noise_m", k.range_noise_m, Range::closed(0.0, 1.0));
     k.velocity_significance =
         t.number_or("velocity_significance", k.velocity_significance, Range::closed(0.0, 100.0));
+    k.min_velocity_interval_s = t.number_or("min_velocity_interval_s", k.min_velocity_interval_s,
+                                            Range::closed(0.0, 1.0));
     if (k.coast_time_s <= s.sensor_latency_s) {
       t.fail("coast_time_s", "must exceed safe_distance.sensor_latency_s = " +
                                  std::to_string(s.sensor_latency_s) + " s, or every track is dropped");

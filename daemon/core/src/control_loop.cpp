@@ -226,6 +226,7 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
   estimate_grace_cycles_ = static_cast<std::uint64_t>(
       std::max(st.swing_sensor.max_stale_cycles, st.trolley_drive.max_stale_cycles) + 1);
   scanners_.resize(system_.range_scanners.size());
+  fuse_buffer_.resize(scanners_.size());
   for (ScannerState& k : scanners_) k.monitor = FreshnessMonitor(config.loop.staleness.range_scanner);
 }
 
@@ -253,9 +254,14 @@ void ControlLoop::push_event(const dds::EventRecord& e) {
 }
 
 void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
-  // The start-up GOTO waits for the first scan: until then no direction is
-  // covered, and it would be refused (craned/safety/safety_cycle.hpp).
-  if (startup_goto_pending_ && have_scan_) {
+  // The start-up GOTO waits for a scan of every scanner (one with latency
+  // or a longer period comes later): until then its direction may not be
+  // covered, and it would be refused (craned/safety/safety_cycle.hpp); a
+  // scanner that never delivers holds it back at most kStartupScanWaitS.
+  bool every_scan = true;
+  for (const ScannerState& k : scanners_) every_scan = every_scan && k.have_scan;
+  if (startup_goto_pending_ && have_scan_ &&
+      (every_scan || now_ns - epoch_ns_ >= drivers::from_seconds(kStartupScanWaitS))) {
     commands.go_to = true;
     commands.target_m = *config_.startup_goto_m;
     startup_goto_pending_ = false;
@@ -507,25 +513,21 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   }
   in.state = d.estimate_ok ? state : last_valid_state_;
   d.at_rest = d.estimate_ok && config_.safety.rest.at_rest(config_.crane, estimator_.state());
-  // Fused in crane coordinates, each scan with its own stamp: per side the
-  // nearest obstacle (in the world frame, at its scan's stamp) among the
-  // scanners that are not tripped, and the OR of their coverage.
+  // Fused in crane coordinates, each scan with its own stamp and the
+  // trolley's x at it: per side the nearest obstacle in the world frame
+  // among the scanners that are not tripped (of the same object, the newest
+  // scan; safety::fuse_measurements), and the OR of their coverage.
   for (int side = 0; side < safety::kSides; ++side) {
     const auto j = static_cast<std::size_t>(side);
-    const double dir = safety::side_sign(side);
     std::uint64_t mask = 0;
-    const safety::ObstacleMeasurement* nearest = nullptr;
+    std::size_t n = 0;
     for (const ScannerState& k : scanners_) {
       if (!k.have_scan || k.monitor.tripped()) continue;
       mask |= k.coverage[j];
-      const safety::ObstacleMeasurement& o = k.obstacles[j];
-      if (!o.present) continue;
-      if (nearest == nullptr || dir * o.trolley_x_m + o.distance_m <
-                                    dir * nearest->trolley_x_m + nearest->distance_m) {
-        nearest = &o;
-      }
+      fuse_buffer_[n++] = k.obstacles[j];
     }
-    in.obstacles[j] = nearest != nullptr ? *nearest : safety::ObstacleMeasurement{};
+    in.obstacles[j] = safety::fuse_measurements(fuse_buffer_.data(), n, safety::side_sign(side),
+                                                config_.perception.fusion_tolerance_m);
     in.covered[j] = perception::ObstacleDetector::covered(mask);
   }
   take_commands(in.commands, now_ns);
@@ -661,6 +663,17 @@ void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns
   rec.obstacle_distance_m = out.obstacle_distance_m;
   rec.obstacle_velocity_mps = out.obstacle_velocity_mps;
   rec.obstacle_gated = out.obstacle_gated;
+  rec.obstacle_side = static_cast<std::uint32_t>(out.obstacle_side);
+  const safety::CycleOutput::Side& plus = out.sides[0];
+  const safety::CycleOutput::Side& minus = out.sides[1];
+  rec.plus_x_covered = plus.covered;
+  rec.plus_x_obstacle_present = plus.present;
+  rec.plus_x_obstacle_distance_m = plus.distance_m;
+  rec.plus_x_obstacle_velocity_mps = plus.velocity_mps;
+  rec.minus_x_covered = minus.covered;
+  rec.minus_x_obstacle_present = minus.present;
+  rec.minus_x_obstacle_distance_m = minus.distance_m;
+  rec.minus_x_obstacle_velocity_mps = minus.velocity_mps;
   rec.zone_length_m = out.zone_length_m;
   rec.x_d_m = out.x_d_m;
   rec.predicted_reach_m = out.predicted_reach_m;

@@ -56,6 +56,8 @@ ObstacleDetectorConfig read_obstacle_detector_config(config::MapReader& r) {
       r.number_or("min_object_width_m", c.min_object_width_m, Range::open_closed(0.0, 10.0));
   c.max_blind_fraction =
       r.number_or("max_blind_fraction", c.max_blind_fraction, Range::closed(0.0, 1.0));
+  c.fusion_tolerance_m =
+      r.number_or("fusion_tolerance_m", c.fusion_tolerance_m, Range::closed(0.0, 1.0));
   r.finish();
   return c;
 }

@@ -70,6 +70,10 @@ TEST(ControlLoop, TheRecordCarriesTheControllersAndTheEstimatesStatus) {
     EXPECT_EQ(s.in_envelope, r.in_envelope);
     EXPECT_EQ(s.predicted_reach_m, r.predicted_reach_m);
     EXPECT_EQ(s.solve_us, r.solve_us);
+    EXPECT_EQ(s.plus_x_obstacle_present, r.plus_x_obstacle_present);
+    EXPECT_EQ(s.plus_x_obstacle_distance_m, r.plus_x_obstacle_distance_m);
+    EXPECT_EQ(s.minus_x_covered, r.minus_x_covered);
+    EXPECT_EQ(s.obstacle_side, r.obstacle_side);
     if (r.mode == Mode::kBraking) {
       saw_braking = true;
       EXPECT_EQ(r.actuation, static_cast<std::uint32_t>(safety::Actuation::kBraking));

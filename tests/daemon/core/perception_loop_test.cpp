@@ -113,6 +113,18 @@ TEST(Perception, ReverseTravelTowardsABoxBrakesInTimeAndHolds) {
   EXPECT_LT(rig.truth()(kX), 2.0 - 0.3) << "it did travel";
   EXPECT_TRUE(r.obstacle_present);
   EXPECT_NEAR(r.obstacle_distance_m, r.x_m - 0.8, 0.02);  // along -x
+  // The per-side fields of the cycle record (CSV, DDS State, MCAP): the
+  // obstacle is the -x corridor's, both corridors covered, +x clear.
+  EXPECT_EQ(r.obstacle_side, 1u);
+  EXPECT_TRUE(r.minus_x_obstacle_present);
+  EXPECT_EQ(r.minus_x_obstacle_distance_m, r.obstacle_distance_m);
+  EXPECT_EQ(r.minus_x_obstacle_velocity_mps, r.obstacle_velocity_mps);
+  EXPECT_TRUE(r.minus_x_covered);
+  EXPECT_TRUE(r.plus_x_covered);
+  EXPECT_FALSE(r.plus_x_obstacle_present);
+  const dds::StateRecord& s = rig.states().back();
+  EXPECT_TRUE(s.minus_x_obstacle_present);
+  EXPECT_EQ(s.minus_x_obstacle_distance_m, r.minus_x_obstacle_distance_m);
   std::printf("reverse: holds with the payload %.3f m before the box\n", closest_m);
   record_fault_row("obstacle in the way of reverse (-x) travel",
                    "rear scanner: the -x corridor, watched as the side of the target",
@@ -205,6 +217,8 @@ TEST(Perception, AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredW
   EXPECT_TRUE(event);
   ASSERT_TRUE(rig.step_until(holding_at_rest, 400));
   for (const CycleRecord& r : rig.records()) EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+  EXPECT_FALSE(rig.records().back().minus_x_covered) << "the record says which side is blind";
+  EXPECT_TRUE(rig.records().back().plus_x_covered);
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.0)));
   rig.step();
   bool applied = true;
@@ -409,6 +423,86 @@ TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHo
                    "no false approach/recession: the zone is that of a standing person",
                    "unchanged (travel, or HOLDING; a gap shorter than clear_time_s never resumes)",
                    "Perception.AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding");
+}
+
+// ------------------------------------------------------------ fusion
+// Two scanners look ahead (+x) from different mounts at different periods,
+// so their scans carry different stamps and see the person from different
+// places; a third looks back. The person ahead is one track: seen in every
+// cycle from the first detection, never restarted or gated, at the true
+// distance; and when the scanner with the nearer view freezes (repeats its
+// last scan until its monitor trips) the other one's newer scans carry the
+// track on.
+namespace {
+void two_forward_scanners(YAML::Node& root, double period2_s, double y2_m) {
+  YAML::Node second = YAML::Clone(root["drivers"]["range_scanners"][0]);
+  second["name"] = "front-2";
+  second["mount"]["x_offset_m"] = 0.12;
+  second["mount"]["y_offset_m"] = y2_m;
+  second["mount"]["yaw_rad"] = -0.15 * (y2_m > 0.0 ? 1.0 : -1.0);
+  second["parameters"]["scan_period_s"] = period2_s;
+  second["parameters"]["seed"] = 11;
+  root["drivers"]["range_scanners"].push_back(second);
+}
+}  // namespace
+
+TEST(Perception, TwoScannersWithOffsetStampsSeeingTheSamePersonGiveOneSteadyTrack) {
+  const char* env = std::getenv("CRANED_TEST_SEED");
+  const unsigned seed =
+      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
+  std::printf("seed %u (CRANED_TEST_SEED)\n", seed);
+  std::mt19937 rng(seed);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  for (int trial = 0; trial < 4; ++trial) {
+    const double period2 = uniform(0.025, 0.07), y2 = uniform(-0.3, 0.3);
+    const double face = uniform(1.4, 2.6), width = uniform(0.25, 0.5);
+    const bool freeze = trial % 2 == 1;
+    LoopRig rig([&](YAML::Node& root) {
+      set_world(root, 0.0, {Box{face + 0.2, uniform(-0.05, 0.05), 0.4, width}});
+      startup_goto(root, 2.9);
+      two_forward_scanners(root, period2, y2);
+      root["drivers"]["range_scanners"][0]["parameters"]["latency_s"] = uniform(0.0, 0.03);
+    });
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": period2 " + std::to_string(period2) +
+                 " y2 " + std::to_string(y2) + " face " + std::to_string(face) +
+                 (freeze ? " (front freezes)" : ""));
+    ASSERT_EQ(rig.system().range_scanners.size(), 3u);
+    bool seen = false, frozen = false;
+    int gated = 0, absent = 0, cycles = 0;
+    double worst_error = 0.0, worst_v = 0.0, last_d = 0.0;
+    int held_cycles = 0;
+    for (int i = 0; i < 1000 && held_cycles < 100; ++i) {
+      rig.step();
+      const CycleRecord& r = rig.records().back();
+      EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+      held_cycles += r.mode == Mode::kHolding;
+      if (freeze && !frozen && seen && r.t_s > 1.0) {
+        rig.lidar(0).inject_fault(drivers::sim::SensorFault::kStale);
+        frozen = true;
+      }
+      if (!seen && r.obstacle_present) seen = true;
+      if (!seen) continue;
+      ++cycles;
+      absent += !r.obstacle_present;
+      gated += r.obstacle_gated;
+      if (!r.obstacle_present) continue;
+      worst_error = std::max(worst_error, std::abs(r.obstacle_distance_m - (face - r.true_x_m)));
+      if (r.mode == Mode::kHolding) worst_v = std::max(worst_v, std::abs(r.obstacle_velocity_mps));
+      if (cycles > 1) {
+        EXPECT_LT(std::abs(r.obstacle_distance_m - last_d), 0.3 * 0.05 + 0.02) << "t=" << r.t_s;
+      }
+      last_d = r.obstacle_distance_m;
+    }
+    ASSERT_TRUE(seen);
+    EXPECT_EQ(rig.records().back().mode, Mode::kHolding);
+    EXPECT_EQ(absent, 0) << "cycles without the person";
+    EXPECT_EQ(gated, 0) << "cycles whose fused measurement was rejected as a jump";
+    EXPECT_LT(worst_error, 0.03) << "the fused distance against the truth";
+    EXPECT_LT(worst_v, 0.05) << "the standing person seemed to move";
+    EXPECT_LT(payload_max_x(rig), face);
+    std::printf("trial %d: period2 %.3f s y2 %+.2f m%s: worst distance error %.4f m, |v| %.4f m/s\n",
+                trial, period2, y2, freeze ? " front frozen" : "", worst_error, worst_v);
+  }
 }
 
 // --------------------------------------------------- leaving HOLDING

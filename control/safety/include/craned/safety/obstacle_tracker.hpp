@@ -45,11 +45,18 @@
 //     long hold's standing person: unbiased, sigma_v ~ 9 mm/s at 3 mm). The
 //     test is symmetric: a false approach costs availability, a false
 //     recession shortens the zone.
+//   * Several scanners feed one track (fuse_measurements below), so two
+//     accepted measurements may be a millisecond apart: one closer than
+//     min_velocity_interval_s to the last corrects the position only (and
+//     two agreeing outliers that close restart the track at velocity 0),
+//     since beta / dt would turn its noise into a velocity.
 //   * The velocity estimate is limited to +-max_speed_mps.
 // Output is predicted to the cycle time t_s.
 //
 // Threads: real-time cycle; fixed size, allocation-free.
 #pragma once
+
+#include <cstddef>
 
 namespace craned::safety {
 
@@ -62,6 +69,10 @@ struct TrackerSettings {
   double max_speed_mps = 2.0;    ///< |obstacle velocity| limit (ISO 13855 walking: 1.6)
   double range_noise_m = 0.005;  ///< 1-sigma noise of a measured distance (settling test)
   double velocity_significance = 5.0;  ///< settling: report |v| above this many sigma_v
+  /// A measurement closer than this to the last accepted one (several
+  /// scanners: scans of the same person a millisecond apart) corrects the
+  /// position only, never the velocity.
+  double min_velocity_interval_s = 0.02;
 };
 
 struct ObstacleMeasurement {
@@ -113,5 +124,25 @@ class ObstacleTracker {
   double p_pp_ = 0.0, p_pv_ = 0.0, p_vv_ = 0.0;
   int steady_samples_ = 2;    // n_steady: settling ends here
 };
+
+/// Several scanners' newest measurements of one corridor fused into the one
+/// the tracker takes this cycle. RT (no allocation).
+///
+/// `direction` (+1 / -1) is the way distance_m counts; each measurement is
+/// placed in the world by its own stamp (direction * trolley_x_m +
+/// distance_m: where the obstacle was when that scan was taken), so scans of
+/// different ages compare where the obstacle stood, not where the trolley
+/// happened to be. The nearest present one wins. Among those within
+/// `same_object_m` of it (the same object seen by another scanner, from
+/// another place or at another time) the one with the newest stamp is taken:
+/// every new scan of the nearest object reaches the tracker, and a scanner
+/// whose newest scan is old (a longer period, latency, frozen until its
+/// monitor trips) never masks a newer one of the same object (the tracker
+/// takes a stamp once: nearest-wins alone would leave it coasting on the old
+/// stamp). An object farther than `same_object_m` behind the nearest never
+/// replaces it, so the track does not jump between objects. Non-finite
+/// measurements are ignored. None present: present = false.
+ObstacleMeasurement fuse_measurements(const ObstacleMeasurement* measurements, std::size_t count,
+                                      double direction, double same_object_m);
 
 }  // namespace craned::safety

@@ -138,6 +138,8 @@ class ControlLoop {
   /// A RESET re-arms a stopped drive once |v| <= this x the rest velocity
   /// (its own ramp is over; the payload may still swing).
   static constexpr double kRearmSpeedFactor = 10.0;
+  /// The start-up GOTO waits at most this long for a scan of every scanner.
+  static constexpr double kStartupScanWaitS = 1.0;
   const DelayCompensator& compensator() const { return estimator_.compensator(); }
   const StateEstimator& estimator() const { return estimator_; }
   safety::Mode mode() const { return last_mode_; }
@@ -211,6 +213,7 @@ class ControlLoop {
     std::array<std::uint64_t, safety::kSides> coverage{};                // its masks
   };
   std::vector<ScannerState> scanners_;
+  std::vector<safety::ObstacleMeasurement> fuse_buffer_;  // one per scanner (sized at start-up)
   bool have_scan_ = false;  // some scanner has delivered a scan
   bool all_scanners_tripped() const;
   bool have_target_ = false;

@@ -25,7 +25,9 @@
 //                    anything (the CSV then prints nan), or kAlways
 //
 // Adding a field: one line here (and, for a `dds` field, the same member at
-// the same place in craned.idl's State).
+// the same place in craned.idl's State). New fields go at the end (the
+// per-side perception fields did): State is @appendable, so an older reader
+// still reads a newer writer's samples, and CSV readers by column keep working.
 //
 // Threads: any (constants and templates only).
 #pragma once
@@ -85,7 +87,23 @@
   X(f64, true_x_m, "m", local, 6, has_truth, "simulated world: true trolley position")           \
   X(f64, true_v_mps, "m/s", local, 6, has_truth, "simulated world: true trolley velocity")       \
   X(f64, true_theta_rad, "rad", local, 6, has_truth, "simulated world: true swing angle")       \
-  X(f64, true_theta_dot_radps, "rad/s", local, 6, has_truth, "simulated world: true swing rate")
+  X(f64, true_theta_dot_radps, "rad/s", local, 6, has_truth, "simulated world: true swing rate") \
+  X(u32, obstacle_side, "", dds, 0, kAlways,                                                     \
+    "which corridor the obstacle_* fields show: 0 towards +x, 1 towards -x (the one that brakes the crane, else the direction of travel)") \
+  X(boolean, plus_x_covered, "", dds, 0, kAlways,                                                \
+    "some usable scanner covers the corridor towards +x out to the look-ahead")                 \
+  X(boolean, plus_x_obstacle_present, "", dds, 0, kAlways, "an obstacle is tracked in the corridor towards +x") \
+  X(f64, plus_x_obstacle_distance_m, "m", dds, 4, plus_x_obstacle_present,                       \
+    "its filtered distance from x to its nearest point, along +x")                              \
+  X(f64, plus_x_obstacle_velocity_mps, "m/s", dds, 4, plus_x_obstacle_present,                   \
+    "its filtered velocity, world frame (+x positive)")                                         \
+  X(boolean, minus_x_covered, "", dds, 0, kAlways,                                               \
+    "some usable scanner covers the corridor towards -x out to the look-ahead")                 \
+  X(boolean, minus_x_obstacle_present, "", dds, 0, kAlways, "an obstacle is tracked in the corridor towards -x") \
+  X(f64, minus_x_obstacle_distance_m, "m", dds, 4, minus_x_obstacle_present,                     \
+    "its filtered distance from x to its nearest point, along -x")                              \
+  X(f64, minus_x_obstacle_velocity_mps, "m/s", dds, 4, minus_x_obstacle_present,                 \
+    "its filtered velocity, world frame (+x positive)")
 // clang-format on
 
 // The C++ type of each `type` token (Mode: the struct's own mode type).

@@ -64,6 +64,8 @@
 //   min_cluster_points: 3
 //   min_object_width_m: 0.2  # the smallest object to protect (a person's leg, seen from the side)
 //   max_blind_fraction: 0.2  # of the corridor's beams, before the scan is degraded
+//   fusion_tolerance_m: 0.05 # several scanners: two nearest points closer than this along the
+//                            # rail are the same object (craned::safety::fuse_measurements)
 //
 // Threads: construction at start-up (sizes every buffer); detect() is RT
 // (allocation-free, no logging).
@@ -97,6 +99,7 @@ struct ObstacleDetectorConfig {
   int min_cluster_points = 3;
   double min_object_width_m = 0.2;
   double max_blind_fraction = 0.2;
+  double fusion_tolerance_m = 0.05;
 };
 
 /// Reads the perception mapping (strict; calls finish(); `mount` is left at
