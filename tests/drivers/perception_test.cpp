@@ -239,6 +239,66 @@ TEST(ObstacleDetector, UsesTheScannersMountingPose) {
   EXPECT_NEAR(m.distance_m, 1.5, 0.005);
 }
 
+// Off the trolley's axis and turned: the person is found at the right place
+// in crane coordinates, and coverage follows the field of view. From (0.2,
+// 0.5) turned by -0.3 rad, the +-90 deg field ends at -107 deg: the
+// corridor's near corner (s = 0.09, y = +0.19) lies at -109.5 deg, outside
+// it (that one sample point only); from (-0.2, 0.5) every point is inside.
+TEST(ObstacleDetector, AnOffsetTurnedScannerFindsThePersonAndCoversOnlyWhatItSees) {
+  const std::string world = std::string(kHall) + "obstacles:\n" + person(2.2, 0.05);
+  const drivers::ScannerMount ahead_right{0.2, 0.5, -0.3};
+  const RangeScan s = take_scan(world, kFront, 0, ahead_right);
+  auto d = detector("look_ahead_m: 4", ahead_right);
+  const ObstacleDetection m = d.detect(s, 0.0, +1);
+  ASSERT_TRUE(m.present);
+  // The circle's nearest point: its front, x = 2.2 - 0.2 at y = 0.05.
+  EXPECT_NEAR(m.distance_m, 2.0, 0.01);
+  EXPECT_FALSE(m.degraded);
+  const std::uint64_t near_corner = std::uint64_t{1} << (2 * kCoverageStations + 0);
+  EXPECT_EQ(m.coverage_mask, kCoverageFull & ~near_corner);
+  EXPECT_FALSE(ObstacleDetector::covered(m.coverage_mask));
+  const drivers::ScannerMount behind_right{-0.2, 0.5, -0.3};
+  const ObstacleDetection b =
+      detector("look_ahead_m: 4", behind_right).detect(take_scan(world, kFront, 0, behind_right),
+                                                       0.0, +1);
+  ASSERT_TRUE(b.present);
+  EXPECT_NEAR(b.distance_m, 2.0, 0.01);
+  EXPECT_TRUE(ObstacleDetector::covered(b.coverage_mask));
+  // Two such scanners together: the OR of their masks covers.
+  EXPECT_TRUE(ObstacleDetector::covered(m.coverage_mask | b.coverage_mask));
+}
+
+// A column beside the corridor, between an off-axis scanner and the
+// corridor, stops the beams before they reach it: they are blind, the scan
+// is degraded and covers nothing (never "clear"); without the column the
+// same scanner covers. A person in the corridor it cannot see is not
+// reported by it, so another scanner must cover (the loop ORs the masks of
+// usable scans only).
+TEST(ObstacleDetector, ABodyBlockingPartOfTheFieldOfViewRemovesItsCoverage) {
+  const drivers::ScannerMount side{0.0, 0.6, 0.0};
+  const std::string column = "  - {shape: circle, x_m: 0.5, y_m: 0.45, width_m: 0.2}\n";
+  const std::string open = std::string(kHall) + "obstacles:\n" + person(3.0, 0.0);
+  const std::string blocked = open + column;
+  auto d = detector("look_ahead_m: 4", side);
+  const ObstacleDetection free_view = d.detect(take_scan(open, kFront, 0, side), 0.0, +1);
+  EXPECT_FALSE(free_view.degraded);
+  EXPECT_TRUE(ObstacleDetector::covered(free_view.coverage_mask));
+  EXPECT_TRUE(free_view.present);
+  const ObstacleDetection hidden = d.detect(take_scan(blocked, kFront, 0, side), 0.0, +1);
+  EXPECT_GT(hidden.blind_beams, 0);
+  EXPECT_TRUE(hidden.degraded) << hidden.blind_beams << " of " << hidden.corridor_beams
+                               << " corridor beams blind";
+  EXPECT_EQ(hidden.coverage_mask, 0u);
+  // The same column seen from the rail axis is beside the corridor and
+  // blocks nothing of it.
+  const ObstacleDetection axis =
+      detector("look_ahead_m: 4").detect(take_scan(blocked, kFront), 0.0, +1);
+  EXPECT_FALSE(axis.degraded);
+  EXPECT_TRUE(ObstacleDetector::covered(axis.coverage_mask));
+  ASSERT_TRUE(axis.present);
+  EXPECT_NEAR(axis.distance_m, 2.8, 0.01);
+}
+
 TEST(ObstacleDetector, ReportsTheNearestObjectInTheCorridorOnly) {
   const std::string world = std::string(kHall) + "obstacles:\n" + person(3.0, 0.05) +
                             person(2.0, -0.1, 0.3) +
@@ -277,6 +337,7 @@ TEST(ObstacleDetectorConfig, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("look_ahead: 5"), "look_ahead");
   EXPECT_EQ(key_of("min_cluster_points: 0"), "min_cluster_points");
   EXPECT_EQ(key_of("max_blind_fraction: 1.5"), "max_blind_fraction");
+  EXPECT_EQ(key_of("fusion_tolerance_m: -0.1"), "fusion_tolerance_m");
   EXPECT_EQ(key_of("look_ahead_m: 5\nlateral_margin_m: 0.2"), "(no error)");
   // The mounting pose is the scanner's (drivers.range_scanners[i].mount), never perception's.
   for (const char* key : drivers::kScannerMountKeys) {
