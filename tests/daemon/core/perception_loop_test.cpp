@@ -85,6 +85,15 @@ double payload_max_x(LoopRig& rig) {
   return s(kX) + rig.config().crane.rope_length_m * std::sin(s(kTheta)) + kHalfPayload;
 }
 
+/// A seed chosen at run time (printed; CRANED_TEST_SEED reruns it).
+unsigned run_time_seed() {
+  const char* env = std::getenv("CRANED_TEST_SEED");
+  const unsigned seed =
+      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
+  std::printf("seed %u (CRANED_TEST_SEED=%u reruns it)\n", seed, seed);
+  return seed;
+}
+
 bool holding_at_rest(const CycleRecord& r) { return r.mode == Mode::kHolding && r.at_rest; }
 
 // ------------------------------------------------------------ reverse travel
@@ -338,11 +347,7 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
 // gaps and range noise (the tracker's range_noise_m set to it, as an
 // integrator configures the scanner's noise).
 TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding) {
-  const char* env = std::getenv("CRANED_TEST_SEED");
-  const unsigned seed =
-      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
-  std::printf("seed %u (CRANED_TEST_SEED)\n", seed);
-  std::mt19937 rng(seed);
+  std::mt19937 rng(run_time_seed());
   auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
   for (int trial = 0; trial < 3; ++trial) {
     const bool circle = rng() % 2 == 0;
@@ -447,11 +452,7 @@ void two_forward_scanners(YAML::Node& root, double period2_s, double y2_m) {
 }  // namespace
 
 TEST(Perception, TwoScannersWithOffsetStampsSeeingTheSamePersonGiveOneSteadyTrack) {
-  const char* env = std::getenv("CRANED_TEST_SEED");
-  const unsigned seed =
-      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
-  std::printf("seed %u (CRANED_TEST_SEED)\n", seed);
-  std::mt19937 rng(seed);
+  std::mt19937 rng(run_time_seed());
   auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
   for (int trial = 0; trial < 4; ++trial) {
     const double period2 = uniform(0.025, 0.07), y2 = uniform(-0.3, 0.3);
