@@ -85,6 +85,15 @@ double payload_max_x(LoopRig& rig) {
   return s(kX) + rig.config().crane.rope_length_m * std::sin(s(kTheta)) + kHalfPayload;
 }
 
+/// A seed chosen at run time (printed; CRANED_TEST_SEED reruns it).
+unsigned run_time_seed() {
+  const char* env = std::getenv("CRANED_TEST_SEED");
+  const unsigned seed =
+      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
+  std::printf("seed %u (CRANED_TEST_SEED=%u reruns it)\n", seed, seed);
+  return seed;
+}
+
 bool holding_at_rest(const CycleRecord& r) { return r.mode == Mode::kHolding && r.at_rest; }
 
 // ------------------------------------------------------------ reverse travel
@@ -113,6 +122,18 @@ TEST(Perception, ReverseTravelTowardsABoxBrakesInTimeAndHolds) {
   EXPECT_LT(rig.truth()(kX), 2.0 - 0.3) << "it did travel";
   EXPECT_TRUE(r.obstacle_present);
   EXPECT_NEAR(r.obstacle_distance_m, r.x_m - 0.8, 0.02);  // along -x
+  // The per-side fields of the cycle record (CSV, DDS State, MCAP): the
+  // obstacle is the -x corridor's, both corridors covered, +x clear.
+  EXPECT_EQ(r.obstacle_side, 1u);
+  EXPECT_TRUE(r.minus_x_obstacle_present);
+  EXPECT_EQ(r.minus_x_obstacle_distance_m, r.obstacle_distance_m);
+  EXPECT_EQ(r.minus_x_obstacle_velocity_mps, r.obstacle_velocity_mps);
+  EXPECT_TRUE(r.minus_x_covered);
+  EXPECT_TRUE(r.plus_x_covered);
+  EXPECT_FALSE(r.plus_x_obstacle_present);
+  const dds::StateRecord& s = rig.states().back();
+  EXPECT_TRUE(s.minus_x_obstacle_present);
+  EXPECT_EQ(s.minus_x_obstacle_distance_m, r.minus_x_obstacle_distance_m);
   std::printf("reverse: holds with the payload %.3f m before the box\n", closest_m);
   record_fault_row("obstacle in the way of reverse (-x) travel",
                    "rear scanner: the -x corridor, watched as the side of the target",
@@ -205,6 +226,8 @@ TEST(Perception, AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredW
   EXPECT_TRUE(event);
   ASSERT_TRUE(rig.step_until(holding_at_rest, 400));
   for (const CycleRecord& r : rig.records()) EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+  EXPECT_FALSE(rig.records().back().minus_x_covered) << "the record says which side is blind";
+  EXPECT_TRUE(rig.records().back().plus_x_covered);
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.0)));
   rig.step();
   bool applied = true;
@@ -311,6 +334,175 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
     std::printf("trial %d: %s face %.2f m, noise %.4f m: hold 60 s, |v| <= %.4f m/s "
                 "(sigma_v %.4f), mean %+.5f m/s\n",
                 trial, b.circle ? "circle" : "box", face, noise, worst_v, sigma_v, sum_v / 1200.0);
+  }
+}
+
+// ------------------------------------------------------------ reappearance
+// A standing person who is unseen for a while (occluded: the box leaves the
+// world and an identical one comes back at the same place) and seen again
+// is not read as moving: not while the crane holds in front of them (with
+// auto_resume on: the gaps are shorter than clear_time_s, so it never
+// restarts), and not while the crane still travels towards them. Run-time
+// seed (printed; CRANED_TEST_SEED reruns it), random sizes, shapes, places,
+// gaps and range noise (the tracker's range_noise_m set to it, as an
+// integrator configures the scanner's noise).
+TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding) {
+  std::mt19937 rng(run_time_seed());
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  for (int trial = 0; trial < 3; ++trial) {
+    const bool circle = rng() % 2 == 0;
+    const double width = uniform(0.2, 0.6), length = uniform(0.2, 0.6), y = uniform(-0.1, 0.1);
+    const double face = uniform(1.6, 2.6);
+    const double centre = face + 0.5 * (circle ? width : length);
+    const double noise = uniform(0.001, 0.006);
+    // Gaps: one while travelling (at 0.6-1.2 s), then six while holding.
+    std::vector<std::pair<double, double>> gaps;
+    gaps.emplace_back(uniform(0.6, 1.2), uniform(0.3, 0.8));
+    double t_gap = 14.0;
+    for (int g = 0; g < 6; ++g) {
+      gaps.emplace_back(t_gap, uniform(0.3, 1.5));
+      t_gap += 3.0;
+    }
+    std::vector<Box> boxes;
+    double appear = 0.0;
+    for (const auto& [from, len] : gaps) {
+      boxes.push_back(Box{centre, y, length, width, circle, appear, from});
+      appear = from + len;
+    }
+    boxes.push_back(Box{centre, y, length, width, circle, appear, -1.0});
+    LoopRig rig([&](YAML::Node& root) {
+      set_world(root, 0.0, boxes);
+      startup_goto(root, 2.9);
+      root["supervisor"]["auto_resume"] = true;
+      for (YAML::Node s : root["drivers"]["range_scanners"]) {
+        s["parameters"]["range_noise_std_m"] = noise;
+        s["parameters"]["seed"] = static_cast<int>(rng() % 1000);
+      }
+      root["safe_distance"]["tracker"]["range_noise_m"] = noise;
+    });
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + (circle ? "circle" : "box") +
+                 " face " + std::to_string(face) + " m, y " + std::to_string(y) + ", noise " +
+                 std::to_string(noise) + ", first gap " + std::to_string(gaps[0].first) + " s");
+    const safety::TrackerSettings& k = rig.config().safety.safe_distance.tracker;
+    // The filter's largest steady velocity noise (obstacle_tracker_test.cpp)
+    // at the scanner's 25 Hz, with the margin of a seed-independent test.
+    constexpr double kScan = 0.04, kNSteady = 8.0;
+    const double ls = noise * std::sqrt(12.0 * (kNSteady - 1.0) / (kNSteady * (kNSteady + 1.0))) /
+                      ((kNSteady - 1.0) * kScan);
+    const double ab = noise / kScan *
+                      std::sqrt(2.0 * k.beta * k.beta / (k.alpha * (4.0 - 2.0 * k.alpha - k.beta)));
+    const double bound = 6.0 * std::max(ls, ab) + 0.005;
+    double worst_travel = 0.0, worst_hold = 0.0;
+    int seen_after_gaps = 0, restarts_while_holding = 0;
+    bool holding = false;
+    for (int i = 0; i < 720; ++i) {  // 36 s
+      rig.step();
+      const CycleRecord& r = rig.records().back();
+      EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+      holding |= holding_at_rest(r);
+      if (holding) {
+        restarts_while_holding += r.mode == Mode::kMoving;
+      }
+      if (!r.obstacle_present || r.mode == Mode::kBraking) continue;
+      bool after_gap = false;
+      for (const auto& [from, len] : gaps) after_gap |= r.t_s >= from + len && r.t_s < from + len + 1.0;
+      if (!after_gap) continue;
+      ++seen_after_gaps;
+      double& worst = holding ? worst_hold : worst_travel;
+      worst = std::max(worst, std::abs(r.obstacle_velocity_mps));
+    }
+    EXPECT_TRUE(holding);
+    EXPECT_EQ(restarts_while_holding, 0) << "a gap shorter than clear_time_s restarted the crane";
+    EXPECT_GT(seen_after_gaps, 40);
+    EXPECT_LT(worst_travel, bound) << "travelling: the reappearing person seemed to walk";
+    EXPECT_LT(worst_hold, bound) << "holding: the reappearing person seemed to walk";
+    EXPECT_LT(payload_max_x(rig), face);
+    std::printf("trial %d: %s face %.2f m, noise %.4f m: after a gap |v| <= %.4f m/s travelling, "
+                "%.4f m/s holding (bound %.4f)\n",
+                trial, circle ? "circle" : "box", face, noise, worst_travel, worst_hold, bound);
+  }
+  record_fault_row("a standing person unseen for a while (occluded, out of range, dropped scans) "
+                   "and seen again",
+                   "the track restarts; its velocity is reported only when significant against "
+                   "the noise until the filter has settled (tracker.range_noise_m)",
+                   "no false approach/recession: the zone is that of a standing person",
+                   "unchanged (travel, or HOLDING; a gap shorter than clear_time_s never resumes)",
+                   "Perception.AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding");
+}
+
+// ------------------------------------------------------------ fusion
+// Two scanners look ahead (+x) from different mounts at different periods,
+// so their scans carry different stamps and see the person from different
+// places; a third looks back. The person ahead is one track: seen in every
+// cycle from the first detection, never restarted or gated, at the true
+// distance; and when the scanner with the nearer view freezes (repeats its
+// last scan until its monitor trips) the other one's newer scans carry the
+// track on.
+namespace {
+void two_forward_scanners(YAML::Node& root, double period2_s, double y2_m) {
+  YAML::Node second = YAML::Clone(root["drivers"]["range_scanners"][0]);
+  second["name"] = "front-2";
+  second["mount"]["x_offset_m"] = 0.12;
+  second["mount"]["y_offset_m"] = y2_m;
+  second["mount"]["yaw_rad"] = -0.15 * (y2_m > 0.0 ? 1.0 : -1.0);
+  second["parameters"]["scan_period_s"] = period2_s;
+  second["parameters"]["seed"] = 11;
+  root["drivers"]["range_scanners"].push_back(second);
+}
+}  // namespace
+
+TEST(Perception, TwoScannersWithOffsetStampsSeeingTheSamePersonGiveOneSteadyTrack) {
+  std::mt19937 rng(run_time_seed());
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  for (int trial = 0; trial < 4; ++trial) {
+    const double period2 = uniform(0.025, 0.07), y2 = uniform(-0.3, 0.3);
+    const double face = uniform(1.4, 2.6), width = uniform(0.25, 0.5);
+    const bool freeze = trial % 2 == 1;
+    LoopRig rig([&](YAML::Node& root) {
+      set_world(root, 0.0, {Box{face + 0.2, uniform(-0.05, 0.05), 0.4, width}});
+      startup_goto(root, 2.9);
+      two_forward_scanners(root, period2, y2);
+      root["drivers"]["range_scanners"][0]["parameters"]["latency_s"] = uniform(0.0, 0.03);
+    });
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": period2 " + std::to_string(period2) +
+                 " y2 " + std::to_string(y2) + " face " + std::to_string(face) +
+                 (freeze ? " (front freezes)" : ""));
+    ASSERT_EQ(rig.system().range_scanners.size(), 3u);
+    bool seen = false, frozen = false;
+    int gated = 0, absent = 0, cycles = 0;
+    double worst_error = 0.0, worst_v = 0.0, last_d = 0.0;
+    int held_cycles = 0;
+    for (int i = 0; i < 1000 && held_cycles < 100; ++i) {
+      rig.step();
+      const CycleRecord& r = rig.records().back();
+      EXPECT_EQ(r.fault_flags, 0u) << "t=" << r.t_s;
+      held_cycles += r.mode == Mode::kHolding;
+      if (freeze && !frozen && seen && r.t_s > 1.0) {
+        rig.lidar(0).inject_fault(drivers::sim::SensorFault::kStale);
+        frozen = true;
+      }
+      if (!seen && r.obstacle_present) seen = true;
+      if (!seen) continue;
+      ++cycles;
+      absent += !r.obstacle_present;
+      gated += r.obstacle_gated;
+      if (!r.obstacle_present) continue;
+      worst_error = std::max(worst_error, std::abs(r.obstacle_distance_m - (face - r.true_x_m)));
+      if (r.mode == Mode::kHolding) worst_v = std::max(worst_v, std::abs(r.obstacle_velocity_mps));
+      if (cycles > 1) {
+        EXPECT_LT(std::abs(r.obstacle_distance_m - last_d), 0.3 * 0.05 + 0.02) << "t=" << r.t_s;
+      }
+      last_d = r.obstacle_distance_m;
+    }
+    ASSERT_TRUE(seen);
+    EXPECT_EQ(rig.records().back().mode, Mode::kHolding);
+    EXPECT_EQ(absent, 0) << "cycles without the person";
+    EXPECT_EQ(gated, 0) << "cycles whose fused measurement was rejected as a jump";
+    EXPECT_LT(worst_error, 0.03) << "the fused distance against the truth";
+    EXPECT_LT(worst_v, 0.05) << "the standing person seemed to move";
+    EXPECT_LT(payload_max_x(rig), face);
+    std::printf("trial %d: period2 %.3f s y2 %+.2f m%s: worst distance error %.4f m, |v| %.4f m/s\n",
+                trial, period2, y2, freeze ? " front frozen" : "", worst_error, worst_v);
   }
 }
 
