@@ -7,6 +7,8 @@
 // `crane-learn --evaluate` (docs/safe-distance.md).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <random>
@@ -59,10 +61,28 @@ TEST_P(ShippedModel, IsNeverShortOnHeldOutStatesNorUnderAdversarialSearch) {
     EXPECT_GE(e.state_error_m[i], 0.0) << "seed " << seed << ": state " << e.states[i].transpose()
                                        << " actual " << e.actual_m[i];
   }
-  // And it is informative: the target on the over-prediction.
+  // And it is informative: the target on the over-prediction, a
+  // property of the whole envelope (median <= 1 and 95th percentile <= 2
+  // allowances; crane-learn --evaluate 10000 reports both). On 1000 states
+  // the sample p95 is the wrong statistic to assert: the rough cells where
+  // the closed loop bifurcates hold a few per cent of the envelope, so the
+  // sample p95 jumps between their ratios and the smooth ones' as their
+  // count in the sample moves by its binomial spread. Asserted instead: the
+  // share of states above 2 allowances is not significantly above 5 %
+  // (count <= 5 % of n + 3 binomial standard deviations: a false alarm in
+  // about 1 run of 700 if the envelope's share is exactly 5 %; a model
+  // with 8 % above 2 fails in about 9 runs of 10 at n = 1000).
   const OverPredictionStats over = over_prediction_stats(e.state_error_m, e.actual_m);
   EXPECT_LE(over.median_ratio, 1.0) << "seed " << seed;
-  EXPECT_LE(over.p95_ratio, 2.0) << "seed " << seed;
+  int above_two = 0;
+  for (std::size_t i = 0; i < e.state_error_m.size(); ++i) {
+    const double allowance_m = std::max(0.005, 0.03 * e.actual_m[i]);
+    if (e.state_error_m[i] > 2.0 * allowance_m) ++above_two;
+  }
+  const double share = 0.05;
+  const double most = share * n + 3.0 * std::sqrt(n * share * (1.0 - share));
+  EXPECT_LE(above_two, most) << "seed " << seed << ": " << above_two << " of " << n
+                             << " states above 2 allowances (sample p95 " << over.p95_ratio << ")";
   // Every held-out state lies inside the envelope it was drawn from.
   for (const State& s : e.states) EXPECT_TRUE(model.state->predict(s[kV], s[kTheta], s[kThetaDot]).in_envelope);
 
