@@ -41,7 +41,10 @@ grep -q "domain_id: $domain" "$tmp/craned.yaml" || fail "could not set the DDS d
 craned_pid=$!
 
 dds="--domain $domain --dds-config $tmp/cyclonedds.xml --crane-id crane-1"
-tmux -L "$sock" -f /dev/null new-session -d -s mon -x 80 -y 24 "$monitor $dds"
+# Through sh, which writes the monitor's exit status to a file: tmux 3.3a
+# sometimes marks the pane dead without recording #{pane_dead_status}.
+tmux -L "$sock" -f /dev/null new-session -d -s mon -x 80 -y 24 \
+  "sh -c '$monitor $dds; echo \$? > $tmp/monitor.exit'"
 tmux -L "$sock" set-option -t mon remain-on-exit on >/dev/null
 
 # Polls the screen until it contains $1 (at most $2 s).
@@ -80,7 +83,8 @@ for ((i = 0; i < 50; i++)); do
   sleep 0.1
 done
 [ "$(tmux -L "$sock" display-message -p -t mon '#{pane_dead}')" = 1 ] || fail "q did not quit"
-[ "$(tmux -L "$sock" display-message -p -t mon '#{pane_dead_status}')" = 0 ] || fail "q: exit status not 0"
+[ -s "$tmp/monitor.exit" ] || fail "q: crane-monitor's exit status was not recorded"
+[ "$(cat "$tmp/monitor.exit")" = 0 ] || fail "q: exit status $(cat "$tmp/monitor.exit"), not 0"
 
 # --json with --field and --rate, for 3 s.
 set +e
