@@ -18,8 +18,11 @@ craned_unit_test(daemon_control_loop_test
 craned_unit_test(daemon_control_loop_fault_test
   SOURCES control_loop_fault_test.cpp
   LIBS craned_daemon_core)
+# A check of the doc, not of the code: the sanitizer build runs the same tests
+# one by one, and the three binaries in one process outlast any sane timeout
+# there, so it is registered in the plain build only.
 find_program(CRANED_PYTHON3 python3)
-if(CRANED_PYTHON3 AND TARGET daemon_control_loop_fault_test)
+if(CRANED_PYTHON3 AND TARGET daemon_control_loop_fault_test AND NOT CRANED_SANITIZE)
   add_test(NAME fault_matrix_matches_the_tests
            COMMAND ${CRANED_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/fault-matrix --check
                    --build-dir ${PROJECT_BINARY_DIR})
