@@ -17,6 +17,15 @@ if(CRANED_PYTHON3)
   set_tests_properties(figures_blocks_have_their_places PROPERTIES LABELS unit)
 endif()
 
+# Every C++ source is formatted by .clang-format (clang-format 14, tools/deps
+# installs it; tools/format-check --fix reformats).
+find_program(CRANED_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(CRANED_CLANG_FORMAT)
+  add_test(NAME clang_format
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tools/format-check ${CRANED_CLANG_FORMAT})
+  set_tests_properties(clang_format PROPERTIES LABELS unit)
+endif()
+
 # crane-monitor's live view: the layout at several terminal sizes (unit), and
 # the ncurses program under tmux against a running craned (integration: DDS
 # domain 210, under the integration lock like every DDS test).
