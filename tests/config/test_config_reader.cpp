@@ -24,7 +24,8 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 TEST(ConfigReader, ReadsValuesOfEachType) {
-  auto r = MapReader::from_string("a: 1.5\nb: 7\nc: true\nd: hello\ne: [1, 2, 3]\nf: {g: 2}\n", "t.yaml");
+  auto r = MapReader::from_string("a: 1.5\nb: 7\nc: true\nd: hello\ne: [1, 2, 3]\nf: {g: 2}\n",
+                                  "t.yaml");
   EXPECT_DOUBLE_EQ(r.number("a"), 1.5);
   EXPECT_EQ(r.integer("b", 0, 10), 7);
   EXPECT_TRUE(r.boolean("c"));
@@ -88,7 +89,9 @@ TEST(ConfigReader, OutOfRangeAndNonFinite) {
 
 TEST(ConfigReader, ChoiceListsTheAlternatives) {
   auto r = MapReader::from_string("kind: fancy\n", "t.yaml");
-  EXPECT_THAT(error_of([&] { r.choice("kind", {"mpc", "ua"}); }),
+  EXPECT_THAT(error_of([&] {
+                r.choice("kind", {"mpc", "ua"});
+              }),
               HasSubstr("must be one of mpc, ua, got 'fancy'"));
 }
 
@@ -129,7 +132,8 @@ TEST(ConfigReader, ATemplatePlaceholderIsRefusedNamingEveryOne) {
       "list: [1, FILL-IN]\n";
   const std::string e = error_of([&] { MapReader::from_string(text, "/etc/craned/crane.yaml"); });
   EXPECT_THAT(e, HasSubstr("3 values are not filled in"));
-  EXPECT_THAT(e, HasSubstr("/etc/craned/crane.yaml:2: crane.trolley_mass_kg: not filled in (FILL-IN)"));
+  EXPECT_THAT(
+      e, HasSubstr("/etc/craned/crane.yaml:2: crane.trolley_mass_kg: not filled in (FILL-IN)"));
   EXPECT_THAT(e, HasSubstr("/etc/craned/crane.yaml:7: drivers.trolley_drive.parameters.interface: "
                            "not filled in (FILL-IN the drive's CAN interface)"));
   EXPECT_THAT(e, HasSubstr("/etc/craned/crane.yaml:8: list[1]: not filled in"));

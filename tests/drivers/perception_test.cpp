@@ -258,9 +258,8 @@ TEST(ObstacleDetector, AnOffsetTurnedScannerFindsThePersonAndCoversOnlyWhatItSee
   EXPECT_EQ(m.coverage_mask, kCoverageFull & ~near_corner);
   EXPECT_FALSE(ObstacleDetector::covered(m.coverage_mask));
   const drivers::ScannerMount behind_right{-0.2, 0.5, -0.3};
-  const ObstacleDetection b =
-      detector("look_ahead_m: 4", behind_right).detect(take_scan(world, kFront, 0, behind_right),
-                                                       0.0, +1);
+  const ObstacleDetection b = detector("look_ahead_m: 4", behind_right)
+                                  .detect(take_scan(world, kFront, 0, behind_right), 0.0, +1);
   ASSERT_TRUE(b.present);
   EXPECT_NEAR(b.distance_m, 2.0, 0.01);
   EXPECT_TRUE(ObstacleDetector::covered(b.coverage_mask));

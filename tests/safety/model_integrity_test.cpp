@@ -26,7 +26,9 @@ std::string read_text(const std::string& file) {
   return s.str();
 }
 
-std::string temp_file(const std::string& name) { return std::string(CRANED_BINARY_DIR) + "/" + name; }
+std::string temp_file(const std::string& name) {
+  return std::string(CRANED_BINARY_DIR) + "/" + name;
+}
 
 struct Shipped {
   const char* crane_file;
@@ -189,5 +191,6 @@ TEST(ModelIntegrity, TheCheckRefusesEveryScaleUpToNinetyPercent) {
       EXPECT_FALSE(refused) << "the model itself";
     }
   }
-  std::cout << "[ physics  ] largest refused scale factor (steps of 0.05): " << largest_refused << "\n";
+  std::cout << "[ physics  ] largest refused scale factor (steps of 0.05): " << largest_refused
+            << "\n";
 }

@@ -1,4 +1,6 @@
 // ObstacleTracker: alpha-beta filter with a gate.
+#include "craned/safety/obstacle_tracker.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,14 +9,14 @@
 #include <cstdlib>
 #include <random>
 
-#include "craned/safety/obstacle_tracker.hpp"
-
 using namespace craned::safety;
 
 namespace {
 constexpr double kT = 0.05;
 /// A measurement `d` ahead of the trolley, which stood at `x` at the stamp.
-ObstacleMeasurement at(double d, double stamp, double x = 0.0) { return {true, d, stamp, x}; }
+ObstacleMeasurement at(double d, double stamp, double x = 0.0) {
+  return {true, d, stamp, x};
+}
 }  // namespace
 
 TEST(ObstacleTracker, StationaryObstacleWithNoiseHasNearZeroVelocity) {
@@ -124,8 +126,12 @@ ObstacleEstimate brake_towards_a_standing_obstacle(bool extrapolate, double (*ag
   }
   return e;
 }
-double steady_100ms(int) { return 0.1; }
-double growing_staler(int k) { return 0.02 * k; }  // 80, 100, 120 ms
+double steady_100ms(int) {
+  return 0.1;
+}
+double growing_staler(int k) {
+  return 0.02 * k;
+}  // 80, 100, 120 ms
 }  // namespace
 
 TEST(ObstacleTracker, AnOldScanWhileTheTrolleyBrakesStaysWhereTheObstacleStands) {
@@ -149,8 +155,8 @@ TEST(ObstacleTracker, AnOldScanWhileTheTrolleyBrakesStaysWhereTheObstacleStands)
 namespace {
 unsigned run_time_seed() {
   const char* env = std::getenv("CRANED_TEST_SEED");
-  const unsigned seed =
-      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
+  const unsigned seed = env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10))
+                                       : std::random_device{}();
   std::printf("seed %u (rerun with CRANED_TEST_SEED=%u)\n", seed, seed);
   return seed;
 }
@@ -162,8 +168,8 @@ unsigned run_time_seed() {
 double steady_sigma_v(const TrackerSettings& s, double sigma, double T, int n_steady) {
   const double n = n_steady;
   const double ls = sigma * std::sqrt(12.0 * (n - 1.0) / (n * (n + 1.0))) / ((n - 1.0) * T);
-  const double ab = sigma / T *
-                    std::sqrt(2.0 * s.beta * s.beta / (s.alpha * (4.0 - 2.0 * s.alpha - s.beta)));
+  const double ab =
+      sigma / T * std::sqrt(2.0 * s.beta * s.beta / (s.alpha * (4.0 - 2.0 * s.alpha - s.beta)));
   return std::max(ls, ab);
 }
 }  // namespace
@@ -178,7 +184,9 @@ double steady_sigma_v(const TrackerSettings& s, double sigma, double T, int n_st
 // gap over a seed chosen at run time.
 TEST(ObstacleTracker, AStandingPersonWhoReappearsIsNotReadAsMoving) {
   std::mt19937 rng(run_time_seed());
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<>(lo, hi)(rng);
+  };
   constexpr double kCycle = 0.05;
   for (int trial = 0; trial < 40; ++trial) {
     TrackerSettings s;
@@ -196,10 +204,10 @@ TEST(ObstacleTracker, AStandingPersonWhoReappearsIsNotReadAsMoving) {
     int n_steady = 2;
     while (6.0 / (n_steady * (n_steady + 1.0)) > s.beta) ++n_steady;
     const double bound = 6.0 * steady_sigma_v(s, sigma, T, n_steady) + 0.002;
-    SCOPED_TRACE("trial " + std::to_string(trial) + ": sigma " + std::to_string(sigma) +
-                 " T " + std::to_string(T) + " latency " + std::to_string(latency) +
-                 " v " + std::to_string(v_trolley) + " gap " + std::to_string(gap_s) +
-                 " s kind " + std::to_string(gap_kind) + " drop " + std::to_string(drop));
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": sigma " + std::to_string(sigma) + " T " +
+                 std::to_string(T) + " latency " + std::to_string(latency) + " v " +
+                 std::to_string(v_trolley) + " gap " + std::to_string(gap_s) + " s kind " +
+                 std::to_string(gap_kind) + " drop " + std::to_string(drop));
     ObstacleMeasurement last{};
     double worst = 0.0, worst_after = 0.0;
     int restarts = 0, present_after = 0;
@@ -234,8 +242,8 @@ TEST(ObstacleTracker, AStandingPersonWhoReappearsIsNotReadAsMoving) {
     }
     EXPECT_GE(restarts, 2) << "the gap is longer than coast_time_s: the track restarts";
     EXPECT_GT(present_after, 0);
-    EXPECT_LT(worst, bound) << "a standing person seemed to walk (after the gap "
-                            << worst_after << " m/s)";
+    EXPECT_LT(worst, bound) << "a standing person seemed to walk (after the gap " << worst_after
+                            << " m/s)";
   }
 }
 
@@ -261,7 +269,9 @@ TEST(ObstacleTracker, APersonWalkingInIsReadAsWalkingFromTheFirstScans) {
     }
   }
   std::mt19937 rng(run_time_seed());
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<>(lo, hi)(rng);
+  };
   for (int trial = 0; trial < 40; ++trial) {
     TrackerSettings s;
     const double sigma = uniform(0.001, 0.01), T = uniform(0.03, 0.08);

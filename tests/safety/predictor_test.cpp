@@ -34,7 +34,9 @@ struct Shipped {
   const char* braking;
 };
 
-void PrintTo(const Shipped& s, std::ostream* os) { *os << s.model_file; }
+void PrintTo(const Shipped& s, std::ostream* os) {
+  *os << s.model_file;
+}
 
 class ShippedModel : public ::testing::TestWithParam<Shipped> {};
 
@@ -53,13 +55,13 @@ TEST_P(ShippedModel, IsNeverShortOnHeldOutStatesNorUnderAdversarialSearch) {
   // 1000: the 95th percentile of the target then rests on 50 states (on 300,
   // one seed in a few dozen put the larger crane's p95 just above 2).
   const int n = 1000;
-  const PredictorEvaluation e = evaluate_predictors(crane, *controllers, p.braking, model,
-                                                    model.state->envelope(), n, seed,
-                                                    BrakingRunSettings{}, 2);
+  const PredictorEvaluation e =
+      evaluate_predictors(crane, *controllers, p.braking, model, model.state->envelope(), n, seed,
+                          BrakingRunSettings{}, 2);
   ASSERT_EQ(e.state_error_m.size(), static_cast<std::size_t>(n));
   for (std::size_t i = 0; i < e.state_error_m.size(); ++i) {
-    EXPECT_GE(e.state_error_m[i], 0.0) << "seed " << seed << ": state " << e.states[i].transpose()
-                                       << " actual " << e.actual_m[i];
+    EXPECT_GE(e.state_error_m[i], 0.0)
+        << "seed " << seed << ": state " << e.states[i].transpose() << " actual " << e.actual_m[i];
   }
   // And it is informative: the target on the over-prediction, a
   // property of the whole envelope (median <= 1 and 95th percentile <= 2
@@ -84,7 +86,8 @@ TEST_P(ShippedModel, IsNeverShortOnHeldOutStatesNorUnderAdversarialSearch) {
   EXPECT_LE(above_two, most) << "seed " << seed << ": " << above_two << " of " << n
                              << " states above 2 allowances (sample p95 " << over.p95_ratio << ")";
   // Every held-out state lies inside the envelope it was drawn from.
-  for (const State& s : e.states) EXPECT_TRUE(model.state->predict(s[kV], s[kTheta], s[kThetaDot]).in_envelope);
+  for (const State& s : e.states)
+    EXPECT_TRUE(model.state->predict(s[kV], s[kTheta], s[kThetaDot]).in_envelope);
 
   const AdversarialResult adv =
       adversarial_search(crane, *controllers, p.braking, model, e, 3, 40, BrakingRunSettings{}, 2);
@@ -96,11 +99,11 @@ TEST_P(ShippedModel, IsNeverShortOnHeldOutStatesNorUnderAdversarialSearch) {
 
 INSTANTIATE_TEST_SUITE_P(
     Cranes, ShippedModel,
-    ::testing::Values(Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc", "optimal"},
-                      Shipped{"config/crane.yaml", "config/safe-distance-ua.yaml", "ua", "optimal"},
-                      Shipped{"config/crane.yaml", "config/safe-distance-fast.yaml", "fast", "optimal"},
-                      Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc",
-                              "optimal"}),
+    ::testing::Values(
+        Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc", "optimal"},
+        Shipped{"config/crane.yaml", "config/safe-distance-ua.yaml", "ua", "optimal"},
+        Shipped{"config/crane.yaml", "config/safe-distance-fast.yaml", "fast", "optimal"},
+        Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc", "optimal"}),
     [](const ::testing::TestParamInfo<Shipped>& shipped) {
       std::string name = shipped.param.model_file;
       name = name.substr(name.rfind('/') + 1);
@@ -112,7 +115,8 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(VelocityModel, MarginCoversEveryLearnedSample) {
-  const LearnedModel model = load_learned_model(test::source_path("config/safe-distance.yaml"), nullptr);
+  const LearnedModel model =
+      load_learned_model(test::source_path("config/safe-distance.yaml"), nullptr);
   ASSERT_GE(model.velocity.samples().size(), 12u);
   EXPECT_DOUBLE_EQ(model.velocity.samples().front().v_mps, 0.0);
   EXPECT_GE(model.velocity.samples().back().v_mps, 0.3 - 0.005);
@@ -126,11 +130,12 @@ TEST(VelocityModel, MarginCoversEveryLearnedSample) {
 // quotes the figure of the 10 000-state evaluation).
 TEST(VelocityModel, IsShortOnSwingingHeldOutStates) {
   const auto setup = test::paper_crane();
-  const LearnedModel model = load_learned_model(test::source_path("config/safe-distance.yaml"), nullptr);
+  const LearnedModel model =
+      load_learned_model(test::source_path("config/safe-distance.yaml"), nullptr);
   const std::uint64_t seed = run_time_seed();
-  const PredictorEvaluation e = evaluate_predictors(setup.crane, *setup.controllers, "optimal", model,
-                                                    model.state->envelope(), 200, seed,
-                                                    BrakingRunSettings{}, 2);
+  const PredictorEvaluation e =
+      evaluate_predictors(setup.crane, *setup.controllers, "optimal", model,
+                          model.state->envelope(), 200, seed, BrakingRunSettings{}, 2);
   const ErrorStats st = error_stats(e.velocity_error_m);
   EXPECT_GT(st.optimistic, 0) << "seed " << seed;
 }

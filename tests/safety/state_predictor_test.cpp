@@ -86,7 +86,8 @@ TEST(StatePredictor, InterpolatesExactlyAtNodesAndAddsTheCellMargin) {
     const std::size_t n = p.node_index(iv, 1, 1);
     EXPECT_NEAR(p.interpolate(s[kV], s[kTheta], s[kThetaDot]).reach_m, p.data().reach_m[n], 1e-12);
     const StatePrediction r = p.predict(s[kV], s[kTheta], s[kThetaDot]);
-    EXPECT_NEAR(r.reach_m, p.data().reach_m[n] + p.data().reach_margin_m[static_cast<std::size_t>(r.cell)],
+    EXPECT_NEAR(r.reach_m,
+                p.data().reach_m[n] + p.data().reach_margin_m[static_cast<std::size_t>(r.cell)],
                 1e-12);
   }
 }
@@ -178,10 +179,14 @@ TEST(StatePredictor, LearnedGridCoversItsCheckLatticeAndIgnoresTheThreadCount) {
   g.region_v = 2;
   g.region_theta = 1;
   g.region_omega = 1;
-  const auto make = [&]() { return make_braking_controller("optimal", setup.crane, *setup.controllers); };
+  const auto make = [&]() {
+    return make_braking_controller("optimal", setup.crane, *setup.controllers);
+  };
   StateLearnReport report;
-  const StatePredictor one = learn_state_predictor(make, setup.crane, env, g, BrakingRunSettings{}, 1, &report);
-  const StatePredictor two = learn_state_predictor(make, setup.crane, env, g, BrakingRunSettings{}, 2);
+  const StatePredictor one =
+      learn_state_predictor(make, setup.crane, env, g, BrakingRunSettings{}, 1, &report);
+  const StatePredictor two =
+      learn_state_predictor(make, setup.crane, env, g, BrakingRunSettings{}, 2);
   EXPECT_EQ(report.lattice_runs, 6 * 3 * 3);
   EXPECT_EQ(one.data().reach_m, two.data().reach_m);
   EXPECT_EQ(one.data().reach_margin_m, two.data().reach_margin_m);
@@ -194,8 +199,10 @@ TEST(StatePredictor, LearnedGridCoversItsCheckLatticeAndIgnoresTheThreadCount) {
     for (int b = 0; b < 3; ++b) {
       for (int c = 0; c < 3; ++c) {
         const State x = make_state(0.0, v, -0.01 + 0.01 * b, (-0.01 + 0.01 * c) / s);
-        const double actual = run_braking(*braking, plant, x, 0.0, BrakingRunSettings{}).sample.payload_reach_m;
-        EXPECT_GE(one.predict(x[kV], x[kTheta], x[kThetaDot]).reach_m, actual + g.reach_extra_m - 1e-8)
+        const double actual =
+            run_braking(*braking, plant, x, 0.0, BrakingRunSettings{}).sample.payload_reach_m;
+        EXPECT_GE(one.predict(x[kV], x[kTheta], x[kThetaDot]).reach_m,
+                  actual + g.reach_extra_m - 1e-8)
             << x.transpose();
       }
     }
@@ -205,7 +212,8 @@ TEST(StatePredictor, LearnedGridCoversItsCheckLatticeAndIgnoresTheThreadCount) {
     const double at_zero = one.predict(0.0, th, 0.0).reach_m;
     EXPECT_GE(at_zero, one.predict(-kZeroSpeedBandMps, th, 0.0).reach_m - 1e-7);
     EXPECT_GE(at_zero, one.predict(kZeroSpeedBandMps, th, 0.0).reach_m - 1e-7);
-    EXPECT_GE(at_zero + 1e-7, std::max(one.predict(-1e-4, th, 0.0).reach_m, one.predict(1e-4, th, 0.0).reach_m) -
-                                  0.001);
+    EXPECT_GE(
+        at_zero + 1e-7,
+        std::max(one.predict(-1e-4, th, 0.0).reach_m, one.predict(1e-4, th, 0.0).reach_m) - 0.001);
   }
 }

@@ -8,8 +8,8 @@
 
 #include "craned/controllers/factory.hpp"
 #include "craned/safety/learned_model.hpp"
-#include "craned/safety/safety_cycle.hpp"
 #include "craned/safety/offline/model_fitting.hpp"
+#include "craned/safety/safety_cycle.hpp"
 
 namespace craned::safety::test {
 

@@ -59,7 +59,8 @@ TEST(MonitorView, EveryLineFitsTheTerminalAtEverySize) {
   e.kind = craned_EVENT_BRAKE_DECISION;
   e.mode_from = craned_MODE_MOVING;
   e.mode_to = craned_MODE_BRAKING;
-  std::strcpy(e.reason, "obstacle at 0.50 m inside the danger zone of 0.55 m, and more text to cut");
+  std::strcpy(e.reason,
+              "obstacle at 0.50 m inside the danger zone of 0.55 m, and more text to cut");
   for (int i = 0; i < 60; ++i) m.add_event(e, "12:00:00");
   EXPECT_EQ(m.events.size(), ViewModel::kMaxEvents);
   for (const auto& [w, h] : {std::pair{80, 24}, {40, 12}, {60, 20}, {132, 43}, {200, 60}}) {

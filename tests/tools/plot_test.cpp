@@ -2,6 +2,8 @@
 // on every panel and in the legend, references drawn with their titles, the
 // legends outside the plotting area, NaN as gaps, and a real PNG from
 // gnuplot; a bad output path is an error naming the file.
+#include "craned/tools/plot.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -9,8 +11,6 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
-
-#include "craned/tools/plot.hpp"
 
 namespace craned::plotting {
 namespace {

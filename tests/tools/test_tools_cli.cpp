@@ -3,7 +3,7 @@
 // arguments a message naming the flag or value with a non-zero exit.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
+#include <sys/wait.h>
 #include <yaml-cpp/yaml.h>
 
 #include <array>
@@ -13,11 +13,10 @@
 #include <regex>
 #include <set>
 #include <string>
-#include <sys/wait.h>
 
 #include "craned/controllers/factory.hpp"
-#include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/json/json.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/safety/offline/stop_monitor.hpp"
 #include "craned/safety/safety_cycle.hpp"
 
@@ -95,7 +94,8 @@ TEST(CraneBrakeCli, BadArgumentsNameTheFlagAndFail) {
   const ToolRun bad_number = run("crane-brake --config config/crane.yaml --v0 fast");
   EXPECT_NE(bad_number.exit_code, 0);
   EXPECT_THAT(bad_number.out, ::testing::HasSubstr("v0"));
-  const ToolRun bad_kind = run("crane-brake --config config/crane.yaml --v0 0.2 --controller fancy");
+  const ToolRun bad_kind =
+      run("crane-brake --config config/crane.yaml --v0 0.2 --controller fancy");
   EXPECT_NE(bad_kind.exit_code, 0);
   EXPECT_THAT(bad_kind.out, ::testing::HasSubstr("fancy"));
   const ToolRun too_fast = run("crane-brake --config config/crane.yaml --v0 0.5");
@@ -129,7 +129,8 @@ TEST(CraneLimitCli, MovePrintsExactlyTheIssuesKeys) {
 
 TEST(CraneMoveCli, PrintsExactlyTheIssuesKeys) {
   for (const char* c : {"fast", "mpc", "ua"}) {
-    const ToolRun r = run(std::string("crane-move --config config/crane.yaml --distance 0.5 --controller ") + c);
+    const ToolRun r =
+        run(std::string("crane-move --config config/crane.yaml --distance 0.5 --controller ") + c);
     ASSERT_EQ(r.exit_code, 0) << r.out;
     EXPECT_EQ(top_level_keys(r.out),
               keys({"controller", "distance_m", "arrive_time_s", "max_swing_rad",
@@ -138,8 +139,8 @@ TEST(CraneMoveCli, PrintsExactlyTheIssuesKeys) {
     EXPECT_THAT(r.out, ::testing::HasSubstr(std::string("\"controller\": \"") + c + "\""));
     EXPECT_THAT(r.out, ::testing::Not(::testing::HasSubstr("\"arrive_time_s\": null"))) << r.out;
   }
-  const ToolRun moving = run(
-      "crane-move --config config/crane.yaml --distance -1 --v0 0.3 --theta0 0.015");
+  const ToolRun moving =
+      run("crane-move --config config/crane.yaml --distance -1 --v0 0.3 --theta0 0.015");
   ASSERT_EQ(moving.exit_code, 0) << moving.out;
 }
 
@@ -175,10 +176,9 @@ TEST(CraneBenchCli, ReferencePrintsExactlyTheIssuesKeys) {
 TEST(CraneScenarioCli, PaperScenarioSummaryHasExactlyTheIssuesKeys) {
   const ToolRun r = run("crane-scenario --scenario config/scenarios/paper-sim.yaml 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(top_level_keys(r.out),
-            keys({"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m",
-                  "min_clearance_m", "collision", "max_swing_rad", "max_swing_braking_rad",
-                  "stop_time_s"}))
+  EXPECT_EQ(top_level_keys(r.out), keys({"brake_time_s", "brake_velocity_mps", "zone_length_m",
+                                         "stop_position_m", "min_clearance_m", "collision",
+                                         "max_swing_rad", "max_swing_braking_rad", "stop_time_s"}))
       << r.out;
   EXPECT_THAT(r.out, ::testing::HasSubstr("\"collision\": false"));
   const ToolRun missing = run("crane-scenario --scenario /nonexistent.yaml");
@@ -189,8 +189,10 @@ TEST(CraneScenarioCli, PaperScenarioSummaryHasExactlyTheIssuesKeys) {
 TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   const std::string out = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_learned.yaml";
   // A small state grid keeps it short (the shipped grids take minutes).
-  const ToolRun r = run("crane-learn --config config/crane.yaml --dv 0.05 --grid-v 3 --grid-theta 2 "
-                        "--grid-omega 2 --json --out " + out + " 2>/dev/null");
+  const ToolRun r =
+      run("crane-learn --config config/crane.yaml --dv 0.05 --grid-v 3 --grid-theta 2 "
+          "--grid-omega 2 --json --out " +
+          out + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(top_level_keys(r.out),
             keys({"samples", "coefficients", "rms_m", "max_residual_m", "margin_m"}))
@@ -199,8 +201,8 @@ TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   const std::size_t first = r.out.find("\"samples\"");
   ASSERT_NE(first, std::string::npos);
   const std::string sample = r.out.substr(r.out.find('{', first));
-  EXPECT_EQ(top_level_keys(sample), keys({"v", "trolley_distance_m", "payload_reach_m",
-                                          "stop_time_s", "max_swing_rad"}))
+  EXPECT_EQ(top_level_keys(sample),
+            keys({"v", "trolley_distance_m", "payload_reach_m", "stop_time_s", "max_swing_rad"}))
       << sample.substr(0, 200);
   const ToolRun bad = run("crane-learn --config config/crane.yaml --normal fancy --out " + out);
   EXPECT_NE(bad.exit_code, 0);
@@ -210,21 +212,24 @@ TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
 // The evaluation's JSON keys (docs/safe-distance.md), and the seed chosen at
 // run time is printed when none is given.
 TEST(CraneLearnCli, EvaluateJsonHasTheDocumentedKeys) {
-  const ToolRun r = run("crane-learn --config config/crane.yaml --evaluate 20 --model "
-                        "config/safe-distance.yaml --adversarial-starts 1 --adversarial-evaluations 8");
+  const ToolRun r =
+      run("crane-learn --config config/crane.yaml --evaluate 20 --model "
+          "config/safe-distance.yaml --adversarial-starts 1 --adversarial-evaluations 8");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, ::testing::ContainsRegex("held-out states, seed [0-9]+"));
   const std::string json = r.out.substr(r.out.find("{\"states\""));
   EXPECT_EQ(top_level_keys(json),
-            keys({"states", "seed", "amplitude_max_rad", "v_max_mps", "normal", "braking", "envelope",
-                  "velocity", "state", "state_stop_time", "margin_use", "state_target", "adversarial",
-                  "physics_check"}))
+            keys({"states", "seed", "amplitude_max_rad", "v_max_mps", "normal", "braking",
+                  "envelope", "velocity", "state", "state_stop_time", "margin_use", "state_target",
+                  "adversarial", "physics_check"}))
       << json;
-  const ToolRun seeded = run("crane-learn --config config/crane.yaml --evaluate 5 --model "
-                             "config/safe-distance.yaml --seed 77 --adversarial-starts 0");
+  const ToolRun seeded =
+      run("crane-learn --config config/crane.yaml --evaluate 5 --model "
+          "config/safe-distance.yaml --seed 77 --adversarial-starts 0");
   EXPECT_THAT(seeded.out, ::testing::HasSubstr("\"seed\": 77"));
-  const ToolRun bad = run("crane-learn --config config/crane.yaml --evaluate 5 --model "
-                          "config/safe-distance.yaml --normal ua");
+  const ToolRun bad =
+      run("crane-learn --config config/crane.yaml --evaluate 5 --model "
+          "config/safe-distance.yaml --normal ua");
   EXPECT_EQ(bad.exit_code, 2) << bad.out;
   EXPECT_THAT(bad.out, ::testing::HasSubstr("normal_controller"));
 }
@@ -243,15 +248,16 @@ TEST(ToolsCli, AScaledLearnedModelIsRefusedByCheckConfigAndCraneScenario) {
   const auto controllers = read_controllers_config(root, crane);
   const safety::ModelFingerprints expected =
       safety::SafetyCycle::expected_fingerprints(crane, *controllers, "mpc", "optimal");
-  const safety::LearnedModel model = safety::load_learned_model(src + "/config/safe-distance.yaml", &expected);
+  const safety::LearnedModel model =
+      safety::load_learned_model(src + "/config/safe-distance.yaml", &expected);
   ASSERT_TRUE(model.state.has_value());
   for (const double factor : {1.0, 0.3}) {
     safety::LearnedModel m = model;
     safety::StateGridData d = m.state->data();
     for (double& r : d.reach_m) r *= factor;
     for (double& r : d.sub_reach_m) r *= factor;
-    m.state = safety::StatePredictor::from_parts(m.rope_length_m, m.gravity_mps2, m.state->envelope(),
-                                                 m.state->spec(), std::move(d));
+    m.state = safety::StatePredictor::from_parts(
+        m.rope_length_m, m.gravity_mps2, m.state->envelope(), m.state->spec(), std::move(d));
     const std::string model_file = dir + "/model.yaml";
     safety::save_learned_model(m, model_file);  // a fresh digest
     YAML::Node daemon = YAML::LoadFile(src + "/config/craned.yaml");

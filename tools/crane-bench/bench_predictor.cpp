@@ -24,7 +24,8 @@ std::string source_file(const std::string& relative) {
 
 /// The shipped model, or nullptr (the benchmarks then report an error).
 const safety::LearnedModel* shipped_model() {
-  static const std::unique_ptr<safety::LearnedModel> m = []() -> std::unique_ptr<safety::LearnedModel> {
+  static const std::unique_ptr<safety::LearnedModel> m =
+      []() -> std::unique_ptr<safety::LearnedModel> {
     try {
       return std::make_unique<safety::LearnedModel>(
           safety::load_learned_model(source_file("config/safe-distance.yaml")));
@@ -44,7 +45,8 @@ void BM_StatePredict(benchmark::State& state) {
   std::mt19937_64 rng(1);
   std::vector<State> states;
   for (int i = 0; i < 4096; ++i) {
-    states.push_back(safety::random_state_in(rng, p.envelope(), p.rope_length_m(), p.gravity_mps2()));
+    states.push_back(
+        safety::random_state_in(rng, p.envelope(), p.rope_length_m(), p.gravity_mps2()));
   }
   std::size_t i = 0;
   for (auto _ : state) {

@@ -36,7 +36,8 @@ namespace {
 
 /// Nearest-rank percentile of sorted samples, 0 < p <= 100.
 double percentile(const std::vector<double>& sorted, double p) {
-  const auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(sorted.size())));
+  const auto rank =
+      static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(sorted.size())));
   return sorted[std::max<std::size_t>(rank, 1) - 1];
 }
 
@@ -126,7 +127,8 @@ int main(int argc, char** argv) {
       std::printf(
           "crane-bench: benchmarks of the QP solver, the controllers' step, the delay\n"
           "compensation and the recorder (Google Benchmark).\n"
-          "Usage: crane-bench [--reference | --reference-baselines | --version | BENCHMARK OPTIONS]\n"
+          "Usage: crane-bench [--reference | --reference-baselines | --version | BENCHMARK "
+          "OPTIONS]\n"
           "\n"
           "Options:\n"
           "  --reference            the reference MPC problem: warm/cold solves against the\n"

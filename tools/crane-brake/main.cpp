@@ -14,9 +14,9 @@
 #include <exception>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/braking_sim.hpp"
 #include "craned/controllers/factory.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
@@ -50,7 +50,10 @@ int main(int argc, char** argv) {
   flags.add_to(app);
   app.add_option("--controller", controller_kind, "braking controller: optimal, paper or ua");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
-  craned::tools::add_standard_flags(app, "crane-brake", {{0, "the braking ran; its JSON on stdout"}, {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
+  craned::tools::add_standard_flags(
+      app, "crane-brake",
+      {{0, "the braking ran; its JSON on stdout"},
+       {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -63,7 +66,8 @@ int main(int argc, char** argv) {
   flags.require_finite("crane-brake");
   const double v0 = flags.v0, theta0 = flags.theta0, thetadot0 = flags.thetadot0;
 
-  const craned::CraneFile crane_file = craned::tools::load_crane_or_exit("crane-brake", config_file);
+  const craned::CraneFile crane_file =
+      craned::tools::load_crane_or_exit("crane-brake", config_file);
   const craned::CraneParams& crane = crane_file.crane;
   const std::shared_ptr<const craned::ControllersConfig>& config = crane_file.controllers;
   craned::tools::require_in_envelope("crane-brake", crane, flags);

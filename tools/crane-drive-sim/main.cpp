@@ -154,7 +154,10 @@ int main(int argc, char** argv) {
   app.add_option("--state-udp", state_udp_port,
                  "send the plant state to 127.0.0.1:PORT after every tick (0: off)")
       ->check(CLI::Range(0, 65535));
-  craned::tools::add_standard_flags(app, "crane-drive-sim", {{0, "stopped by SIGINT/SIGTERM"}, {1, "the CAN interface cannot be opened or used"}, {2, "bad arguments or crane file"}});
+  craned::tools::add_standard_flags(app, "crane-drive-sim",
+                                    {{0, "stopped by SIGINT/SIGTERM"},
+                                     {1, "the CAN interface cannot be opened or used"},
+                                     {2, "bad arguments or crane file"}});
   CRANED_TOOL_PARSE(app, argc, argv);
 
   std::optional<sim::DriveFault> scheduled;
@@ -232,8 +235,7 @@ int main(int argc, char** argv) {
     if (udp_fd < 0) return;
     char buf[128];
     const int n = std::snprintf(buf, sizeof buf, "%.6f %.6f %.7f %.7f", state[craned::kX],
-                                state[craned::kV], state[craned::kTheta],
-                                state[craned::kThetaDot]);
+                                state[craned::kV], state[craned::kTheta], state[craned::kThetaDot]);
     // Nobody listening (ECONNREFUSED) or a full buffer: the next tick sends again.
     (void)::sendto(udp_fd, buf, static_cast<std::size_t>(n), 0,
                    reinterpret_cast<const sockaddr*>(&udp_to), sizeof udp_to);

@@ -5,7 +5,8 @@
 //   crane-learn --config config/crane.yaml [--normal fast|mpc|ua] [--braking optimal|paper|ua]
 //               [--vmax 0.3] [--dv 0.02] --out FILE.yaml [--plot FILE.png] [--json]
 //               [--degree 3] [--free-intercept] [--velocity-only]
-//               [--grid-v 25] [--grid-theta 9] [--grid-omega 13] [--check-refinement 2] [--refine-above M]
+//               [--grid-v 25] [--grid-theta 9] [--grid-omega 13] [--check-refinement 2]
+//               [--refine-above M]
 //               [--envelope-theta RAD] [--envelope-omega RAD] [--jobs N]
 //   crane-learn --config config/crane.yaml --evaluate N --model FILE.yaml [--seed S]
 //               [--adversarial-starts 10] [--adversarial-evaluations 60] [--jobs N]
@@ -20,7 +21,6 @@
 // finds an optimistic state: read "optimistic"), 2 for bad arguments or a
 // model that is refused.
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -80,8 +80,10 @@ json::Json samples_json(const SafeDistanceModel& m) {
 
 json::Json stats_json(const ErrorStats& s) {
   using json::number;
-  return {{"min_m", number(s.min_m)},   {"median_m", number(s.median_m)},
-          {"p95_m", number(s.p95_m)},   {"max_m", number(s.max_m)},
+  return {{"min_m", number(s.min_m)},
+          {"median_m", number(s.median_m)},
+          {"p95_m", number(s.p95_m)},
+          {"max_m", number(s.max_m)},
           {"optimistic", s.optimistic}};
 }
 
@@ -96,8 +98,8 @@ void plot(const SafeDistanceModel& m, const std::string& png, const std::string&
   for (std::size_t i = 0; i < m.coefficients().size(); ++i) {
     const int power = static_cast<int>(i) + (m.spec().through_origin ? 1 : 0);
     const double c = m.coefficients()[i];
-    coeffs += std::string(i == 0 ? (c < 0 ? "-" : "") : (c < 0 ? " - " : " + ")) + num(std::abs(c)) +
-              (power ? " v^" + std::to_string(power) : "");
+    coeffs += std::string(i == 0 ? (c < 0 ? "-" : "") : (c < 0 ? " - " : " + ")) +
+              num(std::abs(c)) + (power ? " v^" + std::to_string(power) : "");
   }
   // The tools' one plotting module (craned/tools/plot.hpp).
   plotting::Curve samples{"samples (nonlinear plant)", {}, {}, "points pt 3 ps 2 lc 'black'"};
@@ -136,8 +138,11 @@ int main(int argc, char** argv) {
   int degree = 3, evaluate = 0, jobs = 1, adversarial_starts = 10, adversarial_evaluations = 60;
   std::uint64_t seed = 0;
   StateGridSpec grid;
-  app.add_option("--config", config_file, "crane configuration (crane: and the controller sections)")->required();
-  app.add_option("--normal", normal, "normal controller that accelerates the crane: fast | mpc | ua");
+  app.add_option("--config", config_file,
+                 "crane configuration (crane: and the controller sections)")
+      ->required();
+  app.add_option("--normal", normal,
+                 "normal controller that accelerates the crane: fast | mpc | ua");
   app.add_option("--braking", braking, "braking controller: optimal | paper | ua");
   app.add_option("--vmax", vmax, "largest braking speed sampled, m/s (default: crane.v_max_mps)");
   app.add_option("--dv", dv, "speed step between samples, m/s");
@@ -145,18 +150,22 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_file, "PNG of the samples and the fitted curve");
   app.add_flag("--json", print_json, "print the samples and the fit as JSON");
   app.add_option("--degree", degree, "polynomial degree (1..6)");
-  app.add_flag("--free-intercept", free_intercept, "fit a constant term too (default: through the origin)");
+  app.add_flag("--free-intercept", free_intercept,
+               "fit a constant term too (default: through the origin)");
   app.add_flag("--velocity-only", velocity_only, "do not learn the state-aware grid");
-  app.add_option("--grid-v", grid.v_nodes, "state grid: speed nodes per direction of travel, over [0, v]");
+  app.add_option("--grid-v", grid.v_nodes,
+                 "state grid: speed nodes per direction of travel, over [0, v]");
   app.add_option("--grid-theta", grid.theta_nodes, "state grid: swing angle nodes");
   app.add_option("--grid-omega", grid.omega_nodes, "state grid: swing rate nodes");
   app.add_option("--check-refinement", grid.check_refinement,
-                 "state grid: sub-intervals per cell edge of the check lattice (even: rough cells can be refined)");
+                 "state grid: sub-intervals per cell edge of the check lattice (even: rough cells "
+                 "can be refined)");
   app.add_option("--refine-above", grid.refine_above_m,
                  "state grid: refine a cell whose reach margin exceeds this, m (<= 0: never)");
   app.add_option("--refine-depth", grid.refine_depth, "state grid: levels of refinement (0-3)");
-  app.add_option("--envelope-theta", envelope_theta,
-                 "state envelope: |theta| bound, rad (default: from the normal controller's survey)");
+  app.add_option(
+      "--envelope-theta", envelope_theta,
+      "state envelope: |theta| bound, rad (default: from the normal controller's survey)");
   app.add_option("--envelope-omega", envelope_omega,
                  "state envelope: |sqrt(l/g) theta_dot| bound, rad (default: from the survey)");
   app.add_option("--jobs", jobs, "threads for the braking runs (the result does not depend on it)");
@@ -167,13 +176,17 @@ int main(int argc, char** argv) {
                  "--evaluate: adversarial searches, from the worst held-out states");
   app.add_option("--adversarial-evaluations", adversarial_evaluations,
                  "--evaluate: braking runs per adversarial search");
-  craned::tools::add_standard_flags(app, "crane-learn", {{0, "learned (or evaluated); the model file written"}, {2, "bad arguments, configuration, model file, or a file that cannot be written"}});
+  craned::tools::add_standard_flags(
+      app, "crane-learn",
+      {{0, "learned (or evaluated); the model file written"},
+       {2, "bad arguments, configuration, model file, or a file that cannot be written"}});
   CRANED_TOOL_PARSE(app, argc, argv);
 
   try {
     const CraneParams crane = load_crane_params(config_file);
     config::MapReader root = config::MapReader::from_file(config_file);
-    const std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
+    const std::shared_ptr<const ControllersConfig> controllers =
+        read_controllers_config(root, crane);
     if (normal != "fast" && normal != "mpc" && normal != "ua") {
       fail("--normal must be fast, mpc or ua, got '" + normal + "'");
     }
@@ -201,8 +214,8 @@ int main(int argc, char** argv) {
       } else {
         envelope = default_envelope(crane, survey_normal_controller(crane, *controllers, normal));
       }
-      const PredictorEvaluation e = evaluate_predictors(crane, *controllers, braking, model, envelope,
-                                                        evaluate, seed, run, jobs);
+      const PredictorEvaluation e = evaluate_predictors(crane, *controllers, braking, model,
+                                                        envelope, evaluate, seed, run, jobs);
       const double sqrt_g_over_l = std::sqrt(crane.gravity_mps2 / crane.rope_length_m);
       using json::number;
       json::Json j;
@@ -229,13 +242,16 @@ int main(int argc, char** argv) {
                                 {"max_s", number(stop.max_m)},
                                 {"optimistic", stop.optimistic}};
         const ErrorStats use = error_stats(e.state_margin_use);
-        j["margin_use"] = {{"median", number(use.median_m)}, {"p95", number(use.p95_m)}, {"max", number(use.max_m)}};
+        j["margin_use"] = {{"median", number(use.median_m)},
+                           {"p95", number(use.p95_m)},
+                           {"max", number(use.max_m)}};
         const OverPredictionStats over = over_prediction_stats(e.state_error_m, e.actual_m);
         j["state_target"] = {{"median_ratio", number(over.median_ratio)},
                              {"p95_ratio", number(over.p95_ratio)},
                              {"met", over.target_met}};
-        const AdversarialResult adv = adversarial_search(crane, *controllers, braking, model, e,
-                                                         adversarial_starts, adversarial_evaluations, run, jobs);
+        const AdversarialResult adv =
+            adversarial_search(crane, *controllers, braking, model, e, adversarial_starts,
+                               adversarial_evaluations, run, jobs);
         if (!adv.starts.empty()) {
           j["adversarial"] = {{"starts", adv.starts.size()},
                               {"evaluations", adv.evaluations},
@@ -244,7 +260,8 @@ int main(int argc, char** argv) {
                               {"optimistic", adv.optimistic}};
         }
       }
-      j["physics_check"] = {{"checked", physics.checked}, {"unknown", physics.unknown},
+      j["physics_check"] = {{"checked", physics.checked},
+                            {"unknown", physics.unknown},
                             {"seconds", number(physics.seconds)}};
       std::cout << json::dump(j) << "\n";
       return 0;
@@ -253,7 +270,8 @@ int main(int argc, char** argv) {
     if (out_file.empty()) fail("--out FILE.yaml is required (or --evaluate N)");
     if (vmax < 0.0) vmax = crane.v_max_mps;
     if (!(vmax > 0.0) || vmax > crane.v_max_mps + 1e-12) {
-      fail("--vmax must be in (0, crane.v_max_mps = " + num(crane.v_max_mps) + "], got " + num(vmax));
+      fail("--vmax must be in (0, crane.v_max_mps = " + num(crane.v_max_mps) + "], got " +
+           num(vmax));
     }
     if (!(dv > 0.0) || dv > vmax) fail("--dv must be in (0, --vmax], got " + num(dv));
     if (degree < 1 || degree > 6) fail("--degree must be in [1, 6], got " + std::to_string(degree));
@@ -266,7 +284,8 @@ int main(int argc, char** argv) {
     learn.v_max_mps = vmax;
     learn.dv_mps = dv;
     learn.run = run;
-    const LearnedSamples learned = learn_velocity_samples(crane, *controllers, normal, braking, learn);
+    const LearnedSamples learned =
+        learn_velocity_samples(crane, *controllers, normal, braking, learn);
     const std::vector<VelocitySample>& samples = learned.samples;
     for (double v_k : learned.merged_targets) {
       std::cerr << "crane-learn: v_k = " << num(v_k)
@@ -285,12 +304,13 @@ int main(int argc, char** argv) {
       if (envelope_theta > 0.0) envelope.theta_rad = envelope_theta;
       if (envelope_omega > 0.0) envelope.omega_rad = envelope_omega;
       std::cerr << "crane-learn: normal controller '" << normal << "' over " << survey.moves
-                << " moves: |v| <= " << num(survey.max_speed_mps) << " m/s, |theta| <= "
-                << num(survey.max_theta_rad) << " rad, |sqrt(l/g) theta_dot| <= "
-                << num(survey.max_omega_rad) << " rad (amplitude " << num(survey.max_amplitude_rad)
-                << ")\ncrane-learn: envelope |v| <= " << num(envelope.v_mps) << " m/s, |theta| <= "
-                << num(envelope.theta_rad) << " rad, |sqrt(l/g) theta_dot| <= "
-                << num(envelope.omega_rad) << " rad\n";
+                << " moves: |v| <= " << num(survey.max_speed_mps)
+                << " m/s, |theta| <= " << num(survey.max_theta_rad)
+                << " rad, |sqrt(l/g) theta_dot| <= " << num(survey.max_omega_rad)
+                << " rad (amplitude " << num(survey.max_amplitude_rad)
+                << ")\ncrane-learn: envelope |v| <= " << num(envelope.v_mps)
+                << " m/s, |theta| <= " << num(envelope.theta_rad)
+                << " rad, |sqrt(l/g) theta_dot| <= " << num(envelope.omega_rad) << " rad\n";
       // The default region counts fit the default grid; a smaller grid gets
       // as many regions as it has cells along an axis (never more).
       grid.region_v = std::min(grid.region_v, 2 * (grid.v_nodes - 1));
@@ -304,13 +324,14 @@ int main(int argc, char** argv) {
                 << grid.omega_nodes << " nodes, " << report.lattice_runs
                 << " braking runs on the check lattice, " << report.refined_cells
                 << " cells refined (" << report.refinement_blocks << " blocks over "
-                << grid.refine_depth << " levels) with " << report.refinement_runs << " more runs, in "
-                << num(report.seconds)
-                << " s; cell reach margin (refined: mean of the sub-cells) median " << num(report.median_reach_margin_m)
-                << " m, largest " << num(report.largest_reach_margin_m)
-                << " m; largest lattice error " << num(report.largest_lattice_error_m)
-                << " m; largest stop-time margin " << num(report.largest_stop_margin_s)
-                << " s; largest swing " << num(report.largest_swing_rad) << " rad; reversal "
+                << grid.refine_depth << " levels) with " << report.refinement_runs
+                << " more runs, in " << num(report.seconds)
+                << " s; cell reach margin (refined: mean of the sub-cells) median "
+                << num(report.median_reach_margin_m) << " m, largest "
+                << num(report.largest_reach_margin_m) << " m; largest lattice error "
+                << num(report.largest_lattice_error_m) << " m; largest stop-time margin "
+                << num(report.largest_stop_margin_s) << " s; largest swing "
+                << num(report.largest_swing_rad) << " rad; reversal "
                 << num(model.state->data().reversal_mps) << " m/s\n";
     }
     // The self-check: every learned reach at or above what physics allows

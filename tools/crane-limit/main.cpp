@@ -19,8 +19,8 @@
 #include <cstdio>
 #include <string>
 
-#include "craned/controllers/braking_limit.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/controllers/braking_limit.hpp"
 #include "craned/controllers/move_limit.hpp"
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
@@ -45,7 +45,11 @@ int main(int argc, char** argv) {
   initial.add_to(app, false);
   app.add_option("--horizon-steps", horizon, "periods until rest is required (braking)");
   app.add_option("--move", move_m, "minimum rest-to-rest time over this distance, m (signed)");
-  craned::tools::add_standard_flags(app, "crane-limit", {{0, "the limit was found; its JSON on stdout"}, {1, "the LP has no solution (no feasible braking or move)"}, {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
+  craned::tools::add_standard_flags(
+      app, "crane-limit",
+      {{0, "the limit was found; its JSON on stdout"},
+       {1, "the LP has no solution (no feasible braking or move)"},
+       {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -79,8 +83,8 @@ int main(int argc, char** argv) {
                 ": swing amplitude above theta_max = " + number_text(crane.theta_max_rad) + " rad");
   }
   if (move) {
-    const craned::MoveLimit limit = craned::compute_move_limit(
-        crane, craned::make_state(0.0, v0, theta0, thetadot0), move_m);
+    const craned::MoveLimit limit =
+        craned::compute_move_limit(crane, craned::make_state(0.0, v0, theta0, thetadot0), move_m);
     if (!limit.ok) {
       std::fprintf(stderr, "crane-limit: --move %s: no verified rest-to-rest plan was found\n",
                    number_text(move_m).c_str());

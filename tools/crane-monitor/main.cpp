@@ -175,10 +175,17 @@ class Screen {
       using Style = craned::monitor::ViewLine::Style;
       attr_t a = A_NORMAL;
       switch (lines[static_cast<std::size_t>(y)].style) {
-        case Style::kTitle: a = A_BOLD; break;
-        case Style::kWarning: a = has_colors() ? COLOR_PAIR(1) : A_BOLD; break;
-        case Style::kAlarm: a = A_BOLD | (has_colors() ? COLOR_PAIR(2) : A_REVERSE); break;
-        case Style::kNormal: break;
+        case Style::kTitle:
+          a = A_BOLD;
+          break;
+        case Style::kWarning:
+          a = has_colors() ? COLOR_PAIR(1) : A_BOLD;
+          break;
+        case Style::kAlarm:
+          a = A_BOLD | (has_colors() ? COLOR_PAIR(2) : A_REVERSE);
+          break;
+        case Style::kNormal:
+          break;
       }
       attron(a);
       mvaddnstr(y, 0, lines[static_cast<std::size_t>(y)].text.c_str(), w);
@@ -207,8 +214,8 @@ int run(const Options& o) {
   }
   const std::set<std::string> fields(o.fields.begin(), o.fields.end());
   const double timeout_s = o.timeout_s >= 0.0 ? o.timeout_s : (o.once ? 10.0 : 0.0);
-  const bool tui = !o.json && !o.once && !o.lines && fields.empty() &&
-                   isatty(STDOUT_FILENO) == 1 && isatty(STDIN_FILENO) == 1;
+  const bool tui = !o.json && !o.once && !o.lines && fields.empty() && isatty(STDOUT_FILENO) == 1 &&
+                   isatty(STDIN_FILENO) == 1;
   const double rate_hz = o.rate_hz > 0.0 ? o.rate_hz : (tui ? 10.0 : 0.0);
   const auto min_gap_ns =
       rate_hz > 0.0 ? static_cast<std::uint64_t>(1e9 / rate_hz) : std::uint64_t{0};
@@ -271,7 +278,8 @@ int run(const Options& o) {
         model.add_event(e, clock_text());
         dirty = true;
       } else if (o.json) {
-        std::printf("%s\n", craned::json::dump_compact(typed("event", to_json_object(e), {})).c_str());
+        std::printf("%s\n",
+                    craned::json::dump_compact(typed("event", to_json_object(e), {})).c_str());
       } else {
         std::printf("%s\n", event_line(e).c_str());
       }
@@ -293,7 +301,8 @@ int run(const Options& o) {
       printed_any = true;
       last_printed_ns = now;
       if (o.json) {
-        std::printf("%s\n", craned::json::dump_compact(typed("state", to_json_object(s), fields)).c_str());
+        std::printf("%s\n",
+                    craned::json::dump_compact(typed("state", to_json_object(s), fields)).c_str());
       } else if (!fields.empty()) {
         std::printf("%s\n", field_line(to_json_object(s), fields).c_str());
       } else {
@@ -360,7 +369,12 @@ int main(int argc, char** argv) {
          "--timeout", o.timeout_s,
          "exit 1 when no state sample arrives for S seconds (default 10 with --once, else none)")
       ->check(CLI::NonNegativeNumber);
-  craned::tools::add_standard_flags(app, "crane-monitor", {{0, "ok (--once: a state sample arrived; else stopped by SIGINT/SIGTERM)"}, {1, "timeout: no state sample within --timeout"}, {2, "bad arguments or DDS configuration"}, {4, "DDS error"}});
+  craned::tools::add_standard_flags(
+      app, "crane-monitor",
+      {{0, "ok (--once: a state sample arrived; else stopped by SIGINT/SIGTERM)"},
+       {1, "timeout: no state sample within --timeout"},
+       {2, "bad arguments or DDS configuration"},
+       {4, "DDS error"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -31,7 +31,8 @@ std::string clip(std::string s, int width) {
 // "label   value": a label column of `label_w` characters.
 std::string labelled(const char* label, int label_w, const std::string& value) {
   std::string s = label;
-  if (static_cast<int>(s.size()) < label_w) s.append(static_cast<std::size_t>(label_w) - s.size(), ' ');
+  if (static_cast<int>(s.size()) < label_w)
+    s.append(static_cast<std::size_t>(label_w) - s.size(), ' ');
   return s + value;
 }
 
@@ -69,8 +70,7 @@ std::string fault_text(std::uint32_t flags) {
     const std::uint32_t bit = 1u << b;
     if ((flags & bit) == 0) continue;
     if (!out.empty()) out += ", ";
-    out += b < daemon::kFaultFlagCount ? daemon::fault_flag_text(bit)
-                                       : "bit " + std::to_string(b);
+    out += b < daemon::kFaultFlagCount ? daemon::fault_flag_text(bit) : "bit " + std::to_string(b);
   }
   return out;
 }
@@ -127,12 +127,13 @@ std::vector<ViewLine> render(const ViewModel& m, int width, int height) {
       const std::string num = fmt(" %.2f m", s.obstacle_distance_m) + ", zone " +
                               fmt("%.2f m", s.zone_length_m) + (inside ? " INSIDE" : "");
       const int cells = std::max(10, width - label_w - static_cast<int>(num.size()) - 2);
-      add(labelled("obstacle", label_w,
-                   bar(s.obstacle_distance_m / scale_m, cells, s.zone_length_m / scale_m, '>') +
-                       num),
+      add(labelled(
+              "obstacle", label_w,
+              bar(s.obstacle_distance_m / scale_m, cells, s.zone_length_m / scale_m, '>') + num),
           inside ? Style::kAlarm : Style::kNormal);
     } else {
-      add(labelled("obstacle", label_w, "none in the corridor; zone " + fmt("%.2f m", s.zone_length_m)));
+      add(labelled("obstacle", label_w,
+                   "none in the corridor; zone " + fmt("%.2f m", s.zone_length_m)));
     }
     add(labelled("stop at", label_w,
                  fmt("%8.3f m", s.predicted_reach_m) +
@@ -141,7 +142,8 @@ std::vector<ViewLine> render(const ViewModel& m, int width, int height) {
         s.in_envelope ? Style::kNormal : Style::kWarning);
     add(labelled("estimate", label_w,
                  std::string(s.estimate_valid ? "valid" : "INVALID") + "   controller " +
-                     (s.controller_ok ? "ok" : "FAILED") + "   cycle " + fmt("%.0f us", s.solve_us)),
+                     (s.controller_ok ? "ok" : "FAILED") + "   cycle " +
+                     fmt("%.0f us", s.solve_us)),
         s.estimate_valid && s.controller_ok ? Style::kNormal : Style::kAlarm);
     add(labelled("faults", label_w, fault_text(s.fault_flags)),
         s.fault_flags != 0 ? Style::kAlarm : Style::kNormal);

@@ -35,7 +35,7 @@ struct ViewModel {
   double theta_max_rad = 0.02;        ///< the swing limit the bar is drawn against
   std::string crane_filter;           ///< --crane-id ("" every crane)
   std::uint32_t domain = 0;
-  std::deque<SeenEvent> events;       ///< newest first, at most kMaxEvents
+  std::deque<SeenEvent> events;  ///< newest first, at most kMaxEvents
   static constexpr std::size_t kMaxEvents = 50;
 
   void add_event(const craned_Event& e, std::string time_text);

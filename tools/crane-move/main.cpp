@@ -23,9 +23,9 @@
 #include <exception>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/controllers/move_sim.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
 #include "craned/tools/crane_input.hpp"
@@ -62,7 +62,10 @@ int main(int argc, char** argv) {
   flags.add_to(app, false);
   app.add_option("--max-duration", max_duration_s, "longest simulated time, s");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
-  craned::tools::add_standard_flags(app, "crane-move", {{0, "the move ran; its JSON on stdout"}, {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
+  craned::tools::add_standard_flags(
+      app, "crane-move",
+      {{0, "the move ran; its JSON on stdout"},
+       {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

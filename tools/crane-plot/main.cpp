@@ -62,8 +62,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   craned::tools::add_standard_flags(app, "crane-plot",
                                     {{0, "the PNG was written"},
-                                     {2, "bad arguments, a CSV without the needed columns or "
-                                         "rows, or gnuplot failed"}});
+                                     {2,
+                                      "bad arguments, a CSV without the needed columns or "
+                                      "rows, or gnuplot failed"}});
   CRANED_TOOL_PARSE(app, argc, argv);
 
   std::ifstream in(csv);
@@ -72,12 +73,11 @@ int main(int argc, char** argv) {
   const std::vector<std::string> header = split(line);
   std::map<std::string, std::vector<double>> col;
   for (const std::string& h : header) col[h];
-  for (const char* need : {"t_s", "x_m", "v_mps", "theta_rad", "zone_length_m",
-                           "obstacle_present", "obstacle_distance_m", "has_target", "target_m",
-                           "braking_started"}) {
+  for (const char* need : {"t_s", "x_m", "v_mps", "theta_rad", "zone_length_m", "obstacle_present",
+                           "obstacle_distance_m", "has_target", "target_m", "braking_started"}) {
     if (col.count(need) == 0) {
-      craned::tools::usage_error("crane-plot", csv + ": no column " + need +
-                                                   " (is it craned's --log?)");
+      craned::tools::usage_error("crane-plot",
+                                 csv + ": no column " + need + " (is it craned's --log?)");
     }
   }
   while (std::getline(in, line)) {

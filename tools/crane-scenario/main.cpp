@@ -7,10 +7,9 @@
 // "stop_position_m", "min_clearance_m", "collision", "max_swing_rad",
 // "max_swing_braking_rad", "stop_time_s"} (null where not applicable).
 // stderr: the supervisor's events, one per line.
-#include <CLI/CLI.hpp>
-
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -63,17 +62,18 @@ void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& 
     position.curves.push_back(std::move(face));
   }
   f.panels.push_back(std::move(position));
-  f.panels.push_back(Panel{"velocity (m/s)", {Curve{"trolley v", t, v, "lines lw 2 lc 'blue'"}}, {}});
+  f.panels.push_back(
+      Panel{"velocity (m/s)", {Curve{"trolley v", t, v, "lines lw 2 lc 'blue'"}}, {}});
   const double theta_max = craned::load_crane_params(spec.crane_config).theta_max_rad;
   f.panels.push_back(Panel{"swing (rad)",
                            {Curve{"theta", t, theta, "lines lw 2 lc 'blue'"}},
                            {HLine{theta_max, "swing limit", "lines dt 2 lw 1.5 lc 'red'"},
                             HLine{-theta_max, "", "lines dt 2 lw 1.5 lc 'red'"}}});
-  f.panels.push_back(Panel{"distance (m)",
-                           {Curve{"danger zone length L", t, zone, "lines lw 2 lc 'orange'"},
-                            Curve{"obstacle distance d (filtered)", t, distance,
-                                  "lines lw 2 lc 'red'"}},
-                           {}});
+  f.panels.push_back(
+      Panel{"distance (m)",
+            {Curve{"danger zone length L", t, zone, "lines lw 2 lc 'orange'"},
+             Curve{"obstacle distance d (filtered)", t, distance, "lines lw 2 lc 'red'"}},
+            {}});
   try {
     craned::plotting::render_png(f, png);
   } catch (const std::exception& e) {
@@ -87,10 +87,14 @@ void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& 
 int main(int argc, char** argv) {
   CLI::App app{"crane-scenario: closed-loop scenario with the safety supervisor"};
   std::string scenario_file, csv_file, plot_file;
-  app.add_option("--scenario", scenario_file, "scenario file (config/scenarios/*.yaml)")->required();
+  app.add_option("--scenario", scenario_file, "scenario file (config/scenarios/*.yaml)")
+      ->required();
   app.add_option("--csv", csv_file, "write the trace as CSV");
   app.add_option("--plot", plot_file, "PNG of position, velocity, swing and zone against time");
-  craned::tools::add_standard_flags(app, "crane-scenario", {{0, "the scenario ran (also with a collision: see the summary's collision key)"}, {2, "bad arguments, scenario file or output file"}});
+  craned::tools::add_standard_flags(
+      app, "crane-scenario",
+      {{0, "the scenario ran (also with a collision: see the summary's collision key)"},
+       {2, "bad arguments, scenario file or output file"}});
   CRANED_TOOL_PARSE(app, argc, argv);
   try {
     const ScenarioSpec spec = load_scenario(scenario_file);
@@ -99,7 +103,8 @@ int main(int argc, char** argv) {
       char line[200];
       std::snprintf(line, sizeof line, "t=%.2f %s %s->%s %s value=%.4g value2=%.4g\n", e.t_s,
                     to_string(e.type), to_string(e.from), to_string(e.to),
-                    e.type == EventType::kCommandRejected ? to_string(e.command) : "", e.value, e.value2);
+                    e.type == EventType::kCommandRejected ? to_string(e.command) : "", e.value,
+                    e.value2);
       std::cerr << line;
     }
     if (!csv_file.empty()) {

@@ -46,12 +46,12 @@
 #include <thread>
 #include <vector>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sim/world.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/json/json.hpp"
-#include "sim_world.hpp"
 #include "craned/tools/cli.hpp"
+#include "sim_world.hpp"
 
 namespace {
 
@@ -344,7 +344,10 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", o.duration_s, "exit after this long (0: run until SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--verbose", o.verbose, "log requests and connections to stderr");
-  craned::tools::add_standard_flags(app, "sick-sim", {{0, "stopped by SIGINT/SIGTERM"}, {1, "cannot listen on the port, or a socket error"}, {2, "bad arguments or world file"}});
+  craned::tools::add_standard_flags(app, "sick-sim",
+                                    {{0, "stopped by SIGINT/SIGTERM"},
+                                     {1, "cannot listen on the port, or a socket error"},
+                                     {2, "bad arguments or world file"}});
   CRANED_TOOL_PARSE(app, argc, argv);
 
   try {
@@ -354,8 +357,9 @@ int main(int argc, char** argv) {
           craned::sicksim::add_craned_world(craned_world_file, world);
       trolley_x_m = cw.trolley_x0_m;
       if (cw.has_mount && !pose.empty()) {
-        throw CLI::ValidationError("--pose", "the scanner's pose is " + craned_world_file +
-                                                 "'s drivers.range_scanners[i].mount; give it once");
+        throw CLI::ValidationError("--pose",
+                                   "the scanner's pose is " + craned_world_file +
+                                       "'s drivers.range_scanners[i].mount; give it once");
       }
     }
     auto& s = world.scanner;
@@ -407,7 +411,9 @@ int main(int argc, char** argv) {
                  std::strerror(errno));
     return 1;
   }
-  print_line({{"event", "listening"}, {"host", "127.0.0.1"}, {"port", port},
+  print_line({{"event", "listening"},
+              {"host", "127.0.0.1"},
+              {"port", port},
               {"beams", world.scanner.beams()}});
   std::fflush(stdout);
 
@@ -474,7 +480,8 @@ int main(int argc, char** argv) {
       world.scanner.x_m = base_x_m + trolley_x_m;
       if (!following) {
         following = true;
-        print_line({{"event", "following"}, {"udp_port", o.follow_udp_port},
+        print_line({{"event", "following"},
+                    {"udp_port", o.follow_udp_port},
                     {"x_m", craned::json::number(trolley_x_m)}});
         std::fflush(stdout);
       }
@@ -514,7 +521,8 @@ int main(int argc, char** argv) {
   client.reset();
   ::close(listen_fd);
   if (follow_fd >= 0) {
-    print_line({{"event", "exit"}, {"scanner_x_m", craned::json::number(world.scanner.x_m)},
+    print_line({{"event", "exit"},
+                {"scanner_x_m", craned::json::number(world.scanner.x_m)},
                 {"following", following}});
     ::close(follow_fd);
   }

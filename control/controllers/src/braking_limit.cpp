@@ -17,9 +17,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 const char* to_string(Feasibility f) {
   switch (f) {
-    case Feasibility::kFeasible: return "feasible";
-    case Feasibility::kInfeasible: return "infeasible";
-    case Feasibility::kUnknown: return "unknown";
+    case Feasibility::kFeasible:
+      return "feasible";
+    case Feasibility::kInfeasible:
+      return "infeasible";
+    case Feasibility::kUnknown:
+      return "unknown";
   }
   return "?";
 }
@@ -42,9 +45,11 @@ struct BrakingLimitProblem::Impl {
   std::unique_ptr<qp::QpSolver> solver;
 };
 
-BrakingLimitProblem::BrakingLimitProblem(const CraneParams& crane, const BrakingLimitOptions& options,
-                                         bool warm_start)
-    : crane_(crane), options_(options), horizon_(std::max(2, options.horizon_steps)),
+BrakingLimitProblem::BrakingLimitProblem(const CraneParams& crane,
+                                         const BrakingLimitOptions& options, bool warm_start)
+    : crane_(crane),
+      options_(options),
+      horizon_(std::max(2, options.horizon_steps)),
       impl_(std::make_unique<Impl>()) {
   Impl& p = *impl_;
   const int N = horizon_;
@@ -61,7 +66,8 @@ BrakingLimitProblem::BrakingLimitProblem(const CraneParams& crane, const Braking
   for (int k = 1; k < N; ++k, ++row) p.A.row(row) = p.pr.Psi.row(Prediction::row(k, kV));
   p.payload_row = row;
   for (int k = 1; k <= N; ++k, ++row) {
-    p.A.row(row) = p.pr.Psi.row(Prediction::row(k, kX)) + l * p.pr.Psi.row(Prediction::row(k, kTheta));
+    p.A.row(row) =
+        p.pr.Psi.row(Prediction::row(k, kX)) + l * p.pr.Psi.row(Prediction::row(k, kTheta));
   }
   for (int c : {kV, kTheta, kThetaDot}) p.A.row(row++) = p.pr.Psi.row(Prediction::row(N, c));
   if (row != m) throw std::logic_error("BrakingLimitProblem: row count mismatch");
@@ -84,7 +90,8 @@ void BrakingLimitProblem::load_state(const State& initial, const LimitConstraint
   p.s = dir * initial;
   p.s[kX] = 0.0;
   p.Y0 = p.pr.P * p.s;
-  const double theta_max = limits.theta_bound_rad > 0.0 ? limits.theta_bound_rad : crane_.theta_max_rad;
+  const double theta_max =
+      limits.theta_bound_rad > 0.0 ? limits.theta_bound_rad : crane_.theta_max_rad;
   int row = 0;
   for (int k = 1; k < N; ++k, ++row) {
     p.lo[row] = -theta_max - p.Y0[Prediction::row(k, kTheta)];

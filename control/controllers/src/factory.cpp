@@ -132,7 +132,8 @@ FastPositioningConfig read_fast(MapReader r, const CraneParams& crane) {
   for (int b : blocks) horizon += b;
   if (horizon > 600) {
     r.fail("horizon_swing_periods",
-           "gives a horizon of " + std::to_string(horizon) + " periods for this crane (swing period " +
+           "gives a horizon of " + std::to_string(horizon) +
+               " periods for this crane (swing period " +
                fmt_number(2.0 * 3.14159265358979 / crane.swing_frequency_radps()) +
                " s, T = " + fmt_number(crane.period_s) +
                " s); at most 600 periods: lower it or raise crane.period_s");
@@ -202,7 +203,8 @@ std::unique_ptr<NominalController> make_nominal_controller(const std::string& ki
     return std::make_unique<UniformAcceleration>(crane, config.uniform_acceleration,
                                                  UniformAcceleration::Mode::kPositioning);
   }
-  throw std::invalid_argument("unknown nominal controller '" + kind + "' (expected fast, mpc or ua)");
+  throw std::invalid_argument("unknown nominal controller '" + kind +
+                              "' (expected fast, mpc or ua)");
 }
 
 // The revision of each controller's behaviour. Bump it whenever a change to a

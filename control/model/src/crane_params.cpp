@@ -38,7 +38,8 @@ CraneParams load_crane_params(const std::string& file) {
 
 std::string fingerprint(const CraneParams& p) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "M=%.6g m=%.6g l=%.6g g=%.6g T=%.6g theta_max=%.6g F_max=%.6g v_max=%.6g",
+  std::snprintf(buf, sizeof buf,
+                "M=%.6g m=%.6g l=%.6g g=%.6g T=%.6g theta_max=%.6g F_max=%.6g v_max=%.6g",
                 p.trolley_mass_kg, p.payload_mass_kg, p.rope_length_m, p.gravity_mps2, p.period_s,
                 p.theta_max_rad, p.force_max_n, p.v_max_mps);
   return buf;

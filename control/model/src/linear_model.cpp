@@ -30,7 +30,9 @@ LinearModel discretise_zoh(const LinearModel& c, double period_s) {
   return d;
 }
 
-LinearModel discrete_model(const CraneParams& p) { return discretise_zoh(linearise(p), p.period_s); }
+LinearModel discrete_model(const CraneParams& p) {
+  return discretise_zoh(linearise(p), p.period_s);
+}
 
 LinearModel zoh_step(const LinearModel& c, double dt_s) {
   using Matrix5 = Eigen::Matrix<double, 5, 5>;
@@ -82,7 +84,9 @@ Prediction predict_blocked(const LinearModel& d, const std::vector<int>& block_l
   pr.Psi = Eigen::MatrixXd::Zero(4 * Np, nu);
   // move_of[k]: which free move acts during period k (0-based).
   std::vector<int> move_of;
-  for (int j = 0; j < nu; ++j) move_of.insert(move_of.end(), static_cast<std::size_t>(block_lengths[static_cast<std::size_t>(j)]), j);
+  for (int j = 0; j < nu; ++j)
+    move_of.insert(move_of.end(),
+                   static_cast<std::size_t>(block_lengths[static_cast<std::size_t>(j)]), j);
   Matrix4 Ak = Matrix4::Identity();
   // Impulse responses A^i B, i = 0..Np-1.
   std::vector<Vector4> AiB(static_cast<std::size_t>(Np));

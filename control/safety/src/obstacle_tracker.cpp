@@ -8,8 +8,7 @@ namespace craned::safety {
 ObstacleTracker::ObstacleTracker(const TrackerSettings& s) : s_(s) {
   // The least n whose growing-memory beta_n = 6 / (n (n + 1)) is down to beta.
   steady_samples_ = 2;
-  while (steady_samples_ < 1000 &&
-         6.0 / (steady_samples_ * (steady_samples_ + 1.0)) > s_.beta) {
+  while (steady_samples_ < 1000 && 6.0 / (steady_samples_ * (steady_samples_ + 1.0)) > s_.beta) {
     ++steady_samples_;
   }
 }
@@ -74,8 +73,7 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
           const bool velocity_update = dt >= s_.min_velocity_interval_s;
           const double n = velocity_update ? samples_ + 1.0 : std::max(samples_, 1) + 0.0;
           const double alpha = std::max(s_.alpha, 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0)));
-          const double beta =
-              velocity_update ? std::max(s_.beta, 6.0 / (n * (n + 1.0))) : 0.0;
+          const double beta = velocity_update ? std::max(s_.beta, 6.0 / (n * (n + 1.0))) : 0.0;
           const double b = dt > 0.0 ? beta / dt : 0.0;
           position_ = predicted + alpha * innovation;
           velocity_ += b * innovation;
@@ -99,7 +97,8 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
         const double since = m.stamp_s - outlier_stamp_;
         const bool agrees =
             outliers_ > 0 && std::abs(z - outlier_z_) <= s_.gate_m + s_.max_speed_mps * since;
-        const double implied_velocity = outliers_ > 0 && since > 0.0 ? (z - outlier_z_) / since : 0.0;
+        const double implied_velocity =
+            outliers_ > 0 && since > 0.0 ? (z - outlier_z_) / since : 0.0;
         const double previous_outlier_stamp = outlier_stamp_;
         outliers_ = agrees ? outliers_ + 1 : 1;
         outlier_z_ = z;

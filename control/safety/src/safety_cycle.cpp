@@ -21,8 +21,9 @@ ZoneSettings zone_settings(const CraneParams& crane, const SafeDistanceSettings&
 }
 }  // namespace
 
-const char* side_name(int side) { return side == 1 ? "-x" : "+x"; }
-
+const char* side_name(int side) {
+  return side == 1 ? "-x" : "+x";
+}
 
 ModelFingerprints SafetyCycle::expected_fingerprints(const CraneParams& crane,
                                                      const ControllersConfig& controllers,
@@ -49,7 +50,8 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
       trackers_{ObstacleTracker(settings.safe_distance.tracker),
                 ObstacleTracker(settings.safe_distance.tracker)},
       supervisor_(settings.supervisor) {
-  if (!controllers_config_) throw std::invalid_argument("SafetyCycle: no controllers configuration");
+  if (!controllers_config_)
+    throw std::invalid_argument("SafetyCycle: no controllers configuration");
   nominal_ = make_nominal_controller(normal_kind, crane_, *controllers_config_);
   braking_ = make_braking_controller(braking_kind, crane_, *controllers_config_);
   if (settings_.safe_distance.model == PredictorKind::kState && !model_.state) {
@@ -100,7 +102,8 @@ std::uint8_t SafetyCycle::envelope_exit(const State& s) const {
 bool SafetyCycle::way_clear(double target_m, double x_m, const CycleOutput& out,
                             RefusalInfo& why) const {
   const double to_go = target_m - x_m;
-  const int side = std::abs(to_go) <= kTargetDeadbandM ? travel_side_ : side_index(to_go < 0.0 ? -1 : 1);
+  const int side =
+      std::abs(to_go) <= kTargetDeadbandM ? travel_side_ : side_index(to_go < 0.0 ? -1 : 1);
   const CycleOutput::Side& k = out.sides[static_cast<std::size_t>(side)];
   if (!k.covered) {
     why = {Refusal::kNotCovered, side_sign(side), 0.0};
@@ -172,8 +175,9 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     k.watched = moving_towards_[i] || (mode_before == Mode::kMoving && commanded_side_ == side);
     // Clear: nothing inside the zone the move would need at full speed
     // (plus the hysteresis), so that the zone of the new motion fits.
-    k.clear = k.covered && (!k.present || k.distance_m > zone_cruise_m_[i] +
-                                                          settings_.supervisor.clear_hysteresis_m);
+    k.clear =
+        k.covered &&
+        (!k.present || k.distance_m > zone_cruise_m_[i] + settings_.supervisor.clear_hysteresis_m);
     if (k.clear) {
       if (clear_since_s_[i] < 0.0) clear_since_s_[i] = in.t_s;
       k.clear_for_s = in.t_s - clear_since_s_[i];
@@ -185,9 +189,8 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     if (!k.covered) uncovered = true;
     if (k.present) {
       const double margin = k.distance_m - zones[i].zone.length_m;
-      if (governing < 0 ||
-          margin < out.sides[static_cast<std::size_t>(governing)].distance_m -
-                       zones[static_cast<std::size_t>(governing)].zone.length_m) {
+      if (governing < 0 || margin < out.sides[static_cast<std::size_t>(governing)].distance_m -
+                                        zones[static_cast<std::size_t>(governing)].zone.length_m) {
         governing = side;
       }
     }

@@ -7,7 +7,6 @@
 #include <stdexcept>
 #include <string>
 
-
 namespace craned::safety {
 namespace {
 
@@ -48,7 +47,7 @@ State StatePredictor::sub_node_state(int block, int a, int b, int c) const {
     return lo + (block_origin_[blk][static_cast<std::size_t>(axis)] + 0.5 * size * i) * (hi - lo);
   };
   double v = at(node_v(iv), node_v(iv + 1), 0, a);
-  if (iv == spec_.v_nodes && v <= 0.0) v = kZeroSpeedBandMps;        // the +0 plane
+  if (iv == spec_.v_nodes && v <= 0.0) v = kZeroSpeedBandMps;           // the +0 plane
   if (iv + 1 == spec_.v_nodes - 1 && v >= 0.0) v = -kZeroSpeedBandMps;  // the -0 plane
   return make_state(0.0, v, at(node_theta(it), node_theta(it + 1), 1, b),
                     at(node_omega(io), node_omega(io + 1), 2, c) / sqrt_l_over_g_);
@@ -68,7 +67,9 @@ std::size_t StatePredictor::cell_index(int iv, int it, int io) const {
          static_cast<std::size_t>(io);
 }
 
-int StatePredictor::node_count() const { return v_node_count() * spec_.theta_nodes * spec_.omega_nodes; }
+int StatePredictor::node_count() const {
+  return v_node_count() * spec_.theta_nodes * spec_.omega_nodes;
+}
 int StatePredictor::cell_count() const {
   return v_cell_count() * (spec_.theta_nodes - 1) * (spec_.omega_nodes - 1);
 }
@@ -151,8 +152,8 @@ double StatePredictor::refined_reach(int b, const double f[3], bool margin) cons
       j[a] = std::min(static_cast<int>(u), 1);
       g[a] = u - j[a];
     }
-    const int child =
-        data_.sub_children[static_cast<std::size_t>(b) * 8 + static_cast<std::size_t>((j[0] * 2 + j[1]) * 2 + j[2])];
+    const int child = data_.sub_children[static_cast<std::size_t>(b) * 8 +
+                                         static_cast<std::size_t>((j[0] * 2 + j[1]) * 2 + j[2])];
     if (child < 0 || level >= kMaxRefineDepth) break;  // (from_parts refuses deeper trees)
     b = child;
   }
@@ -165,7 +166,8 @@ double StatePredictor::refined_reach(int b, const double f[3], bool margin) cons
       for (int dom = 0; dom < 2; ++dom) {
         const double wo = dom ? g[2] : 1.0 - g[2];
         acc += wv * wt * wo *
-               data_.sub_reach_m[base + static_cast<std::size_t>(((j[0] + dv) * 3 + j[1] + dt) * 3 + j[2] + dom)];
+               data_.sub_reach_m[base + static_cast<std::size_t>(((j[0] + dv) * 3 + j[1] + dt) * 3 +
+                                                                 j[2] + dom)];
       }
     }
   }
@@ -186,8 +188,8 @@ std::uint8_t StatePredictor::envelope_exit(double v_mps, double theta_rad,
 
 // --- prediction ---------------------------------------------------------
 
-StatePrediction StatePredictor::predict_side(double v_mps, double theta_rad,
-                                             double theta_dot_radps, int v_side, bool margins) const {
+StatePrediction StatePredictor::predict_side(double v_mps, double theta_rad, double theta_dot_radps,
+                                             int v_side, bool margins) const {
   StatePrediction p;
   const Locate l = locate(v_mps, theta_rad, theta_dot_radps, v_side);
   p.outside = l.outside;
@@ -200,7 +202,8 @@ StatePrediction StatePredictor::predict_side(double v_mps, double theta_rad,
   p.stop_time_s = blend(data_.stop_time_s, l);
   if (margins) {
     p.region_margin_m = region_margin_m_[static_cast<std::size_t>(p.region)];
-    p.reach_m = std::max(0.0, p.reach_m + (refined >= 0 ? 0.0 : data_.reach_margin_m[c])) + p.region_margin_m;
+    p.reach_m = std::max(0.0, p.reach_m + (refined >= 0 ? 0.0 : data_.reach_margin_m[c])) +
+                p.region_margin_m;
     p.stop_time_s = std::max(0.0, p.stop_time_s + data_.stop_time_margin_s[c]);
   }
   return p;
@@ -250,7 +253,8 @@ StatePrediction StatePredictor::predict(double v_mps, double theta_rad,
 // --- regions ------------------------------------------------------------
 
 int StatePredictor::region_of(double v_mps, double theta_rad, double theta_dot_radps) const {
-  if (!std::isfinite(v_mps) || !std::isfinite(theta_rad) || !std::isfinite(theta_dot_radps)) return -1;
+  if (!std::isfinite(v_mps) || !std::isfinite(theta_rad) || !std::isfinite(theta_dot_radps))
+    return -1;
   const Locate l = locate(v_mps, theta_rad, theta_dot_radps);
   return cell_region_[cell_index(l.cell[0], l.cell[1], l.cell[2])];
 }
@@ -275,12 +279,15 @@ RegionBounds StatePredictor::region_bounds(int region) const {
     hi = node(lower(last) + 1);
   };
   const auto same = [](int i) { return i; };
-  band(rv, spec_.region_v, v_cell_count(), [this](int i) { return v_cell_node(i); },
-       [this](int i) { return node_v(i); }, b.v_lo_mps, b.v_hi_mps);
-  band(rt, spec_.region_theta, spec_.theta_nodes - 1, same, [this](int i) { return node_theta(i); },
-       b.theta_lo_rad, b.theta_hi_rad);
-  band(ro, spec_.region_omega, spec_.omega_nodes - 1, same, [this](int i) { return node_omega(i); },
-       b.omega_lo_rad, b.omega_hi_rad);
+  band(
+      rv, spec_.region_v, v_cell_count(), [this](int i) { return v_cell_node(i); },
+      [this](int i) { return node_v(i); }, b.v_lo_mps, b.v_hi_mps);
+  band(
+      rt, spec_.region_theta, spec_.theta_nodes - 1, same, [this](int i) { return node_theta(i); },
+      b.theta_lo_rad, b.theta_hi_rad);
+  band(
+      ro, spec_.region_omega, spec_.omega_nodes - 1, same, [this](int i) { return node_omega(i); },
+      b.omega_lo_rad, b.omega_hi_rad);
   return b;
 }
 
@@ -311,18 +318,23 @@ void StatePredictor::check_and_finish() {
   if (g.v_nodes < 2 || g.theta_nodes < 2 || g.omega_nodes < 2) {
     throw std::invalid_argument("state grid needs >= 2 nodes on every axis");
   }
-  if (g.check_refinement < 1) throw std::invalid_argument("state grid: check_refinement must be >= 1");
+  if (g.check_refinement < 1)
+    throw std::invalid_argument("state grid: check_refinement must be >= 1");
   if (g.refine_depth < 0 || g.refine_depth > kMaxRefineDepth) {
-    throw std::invalid_argument("state grid: refine_depth must be in [0, " + std::to_string(kMaxRefineDepth) +
-                                "], got " + std::to_string(g.refine_depth));
+    throw std::invalid_argument("state grid: refine_depth must be in [0, " +
+                                std::to_string(kMaxRefineDepth) + "], got " +
+                                std::to_string(g.refine_depth));
   }
   if (!(g.variation_factor >= 0.0) || !(g.reach_extra_m >= 0.0) || !(g.stop_time_extra_s >= 0.0) ||
       !std::isfinite(g.variation_factor + g.reach_extra_m + g.stop_time_extra_s)) {
-    throw std::invalid_argument("state grid: variation_factor and the extras must be finite and >= 0");
+    throw std::invalid_argument(
+        "state grid: variation_factor and the extras must be finite and >= 0");
   }
   if (g.region_v < 1 || g.region_v > 2 * (g.v_nodes - 1) || g.region_theta < 1 ||
-      g.region_theta > g.theta_nodes - 1 || g.region_omega < 1 || g.region_omega > g.omega_nodes - 1) {
-    throw std::invalid_argument("state grid: each region count must be in [1, cells along that axis]");
+      g.region_theta > g.theta_nodes - 1 || g.region_omega < 1 ||
+      g.region_omega > g.omega_nodes - 1) {
+    throw std::invalid_argument(
+        "state grid: each region count must be in [1, cells along that axis]");
   }
   if (!(envelope_.v_mps > 0.0) || !(envelope_.theta_rad > 0.0) || !(envelope_.omega_rad > 0.0) ||
       !std::isfinite(envelope_.v_mps + envelope_.theta_rad + envelope_.omega_rad)) {
@@ -348,8 +360,8 @@ void StatePredictor::check_and_finish() {
     for (std::size_t i = 0; i < v.size(); ++i) {
       if (!std::isfinite(v[i]) || v[i] < floor) {
         char buf[200];
-        std::snprintf(buf, sizeof buf, "state grid: %s[%zu] = %.9g must be finite and >= %.9g", what, i,
-                      v[i], floor);
+        std::snprintf(buf, sizeof buf, "state grid: %s[%zu] = %.9g must be finite and >= %.9g",
+                      what, i, v[i], floor);
         throw std::invalid_argument(buf);
       }
     }
@@ -362,22 +374,27 @@ void StatePredictor::check_and_finish() {
   non_negative(data_.stop_time_margin_s, g.stop_time_extra_s * (1.0 - 1e-9), "stop_time_margin_s");
   if (!std::isfinite(data_.reversal_mps) || data_.reversal_mps < 0.0 ||
       !std::isfinite(data_.largest_swing_rad) || data_.largest_swing_rad < 0.0) {
-    throw std::invalid_argument("state grid: reversal_mps and largest_swing_rad must be finite and >= 0");
+    throw std::invalid_argument(
+        "state grid: reversal_mps and largest_swing_rad must be finite and >= 0");
   }
   // Refined cells: ascending, in range, with 27 sub-nodes and 8 sub-margins each.
   cell_refined_.assign(cells, -1);
   for (std::size_t b = 0; b < data_.refined_cells.size(); ++b) {
     const int c = data_.refined_cells[b];
-    if (c < 0 || static_cast<std::size_t>(c) >= cells || (b > 0 && c <= data_.refined_cells[b - 1])) {
-      throw std::invalid_argument("state grid: refined_cells must be ascending cell indices in [0, " +
-                                  std::to_string(cells) + "), got " + std::to_string(c) + " at " +
-                                  std::to_string(b));
+    if (c < 0 || static_cast<std::size_t>(c) >= cells ||
+        (b > 0 && c <= data_.refined_cells[b - 1])) {
+      throw std::invalid_argument(
+          "state grid: refined_cells must be ascending cell indices in [0, " +
+          std::to_string(cells) + "), got " + std::to_string(c) + " at " + std::to_string(b));
     }
     cell_refined_[static_cast<std::size_t>(c)] = static_cast<int>(b);
   }
-  if (data_.sub_reach_m.size() % 27 != 0 || data_.sub_reach_m.size() / 27 < data_.refined_cells.size()) {
-    throw std::invalid_argument("state grid: sub_reach_m must hold 27 values per block, at least one "
-                                "block per refined cell, got " + std::to_string(data_.sub_reach_m.size()));
+  if (data_.sub_reach_m.size() % 27 != 0 ||
+      data_.sub_reach_m.size() / 27 < data_.refined_cells.size()) {
+    throw std::invalid_argument(
+        "state grid: sub_reach_m must hold 27 values per block, at least one "
+        "block per refined cell, got " +
+        std::to_string(data_.sub_reach_m.size()));
   }
   const std::size_t blocks = data_.sub_reach_m.size() / 27;
   sized(data_.sub_reach_margin_m, 8 * blocks, "sub_reach_margin_m (8 per block)");
@@ -401,15 +418,18 @@ void StatePredictor::check_and_finish() {
   }
   for (std::size_t b = 0; b < blocks; ++b) {
     if (block_level_[b] == 0) {
-      throw std::invalid_argument("state grid: block " + std::to_string(b) + " is not reached from a refined cell");
+      throw std::invalid_argument("state grid: block " + std::to_string(b) +
+                                  " is not reached from a refined cell");
     }
     for (int i = 0; i < 8; ++i) {
       const int child = data_.sub_children[8 * b + static_cast<std::size_t>(i)];
       if (child < 0) continue;
       if (static_cast<std::size_t>(child) <= b || static_cast<std::size_t>(child) >= blocks ||
           static_cast<std::size_t>(child) < data_.refined_cells.size() ||
-          block_level_[static_cast<std::size_t>(child)] != 0 || block_level_[b] >= kMaxRefineDepth) {
-        throw std::invalid_argument("state grid: sub_children[" + std::to_string(8 * b + static_cast<std::size_t>(i)) +
+          block_level_[static_cast<std::size_t>(child)] != 0 ||
+          block_level_[b] >= kMaxRefineDepth) {
+        throw std::invalid_argument("state grid: sub_children[" +
+                                    std::to_string(8 * b + static_cast<std::size_t>(i)) +
                                     "] = " + std::to_string(child) +
                                     " is not a later, unused block within the depth limit");
       }
@@ -431,15 +451,18 @@ void StatePredictor::check_and_finish() {
     for (int it = 0; it < ct; ++it) {
       for (int io = 0; io < co; ++io) {
         const std::size_t c = cell_index(iv, it, io);
-        const int rv = iv * g.region_v / cv, rt = it * g.region_theta / ct, ro = io * g.region_omega / co;
+        const int rv = iv * g.region_v / cv, rt = it * g.region_theta / ct,
+                  ro = io * g.region_omega / co;
         cell_region_[c] = (rv * g.region_theta + rt) * g.region_omega + ro;
         double corner_reach = 0.0, corner_stop = 0.0;
         for (int d = 0; d < 8; ++d) {
-          const std::size_t n = node_index(v_cell_node(iv) + (d >> 2), it + ((d >> 1) & 1), io + (d & 1));
+          const std::size_t n =
+              node_index(v_cell_node(iv) + (d >> 2), it + ((d >> 1) & 1), io + (d & 1));
           corner_reach = std::max(corner_reach, data_.reach_m[n]);
           corner_stop = std::max(corner_stop, data_.stop_time_s[n]);
         }
-        if (cell_refined_[c] < 0) max_reach_m_ = std::max(max_reach_m_, corner_reach + data_.reach_margin_m[c]);
+        if (cell_refined_[c] < 0)
+          max_reach_m_ = std::max(max_reach_m_, corner_reach + data_.reach_margin_m[c]);
         max_stop_s_ = std::max(max_stop_s_, corner_stop + data_.stop_time_margin_s[c]);
       }
     }

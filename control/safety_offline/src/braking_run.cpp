@@ -53,12 +53,14 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
     // the (held) trolley with its amplitude at rest, up to 1.5 mrad (still_at_rest),
     // l x 1.5 mrad = 2.4 mm on a 1.6 m rope, more than the settle time may
     // have shown. Its furthest point from here on is at most x + l sin(A).
-    const double amplitude = std::min(
-        std::hypot(s[kTheta], std::sqrt(p.rope_length_m / p.gravity_mps2) * s[kThetaDot]), M_PI / 2.0);
+    const double amplitude =
+        std::min(std::hypot(s[kTheta], std::sqrt(p.rope_length_m / p.gravity_mps2) * s[kThetaDot]),
+                 M_PI / 2.0);
     front_max = std::max(front_max, s[kX] + p.rope_length_m * std::sin(amplitude));
   }
-  run.reach_settled = run.reached_rest || (k >= max_steps && window_start > 0 &&
-                                           front_max - front_max_at_window <= settings.settle_tolerance_m);
+  run.reach_settled =
+      run.reached_rest || (k >= max_steps && window_start > 0 &&
+                           front_max - front_max_at_window <= settings.settle_tolerance_m);
   run.final_state = s;
   run.sample.trolley_distance_m = s[kX] - s0[kX];
   run.sample.payload_reach_m = front_max - front0;

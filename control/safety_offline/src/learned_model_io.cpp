@@ -43,8 +43,8 @@ void emit_numbers(YAML::Emitter& e, const std::vector<double>& values) {
 void check_fingerprint(MapReader& r, const std::string& key, const std::string& expected) {
   const std::string found = r.string(key);
   if (found != expected) {
-    r.fail(key, "the model was learned for '" + found + "' but this configuration is '" +
-                    expected + "'; learn it again with crane-learn for this crane and controllers");
+    r.fail(key, "the model was learned for '" + found + "' but this configuration is '" + expected +
+                    "'; learn it again with crane-learn for this crane and controllers");
   }
 }
 
@@ -60,7 +60,9 @@ void line(std::string& out, const std::string& key, const std::string& value) {
   out += value;
   out += '\n';
 }
-void line(std::string& out, const std::string& key, double value) { line(out, key, g17(value)); }
+void line(std::string& out, const std::string& key, double value) {
+  line(out, key, g17(value));
+}
 void line(std::string& out, const std::string& key, const std::vector<double>& values) {
   std::string v = std::to_string(values.size()) + ":";
   for (std::size_t i = 0; i < values.size(); ++i) {
@@ -107,7 +109,8 @@ std::string sha256_hex(const std::string& bytes) {
 }
 
 std::string content_text(const LearnedModel& m) {
-  std::string out = "craned learned safe-distance model, format " + std::to_string(kLearnedModelFormat) + "\n";
+  std::string out =
+      "craned learned safe-distance model, format " + std::to_string(kLearnedModelFormat) + "\n";
   line(out, "crane_fingerprint", m.fingerprints.crane);
   line(out, "normal_controller", m.fingerprints.normal_kind);
   line(out, "normal_fingerprint", m.fingerprints.normal);
@@ -134,18 +137,22 @@ std::string content_text(const LearnedModel& m) {
     const StatePredictor& sp = *m.state;
     const StateGridSpec& g = sp.spec();
     const StateGridData& d = sp.data();
-    line(out, "state.envelope", std::vector<double>{sp.envelope().v_mps, sp.envelope().theta_rad,
-                                                    sp.envelope().omega_rad});
+    line(
+        out, "state.envelope",
+        std::vector<double>{sp.envelope().v_mps, sp.envelope().theta_rad, sp.envelope().omega_rad});
     line(out, "state.nodes",
-         std::to_string(g.v_nodes) + "," + std::to_string(g.theta_nodes) + "," + std::to_string(g.omega_nodes));
+         std::to_string(g.v_nodes) + "," + std::to_string(g.theta_nodes) + "," +
+             std::to_string(g.omega_nodes));
     line(out, "state.check_refinement", std::to_string(g.check_refinement));
     line(out, "state.variation_factor", g.variation_factor);
     line(out, "state.reach_extra_m", g.reach_extra_m);
     line(out, "state.stop_time_extra_s", g.stop_time_extra_s);
-    line(out, "state.refine", std::vector<double>{g.refine_above_m, g.refine_fraction,
-                                                  static_cast<double>(g.refine_depth)});
+    line(out, "state.refine",
+         std::vector<double>{g.refine_above_m, g.refine_fraction,
+                             static_cast<double>(g.refine_depth)});
     line(out, "state.regions",
-         std::to_string(g.region_v) + "," + std::to_string(g.region_theta) + "," + std::to_string(g.region_omega));
+         std::to_string(g.region_v) + "," + std::to_string(g.region_theta) + "," +
+             std::to_string(g.region_omega));
     line(out, "state.reversal_mps", d.reversal_mps);
     line(out, "state.largest_swing_rad", d.largest_swing_rad);
     line(out, "state.reach_m", d.reach_m);
@@ -157,14 +164,17 @@ std::string content_text(const LearnedModel& m) {
          std::vector<double>(d.refined_cells.begin(), d.refined_cells.end()));
     line(out, "state.sub_reach_m", d.sub_reach_m);
     line(out, "state.sub_reach_margin_m", d.sub_reach_margin_m);
-    line(out, "state.sub_children", std::vector<double>(d.sub_children.begin(), d.sub_children.end()));
+    line(out, "state.sub_children",
+         std::vector<double>(d.sub_children.begin(), d.sub_children.end()));
   } else {
     line(out, "state", "none");
   }
   return out;
 }
 
-std::string content_digest(const LearnedModel& m) { return sha256_hex(content_text(m)); }
+std::string content_digest(const LearnedModel& m) {
+  return sha256_hex(content_text(m));
+}
 
 std::string to_yaml(const LearnedModel& m) {
   YAML::Emitter e;
@@ -275,13 +285,15 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
   MapReader r = root.map("safe_distance_model");
   LearnedModel m;
   if (!r.has("format")) {
-    r.fail("format", "missing: this model was written by an older crane-learn (format 1, no "
-                     "digest); learn it again with crane-learn");
+    r.fail("format",
+           "missing: this model was written by an older crane-learn (format 1, no "
+           "digest); learn it again with crane-learn");
   }
   const std::int64_t format = r.integer("format", 1, 1000);
   if (format != kLearnedModelFormat) {
     r.fail("format", "is " + std::to_string(format) + ", this craned reads format " +
-                         std::to_string(kLearnedModelFormat) + "; learn the model again with crane-learn");
+                         std::to_string(kLearnedModelFormat) +
+                         "; learn the model again with crane-learn");
   }
   if (expected) {
     check_fingerprint(r, "crane_fingerprint", expected->crane);
@@ -337,7 +349,8 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
       samples.push_back(b);
     }
     try {
-      m.velocity = SafeDistanceModel::from_parts(std::move(samples), spec, std::move(coefficients), margin);
+      m.velocity =
+          SafeDistanceModel::from_parts(std::move(samples), spec, std::move(coefficients), margin);
     } catch (const std::invalid_argument& e) {
       v.fail("coefficients", e.what());
     }
@@ -372,7 +385,8 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
     d.reversal_mps = s.number("reversal_mps", Range::non_negative());
     d.largest_swing_rad = s.number("largest_swing_rad", Range::non_negative());
     // Two halves of the speed axis (v < 0 and v > 0), v_nodes nodes each.
-    const std::size_t nodes = static_cast<std::size_t>(2 * g.v_nodes * g.theta_nodes * g.omega_nodes);
+    const std::size_t nodes =
+        static_cast<std::size_t>(2 * g.v_nodes * g.theta_nodes * g.omega_nodes);
     const std::size_t cells =
         static_cast<std::size_t>(2 * (g.v_nodes - 1) * (g.theta_nodes - 1) * (g.omega_nodes - 1));
     d.reach_m = s.numbers("reach_m", Range::non_negative(), nodes, nodes);
@@ -380,14 +394,17 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
     d.max_swing_rad = s.numbers("max_swing_rad", Range::non_negative(), nodes, nodes);
     d.reach_margin_m = s.numbers("reach_margin_m", Range::non_negative(), cells, cells);
     d.stop_time_margin_s = s.numbers("stop_time_margin_s", Range::non_negative(), cells, cells);
-    for (double c : s.numbers("refined_cells", Range::closed(0.0, static_cast<double>(cells) - 1.0), 0, cells)) {
+    for (double c : s.numbers("refined_cells", Range::closed(0.0, static_cast<double>(cells) - 1.0),
+                              0, cells)) {
       if (c != std::floor(c)) s.fail("refined_cells", "must be cell indices (integers)");
       d.refined_cells.push_back(static_cast<int>(c));
     }
-    const std::size_t refined = d.refined_cells.size(), most = 27 * cells * 73;  // 1 + 8 + 64 blocks per cell
+    const std::size_t refined = d.refined_cells.size(),
+                      most = 27 * cells * 73;  // 1 + 8 + 64 blocks per cell
     d.sub_reach_m = s.numbers("sub_reach_m", Range::non_negative(), 27 * refined, most);
     const std::size_t blocks = d.sub_reach_m.size() / 27;
-    d.sub_reach_margin_m = s.numbers("sub_reach_margin_m", Range::non_negative(), 8 * blocks, 8 * blocks);
+    d.sub_reach_margin_m =
+        s.numbers("sub_reach_margin_m", Range::non_negative(), 8 * blocks, 8 * blocks);
     for (double c : s.numbers("sub_children", Range::closed(-1.0, static_cast<double>(blocks)),
                               8 * blocks, 8 * blocks)) {
       if (c != std::floor(c)) s.fail("sub_children", "must be block indices or -1 (integers)");
@@ -466,7 +483,8 @@ PhysicsCheckReport check_learned_physics(const LearnedModel& model, const CraneP
     if (compute_bounds) {
       const BrakingLimit bound = problem.limit(s, c);
       if (bound.ok && bound.payload_reach_m > 1e-4) {
-        report.smallest_ratio = std::min(report.smallest_ratio, from_trolley / bound.payload_reach_m);
+        report.smallest_ratio =
+            std::min(report.smallest_ratio, from_trolley / bound.payload_reach_m);
       }
     }
   };
@@ -491,7 +509,8 @@ PhysicsCheckReport check_learned_physics(const LearnedModel& model, const CraneP
       if (out.back() != n - 1) out.push_back(n - 1);
       return out;
     };
-    const std::vector<int> pv = picks(sp.v_node_count()), pt = picks(g.theta_nodes), po = picks(g.omega_nodes);
+    const std::vector<int> pv = picks(sp.v_node_count()), pt = picks(g.theta_nodes),
+                           po = picks(g.omega_nodes);
     for (int iv : pv) {
       if (!(sp.node_v(iv) > 0.0)) continue;  // braking in +x only: reaches are along +x
       for (int it : pt) {
@@ -510,14 +529,15 @@ PhysicsCheckReport check_learned_physics(const LearnedModel& model, const CraneP
         if (!options.all_sub_nodes && i != 13) continue;
         const State s = sp.sub_node_state(static_cast<int>(blk), i / 9, (i / 3) % 3, i % 3);
         if (!(s[kV] > 1e-6)) continue;
-        ask(s, sp.data().sub_reach_m[27 * blk + static_cast<std::size_t>(i)], sp.data().largest_swing_rad,
-            sp.data().reversal_mps, "state.sub_reach_m",
+        ask(s, sp.data().sub_reach_m[27 * blk + static_cast<std::size_t>(i)],
+            sp.data().largest_swing_rad, sp.data().reversal_mps, "state.sub_reach_m",
             "refinement block " + std::to_string(blk) + " sub-node " + std::to_string(i));
       }
     }
   }
   if (compute_bounds && !std::isfinite(report.smallest_ratio)) report.smallest_ratio = 0.0;
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return report;
 }
 

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <limits>
-#include <mutex>
-#include <thread>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <mutex>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 #include "craned/controllers/factory.hpp"
 #include "craned/model/plant.hpp"
@@ -17,10 +17,10 @@
 namespace craned::safety {
 
 LearnedSamples learn_velocity_samples(const CraneParams& crane,
-                                                   const ControllersConfig& controllers,
-                                                   const std::string& normal_kind,
-                                                   const std::string& braking_kind,
-                                                   const VelocityLearnSettings& settings) {
+                                      const ControllersConfig& controllers,
+                                      const std::string& normal_kind,
+                                      const std::string& braking_kind,
+                                      const VelocityLearnSettings& settings) {
   if (!(settings.dv_mps > 0.0) || !(settings.v_max_mps > 0.0)) {
     throw std::invalid_argument("learning needs dv > 0 and v_max > 0");
   }
@@ -41,12 +41,14 @@ LearnedSamples learn_velocity_samples(const CraneParams& crane,
     const State rest = make_state(0.0, 0.0, 0.0, 0.0);
     AccelerationRun acc{rest, 0.0, true};
     if (v_k > 0.0) {
-      acc = accelerate_until(*normal, plant, rest, settings.far_target_m, v_k, settings.accel_timeout_s);
+      acc = accelerate_until(*normal, plant, rest, settings.far_target_m, v_k,
+                             settings.accel_timeout_s);
       if (!acc.reached && acc.state[kV] < v_k - settings.speed_tolerance_mps) {
         char msg[160];
-        std::snprintf(msg, sizeof msg,
-                      "the normal controller '%s' reached only %.4f m/s of v_k = %.4f m/s in %.0f s",
-                      normal_kind.c_str(), acc.state[kV], v_k, settings.accel_timeout_s);
+        std::snprintf(
+            msg, sizeof msg,
+            "the normal controller '%s' reached only %.4f m/s of v_k = %.4f m/s in %.0f s",
+            normal_kind.c_str(), acc.state[kV], v_k, settings.accel_timeout_s);
         throw std::runtime_error(msg);
       }
     }
@@ -60,9 +62,10 @@ LearnedSamples learn_velocity_samples(const CraneParams& crane,
     // but its reach is final once it stops growing (run_braking).
     if (!run.reach_settled) {
       char msg[200];
-      std::snprintf(msg, sizeof msg,
-                    "braking with '%s' from %.4f m/s neither came to rest nor settled its reach in %.0f s",
-                    braking_kind.c_str(), acc.state[kV], settings.run.max_time_s);
+      std::snprintf(
+          msg, sizeof msg,
+          "braking with '%s' from %.4f m/s neither came to rest nor settled its reach in %.0f s",
+          braking_kind.c_str(), acc.state[kV], settings.run.max_time_s);
       throw std::runtime_error(msg);
     }
     out.samples.push_back(run.sample);
@@ -70,7 +73,8 @@ LearnedSamples learn_velocity_samples(const CraneParams& crane,
   return out;
 }
 
-EnvelopeSurvey survey_normal_controller(const CraneParams& crane, const ControllersConfig& controllers,
+EnvelopeSurvey survey_normal_controller(const CraneParams& crane,
+                                        const ControllersConfig& controllers,
                                         const std::string& normal_kind) {
   const NonlinearPlant plant(crane);
   const double T = crane.period_s;
@@ -191,7 +195,8 @@ AdversarialResult adversarial_search(const CraneParams& crane, const Controllers
   const NonlinearPlant plant(crane);
   using Point = std::array<double, 3>;  // (v, theta, omega) / envelope half-widths, in [-1, 1]
   auto to_state = [&](const Point& u) {
-    return make_state(0.0, u[0] * env.v_mps, u[1] * env.theta_rad, u[2] * env.omega_rad / sqrt_l_over_g);
+    return make_state(0.0, u[0] * env.v_mps, u[1] * env.theta_rad,
+                      u[2] * env.omega_rad / sqrt_l_over_g);
   };
   auto project = [](Point u) {
     for (double& x : u) x = std::clamp(x, -1.0, 1.0);
@@ -204,7 +209,8 @@ AdversarialResult adversarial_search(const CraneParams& crane, const Controllers
   std::vector<std::size_t> order(held_out.state_error_m.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   const std::vector<double>& use = held_out.state_margin_use;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return use[a] > use[b]; });
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return use[a] > use[b]; });
   const int count = std::min<int>(starts, static_cast<int>(order.size()));
   out.starts.resize(static_cast<std::size_t>(count));
   std::vector<int> optimistic(static_cast<std::size_t>(count), 0);
@@ -239,7 +245,8 @@ AdversarialResult adversarial_search(const CraneParams& crane, const Controllers
     x[0] = u0;
     for (int d = 0; d < 3; ++d) {
       Point p = u0;
-      p[static_cast<std::size_t>(d)] += (u0[static_cast<std::size_t>(d)] > 0.0 ? -1.0 : 1.0) * step[d];
+      p[static_cast<std::size_t>(d)] +=
+          (u0[static_cast<std::size_t>(d)] > 0.0 ? -1.0 : 1.0) * step[d];
       x[static_cast<std::size_t>(d + 1)] = project(p);
     }
     fx[0] = -a.start_shortfall_m;
@@ -259,7 +266,8 @@ AdversarialResult adversarial_search(const CraneParams& crane, const Controllers
       }
       double size = 0.0;
       for (std::size_t i = 1; i < 4; ++i) {
-        for (std::size_t d = 0; d < 3; ++d) size = std::max(size, std::abs(x[o[i]][d] - x[best][d]) / step[d]);
+        for (std::size_t d = 0; d < 3; ++d)
+          size = std::max(size, std::abs(x[o[i]][d] - x[best][d]) / step[d]);
       }
       if (size < 1e-3) break;  // the simplex has shrunk to a thousandth of a cell
       const Point r = combine(c, x[worst], 1.0);
@@ -286,7 +294,8 @@ AdversarialResult adversarial_search(const CraneParams& crane, const Controllers
           fx[worst] = fk;
         } else {
           for (std::size_t i = 1; i < 4; ++i) {
-            for (std::size_t d = 0; d < 3; ++d) x[o[i]][d] = x[best][d] + 0.5 * (x[o[i]][d] - x[best][d]);
+            for (std::size_t d = 0; d < 3; ++d)
+              x[o[i]][d] = x[best][d] + 0.5 * (x[o[i]][d] - x[best][d]);
             fx[o[i]] = f(x[o[i]]);
           }
         }
@@ -321,7 +330,8 @@ ErrorStats error_stats(std::vector<double> errors) {
   st.max_m = errors.back();
   st.median_m = quantile(0.5);
   st.p95_m = quantile(0.95);
-  st.optimistic = static_cast<int>(std::count_if(errors.begin(), errors.end(), [](double x) { return x < 0.0; }));
+  st.optimistic = static_cast<int>(
+      std::count_if(errors.begin(), errors.end(), [](double x) { return x < 0.0; }));
   return st;
 }
 

@@ -2,20 +2,20 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <unordered_map>
-#include <thread>
-#include <string>
-#include <stdexcept>
-#include <mutex>
-#include <functional>
-#include <cstdlib>
-#include <cstdio>
-#include <chrono>
-#include <atomic>
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
 #include <limits>
+#include <mutex>
 #include <random>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <unordered_map>
 
 namespace craned::safety {
 
@@ -37,10 +37,11 @@ SafeDistanceModel fit_safe_distance_model(const std::vector<VelocitySample>& sam
 
   // The fit without a margin first (a margin that covers anything), then the
   // margin that covers every sample.
-  const SafeDistanceModel fit = SafeDistanceModel::from_parts(
-      samples, spec, coefficients, std::numeric_limits<double>::max());
+  const SafeDistanceModel fit = SafeDistanceModel::from_parts(samples, spec, coefficients,
+                                                              std::numeric_limits<double>::max());
   double margin = 0.0;
-  for (const VelocitySample& s : samples) margin = std::max(margin, s.payload_reach_m - fit.fitted(s.v_mps));
+  for (const VelocitySample& s : samples)
+    margin = std::max(margin, s.payload_reach_m - fit.fitted(s.v_mps));
   return SafeDistanceModel::from_parts(samples, spec, std::move(coefficients), margin);
 }
 
@@ -58,7 +59,9 @@ double quantise(double x) {
   std::snprintf(buf, sizeof buf, "%.9g", x);
   return std::strtod(buf, nullptr);
 }
-double quantise_up(double x) { return quantise(x > 0.0 ? x * (1.0 + 1e-8) : x); }
+double quantise_up(double x) {
+  return quantise(x > 0.0 ? x * (1.0 + 1e-8) : x);
+}
 
 double axis_node(double half_width, int n, int i) {
   return -half_width + 2.0 * half_width * i / (n - 1);
@@ -93,13 +96,16 @@ double cell_margin(const std::vector<double>& e, int k, double variation_factor,
         if (b + 1 < m) var[1] = std::max(var[1], std::abs(at(a, b + 1, c) - at(a, b, c)));
         if (c + 1 < m) var[2] = std::max(var[2], std::abs(at(a, b, c + 1) - at(a, b, c)));
         if (a + 2 < m) {
-          curv[0] = std::max(curv[0], std::abs(at(a, b, c) - 2.0 * at(a + 1, b, c) + at(a + 2, b, c)));
+          curv[0] =
+              std::max(curv[0], std::abs(at(a, b, c) - 2.0 * at(a + 1, b, c) + at(a + 2, b, c)));
         }
         if (b + 2 < m) {
-          curv[1] = std::max(curv[1], std::abs(at(a, b, c) - 2.0 * at(a, b + 1, c) + at(a, b + 2, c)));
+          curv[1] =
+              std::max(curv[1], std::abs(at(a, b, c) - 2.0 * at(a, b + 1, c) + at(a, b + 2, c)));
         }
         if (c + 2 < m) {
-          curv[2] = std::max(curv[2], std::abs(at(a, b, c) - 2.0 * at(a, b, c + 1) + at(a, b, c + 2)));
+          curv[2] =
+              std::max(curv[2], std::abs(at(a, b, c) - 2.0 * at(a, b, c + 1) + at(a, b, c + 2)));
         }
       }
     }
@@ -121,8 +127,8 @@ struct LatticeRun {
 /// Runs the braking controller from every state, in `jobs` threads, a fresh
 /// controller per block of kBlockRuns (so the values do not depend on jobs).
 std::vector<LatticeRun> run_all(const std::vector<State>& states,
-                                const BrakingFactory& make_braking,
-                                const NonlinearPlant& plant, const BrakingRunSettings& run, int jobs) {
+                                const BrakingFactory& make_braking, const NonlinearPlant& plant,
+                                const BrakingRunSettings& run, int jobs) {
   std::vector<LatticeRun> out(states.size());
   std::atomic<std::size_t> next_block{0};
   std::mutex error_mutex;
@@ -175,7 +181,8 @@ std::vector<LatticeRun> run_all(const std::vector<State>& states,
 
 StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const CraneParams& crane,
                                      const StateEnvelope& envelope, const StateGridSpec& spec,
-                                     const BrakingRunSettings& run, int jobs, StateLearnReport* report) {
+                                     const BrakingRunSettings& run, int jobs,
+                                     StateLearnReport* report) {
   const auto started = std::chrono::steady_clock::now();
   // The geometry first (checks the spec), with placeholder data of the right sizes.
   const int nv = spec.v_nodes, nt = spec.theta_nodes, no = spec.omega_nodes;
@@ -189,7 +196,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
     data.reach_margin_m.assign(cells, spec.reach_extra_m);
     data.stop_time_margin_s.assign(cells, spec.stop_time_extra_s);
   }
-  const StatePredictor sp = StatePredictor::from_parts(crane.rope_length_m, crane.gravity_mps2, envelope, spec, data);
+  const StatePredictor sp =
+      StatePredictor::from_parts(crane.rope_length_m, crane.gravity_mps2, envelope, spec, data);
   const double sqrt_l_over_g = std::sqrt(crane.rope_length_m / crane.gravity_mps2);
   const NonlinearPlant plant(crane);
 
@@ -207,7 +215,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
   struct Dims {
     int J, B, C;
     std::size_t index(int h, int j, int b, int c) const {
-      return ((static_cast<std::size_t>(h) * static_cast<std::size_t>(J) + static_cast<std::size_t>(j)) *
+      return ((static_cast<std::size_t>(h) * static_cast<std::size_t>(J) +
+               static_cast<std::size_t>(j)) *
                   static_cast<std::size_t>(B) +
               static_cast<std::size_t>(b)) *
                  static_cast<std::size_t>(C) +
@@ -265,7 +274,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
         for (int a = 0; a < m; ++a) {
           for (int b = 0; b < m; ++b) {
             for (int c = 0; c < m; ++c) {
-              const std::array<double, 3> f = {static_cast<double>(a) / k, static_cast<double>(b) / k,
+              const std::array<double, 3> f = {static_cast<double>(a) / k,
+                                               static_cast<double>(b) / k,
                                                static_cast<double>(c) / k};
               const LatticeRun& r = runs[coarse.index(h, j0 + a, k * it + b, k * io + c)];
               const std::size_t e = static_cast<std::size_t>((a * m + b) * m + c);
@@ -288,12 +298,16 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
   //    level-L block of edge S = Q / 2^(L-1) has its 27 nodes at steps S/2
   //    and its sub-cells' check lattices at steps S/(2k) >= 1); the runs
   //    are kept by point, the coarse lattice's among them.
-  const int depth = (spec.refine_above_m > 0.0 && k % 2 == 0) ? spec.refine_depth : 0;  // (checked by from_parts)
+  const int depth =
+      (spec.refine_above_m > 0.0 && k % 2 == 0) ? spec.refine_depth : 0;  // (checked by from_parts)
   const int Q = k << depth;
-  const std::uint64_t QJ = static_cast<std::uint64_t>(Q * (nv - 1) + 1), QB = static_cast<std::uint64_t>(Q * (nt - 1) + 1),
+  const std::uint64_t QJ = static_cast<std::uint64_t>(Q * (nv - 1) + 1),
+                      QB = static_cast<std::uint64_t>(Q * (nt - 1) + 1),
                       QC = static_cast<std::uint64_t>(Q * (no - 1) + 1);
   auto key = [&](int h, int j, int b, int c) {
-    return ((static_cast<std::uint64_t>(h) * QJ + static_cast<std::uint64_t>(j)) * QB + static_cast<std::uint64_t>(b)) * QC +
+    return ((static_cast<std::uint64_t>(h) * QJ + static_cast<std::uint64_t>(j)) * QB +
+            static_cast<std::uint64_t>(b)) *
+               QC +
            static_cast<std::uint64_t>(c);
   };
   std::unordered_map<std::uint64_t, double> reach_at;
@@ -323,10 +337,14 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
         const std::size_t cell = sp.cell_index(iv, it, io);
         double corner = 0.0;
         for (int d = 0; d < 8; ++d) {
-          corner = std::max(corner, data.reach_m[sp.node_index(lower + (d >> 2), it + ((d >> 1) & 1), io + (d & 1))]);
+          corner = std::max(
+              corner,
+              data.reach_m[sp.node_index(lower + (d >> 2), it + ((d >> 1) & 1), io + (d & 1))]);
         }
-        if (data.reach_margin_m[cell] > std::max(spec.refine_above_m, spec.refine_fraction * corner)) {
-          level_regions.push_back({node_half(lower), Q * node_j(lower), Q * it, Q * io, Q, -1, static_cast<int>(cell)});
+        if (data.reach_margin_m[cell] >
+            std::max(spec.refine_above_m, spec.refine_fraction * corner)) {
+          level_regions.push_back(
+              {node_half(lower), Q * node_j(lower), Q * it, Q * io, Q, -1, static_cast<int>(cell)});
         }
       }
     }
@@ -359,7 +377,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
     }
     std::vector<State> fine_states;
     fine_states.reserve(needed_at.size());
-    for (const auto& at : needed_at) fine_states.push_back(lattice_state(Q, at[0], at[1], at[2], at[3]));
+    for (const auto& at : needed_at)
+      fine_states.push_back(lattice_state(Q, at[0], at[1], at[2], at[3]));
     const std::vector<LatticeRun> fine_runs = run_all(fine_states, make_braking, plant, run, jobs);
     refinement_runs += static_cast<int>(fine_runs.size());
     for (std::size_t i = 0; i < fine_runs.size(); ++i) {
@@ -379,7 +398,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
       double sub[27];
       for (int a = 0; a < 3; ++a) {
         for (int b = 0; b < 3; ++b) {
-          for (int c = 0; c < 3; ++c) sub[(a * 3 + b) * 3 + c] = reach_of(a * half, b * half, c * half);
+          for (int c = 0; c < 3; ++c)
+            sub[(a * 3 + b) * 3 + c] = reach_of(a * half, b * half, c * half);
         }
       }
       data.sub_reach_m.insert(data.sub_reach_m.end(), sub, sub + 27);
@@ -388,7 +408,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
         const int sa = si >> 2, sb = (si >> 1) & 1, sc = si & 1;
         double corner = 0.0;
         for (int d = 0; d < 8; ++d) {
-          corner = std::max(corner, sub[((sa + (d >> 2)) * 3 + sb + ((d >> 1) & 1)) * 3 + sc + (d & 1)]);
+          corner =
+              std::max(corner, sub[((sa + (d >> 2)) * 3 + sb + ((d >> 1) & 1)) * 3 + sc + (d & 1)]);
         }
         for (int a = 0; a < m; ++a) {
           for (int b = 0; b < m; ++b) {
@@ -399,17 +420,21 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
               double interpolated = 0.0;
               for (int d = 0; d < 8; ++d) {
                 const int da = d >> 2, db = (d >> 1) & 1, dc = d & 1;
-                interpolated += (da ? f[0] : 1.0 - f[0]) * (db ? f[1] : 1.0 - f[1]) * (dc ? f[2] : 1.0 - f[2]) *
+                interpolated += (da ? f[0] : 1.0 - f[0]) * (db ? f[1] : 1.0 - f[1]) *
+                                (dc ? f[2] : 1.0 - f[2]) *
                                 sub[((sa + da) * 3 + sb + db) * 3 + sc + dc];
               }
-              const double actual = reach_of(sa * half + a * step, sb * half + b * step, sc * half + c * step);
+              const double actual =
+                  reach_of(sa * half + a * step, sb * half + b * step, sc * half + c * step);
               e_reach[static_cast<std::size_t>((a * m + b) * m + c)] = actual - interpolated;
             }
           }
         }
-        const double margin = quantise_up(cell_margin(e_reach, k, spec.variation_factor, spec.reach_extra_m));
+        const double margin =
+            quantise_up(cell_margin(e_reach, k, spec.variation_factor, spec.reach_extra_m));
         data.sub_reach_margin_m.push_back(margin);
-        if (level < depth && margin > std::max(spec.refine_above_m, spec.refine_fraction * corner)) {
+        if (level < depth &&
+            margin > std::max(spec.refine_above_m, spec.refine_fraction * corner)) {
           next.push_back({r.h, r.j + sa * half, r.b + sb * half, r.c + sc * half, half, blk, si});
         }
       }
@@ -418,7 +443,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
   }
   data.reversal_mps = quantise_up(reversal);
   data.largest_swing_rad = quantise_up(swing);
-  StatePredictor learned = StatePredictor::from_parts(crane.rope_length_m, crane.gravity_mps2, envelope, spec, std::move(data));
+  StatePredictor learned = StatePredictor::from_parts(crane.rope_length_m, crane.gravity_mps2,
+                                                      envelope, spec, std::move(data));
   const StateGridData& dd = learned.data();
   if (report) {
     report->lattice_runs = static_cast<int>(runs.size());
@@ -433,7 +459,8 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
         double sum = 0.0;
         for (int i = 0; i < 8; ++i) {
           const int child = dd.sub_children[static_cast<std::size_t>(8 * b + i)];
-          sum += child >= 0 ? mean(child) : dd.sub_reach_margin_m[static_cast<std::size_t>(8 * b + i)];
+          sum +=
+              child >= 0 ? mean(child) : dd.sub_reach_margin_m[static_cast<std::size_t>(8 * b + i)];
         }
         return sum / 8.0;
       };
@@ -451,7 +478,6 @@ StatePredictor learn_state_predictor(const BrakingFactory& make_braking, const C
   }
   return learned;
 }
-
 
 State random_state_in(std::mt19937_64& rng, const StateEnvelope& envelope, double rope_length_m,
                       double gravity_mps2) {

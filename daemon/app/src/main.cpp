@@ -58,11 +58,11 @@
 
 #include "craned/daemon/clock.hpp"
 #include "craned/daemon/control_loop.hpp"
-#include "craned/daemon/stop_monitor_service.hpp"
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/daemon/rt_setup.hpp"
 #include "craned/daemon/run_summary.hpp"
+#include "craned/daemon/stop_monitor_service.hpp"
 #include "craned/daemon/telemetry_sink.hpp"
 #include "craned/dds/bridge.hpp"
 #include "craned/dds/event_hub.hpp"
@@ -198,8 +198,7 @@ int run(const Options& opt) {
   try {
     config = load_daemon_config(opt.config);
     system = build_system(config);
-    if (opt.clock == "sim" &&
-        !config.drivers.all_sim()) {
+    if (opt.clock == "sim" && !config.drivers.all_sim()) {
       std::fprintf(stderr, "craned: --clock sim needs every driver of type sim (%s)\n",
                    opt.config.c_str());
       return kExitConfig;
@@ -249,7 +248,8 @@ int run(const Options& opt) {
   std::unique_ptr<TelemetrySink> sink;
   try {
     summary_file = std::make_unique<SummaryFile>(opt.summary);
-    const perception::ObstacleDetector::Corridor corridor = system.detectors.front()->corridor(0.0, 1);
+    const perception::ObstacleDetector::Corridor corridor =
+        system.detectors.front()->corridor(0.0, 1);
     SummaryAccumulator summary(config.crane, config.safety, system.world ? &*config.world : nullptr,
                                corridor.half_width_m);
     sink = std::make_unique<TelemetrySink>(*telemetry, std::move(summary), opt.csv);
@@ -585,11 +585,13 @@ int main(int argc, char** argv) {
       app, "craned",
       {{kExitOk, "a controlled stop (SIGTERM, --duration), or a valid --check-config"},
        {kExitFailure, "a start-up failure (a driver that does not activate, DDS)"},
-       {kExitConfig, "a configuration or command-line error (file:line: key: problem); "
-                     "nothing was started"},
+       {kExitConfig,
+        "a configuration or command-line error (file:line: key: problem); "
+        "nothing was started"},
        {kExitCraneIdConflict, "another craned runs with the same dds.crane_id on the domain"},
-       {kExitOutput, "after a controlled stop: the CSV log or the summary could not be "
-                     "written in full"},
+       {kExitOutput,
+        "after a controlled stop: the CSV log or the summary could not be "
+        "written in full"},
        {kExitLatched, "a --clock sim run that ended latched in FAULT or ESTOP"}},
       "Starts latched in FAULT (no motion) until an operator's RESET at rest with every fault\n"
       "input clear, unless the configuration says startup.armed: true (the simulated demo).\n"

@@ -231,7 +231,8 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       std::max(st.swing_sensor.max_stale_cycles, st.trolley_drive.max_stale_cycles) + 1);
   scanners_.resize(system_.range_scanners.size());
   fuse_buffer_.resize(scanners_.size());
-  for (ScannerState& k : scanners_) k.monitor = FreshnessMonitor(config.loop.staleness.range_scanner);
+  for (ScannerState& k : scanners_)
+    k.monitor = FreshnessMonitor(config.loop.staleness.range_scanner);
 }
 
 bool ControlLoop::all_scanners_tripped() const {
@@ -284,9 +285,9 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
       ++counters_.commands_invalid;
       dds::StateRecord at;
       at.mode = to_dds_mode(last_mode_);
-      dds::EventRecord r = dds::make_event(dds::EventKind::kCommandRejected,
-                                           static_cast<std::uint64_t>(now_ns), at.mode, at.mode,
-                                           at, static_cast<double>(kind), "unknown command kind");
+      dds::EventRecord r =
+          dds::make_event(dds::EventKind::kCommandRejected, static_cast<std::uint64_t>(now_ns),
+                          at.mode, at.mode, at, static_cast<double>(kind), "unknown command kind");
       r.command_sequence = c.sequence;
       for (std::size_t i = 0; i < sizeof r.command_sender; ++i) r.command_sender[i] = c.sender[i];
       r.command_sender[sizeof r.command_sender - 1] = '\0';
@@ -440,8 +441,9 @@ void ControlLoop::reset_stop_margins(const Decision& d, TimeNs now_ns) {
   item.stamp_ns = static_cast<std::uint64_t>(now_ns);
   item.mode = to_dds_mode(d.out.mode);
   if (!push_stop_item(item)) {
-    rt::append_text(reason, "the stop monitor's queue is full (the reset could not be logged); "
-                            "send it again");
+    rt::append_text(reason,
+                    "the stop monitor's queue is full (the reset could not be logged); "
+                    "send it again");
     cycle_commands_.refuse(kind, reason);
     return;
   }
@@ -516,9 +518,8 @@ void ControlLoop::monitor_stop(const Decision& d, TimeNs now_ns) {
   const double ds = k.side_sign;
   k.max_m = std::max(k.max_m, ds * (e(kX) + l * std::sin(e(kTheta))) - k.start_m);
   if (!d.at_rest) return;
-  const double amplitude =
-      std::sqrt(e(kTheta) * e(kTheta) +
-                l / config_.crane.gravity_mps2 * e(kThetaDot) * e(kThetaDot));
+  const double amplitude = std::sqrt(e(kTheta) * e(kTheta) +
+                                     l / config_.crane.gravity_mps2 * e(kThetaDot) * e(kThetaDot));
   k.max_m = std::max(k.max_m, ds * e(kX) + l * std::sin(amplitude) - k.start_m);
   k.record.observed_reach_m = k.max_m;
   k.record.stop_time_s = drivers::to_seconds(now_ns - epoch_ns_) - k.record.decision_t_s;
@@ -692,9 +693,8 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   d.fault_flags = fault_input(inputs);
   safety::CycleInput in;
   d.t_solve = clock_ != nullptr ? std::max(clock_->now(), now_ns) : now_ns;
-  d.t_act = estimator_.compensator().enabled()
-                ? estimator_.compensator().acting_time(d.t_solve)
-                : now_ns;
+  d.t_act =
+      estimator_.compensator().enabled() ? estimator_.compensator().acting_time(d.t_solve) : now_ns;
   in.t_s = drivers::to_seconds(d.t_act - epoch_ns_);
   // Never a controller on an invalid state: the safety cycle gets the last
   // valid one (its supervisor must still step, latch and answer), and

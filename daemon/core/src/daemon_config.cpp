@@ -29,9 +29,9 @@ DriverSpec read_driver_entry(MapReader& r, drivers::DriverKind kind, const std::
   const bool has_type = r.has("type");
   const bool has_plugin = r.has("plugin");
   if (has_type == has_plugin) {
-    const char* why = has_type
-                          ? "give either type (a built-in driver) or plugin (a shared object), not both"
-                          : "needs type: <built-in driver> or plugin: <path.so>";
+    const char* why =
+        has_type ? "give either type (a built-in driver) or plugin (a shared object), not both"
+                 : "needs type: <built-in driver> or plugin: <path.so>";
     if (has_type) r.fail("plugin", why);
     r.fail("name", why);  // (a line near the entry)
   }
@@ -76,9 +76,10 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   const std::string name = drivers::to_string(kind);
   MapReader r = drivers_section.map(name);
   if (r.has("type") == r.has("plugin")) {
-    drivers_section.fail(name, r.has("type") ? "give either type (a built-in driver) or plugin (a "
-                                               "shared object), not both"
-                                             : "needs type: <built-in driver> or plugin: <path.so>");
+    drivers_section.fail(name, r.has("type")
+                                   ? "give either type (a built-in driver) or plugin (a "
+                                     "shared object), not both"
+                                   : "needs type: <built-in driver> or plugin: <path.so>");
   }
   return read_driver_entry(r, kind, base_dir, document, {"drivers", name});
 }
@@ -98,9 +99,9 @@ std::vector<DriverSpec> read_range_scanners(MapReader& drivers_section, const st
   }
   std::vector<DriverSpec> out;
   for (std::size_t i = 0; i < entries.size(); ++i) {
-    DriverSpec spec = read_driver_entry(entries[i], drivers::DriverKind::kRangeScanner, base_dir,
-                                        document,
-                                        {"drivers", "range_scanners[" + std::to_string(i) + "]"});
+    DriverSpec spec =
+        read_driver_entry(entries[i], drivers::DriverKind::kRangeScanner, base_dir, document,
+                          {"drivers", "range_scanners[" + std::to_string(i) + "]"});
     for (const DriverSpec& other : out) {
       if (other.name == spec.name) {
         entries[i].fail("name", "'" + spec.name + "' is already the name of " + other.key_path);
@@ -187,9 +188,9 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
     q.enabled = d.boolean("enabled");
     q.actuation_delay_s = d.number("actuation_delay_s", Range::closed(0.0, 0.1));
     if (q.actuation_delay_s >= c.period_s) {
-      d.fail("actuation_delay_s", "= " + std::to_string(q.actuation_delay_s) +
-                                      " s must be below loop.period_s = " +
-                                      std::to_string(c.period_s) + " s");
+      d.fail("actuation_delay_s",
+             "= " + std::to_string(q.actuation_delay_s) +
+                 " s must be below loop.period_s = " + std::to_string(c.period_s) + " s");
     }
     q.max_horizon_s = d.number("max_horizon_s", Range::open_closed(0.0, 0.5));
     d.finish();

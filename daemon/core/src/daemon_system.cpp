@@ -72,8 +72,8 @@ DaemonSystem build_system(const DaemonConfig& c) {
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).
   try {
-    s.safety = safety::load_safety_cycle(c.crane, c.controllers, c.normal_kind, c.braking_kind,
-                                           c.safety);
+    s.safety =
+        safety::load_safety_cycle(c.crane, c.controllers, c.normal_kind, c.braking_kind, c.safety);
   } catch (const std::exception& e) {
     const int line = c.safe_distance_file_line;
     throw config::ConfigError(

@@ -54,8 +54,8 @@ void StateEstimator::take_swing(TimeNs now, const drivers::SwingSample& swing) {
     observer_time_ns_ = stamp;
     return;
   }
-  const bool broken = !std::isfinite(observer_.theta_rad()) ||
-                      !std::isfinite(observer_.theta_dot_radps());
+  const bool broken =
+      !std::isfinite(observer_.theta_rad()) || !std::isfinite(observer_.theta_dot_radps());
   if (broken || stamp - observer_time_ns_ > limits_.swing_max_gap_ns) {
     // Never predict across a gap: start again from the fresh sample.
     observer_.reset(theta, 0.0);

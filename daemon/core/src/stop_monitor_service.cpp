@@ -51,7 +51,9 @@ StopMonitorService::StopMonitorService(const std::string& history_file,
       events_(events),
       pending_(static_cast<std::size_t>(regions), false) {}
 
-StopMonitorService::~StopMonitorService() { stop(); }
+StopMonitorService::~StopMonitorService() {
+  stop();
+}
 
 int StopMonitorService::apply_startup_margins(safety::StatePredictor& predictor) const {
   if (monitor_.margins_from_other_model()) return 0;
@@ -169,9 +171,9 @@ void StopMonitorService::handle(const StopItem& item) {
   if (v.short_stop) {
     ++short_stops_;
     post(dds::EventKind::kStopShort, v.shortfall_m,
-         "observed " + metres(r.observed_reach_m) + " > predicted " +
-             metres(r.predicted_reach_m) + " by " + mm(v.shortfall_m) + "; region " +
-             std::to_string(v.region) + " margin widened to " + mm(v.region_margin_m),
+         "observed " + metres(r.observed_reach_m) + " > predicted " + metres(r.predicted_reach_m) +
+             " by " + mm(v.shortfall_m) + "; region " + std::to_string(v.region) +
+             " margin widened to " + mm(v.region_margin_m),
          item.mode);
     auto p = pending_[static_cast<std::size_t>(v.region)];
     if (!p) ++pending_count_;

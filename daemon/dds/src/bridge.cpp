@@ -24,7 +24,8 @@ static_assert(craned_EVENT_CRANE_ID_CONFLICT == static_cast<int>(EventKind::kCra
 static_assert(craned_EVENT_STOP_SHORT == static_cast<int>(EventKind::kStopShort));
 static_assert(craned_EVENT_STOP_SHORT + 1 == kEventKinds);
 static_assert(craned_COMMAND_RESET == static_cast<int>(CommandKind::kReset));
-static_assert(craned_COMMAND_RESET_STOP_MARGINS == static_cast<int>(CommandKind::kResetStopMargins));
+static_assert(craned_COMMAND_RESET_STOP_MARGINS ==
+              static_cast<int>(CommandKind::kResetStopMargins));
 static_assert(sizeof(craned_Event::reason) == kReasonMaxLength + 1);
 static_assert(sizeof(craned_Command::sender) == kIdMaxLength + 1);
 
@@ -71,7 +72,7 @@ bool is_stop(std::uint8_t kind) {
 
 std::string kind_name(std::uint8_t kind) {
   return kind <= craned_COMMAND_RESET_STOP_MARGINS ? to_string(static_cast<CommandKind>(kind))
-                                      : "kind " + std::to_string(kind);
+                                                   : "kind " + std::to_string(kind);
 }
 
 }  // namespace

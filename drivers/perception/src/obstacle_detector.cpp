@@ -122,8 +122,7 @@ std::uint64_t ObstacleDetector::coverage_mask(const RangeScan& scan, int directi
   return mask;
 }
 
-ObstacleDetection ObstacleDetector::detect(const RangeScan& scan, double theta_rad,
-                                             int direction) {
+ObstacleDetection ObstacleDetector::detect(const RangeScan& scan, double theta_rad, int direction) {
   ObstacleDetection out;
   out.stamp_ns = scan.header.stamp_ns;
   out.sequence = scan.header.sequence;

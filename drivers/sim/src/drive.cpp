@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "craned/drivers/sim/noise.hpp"
 #include "craned/drivers/parameter_reader.hpp"
+#include "craned/drivers/sim/noise.hpp"
 #include "craned/drivers/stall_timeout.hpp"
 
 namespace craned::drivers::sim {
@@ -56,7 +56,8 @@ void SimDrive::configure(const DriverParameters& parameters) {
   if (!(c.overspeed_mps > c.velocity_limit_mps))
     r.fail("overspeed_mps", "must be above velocity_limit_mps");
   if (c.feedback_period_s + c.feedback_latency_s > world_->history_s()) {
-    r.fail("feedback_period_s", "plus feedback_latency_s is longer than the simulated world keeps (world.history_s)");
+    r.fail("feedback_period_s",
+           "plus feedback_latency_s is longer than the simulated world keeps (world.history_s)");
   }
   r.finish();
   configure(c);
@@ -67,7 +68,8 @@ void SimDrive::configure(const SimDriveConfig& c) {
       c.feedback_period_s + c.feedback_latency_s > world_->history_s() ||
       !(c.overspeed_mps > c.velocity_limit_mps) || !(c.feedback_latency_s >= 0.0) ||
       !(c.command_delay_s >= 0.0 && c.command_delay_s <= 0.1)) {
-    throw std::invalid_argument("SimDrive: feedback period, latency, delay or speed limits out of range");
+    throw std::invalid_argument(
+        "SimDrive: feedback period, latency, delay or speed limits out of range");
   }
   if (const std::string why = check_stall_timeout(c.command_timeout_s, world_->crane().period_s);
       !why.empty()) {

@@ -1,15 +1,14 @@
 // Every bad-configuration case of the daemon's reader and of build_system():
 // each must be a config::ConfigError whose message names the file, the line,
 // the key path and (where there is one) the offending value.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "craned/controllers/crane_file.hpp"
 #include "craned/daemon/daemon_config.hpp"
@@ -93,8 +92,8 @@ TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {
   std::ofstream(dir / "craned-hw.yaml") << hw;
 
   const CraneFile crane = load_crane_file(testing::source_path("config/crane.yaml"));
-  for (const fs::path& name : {fs::path(testing::source_path("config/craned.yaml")),
-                               dir / "craned-hw.yaml"}) {
+  for (const fs::path& name :
+       {fs::path(testing::source_path("config/craned.yaml")), dir / "craned-hw.yaml"}) {
     const DaemonConfig c = load_daemon_config(name.string());
     EXPECT_EQ(std::filesystem::weakly_canonical(c.crane_file),
               std::filesystem::weakly_canonical(testing::source_path("config/crane.yaml")))
@@ -236,7 +235,8 @@ TEST(DaemonConfig, TheScannersMountIsConfiguredOnceAndUsedByPerceptionAndTheSimL
   EXPECT_DOUBLE_EQ(s.detectors[0]->config().mount.yaw_rad, 0.01);
   EXPECT_NEAR(s.detectors[1]->config().mount.yaw_rad, 3.14159265, 1e-9);  // each its own
   EXPECT_NEAR(dynamic_cast<const drivers::sim::SimLidar*>(s.range_scanners[1].get())
-                  ->config().mount.yaw_rad,
+                  ->config()
+                  .mount.yaw_rad,
               3.14159265, 1e-9);
   const auto* lidar = dynamic_cast<const drivers::sim::SimLidar*>(s.range_scanners[0].get());
   ASSERT_NE(lidar, nullptr);
@@ -291,7 +291,8 @@ TEST(DaemonConfig, TheScannersMountIsRequiredKeyByKey) {
   {
     // Only a scanner has a mount.
     ConfigFixture f;
-    f.root()["drivers"]["swing_sensor"]["mount"] = f.root()["drivers"]["range_scanners"][0]["mount"];
+    f.root()["drivers"]["swing_sensor"]["mount"] =
+        f.root()["drivers"]["range_scanners"][0]["mount"];
     EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.swing_sensor.mount: unknown key"));
   }
 }
@@ -411,7 +412,8 @@ TEST(DaemonConfig, DelayCompensationIsCheckedKeyByKey) {
       {"actuation_delay_s", "0.05",
        "loop.delay_compensation.actuation_delay_s: = 0.050000 s must be below loop.period_s"},
       {"max_horizon_s", "0", "loop.delay_compensation.max_horizon_s: must be in (0, 0.5], got 0"},
-      {"enabled", "sometimes", "loop.delay_compensation.enabled: must be true or false, got 'sometimes'"},
+      {"enabled", "sometimes",
+       "loop.delay_compensation.enabled: must be true or false, got 'sometimes'"},
       {"colour", "1", "loop.delay_compensation.colour: unknown key"},
   };
   for (const Case& c : cases) {

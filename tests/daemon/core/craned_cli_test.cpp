@@ -14,10 +14,10 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
-#include <filesystem>
 #include <vector>
 
 #include "craned/version/version.hpp"
@@ -121,10 +121,10 @@ TEST(CranedCli, VersionAndExitCodesInHelp) {
   const Outcome h = run("--help");
   EXPECT_EQ(h.exit_code, 0);
   EXPECT_THAT(h.output, HasSubstr("Exit status:"));
-  for (const char* code : {"  0  a controlled stop", "  1  a start-up failure",
-                           "  2  a configuration or command-line error",
-                           "  3  another craned runs", "  4  after a controlled stop",
-                           "  5  a --clock sim run that ended latched"}) {
+  for (const char* code :
+       {"  0  a controlled stop", "  1  a start-up failure",
+        "  2  a configuration or command-line error", "  3  another craned runs",
+        "  4  after a controlled stop", "  5  a --clock sim run that ended latched"}) {
     EXPECT_THAT(h.output, HasSubstr(code)) << code;
   }
 }
@@ -205,7 +205,8 @@ TEST(CranedCli, SimulatedTimeRunWritesTheSummaryAndTheLog) {
   EXPECT_THAT(json, HasSubstr("\"drive_command_timeout\": 0"));
   EXPECT_THAT(json, HasSubstr("\"estimate_invalid\": 0"));
   EXPECT_THAT(json, HasSubstr(std::string("\"version\": \"") + version::project_version() + "\""));
-  EXPECT_THAT(json, HasSubstr(std::string("\"git_describe\": \"") + version::git_describe() + "\""));
+  EXPECT_THAT(json,
+              HasSubstr(std::string("\"git_describe\": \"") + version::git_describe() + "\""));
   EXPECT_THAT(json, HasSubstr("\"collision\": false"));
   EXPECT_THAT(json, HasSubstr("\"overruns\": 0"));
   EXPECT_THAT(json, ::testing::Not(HasSubstr("\"brake_time_s\": null")));

@@ -52,7 +52,9 @@ void only_front_scanner(YAML::Node& root) {
   root["drivers"]["range_scanners"] = one;
 }
 
-void startup_goto(YAML::Node& root, double target_m) { root["startup"]["goto_m"] = target_m; }
+void startup_goto(YAML::Node& root, double target_m) {
+  root["startup"]["goto_m"] = target_m;
+}
 
 dds::CommandRecord command(dds::CommandKind kind, std::uint32_t seq, double target = 0.0) {
   dds::CommandRecord c;
@@ -88,13 +90,15 @@ double payload_max_x(LoopRig& rig) {
 /// A seed chosen at run time (printed; CRANED_TEST_SEED reruns it).
 unsigned run_time_seed() {
   const char* env = std::getenv("CRANED_TEST_SEED");
-  const unsigned seed =
-      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : std::random_device{}();
+  const unsigned seed = env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10))
+                                       : std::random_device{}();
   std::printf("seed %u (CRANED_TEST_SEED=%u reruns it)\n", seed, seed);
   return seed;
 }
 
-bool holding_at_rest(const CycleRecord& r) { return r.mode == Mode::kHolding && r.at_rest; }
+bool holding_at_rest(const CycleRecord& r) {
+  return r.mode == Mode::kHolding && r.at_rest;
+}
 
 // ------------------------------------------------------------ reverse travel
 // The issue's case: start at x = 2.0, a box from 0.4 to 0.8 m, GOTO 0. The
@@ -152,9 +156,9 @@ TEST(Perception, WithOnlyAForwardScannerReverseMotionIsRefusedWithTheReason) {
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 1, 0.0)));
   for (int i = 0; i < 20; ++i) rig.step();
   bool applied = true;
-  EXPECT_THAT(verdict(rig, 1, &applied),
-              ::testing::HasSubstr(
-                  "GOTO refused: no usable scanner covers the corridor towards -x"));
+  EXPECT_THAT(
+      verdict(rig, 1, &applied),
+      ::testing::HasSubstr("GOTO refused: no usable scanner covers the corridor towards -x"));
   EXPECT_FALSE(applied);
   EXPECT_EQ(rig.loop().mode(), Mode::kIdle);
   EXPECT_NEAR(rig.truth()(kX), 2.0, 1e-3);
@@ -214,8 +218,8 @@ TEST(Perception, AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredW
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps < -0.1; }, 400));
   rig.lidar(1).inject_fault(drivers::sim::SensorFault::kStale);
   const int limit = rig.config().loop.staleness.range_scanner.max_stale_cycles;
-  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kBraking; },
-                             limit + 5));
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kBraking; }, limit + 5));
   EXPECT_EQ(rig.records().back().brake_reason,
             static_cast<std::uint32_t>(safety::BrakeReason::kUncovered));
   bool event = false;
@@ -244,12 +248,13 @@ TEST(Perception, AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredW
   EXPECT_EQ(verdict(rig, 3, &applied), "GOTO target_m = 2.5 m applied");
   EXPECT_TRUE(applied);
   EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
-  record_fault_row("one of two scanners stale or blind during travel towards its side",
-                   "its freshness monitor trips (max_stale_cycles): its coverage is removed",
-                   "braking controller (BrakeReason uncovered, event \"no usable scanner covers "
-                   "the direction of travel\"); no loop fault",
-                   "HOLDING; GOTO/RESUME towards that side refused, away accepted",
-                   "Perception.AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredWayIsOpen");
+  record_fault_row(
+      "one of two scanners stale or blind during travel towards its side",
+      "its freshness monitor trips (max_stale_cycles): its coverage is removed",
+      "braking controller (BrakeReason uncovered, event \"no usable scanner covers "
+      "the direction of travel\"); no loop fault",
+      "HOLDING; GOTO/RESUME towards that side refused, away accepted",
+      "Perception.AScannerDyingDuringReverseTravelStopsTheCraneAndOnlyTheCoveredWayIsOpen");
 }
 
 TEST(Perception, TheOnlyScannerDyingIsALoopFault) {
@@ -267,10 +272,13 @@ TEST(Perception, TheOnlyScannerDyingIsALoopFault) {
 // standing still, and the crane never restarts towards them.
 TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) {
   const char* env = std::getenv("CRANED_TEST_SEED");
-  const unsigned seed = env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : 10u;
+  const unsigned seed =
+      env != nullptr ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : 10u;
   std::printf("seed %u (CRANED_TEST_SEED)\n", seed);
   std::mt19937 rng(seed);
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<>(lo, hi)(rng);
+  };
   for (int trial = 0; trial < 3; ++trial) {
     Box b{0.0};
     b.circle = rng() % 2 == 0;
@@ -292,8 +300,8 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
       root["drivers"]["trolley_drive"]["parameters"]["velocity_noise_std_mps"] = drive_noise;
     });
     SCOPED_TRACE("trial " + std::to_string(trial) + ": " + (b.circle ? "circle" : "box") +
-                 " face " + std::to_string(face) + " m, y " + std::to_string(b.y_m) +
-                 ", noise " + std::to_string(noise));
+                 " face " + std::to_string(face) + " m, y " + std::to_string(b.y_m) + ", noise " +
+                 std::to_string(noise));
     ASSERT_TRUE(rig.step_until(holding_at_rest, 800));
     int absent = 0, moving = 0;
     double worst_v = 0.0, sum_v = 0.0;
@@ -302,9 +310,9 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
     // (alpha (4 - 2 alpha - beta)).
     const safety::TrackerSettings& k = rig.config().safety.safe_distance.tracker;
     const double scan_s = 0.04;
-    const double sigma_v = noise / scan_s *
-                           std::sqrt(2.0 * k.beta * k.beta /
-                                     (k.alpha * (4.0 - 2.0 * k.alpha - k.beta)));
+    const double sigma_v =
+        noise / scan_s *
+        std::sqrt(2.0 * k.beta * k.beta / (k.alpha * (4.0 - 2.0 * k.alpha - k.beta)));
     for (int i = 0; i < 1200; ++i) {  // 60 s
       rig.step();
       const CycleRecord& r = rig.records().back();
@@ -331,9 +339,10 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
                      "RESUME refused (corridor clear for 0 s of clear_time_s), auto_resume waits",
                      "HOLDING, the person reported in every cycle",
                      "Perception.ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld");
-    std::printf("trial %d: %s face %.2f m, noise %.4f m: hold 60 s, |v| <= %.4f m/s "
-                "(sigma_v %.4f), mean %+.5f m/s\n",
-                trial, b.circle ? "circle" : "box", face, noise, worst_v, sigma_v, sum_v / 1200.0);
+    std::printf(
+        "trial %d: %s face %.2f m, noise %.4f m: hold 60 s, |v| <= %.4f m/s "
+        "(sigma_v %.4f), mean %+.5f m/s\n",
+        trial, b.circle ? "circle" : "box", face, noise, worst_v, sigma_v, sum_v / 1200.0);
   }
 }
 
@@ -348,7 +357,9 @@ TEST(Perception, ALongHoldInFrontOfAPersonKeepsThePersonTrackedAndTheCraneHeld) 
 // integrator configures the scanner's noise).
 TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding) {
   std::mt19937 rng(run_time_seed());
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<>(lo, hi)(rng);
+  };
   for (int trial = 0; trial < 3; ++trial) {
     const bool circle = rng() % 2 == 0;
     const double width = uniform(0.2, 0.6), length = uniform(0.2, 0.6), y = uniform(-0.1, 0.1);
@@ -380,8 +391,8 @@ TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHo
       }
       root["safe_distance"]["tracker"]["range_noise_m"] = noise;
     });
-    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + (circle ? "circle" : "box") +
-                 " face " + std::to_string(face) + " m, y " + std::to_string(y) + ", noise " +
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + (circle ? "circle" : "box") + " face " +
+                 std::to_string(face) + " m, y " + std::to_string(y) + ", noise " +
                  std::to_string(noise) + ", first gap " + std::to_string(gaps[0].first) + " s");
     const safety::TrackerSettings& k = rig.config().safety.safe_distance.tracker;
     // The filter's largest steady velocity noise (obstacle_tracker_test.cpp)
@@ -405,7 +416,8 @@ TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHo
       }
       if (!r.obstacle_present || r.mode == Mode::kBraking) continue;
       bool after_gap = false;
-      for (const auto& [from, len] : gaps) after_gap |= r.t_s >= from + len && r.t_s < from + len + 1.0;
+      for (const auto& [from, len] : gaps)
+        after_gap |= r.t_s >= from + len && r.t_s < from + len + 1.0;
       if (!after_gap) continue;
       ++seen_after_gaps;
       double& worst = holding ? worst_hold : worst_travel;
@@ -417,17 +429,19 @@ TEST(Perception, AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHo
     EXPECT_LT(worst_travel, bound) << "travelling: the reappearing person seemed to walk";
     EXPECT_LT(worst_hold, bound) << "holding: the reappearing person seemed to walk";
     EXPECT_LT(payload_max_x(rig), face);
-    std::printf("trial %d: %s face %.2f m, noise %.4f m: after a gap |v| <= %.4f m/s travelling, "
-                "%.4f m/s holding (bound %.4f)\n",
-                trial, circle ? "circle" : "box", face, noise, worst_travel, worst_hold, bound);
+    std::printf(
+        "trial %d: %s face %.2f m, noise %.4f m: after a gap |v| <= %.4f m/s travelling, "
+        "%.4f m/s holding (bound %.4f)\n",
+        trial, circle ? "circle" : "box", face, noise, worst_travel, worst_hold, bound);
   }
-  record_fault_row("a standing person unseen for a while (occluded, out of range, dropped scans) "
-                   "and seen again",
-                   "the track restarts; its velocity is reported only when significant against "
-                   "the noise until the filter has settled (tracker.range_noise_m)",
-                   "no false approach/recession: the zone is that of a standing person",
-                   "unchanged (travel, or HOLDING; a gap shorter than clear_time_s never resumes)",
-                   "Perception.AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding");
+  record_fault_row(
+      "a standing person unseen for a while (occluded, out of range, dropped scans) "
+      "and seen again",
+      "the track restarts; its velocity is reported only when significant against "
+      "the noise until the filter has settled (tracker.range_noise_m)",
+      "no false approach/recession: the zone is that of a standing person",
+      "unchanged (travel, or HOLDING; a gap shorter than clear_time_s never resumes)",
+      "Perception.AStandingPersonWhoReappearsIsNotReadAsMovingWhileTravellingOrHolding");
 }
 
 // ------------------------------------------------------------ fusion
@@ -453,7 +467,9 @@ void two_forward_scanners(YAML::Node& root, double period2_s, double y2_m) {
 
 TEST(Perception, TwoScannersWithOffsetStampsSeeingTheSamePersonGiveOneSteadyTrack) {
   std::mt19937 rng(run_time_seed());
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<>(lo, hi)(rng); };
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<>(lo, hi)(rng);
+  };
   for (int trial = 0; trial < 4; ++trial) {
     const double period2 = uniform(0.025, 0.07), y2 = uniform(-0.3, 0.3);
     const double face = uniform(1.4, 2.6), width = uniform(0.25, 0.5);
@@ -501,8 +517,9 @@ TEST(Perception, TwoScannersWithOffsetStampsSeeingTheSamePersonGiveOneSteadyTrac
     EXPECT_LT(worst_error, 0.03) << "the fused distance against the truth";
     EXPECT_LT(worst_v, 0.05) << "the standing person seemed to move";
     EXPECT_LT(payload_max_x(rig), face);
-    std::printf("trial %d: period2 %.3f s y2 %+.2f m%s: worst distance error %.4f m, |v| %.4f m/s\n",
-                trial, period2, y2, freeze ? " front frozen" : "", worst_error, worst_v);
+    std::printf(
+        "trial %d: period2 %.3f s y2 %+.2f m%s: worst distance error %.4f m, |v| %.4f m/s\n", trial,
+        period2, y2, freeze ? " front frozen" : "", worst_error, worst_v);
   }
 }
 
@@ -528,7 +545,9 @@ TEST(Perception, AGotoWhileHoldingIsAcceptedAwayFromThePersonAndRefusedTowardsTh
 }
 
 TEST(Perception, ResumeIsAcceptedOnlyAfterThePersonHasBeenGoneForTheClearTime) {
-  LoopRig rig([](YAML::Node& root) { set_world(root, 0.0, {Box{1.4, 0.0, 0.4, 0.4, false, 0.0, 8.0}}); });
+  LoopRig rig([](YAML::Node& root) {
+    set_world(root, 0.0, {Box{1.4, 0.0, 0.4, 0.4, false, 0.0, 8.0}});
+  });
   ASSERT_TRUE(rig.step_until(holding_at_rest, 160));  // before 8 s
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.t_s >= 8.0 + 1.0; }, 400));
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 1)));
@@ -538,8 +557,8 @@ TEST(Perception, ResumeIsAcceptedOnlyAfterThePersonHasBeenGoneForTheClearTime) {
               ::testing::HasSubstr("RESUME refused: corridor clear for 0."));
   EXPECT_FALSE(applied);
   const double clear_time = rig.config().safety.supervisor.clear_time_s;
-  ASSERT_TRUE(rig.step_until(
-      [&](const CycleRecord& r) { return r.t_s >= 8.0 + clear_time + 0.5; }, 400));
+  ASSERT_TRUE(
+      rig.step_until([&](const CycleRecord& r) { return r.t_s >= 8.0 + clear_time + 0.5; }, 400));
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 2)));
   rig.step();
   EXPECT_THAT(verdict(rig, 2, &applied), ::testing::HasSubstr("applied"));

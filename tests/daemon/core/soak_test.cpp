@@ -242,8 +242,8 @@ TEST(BusySoak, OneSimulatedHourWithRandomObstaclesAndGotosInBothDirections) {
   EXPECT_GT(holds, 10) << "obstacles in the way";
   EXPECT_EQ(n.overruns, 0u) << "simulated time";
   if (state_model) {
-    EXPECT_EQ(n.faults_raised[static_cast<std::size_t>(std::countr_zero(
-                  static_cast<std::uint32_t>(kFaultOutsideEnvelope)))],
+    EXPECT_EQ(n.faults_raised[static_cast<std::size_t>(
+                  std::countr_zero(static_cast<std::uint32_t>(kFaultOutsideEnvelope)))],
               0u)
         << "normal operation left the learned envelope";
   }

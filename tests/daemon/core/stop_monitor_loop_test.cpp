@@ -89,11 +89,13 @@ bool move_and_stop(LoopRig& rig, double target, double stop_at, std::uint32_t& s
     return false;
   send(rig, dds::CommandKind::kStop, ++seq);
   rig.step();
-  return rig.step_until(
-      [](const CycleRecord& r) { return r.mode == Mode::kIdle && r.at_rest; }, 400);
+  return rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kIdle && r.at_rest; },
+                        400);
 }
 
-std::string model_sha(LoopRig& rig) { return rig.system().safety->model().content_sha256; }
+std::string model_sha(LoopRig& rig) {
+  return rig.system().safety->model().content_sha256;
+}
 safety::StatePredictor& predictor(LoopRig& rig) {
   safety::StatePredictor* p = rig.system().safety->state_predictor();
   if (p == nullptr) throw std::logic_error("the test configuration has no state model");
@@ -145,9 +147,8 @@ TEST(StopMonitorLoop, AWeakerPlantWidensTheMarginAndTheNextStopIsPredictedLongEn
   const safety::StopEntry second = service.monitor().history()[1];
   EXPECT_EQ(second.record.region, region);
   EXPECT_NEAR(second.record.v_mps, first.record.v_mps, 0.01);
-  EXPECT_FALSE(second.verdict.short_stop)
-      << "observed " << second.record.observed_reach_m << " predicted "
-      << second.record.predicted_reach_m;
+  EXPECT_FALSE(second.verdict.short_stop) << "observed " << second.record.observed_reach_m
+                                          << " predicted " << second.record.predicted_reach_m;
   EXPECT_GE(second.record.predicted_reach_m, second.record.observed_reach_m);
   // The widening is what made it long enough: without it, it would be short.
   EXPECT_LT(second.record.predicted_reach_m - predictor(rig).region_margin_m(region),
@@ -193,10 +194,10 @@ TEST(StopMonitorLoop, ACorruptHistoryIsAStartUpErrorNamingTheFileAndField) {
     EXPECT_THAT(e.what(), HasSubstr("region_margin_m"));
   }
   // A state directory that does not exist: named too.
-  EXPECT_THROW(StopMonitorService(stop_history_file(dir.file("missing")), model_sha(rig),
-                                  predictor(rig).region_count(), rig.loop().stop_channels(),
-                                  events),
-               std::runtime_error);
+  EXPECT_THROW(
+      StopMonitorService(stop_history_file(dir.file("missing")), model_sha(rig),
+                         predictor(rig).region_count(), rig.loop().stop_channels(), events),
+      std::runtime_error);
 }
 
 // A full queue never blocks the cycle: the record is dropped, counted by
@@ -219,8 +220,8 @@ TEST(StopMonitorLoop, AFullQueueDropsTheRecordCountedAndReported) {
   EXPECT_EQ(service.items_lost(), 1u);
   bool reported = false;
   for (const auto& e : events.events)
-    reported = reported || (e.kind == dds::EventKind::kInfo && std::string(e.reason).find("lost") !=
-                                                                   std::string::npos);
+    reported = reported || (e.kind == dds::EventKind::kInfo &&
+                            std::string(e.reason).find("lost") != std::string::npos);
   EXPECT_TRUE(reported);
 }
 
@@ -344,8 +345,8 @@ TEST(StopMonitorLoop, ResetStopMarginsIsRefusedWhileMovingAppliedAtRestAndLogged
   EXPECT_THAT(refused->reason, HasSubstr("RESET_STOP_MARGINS refused: not at rest (mode MOVING"));
   EXPECT_DOUBLE_EQ(predictor(rig).region_margin_m(2), 0.01);
 
-  ASSERT_TRUE(rig.step_until(
-      [](const CycleRecord& r) { return r.mode == Mode::kIdle && r.at_rest; }, 600));
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kIdle && r.at_rest; }, 600));
   // A margin judged before the reset, still in the queue when it acts.
   ASSERT_TRUE(rig.loop().stop_channels().margins.try_push({4, 0.02, 0}));
   send(rig, dds::CommandKind::kResetStopMargins, ++seq);

@@ -43,7 +43,8 @@ TEST(CraneMonitor, OnceJsonPrintsOneStateObjectWithEveryField) {
   FakeDaemon daemon(testing::test_bridge_config(81, kCrane));
   const Result r = run(kBin + "crane-monitor" + dds_args(81) + " --once --json --timeout 30");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(r.out, StartsWith(std::string("{\"type\":\"state\",\"crane_id\":\"") + kCrane + "\""));
+  EXPECT_THAT(r.out,
+              StartsWith(std::string("{\"type\":\"state\",\"crane_id\":\"") + kCrane + "\""));
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "exactly one line: " << r.out;
   for (const records::FieldInfo& f : records::kCycleFields) {
     if (!f.dds) continue;

@@ -78,7 +78,8 @@ class BrakingLimitProblem {
   /// kFeasible: a plan was found and checked against every row; kInfeasible:
   /// the solver proved that none exists; kUnknown: the solver failed
   /// otherwise (iteration cap), or the plan failed the check.
-  Feasibility reach_feasible(const State& initial, double reach_m, const LimitConstraints& limits = {});
+  Feasibility reach_feasible(const State& initial, double reach_m,
+                             const LimitConstraints& limits = {});
 
   /// The limit (smallest feasible reach) by bisection, as compute_braking_limit.
   BrakingLimit limit(const State& initial, const LimitConstraints& limits = {});

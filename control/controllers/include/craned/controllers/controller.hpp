@@ -15,10 +15,10 @@ namespace craned {
 
 /// What the last step did, for monitoring and tests.
 struct StepInfo {
-  bool ok = true;           ///< false: the optimiser failed and a fallback force was used
-  int qp_iterations = 0;    ///< 0 for controllers without an optimiser
-  int qp_status = 0;        ///< craned::qp::QpStatus as an integer (0 = solved)
-  bool at_rest = false;     ///< the manoeuvre is complete (stopped / arrived)
+  bool ok = true;         ///< false: the optimiser failed and a fallback force was used
+  int qp_iterations = 0;  ///< 0 for controllers without an optimiser
+  int qp_status = 0;      ///< craned::qp::QpStatus as an integer (0 = solved)
+  bool at_rest = false;   ///< the manoeuvre is complete (stopped / arrived)
 };
 
 class Controller {

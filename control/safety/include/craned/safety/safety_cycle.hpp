@@ -60,8 +60,12 @@ namespace craned::safety {
 
 /// Side 0: the corridor towards +x; side 1: towards -x.
 inline constexpr int kSides = 2;
-inline constexpr int side_index(int direction) { return direction < 0 ? 1 : 0; }
-inline constexpr double side_sign(int side) { return side == 1 ? -1.0 : 1.0; }
+inline constexpr int side_index(int direction) {
+  return direction < 0 ? 1 : 0;
+}
+inline constexpr double side_sign(int side) {
+  return side == 1 ? -1.0 : 1.0;
+}
 /// "+x" / "-x".
 const char* side_name(int side);
 
@@ -70,59 +74,60 @@ inline constexpr double kMovingOffMps = 0.003;  ///< ... until d v falls below t
 inline constexpr double kTargetDeadbandM = 0.005;
 
 struct CycleInput {
-  double t_s = 0.0;                ///< cycle time (the caller's clock)
-  State state = State::Zero();     ///< measured [x, v, theta, theta_dot]
+  double t_s = 0.0;             ///< cycle time (the caller's clock)
+  State state = State::Zero();  ///< measured [x, v, theta, theta_dot]
   /// The nearest obstacle in each corridor; distance_m along that side's
   /// direction (positive ahead of the trolley in it).
   std::array<ObstacleMeasurement, kSides> obstacles{};
   /// Some usable scanner covers that side's corridor out to the look-ahead.
   /// Never assumed: false unless the caller says so.
   std::array<bool, kSides> covered{};
-  Commands commands;               ///< one-shot commands of this cycle
-  bool fault = false;              ///< a fault input (drive, sensor staleness, ...), level
+  Commands commands;   ///< one-shot commands of this cycle
+  bool fault = false;  ///< a fault input (drive, sensor staleness, ...), level
 };
 
 struct CycleOutput {
-  double force_n = 0.0;            ///< trolley force to hold for the next period
+  double force_n = 0.0;  ///< trolley force to hold for the next period
   Mode mode = Mode::kIdle;
   Actuation actuation = Actuation::kNone;
   BrakeReason reason = BrakeReason::kNone;
-  bool braking_started = false;    ///< the braking decision was taken this cycle
+  bool braking_started = false;  ///< the braking decision was taken this cycle
 
-  double x_d_m = 0.0;              ///< predicted braking reach used in the zone
+  double x_d_m = 0.0;                  ///< predicted braking reach used in the zone
   double predicted_stop_time_s = 0.0;  ///< state model: time to rest; velocity model: 0
-  double predicted_reach_m = 0.0;  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
-  bool in_envelope = true;         ///< the state is inside the predictor's learned envelope
+  double predicted_reach_m =
+      0.0;                  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
+  bool in_envelope = true;  ///< the state is inside the predictor's learned envelope
   std::uint8_t envelope_exit = 0;  ///< EnvelopeExit bits (state_predictor.hpp), 0 inside
   int prediction_region = -1;      ///< state model: region of the envelope (monitor margins)
   double zone_length_m = 0.0;      ///< L (from the trolley position x)
 
   /// The obstacle of the side watched (the one driving the supervisor while
   /// moving, else the last direction of travel):
-  int obstacle_side = 0;           ///< side_index
-  int travel_side = 0;             ///< the side of the commanded (else last) motion
-  bool obstacle_present = false;   ///< a tracked obstacle
-  double obstacle_distance_m = 0.0;   ///< filtered d, from x to its nearest point, along the side
-  double obstacle_velocity_mps = 0.0; ///< filtered, world frame (+x)
+  int obstacle_side = 0;               ///< side_index
+  int travel_side = 0;                 ///< the side of the commanded (else last) motion
+  bool obstacle_present = false;       ///< a tracked obstacle
+  double obstacle_distance_m = 0.0;    ///< filtered d, from x to its nearest point, along the side
+  double obstacle_velocity_mps = 0.0;  ///< filtered, world frame (+x)
   /// Both corridors, every cycle.
   struct Side {
     bool present = false;
-    double distance_m = 0.0;      ///< along the side's direction
-    double velocity_mps = 0.0;    ///< world frame (+x)
+    double distance_m = 0.0;    ///< along the side's direction
+    double velocity_mps = 0.0;  ///< world frame (+x)
     bool covered = false;
-    bool watched = false;         ///< this side can brake the crane now
-    bool clear = false;           ///< covered and clear (d > L_cruise + hysteresis), now
-    double clear_for_s = 0.0;     ///< how long it has been clear
+    bool watched = false;      ///< this side can brake the crane now
+    bool clear = false;        ///< covered and clear (d > L_cruise + hysteresis), now
+    double clear_for_s = 0.0;  ///< how long it has been clear
   };
   std::array<Side, kSides> sides{};
-  bool obstacle_gated = false;     ///< this cycle's measurement was rejected as a jump
-  double v_rel_mps = 0.0;          ///< trolley velocity - obstacle velocity
+  bool obstacle_gated = false;  ///< this cycle's measurement was rejected as a jump
+  double v_rel_mps = 0.0;       ///< trolley velocity - obstacle velocity
 
   bool has_target = false;
   double target_m = 0.0;
-  bool controller_ok = true;       ///< the active controller's StepInfo::ok
-  int qp_iterations = 0;           ///< of the active controller's step
-  EventList events;                ///< this cycle's supervisor events
+  bool controller_ok = true;  ///< the active controller's StepInfo::ok
+  int qp_iterations = 0;      ///< of the active controller's step
+  EventList events;           ///< this cycle's supervisor events
 };
 
 class SafetyCycle {
@@ -185,15 +190,15 @@ class SafetyCycle {
 
   std::array<ObstacleTracker, kSides> trackers_;
   std::array<bool, kSides> moving_towards_{};
-  int commanded_side_ = -1;          // MOVING: the target's side; -1 none yet
-  int travel_side_ = 0;              // the last side travelled towards
+  int commanded_side_ = -1;  // MOVING: the target's side; -1 none yet
+  int travel_side_ = 0;      // the last side travelled towards
   std::array<double, kSides> clear_since_s_{-1.0, -1.0};
-  std::array<double, kSides> zone_cruise_m_{}; // L at v_max per side
+  std::array<double, kSides> zone_cruise_m_{};  // L at v_max per side
   Supervisor supervisor_;
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold
-  bool arrived_ = false;                        // the nominal controller's at_rest, last step
-  bool braking_start_pending_ = false;          // started latched: start braking at the first step
+  bool arrived_ = false;                         // the nominal controller's at_rest, last step
+  bool braking_start_pending_ = false;           // started latched: start braking at the first step
 };
 
 }  // namespace craned::safety

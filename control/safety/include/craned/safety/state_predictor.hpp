@@ -125,17 +125,18 @@ struct StatePrediction {
   double stop_time_s = 0.0;  ///< time to rest (never short inside)
   bool in_envelope = true;
   std::uint8_t outside = kInsideEnvelope;  ///< EnvelopeExit bits
-  int cell = -1;             ///< flat cell index (-1: non-finite input)
-  int region = -1;           ///< region index (-1: non-finite input)
-  double region_margin_m = 0.0;  ///< the region's widened margin included in reach_m
+  int cell = -1;                           ///< flat cell index (-1: non-finite input)
+  int region = -1;                         ///< region index (-1: non-finite input)
+  double region_margin_m = 0.0;            ///< the region's widened margin included in reach_m
 };
 
 /// One value per node and per cell of a learned grid.
 struct StateGridData {
-  std::vector<double> reach_m;       ///< per node, index (iv * nt + it) * no + io, iv < 2 v_nodes
-  std::vector<double> stop_time_s;   ///< per node
-  std::vector<double> max_swing_rad; ///< per node: largest |theta| while braking
-  std::vector<double> reach_margin_m;      ///< per cell, index (iv * (nt-1) + it) * (no-1) + io, iv < 2 (v_nodes-1)
+  std::vector<double> reach_m;        ///< per node, index (iv * nt + it) * no + io, iv < 2 v_nodes
+  std::vector<double> stop_time_s;    ///< per node
+  std::vector<double> max_swing_rad;  ///< per node: largest |theta| while braking
+  std::vector<double>
+      reach_margin_m;  ///< per cell, index (iv * (nt-1) + it) * (no-1) + io, iv < 2 (v_nodes-1)
   std::vector<double> stop_time_margin_s;  ///< per cell
   /// Refinement blocks. refined_cells (ascending) are the coarse cells split
   /// once; block b < refined_cells.size() is refined_cells[b]'s. Every block
@@ -251,13 +252,14 @@ class StatePredictor {
   StateEnvelope envelope_;
   StateGridSpec spec_;
   StateGridData data_;
-  std::vector<int> cell_region_;          ///< region of each cell
-  std::vector<int> cell_refined_;         ///< per cell: index into refined_cells, -1 if coarse
-  std::vector<int> block_level_;          ///< per block: 1 for a root
-  std::vector<int> block_cell_;           ///< per block: the coarse cell it lies in
-  std::vector<std::array<double, 3>> block_origin_;  ///< per block: lower corner, fractions of the cell
-  std::vector<double> block_size_;        ///< per block: edge, fraction of the cell
-  std::vector<double> region_margin_m_;   ///< widened by a monitor, 0 as learned
+  std::vector<int> cell_region_;   ///< region of each cell
+  std::vector<int> cell_refined_;  ///< per cell: index into refined_cells, -1 if coarse
+  std::vector<int> block_level_;   ///< per block: 1 for a root
+  std::vector<int> block_cell_;    ///< per block: the coarse cell it lies in
+  std::vector<std::array<double, 3>>
+      block_origin_;                     ///< per block: lower corner, fractions of the cell
+  std::vector<double> block_size_;       ///< per block: edge, fraction of the cell
+  std::vector<double> region_margin_m_;  ///< widened by a monitor, 0 as learned
   double max_region_margin_m_ = 0.0;
   double max_reach_m_ = 0.0;
   double max_stop_s_ = 0.0;

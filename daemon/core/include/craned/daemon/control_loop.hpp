@@ -84,11 +84,11 @@ struct LoopCounters {
   std::uint64_t swing_stale = 0;            ///< stale cycles, per stream
   std::uint64_t scanner_stale = 0;
   std::uint64_t drive_stale = 0;
-  std::uint64_t swing_lost = 0;             ///< samples skipped by the sequence, per stream
+  std::uint64_t swing_lost = 0;  ///< samples skipped by the sequence, per stream
   std::uint64_t scanner_lost = 0;
   std::uint64_t drive_lost = 0;
   std::uint64_t estimator_reinitialisations = 0;  ///< after a gap or a non-finite estimate
-  std::uint64_t carries_cut = 0;            ///< carries cut to max_horizon_s (DelayCompensator)
+  std::uint64_t carries_cut = 0;                ///< carries cut to max_horizon_s (DelayCompensator)
   std::uint64_t supervisor_events_dropped = 0;  ///< more events in one cycle than EventList holds
   std::uint64_t drive_quick_stops = 0;          ///< quick stops the loop ordered
   // The stop-performance monitor (stop_channels.hpp).
@@ -169,11 +169,11 @@ class ControlLoop {
   /// What decide() gives act() and publish().
   struct Decision {
     std::uint32_t fault_flags = 0;
-    bool estimate_ok = false;  ///< the estimate was valid: the safety cycle ran on it
-    bool at_rest = false;      ///< the valid estimate is at rest
-    bool rearm = false;        ///< a RESET at rest re-arms the drive this cycle
-    TimeNs t_solve = 0;  ///< when the solve started (the loop's clock)
-    TimeNs t_act = 0;    ///< when this cycle's force takes over
+    bool estimate_ok = false;        ///< the estimate was valid: the safety cycle ran on it
+    bool at_rest = false;            ///< the valid estimate is at rest
+    bool rearm = false;              ///< a RESET at rest re-arms the drive this cycle
+    TimeNs t_solve = 0;              ///< when the solve started (the loop's clock)
+    TimeNs t_act = 0;                ///< when this cycle's force takes over
     TimeNs solve_start_wall_ns = 0;  ///< CLOCK_MONOTONIC at the solve's start (timing only)
     State state = State::Zero();     ///< what the safety cycle got (carried on to t_act)
     safety::CycleOutput out;
@@ -223,15 +223,15 @@ class ControlLoop {
   struct ScannerState {
     drivers::RangeScan scan;  // the newest scan (fixed size, ~6 KB)
     bool have_scan = false;
-    bool new_scan = false;    // scan holds a scan not seen before
-    bool degraded = true;     // a corridor it looks into is too blind
+    bool new_scan = false;  // scan holds a scan not seen before
+    bool degraded = true;   // a corridor it looks into is too blind
     FreshnessMonitor monitor;
     std::array<safety::ObstacleMeasurement, safety::kSides> obstacles{};  // +x, -x
-    std::array<std::uint64_t, safety::kSides> coverage{};                // its masks
+    std::array<std::uint64_t, safety::kSides> coverage{};                 // its masks
   };
   std::vector<ScannerState> scanners_;
   std::vector<safety::ObstacleMeasurement> fuse_buffer_;  // one per scanner (sized at start-up)
-  bool have_scan_ = false;  // some scanner has delivered a scan
+  bool have_scan_ = false;                                // some scanner has delivered a scan
   bool all_scanners_tripped() const;
   bool have_target_ = false;
   double target_m_ = 0.0;
@@ -269,8 +269,8 @@ class ControlLoop {
     safety::StopRecord record;
   };
   StopTrack stop_track_;
-  std::uint64_t margin_reset_generation_ = 0;  ///< RESET_STOP_MARGINS applied so far
-  bool margins_reset_requested_ = false;       ///< this cycle's RESET_STOP_MARGINS ...
+  std::uint64_t margin_reset_generation_ = 0;          ///< RESET_STOP_MARGINS applied so far
+  bool margins_reset_requested_ = false;               ///< this cycle's RESET_STOP_MARGINS ...
   char margins_reset_by_[dds::kIdMaxLength + 1] = {};  ///< ... and its sender
   void reset_stop_margins(const Decision& d, TimeNs now_ns);
   StopChannels stop_channels_;

@@ -71,14 +71,14 @@ struct DriverSpec {
   /// The `parameters:` mapping, as the driver receives it in configure()
   /// (the configuration's text and the keys to the mapping; no text when absent).
   drivers::DriverParameters parameters;
-  std::string source;       ///< the configuration file, for messages
-  std::string key_path;     ///< "drivers.swing_sensor", "drivers.range_scanners[1]"
-  int line = 0;             ///< line of `type:` / `plugin:`
+  std::string source;    ///< the configuration file, for messages
+  std::string key_path;  ///< "drivers.swing_sensor", "drivers.range_scanners[1]"
+  int line = 0;          ///< line of `type:` / `plugin:`
   /// A range scanner's mounting pose on the trolley (its required `mount:`;
   /// absent for the other kinds, where `mount:` is an unknown key). The one
   /// place the pose is configured: perception and the sim lidar use it.
   std::optional<drivers::ScannerMount> mount;
-  std::string name;         ///< a range scanner's `name:` ("front"); else the kind
+  std::string name;  ///< a range scanner's `name:` ("front"); else the kind
   bool is_sim() const { return plugin_path.empty() && type == "sim"; }
 };
 
@@ -139,8 +139,8 @@ struct TravelLimits {
 };
 
 struct DaemonConfig {
-  std::string file;      ///< the configuration file
-  std::string base_dir;  ///< its folder: relative paths are resolved against it
+  std::string file;        ///< the configuration file
+  std::string base_dir;    ///< its folder: relative paths are resolved against it
   std::string crane_file;  ///< the crane-and-controllers file named by crane_config (resolved)
   CraneParams crane;
   std::shared_ptr<const ControllersConfig> controllers;

@@ -28,9 +28,9 @@ namespace craned::daemon {
 struct StopItem {
   enum class Kind : std::uint8_t { kStop, kReset };
   Kind kind = Kind::kStop;
-  safety::StopRecord record;  ///< kStop
-  char by[32] = {};           ///< kReset: the command's (authenticated) sender
-  std::uint64_t stamp_ns = 0; ///< the loop's time of the cycle
+  safety::StopRecord record;          ///< kStop
+  char by[32] = {};                   ///< kReset: the command's (authenticated) sender
+  std::uint64_t stamp_ns = 0;         ///< the loop's time of the cycle
   dds::Mode mode = dds::Mode::kIdle;  ///< the loop's mode then
 };
 

@@ -52,8 +52,8 @@ class StopMonitorService {
   /// `history_file` empty: in memory only. Throws std::runtime_error (the
   /// file and the field) for an unreadable or corrupt history, or when the
   /// file's directory does not exist.
-  StopMonitorService(const std::string& history_file, const std::string& model_sha256,
-                     int regions, StopChannels& channels, dds::EventPoster& events);
+  StopMonitorService(const std::string& history_file, const std::string& model_sha256, int regions,
+                     StopChannels& channels, dds::EventPoster& events);
   ~StopMonitorService();
   StopMonitorService(const StopMonitorService&) = delete;
   StopMonitorService& operator=(const StopMonitorService&) = delete;

@@ -7,8 +7,8 @@
 //       - name: front         # required, unique
 //         type: sim | sick_cola | plugin: ...
 //         mount:              # required, every key required
-//           x_offset_m: 0.0   # scanner origin ahead of the trolley reference point (+x, along the rail)
-//           y_offset_m: 0.0   # scanner origin to the left of the rail axis (+y, lateral)
+//           x_offset_m: 0.0   # scanner origin ahead of the trolley reference point (+x, along the
+//           rail) y_offset_m: 0.0   # scanner origin to the left of the rail axis (+y, lateral)
 //           yaw_rad:    0.0   # scanner x axis relative to +x, counter-clockwise
 //         parameters: {...}
 //

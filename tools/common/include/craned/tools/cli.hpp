@@ -56,7 +56,7 @@ inline int parse_cli(CLI::App& app, int argc, char** argv) {
 }
 
 /// CLI11_PARSE with exit status 2 for usage errors (parse_cli).
-#define CRANED_TOOL_PARSE(app, argc, argv)                                             \
+#define CRANED_TOOL_PARSE(app, argc, argv)                                            \
   if (const int craned_parse_rc_ = ::craned::tools::parse_cli((app), (argc), (argv)); \
       craned_parse_rc_ >= 0)                                                          \
   return craned_parse_rc_

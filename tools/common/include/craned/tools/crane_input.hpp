@@ -34,12 +34,12 @@ inline void require_in_envelope(const std::string& program, const CraneParams& c
   const double amplitude = crane.swing_amplitude_rad(s.theta0, s.thetadot0);
   const double envelope = 0.75 * crane.theta_max_rad;
   if (amplitude > envelope * (1.0 + 1e-9)) {
-    usage_error(program, "--theta0 " + number_text(s.theta0) + " --thetadot0 " +
-                             number_text(s.thetadot0) +
-                             ": swing amplitude sqrt(theta^2 + l/g theta_dot^2) = " +
-                             number_text(amplitude) +
-                             " rad is outside the operating envelope (<= 0.75 theta_max = " +
-                             number_text(envelope) + " rad)");
+    usage_error(
+        program,
+        "--theta0 " + number_text(s.theta0) + " --thetadot0 " + number_text(s.thetadot0) +
+            ": swing amplitude sqrt(theta^2 + l/g theta_dot^2) = " + number_text(amplitude) +
+            " rad is outside the operating envelope (<= 0.75 theta_max = " + number_text(envelope) +
+            " rad)");
   }
 }
 

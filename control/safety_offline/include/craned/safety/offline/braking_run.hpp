@@ -6,8 +6,8 @@
 // Both step the controller once per period T with the force held over the
 // period, exactly as the real-time loop does.
 //
-// Library craned_safety_offline. Threads: offline tools and tests only (they allocate nothing per step, but
-// a run takes many periods of computation).
+// Library craned_safety_offline. Threads: offline tools and tests only (they allocate nothing per
+// step, but a run takes many periods of computation).
 #pragma once
 
 #include <random>
@@ -36,7 +36,7 @@ struct BrakingRunSettings {
 };
 
 struct BrakingRun {
-  VelocitySample sample;      ///< v, trolley distance, payload reach, stop time, max swing
+  VelocitySample sample;  ///< v, trolley distance, payload reach, stop time, max swing
   State final_state;
   bool reached_rest = false;
   /// reached_rest, or the reach stopped growing (see settle_window_s): the
@@ -58,8 +58,8 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
                        double t0_s, const BrakingRunSettings& settings);
 
 struct AccelerationRun {
-  State state;            ///< state at the first period with v >= v_target
-  double t_s = 0.0;       ///< its time (from the start at rest)
+  State state;       ///< state at the first period with v >= v_target
+  double t_s = 0.0;  ///< its time (from the start at rest)
   bool reached = false;
 };
 

@@ -73,9 +73,9 @@ struct PhysicsCheckOptions {
 };
 
 struct PhysicsCheckReport {
-  int checked = 0;        ///< LP questions asked (grid nodes + velocity samples)
-  int unknown = 0;        ///< questions the solver could not decide (not refused)
-  double seconds = 0.0;   ///< wall time of the check
+  int checked = 0;       ///< LP questions asked (grid nodes + velocity samples)
+  int unknown = 0;       ///< questions the solver could not decide (not refused)
+  double seconds = 0.0;  ///< wall time of the check
   /// Smallest (learned reach + l sin theta0) / (LP bound) seen, where the LP
   /// bound was computed (compute_bounds); 0 if not computed.
   double smallest_ratio = 0.0;

@@ -13,8 +13,8 @@
 
 #include "craned/controllers/controllers_config.hpp"
 #include "craned/model/crane_params.hpp"
-#include "craned/safety/offline/braking_run.hpp"
 #include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/braking_run.hpp"
 
 namespace craned::safety {
 
@@ -45,10 +45,10 @@ struct LearnedSamples {
 /// controller cannot reach a speed or the braking's reach never settles
 /// (BrakingRun::reach_settled: at rest, or no longer growing).
 LearnedSamples learn_velocity_samples(const CraneParams& crane,
-                                                   const ControllersConfig& controllers,
-                                                   const std::string& normal_kind,
-                                                   const std::string& braking_kind,
-                                                   const VelocityLearnSettings& settings);
+                                      const ControllersConfig& controllers,
+                                      const std::string& normal_kind,
+                                      const std::string& braking_kind,
+                                      const VelocityLearnSettings& settings);
 
 /// What the normal controller does in its own moves: from rest to targets at
 /// +-{0.5, 1, 2, 4, 10} s x v_max (short hops that never reach v_max, and
@@ -61,7 +61,8 @@ struct EnvelopeSurvey {
   double max_amplitude_rad = 0.0;  ///< largest sqrt(theta^2 + omega^2)
   int moves = 0;
 };
-EnvelopeSurvey survey_normal_controller(const CraneParams& crane, const ControllersConfig& controllers,
+EnvelopeSurvey survey_normal_controller(const CraneParams& crane,
+                                        const ControllersConfig& controllers,
                                         const std::string& normal_kind);
 
 /// The envelope learned by default (docs/safe-distance.md):
@@ -75,7 +76,7 @@ StateEnvelope default_envelope(const CraneParams& crane, const EnvelopeSurvey& s
 /// predicted - actual for each held-out state (actual: run_braking on the
 /// nonlinear plant with the braking controller; obstacle at rest, v_rel = v).
 struct PredictorEvaluation {
-  StateEnvelope envelope;                ///< the states were drawn uniformly from this box
+  StateEnvelope envelope;  ///< the states were drawn uniformly from this box
   std::vector<State> states;
   std::vector<double> actual_m;
   std::vector<double> velocity_error_m;  ///< velocity model: predict(max(v, 0)) - actual
@@ -84,7 +85,7 @@ struct PredictorEvaluation {
   /// (actual - interpolated) / (predicted - interpolated); >= 1 is short.
   /// It tests the resolution assumption of the construction (state_predictor.hpp).
   std::vector<double> state_margin_use;
-  std::vector<double> actual_stop_s;     ///< time to rest of each run
+  std::vector<double> actual_stop_s;       ///< time to rest of each run
   std::vector<double> state_stop_error_s;  ///< state model: predicted - actual stop time
 };
 
@@ -115,7 +116,7 @@ struct AdversarialResult {
   int evaluations = 0;
   double worst_shortfall_m = 0.0;  ///< over all starts; > 0 means an optimistic state was found
   State worst;
-  int optimistic = 0;              ///< evaluated states with shortfall > 0
+  int optimistic = 0;  ///< evaluated states with shortfall > 0
 };
 AdversarialResult adversarial_search(const CraneParams& crane, const ControllersConfig& controllers,
                                      const std::string& braking_kind, const LearnedModel& model,
@@ -128,7 +129,7 @@ struct ErrorStats {
   double median_m = 0.0;
   double p95_m = 0.0;
   double max_m = 0.0;
-  int optimistic = 0;   ///< how many errors are < 0 (predicted less than actual)
+  int optimistic = 0;  ///< how many errors are < 0 (predicted less than actual)
   int count = 0;
 };
 ErrorStats error_stats(std::vector<double> errors);
