@@ -85,8 +85,9 @@ TEST(ModelIntegrity, AChangedNumberAnywhereIsRefusedByTheDigest) {
   const std::string text = read_text(test::source_path("config/safe-distance.yaml"));
   // The leading digit of the first number after: a grid node, a cell margin,
   // a velocity sample, the envelope, a fingerprint.
-  for (const std::string key : {"    reach_m: [", "    reach_margin_m: [", "payload_reach_m: 0.00",
-                                "envelope: {v_mps: ", "crane_fingerprint: M="}) {
+  for (const std::string key :
+       {"    reach_m: |\n      ", "    reach_margin_m: |\n      ", "payload_reach_m: 0.00",
+        "envelope: {v_mps: ", "crane_fingerprint: M="}) {
     std::string edited = text;
     const std::size_t at = edited.find(key);
     ASSERT_NE(at, std::string::npos) << key;

@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,9 +22,9 @@ using config::ConfigError;
 using config::MapReader;
 using config::Range;
 
-// Every number is written so that it reads back as the same double: with 9
-// significant digits where that is exact (learn() rounds the grid's values
-// so, state_predictor.cpp, which keeps the files small), else with 17.
+// A short YAML sequence (the velocity coefficients) is written so that it
+// reads back as the same double: with 9 significant digits where that is
+// exact, else with 17.
 bool exact_in_9_digits(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.9g", v);
@@ -40,6 +41,98 @@ void emit_numbers(YAML::Emitter& e, const std::vector<double>& values) {
   e.SetDoublePrecision(17);
 }
 
+/// Format 4: a large array is one YAML literal block scalar of numbers
+/// separated by spaces (10 a line), so that yaml-cpp builds one node for it
+/// instead of one per number (docs/safe-distance.md, section 4). Each number
+/// in std::to_chars' shortest form, which reads back (std::from_chars) as
+/// the same double (C++20 [charconv.to.chars]); learn() rounds the grid's
+/// values to 9 significant digits (state_predictor.cpp), which keeps them short.
+constexpr int kNumbersPerLine = 10;
+
+template <class T>
+void emit_number_text(YAML::Emitter& e, const std::vector<T>& values) {
+  if (values.empty()) {
+    e << YAML::DoubleQuoted << "";
+    return;
+  }
+  std::string text;
+  text.reserve(values.size() * 12);
+  char buf[40];
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) text += (i % kNumbersPerLine == 0) ? '\n' : ' ';
+    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, values[i]);
+    text.append(buf, r.ptr);
+  }
+  e << YAML::Literal << text;
+}
+
+bool is_separator(char c) {
+  return c == ' ' || c == '\n' || c == '\t' || c == '\r';
+}
+
+}  // namespace
+
+std::vector<double> parse_number_text(const std::string& text, config::Range range,
+                                      std::size_t min_size, std::size_t max_size) {
+  std::vector<double> out;
+  out.reserve(std::min<std::size_t>(max_size, text.size() / 2 + 1));
+  const char* p = text.data();
+  const char* const end = p + text.size();
+  while (true) {
+    while (p != end && is_separator(*p)) ++p;
+    if (p == end) break;
+    const char* q = p;
+    while (q != end && !is_separator(*q)) ++q;
+    const std::string token(p, q);
+    const std::string where = "value " + std::to_string(out.size() + 1) + " (counting from 1) ";
+    if (out.size() == max_size) {
+      throw std::invalid_argument(where + "'" + token.substr(0, 40) +
+                                  "' is one too many: at most " + std::to_string(max_size) +
+                                  " values");
+    }
+    double v = 0.0;
+    const std::from_chars_result r = std::from_chars(p, q, v);
+    if (r.ec != std::errc() || r.ptr != q) {
+      throw std::invalid_argument(where + "must be a number, got '" + token.substr(0, 40) + "'");
+    }
+    if (!std::isfinite(v)) {
+      throw std::invalid_argument(where + "must be finite, got '" + token + "'");
+    }
+    if (!range.contains(v)) {
+      throw std::invalid_argument(where + range.describe() + ", got '" + token + "'");
+    }
+    out.push_back(v);
+    p = q;
+  }
+  if (out.size() < min_size) {
+    throw std::invalid_argument(
+        "must have " +
+        (min_size == max_size ? std::to_string(min_size)
+                              : std::to_string(min_size) + " to " + std::to_string(max_size)) +
+        " values, got " + std::to_string(out.size()));
+  }
+  return out;
+}
+
+namespace {
+
+/// A format-4 array field of `r` (a scalar of numbers), strictly.
+std::vector<double> number_text(config::MapReader& r, const std::string& key, config::Range range,
+                                std::size_t min_size, std::size_t max_size) {
+  const YAML::Node n = r.node(key);
+  if (!n.IsScalar()) {
+    r.fail(key, n.IsSequence() ? "is a YAML sequence (learned-model format 3 or older): this "
+                                 "craned reads format 4, numbers separated by spaces in one "
+                                 "text; learn the model again with crane-learn"
+                               : "must be a text of numbers separated by spaces");
+  }
+  try {
+    return parse_number_text(n.Scalar(), range, min_size, max_size);
+  } catch (const std::invalid_argument& e) {
+    r.fail(key, e.what());
+  }
+}
+
 void check_fingerprint(MapReader& r, const std::string& key, const std::string& expected) {
   const std::string found = r.string(key);
   if (found != expected) {
@@ -48,10 +141,19 @@ void check_fingerprint(MapReader& r, const std::string& key, const std::string& 
   }
 }
 
-std::string g17(double v) {
+// As printf's %.17g (exact), by std::to_chars (C++20 [charconv.to.chars]:
+// general format with a precision is printf's %.*g), which is several times
+// faster for the half million numbers of a large model.
+void append_g17(std::string& out, double v) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  const std::to_chars_result r =
+      std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 17);
+  out.append(buf, r.ptr);
+}
+std::string g17(double v) {
+  std::string out;
+  append_g17(out, v);
+  return out;
 }
 
 void line(std::string& out, const std::string& key, const std::string& value) {
@@ -64,12 +166,15 @@ void line(std::string& out, const std::string& key, double value) {
   line(out, key, g17(value));
 }
 void line(std::string& out, const std::string& key, const std::vector<double>& values) {
-  std::string v = std::to_string(values.size()) + ":";
+  out += key;
+  out += '=';
+  out += std::to_string(values.size());
+  out += ':';
   for (std::size_t i = 0; i < values.size(); ++i) {
-    if (i) v += ',';
-    v += g17(values[i]);
+    if (i) out += ',';
+    append_g17(out, values[i]);
   }
-  line(out, key, v);
+  out += '\n';
 }
 
 /// Periods of the physics check's LP: 1.5 swing periods of the loaded
@@ -110,7 +215,7 @@ std::string sha256_hex(const std::string& bytes) {
 
 std::string content_text(const LearnedModel& m) {
   std::string out =
-      "craned learned safe-distance model, format " + std::to_string(kLearnedModelFormat) + "\n";
+      "craned learned safe-distance model, format " + std::to_string(kLearnedContentVersion) + "\n";
   line(out, "crane_fingerprint", m.fingerprints.crane);
   line(out, "normal_controller", m.fingerprints.normal_kind);
   line(out, "normal_fingerprint", m.fingerprints.normal);
@@ -242,27 +347,30 @@ std::string to_yaml(const LearnedModel& m) {
     e << YAML::Key << "region_omega" << YAML::Value << g.region_omega;
     e << YAML::Key << "reversal_mps" << YAML::Value << d.reversal_mps;
     e << YAML::Key << "largest_swing_rad" << YAML::Value << d.largest_swing_rad;
-    e << YAML::Key << "reach_m" << YAML::Value;
-    emit_numbers(e, d.reach_m);
-    e << YAML::Comment("per node, index (iv * theta_nodes + it) * omega_nodes + io");
-    e << YAML::Key << "stop_time_s" << YAML::Value;
-    emit_numbers(e, d.stop_time_s);
-    e << YAML::Key << "max_swing_rad" << YAML::Value;
-    emit_numbers(e, d.max_swing_rad);
-    e << YAML::Key << "reach_margin_m" << YAML::Value;
-    emit_numbers(e, d.reach_margin_m);
-    e << YAML::Comment("per cell, index (iv * (theta_nodes-1) + it) * (omega_nodes-1) + io");
-    e << YAML::Key << "stop_time_margin_s" << YAML::Value;
-    emit_numbers(e, d.stop_time_margin_s);
-    e << YAML::Key << "refined_cells" << YAML::Value << YAML::Flow << d.refined_cells;
-    e << YAML::Key << "sub_reach_m" << YAML::Value;
-    emit_numbers(e, d.sub_reach_m);
-    e << YAML::Comment("27 per block (the first: one per refined cell), index (a * 3 + b) * 3 + c");
-    e << YAML::Key << "sub_reach_margin_m" << YAML::Value;
-    emit_numbers(e, d.sub_reach_margin_m);
-    e << YAML::Comment("8 per block, index (a * 2 + b) * 2 + c");
-    e << YAML::Key << "sub_children" << YAML::Value << YAML::Flow << d.sub_children;
-    e << YAML::Comment("8 per block: the block that splits that sub-cell again, -1 none");
+    // yaml-cpp reads a comment after a literal block as part of its text: the
+    // comments on the arrays all go before the first.
+    e << YAML::Comment(
+        "each array one text of numbers separated by spaces, 10 a line (format 4):\n"
+        "reach_m, stop_time_s, max_swing_rad: per node, index (iv * theta_nodes + it) * "
+        "omega_nodes + io\n"
+        "reach_margin_m, stop_time_margin_s: per cell, index (iv * (theta_nodes-1) + it) * "
+        "(omega_nodes-1) + io\n"
+        "sub_reach_m: 27 per block (the first: one per refined cell), index (a * 3 + b) * 3 + c\n"
+        "sub_reach_margin_m: 8 per block, index (a * 2 + b) * 2 + c\n"
+        "sub_children: 8 per block: the block that splits that sub-cell again, -1 none");
+    auto array = [&e](const char* key, const auto& values) {
+      e << YAML::Key << key << YAML::Value;
+      emit_number_text(e, values);
+    };
+    array("reach_m", d.reach_m);
+    array("stop_time_s", d.stop_time_s);
+    array("max_swing_rad", d.max_swing_rad);
+    array("reach_margin_m", d.reach_margin_m);
+    array("stop_time_margin_s", d.stop_time_margin_s);
+    array("refined_cells", d.refined_cells);
+    array("sub_reach_m", d.sub_reach_m);
+    array("sub_reach_margin_m", d.sub_reach_margin_m);
+    array("sub_children", d.sub_children);
     e << YAML::EndMap;
   }
   e << YAML::Key << "content_sha256" << YAML::Value << content_digest(m);
@@ -291,9 +399,13 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
   }
   const std::int64_t format = r.integer("format", 1, 1000);
   if (format != kLearnedModelFormat) {
-    r.fail("format", "is " + std::to_string(format) + ", this craned reads format " +
-                         std::to_string(kLearnedModelFormat) +
-                         "; learn the model again with crane-learn");
+    r.fail("format",
+           "is " + std::to_string(format) + ", this craned reads format " +
+               std::to_string(kLearnedModelFormat) +
+               (format == 3 ? " (format 4 writes each large array as one text of numbers, which "
+                              "loads several times faster)"
+                            : "") +
+               "; learn the model again with crane-learn");
   }
   if (expected) {
     check_fingerprint(r, "crane_fingerprint", expected->crane);
@@ -389,24 +501,25 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
         static_cast<std::size_t>(2 * g.v_nodes * g.theta_nodes * g.omega_nodes);
     const std::size_t cells =
         static_cast<std::size_t>(2 * (g.v_nodes - 1) * (g.theta_nodes - 1) * (g.omega_nodes - 1));
-    d.reach_m = s.numbers("reach_m", Range::non_negative(), nodes, nodes);
-    d.stop_time_s = s.numbers("stop_time_s", Range::non_negative(), nodes, nodes);
-    d.max_swing_rad = s.numbers("max_swing_rad", Range::non_negative(), nodes, nodes);
-    d.reach_margin_m = s.numbers("reach_margin_m", Range::non_negative(), cells, cells);
-    d.stop_time_margin_s = s.numbers("stop_time_margin_s", Range::non_negative(), cells, cells);
-    for (double c : s.numbers("refined_cells", Range::closed(0.0, static_cast<double>(cells) - 1.0),
-                              0, cells)) {
+    d.reach_m = number_text(s, "reach_m", Range::non_negative(), nodes, nodes);
+    d.stop_time_s = number_text(s, "stop_time_s", Range::non_negative(), nodes, nodes);
+    d.max_swing_rad = number_text(s, "max_swing_rad", Range::non_negative(), nodes, nodes);
+    d.reach_margin_m = number_text(s, "reach_margin_m", Range::non_negative(), cells, cells);
+    d.stop_time_margin_s =
+        number_text(s, "stop_time_margin_s", Range::non_negative(), cells, cells);
+    for (double c : number_text(s, "refined_cells",
+                                Range::closed(0.0, static_cast<double>(cells) - 1.0), 0, cells)) {
       if (c != std::floor(c)) s.fail("refined_cells", "must be cell indices (integers)");
       d.refined_cells.push_back(static_cast<int>(c));
     }
     const std::size_t refined = d.refined_cells.size(),
                       most = 27 * cells * 73;  // 1 + 8 + 64 blocks per cell
-    d.sub_reach_m = s.numbers("sub_reach_m", Range::non_negative(), 27 * refined, most);
+    d.sub_reach_m = number_text(s, "sub_reach_m", Range::non_negative(), 27 * refined, most);
     const std::size_t blocks = d.sub_reach_m.size() / 27;
     d.sub_reach_margin_m =
-        s.numbers("sub_reach_margin_m", Range::non_negative(), 8 * blocks, 8 * blocks);
-    for (double c : s.numbers("sub_children", Range::closed(-1.0, static_cast<double>(blocks)),
-                              8 * blocks, 8 * blocks)) {
+        number_text(s, "sub_reach_margin_m", Range::non_negative(), 8 * blocks, 8 * blocks);
+    for (double c : number_text(s, "sub_children", Range::closed(-1.0, static_cast<double>(blocks)),
+                                8 * blocks, 8 * blocks)) {
       if (c != std::floor(c)) s.fail("sub_children", "must be block indices or -1 (integers)");
       d.sub_children.push_back(static_cast<int>(c));
     }

@@ -12,8 +12,10 @@
 //     relaxed to the swing and reversing the learned runs showed), or a
 //     velocity sample below it; this catches a scaled or corrupted table that
 //     was given a fresh digest.
-// File format 3 (format: 3); format 1 and 2 files (no digest, the polar grid) are
-// refused with a request to relearn. docs/safe-distance.md, section 4.
+// File format 4 (format: 4): a small YAML header and each large array as one
+// text of numbers; format 1 to 3 files (no digest, the polar grid, the arrays
+// as YAML sequences) are refused with a request to relearn.
+// docs/safe-distance.md, section 4.
 //
 // Library craned_safety_offline. Threads: start-up and offline tools only.
 #pragma once
@@ -31,7 +33,17 @@ namespace craned::safety {
 /// 3: a braking that ends at rest counts the payload's remaining free swing
 /// in its reach (run_braking); format-2 reaches may be short by up to
 /// l x 1.5 mrad near rest and are refused.
-inline constexpr int kLearnedModelFormat = 3;
+/// 4: the same values; each large array of the state grid (reach_m ...
+/// sub_children) is one YAML scalar of numbers separated by spaces (a literal
+/// block, 10 a line) instead of a YAML sequence: yaml-cpp built one node per
+/// number, and a 5 MB model took seconds to load.
+inline constexpr int kLearnedModelFormat = 4;
+/// What the learned values mean (the version content_text() and so the
+/// digest name): 3 since the remaining free swing is counted (format 3).
+/// Bumped when a model must be learned again, not when only the file's
+/// syntax changes: a file converted to a new syntax keeps its digest, and
+/// the stop monitor's persisted margins keyed to it (stop_monitor.hpp).
+inline constexpr int kLearnedContentVersion = 3;
 
 /// The canonical text the digest is taken over: one line per learned field,
 /// numbers as %.17g (exact), in a fixed order. Formatting, comments and key
@@ -42,6 +54,13 @@ std::string content_digest(const LearnedModel& model);
 /// Hex SHA-256 of any bytes (OpenSSL EVP); throws std::runtime_error if
 /// OpenSSL fails.
 std::string sha256_hex(const std::string& bytes);
+
+/// The numbers of one format-4 array text: separated by spaces, tabs or
+/// newlines, each read by std::from_chars (exact), finite and in `range`,
+/// `min_size`..`max_size` of them. Throws std::invalid_argument naming the
+/// position ("value 17 (counting from 1) ...") and the text found.
+std::vector<double> parse_number_text(const std::string& text, config::Range range,
+                                      std::size_t min_size, std::size_t max_size);
 
 /// YAML text of the model (section `safe_distance_model:`), with its digest.
 std::string to_yaml(const LearnedModel& model);
