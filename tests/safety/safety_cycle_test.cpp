@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "craned/model/plant.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
@@ -87,4 +91,55 @@ TEST(SafetyCycle, BrakesForAnObstacleAndHoldsBeforeIt) {
   EXPECT_LT(s[kX] + setup.crane.rope_length_m * std::sin(s[kTheta]) + 0.09, 1.2);
   EXPECT_NEAR(out.obstacle_distance_m, 1.2 - s[kX], 1e-3);
   EXPECT_NEAR(out.obstacle_velocity_mps, 0.0, 1e-3);
+}
+
+// The travel limits reach the nominal controller: "fast" with a target
+// beyond the +x limit (the daemon refuses such GOTOs; here the limit is the
+// only thing that stops the trolley) holds the trolley at the limit, while
+// the same cycle without limits passes it.
+TEST(SafetyCycle, TravelLimitsHoldTheFastControllerInsideThem) {
+  const auto setup = test::paper_crane();
+  const double x_max = 0.4;
+  const auto farthest_x = [&](bool limited) {
+    SafetyCycle cycle(setup.crane, setup.controllers, "fast", "optimal",
+                      test::default_settings(PredictorKind::kState),
+                      test::synthetic_model(setup, "fast", "optimal"));
+    if (limited) cycle.set_travel_limits(-10.0, x_max);
+    const NonlinearPlant plant(setup.crane);
+    State s = State::Zero();
+    double farthest = 0.0;
+    for (int k = 0; k < 200; ++k) {
+      CycleInput in;
+      in.t_s = k * setup.crane.period_s;
+      in.state = s;
+      in.covered = {true, true};
+      in.commands.go_to = k == 0;
+      in.commands.target_m = 2.0;
+      const CycleOutput out = cycle.step(in);
+      EXPECT_NE(out.mode, Mode::kFault);
+      s = plant.step(s, out.force_n, setup.crane.period_s);
+      farthest = std::max(farthest, s[kX]);
+    }
+    return farthest;
+  };
+  EXPECT_LE(farthest_x(true), x_max + 0.002);
+  EXPECT_GT(farthest_x(false), x_max + 0.1);
+}
+
+TEST(SafetyCycle, BadTravelLimitsAreRefusedNamingBothValues) {
+  const auto setup = test::paper_crane();
+  SafetyCycle cycle(setup.crane, setup.controllers, "fast", "optimal",
+                    test::default_settings(PredictorKind::kState),
+                    test::synthetic_model(setup, "fast", "optimal"));
+  for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{
+           {1.0, 1.0}, {2.0, -1.0}, {std::nan(""), 1.0}, {0.0, INFINITY}}) {
+    try {
+      cycle.set_travel_limits(lo, hi);
+      ADD_FAILURE() << "accepted x_min_m = " << lo << ", x_max_m = " << hi;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("x_min_m"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("x_max_m"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(std::isfinite(cycle.travel_limits().second));  // none taken
 }

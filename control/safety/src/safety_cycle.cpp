@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "craned/controllers/factory.hpp"
 
@@ -60,6 +61,16 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
                                   ": safe_distance.model = state, but the learned model has no "
                                   "state grid (learn it with crane-learn without --velocity-only)");
   }
+}
+
+void SafetyCycle::set_travel_limits(double x_min_m, double x_max_m) {
+  if (!std::isfinite(x_min_m) || !std::isfinite(x_max_m) || !(x_min_m < x_max_m)) {
+    throw std::invalid_argument("SafetyCycle: travel limits x_min_m = " + std::to_string(x_min_m) +
+                                ", x_max_m = " + std::to_string(x_max_m) +
+                                ": both must be finite and x_min_m < x_max_m");
+  }
+  nominal_->set_travel_limits(x_min_m, x_max_m);
+  travel_limits_ = {x_min_m, x_max_m};
 }
 
 SafetyCycle::SideZone SafetyCycle::side_zone(int side, const State& s,

@@ -80,6 +80,9 @@ DaemonSystem build_system(const DaemonConfig& c) {
         "safe_distance.file", line,
         c.file + ":" + std::to_string(line) + ": safe_distance.file: " + e.what());
   }
+  // The nominal controller keeps inside the rails' travel limits (the same
+  // limits GOTO targets are checked against; ConfigReader ensured x_min < x_max).
+  s.safety->set_travel_limits(c.travel.x_min_m, c.travel.x_max_m);
   check_look_ahead(c, *s.safety);
   return s;
 }

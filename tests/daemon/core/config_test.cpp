@@ -62,7 +62,9 @@ TEST(DaemonConfig, TheShippedFileAndItsLearnedModelMatch) {
   const std::string file = testing::source_path("config/craned.yaml");
   const DaemonConfig c = load_daemon_config(file);
   ASSERT_TRUE(std::filesystem::exists(c.safety.safe_distance.file)) << c.safety.safe_distance.file;
-  EXPECT_NO_THROW(build_system(c));
+  const DaemonSystem s = build_system(c);
+  // The nominal controller is given the rails' travel limits (travel:).
+  EXPECT_EQ(s.safety->travel_limits(), std::make_pair(c.travel.x_min_m, c.travel.x_max_m));
 }
 
 TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {

@@ -43,8 +43,10 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "craned/controllers/controller.hpp"
 #include "craned/controllers/controllers_config.hpp"
@@ -168,6 +170,15 @@ class SafetyCycle {
   std::uint8_t envelope_exit(const State& s) const;
   const SafetySettings& settings() const { return settings_; }
   const CraneParams& crane() const { return crane_; }
+  /// The trolley's travel limits, handed to the nominal controller
+  /// (NominalController::set_travel_limits: "fast" keeps every predicted
+  /// position inside them, "mpc" and "ua" ignore them). At start-up, before
+  /// step(); throws std::invalid_argument naming both values unless they are
+  /// finite with x_min_m < x_max_m.
+  void set_travel_limits(double x_min_m, double x_max_m);
+  /// What set_travel_limits gave: {x_min_m, x_max_m}; unlimited (-inf, +inf)
+  /// until then.
+  std::pair<double, double> travel_limits() const { return travel_limits_; }
 
  private:
   CraneParams crane_;
@@ -198,7 +209,9 @@ class SafetyCycle {
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold
   bool arrived_ = false;                         // the nominal controller's at_rest, last step
-  bool braking_start_pending_ = false;           // started latched: start braking at the first step
+  std::pair<double, double> travel_limits_{-std::numeric_limits<double>::infinity(),
+                                           std::numeric_limits<double>::infinity()};
+  bool braking_start_pending_ = false;  // started latched: start braking at the first step
 };
 
 }  // namespace craned::safety
