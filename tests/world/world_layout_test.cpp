@@ -85,6 +85,15 @@ obstacles:
   // Past the box, under the payload: still counted until wholly behind.
   EXPECT_DOUBLE_EQ(w.nearest_face_ahead(2.1, 0.0, 0.04), 1.8);
   EXPECT_TRUE(std::isnan(w.nearest_face_ahead(2.3, 0.0, 0.04)));
+  // Towards -x: the far face of the box behind (x in [-1.2, -0.8]) ...
+  EXPECT_DOUBLE_EQ(w.nearest_face_behind(0.0, 0.0, 0.09), -0.8);
+  // ... past the lane-reaching box, its far face (x in [1.4, 1.6]) ...
+  EXPECT_DOUBLE_EQ(w.nearest_face_behind(1.7, 0.0, 0.09), 1.6);
+  // ... not in a narrower lane, where the box behind is next; and a box the
+  // trolley is over counts both ways until wholly ahead.
+  EXPECT_DOUBLE_EQ(w.nearest_face_behind(1.7, 0.0, 0.04), -0.8);
+  EXPECT_DOUBLE_EQ(w.nearest_face_behind(1.9, 0.0, 0.04), 2.2);
+  EXPECT_TRUE(std::isnan(w.nearest_face_behind(-1.3, 0.0, 0.09)));
 }
 
 TEST(WorldLayout, WallsEndEveryRayButAreNotObstaclesOfTheIdealLidar) {

@@ -96,6 +96,9 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
   auto nearest_face = [&](double t, double x) {
     return spec.world.nearest_face_ahead(x, t, lane, kScenarioTimeTolerance_s);
   };
+  auto nearest_face_behind = [&](double t, double x) {
+    return spec.world.nearest_face_behind(x, t, lane, kScenarioTimeTolerance_s);
+  };
 
   ScenarioResult result;
   result.trace.reserve(static_cast<std::size_t>(steps) + 1);
@@ -108,11 +111,16 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
     sum.max_swing_rad = std::max(sum.max_swing_rad, std::abs(st[kTheta]));
     if (braking && !stopped)
       sum.max_swing_braking_rad = std::max(sum.max_swing_braking_rad, std::abs(st[kTheta]));
-    const double front = st[kX] + l * std::sin(st[kTheta]) + half_width;
+    const double payload_x = st[kX] + l * std::sin(st[kTheta]);
     for (const world::Obstacle& o : spec.world.obstacles) {
-      if (!world::WorldLayout::in_lane_ahead(o, st[kX], t, lane, kScenarioTimeTolerance_s))
-        continue;
-      sum.min_clearance_m = std::min(sum.min_clearance_m, o.x_near_at(t) - front);
+      if (world::WorldLayout::in_lane_ahead(o, st[kX], t, lane, kScenarioTimeTolerance_s)) {
+        sum.min_clearance_m =
+            std::min(sum.min_clearance_m, o.x_near_at(t) - (payload_x + half_width));
+      }
+      if (world::WorldLayout::in_lane_behind(o, st[kX], t, lane, kScenarioTimeTolerance_s)) {
+        sum.min_clearance_m =
+            std::min(sum.min_clearance_m, (payload_x - half_width) - o.x_far_at(t));
+      }
     }
   };
 
@@ -125,14 +133,17 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
     const int km = std::max(0, k - lag);
     const double tm = km * T;
     const double xm = km < k ? result.trace[static_cast<std::size_t>(km)].state[kX] : s[kX];
-    const double face = nearest_face(tm, xm);
-    // The scenario's ideal sensor models the +x corridor only: -x is not
-    // covered, so a move towards -x is refused (craned/safety/safety_cycle.hpp).
-    in.covered = {true, false};
-    if (!std::isnan(face)) {
-      ObstacleMeasurement& m = in.obstacles[0];
+    // The scenario's ideal sensor covers both corridors: side 0 towards +x
+    // (the nearest near face ahead), side 1 towards -x (the nearest far face
+    // behind), each distance along its own direction.
+    in.covered = {true, true};
+    const double faces[kSides] = {nearest_face(tm, xm), nearest_face_behind(tm, xm)};
+    for (int side = 0; side < kSides; ++side) {
+      const double face = faces[side];
+      if (std::isnan(face)) continue;
+      ObstacleMeasurement& m = in.obstacles[static_cast<std::size_t>(side)];
       m.present = true;
-      m.distance_m = face - xm + spec.sensor_noise_m * noise(rng);
+      m.distance_m = (side == 0 ? face - xm : xm - face) + spec.sensor_noise_m * noise(rng);
       m.stamp_s = tm;
       m.trolley_x_m = xm;
     }

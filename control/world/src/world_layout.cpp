@@ -108,11 +108,17 @@ double WorldLayout::cast_ray(double ox, double oy, double angle_rad, double t_s)
   return best;
 }
 
+namespace {
+bool in_lane(const Obstacle& o, double t_s, double lane_half_width_m, double time_tolerance_s) {
+  return o.present_at(t_s, time_tolerance_s) &&
+         std::abs(o.y_at(t_s)) - 0.5 * o.extent_y_m() <= lane_half_width_m;  // not beside
+}
+}  // namespace
+
 bool WorldLayout::in_lane_ahead(const Obstacle& o, double x_m, double t_s, double lane_half_width_m,
                                 double time_tolerance_s) {
-  if (!o.present_at(t_s, time_tolerance_s)) return false;
-  if (std::abs(o.y_at(t_s)) - 0.5 * o.extent_y_m() > lane_half_width_m) return false;  // beside
-  return o.x_far_at(t_s) > x_m;  // not wholly behind
+  return in_lane(o, t_s, lane_half_width_m, time_tolerance_s) &&
+         o.x_far_at(t_s) > x_m;  // not wholly behind
 }
 
 double WorldLayout::nearest_face_ahead(double x_m, double t_s, double lane_half_width_m,
@@ -122,6 +128,23 @@ double WorldLayout::nearest_face_ahead(double x_m, double t_s, double lane_half_
     if (!in_lane_ahead(o, x_m, t_s, lane_half_width_m, time_tolerance_s)) continue;
     const double face = o.x_near_at(t_s);
     if (std::isnan(best) || face < best) best = face;
+  }
+  return best;
+}
+
+bool WorldLayout::in_lane_behind(const Obstacle& o, double x_m, double t_s,
+                                 double lane_half_width_m, double time_tolerance_s) {
+  return in_lane(o, t_s, lane_half_width_m, time_tolerance_s) &&
+         o.x_near_at(t_s) < x_m;  // not wholly ahead
+}
+
+double WorldLayout::nearest_face_behind(double x_m, double t_s, double lane_half_width_m,
+                                        double time_tolerance_s) const {
+  double best = std::numeric_limits<double>::quiet_NaN();
+  for (const Obstacle& o : obstacles) {
+    if (!in_lane_behind(o, x_m, t_s, lane_half_width_m, time_tolerance_s)) continue;
+    const double face = o.x_far_at(t_s);
+    if (std::isnan(best) || face > best) best = face;
   }
   return best;
 }

@@ -97,6 +97,14 @@ struct WorldLayout {
   /// RT. Whether obstacle `o` counts for nearest_face_ahead at (x_m, t_s).
   static bool in_lane_ahead(const Obstacle& o, double x_m, double t_s, double lane_half_width_m,
                             double time_tolerance_s = 0.0);
+  /// RT. The same towards -x: the largest far face (x_far_at) of the
+  /// obstacles present in the lane that are not wholly ahead of x_m
+  /// (x_near_at >= x_m); NaN when there is none.
+  double nearest_face_behind(double x_m, double t_s, double lane_half_width_m,
+                             double time_tolerance_s = 0.0) const;
+  /// RT. Whether obstacle `o` counts for nearest_face_behind at (x_m, t_s).
+  static bool in_lane_behind(const Obstacle& o, double x_m, double t_s, double lane_half_width_m,
+                             double time_tolerance_s = 0.0);
 };
 
 /// Reads `hall` and `obstacles` (both optional) from a `world:` mapping. Does
