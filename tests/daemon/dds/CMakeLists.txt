@@ -46,3 +46,12 @@ if(TARGET craned_alloc_counter)
     SOURCES verdict_alloc_test.cpp
     LIBS craned_dds craned_alloc_counter)
 endif()
+
+# RESET_STOP_MARGINS over DDS Security to craned with a widened stop history
+# (issue 13; domain 175).
+craned_integration_test(test_stop_margins_dds
+  SOURCES stop_margins_dds_test.cpp
+  LIBS craned_dds craned_safety_offline)
+if(TARGET test_stop_margins_dds)
+  add_dependencies(test_stop_margins_dds craned crane-monitor crane-cmd)
+endif()
