@@ -13,6 +13,11 @@ if(TARGET craned_alloc_counter)
     LIBS craned_safety craned_safety_offline craned_alloc_counter)
 endif()
 
+# The stop history on disk: durable writes, leftovers, write failures.
+craned_unit_test(safety_stop_history_test
+  SOURCES stop_history_file_test.cpp
+  LIBS craned_safety_offline)
+
 # Closed loop on the nonlinear plant with the committed learned models.
 craned_integration_test(safety_scenario_test
   SOURCES scenario_test.cpp scenario_fast_test.cpp predictor_test.cpp model_integrity_test.cpp

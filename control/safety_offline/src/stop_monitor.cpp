@@ -1,8 +1,13 @@
 #include "craned/safety/offline/stop_monitor.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -44,6 +49,10 @@ std::vector<double> margins_of(const Json& j, const char* key, std::size_t n,
   return m;
 }
 
+[[noreturn]] void io_error(const std::string& file, const char* what, int err) {
+  bad(file, std::string(what) + ": " + std::strerror(err));
+}
+
 std::string utc_now() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm tm{};
@@ -60,6 +69,50 @@ Json margins_json(const std::vector<double>& m) {
 }
 
 }  // namespace
+
+std::string stop_history_temp_file(const std::string& file) {
+  return file + ".tmp";
+}
+
+void write_durably(const std::string& file, const std::string& text) {
+  const std::string tmp = stop_history_temp_file(file);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) io_error(tmp, "cannot be created", errno);
+  const auto fail = [&](const char* what) {
+    const int err = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    io_error(tmp, what, err);
+  };
+  for (std::size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail("cannot be written");
+    done += static_cast<std::size_t>(n);
+  }
+  // The content on disk before the name points at it: a crash after the
+  // rename finds the whole new file, never a torn one.
+  if (::fsync(fd) != 0) fail("cannot be synced (fsync)");
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    io_error(tmp, "cannot be closed", err);
+  }
+  if (::rename(tmp.c_str(), file.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    io_error(file, "cannot be replaced (rename)", err);
+  }
+  // The rename itself on disk: the directory's entry.
+  std::string dir = std::filesystem::path(file).parent_path().string();
+  if (dir.empty()) dir = ".";
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd < 0) io_error(dir, "cannot be opened to sync the rename", errno);
+  const int synced = ::fsync(dfd);
+  const int err = errno;
+  ::close(dfd);
+  if (synced != 0) io_error(dir, "cannot be synced after the rename (fsync)", err);
+}
 
 StopHistory read_stop_history(const std::string& file) {
   std::ifstream in(file);
@@ -129,8 +182,17 @@ StopMonitor::StopMonitor(std::string file, std::string model_sha256, int regions
     throw std::invalid_argument("stop monitor: widen_extra_m must be finite and >= 0");
   }
   margins_.assign(static_cast<std::size_t>(regions), 0.0);
+  if (file_.empty()) return;
+  // A temporary file left by a write that a crash interrupted before its
+  // rename: possibly torn, never the history (the rename is the commit).
   std::error_code ec;
-  if (file_.empty() || !std::filesystem::exists(file_, ec)) return;
+  const std::string tmp = stop_history_temp_file(file_);
+  if (std::filesystem::exists(tmp, ec)) {
+    if (!std::filesystem::remove(tmp, ec))
+      bad(tmp, "a leftover temporary file cannot be removed: " + ec.message());
+    leftover_removed_ = true;
+  }
+  if (!std::filesystem::exists(file_, ec)) return;
   StopHistory h = read_stop_history(file_);
   if (h.region_margin_m.size() != margins_.size()) {
     bad(file_, "region_margin_m: has " + std::to_string(h.region_margin_m.size()) +
@@ -205,16 +267,7 @@ void StopMonitor::write() const {
                       {"region_margin_m", margins_json(r.region_margin_m)}});
   }
   j["resets"] = resets;
-  const std::string tmp = file_ + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << json::dump(j) << "\n";
-    out.flush();
-    if (!out) bad(tmp, "cannot be written");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file_, ec);
-  if (ec) bad(file_, "cannot be replaced: " + ec.message());
+  write_durably(file_, json::dump(j) + "\n");
 }
 
 }  // namespace craned::safety

@@ -325,6 +325,12 @@ int run(const Options& opt) {
       return kExitFailure;
     }
     const int widened = stop_monitor->apply_startup_margins(*predictor);
+    if (stop_monitor->monitor().leftover_removed()) {
+      spdlog::warn(
+          "stop monitor: removed {}.tmp, left by a write that a crash or power loss "
+          "interrupted (never read: the history is the file it was to replace)",
+          stop_monitor->history_file());
+    }
     if (config.stop_state_directory.empty()) {
       const std::string what =
           "stop monitor: no stop_monitor.state_directory: the stop history and its widened "

@@ -133,34 +133,39 @@ int StopMonitorService::poll_once() {
 void StopMonitorService::handle(const StopItem& item) {
   if (item.kind == StopItem::Kind::kReset) {
     const std::string by(item.by);
-    monitor_.reset(by);
+    try {
+      monitor_.reset(by);
+      history_written(item.mode);
+    } catch (const std::exception& e) {
+      // The reset is in effect (the loop's predictor, the monitor's memory);
+      // only the file is behind.
+      history_failed(e.what(), item.mode);
+    }
     ++reset_generation_;
     pending_.assign(pending_.size(), false);  // nothing of before the reset is sent any more
     pending_count_ = 0;
     post(dds::EventKind::kInfo, 0.0,
          "stop monitor: region margins reset to the learned model by " + by + " (logged in " +
-             (file_.empty() ? std::string("memory only") : file_) + ")",
+             (file_.empty()     ? std::string("memory only")
+              : history_behind_ ? "memory; " + file_ + " is behind"
+                                : file_) +
+             ")",
          item.mode);
     return;
   }
   const safety::StopRecord& r = item.record;
-  const auto& margins = monitor_.region_margins_m();
-  const bool region_ok = r.region >= 0 && r.region < static_cast<int>(margins.size());
-  const double before = region_ok ? margins[static_cast<std::size_t>(r.region)] : 0.0;
   safety::StopVerdict v;
   try {
     v = monitor_.record(r);
+    history_written(item.mode);
   } catch (const std::invalid_argument& e) {
     spdlog::error("stop monitor: record refused: {}", e.what());
     return;
   } catch (const std::exception& e) {
     // The history could not be written; the stop is judged in memory all
     // the same, and a widened margin still goes to the loop.
-    spdlog::error("stop monitor: {} (the widened margin applies; the file is behind)", e.what());
-    v.region = r.region;
-    v.shortfall_m = r.observed_reach_m - r.predicted_reach_m;
-    v.region_margin_m = margins[static_cast<std::size_t>(r.region)];
-    v.short_stop = v.region_margin_m > before || v.shortfall_m > 0.0;
+    history_failed(e.what(), item.mode);
+    v = monitor_.history().back().verdict;
   }
   ++stops_;
   post(dds::EventKind::kStopReport, r.observed_reach_m,
@@ -179,6 +184,23 @@ void StopMonitorService::handle(const StopItem& item) {
     if (!p) ++pending_count_;
     pending_[static_cast<std::size_t>(v.region)] = true;
   }
+}
+
+void StopMonitorService::history_failed(const std::string& why, dds::Mode mode) {
+  ++history_errors_;
+  history_behind_ = true;
+  post(dds::EventKind::kStopHistoryError, static_cast<double>(history_errors_.load()),
+       "not written, margins in effect from memory: " + why, mode);
+  spdlog::error(
+      "stop monitor: {}: the stop history is not written; the margins in effect are the "
+      "monitor's in memory (a restart now would start from the file's older ones)",
+      why);
+}
+
+void StopMonitorService::history_written(dds::Mode mode) {
+  if (!history_behind_) return;
+  history_behind_ = false;
+  post(dds::EventKind::kInfo, 0.0, "stop monitor: " + file_ + " written again (up to date)", mode);
 }
 
 void StopMonitorService::send_margins() {

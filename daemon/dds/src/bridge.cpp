@@ -22,7 +22,9 @@ static_assert(craned_EVENT_COMMAND_REFUSED == static_cast<int>(EventKind::kComma
 static_assert(craned_EVENT_FAULT_INPUTS_CLEAR == static_cast<int>(EventKind::kFaultInputsClear));
 static_assert(craned_EVENT_CRANE_ID_CONFLICT == static_cast<int>(EventKind::kCraneIdConflict));
 static_assert(craned_EVENT_STOP_SHORT == static_cast<int>(EventKind::kStopShort));
-static_assert(craned_EVENT_STOP_SHORT + 1 == kEventKinds);
+static_assert(craned_EVENT_STOP_LATE == static_cast<int>(EventKind::kStopLate));
+static_assert(craned_EVENT_STOP_HISTORY_ERROR == static_cast<int>(EventKind::kStopHistoryError));
+static_assert(craned_EVENT_STOP_HISTORY_ERROR + 1 == kEventKinds);
 static_assert(craned_COMMAND_RESET == static_cast<int>(CommandKind::kReset));
 static_assert(craned_COMMAND_RESET_STOP_MARGINS ==
               static_cast<int>(CommandKind::kResetStopMargins));

@@ -55,7 +55,10 @@ spdlog::level::level_enum JournalSink::level(const EventRecord& e) {
     case EventKind::kCraneIdConflict:
       return spdlog::level::err;
     case EventKind::kStopShort:
+    case EventKind::kStopLate:
       return spdlog::level::warn;
+    case EventKind::kStopHistoryError:
+      return spdlog::level::err;
     case EventKind::kStopReport:
       return spdlog::level::info;
     case EventKind::kFaultInputsClear:
@@ -111,6 +114,10 @@ std::string JournalSink::line(const EventRecord& e) {
       return "stop: " + reason_of(e);
     case EventKind::kStopShort:
       return "stop short: " + reason_of(e);
+    case EventKind::kStopLate:
+      return "stop late: " + reason_of(e);
+    case EventKind::kStopHistoryError:
+      return "stop history: " + reason_of(e);
   }
   return reason_of(e);
 }

@@ -43,7 +43,7 @@ const char* mode_name(craned_Mode mode) {
 }
 
 const char* event_kind_name(craned_EventKind kind) {
-  if (kind < craned_EVENT_INFO || kind > craned_EVENT_STOP_SHORT) return "?";
+  if (kind < craned_EVENT_INFO || kind > craned_EVENT_STOP_HISTORY_ERROR) return "?";
   return to_string(static_cast<EventKind>(kind));
 }
 

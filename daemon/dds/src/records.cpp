@@ -50,6 +50,10 @@ const char* to_string(EventKind kind) noexcept {
       return "STOP_REPORT";
     case EventKind::kStopShort:
       return "STOP_SHORT";
+    case EventKind::kStopLate:
+      return "STOP_LATE";
+    case EventKind::kStopHistoryError:
+      return "STOP_HISTORY_ERROR";
     case EventKind::kCraneIdConflict:
       return "CRANE_ID_CONFLICT";
   }

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <stdexcept>
@@ -177,6 +178,56 @@ TEST(StopMonitorLoop, AWeakerPlantWidensTheMarginAndTheNextStopIsPredictedLongEn
     for (int r = 0; r < predictor(other).region_count(); ++r)
       EXPECT_EQ(predictor(other).region_margin_m(r), 0.0) << r;
   }
+}
+
+// The history cannot be written (a directory where its temporary file goes:
+// as a read-only or full disk fails the same call, and stops root too):
+// the stop is judged all the same, an EVENT_STOP_HISTORY_ERROR names the
+// file and says the margins in effect are the monitor's in memory, the
+// widened margin reaches the loop, which never waited; the next write that
+// succeeds brings the file up to date (an INFO says so).
+TEST(StopMonitorLoop, AHistoryThatCannotBeWrittenIsReportedAndTheWidenedMarginStillApplies) {
+  TempDir dir;
+  const std::string file = stop_history_file(dir.path().string());
+  LoopRig probe(open_hall(0.0));
+  LoopRig rig(open_hall(0.6 * probe.config().crane.force_max_n));
+  Events events;
+  StopMonitorService service(file, model_sha(rig), predictor(rig).region_count(),
+                             rig.loop().stop_channels(), events);
+  const std::string blocked = safety::stop_history_temp_file(file) + "/blocked";
+  std::filesystem::create_directories(blocked);
+  std::uint32_t seq = 0;
+  ASSERT_TRUE(move_and_stop(rig, 2.8, 1.0, seq));
+  ASSERT_EQ(service.poll_once(), 1);
+  EXPECT_EQ(service.history_errors(), 1u);
+  EXPECT_FALSE(std::filesystem::exists(file));
+  ASSERT_EQ(events.count(dds::EventKind::kStopHistoryError), 1);
+  for (const auto& e : events.events) {
+    if (e.kind != dds::EventKind::kStopHistoryError) continue;
+    EXPECT_THAT(e.reason, HasSubstr("not written, margins in effect from memory"));
+    EXPECT_THAT(e.reason, HasSubstr("stop-history.json.tmp: cannot be created"));
+  }
+  EXPECT_EQ(events.count(dds::EventKind::kStopReport), 1);
+  ASSERT_EQ(events.count(dds::EventKind::kStopShort), 1);
+  const int region = service.monitor().history().back().record.region;
+  const double widened = service.monitor().region_margins_m()[static_cast<std::size_t>(region)];
+  EXPECT_GT(widened, 0.0);
+  rig.step();
+  EXPECT_DOUBLE_EQ(predictor(rig).region_margin_m(region), widened) << "in effect";
+  EXPECT_EQ(rig.records().back().mode, Mode::kIdle) << "the loop runs on";
+
+  std::filesystem::remove_all(safety::stop_history_temp_file(file));
+  ASSERT_TRUE(move_and_stop(rig, -0.45, 0.3, seq));
+  ASSERT_EQ(service.poll_once(), 1);
+  EXPECT_EQ(service.history_errors(), 1u);
+  const safety::StopHistory h = safety::read_stop_history(file);
+  EXPECT_EQ(h.stops.size(), 2u) << "both stops on disk";
+  EXPECT_DOUBLE_EQ(h.region_margin_m[static_cast<std::size_t>(region)], widened);
+  bool again = false;
+  for (const auto& e : events.events)
+    again = again || (e.kind == dds::EventKind::kInfo &&
+                      std::string(e.reason).find("written again") != std::string::npos);
+  EXPECT_TRUE(again);
 }
 
 TEST(StopMonitorLoop, ACorruptHistoryIsAStartUpErrorNamingTheFileAndField) {

@@ -4,7 +4,7 @@
 //   control loop --StopChannels::items--> this thread:
 //     a stop   -> safety::StopMonitor::record (judge, widen the region's
 //                 margin when the stop needed more than predicted, persist
-//                 the history atomically), an EVENT_STOP_REPORT with the
+//                 the history durably), an EVENT_STOP_REPORT with the
 //                 predicted and the observed reach, an EVENT_STOP_SHORT
 //                 (the diagnostic) when it was short, and the widened
 //                 margin back to the loop (StopChannels::margins), which
@@ -12,6 +12,14 @@
 //     a reset  -> StopMonitor::reset (who, when, the margins it removed;
 //                 persisted) and an EVENT_INFO; the loop has already reset
 //                 the predictor (RESET_STOP_MARGINS, at rest only).
+//   History write failure (directory not writable, disk full): the stop is
+//   judged and its margin widened in memory and sent to the loop all the
+//   same (the loop never waits for the file); an EVENT_STOP_HISTORY_ERROR
+//   (journal: error) names the file and the cause, and says the margins in
+//   effect are the monitor's in memory while the file is behind: a restart
+//   then would start from the file's older margins. Every write is the
+//   whole history, so the next one that succeeds brings the file up to
+//   date (an EVENT_INFO says so).
 //   Loss: items the loop could not queue (StopChannels::items_dropped) are
 //   reported by an EVENT_INFO (value = items lost so far; reason: how many
 //   are new) and a warning in the journal, and counted in items_lost().
@@ -73,12 +81,16 @@ class StopMonitorService {
   std::uint64_t stops() const { return stops_.load(); }
   std::uint64_t short_stops() const { return short_stops_.load(); }
   std::uint64_t items_lost() const { return lost_reported_.load(); }
+  /// Writes of the history that failed (each an EVENT_STOP_HISTORY_ERROR).
+  std::uint64_t history_errors() const { return history_errors_.load(); }
   /// Margin updates still waiting for room in the loop's queue.
   std::size_t margins_pending() const { return pending_count_; }
 
  private:
   void handle(const StopItem& item);
   void send_margins();
+  void history_failed(const std::string& why, dds::Mode mode);
+  void history_written(dds::Mode mode);
   void post(dds::EventKind kind, double value, const std::string& reason, dds::Mode mode);
 
   std::string file_;
@@ -92,6 +104,8 @@ class StopMonitorService {
   std::atomic<std::uint64_t> stops_{0};
   std::atomic<std::uint64_t> short_stops_{0};
   std::atomic<std::uint64_t> lost_reported_{0};
+  std::atomic<std::uint64_t> history_errors_{0};
+  bool history_behind_ = false;  // the last write failed (the monitor thread's)
   std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false;  // guarded by mutex_

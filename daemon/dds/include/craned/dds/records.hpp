@@ -59,8 +59,10 @@ enum class EventKind : std::uint8_t {
   kCraneIdConflict = 12,  ///< another participant writes craned/state for our crane id
   kStopReport = 13,  ///< a real braking ended at rest; value = observed reach, m (reason: both)
   kStopShort = 14,   ///< the diagnostic: that stop needed more than predicted; value = shortfall, m
+  kStopLate = 15,    ///< the diagnostic: that stop took longer than predicted; value = excess, s
+  kStopHistoryError = 16,  ///< the stop history cannot be written; reason: file, cause, margins
 };
-inline constexpr int kEventKinds = 15;
+inline constexpr int kEventKinds = 17;
 
 /// Command kinds (the IDL's COMMAND_* constants, same values).
 enum class CommandKind : std::uint8_t {

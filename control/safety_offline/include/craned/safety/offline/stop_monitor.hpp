@@ -7,8 +7,12 @@
 // only way back to the learned model, and it is logged in the history.
 //
 // Persistence: one JSON file in craned's state directory
-// (StateDirectory= of the unit), rewritten atomically (temporary file +
-// rename) after every stop and every reset:
+// (StateDirectory= of the unit), rewritten durably after every stop and
+// every reset (write_durably: FILE.tmp in the same directory, fsync, rename
+// over FILE, fsync the directory), so that a crash or power loss at any
+// point leaves either the old or the new file whole, never a torn one. A
+// FILE.tmp found at start-up is such an interrupted write: removed, never
+// read (leftover_removed()).
 //   {"format": 1, "model_sha256": "...", "region_margin_m": [...],
 //    "stops": [{t_s, v_mps, theta_rad, theta_dot_radps, region, predicted_reach_m,
 //               observed_reach_m, stop_time_s, short, shortfall_m, region_margin_m}, ...],
@@ -55,6 +59,15 @@ struct StopHistory {
   std::vector<ResetEntry> resets;
 };
 
+/// The temporary file write_durably() writes before its rename (FILE.tmp).
+std::string stop_history_temp_file(const std::string& file);
+
+/// Replaces `file` with `text` durably: stop_history_temp_file(file) in the
+/// same directory, written whole and fsync'ed, renamed over `file`, then the
+/// directory fsync'ed. Throws std::runtime_error naming the file and the
+/// system's reason (the temporary file removed); `file` is then unchanged.
+void write_durably(const std::string& file, const std::string& text);
+
 /// Reads a history file; throws std::runtime_error naming the file and the
 /// field when it is unreadable or malformed.
 StopHistory read_stop_history(const std::string& file);
@@ -71,12 +84,16 @@ class StopMonitor {
               double widen_extra_m = 0.005);
 
   /// Judges one braking, widens its region's margin when it was short,
-  /// appends it to the history and writes the file. Throws on a bad record
-  /// (non-finite values, region out of range) or a write error.
+  /// appends it to the history and writes the file. Throws
+  /// std::invalid_argument on a bad record (non-finite values, region out of
+  /// range: nothing changes) and std::runtime_error on a write error (the
+  /// stop is judged and its margin widened in memory all the same: the
+  /// file is behind until the next write succeeds, which writes it all).
   StopVerdict record(const StopRecord& stop);
 
   /// Operator command: every region margin back to 0 (the learned model),
-  /// logged with `by` and the margins it removed; written at once.
+  /// logged with `by` and the margins it removed; written at once. A write
+  /// error throws std::runtime_error after the reset took effect in memory.
   void reset(const std::string& by);
 
   const std::vector<double>& region_margins_m() const { return margins_; }
@@ -84,6 +101,8 @@ class StopMonitor {
   const std::vector<ResetEntry>& resets() const { return resets_; }
   /// True when the file's margins were written for another model (ignored).
   bool margins_from_other_model() const { return other_model_; }
+  /// True when the constructor removed a FILE.tmp left by an interrupted write.
+  bool leftover_removed() const { return leftover_removed_; }
 
  private:
   void write() const;
@@ -95,6 +114,7 @@ class StopMonitor {
   std::vector<StopEntry> stops_;
   std::vector<ResetEntry> resets_;
   bool other_model_ = false;
+  bool leftover_removed_ = false;
 };
 
 }  // namespace craned::safety
