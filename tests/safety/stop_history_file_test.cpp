@@ -156,5 +156,38 @@ TEST(StopHistoryFile, AWriteThatFailsLeavesTheFileNamesTheCauseAndKeepsTheMargin
   EXPECT_TRUE(fs::is_directory(other + "/blocked"));
 }
 
+// A history of format 1 (before the stop time was judged) is read: its
+// reach margins apply, its stop-time margins are 0, its stops are marked
+// not judged on time; written back as format 2 with those fields null.
+TEST(StopHistoryFile, AFormatOneHistoryIsReadItsStopsNotJudgedOnTime) {
+  const std::string file = fresh_dir("format1") + "/stop-history.json";
+  std::ofstream(file) << R"({"format": 1, "model_sha256": "abc", "region_margin_m": [0, 0.02],
+    "stops": [{"t_s": 1, "v_mps": 0.2, "theta_rad": 0, "theta_dot_radps": 0, "region": 1,
+               "predicted_reach_m": 0.1, "observed_reach_m": 0.115, "stop_time_s": 2,
+               "short": true, "shortfall_m": 0.015, "region_margin_m": 0.02}],
+    "resets": [{"wall_time": "2026-01-01T00:00:00Z", "by": "op", "region_margin_m": [0, 0]}]})";
+  StopMonitor m(file, "abc", 2);
+  EXPECT_DOUBLE_EQ(m.region_margins_m()[1], 0.02);
+  EXPECT_EQ(m.region_stop_time_margins_s()[1], 0.0);
+  ASSERT_EQ(m.history().size(), 1u);
+  EXPECT_FALSE(m.history()[0].verdict.stop_time_judged);
+  StopRecord late = short_stop(1, -0.05);
+  late.predicted_stop_time_s = 1.5;  // observed 2.0 s: late by 0.5 s
+  const StopVerdict v = m.record(late);
+  EXPECT_TRUE(v.late_stop);
+  EXPECT_FALSE(v.short_stop);
+  EXPECT_DOUBLE_EQ(v.region_stop_time_margin_s, 0.55);
+  const std::string text = read_text(file);
+  EXPECT_NE(text.find("\"format\": 2"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"predicted_stop_time_s\": null"), std::string::npos) << text;
+  const StopHistory h = read_stop_history(file);
+  EXPECT_FALSE(h.stops[0].verdict.stop_time_judged);
+  EXPECT_TRUE(h.stops[1].verdict.stop_time_judged);
+  EXPECT_TRUE(h.stops[1].verdict.late_stop);
+  EXPECT_DOUBLE_EQ(h.region_stop_time_margin_s[1], 0.55);
+  ASSERT_EQ(h.resets.size(), 1u);
+  EXPECT_EQ(h.resets[0].region_stop_time_margin_s, std::vector<double>(2, 0.0));
+}
+
 }  // namespace
 }  // namespace craned::safety

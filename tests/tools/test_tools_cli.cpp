@@ -303,8 +303,11 @@ TEST(ToolsCli, CraneStopsListsPlotsAndRefusesABrokenHistory) {
     a.predicted_reach_m = 0.25;
     a.observed_reach_m = 0.27;  // short by 2 cm
     a.region = 2;
+    a.stop_time_s = 2.0;
+    a.predicted_stop_time_s = 1.9;  // late by 0.1 s
     m.record(a);
     a.predicted_reach_m = 0.295;
+    a.predicted_stop_time_s = 2.2;
     m.record(a);
     m.reset("tester");
   }
@@ -313,6 +316,7 @@ TEST(ToolsCli, CraneStopsListsPlotsAndRefusesABrokenHistory) {
   EXPECT_THAT(text.out, ::testing::HasSubstr("2 stops, 1 resets"));
   EXPECT_THAT(text.out, ::testing::HasSubstr("SHORT"));
   EXPECT_THAT(text.out, ::testing::HasSubstr("by tester"));
+  EXPECT_THAT(text.out, ::testing::HasSubstr("LATE"));
   const ToolRun j = run("crane-stops --history " + file + " --json");
   ASSERT_EQ(j.exit_code, 0) << j.out;
   const craned::json::Json parsed = craned::json::Json::parse(j.out);
@@ -321,6 +325,11 @@ TEST(ToolsCli, CraneStopsListsPlotsAndRefusesABrokenHistory) {
   EXPECT_NEAR(parsed["stops"][0]["shortfall_m"].get<double>(), 0.02, 1e-12);
   EXPECT_NEAR(parsed["stops"][0]["region_margin_m"].get<double>(), 0.025, 1e-12);
   EXPECT_EQ(parsed["stops"][1]["short"], false);
+  EXPECT_EQ(parsed["stops"][0]["late"], true);
+  EXPECT_NEAR(parsed["stops"][0]["stop_time_excess_s"].get<double>(), 0.1, 1e-12);
+  EXPECT_NEAR(parsed["stops"][0]["region_stop_time_margin_s"].get<double>(), 0.15, 1e-12);
+  EXPECT_EQ(parsed["stops"][1]["late"], false);
+  EXPECT_NEAR(parsed["resets"][0]["region_stop_time_margin_s"][2].get<double>(), 0.15, 1e-12);
   EXPECT_EQ(parsed["resets"][0]["by"], "tester");
   const std::string png = dir + "/stops.png";
   std::filesystem::remove(png);

@@ -161,7 +161,8 @@ std::vector<ViewLine> render(const ViewModel& m, int width, int height) {
     const std::string reason = text_of(e.reason);
     if (!reason.empty()) line += "  " + reason;
     const bool bad = e.kind == craned_EVENT_FAULT || e.kind == craned_EVENT_CRANE_ID_CONFLICT ||
-                     e.kind == craned_EVENT_COMMAND_REJECTED;
+                     e.kind == craned_EVENT_COMMAND_REJECTED ||
+                     e.kind == craned_EVENT_STOP_HISTORY_ERROR;
     add(line, bad ? Style::kAlarm : Style::kNormal);
   }
   out.resize(static_cast<std::size_t>(height));

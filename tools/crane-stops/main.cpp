@@ -6,9 +6,13 @@
 //   crane-stops [--history FILE] [--json] [--plot FILE.png]
 //
 // --json prints the history as one object: {"model_sha256", "region_margin_m",
+// "region_stop_time_margin_s",
 // "stops": [{t_s, v_mps, theta_rad, theta_dot_radps, region, predicted_reach_m,
-// observed_reach_m, stop_time_s, short, shortfall_m, region_margin_m}],
-// "resets": [{wall_time, by, region_margin_m}]}. --plot draws predicted
+// observed_reach_m, stop_time_s, short, shortfall_m, region_margin_m,
+// predicted_stop_time_s, late, stop_time_excess_s, region_stop_time_margin_s}],
+// "resets": [{wall_time, by, region_margin_m, region_stop_time_margin_s}]}
+// (predicted_stop_time_s and stop_time_excess_s null for a stop of a format-1
+// history, not judged on time). --plot draws predicted
 // against observed reach (gnuplot) with the line where they are equal: a
 // point below it is a short stop. Exit 0, 1 when the file cannot be read or
 // is malformed (the message names the field), 2 for a usage error.
@@ -38,26 +42,41 @@ Json history_json(const StopHistory& h) {
   Json m = Json::array();
   for (double v : h.region_margin_m) m.push_back(number(v));
   j["region_margin_m"] = m;
+  Json t = Json::array();
+  for (double v : h.region_stop_time_margin_s) t.push_back(number(v));
+  j["region_stop_time_margin_s"] = t;
   Json stops = Json::array();
   for (const auto& e : h.stops) {
-    stops.push_back({{"t_s", number(e.record.decision_t_s)},
-                     {"v_mps", number(e.record.v_mps)},
-                     {"theta_rad", number(e.record.theta_rad)},
-                     {"theta_dot_radps", number(e.record.theta_dot_radps)},
-                     {"region", e.record.region},
-                     {"predicted_reach_m", number(e.record.predicted_reach_m)},
-                     {"observed_reach_m", number(e.record.observed_reach_m)},
-                     {"stop_time_s", number(e.record.stop_time_s)},
-                     {"short", e.verdict.short_stop},
-                     {"shortfall_m", number(e.verdict.shortfall_m)},
-                     {"region_margin_m", number(e.verdict.region_margin_m)}});
+    stops.push_back(
+        {{"t_s", number(e.record.decision_t_s)},
+         {"v_mps", number(e.record.v_mps)},
+         {"theta_rad", number(e.record.theta_rad)},
+         {"theta_dot_radps", number(e.record.theta_dot_radps)},
+         {"region", e.record.region},
+         {"predicted_reach_m", number(e.record.predicted_reach_m)},
+         {"observed_reach_m", number(e.record.observed_reach_m)},
+         {"stop_time_s", number(e.record.stop_time_s)},
+         {"short", e.verdict.short_stop},
+         {"shortfall_m", number(e.verdict.shortfall_m)},
+         {"region_margin_m", number(e.verdict.region_margin_m)},
+         {"predicted_stop_time_s",
+          e.verdict.stop_time_judged ? number(e.record.predicted_stop_time_s) : Json(nullptr)},
+         {"late", e.verdict.late_stop},
+         {"stop_time_excess_s",
+          e.verdict.stop_time_judged ? number(e.verdict.stop_time_excess_s) : Json(nullptr)},
+         {"region_stop_time_margin_s", number(e.verdict.region_stop_time_margin_s)}});
   }
   j["stops"] = stops;
   Json resets = Json::array();
   for (const auto& r : h.resets) {
     Json rm = Json::array();
     for (double v : r.region_margin_m) rm.push_back(number(v));
-    resets.push_back({{"wall_time", r.wall_time}, {"by", r.by}, {"region_margin_m", rm}});
+    Json rt = Json::array();
+    for (double v : r.region_stop_time_margin_s) rt.push_back(number(v));
+    resets.push_back({{"wall_time", r.wall_time},
+                      {"by", r.by},
+                      {"region_margin_m", rm},
+                      {"region_stop_time_margin_s", rt}});
   }
   j["resets"] = resets;
   return j;
@@ -125,17 +144,28 @@ int main(int argc, char** argv) {
   } else {
     std::printf("model %s, %zu stops, %zu resets\n", h.model_sha256.c_str(), h.stops.size(),
                 h.resets.size());
-    std::printf("%10s %8s %9s %11s %6s %10s %10s %10s %6s\n", "t_s", "v_mps", "theta_rad",
-                "theta_dot", "region", "predicted", "observed", "shortfall", "short");
+    std::printf("%10s %8s %9s %11s %6s %10s %10s %10s %6s %8s %8s %6s\n", "t_s", "v_mps",
+                "theta_rad", "theta_dot", "region", "predicted", "observed", "shortfall", "short",
+                "t_pred", "t_obs", "late");
     for (const auto& e : h.stops) {
-      std::printf("%10.2f %8.4f %9.4f %11.4f %6d %10.4f %10.4f %10.4f %6s\n", e.record.decision_t_s,
-                  e.record.v_mps, e.record.theta_rad, e.record.theta_dot_radps, e.record.region,
-                  e.record.predicted_reach_m, e.record.observed_reach_m, e.verdict.shortfall_m,
-                  e.verdict.short_stop ? "SHORT" : "ok");
+      char pred[16] = "-";
+      if (e.verdict.stop_time_judged)
+        std::snprintf(pred, sizeof pred, "%.2f", e.record.predicted_stop_time_s);
+      std::printf("%10.2f %8.4f %9.4f %11.4f %6d %10.4f %10.4f %10.4f %6s %8s %8.2f %6s\n",
+                  e.record.decision_t_s, e.record.v_mps, e.record.theta_rad,
+                  e.record.theta_dot_radps, e.record.region, e.record.predicted_reach_m,
+                  e.record.observed_reach_m, e.verdict.shortfall_m,
+                  e.verdict.short_stop ? "SHORT" : "ok", pred, e.record.stop_time_s,
+                  !e.verdict.stop_time_judged ? "-"
+                  : e.verdict.late_stop       ? "LATE"
+                                              : "ok");
     }
     for (std::size_t r = 0; r < h.region_margin_m.size(); ++r) {
       if (h.region_margin_m[r] > 0.0) {
         std::printf("region %zu widened by %.4f m\n", r, h.region_margin_m[r]);
+      }
+      if (h.region_stop_time_margin_s[r] > 0.0) {
+        std::printf("region %zu stop time widened by %.2f s\n", r, h.region_stop_time_margin_s[r]);
       }
     }
     for (const auto& r : h.resets)

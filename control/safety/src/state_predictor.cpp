@@ -204,7 +204,9 @@ StatePrediction StatePredictor::predict_side(double v_mps, double theta_rad, dou
     p.region_margin_m = region_margin_m_[static_cast<std::size_t>(p.region)];
     p.reach_m = std::max(0.0, p.reach_m + (refined >= 0 ? 0.0 : data_.reach_margin_m[c])) +
                 p.region_margin_m;
-    p.stop_time_s = std::max(0.0, p.stop_time_s + data_.stop_time_margin_s[c]);
+    p.region_stop_time_margin_s = region_stop_time_margin_s_[static_cast<std::size_t>(p.region)];
+    p.stop_time_s =
+        std::max(0.0, p.stop_time_s + data_.stop_time_margin_s[c]) + p.region_stop_time_margin_s;
   }
   return p;
 }
@@ -241,6 +243,8 @@ StatePrediction StatePredictor::predict(double v_mps, double theta_rad,
     StatePrediction p = interpolate(v_mps, theta_rad, theta_dot_radps);
     p.region_margin_m = max_region_margin_m_;  // the largest prediction of the envelope
     p.reach_m += p.region_margin_m;
+    p.region_stop_time_margin_s = max_region_stop_time_margin_s_;
+    p.stop_time_s += p.region_stop_time_margin_s;
     return p;
   }
   if (std::abs(v_mps) <= kZeroSpeedBandMps) {
@@ -306,9 +310,26 @@ bool StatePredictor::widen_region(int region, double margin_m) {
   return true;
 }
 
+double StatePredictor::region_stop_time_margin_s(int region) const {
+  if (region < 0 || region >= region_count()) return 0.0;
+  return region_stop_time_margin_s_[static_cast<std::size_t>(region)];
+}
+
+bool StatePredictor::widen_region_stop_time(int region, double margin_s) {
+  if (region < 0 || region >= region_count() || !std::isfinite(margin_s) || margin_s < 0.0) {
+    return false;
+  }
+  double& m = region_stop_time_margin_s_[static_cast<std::size_t>(region)];
+  m = std::max(m, margin_s);
+  max_region_stop_time_margin_s_ = std::max(max_region_stop_time_margin_s_, m);
+  return true;
+}
+
 void StatePredictor::reset_region_margins() {
   std::fill(region_margin_m_.begin(), region_margin_m_.end(), 0.0);
   max_region_margin_m_ = 0.0;
+  std::fill(region_stop_time_margin_s_.begin(), region_stop_time_margin_s_.end(), 0.0);
+  max_region_stop_time_margin_s_ = 0.0;
 }
 
 // --- construction -------------------------------------------------------
@@ -475,6 +496,8 @@ void StatePredictor::check_and_finish() {
   }
   region_margin_m_.assign(static_cast<std::size_t>(region_count()), 0.0);
   max_region_margin_m_ = 0.0;
+  region_stop_time_margin_s_.assign(static_cast<std::size_t>(region_count()), 0.0);
+  max_region_stop_time_margin_s_ = 0.0;
 }
 
 StatePredictor StatePredictor::from_parts(double rope_length_m, double gravity_mps2,

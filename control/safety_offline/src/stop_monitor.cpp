@@ -125,7 +125,12 @@ StopHistory read_stop_history(const std::string& file) {
   } catch (const std::exception& e) {
     bad(file, std::string("not JSON: ") + e.what());
   }
-  if (!j.is_object() || !j.contains("format") || j["format"] != 1) bad(file, "format: must be 1");
+  if (!j.is_object() || !j.contains("format") || !j["format"].is_number_integer() ||
+      (j["format"] != 1 && j["format"] != 2)) {
+    bad(file, "format: must be 1 or 2");
+  }
+  // Format 1: before the stop time was judged (no stop-time fields).
+  const bool v1 = j["format"] == 1;
   if (!j.contains("model_sha256") || !j["model_sha256"].is_string()) {
     bad(file, "model_sha256: missing");
   }
@@ -137,6 +142,9 @@ StopHistory read_stop_history(const std::string& file) {
   }
   const std::size_t regions = j["region_margin_m"].size();
   h.region_margin_m = margins_of(j, "region_margin_m", regions, file, "history");
+  h.region_stop_time_margin_s =
+      v1 ? std::vector<double>(regions, 0.0)
+         : margins_of(j, "region_stop_time_margin_s", regions, file, "history");
   if (!j.contains("stops") || !j["stops"].is_array()) bad(file, "stops: must be an array");
   for (std::size_t i = 0; i < j["stops"].size(); ++i) {
     const Json& s = j["stops"][i];
@@ -158,6 +166,15 @@ StopHistory read_stop_history(const std::string& file) {
     e.verdict.shortfall_m = field(s, "shortfall_m", file, w);
     e.verdict.short_stop = e.verdict.shortfall_m > 0.0;
     e.verdict.region_margin_m = field(s, "region_margin_m", file, w);
+    // null in format 2: a format-1 stop written back (not judged on time).
+    e.verdict.stop_time_judged =
+        !v1 && !(s.contains("predicted_stop_time_s") && s["predicted_stop_time_s"].is_null());
+    if (e.verdict.stop_time_judged) {
+      e.record.predicted_stop_time_s = field(s, "predicted_stop_time_s", file, w);
+      e.verdict.stop_time_excess_s = field(s, "stop_time_excess_s", file, w);
+      e.verdict.late_stop = e.verdict.stop_time_excess_s > 0.0;
+      e.verdict.region_stop_time_margin_s = field(s, "region_stop_time_margin_s", file, w);
+    }
     h.stops.push_back(e);
   }
   if (!j.contains("resets") || !j["resets"].is_array()) bad(file, "resets: must be an array");
@@ -169,19 +186,28 @@ StopHistory read_stop_history(const std::string& file) {
       bad(file, w + ": wall_time and by must be strings");
     }
     h.resets.push_back({r["wall_time"].get<std::string>(), r["by"].get<std::string>(),
-                        margins_of(r, "region_margin_m", regions, file, w)});
+                        margins_of(r, "region_margin_m", regions, file, w),
+                        v1 ? std::vector<double>(regions, 0.0)
+                           : margins_of(r, "region_stop_time_margin_s", regions, file, w)});
   }
   return h;
 }
 
 StopMonitor::StopMonitor(std::string file, std::string model_sha256, int regions,
-                         double widen_extra_m)
-    : file_(std::move(file)), sha_(std::move(model_sha256)), extra_m_(widen_extra_m) {
+                         double widen_extra_m, double widen_extra_s)
+    : file_(std::move(file)),
+      sha_(std::move(model_sha256)),
+      extra_m_(widen_extra_m),
+      extra_s_(widen_extra_s) {
   if (regions <= 0) throw std::invalid_argument("stop monitor: regions must be > 0");
   if (!std::isfinite(extra_m_) || extra_m_ < 0.0) {
     throw std::invalid_argument("stop monitor: widen_extra_m must be finite and >= 0");
   }
+  if (!std::isfinite(extra_s_) || extra_s_ < 0.0) {
+    throw std::invalid_argument("stop monitor: widen_extra_s must be finite and >= 0");
+  }
   margins_.assign(static_cast<std::size_t>(regions), 0.0);
+  time_margins_.assign(static_cast<std::size_t>(regions), 0.0);
   if (file_.empty()) return;
   // A temporary file left by a write that a crash interrupted before its
   // rename: possibly torn, never the history (the rename is the commit).
@@ -199,7 +225,10 @@ StopMonitor::StopMonitor(std::string file, std::string model_sha256, int regions
                    " regions, the model has " + std::to_string(margins_.size()));
   }
   other_model_ = h.model_sha256 != sha_;
-  if (!other_model_) margins_ = std::move(h.region_margin_m);
+  if (!other_model_) {
+    margins_ = std::move(h.region_margin_m);
+    time_margins_ = std::move(h.region_stop_time_margin_s);
+  }
   stops_ = std::move(h.stops);
   resets_ = std::move(h.resets);
 }
@@ -208,7 +237,7 @@ StopVerdict StopMonitor::record(const StopRecord& stop) {
   const double values[] = {stop.decision_t_s,      stop.v_mps,
                            stop.theta_rad,         stop.theta_dot_radps,
                            stop.predicted_reach_m, stop.observed_reach_m,
-                           stop.stop_time_s};
+                           stop.stop_time_s,       stop.predicted_stop_time_s};
   for (double v : values) {
     if (!std::isfinite(v))
       throw std::invalid_argument("stop monitor: a stop record value is not finite");
@@ -226,23 +255,32 @@ StopVerdict StopMonitor::record(const StopRecord& stop) {
   // raise it by what was missing plus the extra (never lower it).
   if (v.short_stop) m += v.shortfall_m + extra_m_;
   v.region_margin_m = m;
+  // The same for the stop time (predicted_stop_time_s includes the region's
+  // stop-time margin at the decision).
+  v.stop_time_excess_s = stop.stop_time_s - stop.predicted_stop_time_s;
+  v.late_stop = v.stop_time_excess_s > 0.0;
+  double& tm = time_margins_[static_cast<std::size_t>(stop.region)];
+  if (v.late_stop) tm += v.stop_time_excess_s + extra_s_;
+  v.region_stop_time_margin_s = tm;
   stops_.push_back({stop, v});
   write();
   return v;
 }
 
 void StopMonitor::reset(const std::string& by) {
-  resets_.push_back({utc_now(), by, margins_});
+  resets_.push_back({utc_now(), by, margins_, time_margins_});
   for (double& m : margins_) m = 0.0;
+  for (double& m : time_margins_) m = 0.0;
   write();
 }
 
 void StopMonitor::write() const {
   if (file_.empty()) return;  // kept in memory only
   Json j;
-  j["format"] = 1;
+  j["format"] = 2;
   j["model_sha256"] = sha_;
   j["region_margin_m"] = margins_json(margins_);
+  j["region_stop_time_margin_s"] = margins_json(time_margins_);
   Json stops = Json::array();
   for (const StopEntry& e : stops_) {
     Json s;
@@ -257,6 +295,11 @@ void StopMonitor::write() const {
     s["short"] = e.verdict.short_stop;
     s["shortfall_m"] = number(e.verdict.shortfall_m);
     s["region_margin_m"] = number(e.verdict.region_margin_m);
+    const bool judged = e.verdict.stop_time_judged;
+    s["predicted_stop_time_s"] = judged ? number(e.record.predicted_stop_time_s) : Json(nullptr);
+    s["late"] = e.verdict.late_stop;
+    s["stop_time_excess_s"] = judged ? number(e.verdict.stop_time_excess_s) : Json(nullptr);
+    s["region_stop_time_margin_s"] = number(e.verdict.region_stop_time_margin_s);
     stops.push_back(s);
   }
   j["stops"] = stops;
@@ -264,7 +307,8 @@ void StopMonitor::write() const {
   for (const ResetEntry& r : resets_) {
     resets.push_back({{"wall_time", r.wall_time},
                       {"by", r.by},
-                      {"region_margin_m", margins_json(r.region_margin_m)}});
+                      {"region_margin_m", margins_json(r.region_margin_m)},
+                      {"region_stop_time_margin_s", margins_json(r.region_stop_time_margin_s)}});
   }
   j["resets"] = resets;
   write_durably(file_, json::dump(j) + "\n");

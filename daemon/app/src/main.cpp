@@ -523,10 +523,10 @@ int run(const Options& opt) {
       n.commands_invalid, n.estimator_reinitialisations, n.carries_cut);
   if (stop_monitor) {
     spdlog::info(
-        "stop monitor: {} stops judged ({} short), {} abandoned (quick stop, invalid estimate), "
-        "{} lost (queue full), {} region margins applied, {} resets",
-        stop_monitor->stops(), stop_monitor->short_stops(), n.stops_abandoned, n.stops_dropped,
-        n.stop_margins_applied, n.stop_margins_resets);
+        "stop monitor: {} stops judged ({} short, {} late), {} abandoned (quick stop, invalid "
+        "estimate), {} lost (queue full), {} region margins applied, {} resets",
+        stop_monitor->stops(), stop_monitor->short_stops(), stop_monitor->late_stops(),
+        n.stops_abandoned, n.stops_dropped, n.stop_margins_applied, n.stop_margins_resets);
   }
   std::string causes;
   for (int bit = 0; bit < kFaultFlagCount; ++bit) {

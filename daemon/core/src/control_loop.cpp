@@ -458,9 +458,10 @@ void ControlLoop::apply_stop_margins() {
   while (stop_channels_.margins.try_pop(u)) {
     // Judged before the last reset: that reset removed it.
     if (u.reset_generation < margin_reset_generation_) continue;
-    if (predictor != nullptr && predictor->widen_region(u.region, u.margin_m)) {
-      ++counters_.stop_margins_applied;
-    }
+    if (predictor == nullptr) continue;
+    const bool reach = predictor->widen_region(u.region, u.margin_m);
+    const bool time = predictor->widen_region_stop_time(u.region, u.stop_time_margin_s);
+    if (reach || time) ++counters_.stop_margins_applied;
   }
 }
 
@@ -505,6 +506,7 @@ void ControlLoop::monitor_stop(const Decision& d, TimeNs now_ns) {
     k.record.theta_rad = ds * s(kTheta);
     k.record.theta_dot_radps = ds * s(kThetaDot);
     k.record.predicted_reach_m = p.reach_m;
+    k.record.predicted_stop_time_s = p.stop_time_s;
     k.record.region = p.region;
   }
   if (!k.active) return;

@@ -17,6 +17,11 @@ std::string mm(double m) {
   std::snprintf(b, sizeof b, "%.1f mm", m * 1e3);
   return b;
 }
+std::string seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f s", s);
+  return b;
+}
 std::string metres(double m) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4f m", m);
@@ -59,8 +64,11 @@ int StopMonitorService::apply_startup_margins(safety::StatePredictor& predictor)
   if (monitor_.margins_from_other_model()) return 0;
   int widened = 0;
   const auto& m = monitor_.region_margins_m();
+  const auto& t = monitor_.region_stop_time_margins_s();
   for (std::size_t r = 0; r < m.size(); ++r) {
-    if (m[r] > 0.0 && predictor.widen_region(static_cast<int>(r), m[r])) ++widened;
+    const bool reach = m[r] > 0.0 && predictor.widen_region(static_cast<int>(r), m[r]);
+    const bool time = t[r] > 0.0 && predictor.widen_region_stop_time(static_cast<int>(r), t[r]);
+    if (reach || time) ++widened;
   }
   return widened;
 }
@@ -170,9 +178,22 @@ void StopMonitorService::handle(const StopItem& item) {
   ++stops_;
   post(dds::EventKind::kStopReport, r.observed_reach_m,
        "predicted reach " + metres(r.predicted_reach_m) + ", observed " +
-           metres(r.observed_reach_m) + ", region " + std::to_string(r.region) + ", stop " +
-           std::to_string(r.stop_time_s).substr(0, 5) + " s",
+           metres(r.observed_reach_m) + ", region " + std::to_string(r.region) + ", stop time " +
+           seconds(r.stop_time_s) + " (predicted " + seconds(r.predicted_stop_time_s) + ")",
        item.mode);
+  const auto widen = [&](int region) {
+    if (!pending_[static_cast<std::size_t>(region)]) ++pending_count_;
+    pending_[static_cast<std::size_t>(region)] = true;
+  };
+  if (v.late_stop) {
+    ++late_stops_;
+    post(dds::EventKind::kStopLate, v.stop_time_excess_s,
+         "stop time " + seconds(r.stop_time_s) + " > predicted " +
+             seconds(r.predicted_stop_time_s) + "; region " + std::to_string(v.region) +
+             " stop-time margin widened to " + seconds(v.region_stop_time_margin_s),
+         item.mode);
+    widen(v.region);
+  }
   if (v.short_stop) {
     ++short_stops_;
     post(dds::EventKind::kStopShort, v.shortfall_m,
@@ -180,9 +201,7 @@ void StopMonitorService::handle(const StopItem& item) {
              " by " + mm(v.shortfall_m) + "; region " + std::to_string(v.region) +
              " margin widened to " + mm(v.region_margin_m),
          item.mode);
-    auto p = pending_[static_cast<std::size_t>(v.region)];
-    if (!p) ++pending_count_;
-    pending_[static_cast<std::size_t>(v.region)] = true;
+    widen(v.region);
   }
 }
 
@@ -206,11 +225,12 @@ void StopMonitorService::history_written(dds::Mode mode) {
 void StopMonitorService::send_margins() {
   if (pending_count_ == 0) return;
   const auto& m = monitor_.region_margins_m();
+  const auto& t = monitor_.region_stop_time_margins_s();
   for (std::size_t r = 0; r < pending_.size(); ++r) {
     if (!pending_[r]) continue;
     // The loop's queue full: this region waits for the next poll (its
-    // latest margin is sent then; nothing is lost).
-    if (!channels_.margins.try_push({static_cast<int>(r), m[r], reset_generation_})) return;
+    // latest margins are sent then; nothing is lost).
+    if (!channels_.margins.try_push({static_cast<int>(r), m[r], t[r], reset_generation_})) return;
     pending_[r] = false;
     --pending_count_;
   }

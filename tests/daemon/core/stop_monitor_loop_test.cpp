@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -178,6 +179,101 @@ TEST(StopMonitorLoop, AWeakerPlantWidensTheMarginAndTheNextStopIsPredictedLongEn
     for (int r = 0; r < predictor(other).region_count(); ++r)
       EXPECT_EQ(predictor(other).region_margin_m(r), 0.0) << r;
   }
+}
+
+// The stop time is judged like the reach: the weaker plant (60 % of the
+// force) also takes longer to rest than predicted; the monitor widens that
+// region's stop-time margin (STOP_LATE), the loop applies it, and the next
+// stop from the same state is predicted to take long enough; the zone of
+// an approaching obstacle grows with it. On the plant the model was learned
+// on, the same stop is neither short nor late.
+TEST(StopMonitorLoop, AWeakerPlantsLateStopWidensTheStopTimeMarginAndTheNextIsPredictedLongEnough) {
+  TempDir dir;
+  const std::string file = stop_history_file(dir.path().string());
+  {
+    LoopRig nominal(open_hall(0.0));
+    Events events;
+    StopMonitorService service("", model_sha(nominal), predictor(nominal).region_count(),
+                               nominal.loop().stop_channels(), events);
+    std::uint32_t seq = 0;
+    ASSERT_TRUE(move_and_stop(nominal, 2.8, 1.0, seq));
+    ASSERT_EQ(service.poll_once(), 1);
+    const safety::StopEntry e = service.monitor().history()[0];
+    EXPECT_FALSE(e.verdict.late_stop) << "observed " << e.record.stop_time_s << " s, predicted "
+                                      << e.record.predicted_stop_time_s << " s";
+    EXPECT_FALSE(e.verdict.short_stop);
+    EXPECT_GT(e.record.predicted_stop_time_s, 0.5);
+    std::printf("nominal plant: stop time %.3f s, predicted %.3f s\n", e.record.stop_time_s,
+                e.record.predicted_stop_time_s);
+    EXPECT_EQ(events.count(dds::EventKind::kStopLate), 0);
+  }
+  LoopRig probe(open_hall(0.0));
+  LoopRig rig(open_hall(0.6 * probe.config().crane.force_max_n));
+  Events events;
+  StopMonitorService service(file, model_sha(rig), predictor(rig).region_count(),
+                             rig.loop().stop_channels(), events);
+  std::uint32_t seq = 0;
+  ASSERT_TRUE(move_and_stop(rig, 2.8, 1.0, seq));
+  ASSERT_EQ(service.poll_once(), 1);
+  const safety::StopEntry first = service.monitor().history()[0];
+  ASSERT_TRUE(first.verdict.late_stop) << "observed " << first.record.stop_time_s
+                                       << " s, predicted " << first.record.predicted_stop_time_s;
+  const int region = first.record.region;
+  const double excess = first.record.stop_time_s - first.record.predicted_stop_time_s;
+  EXPECT_DOUBLE_EQ(first.verdict.stop_time_excess_s, excess);
+  const double widened =
+      service.monitor().region_stop_time_margins_s()[static_cast<std::size_t>(region)];
+  EXPECT_DOUBLE_EQ(widened, excess + 0.05);
+  ASSERT_EQ(events.count(dds::EventKind::kStopLate), 1);
+  for (const auto& e : events.events) {
+    if (e.kind == dds::EventKind::kStopLate) {
+      EXPECT_DOUBLE_EQ(e.value, excess);
+      EXPECT_THAT(e.reason, HasSubstr("stop-time margin widened to"));
+    }
+    if (e.kind == dds::EventKind::kStopReport) {
+      EXPECT_THAT(e.reason, HasSubstr("(predicted "));
+    }
+  }
+  EXPECT_EQ(service.late_stops(), 1u);
+  const double before =
+      predictor(rig)
+          .predict(first.record.v_mps, first.record.theta_rad, first.record.theta_dot_radps)
+          .stop_time_s;
+  rig.step();
+  EXPECT_DOUBLE_EQ(predictor(rig).region_stop_time_margin_s(region), widened);
+  EXPECT_DOUBLE_EQ(
+      predictor(rig)
+          .predict(first.record.v_mps, first.record.theta_rad, first.record.theta_dot_radps)
+          .stop_time_s,
+      before + widened)
+      << "the zone's stop time (x closing speed) grows by the margin";
+
+  // The same state towards -x: predicted to take long enough now.
+  ASSERT_TRUE(move_and_stop(rig, -0.45, 0.3, seq));
+  ASSERT_EQ(service.poll_once(), 1);
+  const safety::StopEntry second = service.monitor().history()[1];
+  EXPECT_EQ(second.record.region, region);
+  EXPECT_FALSE(second.verdict.late_stop) << "observed " << second.record.stop_time_s
+                                         << " s, predicted " << second.record.predicted_stop_time_s;
+  EXPECT_LT(second.record.predicted_stop_time_s - widened, second.record.stop_time_s)
+      << "without the widening it would be late";
+  std::printf(
+      "60 %% force: stop time %.3f s, predicted %.3f s; after widening by %.3f s: %.3f s, "
+      "predicted %.3f s\n",
+      first.record.stop_time_s, first.record.predicted_stop_time_s, widened,
+      second.record.stop_time_s, second.record.predicted_stop_time_s);
+
+  // Persisted and re-applied at a restart; reset with the reach margins.
+  const safety::StopHistory h = safety::read_stop_history(file);
+  EXPECT_DOUBLE_EQ(h.region_stop_time_margin_s[static_cast<std::size_t>(region)], widened);
+  EXPECT_TRUE(h.stops[0].verdict.late_stop);
+  LoopRig again(open_hall(0.0));
+  StopMonitorService restarted(file, model_sha(again), predictor(again).region_count(),
+                               again.loop().stop_channels(), events);
+  EXPECT_GE(restarted.apply_startup_margins(predictor(again)), 1);
+  EXPECT_DOUBLE_EQ(predictor(again).region_stop_time_margin_s(region), widened);
+  predictor(again).reset_region_margins();
+  EXPECT_EQ(predictor(again).region_stop_time_margin_s(region), 0.0);
 }
 
 // The history cannot be written (a directory where its temporary file goes:

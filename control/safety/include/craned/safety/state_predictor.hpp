@@ -60,9 +60,11 @@
 // coarse grid of regions (spec.region_v x region_theta x region_omega). Each
 // region carries an additive reach margin, 0 as learned, that a monitor may
 // widen (never narrow) when a real stop needed more than predicted, and an
-// operator may reset to the learned model. predict() adds it and reports the
-// region. Persisting the widened margins is the caller's business (key them
-// to LearnedModel::content_sha256, so that a relearned model starts clean).
+// additive stop-time margin it widens when a real stop took longer than
+// predicted (the zone multiplies the stop time by the closing speed of an
+// approaching obstacle); an operator may reset both to the learned model.
+// predict() adds them and reports the region. Persisting the widened margins is the caller's
+// business (key them to LearnedModel::content_sha256, so that a relearned model starts clean).
 //
 // Threads: from_parts() at start-up (learning is offline, craned_safety_offline:
 // learn_state_predictor(), craned/safety/offline/model_fitting.hpp); predict(),
@@ -128,6 +130,7 @@ struct StatePrediction {
   int cell = -1;                           ///< flat cell index (-1: non-finite input)
   int region = -1;                         ///< region index (-1: non-finite input)
   double region_margin_m = 0.0;            ///< the region's widened margin included in reach_m
+  double region_stop_time_margin_s = 0.0;  ///< the region's widened margin in stop_time_s
 };
 
 /// One value per node and per cell of a learned grid.
@@ -194,7 +197,11 @@ class StatePredictor {
   /// Raises the region's margin to `margin_m` if that is larger (never
   /// lowers it). False for a bad region or a negative / non-finite margin.
   bool widen_region(int region, double margin_m);
-  /// Back to the learned model (every region margin 0).
+  /// The same for the region's stop-time margin (added to stop_time_s: a
+  /// real stop that took longer than predicted widens it).
+  double region_stop_time_margin_s(int region) const;
+  bool widen_region_stop_time(int region, double margin_s);
+  /// Back to the learned model (every region margin 0, reach and stop time).
   void reset_region_margins();
 
   const StateEnvelope& envelope() const { return envelope_; }
@@ -261,6 +268,8 @@ class StatePredictor {
   std::vector<double> block_size_;       ///< per block: edge, fraction of the cell
   std::vector<double> region_margin_m_;  ///< widened by a monitor, 0 as learned
   double max_region_margin_m_ = 0.0;
+  std::vector<double> region_stop_time_margin_s_;  ///< widened by a monitor, 0 as learned
+  double max_region_stop_time_margin_s_ = 0.0;
   double max_reach_m_ = 0.0;
   double max_stop_s_ = 0.0;
 };

@@ -1,7 +1,8 @@
 // One real braking as the stop-performance monitor sees it (issue 13): the
 // state and the predicted reach at the braking decision, and the payload
 // reach the loop then observed (max of x + l sin(theta) from its own
-// estimate over the braking, minus its value at the decision).
+// estimate over the braking, minus its value at the decision), and the
+// predicted and observed time from the decision to rest.
 //
 // A plain value of fixed size: the control loop fills it in its cycle and
 // hands it to the monitor's thread through an SpscQueue (nothing else of the
@@ -18,8 +19,10 @@ struct StopRecord {
   double predicted_reach_m =
       0.0;  ///< StatePrediction::reach_m at the decision (region margin included)
   double observed_reach_m = 0.0;  ///< what the loop observed until rest
-  double stop_time_s = 0.0;       ///< decision to rest
-  int region = -1;                ///< StatePrediction::region at the decision
+  double stop_time_s = 0.0;       ///< decision to rest, observed (the loop's cycles)
+  double predicted_stop_time_s =
+      0.0;          ///< StatePrediction::stop_time_s at the decision (region margin included)
+  int region = -1;  ///< StatePrediction::region at the decision
 };
 
 }  // namespace craned::safety

@@ -6,9 +6,10 @@
 //                     rest (a StopRecord), and one per accepted reset of the
 //                     region margins (who ordered it). Full: the item is
 //                     dropped and counted (dropped), never waited for.
-//   monitor -> loop   MarginQueue: a region's widened margin; the loop
-//                     applies it with StatePredictor::widen_region (never
-//                     lowers a margin). Each update carries the number of
+//   monitor -> loop   MarginQueue: a region's widened margins (reach and
+//                     stop time); the loop applies them with
+//                     StatePredictor::widen_region / widen_region_stop_time
+//                     (never lowers a margin). Each update carries the number of
 //                     resets the monitor had seen when it computed it; the
 //                     loop ignores an update older than its own last reset
 //                     (a stop judged before the reset must not widen again).
@@ -36,7 +37,8 @@ struct StopItem {
 
 struct MarginUpdate {
   int region = -1;
-  double margin_m = 0.0;
+  double margin_m = 0.0;               ///< the region's reach margin
+  double stop_time_margin_s = 0.0;     ///< the region's stop-time margin
   std::uint64_t reset_generation = 0;  ///< resets seen by the monitor when computed
 };
 

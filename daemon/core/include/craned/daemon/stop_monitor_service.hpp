@@ -5,10 +5,12 @@
 //     a stop   -> safety::StopMonitor::record (judge, widen the region's
 //                 margin when the stop needed more than predicted, persist
 //                 the history durably), an EVENT_STOP_REPORT with the
-//                 predicted and the observed reach, an EVENT_STOP_SHORT
-//                 (the diagnostic) when it was short, and the widened
-//                 margin back to the loop (StopChannels::margins), which
-//                 applies it with StatePredictor::widen_region;
+//                 predicted and the observed reach and stop time, an
+//                 EVENT_STOP_SHORT (the diagnostic) when it was short, an
+//                 EVENT_STOP_LATE when it took longer than predicted, and
+//                 the widened margins back to the loop
+//                 (StopChannels::margins), which applies them with
+//                 StatePredictor::widen_region / widen_region_stop_time;
 //     a reset  -> StopMonitor::reset (who, when, the margins it removed;
 //                 persisted) and an EVENT_INFO; the loop has already reset
 //                 the predictor (RESET_STOP_MARGINS, at rest only).
@@ -66,8 +68,9 @@ class StopMonitorService {
   StopMonitorService(const StopMonitorService&) = delete;
   StopMonitorService& operator=(const StopMonitorService&) = delete;
 
-  /// The persisted margins of this model onto `predictor` (start-up, before
-  /// the loop runs); returns how many regions were widened.
+  /// The persisted margins (reach and stop time) of this model onto
+  /// `predictor` (start-up, before the loop runs); returns how many regions
+  /// were widened.
   int apply_startup_margins(safety::StatePredictor& predictor) const;
 
   void start();
@@ -80,6 +83,7 @@ class StopMonitorService {
   const std::string& history_file() const { return file_; }
   std::uint64_t stops() const { return stops_.load(); }
   std::uint64_t short_stops() const { return short_stops_.load(); }
+  std::uint64_t late_stops() const { return late_stops_.load(); }
   std::uint64_t items_lost() const { return lost_reported_.load(); }
   /// Writes of the history that failed (each an EVENT_STOP_HISTORY_ERROR).
   std::uint64_t history_errors() const { return history_errors_.load(); }
@@ -103,6 +107,7 @@ class StopMonitorService {
   std::size_t pending_count_ = 0;
   std::atomic<std::uint64_t> stops_{0};
   std::atomic<std::uint64_t> short_stops_{0};
+  std::atomic<std::uint64_t> late_stops_{0};
   std::atomic<std::uint64_t> lost_reported_{0};
   std::atomic<std::uint64_t> history_errors_{0};
   bool history_behind_ = false;  // the last write failed (the monitor thread's)
