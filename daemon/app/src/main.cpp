@@ -325,6 +325,12 @@ int run(const Options& opt) {
       return kExitFailure;
     }
     const int widened = stop_monitor->apply_startup_margins(*predictor);
+    if (stop_monitor->monitor().leftover_removed()) {
+      spdlog::warn(
+          "stop monitor: removed {}.tmp, left by a write that a crash or power loss "
+          "interrupted (never read: the history is the file it was to replace)",
+          stop_monitor->history_file());
+    }
     if (config.stop_state_directory.empty()) {
       const std::string what =
           "stop monitor: no stop_monitor.state_directory: the stop history and its widened "
@@ -517,10 +523,10 @@ int run(const Options& opt) {
       n.commands_invalid, n.estimator_reinitialisations, n.carries_cut);
   if (stop_monitor) {
     spdlog::info(
-        "stop monitor: {} stops judged ({} short), {} abandoned (quick stop, invalid estimate), "
-        "{} lost (queue full), {} region margins applied, {} resets",
-        stop_monitor->stops(), stop_monitor->short_stops(), n.stops_abandoned, n.stops_dropped,
-        n.stop_margins_applied, n.stop_margins_resets);
+        "stop monitor: {} stops judged ({} short, {} late), {} abandoned (quick stop, invalid "
+        "estimate), {} lost (queue full), {} region margins applied, {} resets",
+        stop_monitor->stops(), stop_monitor->short_stops(), stop_monitor->late_stops(),
+        n.stops_abandoned, n.stops_dropped, n.stop_margins_applied, n.stop_margins_resets);
   }
   std::string causes;
   for (int bit = 0; bit < kFaultFlagCount; ++bit) {

@@ -17,6 +17,11 @@ std::string mm(double m) {
   std::snprintf(b, sizeof b, "%.1f mm", m * 1e3);
   return b;
 }
+std::string seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f s", s);
+  return b;
+}
 std::string metres(double m) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4f m", m);
@@ -59,8 +64,11 @@ int StopMonitorService::apply_startup_margins(safety::StatePredictor& predictor)
   if (monitor_.margins_from_other_model()) return 0;
   int widened = 0;
   const auto& m = monitor_.region_margins_m();
+  const auto& t = monitor_.region_stop_time_margins_s();
   for (std::size_t r = 0; r < m.size(); ++r) {
-    if (m[r] > 0.0 && predictor.widen_region(static_cast<int>(r), m[r])) ++widened;
+    const bool reach = m[r] > 0.0 && predictor.widen_region(static_cast<int>(r), m[r]);
+    const bool time = t[r] > 0.0 && predictor.widen_region_stop_time(static_cast<int>(r), t[r]);
+    if (reach || time) ++widened;
   }
   return widened;
 }
@@ -133,41 +141,59 @@ int StopMonitorService::poll_once() {
 void StopMonitorService::handle(const StopItem& item) {
   if (item.kind == StopItem::Kind::kReset) {
     const std::string by(item.by);
-    monitor_.reset(by);
+    try {
+      monitor_.reset(by);
+      history_written(item.mode);
+    } catch (const std::exception& e) {
+      // The reset is in effect (the loop's predictor, the monitor's memory);
+      // only the file is behind.
+      history_failed(e.what(), item.mode);
+    }
     ++reset_generation_;
     pending_.assign(pending_.size(), false);  // nothing of before the reset is sent any more
     pending_count_ = 0;
     post(dds::EventKind::kInfo, 0.0,
          "stop monitor: region margins reset to the learned model by " + by + " (logged in " +
-             (file_.empty() ? std::string("memory only") : file_) + ")",
+             (file_.empty()     ? std::string("memory only")
+              : history_behind_ ? "memory; " + file_ + " is behind"
+                                : file_) +
+             ")",
          item.mode);
     return;
   }
   const safety::StopRecord& r = item.record;
-  const auto& margins = monitor_.region_margins_m();
-  const bool region_ok = r.region >= 0 && r.region < static_cast<int>(margins.size());
-  const double before = region_ok ? margins[static_cast<std::size_t>(r.region)] : 0.0;
   safety::StopVerdict v;
   try {
     v = monitor_.record(r);
+    history_written(item.mode);
   } catch (const std::invalid_argument& e) {
     spdlog::error("stop monitor: record refused: {}", e.what());
     return;
   } catch (const std::exception& e) {
     // The history could not be written; the stop is judged in memory all
     // the same, and a widened margin still goes to the loop.
-    spdlog::error("stop monitor: {} (the widened margin applies; the file is behind)", e.what());
-    v.region = r.region;
-    v.shortfall_m = r.observed_reach_m - r.predicted_reach_m;
-    v.region_margin_m = margins[static_cast<std::size_t>(r.region)];
-    v.short_stop = v.region_margin_m > before || v.shortfall_m > 0.0;
+    history_failed(e.what(), item.mode);
+    v = monitor_.history().back().verdict;
   }
   ++stops_;
   post(dds::EventKind::kStopReport, r.observed_reach_m,
        "predicted reach " + metres(r.predicted_reach_m) + ", observed " +
-           metres(r.observed_reach_m) + ", region " + std::to_string(r.region) + ", stop " +
-           std::to_string(r.stop_time_s).substr(0, 5) + " s",
+           metres(r.observed_reach_m) + ", region " + std::to_string(r.region) + ", stop time " +
+           seconds(r.stop_time_s) + " (predicted " + seconds(r.predicted_stop_time_s) + ")",
        item.mode);
+  const auto widen = [&](int region) {
+    if (!pending_[static_cast<std::size_t>(region)]) ++pending_count_;
+    pending_[static_cast<std::size_t>(region)] = true;
+  };
+  if (v.late_stop) {
+    ++late_stops_;
+    post(dds::EventKind::kStopLate, v.stop_time_excess_s,
+         "stop time " + seconds(r.stop_time_s) + " > predicted " +
+             seconds(r.predicted_stop_time_s) + "; region " + std::to_string(v.region) +
+             " stop-time margin widened to " + seconds(v.region_stop_time_margin_s),
+         item.mode);
+    widen(v.region);
+  }
   if (v.short_stop) {
     ++short_stops_;
     post(dds::EventKind::kStopShort, v.shortfall_m,
@@ -175,20 +201,36 @@ void StopMonitorService::handle(const StopItem& item) {
              " by " + mm(v.shortfall_m) + "; region " + std::to_string(v.region) +
              " margin widened to " + mm(v.region_margin_m),
          item.mode);
-    auto p = pending_[static_cast<std::size_t>(v.region)];
-    if (!p) ++pending_count_;
-    pending_[static_cast<std::size_t>(v.region)] = true;
+    widen(v.region);
   }
+}
+
+void StopMonitorService::history_failed(const std::string& why, dds::Mode mode) {
+  ++history_errors_;
+  history_behind_ = true;
+  post(dds::EventKind::kStopHistoryError, static_cast<double>(history_errors_.load()),
+       "not written, margins in effect from memory: " + why, mode);
+  spdlog::error(
+      "stop monitor: {}: the stop history is not written; the margins in effect are the "
+      "monitor's in memory (a restart now would start from the file's older ones)",
+      why);
+}
+
+void StopMonitorService::history_written(dds::Mode mode) {
+  if (!history_behind_) return;
+  history_behind_ = false;
+  post(dds::EventKind::kInfo, 0.0, "stop monitor: " + file_ + " written again (up to date)", mode);
 }
 
 void StopMonitorService::send_margins() {
   if (pending_count_ == 0) return;
   const auto& m = monitor_.region_margins_m();
+  const auto& t = monitor_.region_stop_time_margins_s();
   for (std::size_t r = 0; r < pending_.size(); ++r) {
     if (!pending_[r]) continue;
     // The loop's queue full: this region waits for the next poll (its
-    // latest margin is sent then; nothing is lost).
-    if (!channels_.margins.try_push({static_cast<int>(r), m[r], reset_generation_})) return;
+    // latest margins are sent then; nothing is lost).
+    if (!channels_.margins.try_push({static_cast<int>(r), m[r], t[r], reset_generation_})) return;
     pending_[r] = false;
     --pending_count_;
   }
