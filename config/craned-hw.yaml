@@ -184,3 +184,11 @@ dds:
     private_key: /etc/craned/security/key.pem
     permissions: /etc/craned/security/permissions.p7s
     crl: /etc/craned/security/crl.pem
+
+# The Prometheus endpoint (docs/daemon.md, "Metrics"): on, on loopback only
+# (the endpoint has no authentication; a Prometheus or node-exporter-style
+# agent on the crane PC scrapes it: curl -s 127.0.0.1:9464/metrics). A port
+# already in use is a start-up error (exit 1) naming the address.
+metrics:
+  enabled: true
+  listen: 127.0.0.1:9464   # IPv4 address:port

@@ -185,3 +185,12 @@ dds:
 # monitor's history in memory only (craned says so at start-up). On a crane:
 #   stop_monitor:
 #     state_directory: /var/lib/craned   # systemd's StateDirectory=craned
+
+# The Prometheus endpoint (docs/daemon.md, "Metrics"): OFF in this simulated
+# demo, because several simulated craned often run side by side on one
+# machine (the tests, crane-scenario comparisons, a demo beside a test) and
+# a fixed port would make every one but the first fail at start-up. To
+# scrape the demo: enabled: true, then curl -s 127.0.0.1:9464/metrics.
+metrics:
+  enabled: false
+  listen: 127.0.0.1:9464   # IPv4 address:port; keep it on loopback (no authentication)

@@ -2,4 +2,4 @@
 # recording (MCAP).
 craned_add_subdirectories(
   records  # craned_records: the cycle record's field table (header-only)
-  core dds service record app)
+  core dds service record metrics app)

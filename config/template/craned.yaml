@@ -182,3 +182,11 @@ dds:
 # resets (crane-cmd reset-stop-margins). The unit's StateDirectory=craned.
 stop_monitor:
   state_directory: /var/lib/craned
+
+# The Prometheus endpoint (docs/daemon.md, "Metrics"): on, on loopback only
+# (the endpoint has no authentication; a Prometheus or node-exporter-style
+# agent on the crane PC scrapes it: curl -s 127.0.0.1:9464/metrics). A port
+# already in use is a start-up error (exit 1) naming the address.
+metrics:
+  enabled: true
+  listen: 127.0.0.1:9464   # IPv4 address:port

@@ -1,2 +1,2 @@
 # Tests of the daemon: core (configuration, loop), dds, service.
-craned_add_subdirectories(core dds service)
+craned_add_subdirectories(core dds service metrics)

@@ -38,7 +38,9 @@
 // advances and prints the status lines. The control thread runs
 // ControlLoop::run; the telemetry thread writes the CSV and the summary; the
 // event thread (dds::EventHub) gives every event to the journal and, with DDS,
-// to the DDS bridge, which has its publisher and command threads.
+// to the DDS bridge, which has its publisher and command threads. With
+// metrics.enabled the metrics thread feeds the Prometheus endpoint from the
+// loop's MetricsQueue (its HTTP server has threads of its own).
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -69,6 +71,7 @@
 #include "craned/dds/journal.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/dds/settings.hpp"
+#include "craned/metrics/metrics_service.hpp"
 #include "craned/service/logging.hpp"
 #include "craned/service/notify.hpp"
 #include "craned/service/watchdog_gate.hpp"
@@ -344,6 +347,36 @@ int run(const Options& opt) {
                    stop_monitor->history_file(), stop_monitor->monitor().history().size(), widened);
     }
   }
+  // The Prometheus endpoint (metrics:): bound now, so that a port in use
+  // fails the start before anything moves. It reads what the loop pushes
+  // into its own queue (never waited for), the events and the DDS counters.
+  std::unique_ptr<MetricsQueue> metrics_queue;
+  std::unique_ptr<metrics::MetricsService> metrics_service;
+  if (config.metrics.enabled) {
+    metrics_queue = std::make_unique<MetricsQueue>();
+    try {
+      metrics_service =
+          std::make_unique<metrics::MetricsService>(*metrics_queue, config.loop.period_s);
+      metrics_service->serve(config.metrics);
+    } catch (const std::exception& e) {
+      spdlog::error("{}; not starting (exit {})", e.what(), kExitFailure);
+      return kExitFailure;
+    }
+    metrics_service->add_poller([&bridge, &events](metrics::MetricsSink& m) {
+      if (bridge) m.update_dds(bridge->stats());
+      m.update_event_posts_dropped(events.dropped());
+    });
+    events.add_sink(metrics_service->sink());
+    loop.set_metrics_queue(metrics_queue.get());
+    if (config.metrics.loopback()) {
+      spdlog::info("metrics: Prometheus endpoint on http://{}/metrics", metrics_service->address());
+    } else {
+      spdlog::warn(
+          "metrics: Prometheus endpoint on http://{}/metrics, NOT on loopback: anyone who "
+          "reaches this address reads the crane's state (no authentication)",
+          metrics_service->address());
+    }
+  }
   if (sim_clock) loop.set_backpressure(true);  // never drop telemetry in simulated time
   loop.set_shutdown_timeout(opt.stop_timeout_s);
   // The event and DDS threads start before the drivers, so that nothing but
@@ -354,9 +387,11 @@ int run(const Options& opt) {
   sink->start();
   if (bridge) bridge->start();
   if (stop_monitor) stop_monitor->start();
+  if (metrics_service) metrics_service->start();
   const auto stop_threads = [&] {
     if (stop_monitor) stop_monitor->stop();  // its last events before the hub stops
     events.stop();
+    if (metrics_service) metrics_service->stop();  // it polls the bridge: before it goes
     if (bridge) bridge->stop();
     bridge.reset();  // before the hub it posts into
   };
@@ -515,6 +550,11 @@ int run(const Options& opt) {
       n.event_records_dropped, n.telemetry_dropped, n.supervisor_events_dropped, n.swing_stale,
       n.swing_lost, n.scanner_stale, n.scanner_lost, n.drive_stale, n.drive_lost, n.commands,
       n.commands_invalid, n.estimator_reinitialisations, n.carries_cut);
+  if (metrics_service) {
+    spdlog::info("metrics: {} cycle records taken, {} dropped (queue full{})",
+                 metrics_service->sink().records(), n.metrics_dropped,
+                 sim_clock ? "; simulated time runs faster than the metrics thread" : "");
+  }
   if (stop_monitor) {
     spdlog::info(
         "stop monitor: {} stops judged ({} short), {} abandoned (quick stop, invalid estimate), "

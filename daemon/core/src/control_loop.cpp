@@ -947,6 +947,10 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   counters_.estimator_reinitialisations = estimator_.reinitialisations();
   counters_.carries_cut = estimator_.compensator().horizon_limited();
   counters_.supervisor_events_dropped += static_cast<std::uint64_t>(d.out.events.dropped);
+  if (d.out.braking_started) {
+    const auto reason = static_cast<std::size_t>(d.out.reason);
+    if (reason < counters_.brake_decisions.size()) ++counters_.brake_decisions[reason];
+  }
   const TimeNs exec_ns = monotonic_now_ns() - wake_ns;
   rec.latency_us = ns_to_us(latency_ns);
   rec.exec_us = ns_to_us(exec_ns);
@@ -956,6 +960,15 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
 
   ++counters_.cycles;
   cycle_count_.store(counters_.cycles, std::memory_order_relaxed);
+  if (metrics_ != nullptr) {  // never waits, not even with backpressure
+    MetricsRecord m;
+    m.latency_us = rec.latency_us;
+    m.exec_us = rec.exec_us;
+    m.mode = rec.mode;
+    m.fault_flags = rec.fault_flags;
+    m.counters = counters_;
+    if (!metrics_->try_push(m)) ++counters_.metrics_dropped;
+  }
   return keep_running;
 }
 

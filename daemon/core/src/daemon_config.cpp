@@ -1,5 +1,7 @@
 #include "craned/daemon/daemon_config.hpp"
 
+#include <arpa/inet.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -220,7 +222,44 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
   return c;
 }
 
+MetricsConfig read_metrics(MapReader& r) {
+  MetricsConfig c;
+  c.enabled = r.boolean("enabled");
+  c.listen = r.string_or("listen", MetricsConfig::kDefaultListen);
+  if (const std::string why = parse_listen_address(c.listen, c.host, c.port); !why.empty()) {
+    r.fail(r.has("listen") ? "listen" : "enabled", why);
+  }
+  r.finish();
+  return c;
+}
+
 }  // namespace
+
+std::string parse_listen_address(const std::string& text, std::string& host, int& port) {
+  const std::string quoted = "'" + text + "'";
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos) {
+    return quoted + ": must be HOST:PORT, an IPv4 address and a port (e.g. 127.0.0.1:9464)";
+  }
+  const std::string h = text.substr(0, colon);
+  const std::string p = text.substr(colon + 1);
+  in_addr addr{};
+  if (h.empty() || inet_pton(AF_INET, h.c_str(), &addr) != 1) {
+    return quoted + ": the host '" + h +
+           "' must be an IPv4 address in dotted form (127.0.0.1 for loopback, 0.0.0.0 for every "
+           "interface; no names, no IPv6)";
+  }
+  if (p.empty() || p.size() > 5 || p.find_first_not_of("0123456789") != std::string::npos) {
+    return quoted + ": the port '" + p + "' must be a decimal number in [1, 65535]";
+  }
+  const int value = std::stoi(p);
+  if (value < 1 || value > 65535) {
+    return quoted + ": the port " + std::to_string(value) + " is out of range [1, 65535]";
+  }
+  host = h;
+  port = value;
+  return {};
+}
 
 DaemonConfig read_daemon_config(const std::string& text, const std::string& source) {
   MapReader root = MapReader::from_string(text, source);
@@ -318,6 +357,11 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     if (dir.empty()) r.fail("state_directory", "must not be empty");
     c.stop_state_directory = safety::resolve_path(c.base_dir, dir);
     r.finish();
+  }
+
+  if (root.has("metrics")) {
+    MapReader r = root.map("metrics");
+    c.metrics = read_metrics(r);
   }
 
   root.finish();

@@ -52,6 +52,8 @@ TEST(ControlLoopAllocations, ThousandCyclesWithABrakingAllocateNothing) {
 TEST(ControlLoopAllocations, TheTimedLoopWithFullQueuesAndShutdownAllocatesNothing) {
   testing::LoopRig rig;
   SimulatedClock clock(0);
+  auto metrics = std::make_unique<MetricsQueue>();  // the metrics thread's queue, too
+  rig.loop().set_metrics_queue(metrics.get());
   std::size_t allocations = 0;
   {
     craned::testing::AllocationScope scope;
@@ -62,6 +64,7 @@ TEST(ControlLoopAllocations, TheTimedLoopWithFullQueuesAndShutdownAllocatesNothi
   EXPECT_EQ(allocations, 0u);
   EXPECT_GE(rig.loop().counters().cycles, 1000u);
   EXPECT_GT(rig.loop().counters().telemetry_dropped, 0u);
+  EXPECT_GT(rig.loop().counters().metrics_dropped, 0u);
   EXPECT_TRUE(rig.loop().drive_disabled());
 }
 

@@ -62,6 +62,7 @@
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/daemon/delay_compensator.hpp"
 #include "craned/daemon/latency_histogram.hpp"
+#include "craned/daemon/metrics_record.hpp"
 #include "craned/daemon/periodic_schedule.hpp"
 #include "craned/daemon/sample_monitor.hpp"
 #include "craned/daemon/state_estimator.hpp"
@@ -71,35 +72,6 @@
 #include "craned/dds/verdicts.hpp"
 
 namespace craned::daemon {
-
-struct LoopCounters {
-  std::uint64_t cycles = 0;
-  std::uint64_t overruns = 0;
-  std::uint64_t skipped_releases = 0;
-  std::uint64_t state_records_dropped = 0;  ///< DDS state queue full
-  std::uint64_t event_records_dropped = 0;  ///< DDS event queue full
-  std::uint64_t telemetry_dropped = 0;      ///< telemetry queue full
-  std::uint64_t commands = 0;               ///< taken from the command queue
-  std::uint64_t commands_invalid = 0;       ///< of those: an unknown kind (dropped, answered)
-  std::uint64_t swing_stale = 0;            ///< stale cycles, per stream
-  std::uint64_t scanner_stale = 0;
-  std::uint64_t drive_stale = 0;
-  std::uint64_t swing_lost = 0;  ///< samples skipped by the sequence, per stream
-  std::uint64_t scanner_lost = 0;
-  std::uint64_t drive_lost = 0;
-  std::uint64_t estimator_reinitialisations = 0;  ///< after a gap or a non-finite estimate
-  std::uint64_t carries_cut = 0;                ///< carries cut to max_horizon_s (DelayCompensator)
-  std::uint64_t supervisor_events_dropped = 0;  ///< more events in one cycle than EventList holds
-  std::uint64_t drive_quick_stops = 0;          ///< quick stops the loop ordered
-  // The stop-performance monitor (stop_channels.hpp).
-  std::uint64_t stops_recorded = 0;   ///< real brakings that ended at rest, queued
-  std::uint64_t stops_abandoned = 0;  ///< brakings not judged (quick stop, invalid estimate, ...)
-  std::uint64_t stops_dropped = 0;    ///< stop / reset items the full queue could not take
-  std::uint64_t stop_margins_applied = 0;  ///< region margins widened from the monitor
-  std::uint64_t stop_margins_resets = 0;   ///< RESET_STOP_MARGINS applied
-  /// Raises of each fault input (index = the FaultFlag's bit).
-  std::array<std::uint64_t, kFaultFlagCount> faults_raised{};
-};
 
 class ControlLoop {
  public:
@@ -130,6 +102,12 @@ class ControlLoop {
   /// Simulated time only: wait for room in the telemetry queue instead of
   /// dropping a record (the loop then runs as fast as the telemetry thread).
   void set_backpressure(bool on) { backpressure_ = on; }
+
+  /// Before run(): every cycle then pushes a MetricsRecord (its timing, mode,
+  /// fault inputs and a copy of the counters) to `queue` for the metrics
+  /// thread; a full queue drops it and counts LoopCounters::metrics_dropped
+  /// (never blocks, also with set_backpressure). nullptr (the default): none.
+  void set_metrics_queue(MetricsQueue* queue) { metrics_ = queue; }
 
   /// Allowed time from request_shutdown() to rest before the drive is disabled anyway.
   void set_shutdown_timeout(double seconds) {
@@ -203,6 +181,7 @@ class ControlLoop {
   DaemonSystem& system_;
   dds::RtChannels& channels_;
   TelemetryQueue& telemetry_;
+  MetricsQueue* metrics_ = nullptr;
   FreshnessMonitor swing_monitor_;
   FreshnessMonitor drive_monitor_;
   StateEstimator estimator_;

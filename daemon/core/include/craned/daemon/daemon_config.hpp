@@ -36,6 +36,9 @@
 //   dds:                   craned::dds::read_dds_settings
 //   stop_monitor:          optional: state_directory (the stop-performance
 //                          monitor's history; stop_monitor_service.hpp)
+//   metrics:               optional: enabled, listen ("127.0.0.1:9464"): the
+//                          Prometheus endpoint (craned/metrics/metrics_service.hpp);
+//                          absent: off
 //
 // Threads: start-up only.
 #pragma once
@@ -138,6 +141,23 @@ struct TravelLimits {
   double x_max_m = 3.0;
 };
 
+/// metrics: the Prometheus endpoint. Its listen address is an IPv4 address
+/// and a port, "127.0.0.1:9464" (loopback by default: the endpoint has no
+/// authentication).
+struct MetricsConfig {
+  static constexpr const char* kDefaultListen = "127.0.0.1:9464";
+  bool enabled = false;
+  std::string listen = kDefaultListen;  ///< "HOST:PORT" as configured
+  std::string host = "127.0.0.1";       ///< its IPv4 address
+  int port = 9464;                      ///< 1..65535
+  bool loopback() const { return host.rfind("127.", 0) == 0; }
+};
+
+/// Splits "HOST:PORT" (HOST an IPv4 address in dotted form, PORT 1..65535,
+/// decimal). Empty on success (host and port set), else why not, naming
+/// the value ("'localhost:9464': the host must be an IPv4 address ...").
+std::string parse_listen_address(const std::string& text, std::string& host, int& port);
+
 struct DaemonConfig {
   std::string file;        ///< the configuration file
   std::string base_dir;    ///< its folder: relative paths are resolved against it
@@ -167,6 +187,7 @@ struct DaemonConfig {
   LoopConfig loop;
   TravelLimits travel;
   dds::DdsSettings dds;
+  MetricsConfig metrics;  ///< metrics: (absent: off)
 };
 
 /// Reads and validates `file`. Throws config::ConfigError.
