@@ -13,8 +13,9 @@
 # world: (no sim driver), loop.staleness.trolley_drive.max_age_s 0.03 (the
 # drive's feedback comes every 10 ms over the bus, not every 1 ms), the
 # CAN timeouts below, relaxed for user-mode Linux (see "Timeouts" in
-# docs/drivers.md for the values on a real crane), and dds.security: this
-# configuration runs with DDS Security on.
+# docs/drivers.md for the values on a real crane), dds.security: this
+# configuration runs with DDS Security on, and metrics.enabled: true (the
+# Prometheus endpoint on loopback; off in the simulated demo).
 #
 # Check: craned --check-config config/craned-hw.yaml (needs the DDS Security
 # files in /etc/craned/security: docs/security.md)

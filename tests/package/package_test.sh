@@ -50,7 +50,7 @@ project=$("$build/bin/craned" --version | sed -E 's/^craned ([^ ]+) \(git .*\)$/
 [[ $version == "$project" || $version == "$project+git"* ]] ||
   fail "package version $version does not start with craned --version's $project"
 depends=$(dpkg-deb -f "$deb" Depends)
-for dep in libc6 systemd init-system-helpers libyaml-cpp; do
+for dep in libc6 systemd init-system-helpers libyaml-cpp libprometheus-cpp-core libprometheus-cpp-pull; do
   [[ $depends == *"$dep"* ]] || fail "Depends lacks $dep: $depends"
 done
 mkdir -p "$tmp/control"

@@ -28,8 +28,8 @@ constexpr std::array<safety::Mode, 6> kModes = {safety::Mode::kIdle,    safety::
 
 std::vector<double> cycle_buckets_s(double period_s) {
   // Literals, so that each le label prints as written ("2.5e-05").
-  std::vector<double> b = {1e-5, 2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3,
-                           2.5e-3, 5e-3, 1e-2, 2.5e-2, 5e-2, 1e-1};
+  std::vector<double> b = {1e-5,   2.5e-5, 5e-5, 1e-4,   2.5e-4, 5e-4, 1e-3,
+                           2.5e-3, 5e-3,   1e-2, 2.5e-2, 5e-2,   1e-1};
   if (std::isfinite(period_s) && period_s > 0.0) b.push_back(period_s);
   std::sort(b.begin(), b.end());
   // The period may coincide with a boundary (0.05 s): one of them only.
@@ -59,12 +59,11 @@ MetricsSink::MetricsSink(prometheus::Registry& registry, double period_s) {
       .Set(1.0);
 
   const std::vector<double> buckets = cycle_buckets_s(period_s);
-  latency_ =
-      &BuildHistogram()
-           .Name("craned_cycle_latency_seconds")
-           .Help("Wake-up latency of the control cycle: wake-up minus release, seconds")
-           .Register(registry)
-           .Add({}, buckets);
+  latency_ = &BuildHistogram()
+                  .Name("craned_cycle_latency_seconds")
+                  .Help("Wake-up latency of the control cycle: wake-up minus release, seconds")
+                  .Register(registry)
+                  .Add({}, buckets);
   exec_ = &BuildHistogram()
                .Name("craned_cycle_execution_seconds")
                .Help("Execution time of the control cycle: wake-up to the end of its work, seconds")
@@ -101,8 +100,9 @@ MetricsSink::MetricsSink(prometheus::Registry& registry, double period_s) {
                      .Register(registry);
   auto& dropped = BuildCounter()
                       .Name("craned_queue_dropped_total")
-                      .Help("Records a full fixed-size queue could not take (dropped, never waited "
-                            "for), by queue")
+                      .Help(
+                          "Records a full fixed-size queue could not take (dropped, never waited "
+                          "for), by queue")
                       .Register(registry);
   auto& quick_stops = BuildCounter()
                           .Name("craned_drive_quick_stops_total")
@@ -114,8 +114,9 @@ MetricsSink::MetricsSink(prometheus::Registry& registry, double period_s) {
                        .Register(registry);
   auto& reinit = BuildCounter()
                      .Name("craned_estimator_reinitialisations_total")
-                     .Help("Re-initialisations of the state estimate (after a gap or a "
-                           "non-finite estimate)")
+                     .Help(
+                         "Re-initialisations of the state estimate (after a gap or a "
+                         "non-finite estimate)")
                      .Register(registry);
 
   std::vector<LoopCounterSpec> specs = {
@@ -123,22 +124,28 @@ MetricsSink::MetricsSink(prometheus::Registry& registry, double period_s) {
       {&overruns, {}, [](const LoopCounters& n) { return n.overruns; }},
       {&skipped, {}, [](const LoopCounters& n) { return n.skipped_releases; }},
       {&stale, {{"stream", "swing_sensor"}}, [](const LoopCounters& n) { return n.swing_stale; }},
-      {&stale, {{"stream", "range_scanner"}},
+      {&stale,
+       {{"stream", "range_scanner"}},
        [](const LoopCounters& n) { return n.scanner_stale; }},
       {&stale, {{"stream", "trolley_drive"}}, [](const LoopCounters& n) { return n.drive_stale; }},
       {&lost, {{"stream", "swing_sensor"}}, [](const LoopCounters& n) { return n.swing_lost; }},
       {&lost, {{"stream", "range_scanner"}}, [](const LoopCounters& n) { return n.scanner_lost; }},
       {&lost, {{"stream", "trolley_drive"}}, [](const LoopCounters& n) { return n.drive_lost; }},
-      {&dropped, {{"queue", "dds_state"}},
+      {&dropped,
+       {{"queue", "dds_state"}},
        [](const LoopCounters& n) { return n.state_records_dropped; }},
-      {&dropped, {{"queue", "loop_events"}},
+      {&dropped,
+       {{"queue", "loop_events"}},
        [](const LoopCounters& n) { return n.event_records_dropped; }},
-      {&dropped, {{"queue", "telemetry"}},
+      {&dropped,
+       {{"queue", "telemetry"}},
        [](const LoopCounters& n) { return n.telemetry_dropped; }},
       {&dropped, {{"queue", "metrics"}}, [](const LoopCounters& n) { return n.metrics_dropped; }},
-      {&dropped, {{"queue", "stop_monitor"}},
+      {&dropped,
+       {{"queue", "stop_monitor"}},
        [](const LoopCounters& n) { return n.stops_dropped; }},
-      {&dropped, {{"queue", "supervisor_events"}},
+      {&dropped,
+       {{"queue", "supervisor_events"}},
        [](const LoopCounters& n) { return n.supervisor_events_dropped; }},
       {&quick_stops, {}, [](const LoopCounters& n) { return n.drive_quick_stops; }},
       {&commands, {}, [](const LoopCounters& n) { return n.commands; }},
@@ -168,12 +175,12 @@ MetricsSink::MetricsSink(prometheus::Registry& registry, double period_s) {
 
   auto& mode = BuildGauge()
                    .Name("craned_mode")
-                   .Help("The supervisor's mode: 1 for the current one, 0 for the others")
+                   .Help("The supervisor's mode after the last cycle: 1 for it, 0 for the others")
                    .Register(registry);
   for (std::size_t i = 0; i < kModes.size(); ++i) {
     mode_[i] = &mode.Add({{"mode", safety::to_string(kModes[i])}});
   }
-  mode_[0]->Set(1.0);  // IDLE until the first record
+  // Every mode 0 until the first cycle's record: no mode is claimed before.
   auto& inputs = BuildGauge()
                      .Name("craned_fault_input")
                      .Help("1 while the loop raises this fault input (FaultFlag), by cause")

@@ -14,8 +14,8 @@
 namespace craned::daemon {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::ConfigFixture;
+using ::testing::HasSubstr;
 
 std::string error_of(ConfigFixture& f) {
   const std::string file = f.write();
@@ -56,8 +56,7 @@ TEST(MetricsConfig, ABadListenAddressNamesTheFieldAndTheValue) {
   };
   for (const Case c : {Case{"localhost:9464", "must be an IPv4 address"},
                        Case{"[::1]:9464", "must be an IPv4 address"},
-                       Case{"127.0.0.1", "must be HOST:PORT"},
-                       Case{"9464", "must be HOST:PORT"},
+                       Case{"127.0.0.1", "must be HOST:PORT"}, Case{"9464", "must be HOST:PORT"},
                        Case{"127.0.0.1:", "must be a decimal number in [1, 65535]"},
                        Case{"127.0.0.1:http", "must be a decimal number in [1, 65535]"},
                        Case{"127.0.0.1:-1", "must be a decimal number in [1, 65535]"},

@@ -6,6 +6,7 @@
 // error naming the address (exit 1), before anything moves. Sockets:
 // integration (run under the integration lock).
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -15,7 +16,6 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <fcntl.h>
 #include <fstream>
 #include <functional>
 #include <optional>
@@ -31,8 +31,8 @@ namespace {
 
 using metrics::testing::Exposition;
 using metrics::testing::parse_exposition;
-using ::testing::HasSubstr;
 using testing::ConfigFixture;
+using ::testing::HasSubstr;
 
 const std::string kCraned = std::string(CRANED_BINARY_DIR) + "/bin/craned";
 
@@ -123,8 +123,8 @@ class Craned {
       const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       dup2(fd, STDOUT_FILENO);
       dup2(fd, STDERR_FILENO);
-      execl(kCraned.c_str(), "craned", "--config", config.c_str(), "--clock", "sim",
-            "--duration", "86400", "--no-dds", static_cast<char*>(nullptr));
+      execl(kCraned.c_str(), "craned", "--config", config.c_str(), "--clock", "sim", "--duration",
+            "86400", "--no-dds", static_cast<char*>(nullptr));
       _exit(127);
     }
   }
@@ -209,9 +209,8 @@ TEST(MetricsEndpoint, AScrapeOfTheDemoShowsTheBrakingDecisionHoldingAndGrowingCy
   EXPECT_GT(held.at("craned_cycle_execution_seconds_sum"), 0.0);
   const double first = held.at("craned_cycles_total");
   EXPECT_GT(first, 0.0);
-  const Exposition later = scrape_until(port, [&](const Exposition& e) {
-    return value_or(e, "craned_cycles_total", 0) > first;
-  });
+  const Exposition later = scrape_until(
+      port, [&](const Exposition& e) { return value_or(e, "craned_cycles_total", 0) > first; });
   EXPECT_GT(later.at("craned_cycles_total"), first);
   EXPECT_EQ(craned.stop(), 0) << read_file(log);
   EXPECT_THAT(read_file(log), HasSubstr("metrics: Prometheus endpoint on http://127.0.0.1:" +
@@ -251,11 +250,13 @@ TEST(MetricsEndpoint, APortInUseIsAStartUpErrorNamingTheAddress) {
   EXPECT_EQ(craned.wait(std::chrono::seconds(30)), 1) << read_file(log);
   const std::string out = read_file(log);
   const std::string address = "127.0.0.1:" + std::to_string(taken.port);
-  EXPECT_THAT(out, HasSubstr("metrics.listen " + address + ": cannot serve /metrics: "
+  EXPECT_THAT(out, HasSubstr("metrics.listen " + address +
+                             ": cannot serve /metrics: "
                              "Address already in use; not starting (exit 1)"));
   EXPECT_THAT(out, ::testing::Not(HasSubstr("control loop running")));
   EXPECT_THAT(out, ::testing::Not(HasSubstr("drivers.trolley_drive: active")));
-  const std::string check = "timeout 60 " + kCraned + " --check-config " + config + " >/dev/null 2>&1";
+  const std::string check =
+      "timeout 60 " + kCraned + " --check-config " + config + " >/dev/null 2>&1";
   EXPECT_EQ(std::system(check.c_str()), 0);
 }
 

@@ -65,8 +65,8 @@ TEST(MetricsLoop, AQueueNobodyDrainsDropsAndCountsAndTheCyclesAreUnchanged) {
 
 TEST(MetricsLoop, BrakeDecisionsAreCountedByReason) {
   LoopRig rig;
-  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == safety::Mode::kHolding; },
-                             600));
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return r.mode == safety::Mode::kHolding; }, 600));
   std::uint64_t started = 0;
   for (const CycleRecord& r : rig.records()) started += r.braking_started ? 1 : 0;
   const auto& b = rig.loop().counters().brake_decisions;
@@ -86,8 +86,7 @@ TEST(MetricsLoop, AStalledMetricsThreadNeverHoldsTheLoopAndNoCountIsLost) {
   LoopRig with;
   MetricsQueue queue;
   with.loop().set_metrics_queue(&queue);
-  metrics::MetricsService service(queue, with.config().loop.period_s,
-                                  std::chrono::milliseconds(1));
+  metrics::MetricsService service(queue, with.config().loop.period_s, std::chrono::milliseconds(1));
   std::mutex stall;
   std::atomic<bool> stalled{false};
   service.add_poller([&](metrics::MetricsSink&) {
@@ -96,7 +95,8 @@ TEST(MetricsLoop, AStalledMetricsThreadNeverHoldsTheLoopAndNoCountIsLost) {
   });
   std::unique_lock<std::mutex> hold(stall);
   service.start();
-  for (int i = 0; i < 2000 && !stalled; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  for (int i = 0; i < 2000 && !stalled; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   ASSERT_TRUE(stalled) << "the metrics thread reached its poller";
   for (int i = 0; i < kCycles; ++i) {
     if (i == 100) {  // the encoder goes silent for 20 cycles, both runs alike

@@ -56,8 +56,8 @@ TEST(MetricsSink, CountersFollowTheLoopsCumulativeCountsAcrossADroppedRecord) {
 TEST(MetricsSink, HistogramsAreInSecondsWithThePeriodAsABucket) {
   Fixture f;
   MetricsRecord r = record(1);
-  r.latency_us = 120.0;   // 0.00012 s
-  r.exec_us = 60'000.0;   // 0.06 s: longer than the 0.05 s period
+  r.latency_us = 120.0;  // 0.00012 s
+  r.exec_us = 60'000.0;  // 0.06 s: longer than the 0.05 s period
   f.sink.consume(r);
   r = record(2);
   r.latency_us = 30.0;
@@ -81,9 +81,9 @@ TEST(MetricsSink, CycleBucketsAreSortedUniqueAndHoldThePeriod) {
     const std::vector<double> b = cycle_buckets_s(period);
     EXPECT_TRUE(std::is_sorted(b.begin(), b.end())) << period;
     EXPECT_EQ(std::adjacent_find(b.begin(), b.end()), b.end()) << period;
-    EXPECT_EQ(std::count_if(b.begin(), b.end(),
-                            [&](double x) { return std::abs(x - period) < 1e-12; }),
-              1)
+    EXPECT_EQ(
+        std::count_if(b.begin(), b.end(), [&](double x) { return std::abs(x - period) < 1e-12; }),
+        1)
         << period;
     EXPECT_DOUBLE_EQ(b.front(), 1e-5);
   }
@@ -91,8 +91,12 @@ TEST(MetricsSink, CycleBucketsAreSortedUniqueAndHoldThePeriod) {
 
 TEST(MetricsSink, TheModeIsOneGaugePerModeWithExactlyOneSet) {
   Fixture f;
-  for (const safety::Mode m : {safety::Mode::kMoving, safety::Mode::kHolding,
-                               safety::Mode::kFault}) {
+  const auto before = f.scrape();  // no cycle yet: no mode is claimed
+  for (const char* name : {"IDLE", "MOVING", "BRAKING", "HOLDING", "FAULT", "ESTOP"}) {
+    EXPECT_EQ(before.at(std::string("craned_mode{mode=\"") + name + "\"}"), 0.0) << name;
+  }
+  for (const safety::Mode m :
+       {safety::Mode::kMoving, safety::Mode::kHolding, safety::Mode::kFault}) {
     MetricsRecord r = record(1);
     r.mode = m;
     f.sink.consume(r);

@@ -28,9 +28,10 @@
 //             valid and the drive controllable (else the quick stop), then
 //             the drive disabled at rest, until a RESET at rest. The
 //             shutdown sequence;
-//   publish   the cycle's StateRecord and EventRecords to the DDS publisher
-//             and a CycleRecord to the telemetry thread (SpscQueue, never
-//             blocking).
+//   publish   the cycle's StateRecord and EventRecords to the DDS publisher,
+//             a CycleRecord to the telemetry thread and, with metrics on, a
+//             MetricsRecord to the metrics thread (SpscQueue, never
+//             blocking; metrics_record.hpp).
 //
 // run() adds the timing: absolute deadlines on the LoopClock (next += period),
 // wake-up latency and execution time into fixed-size histograms, overruns

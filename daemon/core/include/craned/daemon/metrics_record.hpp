@@ -68,7 +68,8 @@ struct MetricsRecord {
 
 static_assert(std::is_trivially_copyable_v<MetricsRecord>);
 
-/// About 12 s of slack at 20 Hz for a stalled metrics thread (~110 KB).
+/// About 12 s of slack at 20 Hz for a stalled metrics thread (about 90 KB:
+/// allocate it once at start-up).
 using MetricsQueue = rt::SpscQueue<MetricsRecord, 256>;
 
 }  // namespace craned::daemon
