@@ -13,8 +13,9 @@
 # world: (no sim driver), loop.staleness.trolley_drive.max_age_s 0.03 (the
 # drive's feedback comes every 10 ms over the bus, not every 1 ms), the
 # CAN timeouts below, relaxed for user-mode Linux (see "Timeouts" in
-# docs/drivers.md for the values on a real crane), and dds.security: this
-# configuration runs with DDS Security on.
+# docs/drivers.md for the values on a real crane), dds.security: this
+# configuration runs with DDS Security on, and metrics.enabled: true (the
+# Prometheus endpoint on loopback; off in the simulated demo).
 #
 # Check: craned --check-config config/craned-hw.yaml (needs the DDS Security
 # files in /etc/craned/security: docs/security.md)
@@ -184,3 +185,11 @@ dds:
     private_key: /etc/craned/security/key.pem
     permissions: /etc/craned/security/permissions.p7s
     crl: /etc/craned/security/crl.pem
+
+# The Prometheus endpoint (docs/daemon.md, "Metrics"): on, on loopback only
+# (the endpoint has no authentication; a Prometheus or node-exporter-style
+# agent on the crane PC scrapes it: curl -s 127.0.0.1:9464/metrics). A port
+# already in use is a start-up error (exit 1) naming the address.
+metrics:
+  enabled: true
+  listen: 127.0.0.1:9464   # IPv4 address:port
