@@ -60,6 +60,19 @@ if(HELP2MAN)
       VERBATIM)
     list(APPEND _pages ${_man_dir}/${tool}.1.gz)
   endforeach()
+  # craned-pki is a script: help2man runs the source copy, with the project's
+  # version (the installed copy prints the same, cmake/install_files.cmake).
+  set(_pki ${PROJECT_SOURCE_DIR}/tools/craned-pki)
+  add_custom_command(
+    OUTPUT ${_man_dir}/craned-pki.1.gz
+    COMMAND ${HELP2MAN} --no-info --no-discard-stderr --section=1 --source=craned
+            --manual=craned --version-string=${PROJECT_VERSION}
+            --output=${_man_dir}/craned-pki.1 ${_pki}
+    COMMAND gzip -9nf ${_man_dir}/craned-pki.1
+    DEPENDS ${_pki}
+    COMMENT "man page craned-pki.1 (help2man)"
+    VERBATIM)
+  list(APPEND _pages ${_man_dir}/craned-pki.1.gz)
   add_custom_target(craned_man_pages ALL DEPENDS ${_pages})
   install(FILES ${_pages} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 else()

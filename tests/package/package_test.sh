@@ -107,6 +107,12 @@ for t in "${tools[@]}"; do
 done
 got=$("$root/usr/bin/craned-pki" --version)
 [[ $got == "craned-pki $project (git "* ]] || fail "craned-pki --version: '$got'"
+"$root/usr/bin/craned-pki" --help >"$tmp/help" 2>&1 || fail "craned-pki --help: exit $?"
+grep -q '^Exit status:' "$tmp/help" || fail "craned-pki --help lists no exit codes"
+man=$root/usr/share/man/man1/craned-pki.1.gz
+[ -f "$man" ] || fail "no man page /usr/share/man/man1/craned-pki.1.gz"
+zcat "$man" | grep -q '^\.TH' || fail "craned-pki.1.gz is not a man page"
+zcat "$man" | grep -qi 'exit status' || fail "craned-pki.1.gz does not list the exit codes"
 unit=$root/usr/lib/systemd/system/craned.service
 grep -qx 'ExecStart=/usr/bin/craned --config /etc/craned/craned.yaml --stop-timeout 6' "$unit" ||
   fail "the installed unit's ExecStart: $(grep ExecStart "$unit")"
