@@ -35,22 +35,8 @@ Result run(const std::string& command) {
   return craned::dds::testing::run(command + " 2>&1");
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-template <typename Pred>
-bool eventually(Pred pred, std::chrono::milliseconds limit) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(50ms);
-  }
-  return pred();
-}
+using craned::dds::testing::eventually;
+using craned::dds::testing::read_file;
 
 // A folder with config/craned.yaml on `domain` (plus `extra_dds` lines in
 // its dds: section) and the files it names.

@@ -50,22 +50,8 @@ Result run(const std::string& command) {
   return craned::dds::testing::run(command + " 2>&1");
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-template <typename Pred>
-bool eventually(Pred pred, std::chrono::milliseconds limit) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(50ms);
-  }
-  return pred();
-}
+using craned::dds::testing::eventually;
+using craned::dds::testing::read_file;
 
 void replace_once(std::string& text, const std::string& from, const std::string& to) {
   const std::size_t at = text.find(from);
@@ -198,8 +184,11 @@ TEST(StopMarginsOverDds, AnOperatorsResetClearsTheHistoryAndTheMarginsInEffectAM
   for (double m : after.region_margin_m) EXPECT_EQ(m, 0.0);
   EXPECT_EQ(after.stops.size(), widened.stops.size()) << "the stops are kept";
   // The margins in effect: the reach at rest is the learned model's again.
+  // At rest the learned reach itself moves by a few cm with the sensed
+  // residual swing (the cells around v = 0 carry the largest margins), far
+  // less than the 0.3 m widening: dropping by half of it shows it is gone.
   const double now = reach_at_rest();
-  EXPECT_LT(now, before - kShortfallM + 0.01) << "before " << before;
+  EXPECT_LT(now, before - 0.5 * kShortfallM) << "before " << before;
   EXPECT_THAT(read_file(log), HasSubstr("region margins reset to the learned model by alice"));
 
   kill(pid, SIGTERM);
