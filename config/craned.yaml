@@ -194,3 +194,10 @@ dds:
 metrics:
   enabled: false
   listen: 127.0.0.1:9464   # IPv4 address:port; keep it on loopback (no authentication)
+
+# The MCAP recording of every driver sample, drive command, DDS command,
+# event and cycle (docs/replay.md): OFF in this demo (`craned --record
+# run.mcap` records one run, which crane-replay reruns). On a crane
+# (config/template/craned.yaml): on, into a folder, rotated and pruned.
+record:
+  enabled: false

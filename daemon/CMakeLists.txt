@@ -2,4 +2,4 @@
 # recording (MCAP), the Prometheus metrics endpoint.
 craned_add_subdirectories(
   records  # craned_records: the cycle record's field table (header-only)
-  core dds service record metrics app)
+  core dds service record recording metrics app)

@@ -12,4 +12,5 @@ craned_add_subdirectories(
   perception  # craned_perception: the nearest obstacle in the payload's corridor, from a scan
   canopen     # craned_drivers_canopen: SocketCAN, CANopen master, CiA 402 / 406
   sick        # craned_drivers_sick: SICK CoLa A scanner
+  replay      # craned_drivers_replay: a recording's samples again (type: replay)
   builtin)    # craned_drivers_builtin: register_builtin_drivers() fills the table

@@ -190,3 +190,19 @@ stop_monitor:
 metrics:
   enabled: true
   listen: 127.0.0.1:9464   # IPv4 address:port
+
+# The MCAP recording (docs/replay.md): every sample each driver delivered,
+# every call on the drive, every DDS command and its verdict, every event and
+# cycle, the configuration, crane file and learned model attached with their
+# SHA-256. Files <folder>/craned_<UTC>Z_<NNNN>.mcap, rotated at
+# max_file_bytes; the oldest deleted beyond max_files or max_total_bytes
+# (0: no limit). The folder is created at start-up if missing; one that
+# cannot be is a start-up error (exit 2). Open a file in Foxglove, or rerun
+# it through another configuration with crane-replay.
+record:
+  enabled: true
+  folder: /var/lib/craned/recordings   # under systemd's StateDirectory=craned
+  max_file_bytes: 67108864             # 64 MiB per file
+  max_files: 200
+  max_total_bytes: 4294967296          # 4 GiB kept
+  compression: zstd                    # none | zstd

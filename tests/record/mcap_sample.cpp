@@ -3,6 +3,8 @@
 // check by the reference TypeScript reader (tools/mcap-check/check.mjs).
 //
 //   mcap_sample --out FILE.mcap --expect FILE.json [--compression none|zstd]
+//   mcap_sample --read FILE.mcap --expect FILE.json   (only the counts of a file
+//                                                      written elsewhere: craned --record)
 //
 // FILE.json: {"compression", "library", "message_count", "messages_per_topic":
 // {topic: n}, "schemas": [{"id", "name", "encoding", "data"}], "channels":
@@ -42,6 +44,9 @@ struct EventLike {
 };
 
 const char* kModes[] = {"IDLE", "MOVING", "BRAKING", "STOPPED"};
+
+int write_expect(const std::string& file, const std::string& expect,
+                 const std::string& compression);
 
 int run(const std::string& out, const std::string& expect, mcap::Compression compression) {
   RecorderOptions o;
@@ -139,8 +144,13 @@ int run(const std::string& out, const std::string& expect, mcap::Compression com
     return 2;
   }
 
-  // What craned's reader counts.
-  const mcap::McapReader r = mcap::McapReader::open(out);
+  return write_expect(out, expect, to_string(compression));
+}
+
+/// What craned's reader counts in `file`, into `expect`.
+int write_expect(const std::string& file, const std::string& expect,
+                 const std::string& compression) {
+  const mcap::McapReader r = mcap::McapReader::open(file);
   r.validate();
   std::map<std::string, std::uint64_t> per_topic;
   std::uint64_t total = 0;
@@ -151,7 +161,7 @@ int run(const std::string& out, const std::string& expect, mcap::Compression com
   std::string j;
   JsonWriter w(j);
   w.begin_object()
-      .field("compression", to_string(compression))
+      .field("compression", compression)
       .field("library", r.header().library)
       .field("message_count", total)
       .field("data_section_crc", static_cast<std::uint64_t>(r.data_section_crc()));
@@ -188,12 +198,14 @@ int run(const std::string& out, const std::string& expect, mcap::Compression com
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out, expect;
+  std::string out, expect, read;
   mcap::Compression compression = mcap::Compression::kZstd;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
+    } else if (a == "--read" && i + 1 < argc) {
+      read = argv[++i];
     } else if (a == "--expect" && i + 1 < argc) {
       expect = argv[++i];
     } else if (a == "--compression" && i + 1 < argc) {
@@ -210,6 +222,16 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: mcap_sample --out FILE.mcap --expect FILE.json "
                    "[--compression none|zstd]\n");
+      return 2;
+    }
+  }
+  if (!read.empty() && !expect.empty()) {
+    try {
+      const auto r = mcap::McapReader::open(read);
+      const std::string c = r.chunk_indexes().empty() ? "" : r.chunk_indexes().front().compression;
+      return write_expect(read, expect, c);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "mcap_sample: %s\n", e.what());
       return 2;
     }
   }

@@ -3,7 +3,7 @@
 //   craned --check-config FILE | --version
 //   craned --config FILE [--check-config] [--clock real|sim] [--duration S]
 //          [--log run.csv] [--summary run.json] [--status] [--no-dds]
-//          [--stop-timeout S]
+//          [--stop-timeout S] [--record FILE.mcap]
 //
 // Exit status: 0 after a controlled stop (or a valid --check-config); 2 for
 // a configuration or command-line error, including a --duration out of
@@ -72,6 +72,7 @@
 #include "craned/dds/participant.hpp"
 #include "craned/dds/settings.hpp"
 #include "craned/metrics/metrics_service.hpp"
+#include "craned/recording/daemon_recorder.hpp"
 #include "craned/service/logging.hpp"
 #include "craned/service/notify.hpp"
 #include "craned/service/watchdog_gate.hpp"
@@ -107,6 +108,7 @@ struct Options {
   bool status = false;
   bool dds = true;
   double stop_timeout_s = kDefaultStopTimeoutS;
+  std::string record;  ///< --record FILE.mcap: one recording (else the record: section's)
 };
 
 /// Empty when `d` is a usable --duration for a loop of `period_s`.
@@ -201,8 +203,15 @@ int run(const Options& opt) {
   try {
     config = load_daemon_config(opt.config);
     system = build_system(config);
-    if (opt.clock == "sim" && !config.drivers.all_sim()) {
-      std::fprintf(stderr, "craned: --clock sim needs every driver of type sim (%s)\n",
+    if (opt.clock == "sim" && !config.drivers.all_simulated()) {
+      std::fprintf(stderr, "craned: --clock sim needs every driver of type sim or replay (%s)\n",
+                   opt.config.c_str());
+      return kExitConfig;
+    }
+    if (opt.clock != "sim" && config.drivers.any_replay()) {
+      std::fprintf(stderr,
+                   "craned: drivers of type replay deliver a recording on the simulated clock: "
+                   "run with --clock sim (%s)\n",
                    opt.config.c_str());
       return kExitConfig;
     }
@@ -260,6 +269,26 @@ int run(const Options& opt) {
     std::fprintf(stderr, "craned: %s\n", e.what());
     return kExitConfig;
   }
+  // The recording (--record FILE, or the record: section): its first file
+  // is created now (a path that cannot be made fails before anything
+  // moves); the drivers are wrapped so that what they deliver and are told
+  // is recorded at the driver interface.
+  std::unique_ptr<recording::DaemonRecorder> recorder;
+  if (!opt.record.empty() || config.record.enabled) {
+    try {
+      recording::RecordingSetup setup;
+      setup.file = opt.record;
+      setup.clock = opt.clock;
+      setup.backpressure = sim_clock;  // a simulated run is recorded complete
+      recorder = std::make_unique<recording::DaemonRecorder>(config, setup);
+      recorder->wrap(system);
+      recorder->start();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "craned: recording: %s\n", e.what());
+      return kExitConfig;
+    }
+    spdlog::info("recording to {}", recorder->stats().current_file);
+  }
 
   // 2. Signals: blocked in every thread (they inherit the mask), taken here.
   sigset_t signals;
@@ -313,6 +342,7 @@ int run(const Options& opt) {
   // 4. The other threads first (the DDS bridge, telemetry): nothing slow
   // may come between the drive's activation and the first cycle.
   ControlLoop loop(config, system, *channels, *telemetry);
+  if (recorder) loop.set_tap(recorder.get());
   // The stop-performance monitor (state model only): its history read now
   // (a corrupt file is a start-up error naming it), this model's persisted
   // region margins onto the predictor before the first cycle.
@@ -532,6 +562,27 @@ int run(const Options& opt) {
   stop_threads();  // the loop's last events and STOPPING, to the journal and DDS
   sink->stop();
   int exit_code = kExitOk;
+  std::optional<recording::RecordingStats> record_stats;
+  if (recorder) {
+    recorder->stop();  // after the drivers' last call (deactivate)
+    record_stats = recorder->stats();
+    const auto& r = *record_stats;
+    std::string by;
+    for (const auto& [topic, n] : r.dropped_by_topic) {
+      by += (by.empty() ? "" : ", ") + topic + " " + std::to_string(n);
+    }
+    if (!r.error.empty()) {
+      spdlog::error("recording {}: stopped by a write error: {} ({} messages written)",
+                    r.current_file, r.error, r.written);
+      exit_code = kExitOutput;
+    } else if (r.dropped > 0) {
+      spdlog::warn("recording {}: {} messages written, {} dropped (queue full: {})", r.current_file,
+                   r.written, r.dropped, by);
+    } else {
+      spdlog::info("recording {}: {} messages written in {} file(s), none dropped", r.current_file,
+                   r.written, r.files);
+    }
+  }
   if (const auto err = sink->write_error()) {
     spdlog::error("{} (the CSV log is incomplete)", *err);
     exit_code = kExitOutput;
@@ -545,7 +596,14 @@ int run(const Options& opt) {
   timing.exec = &loop.exec_time();
   timing.final_mode = loop.mode();
   timing.faults_raised = n.faults_raised;
-  const std::string json = summary_json(sink->summary(), timing);
+  std::string json = summary_json(sink->summary(), timing);
+  if (record_stats) {  // "record": the recording's counts, drops included
+    while (!json.empty() && json.back() != '}') json.pop_back();
+    if (!json.empty()) {
+      json.pop_back();
+      json += ",\"record\":" + recording::recording_stats_json(*record_stats) + "}";
+    }
+  }
   spdlog::info(
       "stopped after {} cycles: overruns {}, latency p99 {} us max {} us, exec p99 {} us "
       "max {} us; dropped: state {} events {} telemetry {} supervisor events {}; stale cycles "
@@ -623,6 +681,9 @@ int main(int argc, char** argv) {
                  "SIGTERM: longest controlled stop (s); then the drive's quick stop, disabled at "
                  "rest or 1.5 s later; keep it 3 s below the unit's TimeoutStopSec")
       ->capture_default_str();
+  app.add_option("--record", opt.record,
+                 "record every driver sample, drive command, DDS command, event and cycle to "
+                 "this MCAP file (docs/replay.md; the record: section rotates files instead)");
   bool no_dds = false;
   app.add_flag("--no-dds", no_dds, "do not start DDS (simulation runs)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")

@@ -244,6 +244,7 @@ bool ControlLoop::all_scanners_tripped() const {
 
 void ControlLoop::start(TimeNs epoch_ns) {
   epoch_ns_ = epoch_ns;
+  if (tap_ != nullptr) tap_->started(epoch_ns);
   if (config_.startup_armed) {
     startup_goto_pending_ = config_.startup_goto_m.has_value();
   } else {
@@ -255,6 +256,7 @@ void ControlLoop::start(TimeNs epoch_ns) {
 }
 
 void ControlLoop::push_event(const dds::EventRecord& e) {
+  if (tap_ != nullptr) tap_->event(e);
   if (!channels_.events.try_push(e)) ++counters_.event_records_dropped;
 }
 
@@ -278,6 +280,7 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
   dds::CommandRecord c;
   while (channels_.stops.try_pop(c) || channels_.commands.try_pop(c)) {
     ++counters_.commands;
+    if (tap_ != nullptr) tap_->command(now_ns, c);
     const int kind = static_cast<int>(c.kind);
     if (kind < 0 || kind >= kCommandKinds) {
       // The validator lets no such record through; if one comes anyway (a
@@ -326,6 +329,7 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
   if (shutdown_requested() && !stop_issued_) {
     stop_issued_ = true;
     shutdown_started_ns_ = now_ns;
+    if (tap_ != nullptr) tap_->shutdown(now_ns);
     if (moving(last_mode_) || last_mode_ == Mode::kHolding) commands.stop = true;
   }
 }
@@ -456,6 +460,7 @@ void ControlLoop::apply_stop_margins() {
   safety::StatePredictor* predictor = system_.safety->state_predictor();
   MarginUpdate u;
   while (stop_channels_.margins.try_pop(u)) {
+    if (tap_ != nullptr) tap_->margin(cycle_now_ns_, u);
     // Judged before the last reset: that reset removed it.
     if (u.reset_generation < margin_reset_generation_) continue;
     if (predictor == nullptr) continue;
@@ -581,6 +586,7 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
   cycle_commands_.finish(stamp, to_dds_mode(mode_before_commands_), s.mode, s,
                          [this](const dds::EventRecord& v) { push_event(v); });
   cycle_commands_.clear();
+  if (tap_ != nullptr) tap_->cycle(now_ns, rec);
   if (backpressure_) {
     while (!telemetry_.try_push(rec)) sched_yield();
   } else if (!telemetry_.try_push(rec)) {
@@ -923,6 +929,7 @@ void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns
 
 bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   const TimeNs wake_ns = monotonic_now_ns();  // execution time is always wall time
+  cycle_now_ns_ = now_ns;
   CycleRecord rec;
   rec.cycle = counters_.cycles;
   rec.t_s = drivers::to_seconds(now_ns - epoch_ns_);

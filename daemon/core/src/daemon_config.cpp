@@ -233,6 +233,33 @@ MetricsConfig read_metrics(MapReader& r) {
   return c;
 }
 
+RecordConfig read_record(MapReader& r, const std::string& base_dir) {
+  RecordConfig c;
+  c.enabled = r.boolean("enabled");
+  if (r.has("folder")) {
+    const std::string dir = r.string("folder");
+    if (dir.empty()) r.fail("folder", "must not be empty");
+    c.folder = safety::resolve_path(base_dir, dir);
+  } else if (c.enabled) {
+    r.fail("enabled", "record.enabled: true needs record.folder (where the files are written)");
+  }
+  constexpr std::int64_t kMiB = 1 << 20;
+  c.max_file_bytes = static_cast<std::uint64_t>(r.integer_or(
+      "max_file_bytes", static_cast<std::int64_t>(c.max_file_bytes), kMiB, std::int64_t{64} << 30));
+  c.max_files = static_cast<std::uint32_t>(r.integer_or("max_files", c.max_files, 0, 1'000'000));
+  c.max_total_bytes = static_cast<std::uint64_t>(r.integer_or(
+      "max_total_bytes", static_cast<std::int64_t>(c.max_total_bytes), 0, std::int64_t{1} << 50));
+  if (c.max_total_bytes != 0 && c.max_total_bytes < c.max_file_bytes) {
+    r.fail(r.has("max_total_bytes") ? "max_total_bytes" : "max_file_bytes",
+           "max_total_bytes = " + std::to_string(c.max_total_bytes) +
+               " must be 0 (no limit) or at least max_file_bytes = " +
+               std::to_string(c.max_file_bytes) + " (else the open file alone exceeds it)");
+  }
+  c.zstd = r.choice_or("compression", "zstd", {"none", "zstd"}) == "zstd";
+  r.finish();
+  return c;
+}
+
 }  // namespace
 
 std::string parse_listen_address(const std::string& text, std::string& host, int& port) {
@@ -265,6 +292,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   MapReader root = MapReader::from_string(text, source);
   DaemonConfig c;
   c.file = source;
+  c.text = text;
   c.base_dir = safety::folder_of(source);
 
   {
@@ -362,6 +390,11 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   if (root.has("metrics")) {
     MapReader r = root.map("metrics");
     c.metrics = read_metrics(r);
+  }
+
+  if (root.has("record")) {
+    MapReader r = root.map("record");
+    c.record = read_record(r, c.base_dir);
   }
 
   root.finish();

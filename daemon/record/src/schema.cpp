@@ -8,6 +8,8 @@ namespace craned::record {
 
 namespace {
 
+void field_schema(JsonWriter& w, const JsonField& f);  // one property's schema
+
 constexpr std::string_view kNonFiniteComment =
     "craned: a non-finite number is written as the string \"NaN\", \"Infinity\" or \"-Infinity\"";
 
@@ -68,29 +70,7 @@ std::string json_object_schema(std::string_view title, std::span<const JsonField
   w.key("properties").begin_object();
   for (const JsonField& f : fields) {
     w.key(f.name);
-    switch (f.type) {
-      case JsonType::kTime:
-        time_schema(w, f.description);
-        continue;
-      case JsonType::kNumberArray:
-        w.begin_object().field("type", "array");
-        w.key("items").begin_object().field("type", "number").end_object();
-        break;
-      case JsonType::kNumber:
-        w.begin_object().field("type", "number");
-        break;
-      case JsonType::kInteger:
-        w.begin_object().field("type", "integer");
-        break;
-      case JsonType::kBoolean:
-        w.begin_object().field("type", "boolean");
-        break;
-      case JsonType::kString:
-        w.begin_object().field("type", "string");
-        break;
-    }
-    if (!f.description.empty()) w.field("description", f.description);
-    w.end_object();
+    field_schema(w, f);
   }
   w.end_object();
   w.key("required").begin_array();
@@ -99,6 +79,36 @@ std::string json_object_schema(std::string_view title, std::span<const JsonField
   w.end_object();
   return out;
 }
+
+namespace {
+
+void field_schema(JsonWriter& w, const JsonField& f) {
+  switch (f.type) {
+    case JsonType::kTime:
+      time_schema(w, f.description);
+      return;
+    case JsonType::kNumberArray:
+      w.begin_object().field("type", "array");
+      w.key("items").begin_object().field("type", "number").end_object();
+      break;
+    case JsonType::kNumber:
+      w.begin_object().field("type", "number");
+      break;
+    case JsonType::kInteger:
+      w.begin_object().field("type", "integer");
+      break;
+    case JsonType::kBoolean:
+      w.begin_object().field("type", "boolean");
+      break;
+    case JsonType::kString:
+      w.begin_object().field("type", "string");
+      break;
+  }
+  if (!f.description.empty()) w.field("description", f.description);
+  w.end_object();
+}
+
+}  // namespace
 
 void write_time(JsonWriter& w, std::int64_t ns) {
   std::int64_t sec = ns / 1'000'000'000;
@@ -110,8 +120,10 @@ void write_time(JsonWriter& w, std::int64_t ns) {
   w.begin_object().field("sec", sec).field("nsec", nsec).end_object();
 }
 
-const std::string& laser_scan_json_schema() {
-  static const std::string schema = [] {
+namespace {
+
+std::string laser_scan_schema_text(std::span<const JsonField> extra) {
+  {
     std::string out;
     JsonWriter w(out);
     w.begin_object()
@@ -152,17 +164,40 @@ const std::string& laser_scan_json_schema() {
     w.key("items").begin_object().field("type", "number").end_object();
     w.field("description", "Intensity of each beam (empty when the scanner gives none)");
     w.end_object();
+    for (const JsonField& f : extra) {
+      w.key(f.name);
+      field_schema(w, f);
+    }
     w.end_object();
     w.key("required").begin_array();
     for (const char* f :
          {"timestamp", "frame_id", "pose", "start_angle", "end_angle", "ranges", "intensities"}) {
       w.value(f);
     }
+    for (const JsonField& f : extra) w.value(f.name);
     w.end_array();
     w.end_object();
     return out;
-  }();
+  }
+}
+
+}  // namespace
+
+const std::string& laser_scan_json_schema() {
+  static const std::string schema = laser_scan_schema_text({});
   return schema;
+}
+
+std::string laser_scan_json_schema(std::span<const JsonField> extra) {
+  std::set<std::string> names = {"timestamp", "frame_id", "pose",       "start_angle",
+                                 "end_angle", "ranges",   "intensities"};
+  for (const JsonField& f : extra) {
+    if (f.name.empty() || !names.insert(f.name).second) {
+      throw std::invalid_argument("laser_scan_json_schema: extra field name \"" + f.name +
+                                  "\" is empty or repeated");
+    }
+  }
+  return laser_scan_schema_text(extra);
 }
 
 Pose3 planar_pose(double x_m, double y_m, double yaw_rad) {
@@ -176,6 +211,11 @@ Pose3 planar_pose(double x_m, double y_m, double yaw_rad) {
 
 void write_laser_scan(JsonWriter& w, const LaserScanView& scan) {
   w.begin_object();
+  write_laser_scan_fields(w, scan);
+  w.end_object();
+}
+
+void write_laser_scan_fields(JsonWriter& w, const LaserScanView& scan) {
   w.key("timestamp");
   write_time(w, scan.timestamp_ns);
   w.field("frame_id", scan.frame_id);
@@ -201,7 +241,6 @@ void write_laser_scan(JsonWriter& w, const LaserScanView& scan) {
   w.key("intensities").begin_array();
   for (const float i : scan.intensities) w.value(i);
   w.end_array();
-  w.end_object();
 }
 
 }  // namespace craned::record

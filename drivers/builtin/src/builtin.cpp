@@ -1,5 +1,6 @@
 #include "craned/drivers/builtin.hpp"
 
+#include "craned/drivers/replay/replay_drivers.hpp"
 #include "craned/drivers/sim/drive.hpp"
 #include "craned/drivers/sim/encoder.hpp"
 #include "craned/drivers/sim/lidar.hpp"
@@ -38,6 +39,12 @@ void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::Sim
       "sim", sim_factory<sim::SimLidar, RangeScanner>(world, DriverKind::kRangeScanner));
   registry.add_trolley_drive(
       "sim", sim_factory<sim::SimDrive, TrolleyDrive>(world, DriverKind::kTrolleyDrive));
+  // A recording's samples (craned --record) on the sim clock.
+  registry.add_swing_sensor("replay", [] { return std::make_unique<replay::ReplaySwingSensor>(); });
+  registry.add_range_scanner("replay",
+                             [] { return std::make_unique<replay::ReplayRangeScanner>(); });
+  registry.add_trolley_drive("replay",
+                             [] { return std::make_unique<replay::ReplayTrolleyDrive>(); });
 #ifdef CRANED_HAVE_CANOPEN
   registry.add_trolley_drive("canopen_cia402",
                              [loop_period_s] { return canopen::make_cia402_drive(loop_period_s); });

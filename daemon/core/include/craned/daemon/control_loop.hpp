@@ -63,6 +63,7 @@
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/daemon/delay_compensator.hpp"
 #include "craned/daemon/latency_histogram.hpp"
+#include "craned/daemon/loop_tap.hpp"
 #include "craned/daemon/metrics_record.hpp"
 #include "craned/daemon/periodic_schedule.hpp"
 #include "craned/daemon/sample_monitor.hpp"
@@ -109,6 +110,11 @@ class ControlLoop {
   /// thread; a full queue drops it and counts LoopCounters::metrics_dropped
   /// (never blocks, also with set_backpressure). nullptr (the default): none.
   void set_metrics_queue(MetricsQueue* queue) { metrics_ = queue; }
+
+  /// Before start(): every cycle then hands its inputs from other threads,
+  /// its events and its record to `tap` (the recorder, loop_tap.hpp; RT
+  /// calls). nullptr (the default): none.
+  void set_tap(LoopTap* tap) { tap_ = tap; }
 
   /// Allowed time from request_shutdown() to rest before the drive is disabled anyway.
   void set_shutdown_timeout(double seconds) {
@@ -183,6 +189,7 @@ class ControlLoop {
   dds::RtChannels& channels_;
   TelemetryQueue& telemetry_;
   MetricsQueue* metrics_ = nullptr;
+  LoopTap* tap_ = nullptr;
   FreshnessMonitor swing_monitor_;
   FreshnessMonitor drive_monitor_;
   StateEstimator estimator_;
@@ -193,6 +200,7 @@ class ControlLoop {
   LoopCounters counters_;
 
   TimeNs epoch_ns_ = 0;
+  TimeNs cycle_now_ns_ = 0;  // the running cycle's time (for the tap)
   TimeNs shutdown_timeout_ns_ = 15 * drivers::kNsPerSecond;
   TimeNs shutdown_started_ns_ = -1;
   bool startup_goto_pending_ = false;

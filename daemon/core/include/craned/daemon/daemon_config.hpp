@@ -39,6 +39,10 @@
 //   metrics:               optional: enabled, listen ("127.0.0.1:9464"): the
 //                          Prometheus endpoint (craned/metrics/metrics_service.hpp);
 //                          absent: off
+//   record:                optional: enabled, folder, max_file_bytes, max_files,
+//                          max_total_bytes, compression (none | zstd): the MCAP
+//                          recording of every driver sample, drive command, DDS
+//                          command, event and cycle (docs/replay.md); absent: off
 //
 // Threads: start-up only.
 #pragma once
@@ -83,6 +87,8 @@ struct DriverSpec {
   std::optional<drivers::ScannerMount> mount;
   std::string name;  ///< a range scanner's `name:` ("front"); else the kind
   bool is_sim() const { return plugin_path.empty() && type == "sim"; }
+  /// Type replay: the samples of a recording (drivers/replay), on the sim clock.
+  bool is_replay() const { return plugin_path.empty() && type == "replay"; }
 };
 
 /// The most range scanners a crane may list (the loop's buffers are sized for it).
@@ -99,6 +105,20 @@ struct DriversConfig {
       if (d.is_sim()) return true;
     }
     return swing_sensor.is_sim() || trolley_drive.is_sim();
+  }
+  /// Every driver is simulated or replayed (the only drivers for --clock sim).
+  bool all_simulated() const {
+    for (const DriverSpec& d : range_scanners) {
+      if (!d.is_sim() && !d.is_replay()) return false;
+    }
+    return (swing_sensor.is_sim() || swing_sensor.is_replay()) &&
+           (trolley_drive.is_sim() || trolley_drive.is_replay());
+  }
+  bool any_replay() const {
+    for (const DriverSpec& d : range_scanners) {
+      if (d.is_replay()) return true;
+    }
+    return swing_sensor.is_replay() || trolley_drive.is_replay();
   }
   bool all_sim() const {
     for (const DriverSpec& d : range_scanners) {
@@ -158,6 +178,17 @@ struct MetricsConfig {
 /// the value ("'localhost:9464': the host must be an IPv4 address ...").
 std::string parse_listen_address(const std::string& text, std::string& host, int& port);
 
+/// record: the MCAP recording of the service (craned --record FILE writes
+/// one file instead; docs/replay.md). Sizes in bytes; 0: no limit.
+struct RecordConfig {
+  bool enabled = false;
+  std::string folder;                          ///< resolved; must exist at start
+  std::uint64_t max_file_bytes = 64ull << 20;  ///< rotate at this size (>= 1 MiB)
+  std::uint32_t max_files = 100;               ///< the newest kept (0: no limit)
+  std::uint64_t max_total_bytes = 4ull << 30;  ///< bytes kept (0: no limit; else >= max_file_bytes)
+  bool zstd = true;                            ///< compression: zstd (true) | none
+};
+
 struct DaemonConfig {
   std::string file;        ///< the configuration file
   std::string base_dir;    ///< its folder: relative paths are resolved against it
@@ -188,6 +219,8 @@ struct DaemonConfig {
   TravelLimits travel;
   dds::DdsSettings dds;
   MetricsConfig metrics;  ///< metrics: (absent: off)
+  RecordConfig record;    ///< record: (absent: off)
+  std::string text;       ///< the configuration's text as read (the recording attaches it)
 };
 
 /// Reads and validates `file`. Throws config::ConfigError.

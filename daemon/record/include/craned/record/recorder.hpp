@@ -243,6 +243,9 @@ class RecordChannel final : public detail::ChannelBase {
   }
 
   static constexpr std::size_t capacity() { return Capacity; }
+  /// Producer side: no room for a push now (the consumer may make room at
+  /// any moment). Real-time safe.
+  bool full() const noexcept { return queue_.size() >= Capacity; }
 
   bool fill_head() override {
     if (has_head_) return true;

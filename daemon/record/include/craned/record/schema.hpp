@@ -52,6 +52,10 @@ inline constexpr std::string_view kLaserScanSchemaName = "foxglove.LaserScan";
 /// The JSON Schema of foxglove.LaserScan (timestamp, frame_id, pose,
 /// start_angle, end_angle, ranges, intensities), as Foxglove publishes it.
 const std::string& laser_scan_json_schema();
+/// The same with `extra` fields of the writer's own after Foxglove's (all
+/// required; a name of Foxglove's or a repeated one: std::invalid_argument).
+/// Foxglove still recognises it by the schema name and ignores the extras.
+std::string laser_scan_json_schema(std::span<const JsonField> extra);
 
 struct Pose3 {
   double x_m = 0.0, y_m = 0.0, z_m = 0.0;
@@ -75,5 +79,8 @@ struct LaserScanView {
 /// Writes `scan` as a foxglove.LaserScan JSON object. A range with no echo
 /// (NaN) is written "NaN", like every non-finite number.
 void write_laser_scan(JsonWriter& w, const LaserScanView& scan);
+/// Its fields only, into an object the caller opened (and closes after its
+/// own extra fields).
+void write_laser_scan_fields(JsonWriter& w, const LaserScanView& scan);
 
 }  // namespace craned::record
