@@ -113,6 +113,23 @@ bool in_lane(const Obstacle& o, double t_s, double lane_half_width_m, double tim
   return o.present_at(t_s, time_tolerance_s) &&
          std::abs(o.y_at(t_s)) - 0.5 * o.extent_y_m() <= lane_half_width_m;  // not beside
 }
+
+/// The face of the nearest obstacle in the lane in the direction `sign` (+1:
+/// towards +x, the smallest near face of those not wholly behind x_m; -1:
+/// towards -x, the largest far face of those not wholly ahead); NaN if none.
+double nearest_face(const std::vector<Obstacle>& obstacles, double x_m, double t_s,
+                    double lane_half_width_m, double time_tolerance_s, double sign) {
+  double best = std::numeric_limits<double>::quiet_NaN();
+  for (const Obstacle& o : obstacles) {
+    const bool counts =
+        sign > 0.0 ? WorldLayout::in_lane_ahead(o, x_m, t_s, lane_half_width_m, time_tolerance_s)
+                   : WorldLayout::in_lane_behind(o, x_m, t_s, lane_half_width_m, time_tolerance_s);
+    if (!counts) continue;
+    const double face = sign > 0.0 ? o.x_near_at(t_s) : o.x_far_at(t_s);
+    if (std::isnan(best) || sign * face < sign * best) best = face;
+  }
+  return best;
+}
 }  // namespace
 
 bool WorldLayout::in_lane_ahead(const Obstacle& o, double x_m, double t_s, double lane_half_width_m,
@@ -121,32 +138,20 @@ bool WorldLayout::in_lane_ahead(const Obstacle& o, double x_m, double t_s, doubl
          o.x_far_at(t_s) > x_m;  // not wholly behind
 }
 
-double WorldLayout::nearest_face_ahead(double x_m, double t_s, double lane_half_width_m,
-                                       double time_tolerance_s) const {
-  double best = std::numeric_limits<double>::quiet_NaN();
-  for (const Obstacle& o : obstacles) {
-    if (!in_lane_ahead(o, x_m, t_s, lane_half_width_m, time_tolerance_s)) continue;
-    const double face = o.x_near_at(t_s);
-    if (std::isnan(best) || face < best) best = face;
-  }
-  return best;
-}
-
 bool WorldLayout::in_lane_behind(const Obstacle& o, double x_m, double t_s,
                                  double lane_half_width_m, double time_tolerance_s) {
   return in_lane(o, t_s, lane_half_width_m, time_tolerance_s) &&
          o.x_near_at(t_s) < x_m;  // not wholly ahead
 }
 
+double WorldLayout::nearest_face_ahead(double x_m, double t_s, double lane_half_width_m,
+                                       double time_tolerance_s) const {
+  return nearest_face(obstacles, x_m, t_s, lane_half_width_m, time_tolerance_s, +1.0);
+}
+
 double WorldLayout::nearest_face_behind(double x_m, double t_s, double lane_half_width_m,
                                         double time_tolerance_s) const {
-  double best = std::numeric_limits<double>::quiet_NaN();
-  for (const Obstacle& o : obstacles) {
-    if (!in_lane_behind(o, x_m, t_s, lane_half_width_m, time_tolerance_s)) continue;
-    const double face = o.x_far_at(t_s);
-    if (std::isnan(best) || face > best) best = face;
-  }
-  return best;
+  return nearest_face(obstacles, x_m, t_s, lane_half_width_m, time_tolerance_s, -1.0);
 }
 
 WorldLayout read_world_layout(config::MapReader& r) {

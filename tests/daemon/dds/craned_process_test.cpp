@@ -36,7 +36,9 @@ Result run(const std::string& command) {
 }
 
 using craned::dds::testing::eventually;
+using craned::dds::testing::make_test_pki;
 using craned::dds::testing::read_file;
+using craned::dds::testing::security_yaml;
 
 // A folder with config/craned.yaml on `domain` (plus `extra_dds` lines in
 // its dds: section) and the files it names.
@@ -114,18 +116,9 @@ TEST(CranedProcess, ASecondCranedWithTheSameCraneIdRefusesToStartAndTheFirstRepo
 TEST(CranedProcess, WithDdsSecurityOnlyItsCertificatesReachIt) {
   char tmpl[] = "/tmp/craned-proc-pki-XXXXXX";
   const std::string pki = mkdtemp(tmpl);
-  const std::string tool = kSrc + "/tools/craned-pki ";
-  ASSERT_EQ(run(tool + "init " + pki).exit_code, 0);
-  ASSERT_EQ(run(tool + "daemon " + pki + " crane-1").exit_code, 0);
-  ASSERT_EQ(run(tool + "operator " + pki + " alice crane-1").exit_code, 0);
-  ASSERT_EQ(run(tool + "monitor " + pki + " watcher").exit_code, 0);
-  const std::string id = pki + "/craned.crane-1/";
-  const std::string dir = make_config(
-      "craned.yaml", 114,
-      "  security:\n    identity_ca: " + id + "identity_ca.pem\n    permissions_ca: " + id +
-          "permissions_ca.pem\n    governance: " + id + "governance.p7s\n    certificate: " + id +
-          "cert.pem\n    private_key: " + id + "key.pem\n    permissions: " + id +
-          "permissions.p7s\n    crl: " + id + "crl.pem\n");
+  const std::string id = make_test_pki(kSrc + "/tools/craned-pki", pki);
+  ASSERT_FALSE(id.empty()) << "craned-pki failed";
+  const std::string dir = make_config("craned.yaml", 114, security_yaml(id));
   const std::string log = dir + "/craned.log";
   const int pid = start_craned(dir + "/craned.yaml", log, "--clock real --duration 60");
   ASSERT_GT(pid, 0);

@@ -58,6 +58,29 @@ bool eventually(Pred pred, std::chrono::milliseconds limit) {
   return pred();
 }
 
+/// Makes a PKI in `pki` with `pki_tool` (tools/craned-pki): the CAs, the
+/// daemon identity crane-1, the operator alice (for crane-1) and the monitor
+/// watcher. Returns the daemon's identity folder (with a trailing '/'), or ""
+/// when a step fails.
+inline std::string make_test_pki(const std::string& pki_tool, const std::string& pki) {
+  const std::string tool = pki_tool + " ";
+  for (const std::string& step :
+       {"init " + pki, "daemon " + pki + " crane-1", "operator " + pki + " alice crane-1",
+        "monitor " + pki + " watcher"}) {
+    if (run(tool + step).exit_code != 0) return "";
+  }
+  return pki + "/craned.crane-1/";
+}
+
+/// The `security:` lines of a `dds:` section (indented two spaces) naming the
+/// files of the identity folder `id` that make_test_pki() made.
+inline std::string security_yaml(const std::string& id) {
+  return "  security:\n    identity_ca: " + id + "identity_ca.pem\n    permissions_ca: " + id +
+         "permissions_ca.pem\n    governance: " + id + "governance.p7s\n    certificate: " + id +
+         "cert.pem\n    private_key: " + id + "key.pem\n    permissions: " + id +
+         "permissions.p7s\n    crl: " + id + "crl.pem\n";
+}
+
 /// A DdsBridge (and its EventHub) plus a stand-in for the real-time loop:
 /// a state every 20 ms at x = 1.5 m; every command it takes is remembered
 /// and answered with the loop's verdict (CycleCommands): applied, except

@@ -51,7 +51,9 @@ Result run(const std::string& command) {
 }
 
 using craned::dds::testing::eventually;
+using craned::dds::testing::make_test_pki;
 using craned::dds::testing::read_file;
+using craned::dds::testing::security_yaml;
 
 void replace_once(std::string& text, const std::string& from, const std::string& to) {
   const std::size_t at = text.find(from);
@@ -71,12 +73,8 @@ TEST(StopMarginsOverDds, AnOperatorsResetClearsTheHistoryAndTheMarginsInEffectAM
   char tmpl[] = "/tmp/craned-stopdds-XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   const std::string pki = dir + "/pki";
-  const std::string tool = kSrc + "/tools/craned-pki ";
-  ASSERT_EQ(run(tool + "init " + pki).exit_code, 0);
-  ASSERT_EQ(run(tool + "daemon " + pki + " crane-1").exit_code, 0);
-  ASSERT_EQ(run(tool + "operator " + pki + " alice crane-1").exit_code, 0);
-  ASSERT_EQ(run(tool + "monitor " + pki + " watcher").exit_code, 0);
-  const std::string id = pki + "/craned.crane-1/";
+  const std::string id = make_test_pki(kSrc + "/tools/craned-pki", pki);
+  ASSERT_FALSE(id.empty()) << "craned-pki failed";
   for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(kSrc + "/config/" + f, dir + "/" + f);
   }
@@ -88,12 +86,7 @@ TEST(StopMarginsOverDds, AnOperatorsResetClearsTheHistoryAndTheMarginsInEffectAM
   std::ofstream(dir + "/demo.yaml") << yaml;
   // The crane under test: armed, no GOTO (at rest), DDS Security.
   replace_once(yaml, "  goto_m: 1.8\n", "");
-  replace_once(
-      yaml, "  crane_id: crane-1\n",
-      "  crane_id: crane-1\n  security:\n    identity_ca: " + id +
-          "identity_ca.pem\n    permissions_ca: " + id + "permissions_ca.pem\n    governance: " +
-          id + "governance.p7s\n    certificate: " + id + "cert.pem\n    private_key: " + id +
-          "key.pem\n    permissions: " + id + "permissions.p7s\n    crl: " + id + "crl.pem\n");
+  replace_once(yaml, "  crane_id: crane-1\n", "  crane_id: crane-1\n" + security_yaml(id));
   std::ofstream(dir + "/craned.yaml") << yaml;
   const std::string history = dir + "/state/stop-history.json";
 
