@@ -99,10 +99,10 @@ TEST(CranedRecord, ASimulatedRunIsRecordedCompletely) {
     ++count[m.channel->topic];
     ++total;
     if (m.channel->topic == rc::kLoopTopic) {
-      loop_marks.push_back(nlohmann::json::parse(std::string(
-                                                     reinterpret_cast<const char*>(m.data.data()),
-                                                     m.data.size()))
-                               .at("kind"));
+      loop_marks.push_back(
+          nlohmann::json::parse(
+              std::string(reinterpret_cast<const char*>(m.data.data()), m.data.size()))
+              .at("kind"));
     }
   });
   EXPECT_EQ(count[rc::kCycleTopic], cycles) << "one cycle record per cycle of the run";

@@ -54,17 +54,14 @@ TEST(RecordConfig, AbsentIsOffAndAValidSectionIsRead) {
 
 TEST(RecordConfig, BadSectionsNameTheFieldAndTheValue) {
   EXPECT_THAT(record_error([](YAML::Node& r) { r["rotate"] = 1; }), HasSubstr("record.rotate"));
-  EXPECT_THAT(record_error([](YAML::Node& r) { r.remove("folder"); }),
-              HasSubstr("record.folder"));
-  EXPECT_THAT(record_error([](YAML::Node& r) { r["folder"] = ""; }),
-              HasSubstr("record.folder"));
+  EXPECT_THAT(record_error([](YAML::Node& r) { r.remove("folder"); }), HasSubstr("record.folder"));
+  EXPECT_THAT(record_error([](YAML::Node& r) { r["folder"] = ""; }), HasSubstr("record.folder"));
   EXPECT_THAT(record_error([](YAML::Node& r) { r["max_file_bytes"] = 1000; }),
               HasSubstr("record.max_file_bytes"));
   EXPECT_THAT(record_error([](YAML::Node& r) { r["max_file_bytes"] = 1000; }), HasSubstr("1000"));
   EXPECT_THAT(record_error([](YAML::Node& r) { r["max_files"] = -1; }),
               HasSubstr("record.max_files"));
-  EXPECT_THAT(record_error([](YAML::Node& r) { r["compression"] = "lz4"; }),
-              HasSubstr("lz4"));
+  EXPECT_THAT(record_error([](YAML::Node& r) { r["compression"] = "lz4"; }), HasSubstr("lz4"));
   EXPECT_THAT(record_error([](YAML::Node& r) { r["compression"] = "lz4"; }),
               HasSubstr("record.compression"));
   EXPECT_THAT(record_error([](YAML::Node& r) {

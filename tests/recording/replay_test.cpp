@@ -6,6 +6,8 @@
 // loop faults. And crane-replay's rerun (recording::replay) on a recording:
 // identical with the recorded configuration, different (naming the first
 // divergent cycle) with another margin.
+#include "craned/recording/replay.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -17,7 +19,6 @@
 #include "../daemon/core/loop_rig.hpp"
 #include "craned/drivers/replay/replay_drivers.hpp"
 #include "craned/recording/daemon_recorder.hpp"
-#include "craned/recording/replay.hpp"
 
 namespace craned::daemon::testing {
 namespace {
@@ -49,8 +50,7 @@ struct Recorded {
 
 /// The rig's configuration with every driver replaced by a replay driver of
 /// `file` (and `scanner` named for each range scanner, its own name by default).
-std::string replay_config(LoopRig& rig, const std::string& file,
-                          const std::string& scanner = {}) {
+std::string replay_config(LoopRig& rig, const std::string& file, const std::string& scanner = {}) {
   YAML::Node root = YAML::LoadFile(rig.config().file);
   root.remove("world");
   YAML::Node d = root["drivers"];

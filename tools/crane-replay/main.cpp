@@ -26,8 +26,7 @@ using craned::recording::ReplayResult;
 
 void print_text(const ReplayResult& r) {
   std::printf("%s (%s configuration): %llu cycles recorded, %llu replayed in %.2f s\n",
-              r.file.c_str(), r.config.c_str(),
-              static_cast<unsigned long long>(r.cycles_recorded),
+              r.file.c_str(), r.config.c_str(), static_cast<unsigned long long>(r.cycles_recorded),
               static_cast<unsigned long long>(r.cycles_replayed), r.wall_s);
   if (r.identical) {
     std::printf("identical: every cycle's record and every drive command bit for bit\n");

@@ -385,7 +385,9 @@ DaemonRecorder::DaemonRecorder(const daemon::DaemonConfig& config, const Recordi
        [](const drivers::SwingSample& s, JsonWriter& w) { rp::write_json(s, w); }});
   for (const daemon::DriverSpec& d : config.drivers.range_scanners) {
     c.scans.push_back(&recorder_->add_channel<rp::ScanSample, 32>(
-        {rp::scan_topic(d.name), std::string(record::kLaserScanSchemaName), rp::scan_json_schema(),
+        {rp::scan_topic(d.name),
+         std::string(record::kLaserScanSchemaName),
+         rp::scan_json_schema(),
          [](const rp::ScanSample& s, JsonWriter& w) { rp::write_json(s, w); },
          {{"scanner", d.name}}}));
   }
@@ -461,14 +463,14 @@ void DaemonRecorder::wrap(daemon::DaemonSystem& system) {
       std::make_unique<RecordingSwingSensor>(std::move(system.swing_sensor), *c.swing, wait));
   for (std::size_t i = 0; i < system.range_scanners.size() && i < c.scans.size(); ++i) {
     const auto& spec = config_.drivers.range_scanners[i];
-    system.range_scanners[i] = drivers::adopt_driver<drivers::RangeScanner>(
-        std::make_unique<RecordingRangeScanner>(std::move(system.range_scanners[i]), *c.scans[i],
-                                                spec.mount.value_or(drivers::ScannerMount{}),
-                                                wait));
+    system.range_scanners[i] =
+        drivers::adopt_driver<drivers::RangeScanner>(std::make_unique<RecordingRangeScanner>(
+            std::move(system.range_scanners[i]), *c.scans[i],
+            spec.mount.value_or(drivers::ScannerMount{}), wait));
   }
-  system.trolley_drive = drivers::adopt_driver<drivers::TrolleyDrive>(
-      std::make_unique<RecordingTrolleyDrive>(std::move(system.trolley_drive), *c.feedback,
-                                              *c.drive_commands, wait));
+  system.trolley_drive =
+      drivers::adopt_driver<drivers::TrolleyDrive>(std::make_unique<RecordingTrolleyDrive>(
+          std::move(system.trolley_drive), *c.feedback, *c.drive_commands, wait));
 }
 
 void DaemonRecorder::start() {

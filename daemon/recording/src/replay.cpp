@@ -139,10 +139,9 @@ double number(const nlohmann::json& j, const char* key) {
 }  // namespace
 
 bool replay_ignores_field(const std::string& name) {
-  static const char* const kIgnored[] = {"latency_us",     "exec_us",      "solve_us",
-                                         "command_us",     "has_truth",    "world_t_s",
-                                         "true_x_m",       "true_v_mps",   "true_theta_rad",
-                                         "true_theta_dot_radps"};
+  static const char* const kIgnored[] = {
+      "latency_us", "exec_us",  "solve_us",   "command_us",     "has_truth",
+      "world_t_s",  "true_x_m", "true_v_mps", "true_theta_rad", "true_theta_dot_radps"};
   for (const char* k : kIgnored) {
     if (name == k) return true;
   }
@@ -187,8 +186,8 @@ ReplayResult replay(const std::string& file, const std::string& config_file) {
   } catch (const record::mcap::McapError& e) {
     throw ReplayInputError(file + ": not a complete MCAP recording (" + e.what() + ")");
   } catch (const nlohmann::json::exception& e) {
-    throw ReplayInputError(file + ": a /craned/loop message is not what craned writes: " +
-                           e.what());
+    throw ReplayInputError(file +
+                           ": a /craned/loop message is not what craned writes: " + e.what());
   }
   if (cycles.empty()) {
     throw ReplayInputError(file + ": no cycle records (" + kCycleTopic +

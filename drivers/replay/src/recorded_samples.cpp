@@ -119,7 +119,8 @@ std::int64_t json_i64(const nlohmann::json& j, const char* key) {
   const nlohmann::json& v = member(j, key);
   if (!v.is_number_integer()) bad(key, "not an integer: " + v.dump());
   if (v.is_number_unsigned() &&
-      v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
+      v.get<std::uint64_t>() >
+          static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
     bad(key, "beyond 63 bits: " + v.dump());
   }
   return v.get<std::int64_t>();
@@ -134,7 +135,8 @@ bool json_bool(const nlohmann::json& j, const char* key) {
 const std::string& swing_json_schema() {
   static const std::string s = record::json_object_schema(
       kSwingSchemaName,
-      with_header({{"theta_rad", JsonType::kNumber, "swing angle, positive with the payload ahead"}}),
+      with_header(
+          {{"theta_rad", JsonType::kNumber, "swing angle, positive with the payload ahead"}}),
       "One sample of the swing-angle sensor as the driver delivered it (drivers::SwingSample)");
   return s;
 }

@@ -80,7 +80,7 @@ std::string read_file_parameter(config::MapReader& r, const DriverParameters& pa
 }  // namespace
 
 std::vector<std::pair<TimeNs, std::string>> read_topic(const std::string& file,
-                                                      std::string_view topic) {
+                                                       std::string_view topic) {
   std::vector<std::pair<TimeNs, std::string>> out;
   each_message(file, [&](const record::mcap::MessageView& m) {
     if (m.channel == nullptr || m.channel->topic != topic) return;

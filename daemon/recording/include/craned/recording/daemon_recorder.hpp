@@ -66,8 +66,8 @@ inline constexpr const char* kModelAttachment = "safe-distance.yaml";
 
 /// What the recording is told besides the configuration.
 struct RecordingSetup {
-  std::string file;         ///< craned --record FILE (one file); empty: config.record
-  std::string clock;        ///< "real" | "sim" (metadata)
+  std::string file;           ///< craned --record FILE (one file); empty: config.record
+  std::string clock;          ///< "real" | "sim" (metadata)
   bool backpressure = false;  ///< simulated time: wait for room instead of dropping
 };
 

@@ -10,7 +10,8 @@
 //                                         (+ craned's fields)    the scanner named <name>
 //   /craned/trolley_drive/feedback        craned.DriveFeedback   every read() of the drive
 //   /craned/trolley_drive/command         craned.DriveCommand    every call the loop made on the
-//                                                                drive (lifecycle, enable, force...)
+//                                                                drive (lifecycle, enable,
+//                                                                force...)
 //
 // Each message's log time is the loop clock's ns when the driver delivered
 // it (the read) or was called; the sample's own header.stamp_ns (when it
@@ -20,9 +21,8 @@
 // Threads: any (the recorder thread writes, start-up code reads).
 #pragma once
 
-#include <nlohmann/json_fwd.hpp>
-
 #include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <string_view>
 

@@ -55,7 +55,7 @@ std::string resolve_file(const std::string& source, const std::string& file);
 /// text). Throws std::runtime_error naming the file (and the record) when it
 /// cannot be read.
 std::vector<std::pair<TimeNs, std::string>> read_topic(const std::string& file,
-                                                      std::string_view topic);
+                                                       std::string_view topic);
 /// The scanner names of the recording's scan topics, sorted.
 std::vector<std::string> recorded_scanners(const std::string& file);
 
