@@ -28,7 +28,11 @@ if(CRANED_WERROR)
   add_compile_options(-Werror)
 endif()
 if(CRANED_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # The instrumentation makes GCC 12's -Wmaybe-uninitialized report false
+  # positives inside libstdc++ (std::regex at -O1); the Release build keeps
+  # the warning, as an error under CRANED_WERROR.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+                      -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
