@@ -24,6 +24,17 @@ crane:
   theta_max_rad: 0.02     # swing limit
   force_max_n: 10.0       # |F| limit
   v_max_mps: 0.3          # trolley speed limit
+  # The travel drive (docs/drivers.md "Force or speed mode"): force = the
+  # controllers command a force (CiA 402 CST, the paper's lab crane); velocity
+  # = they command a speed setpoint to the drive's speed loop (CSV, a
+  # frequency inverter in speed control). The speed-loop values act in
+  # velocity mode only (and in force mode they are not in the fingerprint);
+  # measure them at commissioning.
+  drive:
+    mode: force
+    speed_lag_s: 0.05        # time constant of the closed speed loop (63 % of a setpoint step)
+    accel_limit_mps2: 0.4    # the drive's ramp; M a + m g theta_max must stay <= force_max_n
+    jerk_limit_mps3: 100.0   # the ramp's rounding (>= 10 accel_limit / period_s)
 
 # BrakingMpc ("optimal"): stops the payload as short as the force and swing
 # limits allow (docs/control.md). The QP minimises the predicted payload reach

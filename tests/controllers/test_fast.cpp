@@ -166,11 +166,17 @@ TEST(FastPositioning, ANewTargetWhileMovingIsFollowed) {
 TEST(FastPositioning, ConfigurationIsStrictAndTheHorizonChecked) {
   const std::string base = std::string(CRANED_SOURCE_DIR) + "/config/crane.yaml";
   const auto read = [&](const std::string& from, const std::string& to,
-                        const std::string& from2 = "", const std::string& to2 = "") {
+                        const std::string& from2 = "", const std::string& to2 = "",
+                        bool derive_braking_horizon = false) {
     std::ifstream in(base);
     std::ostringstream buffer;
     buffer << in.rdbuf();
     std::string text = buffer.str();
+    if (derive_braking_horizon) {
+      // BrakingMpc's explicit 4 s horizon is refused for a long rope: derive it.
+      const std::size_t b = text.find("  block_lengths:");
+      text.erase(b, text.find('\n', b) - b + 1);
+    }
     const std::size_t at = text.find(from);
     if (at == std::string::npos) return std::string("pattern not found: ") + from;
     text.replace(at, from.size(), to);
@@ -199,7 +205,7 @@ TEST(FastPositioning, ConfigurationIsStrictAndTheHorizonChecked) {
   // A horizon the QP cannot hold for this crane is refused, naming the key:
   // 10 swing periods of a 10 m rope (57 s) at T = 0.05 s.
   EXPECT_THAT(read("  horizon_swing_periods: 1.5", "  horizon_swing_periods: 10",
-                   "  rope_length_m: 1.6 ", "  rope_length_m: 10.0 "),
+                   "  rope_length_m: 1.6 ", "  rope_length_m: 10.0 ", true),
               HasSubstr("horizon_swing_periods: gives a horizon of"));
   EXPECT_EQ(read("  horizon_swing_periods: 1.5", "  horizon_swing_periods: 2.0"), "accepted");
 }

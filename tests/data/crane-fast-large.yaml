@@ -18,9 +18,9 @@ crane:
 # (soft, exact penalty), |F| <= F_max, no reversing and rest at the end of
 # the horizon.
 braking_mpc:
-  # Input blocking: move j is held for block_lengths[j] periods; their sum is
-  # the horizon (80 periods = 4 s).
-  block_lengths: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 4, 4, 4, 4, 4, 8, 8, 8, 8, 8]
+  # No block_lengths: the horizon and its blocking are derived from the crane
+  # (1.25 x (one swing period + the stopping time)); the lab crane's 4 s is
+  # refused for this one.
   swing_margin_rad: 0.0003      # sampled swing bound = theta_max - margin
   swing_penalty_per_rad: 1.0e7  # exact-penalty weight on the swing slack
   reach_weight_per_m: 1.0e4     # linear cost on the predicted payload reach

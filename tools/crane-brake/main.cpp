@@ -1,11 +1,22 @@
 // crane-brake: simulates one braking on the nonlinear plant with the chosen
-// braking controller and prints one JSON object with the braking figures.
+// braking controller and prints one JSON object with the braking figures:
+//   {"controller", "v0", "theta0", "thetadot0", "trolley_distance_m",
+//    "payload_reach_m", "stop_time_s", "max_swing_rad", "residual_swing_rad",
+//    "max_force_n", "solve_us_p50", "solve_us_p99", "max_speed_mps"}
 //
 //   crane-brake --config config/crane.yaml --v0 0.2 [--theta0 R] [--thetadot0 R]
-//               [--controller optimal|paper|ua] [--csv FILE]
+//               [--controller optimal|paper|ua] [--drive force|velocity]
+//               [--rope-length L] [--speed-bound initial|vmax] [--csv FILE]
 //
 // The braking decision is at t = 0 with the trolley at x = 0; 20 s are
-// simulated, the force held per period T (craned::simulate_braking).
+// simulated, the command (force, or the drive's speed setpoint with
+// --drive velocity) held per period T (craned::simulate_braking).
+// max_speed_mps is the largest |v| after the decision, max_force_n the
+// largest force on the trolley (in velocity mode: what the drive applied).
+// --drive and --rope-length override crane.drive.mode and
+// crane.rope_length_m, --speed-bound braking_mpc.speed_bound.
+// --csv writes t,x,v,theta,theta_dot,force per period (force: the force on
+// the trolley), and in velocity mode a last column speed_setpoint.
 // Exit status: 0 on success, 2 for bad arguments or configuration.
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -15,6 +26,7 @@
 #include <string>
 
 #include "craned/controllers/braking_sim.hpp"
+#include "craned/controllers/controllers_config.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/model/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
@@ -42,11 +54,16 @@ int main(int argc, char** argv) {
   std::string config_file;
   std::string controller_kind = "optimal";
   std::string csv_file;
+  std::string speed_bound;
   craned::tools::InitialStateFlags flags;
+  craned::tools::CraneOverrideFlags overrides;
   app.add_option("--config", config_file, "YAML configuration (crane: and the controller sections)")
       ->required();
   flags.add_to(app);
   app.add_option("--controller", controller_kind, "braking controller: optimal, paper or ua");
+  overrides.add_to(app);
+  app.add_option("--speed-bound", speed_bound,
+                 "optimal: initial (|v| never above |v0|) or vmax, overriding braking_mpc.speed_bound");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
   try {
     app.parse(argc, argv);
@@ -59,6 +76,9 @@ int main(int argc, char** argv) {
   }
   flags.require_finite("crane-brake");
   const double v0 = flags.v0, theta0 = flags.theta0, thetadot0 = flags.thetadot0;
+  if (app.count("--speed-bound") > 0 && speed_bound != "initial" && speed_bound != "vmax") {
+    usage_error("--speed-bound: must be initial or vmax, got '" + speed_bound + "'");
+  }
 
   craned::CraneParams crane;
   std::shared_ptr<const craned::ControllersConfig> config;
@@ -66,9 +86,17 @@ int main(int argc, char** argv) {
     auto root = craned::config::MapReader::from_file(config_file);
     auto section = root.map("crane");
     crane = craned::read_crane_params(section);
+    overrides.apply("crane-brake", app, crane);
     config = craned::read_controllers_config(root, crane);
   } catch (const craned::config::ConfigError& e) {
     usage_error(std::string("--config ") + config_file + ": " + e.what());
+  }
+  if (!speed_bound.empty()) {
+    auto changed = std::make_shared<craned::ControllersConfig>(*config);
+    changed->braking_mpc.speed_bound = speed_bound == "initial"
+                                           ? craned::BrakingMpcConfig::SpeedBound::kInitial
+                                           : craned::BrakingMpcConfig::SpeedBound::kVmax;
+    config = changed;
   }
 
   if (std::abs(v0) > crane.v_max_mps) {
@@ -101,11 +129,15 @@ int main(int argc, char** argv) {
   if (!csv_file.empty()) {
     std::FILE* f = std::fopen(csv_file.c_str(), "w");
     if (f == nullptr) usage_error("--csv: cannot write '" + csv_file + "'");
-    std::fprintf(f, "t,x,v,theta,theta_dot,force\n");
+    const bool speed = crane.velocity_mode();
+    std::fprintf(f, speed ? "t,x,v,theta,theta_dot,force,speed_setpoint\n"
+                          : "t,x,v,theta,theta_dot,force\n");
     for (const craned::BrakingSample& s : r.trajectory) {
-      std::fprintf(f, "%.4f,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.t_s, s.state[craned::kX],
+      std::fprintf(f, "%.4f,%.9g,%.9g,%.9g,%.9g,%.9g", s.t_s, s.state[craned::kX],
                    s.state[craned::kV], s.state[craned::kTheta], s.state[craned::kThetaDot],
                    s.force_n);
+      if (speed) std::fprintf(f, ",%.9g", s.command);
+      std::fprintf(f, "\n");
     }
     std::fclose(f);
   }
@@ -114,10 +146,10 @@ int main(int argc, char** argv) {
       "{\"controller\": \"%s\", \"v0\": %s, \"theta0\": %s, \"thetadot0\": %s, "
       "\"trolley_distance_m\": %.6f, \"payload_reach_m\": %.6f, \"stop_time_s\": %s, "
       "\"max_swing_rad\": %.6f, \"residual_swing_rad\": %.6f, \"max_force_n\": %.4f, "
-      "\"solve_us_p50\": %.2f, \"solve_us_p99\": %.2f}\n",
+      "\"solve_us_p50\": %.2f, \"solve_us_p99\": %.2f, \"max_speed_mps\": %.6f}\n",
       controller_kind.c_str(), number_text(v0).c_str(), number_text(theta0).c_str(),
       number_text(thetadot0).c_str(), r.trolley_distance_m, r.payload_reach_m,
       r.stopped ? number_text(r.stop_time_s).c_str() : "null", r.max_swing_rad,
-      r.residual_swing_rad, r.max_force_n, r.solve_us_p50, r.solve_us_p99);
+      r.residual_swing_rad, r.max_force_n, r.solve_us_p50, r.solve_us_p99, r.max_speed_mps);
   return 0;
 }

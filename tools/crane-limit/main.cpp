@@ -5,7 +5,15 @@
 // payload reach without reversing, ending at rest. Prints one JSON object:
 //   {"v0", "theta0", "thetadot0", "limit_payload_reach_m"}
 //   crane-limit --config config/crane.yaml --v0 0.2 [--theta0 R] [--thetadot0 R]
-//               [--horizon-steps N]
+//               [--horizon-steps N] [--speed-bound none|vmax|initial]
+// --speed-bound: no cap on the speed (default: the LP of paper-notes.md),
+// |v| <= max(v_max, |v0|), or |v| <= |v0| (the stop a drive's SS1 / SBR
+// monitoring accepts; BrakingMpc's speed_bound: initial). --horizon-steps
+// defaults to craned::default_limit_horizon_steps (120 for the paper's crane).
+//
+// Both take --drive force|velocity (velocity: the input is the speed
+// setpoint of crane.drive's speed loop, bounded by its acceleration limit
+// instead of the force limit) and --rope-length L, overriding the config.
 //
 // Positioning (craned::compute_move_limit, issue 17): the minimum time to
 // move by D m (signed) and be at rest there, from rest or from the state
@@ -38,11 +46,16 @@ int main(int argc, char** argv) {
       "The physical limit of braking (shortest payload reach) from one state; prints JSON."};
   std::string config_file;
   craned::tools::InitialStateFlags initial;
-  int horizon = craned::BrakingLimitOptions{}.horizon_steps;
+  int horizon = 0;
   double move_m = 0.0;
+  std::string speed_bound = "none";
+  craned::tools::CraneOverrideFlags overrides;
   app.add_option("--config", config_file, "YAML configuration with the crane: section")->required();
   initial.add_to(app, false);
-  app.add_option("--horizon-steps", horizon, "periods until rest is required (braking)");
+  app.add_option("--horizon-steps", horizon,
+                 "periods until rest is required (braking; default: follows the crane)");
+  app.add_option("--speed-bound", speed_bound, "braking: none, vmax or initial");
+  overrides.add_to(app);
   app.add_option("--move", move_m, "minimum rest-to-rest time over this distance, m (signed)");
   try {
     app.parse(argc, argv);
@@ -54,12 +67,18 @@ int main(int argc, char** argv) {
   if (move && app.count("--horizon-steps") > 0) {
     usage_error("--horizon-steps: applies to the braking limit only, not to --move");
   }
+  if (move && app.count("--speed-bound") > 0) {
+    usage_error("--speed-bound: applies to the braking limit only, not to --move");
+  }
+  if (speed_bound != "none" && speed_bound != "vmax" && speed_bound != "initial") {
+    usage_error("--speed-bound: must be none, vmax or initial, got '" + speed_bound + "'");
+  }
   if (move && !std::isfinite(move_m)) {
     usage_error("--move: must be a finite distance in m, got " + number_text(move_m));
   }
   initial.require_finite("crane-limit");
   const double v0 = initial.v0, theta0 = initial.theta0, thetadot0 = initial.thetadot0;
-  if (horizon < 2 || horizon > 2000) {
+  if (app.count("--horizon-steps") > 0 && (horizon < 2 || horizon > 2000)) {
     usage_error("--horizon-steps: must be in [2, 2000], got " + std::to_string(horizon));
   }
   craned::CraneParams crane;
@@ -68,6 +87,7 @@ int main(int argc, char** argv) {
   } catch (const craned::config::ConfigError& e) {
     usage_error(std::string("--config ") + config_file + ": " + e.what());
   }
+  overrides.apply("crane-limit", app, crane);
   if (std::abs(v0) > crane.v_max_mps) {
     usage_error("--v0: |v0| must be <= v_max = " + number_text(crane.v_max_mps) + " m/s, got " +
                 number_text(v0));
@@ -90,6 +110,10 @@ int main(int argc, char** argv) {
   }
   craned::BrakingLimitOptions options;
   options.horizon_steps = horizon;
+  using SB = craned::BrakingLimitOptions::SpeedBound;
+  options.speed_bound = speed_bound == "initial" ? SB::kInitial
+                        : speed_bound == "vmax"  ? SB::kVmax
+                                                 : SB::kNone;
   const craned::BrakingLimit limit =
       craned::compute_braking_limit(crane, craned::make_state(0.0, v0, theta0, thetadot0), options);
   if (!limit.ok) {

@@ -6,6 +6,7 @@
 //
 //   crane-move --config config/crane.yaml --distance D [--controller fast|mpc|ua]
 //              [--v0 V] [--theta0 R] [--thetadot0 R] [--max-duration S] [--csv FILE]
+//              [--drive force|velocity] [--rope-length L]
 //
 // The GOTO is at t = 0 with the trolley at x = 0, at rest or in the given
 // state (a new GOTO while moving and swinging); D is signed. Arrival: within
@@ -15,6 +16,8 @@
 // the largest |theta| over the 5 s after arrival, overshoot_m the largest
 // trolley position past the target in the move direction, solve_us_p99 the
 // 99th percentile of the wall-clock time of step() over the run.
+// --drive and --rope-length override crane.drive.mode and crane.rope_length_m
+// (velocity: the controllers command the drive's speed loop).
 // Exit status: 0 on success, 2 for bad arguments or configuration.
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -54,12 +57,14 @@ int main(int argc, char** argv) {
   double distance_m = 0.0;
   double max_duration_s = 0.0;
   craned::tools::InitialStateFlags flags;
+  craned::tools::CraneOverrideFlags overrides;
   app.add_option("--config", config_file, "YAML configuration (crane: and the controller sections)")
       ->required();
   app.add_option("--distance", distance_m, "move by this distance, m (signed)")->required();
   app.add_option("--controller", controller_kind, "nominal controller: fast, mpc or ua");
   flags.add_to(app, false);
   app.add_option("--max-duration", max_duration_s, "longest simulated time, s");
+  overrides.add_to(app);
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
   try {
     app.parse(argc, argv);
@@ -87,6 +92,7 @@ int main(int argc, char** argv) {
     auto root = craned::config::MapReader::from_file(config_file);
     auto section = root.map("crane");
     crane = craned::read_crane_params(section);
+    overrides.apply("crane-move", app, crane);
     config = craned::read_controllers_config(root, crane);
   } catch (const craned::config::ConfigError& e) {
     usage_error(std::string("--config ") + config_file + ": " + e.what());
@@ -121,11 +127,15 @@ int main(int argc, char** argv) {
   if (!csv_file.empty()) {
     std::FILE* f = std::fopen(csv_file.c_str(), "w");
     if (f == nullptr) usage_error("--csv: cannot write '" + csv_file + "'");
-    std::fprintf(f, "t,x,v,theta,theta_dot,force\n");
+    const bool speed = crane.velocity_mode();
+    std::fprintf(f, speed ? "t,x,v,theta,theta_dot,force,speed_setpoint\n"
+                          : "t,x,v,theta,theta_dot,force\n");
     for (const craned::BrakingSample& s : r.trajectory) {
-      std::fprintf(f, "%.4f,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.t_s, s.state[craned::kX],
+      std::fprintf(f, "%.4f,%.9g,%.9g,%.9g,%.9g,%.9g", s.t_s, s.state[craned::kX],
                    s.state[craned::kV], s.state[craned::kTheta], s.state[craned::kThetaDot],
                    s.force_n);
+      if (speed) std::fprintf(f, ",%.9g", s.command);
+      std::fprintf(f, "\n");
     }
     std::fclose(f);
   }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 #include "craned/model/linear_model.hpp"
@@ -15,21 +16,30 @@ namespace {
 
 /// The limit with rest required after exactly N periods.
 BrakingLimit limit_for_horizon(const CraneParams& crane, const State& initial, int N,
-                               double tolerance_m) {
+                               const BrakingLimitOptions& options) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double tolerance_m = options.tolerance_m;
   const double l = crane.rope_length_m;
-  const Prediction pr = predict(discrete_model(crane), N, N);
+  // The planning model: forces, or in velocity mode the setpoint's lead
+  // w = u - v with |w| <= tau a_max (the acceleration limit of every period).
+  const Prediction pr = predict(planning_model(crane), N, N);
   const double dir = initial[kV] < 0.0 ? -1.0 : 1.0;
   State s = dir * initial;
   s[kX] = 0.0;
   const Eigen::VectorXd Y0 = pr.P * s;
+  using SB = BrakingLimitOptions::SpeedBound;
+  const double v0 = std::abs(initial[kV]);
+  const double speed_cap = options.speed_bound == SB::kInitial ? v0
+                           : options.speed_bound == SB::kVmax ? std::max(crane.v_max_mps, v0)
+                                                              : kInf;
 
   // Feasibility of "payload reach <= R" is a QP with the smallest forces as
   // objective (well conditioned, H = 2 I); the limit is the smallest feasible
   // R, found by bisection. (Minimising R directly needs a tiny regularisation
   // of the forces, which conditions the QP badly; bisection keeps every QP
   // well conditioned and every accepted answer checkable.)
-  const int n = N, m = 3 * N + 1;  // (N-1) theta + (N-1) v + N payload + 3 terminal
+  // (N-1) theta + (N-1) v + N payload + 3 terminal
+  const int n = N, m = 3 * N + 1;
   const Eigen::MatrixXd H = 2.0 * Eigen::MatrixXd::Identity(n, n);
   const Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, n);
@@ -45,6 +55,7 @@ BrakingLimit limit_for_horizon(const CraneParams& crane, const State& initial, i
   for (int k = 1; k < N; ++k, ++row) {
     A.row(row) = pr.Psi.row(Prediction::row(k, kV));
     lo[row] = -Y0[Prediction::row(k, kV)];
+    hi[row] = speed_cap - Y0[Prediction::row(k, kV)];
   }
   const int payload_row = row;
   for (int k = 1; k <= N; ++k, ++row) {
@@ -56,8 +67,9 @@ BrakingLimit limit_for_horizon(const CraneParams& crane, const State& initial, i
     ++row;
   }
   if (row != m) throw std::logic_error("compute_braking_limit: row count mismatch");
-  const Eigen::VectorXd xl = Eigen::VectorXd::Constant(n, -crane.force_max_n);
-  const Eigen::VectorXd xu = Eigen::VectorXd::Constant(n, crane.force_max_n);
+  const double input_limit = planning_input_limit(crane);
+  const Eigen::VectorXd xl = Eigen::VectorXd::Constant(n, -input_limit);
+  const Eigen::VectorXd xu = Eigen::VectorXd::Constant(n, input_limit);
 
   qp::QpSettings settings;
   settings.max_iterations = 20000;
@@ -113,20 +125,37 @@ BrakingLimit limit_for_horizon(const CraneParams& crane, const State& initial, i
   // The reach includes the start (the payload may already be ahead).
   double reach = l * s[kTheta];
   int moving_until = 0;
+  out.max_speed_mps = std::abs(s[kV]);
   for (int k = 1; k <= N; ++k) {
     reach = std::max(reach, Y[Prediction::row(k, kX)] + l * Y[Prediction::row(k, kTheta)]);
     if (std::abs(Y[Prediction::row(k, kV)]) > 1e-3) moving_until = k;
+    out.max_speed_mps = std::max(out.max_speed_mps, std::abs(Y[Prediction::row(k, kV)]));
   }
   out.payload_reach_m = reach;
   out.stop_time_s = moving_until * crane.period_s;
+  out.horizon_steps = N;
+  out.plan.resize(static_cast<std::size_t>(N));
+  for (int k = 0; k < N; ++k) {
+    // Velocity mode: the setpoint u_k = v_k + w_k (v_k at the period's start).
+    const double v_k = k == 0 ? s[kV] : Y[Prediction::row(k, kV)];
+    out.plan[static_cast<std::size_t>(k)] = drive_command(crane, make_state(0, v_k, 0, 0), plan[k]);
+  }
   return out;
 }
 
 }  // namespace
 
+int default_limit_horizon_steps(const CraneParams& crane) {
+  const double swing_period_s = 2.0 * std::numbers::pi / crane.swing_frequency_radps();
+  const double stop_s = crane.v_max_mps / crane.stopping_deceleration_mps2();
+  return std::max(120, static_cast<int>(std::ceil(1.5 * (swing_period_s + stop_s) / crane.period_s)));
+}
+
 BrakingLimit compute_braking_limit(const CraneParams& crane, const State& initial,
                                    const BrakingLimitOptions& options) {
-  return limit_for_horizon(crane, initial, std::max(2, options.horizon_steps), options.tolerance_m);
+  const int N = options.horizon_steps > 0 ? options.horizon_steps
+                                          : default_limit_horizon_steps(crane);
+  return limit_for_horizon(crane, initial, std::max(2, N), options);
 }
 
 }  // namespace craned

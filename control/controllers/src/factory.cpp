@@ -32,22 +32,25 @@ int read_int(MapReader& r, const char* key, int lo, int hi) {
 
 BrakingMpcConfig read_braking(MapReader r, const CraneParams& crane) {
   BrakingMpcConfig c;
-  const std::vector<double> blocks = r.numbers("block_lengths", Range::closed(1.0, 1000.0), 1, 200);
-  c.block_lengths.clear();
-  int horizon = 0;
-  for (std::size_t i = 0; i < blocks.size(); ++i) {
-    if (blocks[i] != std::floor(blocks[i])) {
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "element %zu must be a whole number of periods, got %g", i,
-                    blocks[i]);
-      r.fail("block_lengths", buf);
+  c.block_lengths.clear();  // absent: derived from the crane
+  if (r.has("block_lengths")) {
+    const std::vector<double> blocks =
+        r.numbers("block_lengths", Range::closed(1.0, 1000.0), 1, 200);
+    int horizon = 0;
+    for (std::size_t i = 0; i < blocks.size(); ++i) {
+      if (blocks[i] != std::floor(blocks[i])) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "element %zu must be a whole number of periods, got %g", i,
+                      blocks[i]);
+        r.fail("block_lengths", buf);
+      }
+      c.block_lengths.push_back(static_cast<int>(blocks[i]));
+      horizon += c.block_lengths.back();
     }
-    c.block_lengths.push_back(static_cast<int>(blocks[i]));
-    horizon += c.block_lengths.back();
-  }
-  if (horizon < 2 || horizon > 2000) {
-    r.fail("block_lengths",
-           "the horizon (their sum) must be in [2, 2000] periods, got " + std::to_string(horizon));
+    if (horizon < 2 || horizon > 2000) {
+      r.fail("block_lengths",
+             "the horizon (their sum) must be in [2, 2000] periods, got " + std::to_string(horizon));
+    }
   }
   c.swing_margin_rad = r.number("swing_margin_rad", below(crane.theta_max_rad));
   c.swing_penalty_per_rad = r.number("swing_penalty_per_rad", Range::positive());
@@ -56,6 +59,34 @@ BrakingMpcConfig read_braking(MapReader r, const CraneParams& crane) {
   c.input_weight_per_n2 = r.number("input_weight_per_n2", Range::positive());
   c.rest_velocity_mps = r.number("rest_velocity_mps", Range::positive());
   c.rest_swing_rad = r.number("rest_swing_rad", Range::positive());
+  c.speed_bound = r.choice_or("speed_bound", "vmax", {"vmax", "initial"}) == "initial"
+                      ? BrakingMpcConfig::SpeedBound::kInitial
+                      : BrakingMpcConfig::SpeedBound::kVmax;
+  c.ramp_speed_tolerance_mps = r.number_or("ramp_speed_tolerance_mps", c.ramp_speed_tolerance_mps,
+                                           Range::open_closed(0.0, 1.0));
+  c.ramp_time_margin_s =
+      r.number_or("ramp_time_margin_s", c.ramp_time_margin_s, Range::closed(0.0, 10.0));
+  c.speed_penalty_per_mps =
+      r.number_or("speed_penalty_per_mps", c.speed_penalty_per_mps, Range::positive());
+  // The horizon must suit the crane (BrakingMpc's own check, run here so
+  // that craned --check-config refuses it).
+  const std::vector<int> blocks = BrakingMpc::block_lengths(crane, c);
+  int horizon = 0;
+  for (int b : blocks) horizon += b;
+  const auto refuse = [&r](const std::string& why) {
+    if (r.has("block_lengths")) r.fail("block_lengths", why);
+    throw config::ConfigError(r.path(), 0,
+                              r.source() + ": " + r.path() +
+                                  ": the horizon derived for this crane (no block_lengths): " + why);
+  };
+  if (horizon > 2000) {
+    refuse(std::to_string(horizon) + " periods, above 2000; raise crane.period_s");
+  }
+  try {
+    BrakingMpc probe(crane, c);
+  } catch (const std::invalid_argument& e) {
+    refuse(e.what());
+  }
   r.finish();
   return c;
 }
@@ -225,6 +256,7 @@ std::string fingerprint(const std::string& kind, const ControllersConfig& config
   if (kind == "optimal") {
     const BrakingMpcConfig& c = config.braking_mpc;
     f += " block_lengths=";
+    if (c.block_lengths.empty()) f += "derived";  // the crane's fingerprint fixes them
     for (std::size_t i = 0; i < c.block_lengths.size(); ++i) {
       if (i > 0) f += ',';
       f += std::to_string(c.block_lengths[i]);
@@ -236,6 +268,13 @@ std::string fingerprint(const std::string& kind, const ControllersConfig& config
     add("input_weight_per_n2", c.input_weight_per_n2);
     add("rest_velocity_mps", c.rest_velocity_mps);
     add("rest_swing_rad", c.rest_swing_rad);
+    if (c.speed_bound == BrakingMpcConfig::SpeedBound::kInitial) {
+      // Only when set: the text of the default (vmax) is what it always was.
+      f += " speed_bound=initial";
+      add("ramp_speed_tolerance_mps", c.ramp_speed_tolerance_mps);
+      add("ramp_time_margin_s", c.ramp_time_margin_s);
+      add("speed_penalty_per_mps", c.speed_penalty_per_mps);
+    }
   } else if (kind == "paper") {
     const PaperBrakingMpcConfig& c = config.paper_braking_mpc;
     add("lambda_per_s", c.lambda_per_s);

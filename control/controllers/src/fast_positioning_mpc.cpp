@@ -35,37 +35,17 @@ constexpr double kZeroPositionSlack_m = 1e-6;
 std::vector<int> FastPositioningMpc::block_lengths(const CraneParams& crane,
                                                    const FastPositioningConfig& config) {
   const double swing_period_s = 2.0 * std::numbers::pi / crane.swing_frequency_radps();
-  const double a_stop =
-      std::min(crane.force_max_n / (crane.trolley_mass_kg + crane.payload_mass_kg),
-               crane.gravity_mps2 * crane.theta_max_rad);
-  const double horizon_s = config.horizon_swing_periods * swing_period_s + crane.v_max_mps / a_stop;
+  const double horizon_s = config.horizon_swing_periods * swing_period_s +
+                           crane.v_max_mps / crane.stopping_deceleration_mps2();
   const int N = std::max(2, static_cast<int>(std::ceil(horizon_s / crane.period_s - 1e-9)));
-  const int fine = std::min({config.fine_moves, config.control_moves, N});
-  std::vector<int> blocks(static_cast<std::size_t>(fine), 1);
-  const int rest = N - fine;
-  const int K = std::min(config.control_moves - fine, rest);
-  if (rest > 0 && K <= 0) {
-    blocks.back() += rest;  // no coarse moves configured: the last fine move is held
-    return blocks;
-  }
-  // Coarse blocks growing linearly: end of block i at rest * i(i+1) / (K(K+1)).
-  int previous = 0;
-  for (int i = 1; i <= K; ++i) {
-    const double share = static_cast<double>(i) * (i + 1) / (static_cast<double>(K) * (K + 1));
-    int end = static_cast<int>(std::lround(rest * share));
-    end = std::max(end, previous + 1);
-    end = std::min(end, rest - (K - i));
-    blocks.push_back(end - previous);
-    previous = end;
-  }
-  return blocks;
+  return growing_blocks(N, config.fine_moves, config.control_moves);
 }
 
 FastPositioningMpc::FastPositioningMpc(const CraneParams& crane,
                                        const FastPositioningConfig& config)
-    : crane_(crane), config_(config), speed_cap_(crane.v_max_mps) {
+    : crane_(crane), config_(config), kind_(command_kind_for(crane)), speed_cap_(crane.v_max_mps) {
   const std::vector<int> blocks = block_lengths(crane_, config_);
-  const Prediction pr = predict_blocked(discrete_model(crane_), blocks);
+  const Prediction pr = predict_blocked(planning_model(crane_), blocks);
   horizon_ = pr.horizon();
   moves_ = pr.moves();
   const int N = horizon_, nu = moves_, n = nu + 2;
@@ -94,9 +74,12 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane,
 
   psi_x_end_ = Psi_x.row(N - 1).transpose();
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  // (input / its limit)^2: (F / F_max)^2, or in velocity mode (w / (tau
+  // accel_limit))^2 = (a / accel_limit)^2.
+  const double input_limit = planning_input_limit(crane_);
   for (int j = 0; j < nu; ++j) {
     H(j, j) = 2.0 * config_.input_weight_per_fmax2 * blocks[static_cast<std::size_t>(j)] /
-              (crane_.force_max_n * crane_.force_max_n);
+              (input_limit * input_limit);
   }
   H(is, is) = config_.swing_penalty_per_rad / kFreeScale;
   H(ix, ix) = config_.position_penalty_per_m / kFreeScale;
@@ -139,8 +122,8 @@ FastPositioningMpc::FastPositioningMpc(const CraneParams& crane,
   }
   a_lower_ = Eigen::VectorXd::Constant(m, -kInf);
   a_upper_ = Eigen::VectorXd::Constant(m, kInf);
-  lower_ = Eigen::VectorXd::Constant(n, -crane_.force_max_n);
-  upper_ = Eigen::VectorXd::Constant(n, crane_.force_max_n);
+  lower_ = Eigen::VectorXd::Constant(n, -input_limit);
+  upper_ = Eigen::VectorXd::Constant(n, input_limit);
   lower_[is] = lower_[ix] = 0.0;
   upper_[is] = upper_[ix] = kInf;
   px_.setZero(N);
@@ -300,6 +283,14 @@ double FastPositioningMpc::step(const State& state, double /*t_s*/) {
     arrival_ = -1;
   }
   const double mass = crane_.trolley_mass_kg + crane_.payload_mass_kg;
+  const bool velocity = kind_ == CommandKind::kVelocity;
+  if (mode_ == Mode::kHold && velocity) {
+    // Hold: a position loop through the drive's speed loop (time constant
+    // hold_time_s), within the speed a slow hold needs.
+    info_.at_rest = true;
+    const double v_hold = std::min(crane_.v_max_mps, 3.0 * config_.arrive_tolerance_m / config_.hold_time_s);
+    return std::clamp(to_go / config_.hold_time_s, -v_hold, v_hold);
+  }
   if (mode_ == Mode::kHold) {
     // Hold: a critically damped loop on the centre of mass (its velocity is
     // momentum / total mass), slow enough not to excite the swing.
@@ -378,7 +369,9 @@ double FastPositioningMpc::step(const State& state, double /*t_s*/) {
     while (j < nu - 1 && ends_[static_cast<std::size_t>(j)] <= plan_age_) ++j;
     force = plan_[j];
   }
-  return std::clamp(d * force, -crane_.force_max_n, crane_.force_max_n);
+  // Velocity mode: the setpoint u = v + w (in the move frame, mirrored back).
+  const double limit = velocity ? speed_cap_ : crane_.force_max_n;
+  return std::clamp(d * drive_command(crane_, s, force), -limit, limit);
 }
 
 }  // namespace craned

@@ -16,6 +16,20 @@ constexpr double kVerified = 1e-6;     ///< bound violation accepted by check_pl
 constexpr double kShrink = 5e-7;       ///< the LP's boxes are this much tighter (relative)
 constexpr double kRegularise = 1e-12;  ///< dual regularisation of the Newton system
 
+/// The LP's input model. Force mode: the force, |F| <= F_max. Velocity
+/// mode: the speed setpoint u_k = v_k + w_k, with w_k = tau a_k the input
+/// (|a_k| <= accel_limit at the start of each period, where the lag makes it
+/// largest): s+ = (A + B e_v') s + B w.
+LinearModel input_model(const CraneParams& crane) {
+  LinearModel d = discrete_model(crane);
+  if (crane.velocity_mode()) d.A.col(kV) += d.B;
+  return d;
+}
+double input_limit(const CraneParams& crane) {
+  return crane.velocity_mode() ? crane.drive.speed_lag_s * crane.drive.accel_limit_mps2
+                               : crane.force_max_n;
+}
+
 /// The theta_dot bound of the LP: far above anything a plan within the swing
 /// limit reaches (theta_max times the swing frequency), there only so that
 /// every variable is boxed; a plan that touches it is rejected.
@@ -33,7 +47,7 @@ class StageLp {
  public:
   StageLp(const CraneParams& crane, const State& initial, int N)
       : N_(N), nv_(4 * N - 3), rows_(3 * N) {
-    const LinearModel d = discrete_model(crane);
+    const LinearModel d = input_model(crane);
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) ar_(i, j) = d.A(i + 1, j + 1);
       br_[i] = d.B[i + 1];
@@ -45,7 +59,7 @@ class StageLp {
     // whose dynamics rows hold only to round-off, re-simulates inside the
     // true limits (check_plan allows kVerified).
     box_.resize(nv_);
-    for (int k = 0; k < N_; ++k) box_[iu(k)] = crane.force_max_n * (1.0 - kShrink);
+    for (int k = 0; k < N_; ++k) box_[iu(k)] = input_limit(crane) * (1.0 - kShrink);
     for (int k = 1; k < N_; ++k) {
       box_[ir(k, 0)] = crane.v_max_mps * (1.0 - kShrink);
       box_[ir(k, 1)] = crane.theta_max_rad * (1.0 - kShrink);
@@ -210,7 +224,7 @@ struct Check {
   double violation = 0.0;
 };
 Check check_plan(const CraneParams& crane, const State& initial, const Eigen::VectorXd& forces) {
-  const LinearModel d = discrete_model(crane);
+  const LinearModel d = input_model(crane);
   State s = initial;
   s[kX] = 0.0;
   Check out;
@@ -219,7 +233,7 @@ Check check_plan(const CraneParams& crane, const State& initial, const Eigen::Ve
     out.violation = std::max(out.violation, (std::abs(value) - limit) / limit);
   };
   for (Eigen::Index k = 0; k < forces.size(); ++k) {
-    over(forces[k], crane.force_max_n);
+    over(forces[k], input_limit(crane));
     s = d.A * s + d.B * forces[k];
     over(s[kV], crane.v_max_mps);
     over(s[kTheta], crane.theta_max_rad);
@@ -333,7 +347,15 @@ MoveLimit compute_move_limit(const CraneParams& crane, const State& initial, dou
   out.min_time_s = good * T;
   out.max_violation = c.violation;
   out.forces_n.resize(static_cast<std::size_t>(good));
-  for (int k = 0; k < good; ++k) out.forces_n[static_cast<std::size_t>(k)] = dir * forces[k];
+  const LinearModel d = input_model(crane);
+  State s = s0;
+  s[kX] = 0.0;
+  for (int k = 0; k < good; ++k) {
+    // Velocity mode: the setpoint u_k = v_k + w_k.
+    const double u = crane.velocity_mode() ? s[kV] + forces[k] : forces[k];
+    out.forces_n[static_cast<std::size_t>(k)] = dir * u;
+    s = d.A * s + d.B * forces[k];
+  }
   return out;
 }
 

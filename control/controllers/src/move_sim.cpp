@@ -17,7 +17,7 @@ double percentile(std::vector<double> v, double q) {
 
 MoveSimResult simulate_move(const CraneParams& crane, NominalController& controller,
                             const State& initial, double distance_m, const MoveSimOptions& o) {
-  const NonlinearPlant plant(crane);
+  DrivenPlant driven(crane);
   const double T = crane.period_s;
   const int substeps = static_cast<int>(std::ceil(T / NonlinearPlant::kMaxSubstep_s - 1e-9));
   const double h = T / substeps;
@@ -31,6 +31,7 @@ MoveSimResult simulate_move(const CraneParams& crane, NominalController& control
   times_us.reserve(static_cast<std::size_t>(periods));
   State s = initial;
   s[kX] = 0.0;
+  driven.reset(s);
   controller.set_travel_limits(o.x_min_m, o.x_max_m);
   controller.set_target(distance_m);
   controller.start(s, 0.0);
@@ -56,28 +57,32 @@ MoveSimResult simulate_move(const CraneParams& crane, NominalController& control
   double t = 0.0;
   for (int k = 0; k < periods; ++k) {
     t = k * T;
-    double force = 0.0;
+    double command = 0.0;
     if (o.clock_us != nullptr) {
       const double t0 = o.clock_us();
-      force = controller.step(s, t);
+      command = controller.step(s, t);
       times_us.push_back(o.clock_us() - t0);
     } else {
-      force = controller.step(s, t);
+      command = controller.step(s, t);
     }
     if (!controller.last_step().ok) ++r.failed_steps;
-    r.max_force_n = std::max(r.max_force_n, std::abs(force));
-    if (o.record_trajectory) r.trajectory.push_back({t, s, force});
+    const State before = s;
+    double first_force = 0.0;
     for (int i = 1; i <= substeps; ++i) {
-      s = plant.step(s, force, h);
+      driven.advance(command, h);
+      s = driven.state();
+      if (i == 1) first_force = driven.force_n();
+      r.max_force_n = std::max(r.max_force_n, std::abs(driven.force_n()));
       observe(s, t + i * h);
     }
+    if (o.record_trajectory) r.trajectory.push_back({t, before, command, first_force});
     t = (k + 1) * T;
     if (inside && t - inside_since >= o.settle_s) {
       r.arrived = true;
       break;
     }
   }
-  if (o.record_trajectory) r.trajectory.push_back({t, s, 0.0});
+  if (o.record_trajectory) r.trajectory.push_back({t, s, 0.0, 0.0});
   r.duration_s = t;
   r.final_state = s;
   if (r.arrived) {

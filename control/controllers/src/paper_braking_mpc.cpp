@@ -12,12 +12,12 @@
 namespace craned {
 
 PaperBrakingMpc::PaperBrakingMpc(const CraneParams& crane, const PaperBrakingMpcConfig& config)
-    : crane_(crane), config_(config) {
+    : crane_(crane), config_(config), kind_(command_kind_for(crane)), speed_cap_(crane.v_max_mps) {
   const int Np = config_.horizon_steps, Nc = config_.control_moves;
   if (Nc < 1 || Np < Nc) throw std::invalid_argument("PaperBrakingMpc: need 1 <= Nc <= Np");
   // Single-period moves over the whole horizon; keeping the first Nc columns
   // makes the moves after Nc zero, as eq. (10) has it.
-  const Prediction full = predict(discrete_model(crane_), Np, Np);
+  const Prediction full = predict(planning_model(crane_), Np, Np);
   P_ = full.P;
   const Eigen::MatrixXd Psi = full.Psi.leftCols(Nc);
   weights_.setZero(4 * Np);
@@ -28,8 +28,10 @@ PaperBrakingMpc::PaperBrakingMpc(const CraneParams& crane, const PaperBrakingMpc
   }
   // J = (R - P s0 - Psi U)' Q (...) + r U'U = 1/2 U' H U + g' U + const.
   const Eigen::MatrixXd QPsi = weights_.asDiagonal() * Psi;
-  const Eigen::MatrixXd H = 2.0 * (Psi.transpose() * QPsi +
-                                   config_.input_weight_per_n2 * Eigen::MatrixXd::Identity(Nc, Nc));
+  const double e = planning_input_force_scale(crane_);  // N per unit of input
+  const Eigen::MatrixXd H =
+      2.0 * (Psi.transpose() * QPsi +
+             config_.input_weight_per_n2 * e * e * Eigen::MatrixXd::Identity(Nc, Nc));
   G_ = -2.0 * QPsi.transpose();
   residual_.setZero(4 * Np);
   g_.setZero(Nc);
@@ -57,6 +59,7 @@ int PaperBrakingMpc::qp_constraints() const {
 void PaperBrakingMpc::start(const State& state, double t_s) {
   y0_ = state;
   t0_s_ = t_s;
+  speed_cap_ = std::max(crane_.v_max_mps, std::abs(state[kV]));
   solver_->clear_warm_start();
   info_ = {};
 }
@@ -78,6 +81,29 @@ double PaperBrakingMpc::step(const State& s, double t_s) {
   const double l = crane_.rope_length_m, g = crane_.gravity_mps2;
   const double amplitude = crane_.swing_amplitude_rad(s[kTheta], s[kThetaDot]);
   const double a_max = std::max(0.0, std::sqrt(l * g) / T * (crane_.theta_max_rad - amplitude));
+  if (kind_ == CommandKind::kVelocity) {
+    // (18) on the trolley acceleration w_0 / tau; the drive's limit on every move.
+    const double w_max = planning_input_limit(crane_);
+    for (int j = 0; j < config_.control_moves; ++j) {
+      const double limit = j == 0 ? std::min(w_max, crane_.drive.speed_lag_s * a_max) : w_max;
+      lower_[j] = -limit;
+      upper_[j] = limit;
+    }
+    const qp::QpStatus st = solver_->solve(g_, lower_, upper_, a_lower_, a_upper_);
+    info_ = {};
+    info_.qp_status = static_cast<int>(st);
+    info_.qp_iterations = solver_->iterations();
+    double w = 0.0;  // the fallback holds the speed
+    if (st == qp::QpStatus::kSolved || st == qp::QpStatus::kMaxIterations) {
+      w = solver_->x()[0];
+      info_.ok = st == qp::QpStatus::kSolved;
+    } else {
+      info_.ok = false;
+    }
+    info_.at_rest =
+        std::abs(s[kV]) < config_.rest_velocity_mps && amplitude < config_.rest_swing_rad;
+    return std::clamp(drive_command(crane_, s, w), -speed_cap_, speed_cap_);
+  }
   const double gravity_n = m * g * s[kTheta];
   double lo = std::max(-crane_.force_max_n, -M * a_max - gravity_n);
   double hi = std::min(crane_.force_max_n, M * a_max - gravity_n);

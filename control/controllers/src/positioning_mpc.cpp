@@ -19,12 +19,12 @@ constexpr double kFreeScale = 1.0;
 }  // namespace
 
 PositioningMpc::PositioningMpc(const CraneParams& crane, const PositioningMpcConfig& config)
-    : crane_(crane), config_(config) {
+    : crane_(crane), config_(config), kind_(command_kind_for(crane)) {
   const int Np = config_.horizon_steps, Nc = config_.control_moves;
   if (Nc < 1 || Np < Nc) throw std::invalid_argument("PositioningMpc: need 1 <= Nc <= Np");
   horizon_ = Np;
   moves_ = Nc;
-  const Prediction pr = predict(discrete_model(crane_), Np, Nc);
+  const Prediction pr = predict(planning_model(crane_), Np, Nc);
   P_ = pr.P;
   Eigen::VectorXd w = Eigen::VectorXd::Zero(4 * Np);
   Ptheta_.resize(Np, 4);
@@ -47,8 +47,10 @@ PositioningMpc::PositioningMpc(const CraneParams& crane, const PositioningMpcCon
   const Eigen::MatrixXd QPsi = w.asDiagonal() * pr.Psi;
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
   H.topLeftCorner(Nc, Nc) = 2.0 * (pr.Psi.transpose() * QPsi);
+  const double e = planning_input_force_scale(crane_);  // N per unit of input
   for (int j = 0; j < Nc; ++j) {
-    H(j, j) += 2.0 * config_.input_weight_per_n2 * pr.block_lengths[static_cast<std::size_t>(j)];
+    H(j, j) +=
+        2.0 * config_.input_weight_per_n2 * e * e * pr.block_lengths[static_cast<std::size_t>(j)];
   }
   H(Nc, Nc) = config_.swing_penalty_per_rad / kFreeScale;
   H(Nc + 1, Nc + 1) = config_.velocity_penalty_per_mps / kFreeScale;
@@ -72,8 +74,8 @@ PositioningMpc::PositioningMpc(const CraneParams& crane, const PositioningMpcCon
   }
   a_lower_ = Eigen::VectorXd::Constant(m, -kInf);
   a_upper_ = Eigen::VectorXd::Constant(m, kInf);
-  lower_ = Eigen::VectorXd::Constant(n, -crane_.force_max_n);
-  upper_ = Eigen::VectorXd::Constant(n, crane_.force_max_n);
+  lower_ = Eigen::VectorXd::Constant(n, -planning_input_limit(crane_));
+  upper_ = Eigen::VectorXd::Constant(n, planning_input_limit(crane_));
   lower_[Nc] = lower_[Nc + 1] = 0.0;
   upper_[Nc] = upper_[Nc + 1] = kInf;
   residual_.setZero(4 * Np);
@@ -143,7 +145,12 @@ double PositioningMpc::step(const State& s, double /*t_s*/) {
     info_.ok = false;
     solver_->clear_warm_start();
   }
-  force = std::clamp(force, -crane_.force_max_n, crane_.force_max_n);
+  if (kind_ == CommandKind::kVelocity) {
+    // The setpoint u = v + w (the fallback w = 0 holds the speed).
+    force = std::clamp(drive_command(crane_, s, force), -crane_.v_max_mps, crane_.v_max_mps);
+  } else {
+    force = std::clamp(force, -crane_.force_max_n, crane_.force_max_n);
+  }
   const double amplitude = crane_.swing_amplitude_rad(s[kTheta], s[kThetaDot]);
   info_.at_rest = std::abs(s[kX] - target_m_) < config_.arrive_tolerance_m &&
                   std::abs(s[kV]) < config_.rest_velocity_mps && amplitude < config_.rest_swing_rad;

@@ -8,7 +8,7 @@ namespace craned {
 
 UniformAcceleration::UniformAcceleration(const CraneParams& crane,
                                          const UniformAccelerationConfig& config, Mode mode)
-    : crane_(crane), config_(config), mode_(mode) {
+    : crane_(crane), config_(config), mode_(mode), kind_(command_kind_for(crane)) {
   ramp_s_ = config_.ramp_swing_periods * 2.0 * std::numbers::pi / crane_.swing_frequency_radps();
   clear_profile(0.0, 0.0);
 }
@@ -86,12 +86,16 @@ double UniformAcceleration::profile_duration_s() const {
 }
 
 namespace {
-// Centre-of-mass position and velocity of trolley plus payload.
+// The tracked position and velocity: the centre of mass of trolley plus
+// payload in force mode (its dynamics are exactly F / (M + m)); the trolley
+// itself in velocity mode (the drive's speed loop moves it).
 double com_position(const CraneParams& p, const State& s) {
+  if (p.velocity_mode()) return s[kX];
   const double mass = p.trolley_mass_kg + p.payload_mass_kg;
   return s[kX] + p.payload_mass_kg * p.rope_length_m * std::sin(s[kTheta]) / mass;
 }
 double com_velocity(const CraneParams& p, const State& s) {
+  if (p.velocity_mode()) return s[kV];
   const double mass = p.trolley_mass_kg + p.payload_mass_kg;
   return s[kV] + p.payload_mass_kg * p.rope_length_m * s[kThetaDot] * std::cos(s[kTheta]) / mass;
 }
@@ -151,11 +155,20 @@ double UniformAcceleration::step(const State& state, double t_s) {
     at_rest = at_rest && std::abs(state[kX] - target_m_) < config_.arrive_tolerance_m &&
               amplitude < config_.rest_swing_rad;
   }
+  info_ = {};
+  info_.at_rest = at_rest;
+  if (kind_ == CommandKind::kVelocity) {
+    // The setpoint leads the profile by the lag; its initial acceleration
+    // stays within the drive's limit.
+    const double tau = crane_.drive.speed_lag_s;
+    const double reach = tau * crane_.drive.accel_limit_mps2;
+    const double u = v_cmd + tau * a_ff;
+    const double cap = std::max(crane_.v_max_mps, std::abs(v0_));
+    return std::clamp(std::clamp(u, state[kV] - reach, state[kV] + reach), -cap, cap);
+  }
   double force =
       mass * a_ff + config_.velocity_gain_n_per_mps * (v_cmd - com_velocity(crane_, state));
   force = std::clamp(force, -crane_.force_max_n, crane_.force_max_n);
-  info_ = {};
-  info_.at_rest = at_rest;
   return force;
 }
 

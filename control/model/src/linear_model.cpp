@@ -1,19 +1,31 @@
 #include "craned/model/linear_model.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace craned {
 
-LinearModel linearise(const CraneParams& p) {
-  const double M = p.trolley_mass_kg, m = p.payload_mass_kg, l = p.rope_length_m,
-               g = p.gravity_mps2;
+LinearModel linearise(const CraneParams& p) { return linearise(p, p.rope_length_m); }
+
+LinearModel linearise(const CraneParams& p, double l) {
+  const double M = p.trolley_mass_kg, m = p.payload_mass_kg, g = p.gravity_mps2;
   LinearModel c;
   c.A.setZero();
   c.A(kX, kV) = 1.0;
-  c.A(kV, kTheta) = m * g / M;
   c.A(kTheta, kThetaDot) = 1.0;
+  if (p.velocity_mode()) {
+    // a = (u - v) / tau; theta'' = -(g / l) theta - a / l.
+    const double tau = p.drive.speed_lag_s;
+    c.A(kV, kV) = -1.0 / tau;
+    c.A(kThetaDot, kTheta) = -g / l;
+    c.A(kThetaDot, kV) = 1.0 / (tau * l);
+    c.B << 0.0, 1.0 / tau, 0.0, -1.0 / (tau * l);
+    return c;
+  }
+  c.A(kV, kTheta) = m * g / M;
   c.A(kThetaDot, kTheta) = -(M + m) * g / (l * M);
   c.B << 0.0, 1.0 / M, 0.0, -1.0 / (l * M);
   return c;
@@ -101,6 +113,46 @@ Prediction predict_blocked(const LinearModel& d, const std::vector<int>& block_l
     }
   }
   return pr;
+}
+
+}  // namespace craned
+
+namespace craned {
+
+std::vector<int> growing_blocks(int horizon, int fine_moves, int moves) {
+  const int N = std::max(1, horizon);
+  const int fine = std::max(1, std::min({fine_moves, moves, N}));
+  std::vector<int> blocks(static_cast<std::size_t>(fine), 1);
+  const int rest = N - fine;
+  const int K = std::min(moves - fine, rest);
+  if (rest > 0 && K <= 0) {
+    blocks.back() += rest;  // no coarse moves: the last fine move is held
+    return blocks;
+  }
+  int previous = 0;
+  for (int i = 1; i <= K; ++i) {
+    const double share = static_cast<double>(i) * (i + 1) / (static_cast<double>(K) * (K + 1));
+    int end = static_cast<int>(std::lround(rest * share));
+    end = std::max(end, previous + 1);
+    end = std::min(end, rest - (K - i));
+    blocks.push_back(end - previous);
+    previous = end;
+  }
+  return blocks;
+}
+
+LinearModel planning_model(const CraneParams& p) {
+  LinearModel d = discrete_model(p);
+  if (p.velocity_mode()) d.A.col(kV) += d.B;  // u = v + w
+  return d;
+}
+
+double planning_input_limit(const CraneParams& p) {
+  return p.velocity_mode() ? p.drive.speed_lag_s * p.drive.accel_limit_mps2 : p.force_max_n;
+}
+
+double planning_input_force_scale(const CraneParams& p) {
+  return p.velocity_mode() ? (p.trolley_mass_kg + p.payload_mass_kg) / p.drive.speed_lag_s : 1.0;
 }
 
 }  // namespace craned

@@ -1,5 +1,6 @@
 #include "craned/model/plant.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace craned {
@@ -36,6 +37,36 @@ State NonlinearPlant::step(const State& s, double force_n, double duration_s) co
   return y;
 }
 
+State NonlinearPlant::derivative_with_acceleration(const State& s, double a) const {
+  State d;
+  d << s[kV], a, s[kThetaDot],
+      -(p_.gravity_mps2 * std::sin(s[kTheta]) + a * std::cos(s[kTheta])) / p_.rope_length_m;
+  return d;
+}
+
+State NonlinearPlant::step_with_acceleration(const State& s, double a, double duration_s) const {
+  if (!(duration_s > 0.0)) return s;
+  const int n = static_cast<int>(std::ceil(duration_s / kMaxSubstep_s - 1e-9));
+  const double h = duration_s / n;
+  State y = s;
+  for (int i = 0; i < n; ++i) {
+    const State k1 = derivative_with_acceleration(y, a);
+    const State k2 = derivative_with_acceleration(y + 0.5 * h * k1, a);
+    const State k3 = derivative_with_acceleration(y + 0.5 * h * k2, a);
+    const State k4 = derivative_with_acceleration(y + h * k3, a);
+    y += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  return y;
+}
+
+double NonlinearPlant::force_for_acceleration(const State& s, double a) const {
+  const double M = p_.trolley_mass_kg, m = p_.payload_mass_kg, l = p_.rope_length_m,
+               g = p_.gravity_mps2;
+  const double st = std::sin(s[kTheta]), ct = std::cos(s[kTheta]);
+  const double td = s[kThetaDot];
+  return a * (M + m * st * st) - m * g * st * ct - m * l * td * td * st;
+}
+
 double NonlinearPlant::energy(const State& s) const {
   const double M = p_.trolley_mass_kg, m = p_.payload_mass_kg, l = p_.rope_length_m,
                g = p_.gravity_mps2;
@@ -51,6 +82,59 @@ double NonlinearPlant::momentum(const State& s) const {
 
 double NonlinearPlant::payload_position(const State& s) const {
   return s[kX] + p_.rope_length_m * std::sin(s[kTheta]);
+}
+
+DrivenPlant::DrivenPlant(const CraneParams& params, const State& initial)
+    : plant_(params), state_(initial) {}
+
+void DrivenPlant::reset(const State& s) {
+  state_ = s;
+  accel_ = 0.0;
+  force_n_ = 0.0;
+}
+
+void DrivenPlant::tick_force(double force_n, double dt_s) {
+  const double f = std::clamp(force_n, -params().force_max_n, params().force_max_n);
+  force_n_ = f;
+  accel_ = plant_.trolley_acceleration(state_, f);
+  state_ = plant_.step(state_, f, dt_s);
+}
+
+void DrivenPlant::tick_speed(double setpoint_mps, double dt_s) {
+  if (!(dt_s > 0.0)) return;
+  const DriveParams& d = params().drive;
+  // The lag, exact at the ticks: v(t + h) = u - (u - v) exp(-h / tau).
+  const double wanted = (setpoint_mps - state_[kV]) * -std::expm1(-dt_s / d.speed_lag_s) / dt_s;
+  const double limited = std::clamp(wanted, -d.accel_limit_mps2, d.accel_limit_mps2);
+  const double slew = d.jerk_limit_mps3 * dt_s;
+  double a = accel_ + std::clamp(limited - accel_, -slew, slew);
+  double f = plant_.force_for_acceleration(state_, a);
+  const double f_max = params().force_max_n;
+  if (std::abs(f) > f_max) {
+    // The drive's torque limit: the trolley gets what F_max gives.
+    f = std::copysign(f_max, f);
+    force_n_ = f;
+    accel_ = plant_.trolley_acceleration(state_, f);
+    state_ = plant_.step(state_, f, dt_s);
+    return;
+  }
+  force_n_ = f;
+  accel_ = a;
+  state_ = plant_.step_with_acceleration(state_, a, dt_s);
+}
+
+void DrivenPlant::advance(double command, double duration_s) {
+  if (!(duration_s > 0.0)) return;
+  const int n = static_cast<int>(std::ceil(duration_s / NonlinearPlant::kMaxSubstep_s - 1e-9));
+  const double h = duration_s / n;
+  const bool speed = params().velocity_mode();
+  for (int i = 0; i < n; ++i) {
+    if (speed) {
+      tick_speed(command, h);
+    } else {
+      tick_force(command, h);
+    }
+  }
 }
 
 }  // namespace craned

@@ -25,6 +25,7 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
   double swing_max = std::abs(s0[kTheta]);
   double rest_since = -1.0;  // elapsed time at which rest began, < 0: moving
   State s = s0;
+  DrivenPlant driven(p, s0);  // the crane with its drive (force or speed setpoint)
   braking.start(s, t0_s);
   const int max_steps = static_cast<int>(std::ceil(settings.max_time_s / T));
   for (int k = 0; k < max_steps; ++k) {
@@ -35,10 +36,11 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
     } else {
       rest_since = -1.0;
     }
-    const double force = braking.step(s, t0_s + elapsed);
-    run.max_abs_force_n = std::max(run.max_abs_force_n, std::abs(force));
+    const double command = braking.step(s, t0_s + elapsed);
     for (int j = 0; j < kObservationsPerPeriod; ++j) {  // the peaks between periods too
-      s = plant.step(s, force, T / kObservationsPerPeriod);
+      driven.advance(command, T / kObservationsPerPeriod);
+      s = driven.state();
+      run.max_abs_force_n = std::max(run.max_abs_force_n, std::abs(driven.force_n()));
       front_max = std::max(front_max, plant.payload_position(s));
       swing_max = std::max(swing_max, std::abs(s[kTheta]));
     }
@@ -59,6 +61,7 @@ AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant
   AccelerationRun best;
   best.state = s0;
   State s = s0;
+  DrivenPlant driven(plant.params(), s0);
   normal.set_target(target_m);
   normal.start(s, 0.0);
   const int max_steps = static_cast<int>(std::ceil(max_time_s / T));
@@ -69,7 +72,8 @@ AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant
       best.state = s;
       best.t_s = t;
     }
-    s = plant.step(s, normal.step(s, t), T);
+    driven.advance(normal.step(s, t), T);
+    s = driven.state();
   }
   return best;
 }

@@ -142,7 +142,13 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     force = 0.0;
     out.controller_ok = false;
   }
-  out.force_n = std::clamp(force, -crane_.force_max_n, crane_.force_max_n);
+  // The command is of the drive's kind (both controllers share it): a force,
+  // or a speed setpoint (velocity mode: within the speed the braking keeps).
+  out.command_kind = command_kind_for(crane_);
+  const double limit = crane_.velocity_mode()
+                           ? std::max(crane_.v_max_mps, std::abs(s[kV]))
+                           : crane_.force_max_n;
+  out.force_n = std::clamp(force, -limit, limit);
 
   out.mode = sup_out_.mode;
   out.actuation = act;

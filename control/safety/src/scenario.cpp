@@ -81,7 +81,7 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
                             const LearnedModel& model) {
   SafetyCycle cycle(crane, std::move(controllers), spec.normal_kind, spec.braking_kind,
                     spec.safety, model);
-  const NonlinearPlant plant(crane);
+  DrivenPlant plant(crane);  // the crane with its drive: out.force_n is the command
   const double T = crane.period_s;
   const double l = crane.rope_length_m;
   const double half_width =
@@ -107,6 +107,7 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
   result.trace.reserve(static_cast<std::size_t>(steps) + 1);
   ScenarioSummary& sum = result.summary;
   State s = make_state(spec.initial_position_m, 0.0, 0.0, 0.0);
+  plant.reset(s);
   bool braking = false, stopped = false;
   double brake_t = 0.0;
 
@@ -182,7 +183,8 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
 
     observe(t, s);
     for (int j = 1; j <= kObservationsPerPeriod; ++j) {
-      s = plant.step(s, out.force_n, T / kObservationsPerPeriod);
+      plant.advance(out.force_n, T / kObservationsPerPeriod);
+      s = plant.state();
       observe(t + j * T / kObservationsPerPeriod, s);
     }
   }

@@ -1,12 +1,25 @@
 // The physical limit of braking (paper-notes.md): the shortest payload reach
-// max_k (x_k + l theta_k) - x_0 over piecewise-constant forces (one per period
-// T) on the linearised ZOH model, subject to |F| <= F_max, |theta_k| <=
-// theta_max at every sample, no reversing (v_k >= 0 in the braking direction)
-// and rest (v = theta = theta_dot = 0) at the end of the horizon. A linear
-// program, solved here by bisection on the reach R, each step a feasibility
-// QP (smallest forces subject to reach <= R) with the QP solver.
+// max_k (x_k + l theta_k) - x_0 over piecewise-constant inputs (one per period
+// T) on the linearised ZOH model, subject to |theta_k| <= theta_max at every
+// sample, no reversing (v_k >= 0 in the braking direction), rest (v = theta
+// = theta_dot = 0) at the end of the horizon, and the drive's limit:
+//   force mode:    |F| <= F_max;
+//   velocity mode: the input is the speed setpoint u_k of the drive's speed
+//                  loop, the lag included in the model, with |u_k - v_k| /
+//                  tau <= accel_limit (the acceleration is largest at the
+//                  start of each period; planning_model() of linear_model.hpp);
+//                  the jerk limit is not in the LP (it can only lengthen
+//                  the stop, so the LP stays a lower bound);
+// and, by SpeedBound, no cap on v (the paper's LP), v_k <= max(v_max, |v0|)
+// (BrakingMpc's default), or v_k <= |v0| (speed_bound initial: the stop a
+// drive's SS1 / SBR monitoring accepts). A linear program, solved here by
+// bisection on the reach R, each step a feasibility QP (smallest inputs
+// subject to reach <= R) with the QP solver.
 // Offline only (crane-limit, tests, docs): allocates, takes milliseconds.
 #pragma once
+
+#include <cstdint>
+#include <vector>
 
 #include "craned/model/crane_params.hpp"
 #include "craned/model/state.hpp"
@@ -14,11 +27,19 @@
 namespace craned {
 
 struct BrakingLimitOptions {
-  /// Periods until rest is required (6 s at T = 0.05). Longer horizons can
-  /// only lower the limit; 120 is within 0.1 % of 200 from every tested state.
-  int horizon_steps = 120;
+  enum class SpeedBound : std::uint8_t { kNone, kVmax, kInitial };
+  /// Periods until rest is required; 0: default_horizon_steps(crane) (120 =
+  /// 6 s for the paper's crane, longer for a longer swing period). Longer
+  /// horizons can only lower the limit; 120 is within 0.1 % of 200 from
+  /// every tested state of the paper's crane.
+  int horizon_steps = 0;
   double tolerance_m = 1.0e-6;  ///< bisection tolerance on the reach
+  SpeedBound speed_bound = SpeedBound::kNone;
 };
+
+/// max(120, 1.5 x (one swing period + v_max / a_stop) / T): the default
+/// horizon of the limit, periods.
+int default_limit_horizon_steps(const CraneParams& crane);
 
 struct BrakingLimit {
   bool ok = false;    ///< a verified plan was found
@@ -28,6 +49,11 @@ struct BrakingLimit {
   int unproven_steps = 0;
   double payload_reach_m = 0.0;  ///< max_k (x_k + l theta_k) - x_0, braking direction
   double stop_time_s = 0.0;      ///< first sample from which |v| stays <= 1 mm/s
+  double max_speed_mps = 0.0;    ///< the plan's largest |v| at the samples
+  int horizon_steps = 0;         ///< the horizon used
+  /// The verified plan: one input per period in the braking direction's
+  /// frame (a force, or in velocity mode the drive's speed setpoint).
+  std::vector<double> plan;
 };
 
 /// The limit from `initial` (braking direction: sign of v, +x when v = 0).

@@ -1,7 +1,8 @@
-// One braking manoeuvre simulated on the nonlinear plant (plant.hpp): the
-// braking decision is at t = 0 with the trolley at x = 0; the controller is
-// started with the initial state and stepped once per period T, its force
-// held over the period, the plant integrated by RK4 in 1 ms substeps.
+// One braking manoeuvre simulated on the nonlinear plant with its drive
+// (DrivenPlant, plant.hpp): the braking decision is at t = 0 with the trolley
+// at x = 0; the controller is started with the initial state and stepped
+// once per period T, its command (a force, or the drive's speed setpoint)
+// held over the period, the plant integrated by RK4 in 1 ms ticks.
 // Used by crane-brake, the controller tests and the offline learning of the
 // safe distance. Offline only (allocates the trajectory); never in the
 // real-time cycle. No clock inside: timing of step() is measured only when
@@ -29,7 +30,8 @@ struct BrakingSimOptions {
 struct BrakingSample {
   double t_s = 0.0;
   State state = State::Zero();  ///< at t_s, x relative to the braking point
-  double force_n = 0.0;         ///< held over [t_s, t_s + T)
+  double command = 0.0;  ///< held over [t_s, t_s + T): N or m/s (Controller::command_kind())
+  double force_n = 0.0;  ///< the force on the trolley in the first tick after t_s
 };
 
 /// Distances are measured in the braking direction (the sign of v0; +x when
@@ -43,7 +45,12 @@ struct BrakingResult {
   double max_swing_rad = 0.0;       ///< max |theta| over the run (1 ms resolution)
   double max_speed_mps = 0.0;       ///< max |v| over the run (1 ms resolution)
   double residual_swing_rad = 0.0;  ///< max |theta| after stop_time_s
-  double max_force_n = 0.0;         ///< max |F| commanded
+  double max_force_n = 0.0;         ///< max |F| on the trolley (the drive's force)
+  double max_accel_mps2 = 0.0;      ///< max |trolley acceleration| (1 ms resolution)
+  /// With a monitored ramp (Controller::speed_ramp()): the largest |v| - ramp
+  /// limit over the run (<= 0: never above the ramp); 0 without one.
+  double ramp_excess_mps = 0.0;
+  SpeedRamp ramp;                   ///< the controller's ramp after start()
   int failed_steps = 0;             ///< steps whose StepInfo::ok was false
   double solve_us_p50 = 0.0;        ///< step() time percentiles (0 without a clock)
   double solve_us_p99 = 0.0;

@@ -5,16 +5,35 @@
 // (factory.hpp); never touched in the real-time cycle.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 namespace craned {
 
 /// BrakingMpc ("optimal"): shortest payload stop within the force/swing limits.
 struct BrakingMpcConfig {
+  /// How fast the trolley may go after the braking decision.
+  enum class SpeedBound : std::uint8_t {
+    kVmax,     ///< |v| <= max(v_max, |v0|): it may speed up again (the shortest stop)
+    kInitial,  ///< |v| <= |v0|, the speed at the decision (drive-side SS1 / SBR
+               ///< ramp monitoring accepts it), with a monitored ramp (braking_mpc.hpp)
+  };
   /// Input blocking: move j is held for block_lengths[j] periods; the horizon
   /// is their sum. Rest (v, theta, theta_dot = 0) is required at its end.
+  /// Empty: derived from the crane (BrakingMpc::block_lengths()): the
+  /// horizon follows its swing period and stopping time.
   std::vector<int> block_lengths{1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2,
                                  2, 2, 4, 4, 4, 4, 4, 8, 8, 8, 8, 8};
+  SpeedBound speed_bound = SpeedBound::kVmax;
+  /// speed_bound initial: the monitored ramp lies this far above the speed
+  /// the controller holds itself to (the monitor's tolerance), m/s ...
+  double ramp_speed_tolerance_mps = 0.005;
+  /// ... and ends this long after the planned stop, s.
+  double ramp_time_margin_s = 0.3;
+  /// speed_bound initial: exact-penalty weight on the speed slack (the speed
+  /// rows are soft, so that a swing that cannot be taken out below |v0| is
+  /// still taken out, as slowly as it can be).
+  double speed_penalty_per_mps = 1.0e6;
   double swing_margin_rad = 0.0003;      ///< sampled swing bound is theta_max - margin
   double swing_penalty_per_rad = 1.0e7;  ///< exact-penalty weight on the swing slack
   double reach_weight_per_m = 1.0e4;     ///< linear cost on the predicted payload reach

@@ -37,6 +37,12 @@
 // at_rest, and re-engages if pushed out. If every solve fails it applies the
 // next move of the last good plan and reports ok = false.
 //
+// Velocity mode (CraneParams::drive): the moves are the speed setpoint's
+// lead w = u - v over the trolley speed (planning_model(): the drive gets u
+// = v + w), |w| <= tau accel_limit, the input weight acts on (w / (tau
+// accel_limit))^2, the hold is a position loop through the speed setpoint,
+// and the horizon's stopping time uses the drive's acceleration.
+//
 // Threads: construction at start-up (builds and factorises the QP, checks
 // that the horizon can stop the crane from v_max with the swing limit held,
 // else throws std::invalid_argument); set_target / set_travel_limits /
@@ -67,6 +73,7 @@ class FastPositioningMpc final : public NominalController {
   void start(const State& state, double t_s) override;
   double step(const State& state, double t_s) override;
   StepInfo last_step() const override { return info_; }
+  CommandKind command_kind() const override { return kind_; }
   void set_target(double x_target_m) override;
   double target() const override { return target_m_; }
   void set_travel_limits(double x_min_m, double x_max_m) override;
@@ -94,6 +101,7 @@ class FastPositioningMpc final : public NominalController {
 
   CraneParams crane_;
   FastPositioningConfig config_;
+  CommandKind kind_ = CommandKind::kForce;
   int horizon_ = 0;
   int moves_ = 0;
   std::vector<int> ends_;                         ///< step (1..N) at the end of each block

@@ -20,6 +20,11 @@
 // model and each bound and the terminal rest verified (within 1e-6 of
 // the limit, relative); a plan that fails the check counts as not feasible,
 // so min_time_s is always backed by a verified plan.
+// Velocity mode (CraneParams::drive): the input is the drive's speed
+// setpoint; the LP's variable is w_k = u_k - v_k, boxed by tau accel_limit
+// (the acceleration limit at the start of each period, where the lag makes
+// the acceleration largest), instead of the force. The jerk limit is not in
+// the LP (a lower bound on the time).
 // Offline only (crane-limit, tests, docs): allocates.
 #pragma once
 
@@ -41,7 +46,7 @@ struct MoveLimit {
   double min_time_s = 0.0;       ///< N* T
   double max_violation = 0.0;    ///< largest bound or rest-row violation of the plan (SI units)
   int lp_solves = 0;             ///< LPs solved by the search
-  std::vector<double> forces_n;  ///< the plan: one force per period (N* entries)
+  std::vector<double> forces_n;  ///< the plan: one input per period (N* entries; velocity mode: setpoints, m/s)
 };
 
 /// The largest and smallest distance reachable in `periods` periods from

@@ -1,9 +1,10 @@
-// One positioning move simulated on the nonlinear plant (plant.hpp), as
+// One positioning move simulated on the nonlinear plant with its drive
+// (DrivenPlant, plant.hpp), as
 // crane-move runs it: the GOTO is at t = 0 with the trolley at x = 0 in any
 // state (at rest, or moving and swinging: a new GOTO while moving); the
 // controller is given the target, started, and stepped once per period T,
-// its force held over the period, the plant integrated by RK4 in 1 ms
-// substeps.
+// its command (force or speed setpoint) held over the period, the plant
+// integrated by RK4 in 1 ms ticks.
 //
 // Arrival (issue 17): within position_tolerance_m of the target, |v| <
 // velocity_tolerance_mps and |theta| < swing_tolerance_rad, and staying so:
@@ -45,7 +46,7 @@ struct MoveSimResult {
   double max_swing_rad = 0.0;       ///< max |theta| over the run (1 ms resolution)
   double residual_swing_rad = 0.0;  ///< max |theta| over the settle_s after arrival
   double max_speed_mps = 0.0;       ///< max |v| over the run
-  double max_force_n = 0.0;         ///< max |F| commanded
+  double max_force_n = 0.0;         ///< max |F| on the trolley (the drive's force)
   double overshoot_m = 0.0;         ///< max of (x - target) in the move direction, >= 0
   State final_state = State::Zero();
   int failed_steps = 0;       ///< steps whose StepInfo::ok was false

@@ -12,6 +12,13 @@
 //                    a_max = sqrt(l g)/T (theta_max - sqrt(theta^2 + l/g theta_dot^2))
 //                    (paper-notes.md), on the FIRST move only.
 //
+// Velocity mode (a speed-controlled drive, CraneParams::drive): the moves
+// are the speed setpoint's lead w = u - v over the trolley speed
+// (planning_model(): zero moves after Nc hold the speed, as zero forces let
+// the trolley coast), the input weight acts on the force (M + m) w / tau the
+// initial acceleration w / tau stands for, (18) becomes |w_0| / tau <=
+// min(a_max, accel_limit), and every move keeps |w| <= tau accel_limit.
+//
 // Weakness kept on purpose: nothing bounds the swing later in the horizon,
 // so the swing limit is met only through the choice of lambda and Q.
 // Reference alignment: the paper stacks r(k_i) .. r(k_i + Np - 1) against
@@ -43,6 +50,7 @@ class PaperBrakingMpc final : public Controller {
   void start(const State& state, double t_s) override;
   double step(const State& state, double t_s) override;
   StepInfo last_step() const override { return info_; }
+  CommandKind command_kind() const override { return kind_; }
 
   /// QP size: variables and general rows.
   int qp_variables() const;
@@ -51,6 +59,8 @@ class PaperBrakingMpc final : public Controller {
  private:
   CraneParams crane_;
   PaperBrakingMpcConfig config_;
+  CommandKind kind_ = CommandKind::kForce;
+  double speed_cap_ = 0.0;  ///< velocity mode: max(v_max, |v| at start())
   Eigen::MatrixXd P_;        ///< 4 Np x 4 free response
   Eigen::MatrixXd G_;        ///< Nc x 4 Np: g = G (R - P s0)
   Eigen::VectorXd weights_;  ///< 4 Np diagonal of Q

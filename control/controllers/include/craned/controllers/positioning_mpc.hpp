@@ -13,6 +13,9 @@
 // |v_k| <= v_max at every predicted step, soft with one heavily penalised
 // slack each (exact penalty), so the QP is feasible under model mismatch.
 // Nc moves, the last one held to the horizon end (predict()).
+// Velocity mode (CraneParams::drive): the moves are the speed setpoint's
+// lead w = u - v over the trolley speed (planning_model()), |w| <= tau
+// accel_limit, the input weight on the force (M + m) w / tau stands for.
 //
 // Threads: construction at start-up (builds and factorises the QP);
 // set_target/start/step in the real-time cycle, allocation-free.
@@ -40,6 +43,7 @@ class PositioningMpc final : public NominalController {
   void start(const State& state, double t_s) override;
   double step(const State& state, double t_s) override;
   StepInfo last_step() const override { return info_; }
+  CommandKind command_kind() const override { return kind_; }
   void set_target(double x_target_m) override { target_m_ = x_target_m; }
   double target() const override { return target_m_; }
 
@@ -49,6 +53,7 @@ class PositioningMpc final : public NominalController {
  private:
   CraneParams crane_;
   PositioningMpcConfig config_;
+  CommandKind kind_ = CommandKind::kForce;
   int horizon_ = 0;
   int moves_ = 0;
   Eigen::MatrixXd P_;            ///< 4 Np x 4

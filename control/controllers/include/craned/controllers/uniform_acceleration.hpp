@@ -16,6 +16,13 @@
 // feedback when positioning), clamped to |F| <= F_max. Feeding back v_cm
 // rather than the trolley speed leaves the swing dynamics as planned.
 //
+// Velocity mode (CraneParams::drive): the profile is planned on the trolley
+// speed and sent as the drive's speed setpoint, ahead by the speed loop's
+// lag: u = v_ref + tau a_ref (+ position feedback when positioning), with
+// the setpoint's initial acceleration (u - v) / tau kept within the drive's
+// accel_limit. The swing frequency is then sqrt(g / l) (the trolley follows
+// the profile whatever the payload does), and the ramps last that period.
+//
 // Threads: construction at start-up; set_target/start/step in the real-time
 // cycle (no allocation).
 #pragma once
@@ -40,6 +47,7 @@ class UniformAcceleration final : public NominalController {
   void start(const State& state, double t_s) override;
   double step(const State& state, double t_s) override;
   StepInfo last_step() const override { return info_; }
+  CommandKind command_kind() const override { return kind_; }
   void set_target(double x_target_m) override { target_m_ = x_target_m; }
   double target() const override { return target_m_; }
 
@@ -70,6 +78,7 @@ class UniformAcceleration final : public NominalController {
   CraneParams crane_;
   UniformAccelerationConfig config_;
   Mode mode_;
+  CommandKind kind_ = CommandKind::kForce;
   double ramp_s_ = 0.0;
   double target_m_ = 0.0;
   double t0_s_ = 0.0;

@@ -1,7 +1,16 @@
 // The plant linearised about rest (eqs. 5-6, with the errata of
 // paper-notes.md), its exact zero-order-hold discretisation, and the condensed
 // prediction matrices of eq. (11) used by every MPC. Built once at configure
-// time; only zoh_step() runs in the real-time cycle.
+// time; linearise() and zoh_step() may also run in the real-time cycle
+// (fixed-size, allocation-free), e.g. for a rope length that changes.
+//
+// The input depends on the drive (CraneParams::drive):
+//   force mode:    u = F (N);   x'' = (m g theta + F) / M,
+//                               theta'' = -((M+m) g / (l M)) theta - F / (l M);
+//   velocity mode: u = the speed setpoint (m/s) of the drive's speed loop,
+//                  the trolley acceleration a = (u - v) / tau (first-order lag),
+//                               x'' = a,  theta'' = -(g / l) theta - a / l.
+// In velocity mode the swing does not depend on the masses at all.
 #pragma once
 
 #include <Eigen/Core>
@@ -16,12 +25,15 @@ using Matrix4 = Eigen::Matrix<double, 4, 4>;
 using Vector4 = Eigen::Matrix<double, 4, 1>;
 
 struct LinearModel {
-  Matrix4 A;  ///< state matrix (continuous: d/dt s = A s + B F; discrete: s+ = A s + B F)
-  Vector4 B;  ///< input matrix, per newton
+  Matrix4 A;  ///< state matrix (continuous: d/dt s = A s + B u; discrete: s+ = A s + B u)
+  Vector4 B;  ///< input matrix: per newton (force mode) or per m/s of setpoint (velocity mode)
 };
 
-/// Continuous-time linearisation about [x, 0, 0, 0].
+/// Continuous-time linearisation about [x, 0, 0, 0], in the crane's drive mode.
 LinearModel linearise(const CraneParams& p);
+/// The same for rope length `rope_length_m` instead of p.rope_length_m.
+/// RT: fixed-size, allocation-free (a model that follows the rope length).
+LinearModel linearise(const CraneParams& p, double rope_length_m);
 /// Exact zero-order-hold discretisation over `period_s` (matrix exponential).
 LinearModel discretise_zoh(const LinearModel& continuous, double period_s);
 /// linearise + discretise_zoh over p.period_s.
@@ -49,5 +61,32 @@ struct Prediction {
 Prediction predict(const LinearModel& discrete, int Np, int Nc);
 /// Input blocking: move j held for block_lengths[j] periods; Np = their sum.
 Prediction predict_blocked(const LinearModel& discrete, const std::vector<int>& block_lengths);
+
+/// A blocking of `horizon` periods into at most `moves` moves: the first
+/// `fine` last one period each, the rest grow linearly in length (the end of
+/// coarse block i at rest * i (i + 1) / (K (K + 1))). Used by the MPCs whose
+/// horizon follows the crane.
+std::vector<int> growing_blocks(int horizon, int fine, int moves);
+
+/// The discrete model the MPCs plan with, and its input.
+///   force mode:    discrete_model(p); the input is the force F, |F| <= F_max.
+///   velocity mode: the input is w = u - v, the speed setpoint's lead over
+///                  the trolley speed at the start of each period (the drive
+///                  gets u = v + w): s+ = (A + B e_v') s + B w. The speed
+///                  loop's lag starts each period's acceleration at w / tau
+///                  and lets it decay, so |w| <= tau accel_limit bounds the
+///                  acceleration of every period, and w = 0 holds the speed
+///                  (as F = 0 lets the trolley coast).
+LinearModel planning_model(const CraneParams& p);
+/// |input| bound of planning_model: F_max, or tau accel_limit (m/s).
+double planning_input_limit(const CraneParams& p);
+/// The drive's command for planning input `input` at state `s` (any frame:
+/// mirrored states give mirrored commands). RT.
+inline double drive_command(const CraneParams& p, const State& s, double input) {
+  return p.velocity_mode() ? s[kV] + input : input;
+}
+/// The force (M + m) a that planning input `input` stands for: the force
+/// itself, or (M + m) w / tau. For input weights in N^2.
+double planning_input_force_scale(const CraneParams& p);
 
 }  // namespace craned

@@ -1,6 +1,8 @@
 // The nonlinear trolley-pendulum plant of the paper, eqs. (1)-(4), integrated
-// with fixed-step RK4. Used by the simulators and every closed-loop test: all
-// controllers are judged on this plant, not on their own linear model.
+// with fixed-step RK4, and the crane with its travel drive (DrivenPlant):
+// the one plant that crane-brake, crane-move, crane-scenario, the learning
+// and the simulated world run. Every controller is judged on it, not on its
+// own linear model.
 #pragma once
 
 #include "craned/model/crane_params.hpp"
@@ -23,6 +25,16 @@ class NonlinearPlant {
   /// most kMaxSubstep_s. Allocation-free.
   State step(const State& s, double force_n, double duration_s) const;
 
+  /// With the trolley's acceleration prescribed (a drive whose speed loop
+  /// holds it): theta'' = -(g sin theta + a cos theta) / l, x'' = a.
+  State derivative_with_acceleration(const State& s, double accel_mps2) const;
+  /// Advances `s` by `duration_s` with the trolley acceleration held, RK4
+  /// substeps of at most kMaxSubstep_s. Allocation-free.
+  State step_with_acceleration(const State& s, double accel_mps2, double duration_s) const;
+  /// The force on the trolley that gives it acceleration `accel_mps2` in
+  /// state `s` (eq. 3 solved for F), N.
+  double force_for_acceleration(const State& s, double accel_mps2) const;
+
   /// Total mechanical energy (J), potential measured from the payload at rest.
   double energy(const State& s) const;
   /// Horizontal momentum of trolley and payload (kg m/s).
@@ -34,6 +46,58 @@ class NonlinearPlant {
 
  private:
   CraneParams p_;
+};
+
+/// The crane with its travel drive (CraneParams::drive), as a stateful
+/// simulation: the command is held over advance()'s duration, and the drive
+/// runs in servo ticks of at most NonlinearPlant::kMaxSubstep_s (1 ms), as a
+/// digital drive does.
+///
+///   force mode:    the command is the trolley force (N), clipped to
+///                  +-force_max_n;
+///   velocity mode: the command is the speed setpoint (m/s) of the drive's
+///                  speed loop. Each tick of length h the loop asks for the
+///                  acceleration a* = (u - v) (1 - exp(-h / tau)) / h (the
+///                  first-order lag, exact at the ticks), clipped to
+///                  +-accel_limit; the applied acceleration moves towards a*
+///                  by at most jerk_limit h (the jerk limit); if holding it
+///                  needs more than force_max_n, the force saturates there
+///                  and the trolley gets what that force gives (eq. 3).
+///                  The acceleration is held over the tick.
+///
+/// Ticks driven by a force (tick_force) are possible in either mode: a
+/// drive that is off lets the trolley coast (force 0).
+///
+/// Threads: any; advance() and the tick calls are allocation-free (RT).
+class DrivenPlant {
+ public:
+  explicit DrivenPlant(const CraneParams& params, const State& initial = State::Zero());
+
+  /// Puts the crane in `s` with the drive at zero acceleration.
+  void reset(const State& s);
+  /// Holds `command` (force_n or speed setpoint m/s, by the drive mode) for
+  /// `duration_s`, in ticks of at most 1 ms.
+  void advance(double command, double duration_s);
+  /// One tick of `dt_s` (<= 1 ms advised) with the force held.
+  void tick_force(double force_n, double dt_s);
+  /// One tick of `dt_s` of the speed loop towards `setpoint_mps`.
+  void tick_speed(double setpoint_mps, double dt_s);
+
+  const State& state() const { return state_; }
+  /// The force on the trolley during the last tick (in velocity mode: what
+  /// the drive needed at the tick's start), N.
+  double force_n() const { return force_n_; }
+  /// The trolley acceleration the drive applied during the last tick
+  /// (velocity mode; in force mode at the tick's start), m/s^2.
+  double acceleration_mps2() const { return accel_; }
+  const NonlinearPlant& plant() const { return plant_; }
+  const CraneParams& params() const { return plant_.params(); }
+
+ private:
+  NonlinearPlant plant_;
+  State state_;
+  double accel_ = 0.0;
+  double force_n_ = 0.0;
 };
 
 }  // namespace craned

@@ -3,8 +3,9 @@
 //   * accelerate_until(): from rest with a nominal controller until v >= v_k;
 //   * run_braking(): brake with a braking controller from a state until rest,
 //     measuring the payload's reach (how far its front edge really travels).
-// Both step the controller once per period T with the force held over the
-// period, exactly as the real-time loop does.
+// Both step the controller once per period T with its command (a force, or
+// the drive's speed setpoint: plant.params().drive) held over the period, on
+// the plant with its drive (DrivenPlant), exactly as the real-time loop does.
 //
 // Threads: offline tools and tests only (they allocate nothing per step, but
 // a run takes many periods of computation).

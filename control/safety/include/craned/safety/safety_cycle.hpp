@@ -37,7 +37,11 @@ struct CycleInput {
 };
 
 struct CycleOutput {
-  double force_n = 0.0;            ///< trolley force to hold for the next period
+  /// The command to hold for the next period, of kind command_kind: the
+  /// trolley force (N), or with a speed-controlled drive (crane.drive.mode
+  /// velocity) the drive's speed setpoint (m/s; 0 when idle: the drive holds).
+  double force_n = 0.0;
+  CommandKind command_kind = CommandKind::kForce;
   Mode mode = Mode::kIdle;
   Actuation actuation = Actuation::kNone;
   BrakeReason reason = BrakeReason::kNone;
