@@ -73,7 +73,7 @@ BrakingLimit limit_for_horizon(const CraneParams& crane, const State& initial, i
 
   qp::QpSettings settings;
   settings.max_iterations = 20000;
-  settings.warm_start = false;
+  settings.warm_start = true;
   qp::QpSolver solver(n, m, settings);
   BrakingLimit out;
   qp::QpStatus st = solver.setup(H, A);

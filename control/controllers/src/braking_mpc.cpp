@@ -316,24 +316,24 @@ void BrakingMpc::derive_ramp(const State& s) {
   const int N = horizon_, nu = moves_;
   const double T = crane_.period_s;
   const Eigen::VectorXd& x = solver_->x();
-  // The plan's speeds at the samples (v_N = 0 by the terminal rows).
-  double top = std::max(hold_speed_, s[kV]);
-  int last_moving = s[kV] > kPlanStopped_mps ? 0 : -1;
-  for (int k = 1; k < N; ++k) {
-    const double v = pv_[k - 1] + Psi_v_.row(k - 1).dot(x.head(nu));
-    top = std::max(top, v);
-    if (v > kPlanStopped_mps) last_moving = k;
-  }
-  const double stop = (last_moving + 1) * T + config_.ramp_time_margin_s;
-  // The latest t1 for which the line from (t1, top) to (stop, 0) stays above
-  // every planned speed: t1 <= stop - top (stop - t_k) / v_k.
-  double t1 = stop;
-  const auto fit = [&](double t_k, double v_k) {
-    if (v_k > 0.0) t1 = std::min(t1, stop - top * (stop - t_k) / v_k);
+  const auto planned = [&](int k) {
+    return k == 0 ? s[kV] : pv_[k - 1] + Psi_v_.row(k - 1).dot(x.head(nu));
   };
-  fit(0.0, s[kV]);
-  for (int k = 1; k < N; ++k) fit(k * T, pv_[k - 1] + Psi_v_.row(k - 1).dot(x.head(nu)));
-  t1 = std::clamp(t1, 0.0, std::max(0.0, stop - T));
+  // The plan's largest speed (|v0| unless the swing needed more).
+  double top = std::max(hold_speed_, s[kV]);
+  for (int k = 1; k < N; ++k) top = std::max(top, planned(k));
+  // The ramp falls at the crane's stopping deceleration a_stop (what the
+  // swing limit allows for good; a safe brake ramp is set as a
+  // deceleration), from the latest t1 that keeps every planned speed below
+  // it, plus ramp_time_margin_s for the plans of the later steps.
+  const double a_stop = crane_.stopping_deceleration_mps2();
+  double t1 = 0.0;
+  for (int k = 0; k < N; ++k) {
+    const double v = planned(k);
+    if (v > kPlanStopped_mps) t1 = std::max(t1, k * T - (top - v) / a_stop);
+  }
+  t1 += config_.ramp_time_margin_s;
+  const double stop = t1 + top / a_stop;
   hold_speed_ = top;
   line_t1_s_ = t1;
   line_stop_s_ = stop;
