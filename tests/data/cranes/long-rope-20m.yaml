@@ -1,4 +1,7 @@
-# A big bridge crane: 20 m rope, M 2000 kg, m 1000 kg, 2 kN, 0.8 m/s, 0.03 rad.
+# A crane of the BrakingMpc check (tests/controllers/test_cranes.cpp, docs/control.md
+# "Other cranes"): a 3 t bridge crane on a 20 m rope (M 2000 kg, m 1000 kg, 2 kN, 0.8 m/s, 0.03 rad).
+# The controller sections are those of config/crane.yaml; BrakingMpc derives
+# its horizon. The drive section describes both modes (the test runs each).
 crane:
   trolley_mass_kg: 2000.0   # M
   payload_mass_kg: 1000.0    # m
@@ -27,7 +30,8 @@ crane:
 # (soft, exact penalty), |F| <= F_max, no reversing and rest at the end of
 # the horizon.
 braking_mpc:
-  # No block_lengths: the horizon and its blocking follow the crane.
+  # No block_lengths: the horizon and its blocking follow the crane
+  # (BrakingMpc::block_lengths()).
   swing_margin_rad: 0.0003      # sampled swing bound = theta_max - margin
   swing_penalty_per_rad: 1.0e7  # exact-penalty weight on the swing slack
   reach_weight_per_m: 1.0e4     # linear cost on the predicted payload reach
