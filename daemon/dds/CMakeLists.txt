@@ -2,6 +2,7 @@
 # real-time loop exchanges with the DDS threads, the command validator, and
 # DdsBridge (publisher + command reader threads). See DEVELOPERS.md.
 find_package(CycloneDDS REQUIRED)
+find_package(OpenSSL REQUIRED)  # the CN of a certificate (tools' default sender)
 include(GNUInstallDirs)
 
 # craned.idl -> craned.h / craned.c, compiled into a static library. The
@@ -19,8 +20,8 @@ endif()
 
 # Header-only: the records and queues shared with the real-time loop (no DDS).
 add_library(craned_dds_records INTERFACE)
-target_include_directories(craned_dds_records INTERFACE include
-                           ${PROJECT_SOURCE_DIR}/daemon/core/include)
+target_include_directories(craned_dds_records INTERFACE include)
+target_link_libraries(craned_dds_records INTERFACE craned_records craned_rt)
 
 add_library(craned_dds
   src/records.cpp
@@ -28,11 +29,26 @@ add_library(craned_dds
   src/command_validator.cpp
   src/bridge.cpp
   src/settings.cpp
-  src/json.cpp)
+  src/json.cpp
+  src/event_hub.cpp
+  src/journal.cpp)
 target_include_directories(craned_dds PUBLIC include)
-target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_model
-                                 CycloneDDS::ddsc spdlog::spdlog Threads::Threads)
+target_link_libraries(craned_dds PUBLIC craned_dds_records craned_dds_idl craned_config craned_json
+                                 CycloneDDS::ddsc spdlog::spdlog Threads::Threads
+                          PRIVATE OpenSSL::Crypto)
+# Cyclone's DDS Security plugins (Debian: libddsc0debian ships them in a
+# folder of their own, not on the loader's path): loaded by absolute path.
+if(TARGET CycloneDDS::dds_security_auth)
+  get_target_property(_auth_lib CycloneDDS::dds_security_auth LOCATION)
+  get_filename_component(CRANED_SECURITY_PLUGIN_DIR "${_auth_lib}" DIRECTORY)
+else()
+  set(CRANED_SECURITY_PLUGIN_DIR "${CMAKE_INSTALL_FULL_LIBDIR}")
+endif()
 # Where the tools look for the default Cyclone configuration (loopback).
 target_compile_definitions(craned_dds PRIVATE
   CRANED_SOURCE_DDS_CONFIG="${PROJECT_SOURCE_DIR}/config/cyclonedds.xml"
-  CRANED_INSTALLED_DDS_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/craned/cyclonedds.xml")
+  CRANED_INSTALLED_DDS_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/craned/cyclonedds.xml"
+  CRANED_SECURITY_PLUGIN_DIR="${CRANED_SECURITY_PLUGIN_DIR}")
+
+# The PKI tool of DDS Security (docs/security.md).
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/craned-pki DESTINATION ${CMAKE_INSTALL_BINDIR})

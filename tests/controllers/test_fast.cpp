@@ -18,7 +18,7 @@
 #include "craned/controllers/fast_positioning_mpc.hpp"
 #include "craned/controllers/move_limit.hpp"
 #include "craned/controllers/move_sim.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/model/plant.hpp"
 #include "test_support.hpp"
 

@@ -11,7 +11,7 @@
 #include "alloc_counter.hpp"
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sick/cola_scanner.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "telegram_builder.hpp"
 
 namespace craned::drivers::sick {
@@ -42,7 +42,7 @@ TEST(SickAlloc, FramerAndParserAllocateNothingPerTelegram) {
 
 TEST(SickAlloc, ReadBeforeAnyScanAllocatesNothing) {
   ColaScanner scanner;
-  auto params = config::MapReader::from_string("host: 127.0.0.1\n", "scanner.yaml");
+  const auto params = DriverParameters::from_text("host: 127.0.0.1\n", "scanner.yaml");
   scanner.configure(params);
   static RangeScan scan;
   craned::testing::AllocationScope scope;

@@ -8,7 +8,7 @@
 
 #include "alloc_counter.hpp"
 #include "craned/drivers/sick/cola_scanner.hpp"
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 #include "sim_process.hpp"
 
 namespace craned::drivers::sick {
@@ -18,7 +18,7 @@ TEST(SickRtAlloc, ReadWhileScansStreamAllocatesNothing) {
   test::Simulator sim({"--person", "3,0", "--frequency-hz", "50"});
   ASSERT_GT(sim.port(), 0);
   ColaScanner scanner;
-  auto params = config::MapReader::from_string(
+  const auto params = DriverParameters::from_text(
       "host: 127.0.0.1\nport: " + std::to_string(sim.port()) + "\n", "scanner.yaml");
   scanner.configure(params);
   const Result r = scanner.activate(test::mono_now());

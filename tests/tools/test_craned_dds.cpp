@@ -61,7 +61,7 @@ void write_config() {
   ASSERT_NE(yaml.find(from), std::string::npos) << "config/craned.yaml has no 'domain_id: 0'";
   yaml.replace(yaml.find(from), from.size(), "domain_id: 97");
   std::ofstream(kDir + "/craned.yaml") << yaml;
-  for (const char* f : {"safe-distance.yaml", "cyclonedds.xml"}) {
+  for (const char* f : {"crane.yaml", "safe-distance.yaml", "cyclonedds.xml"}) {
     fs::copy_file(std::string(CRANED_SOURCE_DIR) + "/config/" + f, kDir + "/" + f,
                   fs::copy_options::overwrite_existing);
   }
@@ -102,7 +102,7 @@ TEST(CranedOverDds, MonitorSeesTheDaemonAndAStopCommandBrakesItEarly) {
   // A stop command is accepted and changes what the crane does.
   const Output stop = run(kBin + "crane-cmd" + kDds + " --timeout 5 stop");
   ASSERT_EQ(stop.exit_code, 0) << stop.text;
-  EXPECT_THAT(stop.text, ::testing::HasSubstr("COMMAND_ACCEPTED"));
+  EXPECT_THAT(stop.text, ::testing::HasSubstr("COMMAND_APPLIED"));
 
   ASSERT_TRUE(eventually([&] { return fs::exists(summary) && fs::file_size(summary) > 0; }, 30s))
       << read_file(log);

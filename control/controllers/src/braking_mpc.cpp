@@ -438,7 +438,11 @@ double BrakingMpc::step(const State& state, double t_s) {
     slack_ = previous_[is_];
     speed_slack_ = speed_rows_ ? previous_[iv_] : 0.0;
   } else {
-    // Keep following the last good plan (its next move).
+    // Not solved: the second move of the last solved plan (what it planned
+    // for this period). previous_ is not shifted, so while the QP keeps
+    // failing this same move is applied every period: a stale move, not the
+    // rest of that plan. ok = false reports it (the loop carries it into the
+    // record as controller_ok).
     info_.ok = false;
     command = previous_[std::min(1, nu - 1)];
     solver_->clear_warm_start();

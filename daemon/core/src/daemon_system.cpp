@@ -1,6 +1,8 @@
 #include "craned/daemon/daemon_system.hpp"
 
 #include "craned/drivers/builtin.hpp"
+#include "craned/drivers/sim/lidar.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 
 namespace craned::daemon {
 namespace {
@@ -19,8 +21,7 @@ drivers::DriverPtr<T> make_driver(const DriverSpec& spec, Make make_builtin, Loa
   } catch (const drivers::DriverLoadError& e) {
     fail(spec, e.what());
   }
-  config::MapReader params(spec.parameters, spec.source, spec.key_path + ".parameters");
-  driver->configure(params);  // throws config::ConfigError naming the parameter
+  driver->configure(spec.parameters);  // throws config::ConfigError naming the parameter
   return driver;
 }
 
@@ -39,7 +40,7 @@ DaemonSystem build_system(const DaemonConfig& c) {
   if (c.world) s.world = std::make_shared<drivers::sim::SimWorld>(c.crane, *c.world);
 
   drivers::DriverRegistry registry;
-  drivers::register_builtin_drivers(registry, s.world);
+  drivers::register_builtin_drivers(registry, s.world, c.loop.period_s);
   const DriversConfig& d = c.drivers;
   s.swing_sensor = make_driver<drivers::SwingAngleSensor>(
       d.swing_sensor, [&](const std::string& t) { return registry.make_swing_sensor(t); },
@@ -47,6 +48,11 @@ DaemonSystem build_system(const DaemonConfig& c) {
   s.range_scanner = make_driver<drivers::RangeScanner>(
       d.range_scanner, [&](const std::string& t) { return registry.make_range_scanner(t); },
       &drivers::DriverRegistry::load_range_scanner);
+  if (d.range_scanner.is_sim()) {
+    // The simulated scanner sits where the configuration says the scanner is.
+    auto* lidar = dynamic_cast<drivers::sim::SimLidar*>(s.range_scanner.get());
+    if (lidar != nullptr && d.range_scanner.mount) lidar->set_mount(*d.range_scanner.mount);
+  }
   s.trolley_drive = make_driver<drivers::TrolleyDrive>(
       d.trolley_drive, [&](const std::string& t) { return registry.make_trolley_drive(t); },
       &drivers::DriverRegistry::load_trolley_drive);
@@ -56,7 +62,7 @@ DaemonSystem build_system(const DaemonConfig& c) {
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).
   try {
-    s.safety = safety::SafetyCycle::create(c.crane, c.controllers, c.normal_kind, c.braking_kind,
+    s.safety = safety::load_safety_cycle(c.crane, c.controllers, c.normal_kind, c.braking_kind,
                                            c.safety);
   } catch (const std::exception& e) {
     const int line = c.safe_distance_file_line;

@@ -2,34 +2,55 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
 namespace craned::daemon {
 
+namespace {
+
+// One CSV value of each field type (the table's csv_precision for doubles;
+// a double that is not meaningful, valid_if false, is nan).
+void csv_value(std::string& out, const records::FieldInfo& f, double v, bool valid) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", f.csv_precision, valid ? v : std::nan(""));
+  out += buf;
+}
+void csv_value(std::string& out, const records::FieldInfo&, std::uint64_t v, bool) {
+  out += std::to_string(v);
+}
+void csv_value(std::string& out, const records::FieldInfo&, std::uint32_t v, bool) {
+  out += std::to_string(v);
+}
+void csv_value(std::string& out, const records::FieldInfo&, bool v, bool) {
+  out += v ? '1' : '0';
+}
+void csv_value(std::string& out, const records::FieldInfo&, safety::Mode v, bool) {
+  out += safety::to_string(v);
+}
+
+}  // namespace
+
 std::string csv_header() {
-  return "t_s,cycle,mode,x_m,v_mps,theta_rad,theta_dot_radps,theta_measured_rad,force_n,"
-         "obstacle_present,obstacle_distance_m,obstacle_velocity_mps,zone_length_m,x_d_m,"
-         "predicted_reach_m,target_m,fault_flags,latency_us,exec_us,solve_us,overruns,"
-         "true_x_m,true_v_mps,true_theta_rad,command_us,drive_age_ms,swing_age_ms,lead_ms";
+  std::string out;
+  for (const records::FieldInfo& f : records::kCycleFields) {
+    if (!out.empty()) out += ',';
+    out += f.name;
+  }
+  return out;
 }
 
 std::string csv_row(const CycleRecord& r) {
-  char buf[640];
-  const double nan = std::nan("");
-  std::snprintf(buf, sizeof buf,
-                "%.3f,%llu,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
-                "%u,%.1f,%.1f,%.1f,%llu,%.6f,%.6f,%.6f,%.1f,%.3f,%.3f,%.3f",
-                r.t_s, static_cast<unsigned long long>(r.cycle), safety::to_string(r.mode), r.x_m,
-                r.v_mps, r.theta_rad, r.theta_dot_radps, r.theta_measured_rad, r.force_n,
-                r.obstacle_present ? 1 : 0, r.obstacle_present ? r.obstacle_distance_m : nan,
-                r.obstacle_present ? r.obstacle_velocity_mps : nan, r.zone_length_m, r.x_d_m,
-                r.predicted_reach_m, r.has_target ? r.target_m : nan, r.fault_flags, r.latency_us,
-                r.exec_us, r.solve_us, static_cast<unsigned long long>(r.overruns),
-                r.has_truth ? r.true_x_m : nan, r.has_truth ? r.true_v_mps : nan,
-                r.has_truth ? r.true_theta_rad : nan, r.command_us, r.drive_age_ms,
-                r.swing_age_ms, r.lead_ms);
-  return buf;
+  std::string out;
+  out.reserve(512);
+  bool first = true;
+  records::for_each_field(r, [&](const records::FieldInfo& f, const auto& value, bool valid) {
+    if (!first) out += ',';
+    first = false;
+    csv_value(out, f, value, valid);
+  });
+  return out;
 }
 
 std::string status_line(const CycleRecord& r) {
@@ -46,19 +67,42 @@ std::string status_line(const CycleRecord& r) {
 
 TelemetrySink::TelemetrySink(TelemetryQueue& queue, SummaryAccumulator summary,
                              const std::string& csv_path, std::chrono::milliseconds poll_interval)
-    : queue_(queue), poll_(poll_interval), summary_(std::move(summary)) {
+    : queue_(queue), poll_(poll_interval), csv_path_(csv_path), summary_(std::move(summary)) {
   if (!csv_path.empty()) {
     csv_ = std::fopen(csv_path.c_str(), "w");
     if (csv_ == nullptr) {
       throw std::runtime_error(csv_path + ": cannot create the log: " + std::strerror(errno));
     }
-    std::fprintf(csv_, "%s\n", csv_header().c_str());
+    errno = 0;
+    if (std::fprintf(csv_, "%s\n", csv_header().c_str()) < 0 || std::fflush(csv_) != 0) {
+      const int err = errno;
+      std::fclose(csv_);
+      csv_ = nullptr;
+      throw std::runtime_error(
+          csv_path + ": cannot write the log: " + (err != 0 ? std::strerror(err) : "write failed"));
+    }
   }
 }
 
 TelemetrySink::~TelemetrySink() {
   stop();
   if (csv_ != nullptr) std::fclose(csv_);
+}
+
+void TelemetrySink::csv_failed(const char* what, int err) {
+  std::string message =
+      csv_path_ + ": " + what + (err != 0 ? std::string(": ") + std::strerror(err) : "");
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!write_error_) write_error_ = message;
+  }
+  std::fclose(csv_);
+  csv_ = nullptr;
+}
+
+std::optional<std::string> TelemetrySink::write_error() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return write_error_;
 }
 
 void TelemetrySink::start() {
@@ -69,13 +113,35 @@ void TelemetrySink::stop() {
   stopping_ = true;
   if (thread_.joinable()) thread_.join();
   drain();
-  if (csv_ != nullptr) std::fflush(csv_);
+  if (csv_ != nullptr) {
+    errno = 0;
+    if (std::fflush(csv_) != 0 || std::ferror(csv_) != 0) {
+      csv_failed("cannot write the log", errno);
+      return;
+    }
+    errno = 0;
+    const int closed = std::fclose(csv_);
+    csv_ = nullptr;
+    if (closed != 0) {
+      const int err = errno;
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!write_error_) {
+        write_error_ = csv_path_ + ": cannot close the log" +
+                       (err != 0 ? std::string(": ") + std::strerror(err) : "");
+      }
+    }
+  }
 }
 
 void TelemetrySink::drain() {
   CycleRecord r;
   while (queue_.try_pop(r)) {
-    if (csv_ != nullptr) std::fprintf(csv_, "%s\n", csv_row(r).c_str());
+    if (csv_ != nullptr) {
+      errno = 0;
+      if (std::fprintf(csv_, "%s\n", csv_row(r).c_str()) < 0 || std::ferror(csv_) != 0) {
+        csv_failed("cannot write the log", errno);
+      }
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     summary_.add(r);
     latest_ = r;

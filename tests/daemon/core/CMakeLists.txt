@@ -1,7 +1,7 @@
 craned_unit_test(daemon_core_primitives_test
   SOURCES periodic_schedule_test.cpp latency_histogram_test.cpp clock_test.cpp
           rt_setup_test.cpp swing_observer_test.cpp sample_monitor_test.cpp
-          delay_compensator_test.cpp
+          delay_compensator_test.cpp state_estimator_test.cpp
   LIBS craned_daemon_core)
 
 craned_unit_test(daemon_config_test
@@ -31,6 +31,9 @@ if(TARGET craned)
     SOURCES craned_cli_test.cpp
     LIBS craned_daemon_core)
   if(TARGET daemon_craned_cli_test)
-    add_dependencies(daemon_craned_cli_test craned)
+    add_dependencies(daemon_craned_cli_test craned craned_test_plugin_fake_swing)
+    # A swing sensor whose activation takes its time (activate_delay_s).
+    target_compile_definitions(daemon_craned_cli_test PRIVATE
+      CRANED_TEST_PLUGIN_FAKE_SWING="$<TARGET_FILE:craned_test_plugin_fake_swing>")
   endif()
 endif()

@@ -1,11 +1,21 @@
 // Every bad-configuration case of the daemon's reader and of build_system():
 // each must be a config::ConfigError whose message names the file, the line,
 // the key path and (where there is one) the offending value.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "craned/controllers/crane_file.hpp"
 #include "craned/daemon/daemon_config.hpp"
 #include "craned/daemon/daemon_system.hpp"
+#include "craned/drivers/sim/lidar.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "test_config.hpp"
 
 namespace craned::daemon {
@@ -56,16 +66,204 @@ TEST(DaemonConfig, TheShippedFileAndItsLearnedModelMatch) {
   EXPECT_NO_THROW(build_system(c));
 }
 
-TEST(DaemonConfig, TheCraneAndControllerSectionsAreThoseOfCraneYaml) {
-  // craned.yaml carries copies of config/crane.yaml's sections (the learned
-  // model's fingerprints are computed from them): they must not drift apart.
-  const DaemonConfig c = load_daemon_config(testing::source_path("config/craned.yaml"));
-  config::MapReader root = config::MapReader::from_file(testing::source_path("config/crane.yaml"));
-  const CraneParams crane = load_crane_params(testing::source_path("config/crane.yaml"));
-  const auto controllers = read_controllers_config(root, crane);
-  EXPECT_EQ(fingerprint(c.crane), fingerprint(crane));
-  for (const char* kind : {"optimal", "paper", "ua", "mpc"}) {
-    EXPECT_EQ(fingerprint(kind, *c.controllers), fingerprint(kind, *controllers)) << kind;
+TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {
+  // craned.yaml and craned-hw.yaml name config/crane.yaml (crane_config)
+  // instead of copying its sections: the values are those of that file.
+  // craned-hw.yaml names its DDS Security files in /etc/craned/security, which
+  // must exist: it is read here from a folder of links to config/ in which the
+  // security folder is one of (empty) files.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("craned-shipped-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "security");
+  for (const auto& e : fs::directory_iterator(testing::source_path("config"))) {
+    fs::create_symlink(e.path(), dir / e.path().filename());
+  }
+  std::ifstream in(testing::source_path("config/craned-hw.yaml"));
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string hw = text.str();
+  const std::string from = "/etc/craned/security/";
+  for (auto at = hw.find(from); at != std::string::npos; at = hw.find(from, at)) {
+    const auto end = hw.find_first_of(" \n#", at);
+    std::ofstream(dir / "security" / hw.substr(at + from.size(), end - at - from.size()));
+    hw.replace(at, from.size(), (dir / "security").string() + "/");
+  }
+  fs::remove(dir / "craned-hw.yaml");
+  std::ofstream(dir / "craned-hw.yaml") << hw;
+
+  const CraneFile crane = load_crane_file(testing::source_path("config/crane.yaml"));
+  for (const fs::path& name : {fs::path(testing::source_path("config/craned.yaml")),
+                               dir / "craned-hw.yaml"}) {
+    const DaemonConfig c = load_daemon_config(name.string());
+    EXPECT_EQ(std::filesystem::weakly_canonical(c.crane_file),
+              std::filesystem::weakly_canonical(testing::source_path("config/crane.yaml")))
+        << name;
+    EXPECT_EQ(fingerprint(c.crane), fingerprint(crane.crane)) << name;
+    for (const char* kind : {"optimal", "paper", "ua", "mpc"}) {
+      EXPECT_EQ(fingerprint(kind, *c.controllers), fingerprint(kind, *crane.controllers))
+          << name << " " << kind;
+    }
+  }
+}
+
+TEST(DaemonConfig, TheCraneFileIsReadFromTheNamedPath) {
+  ConfigFixture f;
+  f.crane()["crane"]["rope_length_m"] = 2.5;
+  const DaemonConfig c = f.load();
+  EXPECT_DOUBLE_EQ(c.crane.rope_length_m, 2.5);
+  EXPECT_EQ(c.crane_file, f.crane_file());
+}
+
+TEST(DaemonConfig, ARelativeCraneFileIsRelativeToTheNamingFile) {
+  ConfigFixture f;
+  std::filesystem::create_directory(f.dir().file("sub"));
+  std::filesystem::rename(f.crane_file(), f.dir().file("sub/my-crane.yaml"));
+  f.root()["crane_config"] = "sub/my-crane.yaml";
+  const std::string file = f.dir().file("craned.yaml");
+  std::ofstream(file) << f.text();  // not write(): that would write crane.yaml again
+  const DaemonConfig c = load_daemon_config(file);
+  EXPECT_EQ(c.crane_file, f.dir().file("sub/my-crane.yaml"));
+}
+
+TEST(DaemonConfig, AMissingCraneFileIsAnErrorOnCraneConfig) {
+  ConfigFixture f;
+  f.root()["crane_config"] = "no-such-crane.yaml";
+  const config::ConfigError e = expect_error(f);
+  EXPECT_EQ(e.key_path(), "crane_config");
+  EXPECT_THAT(e.what(), HasSubstr("crane_config: 'no-such-crane.yaml': no such file"));
+}
+
+TEST(DaemonConfig, ASectionOfTheCraneFileDefinedAgainIsADuplicate) {
+  for (const char* section : kCraneFileSections) {
+    ConfigFixture f;
+    f.root()[section] = f.crane()[section];
+    const config::ConfigError e = expect_error(f);
+    EXPECT_EQ(e.key_path(), section);
+    EXPECT_THAT(e.what(), HasSubstr(std::string(section) + ": duplicate definition"));
+    EXPECT_THAT(e.what(), HasSubstr("crane_config"));
+  }
+}
+
+TEST(DaemonConfig, ErrorsInTheCraneFileNameItsLineAndTheNamingFile) {
+  struct Case {
+    const char* section;
+    const char* key;
+    const char* value;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"crane", "rope_length_m", "[1, 2]", "crane.rope_length_m: must be a number"},
+      {"crane", "bogus_key", "1", "crane.bogus_key: unknown key"},
+      {"positioning_mpc", "bogus_key", "1", "positioning_mpc.bogus_key: unknown key"},
+      {"braking_mpc", "swing_margin_rad", "-1", "braking_mpc.swing_margin_rad"},
+  };
+  for (const Case& c : cases) {
+    ConfigFixture f;
+    f.crane()[c.section][c.key] = YAML::Load(c.value);
+    const std::string file = f.write();
+    try {
+      load_daemon_config(file);
+      ADD_FAILURE() << "no error for " << c.section << "." << c.key;
+    } catch (const config::ConfigError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(f.crane_file() + ":")) << "names the crane file";
+      EXPECT_THAT(e.what(), HasSubstr(c.expect));
+      EXPECT_THAT(e.what(), HasSubstr("(crane file named by " + file + ":"));
+      EXPECT_THAT(e.what(), HasSubstr(": crane_config)"));
+      EXPECT_GT(e.line(), 0);
+    }
+  }
+  {
+    // Anything but the five sections in the crane file is an unknown key.
+    ConfigFixture f;
+    f.crane()["controllers"]["normal"] = "mpc";
+    const std::string file = f.write();
+    EXPECT_THROW(
+        {
+          try {
+            load_daemon_config(file);
+          } catch (const config::ConfigError& e) {
+            EXPECT_THAT(e.what(), HasSubstr("controllers: unknown key"));
+            throw;
+          }
+        },
+        config::ConfigError);
+  }
+  {
+    ConfigFixture f;
+    f.crane().remove("uniform_acceleration");
+    const std::string file = f.write();
+    EXPECT_THROW(load_daemon_config(file), config::ConfigError);
+  }
+}
+
+TEST(DaemonConfig, TheScannersMountIsConfiguredOnceAndUsedByPerceptionAndTheSimLidar) {
+  ConfigFixture f;
+  f.root()["drivers"]["range_scanner"]["mount"]["x_offset_m"] = 0.25;
+  f.root()["drivers"]["range_scanner"]["mount"]["yaw_rad"] = 0.01;
+  const DaemonConfig c = f.load();
+  ASSERT_TRUE(c.drivers.range_scanner.mount.has_value());
+  EXPECT_DOUBLE_EQ(c.drivers.range_scanner.mount->x_offset_m, 0.25);
+  EXPECT_DOUBLE_EQ(c.perception.mount.x_offset_m, 0.25);
+  EXPECT_DOUBLE_EQ(c.perception.mount.yaw_rad, 0.01);
+  EXPECT_FALSE(c.drivers.swing_sensor.mount.has_value());
+  const DaemonSystem s = build_system(c);
+  EXPECT_DOUBLE_EQ(s.detector->config().mount.x_offset_m, 0.25);
+  const auto* lidar = dynamic_cast<const drivers::sim::SimLidar*>(s.range_scanner.get());
+  ASSERT_NE(lidar, nullptr);
+  EXPECT_DOUBLE_EQ(lidar->config().mount.x_offset_m, 0.25);
+  EXPECT_DOUBLE_EQ(lidar->config().mount.yaw_rad, 0.01);
+}
+
+TEST(DaemonConfig, TheScannersMountGivenTwiceIsAnError) {
+  for (const char* key : drivers::kScannerMountKeys) {
+    {
+      ConfigFixture f;
+      f.root()["perception"][key] = 0.0;
+      const config::ConfigError e = expect_error(f);
+      EXPECT_EQ(e.key_path(), std::string("perception.") + key);
+      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanner.mount"));
+    }
+    {
+      ConfigFixture f;
+      f.root()["drivers"]["range_scanner"]["parameters"][key] = 0.0;
+      const config::ConfigError e = expect_error(f, true);
+      EXPECT_EQ(e.key_path(), std::string("drivers.range_scanner.parameters.") + key);
+      EXPECT_THAT(e.what(), HasSubstr("configured once, as drivers.range_scanner.mount"));
+    }
+  }
+}
+
+TEST(DaemonConfig, TheScannersMountIsRequiredKeyByKey) {
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"].remove("mount");
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner.mount: required key is missing"));
+  }
+  for (const char* key : drivers::kScannerMountKeys) {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"]["mount"].remove(key);
+    EXPECT_THAT(expect_error(f).what(), HasSubstr(std::string("drivers.range_scanner.mount.") +
+                                                  key + ": required key is missing"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"]["mount"]["yaw_rad"] = 7;
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner.mount.yaw_rad: must be in"));
+  }
+  {
+    ConfigFixture f;
+    f.root()["drivers"]["range_scanner"]["mount"]["z_offset_m"] = 1;
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("drivers.range_scanner.mount.z_offset_m: unknown key"));
+  }
+  {
+    // Only a scanner has a mount.
+    ConfigFixture f;
+    f.root()["drivers"]["swing_sensor"]["mount"] = f.root()["drivers"]["range_scanner"]["mount"];
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("drivers.swing_sensor.mount: unknown key"));
   }
 }
 
@@ -76,9 +274,9 @@ TEST(DaemonConfig, UnknownKeyAtTheRoot) {
 }
 
 TEST(DaemonConfig, UnknownKeyInEachOfTheDaemonsSections) {
-  const char* sections[] = {"controllers", "startup",       "drivers",        "loop", "travel",
-                            "estimator",   "perception",    "world",          "dds",  "crane",
-                            "supervisor",  "safe_distance", "positioning_mpc"};
+  const char* sections[] = {"controllers", "startup",    "drivers",      "loop",
+                            "travel",      "estimator",  "perception",   "world",
+                            "dds",         "supervisor", "safe_distance"};
   for (const char* s : sections) {
     ConfigFixture f;
     f.root()[s]["bogus_key"] = 1;
@@ -135,11 +333,6 @@ TEST(DaemonConfig, WrongTypes) {
     EXPECT_THAT(expect_error(f).what(),
                 HasSubstr("drivers.swing_sensor.parameters: must be a mapping"));
   }
-  {
-    ConfigFixture f;
-    f.root()["crane"]["rope_length_m"] = YAML::Load("[1, 2]");
-    EXPECT_THAT(expect_error(f).what(), HasSubstr("crane.rope_length_m: must be a number"));
-  }
 }
 
 TEST(DaemonConfig, DelayCompensationIsCheckedKeyByKey) {
@@ -190,7 +383,6 @@ TEST(DaemonConfig, OutOfRangeValues) {
       {"loop", "overrun_fault_count", "0", "loop.overrun_fault_count: must be in [1, 1000]"},
       {"loop", "period_s", "0.02", "loop.period_s: = 0.020000 s must equal crane.period_s"},
       {"estimator", "angle_noise_rad", "0", "estimator.angle_noise_rad: must be in (0, 0.1]"},
-      {"crane", "rope_length_m", "-1.6", "crane.rope_length_m: must be in (0, 100], got -1.6"},
       {"startup", "goto_m", "7.5", "startup.goto_m: must be in [-0.5, 3], got 7.5"},
       {"travel", "x_max_m", "-1", "travel.x_max_m: must be greater than x_min_m"},
       {"dds", "domain_id", "400", "dds.domain_id: must be in [0, 230], got 400"},
@@ -220,9 +412,9 @@ TEST(DaemonConfig, OutOfRangeValues) {
 }
 
 TEST(DaemonConfig, MissingRequiredKeys) {
-  const char* root_sections[] = {"crane",      "controllers", "drivers", "perception",
-                                 "loop",       "travel",      "dds",     "safe_distance",
-                                 "supervisor", "braking_mpc"};
+  const char* root_sections[] = {"crane_config", "controllers",   "drivers",
+                                 "perception",   "loop",          "travel",
+                                 "dds",          "safe_distance", "supervisor"};
   for (const char* s : root_sections) {
     ConfigFixture f;
     f.root().remove(s);

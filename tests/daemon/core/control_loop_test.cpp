@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
 
 #include "craned/drivers/sim/drive.hpp"
 #include "loop_rig.hpp"
@@ -46,6 +47,36 @@ TEST(ControlLoop, PaperScenarioBrakesInFrontOfThePersonAndHolds) {
   // The state records follow the cycles one to one.
   ASSERT_EQ(rig.states().size(), rig.records().size());
   EXPECT_EQ(rig.states().back().mode, dds::Mode::kHolding);
+}
+
+TEST(ControlLoop, TheRecordCarriesTheControllersAndTheEstimatesStatus) {
+  LoopRig rig;
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return at_rest_in(r, Mode::kHolding); }, 400));
+  ASSERT_EQ(rig.states().size(), rig.records().size());
+  bool saw_braking = false;
+  for (std::size_t i = 0; i < rig.records().size(); ++i) {
+    const CycleRecord& r = rig.records()[i];
+    const dds::StateRecord& s = rig.states()[i];
+    EXPECT_TRUE(r.estimate_valid) << "t=" << r.t_s;
+    EXPECT_TRUE(r.controller_ok) << "t=" << r.t_s;
+    EXPECT_TRUE(r.in_envelope) << "t=" << r.t_s;
+    EXPECT_EQ(r.stamp_ns, static_cast<std::uint64_t>(i) * rig.period_ns());
+    // The DDS sample is the record's dds fields.
+    EXPECT_EQ(s.stamp_ns, r.stamp_ns);
+    EXPECT_EQ(s.estimate_valid, r.estimate_valid);
+    EXPECT_EQ(s.controller_ok, r.controller_ok);
+    EXPECT_EQ(s.in_envelope, r.in_envelope);
+    EXPECT_EQ(s.predicted_reach_m, r.predicted_reach_m);
+    EXPECT_EQ(s.solve_us, r.solve_us);
+    if (r.mode == Mode::kBraking) {
+      saw_braking = true;
+      EXPECT_EQ(r.actuation, static_cast<std::uint32_t>(safety::Actuation::kBraking));
+      EXPECT_EQ(r.brake_reason, static_cast<std::uint32_t>(safety::BrakeReason::kObstacle));
+      EXPECT_GT(r.qp_iterations, 0u) << "the braking MPC solved a QP";
+    }
+  }
+  EXPECT_TRUE(saw_braking);
 }
 
 TEST(ControlLoop, TheObserversSwingRateFollowsTheTruth) {
@@ -126,7 +157,7 @@ TEST(ControlLoop, LostDriveFeedbackQuickStopsTheDrive) {
   // Forwards to the drive but freezes its feedback once armed.
   struct FrozenFeedback final : drivers::TrolleyDrive {
     explicit FrozenFeedback(drivers::DriverPtr<drivers::TrolleyDrive> d) : inner(std::move(d)) {}
-    void configure(config::MapReader& p) override { inner->configure(p); }
+    void configure(const drivers::DriverParameters& p) override { inner->configure(p); }
     drivers::Result activate(TimeNs now) override { return inner->activate(now); }
     void deactivate(TimeNs now) override { inner->deactivate(now); }
     void enable(TimeNs now) override { inner->enable(now); }
@@ -168,7 +199,7 @@ class ImplausibleEncoder final : public drivers::SwingAngleSensor {
  public:
   explicit ImplausibleEncoder(drivers::DriverPtr<drivers::SwingAngleSensor> inner)
       : inner_(std::move(inner)) {}
-  void configure(config::MapReader& p) override { inner_->configure(p); }
+  void configure(const drivers::DriverParameters& p) override { inner_->configure(p); }
   drivers::Result activate(TimeNs now) override { return inner_->activate(now); }
   void deactivate(TimeNs now) override { inner_->deactivate(now); }
   drivers::SwingSample read(TimeNs now) override {
@@ -327,22 +358,124 @@ TEST(ControlLoop, CommandsFromTheQueueDriveTheSupervisor) {
   rig.step();
   EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
   EXPECT_DOUBLE_EQ(rig.records().back().target_m, 0.5);
-  // RESUME does not apply while moving: rejected, answered with the sender.
+  // RESUME does not apply while moving: refused, answered with the sender.
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kResume, 2)));
   rig.step();
-  bool rejected = false;
+  int refused = 0, applied = 0;
   for (const dds::EventRecord& e : rig.events()) {
-    if (e.kind != dds::EventKind::kCommandRejected) continue;
-    rejected = true;
+    if (e.kind == dds::EventKind::kCommandApplied) {
+      ++applied;
+      EXPECT_EQ(e.command_sequence, 1u);  // the GOTO
+      EXPECT_STREQ(e.reason, "GOTO target_m = 0.5 m applied");
+      EXPECT_EQ(e.mode_from, dds::Mode::kIdle);
+      EXPECT_EQ(e.mode_to, dds::Mode::kMoving);
+    }
+    if (e.kind != dds::EventKind::kCommandRefused) continue;
+    ++refused;
     EXPECT_EQ(e.command_sequence, 2u);
     EXPECT_STREQ(e.command_sender, "operator-7");
-    EXPECT_THAT(e.reason, ::testing::HasSubstr("RESUME does not apply in mode"));
+    EXPECT_THAT(e.reason, ::testing::HasSubstr("RESUME refused: does not apply in mode MOVING"));
   }
-  EXPECT_TRUE(rejected);
-  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kStop, 3)));
+  EXPECT_EQ(refused, 1);
+  EXPECT_EQ(applied, 1);
+  // STOP comes through its own queue, before the commands.
+  ASSERT_TRUE(rig.channels().stops.try_push(command(dds::CommandKind::kStop, 3)));
   rig.step();
   EXPECT_EQ(rig.loop().mode(), Mode::kBraking);
   EXPECT_EQ(rig.loop().counters().commands, 3u);
+  int stop_verdicts = 0;
+  for (const dds::EventRecord& e : rig.events()) {
+    stop_verdicts += e.kind == dds::EventKind::kCommandApplied && e.command_sequence == 3;
+  }
+  EXPECT_EQ(stop_verdicts, 1);
+}
+
+TEST(ControlLoop, EveryCommandTakenGetsExactlyOneVerdict) {
+  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  rig.step();
+  // Two GOTOs in one cycle: the later one acts, the earlier is superseded.
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 10, 0.4)));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 11, 0.6)));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kReset, 12)));
+  rig.step();
+  std::map<std::uint32_t, int> verdicts;
+  for (const dds::EventRecord& e : rig.events()) {
+    if (e.kind != dds::EventKind::kCommandApplied && e.kind != dds::EventKind::kCommandRefused)
+      continue;
+    verdicts[e.command_sequence]++;
+    if (e.command_sequence == 10) {
+      EXPECT_EQ(e.kind, dds::EventKind::kCommandRefused);
+      EXPECT_THAT(e.reason, ::testing::HasSubstr("superseded by GOTO #11 from operator-7"));
+    }
+    if (e.command_sequence == 11) {
+      EXPECT_EQ(e.kind, dds::EventKind::kCommandApplied);
+    }
+    if (e.command_sequence == 12) {
+      EXPECT_EQ(e.kind, dds::EventKind::kCommandRefused);  // nothing to reset in IDLE
+    }
+  }
+  EXPECT_EQ(verdicts.size(), 3u);
+  for (const auto& [seq, n] : verdicts) EXPECT_EQ(n, 1) << "#" << seq;
+  EXPECT_DOUBLE_EQ(rig.records().back().target_m, 0.6);
+}
+
+TEST(ControlLoop, ACommandOfAnUnknownKindIsAnsweredAndNeverIndexedWith) {
+  // The validator lets no such record through; the loop must still not
+  // index its table with a value from another thread.
+  LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
+  rig.step();
+  for (const int kind : {5, 200, 255}) {
+    dds::CommandRecord c = command(dds::CommandKind::kGoto, 10 + kind, 0.5);
+    c.kind = static_cast<dds::CommandKind>(kind);
+    ASSERT_TRUE(rig.channels().commands.try_push(c));
+  }
+  rig.step();
+  int answered = 0;
+  for (const dds::EventRecord& e : rig.events()) {
+    if (e.kind != dds::EventKind::kCommandRejected) continue;
+    ++answered;
+    EXPECT_STREQ(e.command_sender, "operator-7");
+    EXPECT_THAT(e.reason, ::testing::HasSubstr("unknown command kind"));
+    EXPECT_TRUE(e.value == 5.0 || e.value == 200.0 || e.value == 255.0) << e.value;
+  }
+  EXPECT_EQ(answered, 3);
+  EXPECT_EQ(rig.loop().counters().commands_invalid, 3u);
+  EXPECT_EQ(rig.loop().mode(), Mode::kIdle) << "none of them did anything";
+  // A valid command afterwards still works.
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 20, 0.5)));
+  rig.step();
+  EXPECT_EQ(rig.loop().mode(), Mode::kMoving);
+}
+
+/// Moving towards the person, the loop is not called for `gap_s` (the
+/// thread stalled), then runs again: the estimate is re-initialised from the
+/// fresh samples, never NaN.
+void expect_finite_after_a_stall(double gap_s) {
+  LoopRig rig;
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.1; }, 200));
+  rig.skip(drivers::from_seconds(gap_s));
+  for (int i = 0; i < 100; ++i) {
+    rig.step();
+    const CycleRecord& r = rig.records().back();
+    ASSERT_TRUE(std::isfinite(r.x_m) && std::isfinite(r.v_mps) && std::isfinite(r.theta_rad) &&
+                std::isfinite(r.theta_dot_radps))
+        << "cycle " << i << " after a " << gap_s << " s stall";
+    ASSERT_TRUE(std::isfinite(r.force_n));
+  }
+  EXPECT_GE(rig.loop().estimator().reinitialisations(), 1u);
+  EXPECT_TRUE(rig.loop().estimator().valid());
+  // Re-initialised from the samples: it follows the truth again.
+  const CycleRecord& r = rig.records().back();
+  EXPECT_NEAR(r.theta_rad, r.true_theta_rad, 2e-3);
+  EXPECT_NEAR(r.x_m, r.true_x_m, 5e-3);
+}
+
+TEST(ControlLoop, AStallOf1point1sLeavesAFiniteEstimate) {
+  expect_finite_after_a_stall(1.1);
+}
+
+TEST(ControlLoop, AStallOf5sLeavesAFiniteEstimate) {
+  expect_finite_after_a_stall(5.0);
 }
 
 TEST(ControlLoop, ResetAfterADriveTripReArmsTheDriveAtRest) {
@@ -425,7 +558,7 @@ TEST(DelayCompensation, KeepsTheSwingLimitAndTheStopWithDelayedIoLikeWithoutDela
   EXPECT_NEAR(delayed.stop_x_m, ideal.stop_x_m, 0.005);
   // The loop saw the delays it compensated.
   EXPECT_NEAR(delayed.lead_ms, 20.0, 1e-6);
-  EXPECT_NEAR(delayed.drive_age_ms, 5.0, 1.0 + 1e-6);   // 1 ms feedback period
+  EXPECT_NEAR(delayed.drive_age_ms, 5.0, 1.0 + 1e-6);    // 1 ms feedback period
   EXPECT_NEAR(delayed.swing_age_ms, 10.0, 10.0 + 1e-6);  // 10 ms encoder period
   EXPECT_GE(delayed.swing_age_ms, 10.0 - 1e-6);
   std::printf("true max swing: ideal %.6f, delayed+compensated %.6f rad; stop %.4f / %.4f m\n",

@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "craned/dds/bridge.hpp"
+#include "dds_test_support.hpp"
 
 namespace craned::dds {
 namespace {
@@ -29,88 +29,25 @@ const std::string kBin = CRANED_BINARY_DIR "/bin/";
 const std::string kConfig = CRANED_SOURCE_DIR "/config/cyclonedds.xml";
 constexpr const char* kCrane = "tools-crane";
 
-struct Result {
-  int exit_code = -1;
-  std::string out;
-};
-
-// Runs a shell command line, returns its exit code and standard output.
-Result run(const std::string& command) {
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using testing::FakeDaemon;
+using testing::Result;
+using testing::run;
 
 std::string dds_args(std::uint32_t domain) {
   return " --domain " + std::to_string(domain) + " --crane-id " + kCrane + " --dds-config " +
          kConfig;
 }
 
-// A DdsBridge plus a stand-in for the real-time loop.
-class FakeDaemon {
- public:
-  explicit FakeDaemon(std::uint32_t domain) : channels_(std::make_unique<RtChannels>()) {
-    DdsBridgeConfig c;
-    c.domain_id = domain;
-    c.crane_id = kCrane;
-    c.dds_config = loopback_config_xml();
-    c.commands.x_min_m = 0.0;
-    c.commands.x_max_m = 10.0;
-    bridge_ = std::make_unique<DdsBridge>(c, *channels_);
-    bridge_->start();
-    loop_ = std::thread([this] {
-      StateRecord s;
-      s.mode = Mode::kIdle;
-      while (!stop_) {
-        s.cycle++;
-        s.stamp_ns = monotonic_ns();
-        s.x_m = 1.5;
-        channels_->state.try_push(s);
-        CommandRecord cmd;
-        while (channels_->commands.try_pop(cmd)) {
-          std::lock_guard<std::mutex> lock(mutex_);
-          commands_.push_back(cmd);
-        }
-        std::this_thread::sleep_for(20ms);
-      }
-    });
-  }
-  ~FakeDaemon() {
-    stop_ = true;
-    loop_.join();
-    bridge_->stop();
-  }
-  std::vector<CommandRecord> commands() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return commands_;
-  }
-
- private:
-  std::unique_ptr<RtChannels> channels_;
-  std::unique_ptr<DdsBridge> bridge_;
-  std::atomic<bool> stop_{false};
-  std::thread loop_;
-  std::mutex mutex_;
-  std::vector<CommandRecord> commands_;
-};
-
+// A DdsBridge plus the stand-in loop (dds_test_support.hpp) on `domain`.
 TEST(CraneMonitor, OnceJsonPrintsOneStateObjectWithEveryField) {
-  FakeDaemon daemon(81);
+  FakeDaemon daemon(testing::test_bridge_config(81, kCrane));
   const Result r = run(kBin + "crane-monitor" + dds_args(81) + " --once --json --timeout 30");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, StartsWith(std::string("{\"crane_id\":\"") + kCrane + "\""));
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "exactly one line: " << r.out;
-  for (const char* key :
-       {"stamp_ns", "cycle", "mode", "x_m", "v_mps", "theta_rad", "theta_dot_radps", "force_n",
-        "obstacle_present", "obstacle_distance_m", "obstacle_velocity_mps", "zone_length_m",
-        "predicted_stop_m", "target_m", "solve_us", "overruns"}) {
-    EXPECT_THAT(r.out, HasSubstr(std::string("\"") + key + "\":")) << key;
+  for (const records::FieldInfo& f : records::kCycleFields) {
+    if (!f.dds) continue;
+    EXPECT_THAT(r.out, HasSubstr(std::string("\"") + f.name + "\":")) << f.name;
   }
   EXPECT_THAT(r.out, HasSubstr("\"mode\":\"IDLE\""));
   EXPECT_THAT(r.out, HasSubstr("\"x_m\":1.5"));
@@ -122,14 +59,14 @@ TEST(CraneMonitor, OnceFailsWhenNoStateArrives) {
   EXPECT_THAT(r.out, HasSubstr("no craned/state sample"));
 }
 
-TEST(CraneCmd, GotoInsideTheLimitsIsAcceptedAndReachesTheLoop) {
-  FakeDaemon daemon(83);
+TEST(CraneCmd, GotoInsideTheLimitsIsAppliedByTheLoopAndExitsZero) {
+  FakeDaemon daemon(testing::test_bridge_config(83, kCrane));
   const Result r = run(kBin + "crane-cmd" + dds_args(83) + " --timeout 30 goto 3.5");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_ACCEPTED\""));
-  EXPECT_THAT(r.out, HasSubstr("\"reason\":\"GOTO target_m = 3.5 m\""));
-  EXPECT_THAT(r.out, HasSubstr("\"x_m\":1.5"));  // the state when it was accepted
-  // The answer is sent after the command was queued for the loop.
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
+  EXPECT_THAT(r.out, HasSubstr("\"reason\":\"GOTO target_m = 3.5 m applied\""));
+  EXPECT_THAT(r.out, HasSubstr("\"x_m\":1.5"));  // the state when the loop applied it
+  // The verdict comes from the loop, after it took the command.
   bool seen = false;
   for (int i = 0; i < 1000 && !seen; ++i) {
     for (const auto& c : daemon.commands())
@@ -140,11 +77,38 @@ TEST(CraneCmd, GotoInsideTheLimitsIsAcceptedAndReachesTheLoop) {
 }
 
 TEST(CraneCmd, GotoOutsideTheLimitsIsRejectedWithTheReason) {
-  FakeDaemon daemon(84);
-  const Result r = run(kBin + "crane-cmd" + dds_args(84) + " --timeout 30 goto 99");
+  FakeDaemon daemon(testing::test_bridge_config(84, kCrane));
+  const Result r = run(kBin + "crane-cmd" + dds_args(84) + " --timeout 30 goto 99 2>&1");
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_REJECTED\""));
   EXPECT_THAT(r.out, HasSubstr("target_m = 99: outside the travel limits [0, 10] m"));
+  EXPECT_THAT(r.out, HasSubstr("rejected by craned: GOTO rejected: target_m = 99"));
+}
+
+TEST(CraneCmd, ACommandTheLoopRefusesExitsOneWithTheLoopsExactReason) {
+  FakeDaemon daemon(testing::test_bridge_config(105, kCrane));
+  const Result r = run(kBin + "crane-cmd" + dds_args(105) + " --timeout 30 resume 2>&1");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_REFUSED\""));
+  EXPECT_THAT(r.out, HasSubstr("refused by the control loop: RESUME refused: corridor clear for "
+                               "0.4 s of 2.0 s"));
+}
+
+TEST(CraneCmd, EstopGoesOverTheStopTopicAndIsApplied) {
+  FakeDaemon daemon(testing::test_bridge_config(106, kCrane));
+  const Result r = run(kBin + "crane-cmd" + dds_args(106) + " --timeout 30 estop");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
+  bool seen = false;
+  for (const auto& c : daemon.commands()) seen |= c.kind == CommandKind::kEstop;
+  EXPECT_TRUE(seen);
+}
+
+TEST(CraneCmd, HelpDocumentsTheExitCodes) {
+  const Result r = run(kBin + "crane-cmd --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_THAT(r.out, HasSubstr("Exit codes: 0 applied; 1 refused or rejected"));
+  EXPECT_THAT(r.out, HasSubstr("3 timeout"));
 }
 
 TEST(CraneCmd, BadArgumentsExitWithTwo) {
@@ -168,11 +132,11 @@ TEST(CraneCmd, TimesOutWithoutADaemon) {
 }
 
 TEST(CraneCmd, UsesCycloneddsUriWhenNoConfigIsGiven) {
-  FakeDaemon daemon(86);
+  FakeDaemon daemon(testing::test_bridge_config(86, kCrane));
   const Result r = run("CYCLONEDDS_URI=file://" + kConfig + " " + kBin + "crane-cmd --domain 86" +
                        " --crane-id " + kCrane + " --timeout 30 stop");
   EXPECT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_ACCEPTED\""));
+  EXPECT_THAT(r.out, HasSubstr("\"kind\":\"COMMAND_APPLIED\""));
 }
 
 }  // namespace

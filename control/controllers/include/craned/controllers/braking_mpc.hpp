@@ -44,7 +44,9 @@
 // swing amplitude < rest_swing_rad) it stops solving, holds (force mode: the
 // centre-of-mass velocity damped to zero; velocity mode: setpoint 0) and
 // reports at_rest; it re-engages if the state leaves rest. If a solve fails
-// it applies the next move of the last good plan and reports ok = false. At
+// it applies the second move of the last solved plan and reports ok = false;
+// while solves keep failing it repeats that same move (the plan is not
+// shifted). At
 // configuration and on reaching rest it solves once from a typical braking
 // state, so that the step at a braking decision warm-starts near its
 // solution.

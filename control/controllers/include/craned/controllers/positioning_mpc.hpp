@@ -12,7 +12,10 @@
 // Constraints: |F| <= F_max (bounds), |theta_k| <= theta_max - margin and
 // |v_k| <= v_max at every predicted step, soft with one heavily penalised
 // slack each (exact penalty), so the QP is feasible under model mismatch.
-// Nc moves, the last one held to the horizon end (predict()).
+// Nc moves, the last one held to the horizon end (predict()). A solve that
+// stops at the iteration limit applies its first move with ok = false; a
+// solve that fails otherwise applies 0 N (the trolley coasts; velocity mode:
+// the setpoint holds the trolley speed) with ok = false.
 // Velocity mode (CraneParams::drive): the moves are the speed setpoint's
 // lead w = u - v over the trolley speed (planning_model()), |w| <= tau
 // accel_limit, the input weight on the force (M + m) w / tau stands for.

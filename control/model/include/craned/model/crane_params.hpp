@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "craned/model/config_reader.hpp"
+#include "craned/config/config_reader.hpp"
 
 namespace craned {
 

@@ -6,9 +6,12 @@
 //
 // Sections (docs/daemon.md lists every key):
 //
-//   crane:                 craned::read_crane_params
-//   braking_mpc, paper_braking_mpc, positioning_mpc, fast_positioning, uniform_acceleration:
-//                          craned::read_controllers_config
+//   crane_config:          the crane-and-controllers file (config/crane.yaml:
+//                          crane: and the controller sections braking_mpc,
+//                          paper_braking_mpc, positioning_mpc, fast_positioning,
+//                          uniform_acceleration), by path relative to this file
+//                          (craned/controllers/crane_file.hpp); defining one of
+//                          its sections here as well is an error
 //   safe_distance, supervisor:
 //                          craned::safety::read_safety_settings (the learned
 //                          model file is safe_distance.file)
@@ -16,9 +19,12 @@
 //   startup:               optional goto_m: a GOTO issued once the drivers are active
 //   drivers:               swing_sensor, range_scanner, trolley_drive; each
 //                          either `type: <built-in>` or `plugin: <path.so>`,
-//                          plus an optional `parameters:` mapping for configure()
+//                          plus an optional `parameters:` mapping for configure();
+//                          the range scanner also its required `mount:` (its
+//                          pose on the trolley, craned/drivers/scanner_mount.hpp)
 //   world:                 the simulated hall (required when a driver is "sim")
-//   perception:            the obstacle detector (scanner pose, corridor)
+//   perception:            the obstacle detector (corridor, clusters; its scanner
+//                          pose is drivers.range_scanner.mount)
 //   estimator:             the swing-rate observer's noise model
 //   loop:                  period, priority, CPU, overrun and staleness limits,
 //                          delay compensation (craned/daemon/delay_compensator.hpp)
@@ -34,14 +40,15 @@
 #include <optional>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/controllers_config.hpp"
 #include "craned/daemon/delay_compensator.hpp"
 #include "craned/daemon/sample_monitor.hpp"
 #include "craned/daemon/swing_observer.hpp"
 #include "craned/dds/settings.hpp"
 #include "craned/drivers/registry.hpp"
+#include "craned/drivers/scanner_mount.hpp"
 #include "craned/drivers/sim/world.hpp"
-#include "craned/model/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/perception/obstacle_detector.hpp"
 #include "craned/safety/safety_config.hpp"
@@ -54,10 +61,16 @@ struct DriverSpec {
   drivers::DriverKind kind = drivers::DriverKind::kSwingSensor;
   std::string type;         ///< built-in type name; empty for a plugin
   std::string plugin_path;  ///< resolved path of the shared object; empty for a built-in
-  YAML::Node parameters;    ///< the `parameters:` mapping (an empty mapping when absent)
+  /// The `parameters:` mapping, as the driver receives it in configure()
+  /// (the configuration's text and the keys to the mapping; no text when absent).
+  drivers::DriverParameters parameters;
   std::string source;       ///< the configuration file, for messages
   std::string key_path;     ///< "drivers.swing_sensor"
   int line = 0;             ///< line of `type:` / `plugin:`
+  /// A range scanner's mounting pose on the trolley (its required `mount:`;
+  /// absent for the other kinds, where `mount:` is an unknown key). The one
+  /// place the pose is configured: perception and the sim lidar use it.
+  std::optional<drivers::ScannerMount> mount;
   bool is_sim() const { return plugin_path.empty() && type == "sim"; }
 };
 
@@ -104,6 +117,7 @@ struct TravelLimits {
 struct DaemonConfig {
   std::string file;      ///< the configuration file
   std::string base_dir;  ///< its folder: relative paths are resolved against it
+  std::string crane_file;  ///< the crane-and-controllers file named by crane_config (resolved)
   CraneParams crane;
   std::shared_ptr<const ControllersConfig> controllers;
   std::string normal_kind;   ///< "fast" | "mpc" | "ua"

@@ -8,8 +8,9 @@
 //
 //   thread                 pushes                 pops
 //   real-time loop         RtChannels::state      DdsBridge publisher thread
-//   real-time loop         RtChannels::events     DdsBridge publisher thread
-//   DdsBridge cmd reader   RtChannels::commands   real-time loop
+//   real-time loop         RtChannels::events     EventHub thread (journal, DDS)
+//   DdsBridge cmd reader   RtChannels::commands   real-time loop (GOTO RESUME RESET)
+//   DdsBridge cmd reader   RtChannels::stops      real-time loop (STOP ESTOP)
 //
 // Every function in this header is noexcept and allocation-free, so it may be
 // called inside the real-time cycle.
@@ -20,7 +21,9 @@
 #include <string_view>
 #include <type_traits>
 
-#include "craned/daemon/spsc_queue.hpp"
+#include "craned/records/cycle_fields.hpp"
+#include "craned/rt/fixed_text.hpp"
+#include "craned/rt/spsc_queue.hpp"
 
 namespace craned::dds {
 
@@ -42,17 +45,21 @@ enum class Mode : std::uint8_t {
 /// What an event reports (craned::EventKind in the IDL, same values).
 enum class EventKind : std::uint8_t {
   kInfo = 0,
-  kStarted = 1,
-  kStopping = 2,
-  kModeChange = 3,  ///< mode_from -> mode_to
-  kFault = 4,       ///< reason names the fault
-  kFaultCleared = 5,
-  kBrakeDecision = 6,    ///< value = obstacle distance, m
-  kUnavoidable = 7,      ///< value = predicted impact speed, m/s
-  kCommandAccepted = 8,  ///< command_* name the command; value = GOTO target, m
-  kCommandRejected = 9,  ///< command_* name the command; reason names field and value
-  kOverrun = 10,         ///< value = lateness of the cycle, s
+  kStarted = 1,           ///< mode_from = mode_to = the mode the daemon starts in
+  kStopping = 2,          ///< mode_from = mode_to = the last mode
+  kModeChange = 3,        ///< mode_from -> mode_to
+  kFault = 4,             ///< a fault input was raised; reason names the cause
+  kFaultInputsClear = 5,  ///< every fault input is clear; the FAULT mode stays latched until RESET
+  kFaultCleared = kFaultInputsClear,  ///< the loop's old name (same event; see above)
+  kBrakeDecision = 6,                 ///< value = obstacle distance, m; zone_length_m = L
+  kUnavoidable = 7,                   ///< value = predicted impact speed, m/s
+  kCommandApplied = 8,                ///< the loop applied command_*; value = GOTO target, m
+  kCommandRejected = 9,   ///< the command reader refused command_* (never reached the loop)
+  kOverrun = 10,          ///< value = lateness of the cycle, s
+  kCommandRefused = 11,   ///< the loop refused command_* in its mode; reason = the loop's reason
+  kCraneIdConflict = 12,  ///< another participant writes craned/state for our crane id
 };
+inline constexpr int kEventKinds = 13;
 
 /// Command kinds (the IDL's COMMAND_* constants, same values).
 enum class CommandKind : std::uint8_t {
@@ -65,53 +72,26 @@ enum class CommandKind : std::uint8_t {
 
 /// "IDLE", "MOVING", ... ("?" for a value outside the enum).
 const char* to_string(Mode mode) noexcept;
-/// "MODE_CHANGE", "COMMAND_ACCEPTED", ...
+/// "MODE_CHANGE", "COMMAND_APPLIED", ...
 const char* to_string(EventKind kind) noexcept;
 /// "GOTO", "STOP", "RESUME", "ESTOP", "RESET".
 const char* to_string(CommandKind kind) noexcept;
 
-/// Copies `text` into a fixed char array, truncating, always NUL-terminated.
-/// Allocation-free: safe in the real-time cycle.
-template <std::size_t N>
-void set_text(char (&dst)[N], std::string_view text) noexcept {
-  static_assert(N > 0);
-  const std::size_t n = text.size() < N - 1 ? text.size() : N - 1;
-  for (std::size_t i = 0; i < n; ++i) dst[i] = text[i];
-  dst[n] = '\0';
-}
+/// The fixed-size text helpers of craned_rt (allocation-free, RT).
+using rt::set_text;
+using rt::text_view;
 
-/// The text in a fixed char array: up to its first NUL, or all of it when
-/// there is none (a sample from the wire). Allocation-free.
-template <std::size_t N>
-std::string_view text_view(const char (&s)[N]) noexcept {
-  std::size_t n = 0;
-  while (n < N && s[n] != '\0') ++n;
-  return std::string_view(s, n);
-}
-
-/// One control cycle, pushed by the loop once per cycle. The crane id is
-/// added by the publisher. Units as in the field names.
+/// One control cycle, pushed by the loop once per cycle: the `dds` fields of
+/// the cycle record's table (craned/records/cycle_fields.hpp; units and
+/// meanings there), the members of craned::State in the IDL. The crane id is
+/// added by the publisher.
 struct StateRecord {
-  std::uint64_t stamp_ns = 0;  ///< time of the cycle, ns (CLOCK_MONOTONIC)
-  std::uint64_t cycle = 0;     ///< control cycle counter since start
-  Mode mode = Mode::kFault;
-  double x_m = 0.0;
-  double v_mps = 0.0;
-  double theta_rad = 0.0;
-  double theta_dot_radps = 0.0;
-  double force_n = 0.0;
-  bool obstacle_present = false;
-  double obstacle_distance_m = 0.0;
-  double obstacle_velocity_mps = 0.0;
-  double zone_length_m = 0.0;
-  double predicted_stop_m = 0.0;
-  double target_m = 0.0;
-  std::uint32_t solve_us = 0;  ///< controller time in this cycle, us
-  std::uint64_t overruns = 0;  ///< missed deadlines since start
+  CRANED_CYCLE_FIELDS(CRANED_RECORD_MEMBER_DDS)
 };
 
 /// Something that happened. The publisher adds the crane id and the event
-/// sequence number. For kCommandAccepted/kCommandRejected, command_sequence
+/// sequence number. For the command verdicts (kCommandApplied, kCommandRefused,
+/// kCommandRejected), command_sequence
 /// and command_sender name the command answered (copy them from the
 /// CommandRecord), so that the sender can match the answer.
 struct EventRecord {
@@ -127,18 +107,25 @@ struct EventRecord {
   std::uint32_t command_sequence = 0;
   char command_sender[kIdMaxLength + 1] = {};
   char reason[kReasonMaxLength + 1] = {};  ///< set with set_text()
+  bool obstacle_present = false;           ///< the obstacle at the event (from the state)
+  double obstacle_distance_m = 0.0;
+  double zone_length_m = 0.0;  ///< danger zone length at the event, m
 };
 
 /// A validated command for the loop. Everything in it has been checked
 /// (kind known; for kGoto target_m finite and inside the travel limits), so
-/// the loop only decides whether the command fits the current mode; if it
-/// does not, it pushes a kCommandRejected EventRecord saying why.
+/// the loop only decides whether the command fits the current mode, and
+/// answers it with exactly one verdict (make_verdict: kCommandApplied or
+/// kCommandRefused carrying sequence and sender).
 struct CommandRecord {
   std::uint64_t received_ns = 0;  ///< when the reader took it, ns (CLOCK_MONOTONIC)
   std::uint32_t sequence = 0;     ///< the sender's sequence number
   CommandKind kind = CommandKind::kStop;
   double target_m = 0.0;  ///< kGoto: target position, m
+  /// The sender: the NAME of the writer's partition craned/ID/NAME, which
+  /// DDS Security's permissions tie to the certificate (authenticated true).
   char sender[kIdMaxLength + 1] = {};
+  bool authenticated = false;  ///< the participant ran with DDS Security
 };
 
 static_assert(std::is_trivially_copyable_v<StateRecord>);
@@ -146,18 +133,25 @@ static_assert(std::is_trivially_copyable_v<EventRecord>);
 static_assert(std::is_trivially_copyable_v<CommandRecord>);
 
 /// Queue sizes. State: a few cycles of slack for the publisher thread.
-/// Events: bursts (a brake decision, a mode change, an overrun in one cycle).
-using StateQueue = daemon::SpscQueue<StateRecord, 64>;
-using EventQueue = daemon::SpscQueue<EventRecord, 256>;
-using CommandQueue = daemon::SpscQueue<CommandRecord, 16>;
+/// Events: bursts (a brake decision, a mode change, an overrun, the verdicts
+/// of the commands taken in one cycle). Commands: GOTO, RESUME, RESET (a
+/// flood fills it and is rejected "queue full"). Stops: STOP and ESTOP only,
+/// never shared with the others; the loop empties it every cycle, and when it
+/// is full the reader keeps the newest STOP and ESTOP and retries (a stop is
+/// never dropped for want of room).
+using StateQueue = rt::SpscQueue<StateRecord, 64>;
+using EventQueue = rt::SpscQueue<EventRecord, 256>;
+using CommandQueue = rt::SpscQueue<CommandRecord, 16>;
+using StopQueue = rt::SpscQueue<CommandRecord, 64>;
 
-/// The three queues between the loop and the DDS threads. Owned by the
-/// application (it outlives both the loop and the DdsBridge); about 80 KB, so
-/// allocate it once at start-up (e.g. std::make_unique<RtChannels>()).
+/// The queues between the loop and the other threads. Owned by the
+/// application (it outlives the loop, the EventHub and the DdsBridge); about
+/// 90 KB, so allocate it once at start-up (e.g. std::make_unique<RtChannels>()).
 struct RtChannels {
-  StateQueue state;       ///< loop -> publisher
-  EventQueue events;      ///< loop -> publisher
-  CommandQueue commands;  ///< command reader -> loop
+  StateQueue state;       ///< loop -> DDS publisher
+  EventQueue events;      ///< loop -> EventHub (events and command verdicts)
+  CommandQueue commands;  ///< command reader -> loop: GOTO, RESUME, RESET
+  StopQueue stops;        ///< command reader -> loop: STOP, ESTOP (take these first)
 };
 
 /// Builds an event from the current state (allocation-free).
@@ -174,7 +168,26 @@ inline EventRecord make_event(EventKind kind, std::uint64_t stamp_ns, Mode mode_
   e.theta_rad = at.theta_rad;
   e.theta_dot_radps = at.theta_dot_radps;
   e.value = value;
+  e.obstacle_present = at.obstacle_present;
+  e.obstacle_distance_m = at.obstacle_distance_m;
+  e.zone_length_m = at.zone_length_m;
   set_text(e.reason, reason);
+  return e;
+}
+
+/// The loop's verdict on one command it took (allocation-free): kind
+/// kCommandApplied or kCommandRefused, the command's sequence and sender,
+/// mode_from/mode_to around the cycle that decided, and the exact reason
+/// ("GOTO target_m = 3.5 m", "RESUME refused: corridor clear for 0.4 s of
+/// 2.0 s"). Push it on RtChannels::events.
+inline EventRecord make_verdict(const CommandRecord& c, bool applied, std::uint64_t stamp_ns,
+                                Mode mode_from, Mode mode_to, const StateRecord& at,
+                                std::string_view reason) noexcept {
+  EventRecord e =
+      make_event(applied ? EventKind::kCommandApplied : EventKind::kCommandRefused, stamp_ns,
+                 mode_from, mode_to, at, c.kind == CommandKind::kGoto ? c.target_m : 0.0, reason);
+  e.command_sequence = c.sequence;
+  set_text(e.command_sender, text_view(c.sender));
   return e;
 }
 

@@ -72,7 +72,7 @@
 #include <utility>
 #include <vector>
 
-#include "craned/daemon/spsc_queue.hpp"
+#include "craned/rt/spsc_queue.hpp"
 #include "craned/record/json_writer.hpp"
 #include "craned/record/mcap.hpp"
 
@@ -270,7 +270,7 @@ class RecordChannel final : public detail::ChannelBase {
     T record;
   };
   std::function<void(const T&, JsonWriter&)> write_json_;
-  daemon::SpscQueue<Slot, Capacity> queue_;
+  rt::SpscQueue<Slot, Capacity> queue_;
   Slot head_{};
   bool has_head_ = false;
 };

@@ -1,4 +1,4 @@
-#include "craned/safety/scenario.hpp"
+#include "craned/safety/offline/scenario.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,10 @@
 #include <random>
 #include <sstream>
 
+#include "craned/controllers/crane_file.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/model/plant.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/safety/safety_cycle.hpp"
 
 namespace craned::safety {
@@ -19,17 +21,18 @@ namespace {
 // Clearance, swing and collisions are observed this many times per period.
 constexpr int kObservationsPerPeriod = 10;
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
+// A number in the trace CSV (nan when not finite).
+std::string csv_number(double v) {
+  if (!std::isfinite(v)) return "nan";
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
 }
 }  // namespace
 
-double ObstacleSpec::near_face_at(double t_s) const {
-  const double moving = std::max(0.0, std::min(t_s, moves_until_s) - appear_s);
-  return position_m + velocity_mps * moving;
+double lane_half_width_m(const ScenarioSpec& spec) {
+  const SafeDistanceSettings& z = spec.safety.safe_distance;
+  return 0.5 * z.payload_height_m * (1.0 + z.expansion_k);
 }
 
 ScenarioSpec load_scenario(const std::string& file) {
@@ -40,27 +43,18 @@ ScenarioSpec load_scenario(const std::string& file) {
   {
     MapReader r = root.map("scenario");
     s.name = r.string("name");
-    s.crane_config = resolve_path(base, r.string("crane_config"));
+    s.crane_config = read_crane_file_reference(r, "crane_config", base, root).file;
     s.normal_kind = r.choice("normal", {"fast", "mpc", "ua"});
     s.braking_kind = r.choice("braking", {"optimal", "paper", "ua"});
     s.initial_position_m = r.number("initial_position_m", Range::closed(-1e3, 1e3));
     s.target_m = r.number("target_m", Range::closed(-1e3, 1e3));
     s.goto_time_s = r.number_or("goto_time_s", 0.0, Range::non_negative());
     s.duration_s = r.number("duration_s", Range::open_closed(0.0, 3600.0));
-    for (MapReader& o : r.maps("obstacles")) {
-      ObstacleSpec ob;
-      ob.name = o.string_or("name", "obstacle");
-      ob.position_m = o.number("position_m", Range::closed(-1e3, 1e3));
-      ob.velocity_mps = o.number_or("velocity_mps", 0.0, Range::closed(-10.0, 10.0));
-      ob.width_m = o.number("width_m", Range::positive());
-      ob.appear_s = o.number_or("appear_s", 0.0, Range::non_negative());
-      ob.moves_until_s = o.number_or("moves_until_s", std::numeric_limits<double>::infinity(),
-                                     Range::non_negative());
-      if (o.has("moves_until_s") && ob.moves_until_s < ob.appear_s) {
-        o.fail("moves_until_s", "must be >= appear_s");
-      }
-      o.finish();
-      s.obstacles.push_back(ob);
+    if (r.has("obstacles")) {
+      r.fail("obstacles",
+             "the obstacles are in the world: section now (world.obstacles, the "
+             "schema of craned/world/world_layout.hpp: shape, centre x_m = face + "
+             "length_m / 2, y_m, width_m, length_m, vx_mps, appear_s, moves_until_s)");
     }
     if (r.has("sensor")) {
       MapReader n = r.map("sensor");
@@ -70,6 +64,11 @@ ScenarioSpec load_scenario(const std::string& file) {
       n.finish();
     }
     r.finish();
+  }
+  if (root.has("world")) {
+    MapReader w = root.map("world");
+    s.world = world::read_world_layout(w);
+    w.finish();  // tick_s, history_s, initial_state are the sim drivers', not the scenario's
   }
   s.safety = read_safety_settings(root, base);
   root.finish();
@@ -91,16 +90,11 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
   std::mt19937_64 rng(spec.sensor_seed);
   std::normal_distribution<double> noise(0.0, 1.0);
 
-  // The nearest visible obstacle face ahead of the trolley at time t (NaN: none).
+  // The ideal lidar: the nearest face in the payload's lane ahead of the trolley at time t
+  // (NaN: none).
+  const double lane = lane_half_width_m(spec);
   auto nearest_face = [&](double t, double x) {
-    double best = std::numeric_limits<double>::quiet_NaN();
-    for (const ObstacleSpec& o : spec.obstacles) {
-      if (t + 1e-9 < o.appear_s) continue;
-      const double face = o.near_face_at(t);
-      if (face + o.width_m <= x) continue;  // already behind the trolley
-      if (std::isnan(best) || face < best) best = face;
-    }
-    return best;
+    return spec.world.nearest_face_ahead(x, t, lane, kScenarioTimeTolerance_s);
   };
 
   ScenarioResult result;
@@ -115,11 +109,10 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
     sum.max_swing_rad = std::max(sum.max_swing_rad, std::abs(st[kTheta]));
     if (braking && !stopped) sum.max_swing_braking_rad = std::max(sum.max_swing_braking_rad, std::abs(st[kTheta]));
     const double front = st[kX] + l * std::sin(st[kTheta]) + half_width;
-    for (const ObstacleSpec& o : spec.obstacles) {
-      if (t + 1e-9 < o.appear_s) continue;
-      const double face = o.near_face_at(t);
-      if (face + o.width_m <= st[kX]) continue;
-      sum.min_clearance_m = std::min(sum.min_clearance_m, face - front);
+    for (const world::Obstacle& o : spec.world.obstacles) {
+      if (!world::WorldLayout::in_lane_ahead(o, st[kX], t, lane, kScenarioTimeTolerance_s))
+        continue;
+      sum.min_clearance_m = std::min(sum.min_clearance_m, o.x_near_at(t) - front);
     }
   };
 
@@ -194,27 +187,30 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
 }
 
 ScenarioResult run_scenario(const ScenarioSpec& spec) {
-  const CraneParams crane = load_crane_params(spec.crane_config);
-  MapReader root = MapReader::from_file(spec.crane_config);
-  std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
-  const ModelFingerprints expected =
-      SafetyCycle::expected_fingerprints(crane, *controllers, spec.normal_kind, spec.braking_kind);
+  const CraneFile crane = load_crane_file(spec.crane_config);
+  const ModelFingerprints expected = SafetyCycle::expected_fingerprints(
+      crane.crane, *crane.controllers, spec.normal_kind, spec.braking_kind);
   const LearnedModel model = load_learned_model(spec.safety.safe_distance.file, &expected);
-  return run_scenario(spec, crane, std::move(controllers), model);
+  return run_scenario(spec, crane.crane, crane.controllers, model);
+}
+
+json::Json summary_object(const ScenarioSummary& s) {
+  using json::number;
+  json::Json j;
+  j["brake_time_s"] = number(s.brake_time_s);
+  j["brake_velocity_mps"] = number(s.brake_velocity_mps);
+  j["zone_length_m"] = number(s.zone_length_m);
+  j["stop_position_m"] = number(s.stop_position_m);
+  j["min_clearance_m"] = number(s.min_clearance_m);
+  j["collision"] = s.collision;
+  j["max_swing_rad"] = number(s.max_swing_rad);
+  j["max_swing_braking_rad"] = number(s.max_swing_braking_rad);
+  j["stop_time_s"] = number(s.stop_time_s);
+  return j;
 }
 
 std::string summary_json(const ScenarioSummary& s) {
-  std::ostringstream os;
-  os << "{\"brake_time_s\": " << json_number(s.brake_time_s)
-     << ", \"brake_velocity_mps\": " << json_number(s.brake_velocity_mps)
-     << ", \"zone_length_m\": " << json_number(s.zone_length_m)
-     << ", \"stop_position_m\": " << json_number(s.stop_position_m)
-     << ", \"min_clearance_m\": " << json_number(s.min_clearance_m)
-     << ", \"collision\": " << (s.collision ? "true" : "false")
-     << ", \"max_swing_rad\": " << json_number(s.max_swing_rad)
-     << ", \"max_swing_braking_rad\": " << json_number(s.max_swing_braking_rad)
-     << ", \"stop_time_s\": " << json_number(s.stop_time_s) << "}";
-  return os.str();
+  return json::dump(summary_object(s));
 }
 
 std::string trace_csv(const ScenarioResult& r) {
@@ -226,9 +222,9 @@ std::string trace_csv(const ScenarioResult& r) {
     std::snprintf(buf, sizeof buf, "%.3f,%.6f,%.6f,%.6f,%.6f,%.4f,%s,%.6f,%.6f,%s,%s,%s,%.6f,%.6f\n",
                   row.t_s, row.state[kX], row.state[kV], row.state[kTheta], row.state[kThetaDot],
                   row.force_n, to_string(row.mode), row.zone_length_m, row.x_d_m,
-                  row.obstacle_present ? json_number(row.obstacle_distance_m).c_str() : "nan",
-                  row.obstacle_present ? json_number(row.obstacle_velocity_mps).c_str() : "nan",
-                  std::isnan(row.true_distance_m) ? "nan" : json_number(row.true_distance_m).c_str(),
+                  row.obstacle_present ? csv_number(row.obstacle_distance_m).c_str() : "nan",
+                  row.obstacle_present ? csv_number(row.obstacle_velocity_mps).c_str() : "nan",
+                  std::isnan(row.true_distance_m) ? "nan" : csv_number(row.true_distance_m).c_str(),
                   row.v_rel_mps, row.payload_front_m);
     os << buf;
   }
