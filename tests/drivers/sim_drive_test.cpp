@@ -208,24 +208,73 @@ TEST(SimDrive, ActivateRefusesAFaultedDriveAndDeactivateAlwaysDisables) {
   EXPECT_TRUE(rig.drive.activate(50 * kMs).ok);
 }
 
-TEST(SimDrive, VelocityModeFollowsTheSetpoint) {
-  DriveRig rig("{}", "mode: velocity\nvelocity_gain_n_per_mps: 200");
+// Velocity mode is a speed-controlled inverter (CiA 402 CSV): its speed loop
+// (lag, acceleration and jerk limits) is the one the offline tools run
+// (craned::DrivenPlant), so the daemon's simulated crane and crane-brake's
+// agree tick for tick.
+TEST(SimDrive, VelocityModeIsTheSpeedControlledInverterOfTheModel) {
+  DriveRig rig("{}",
+               "mode: velocity\nenable_delay_s: 0\nspeed_lag_s: 0.08\naccel_limit_mps2: 0.25\n"
+               "jerk_limit_mps3: 20");
   ASSERT_TRUE(rig.drive.activate(0).ok);
-  rig.drive.command_velocity(0, 0.2);
   rig.drive.command_force(0, 5.0);  // wrong mode: refused
   EXPECT_EQ(rig.drive.rejected_commands(), 1u);
-  hold_velocity(rig.drive, 0.2, 50 * kMs, 4 * kNsPerSecond);
-  double v_sum = 0.0;
-  int n = 0;
-  for (TimeNs t = 4 * kNsPerSecond; t < 6 * kNsPerSecond; t += 10 * kMs, ++n) {
-    if (t % (50 * kMs) == 0) rig.drive.command_velocity(t, 0.2);
-    v_sum += rig.drive.read(t).velocity_mps;
+  CraneParams crane = test::paper_crane();
+  crane.drive.mode = DriveParams::Mode::kVelocity;
+  crane.drive.speed_lag_s = 0.08;
+  crane.drive.accel_limit_mps2 = 0.25;
+  crane.drive.jerk_limit_mps3 = 20.0;
+  DrivenPlant model(crane);
+  double v_prev = 0.0, a_prev = 0.0, max_accel = 0.0, max_jerk = 0.0;
+  for (int k = 0; k < 120; ++k) {  // 6 s: up to 0.2 m/s, then down to -0.1 m/s
+    const TimeNs t = k * 50 * kMs;
+    const double setpoint = k < 60 ? 0.2 : -0.1;
+    rig.drive.command_velocity(t, setpoint);
+    model.advance(setpoint, 0.05);
+    for (TimeNs tick = t + kMs; tick <= t + 50 * kMs; tick += kMs) {
+      const double v = rig.drive.read(tick).velocity_mps;
+      const double a = (v - v_prev) / 1e-3;
+      max_accel = std::max(max_accel, std::abs(a));
+      if (tick > kMs) max_jerk = std::max(max_jerk, std::abs(a - a_prev) / 1e-3);
+      v_prev = v;
+      a_prev = a;
+    }
+    const State s = rig.world->state();
+    ASSERT_NEAR(s[kV], model.state()[kV], 1e-6) << "at " << to_seconds(t + 50 * kMs) << " s";
+    ASSERT_NEAR(s[kTheta], model.state()[kTheta], 1e-6);
   }
+  // The ramp: never steeper than the drive's limits (with the RK4 rounding of
+  // a 1 ms difference), and it reached both setpoints.
+  EXPECT_LE(max_accel, 0.25 * 1.02);
+  EXPECT_GE(max_accel, 0.25 * 0.98);  // the limit is what acts on a 0.3 m/s step
+  EXPECT_LE(max_jerk, 20.0 * 1.1);
+  EXPECT_NEAR(rig.world->state()[kV], -0.1, 0.002);
   EXPECT_EQ(rig.drive.state(), DriveState::kEnabled);
-  // The swinging payload pulls on the P loop; on average it holds the speed.
-  EXPECT_NEAR(v_sum / n, 0.2, 0.01);
   hold_velocity(rig.drive, 5.0, 6 * kNsPerSecond, 12 * kNsPerSecond);  // clipped to v_max = 0.3
-  EXPECT_LT(rig.drive.read(12 * kNsPerSecond).velocity_mps, 0.32);
+  EXPECT_LT(rig.drive.read(12 * kNsPerSecond).velocity_mps, 0.301);
+}
+
+TEST(SimDrive, VelocityModeNeedsTheSpeedLoopAndKeepsTheTorqueLimit) {
+  // The paper's crane gives no crane.drive speed loop: velocity mode must name it.
+  auto world = test::make_world("{}");
+  SimDrive drive(world);
+  try {
+    configure(drive, "mode: velocity");
+    FAIL() << "accepted velocity mode without a speed loop";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("speed_lag_s"), std::string::npos) << e.what();
+  }
+  // A weak power stage: the inverter asks for 2 m/s^2, the torque limit of
+  // 2 N gives at most 2 / 20 kg = 0.1 m/s^2 (the trolley gets what it gives).
+  DriveRig rig("{}",
+               "mode: velocity\nenable_delay_s: 0\nforce_limit_n: 2\nspeed_lag_s: 0.05\n"
+               "accel_limit_mps2: 2\njerk_limit_mps3: 1000");
+  ASSERT_TRUE(rig.drive.activate(0).ok);
+  hold_velocity(rig.drive, 0.3, 0, kNsPerSecond);
+  const DriveFeedback fb = rig.drive.read(kNsPerSecond);
+  EXPECT_LE(std::abs(fb.force_n), 2.0 + 1e-12);
+  EXPECT_LT(fb.velocity_mps, 0.11);
+  EXPECT_GT(fb.velocity_mps, 0.05);
 }
 
 // ---------------------------------------------------------------- command timeout
@@ -352,14 +401,15 @@ INSTANTIATE_TEST_SUITE_P(Stalls, SimDriveStall, ::testing::Values(0.1, 0.3, 1.1,
 
 TEST(SimDrive, CommandTimeoutIsArmedByTheEnableAndWorksInVelocityMode) {
   // Enabled, but the controller never commands: 3 periods later it stops.
-  StallRig rig("mode: velocity");
+  const std::string speed = "mode: velocity\nspeed_lag_s: 0.05\naccel_limit_mps2: 0.4\njerk_limit_mps3: 100";
+  StallRig rig(speed);
   rig.drive.read(140 * kMs);
   EXPECT_EQ(rig.drive.state(), DriveState::kEnabled);
   rig.drive.read(151 * kMs);
   EXPECT_EQ(rig.drive.state(), DriveState::kQuickStop);
   EXPECT_EQ(*rig.drive.command_timeout_at(), 150 * kMs);
   // Commands of the wrong mode are no sign of life either.
-  StallRig wrong("mode: velocity");
+  StallRig wrong(speed);
   hold_force(wrong.drive, 0.0, 0, 1000 * kMs);
   EXPECT_NE(wrong.drive.state(), DriveState::kEnabled);
   EXPECT_EQ(wrong.drive.read(1000 * kMs).fault_code, kFaultCommandTimeout);
@@ -433,7 +483,15 @@ TEST(SimDrive, RejectsBadParametersNamingTheKey) {
   EXPECT_EQ(key_of("command_timeout_s: 1.01"), "command_timeout_s");
   EXPECT_EQ(key_of("command_timeout_s: 0.1"), "(no error)");
   EXPECT_EQ(key_of("command_timeout_s: 1.0"), "(no error)");
-  EXPECT_EQ(key_of("mode: velocity"), "(no error)");
+  // Velocity mode needs the inverter's speed loop: the paper's crane gives
+  // none (crane.drive), so the three keys are required here, each in range.
+  EXPECT_EQ(key_of("mode: velocity"), "mode");
+  const std::string loop = "mode: velocity\nspeed_lag_s: 0.05\naccel_limit_mps2: 0.4\n";
+  EXPECT_EQ(key_of(loop), "jerk_limit_mps3");
+  EXPECT_EQ(key_of(loop + "jerk_limit_mps3: 100"), "(no error)");
+  EXPECT_EQ(key_of(loop + "jerk_limit_mps3: -1"), "jerk_limit_mps3");
+  EXPECT_EQ(key_of("mode: velocity\nspeed_lag_s: 0\naccel_limit_mps2: 0.4\njerk_limit_mps3: 100"),
+            "speed_lag_s");
 }
 
 }  // namespace

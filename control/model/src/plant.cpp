@@ -84,6 +84,16 @@ double NonlinearPlant::payload_position(const State& s) const {
   return s[kX] + p_.rope_length_m * std::sin(s[kTheta]);
 }
 
+double speed_loop_acceleration(const DriveParams& d, double setpoint_mps, double v_mps,
+                               double previous_accel_mps2, double dt_s) {
+  if (!(dt_s > 0.0)) return previous_accel_mps2;
+  // The lag, exact at the ticks: v(t + h) = u - (u - v) exp(-h / tau).
+  const double wanted = (setpoint_mps - v_mps) * -std::expm1(-dt_s / d.speed_lag_s) / dt_s;
+  const double limited = std::clamp(wanted, -d.accel_limit_mps2, d.accel_limit_mps2);
+  const double slew = d.jerk_limit_mps3 * dt_s;
+  return previous_accel_mps2 + std::clamp(limited - previous_accel_mps2, -slew, slew);
+}
+
 DrivenPlant::DrivenPlant(const CraneParams& params, const State& initial)
     : plant_(params), state_(initial) {}
 
@@ -102,25 +112,20 @@ void DrivenPlant::tick_force(double force_n, double dt_s) {
 
 void DrivenPlant::tick_speed(double setpoint_mps, double dt_s) {
   if (!(dt_s > 0.0)) return;
-  const DriveParams& d = params().drive;
-  // The lag, exact at the ticks: v(t + h) = u - (u - v) exp(-h / tau).
-  const double wanted = (setpoint_mps - state_[kV]) * -std::expm1(-dt_s / d.speed_lag_s) / dt_s;
-  const double limited = std::clamp(wanted, -d.accel_limit_mps2, d.accel_limit_mps2);
-  const double slew = d.jerk_limit_mps3 * dt_s;
-  double a = accel_ + std::clamp(limited - accel_, -slew, slew);
+  const double a =
+      speed_loop_acceleration(params().drive, setpoint_mps, state_[kV], accel_, dt_s);
+  // The torque the speed loop sets for that acceleration, held over the tick
+  // (a digital drive's torque setpoint per servo tick), within the drive's
+  // torque limit: beyond it the trolley gets what F_max gives.
   double f = plant_.force_for_acceleration(state_, a);
   const double f_max = params().force_max_n;
+  accel_ = a;
   if (std::abs(f) > f_max) {
-    // The drive's torque limit: the trolley gets what F_max gives.
     f = std::copysign(f_max, f);
-    force_n_ = f;
     accel_ = plant_.trolley_acceleration(state_, f);
-    state_ = plant_.step(state_, f, dt_s);
-    return;
   }
   force_n_ = f;
-  accel_ = a;
-  state_ = plant_.step_with_acceleration(state_, a, dt_s);
+  state_ = plant_.step(state_, f, dt_s);
 }
 
 void DrivenPlant::advance(double command, double duration_s) {

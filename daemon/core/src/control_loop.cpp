@@ -370,7 +370,13 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
       system_.trolley_drive->quick_stop(now_ns);
       quick_stopped_ = true;
     } else if (!quick_stopped_ && in.drive_state_ok) {
-      system_.trolley_drive->command_force(now_ns, d.out.force_n);
+      // The command is of the crane's drive kind (crane.drive.mode): a force
+      // (CiA 402 CST) or the speed setpoint of the drive's speed loop (CSV).
+      if (d.out.command_kind == CommandKind::kVelocity) {
+        system_.trolley_drive->command_velocity(now_ns, d.out.force_n);
+      } else {
+        system_.trolley_drive->command_force(now_ns, d.out.force_n);
+      }
       commanded = d.out.force_n;
       commanding = true;
       rec.command_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
@@ -378,8 +384,14 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
   }
   rec.force_n = commanded;
   // What acts next: our force, or whatever the drive does by itself.
-  estimator_.record_force(d.t_solve,
-                          commanding ? commanded : (in.drive_fresh ? drive.force_n : 0.0));
+  // (The estimator's model takes the drive's input: with a speed-controlled
+  // drive the setpoint, and a drive that acts by itself is taken as holding
+  // its present speed.)
+  const bool speed_drive = d.out.command_kind == CommandKind::kVelocity;
+  const double acting_by_itself = !in.drive_fresh ? 0.0
+                                  : speed_drive   ? drive.velocity_mps
+                                                  : drive.force_n;
+  estimator_.record_force(d.t_solve, commanding ? commanded : acting_by_itself);
 
   // Shutdown: disable the drive once the crane is at rest (or it is
   // quick-stopping by itself and has finished, or the time is up).

@@ -66,6 +66,36 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   return spec;
 }
 
+// The trolley drive's mode must be the crane's (crane.drive.mode): the loop
+// sends the controllers' command as a force (CiA 402 CST) or as a speed
+// setpoint (CSV), and a drive of the other mode refuses every command (the
+// loop would only find out from the drive's command timeout). Checked for
+// the built-in drives (sim: mode, default the crane's; canopen_cia402: mode
+// cst | csv); a plugin answers for itself.
+void check_drive_mode(MapReader& drivers_section, const CraneParams& crane) {
+  MapReader d = drivers_section.map("trolley_drive");
+  if (!d.has("type") || !d.has("parameters") || !d.node("parameters").IsMap()) return;
+  const std::string type = d.node("type").as<std::string>();
+  MapReader parameters = d.map("parameters");
+  if (!parameters.has("mode") || !parameters.node("mode").IsScalar()) return;
+  const std::string mode = parameters.node("mode").as<std::string>();
+  const bool speed = crane.velocity_mode();
+  std::string wanted;
+  if (type == "sim") {
+    wanted = speed ? "velocity" : "force";
+  } else if (type == "canopen_cia402") {
+    if (mode != "cst" && mode != "csv") return;  // the driver names the bad value
+    wanted = speed ? "csv" : "cst";
+  } else {
+    return;
+  }
+  if (mode != wanted) {
+    parameters.fail("mode", "= " + mode + ": the crane's drive is in " +
+                                std::string(to_string(crane.drive.mode)) +
+                                " mode (crane.drive.mode), so the drive must run in " + wanted);
+  }
+}
+
 FreshnessLimits read_freshness(MapReader& staleness, const std::string& key,
                                FreshnessLimits fallback) {
   if (!staleness.has(key)) return fallback;
@@ -183,6 +213,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     c.drivers.swing_sensor = read_driver(r, drivers::DriverKind::kSwingSensor, c.base_dir, text);
     c.drivers.range_scanner = read_driver(r, drivers::DriverKind::kRangeScanner, c.base_dir, text);
     c.drivers.trolley_drive = read_driver(r, drivers::DriverKind::kTrolleyDrive, c.base_dir, text);
+    check_drive_mode(r, c.crane);
     r.finish();
   }
 

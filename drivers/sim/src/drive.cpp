@@ -24,7 +24,31 @@ void SimDrive::configure(const DriverParameters& parameters) {
   using config::Range;
   const CraneParams& crane = world_->crane();
   SimDriveConfig c;
-  c.velocity_mode = r.choice_or("mode", "force", {"force", "velocity"}) == "velocity";
+  // The drive's mode follows the crane's (crane.drive.mode) unless given.
+  c.velocity_mode = r.choice_or("mode", to_string(crane.drive.mode), {"force", "velocity"}) ==
+                    "velocity";
+  // The inverter's speed loop (velocity mode): crane.drive's commissioning
+  // values unless given here (a test's drive that differs from the model).
+  const bool speed_keys =
+      r.has("speed_lag_s") || r.has("accel_limit_mps2") || r.has("jerk_limit_mps3");
+  if (c.velocity_mode || speed_keys) {
+    if (!crane.drive.has_speed_loop && !speed_keys) {
+      r.fail("mode", "velocity needs the drive's speed loop: crane.drive.speed_lag_s, "
+                     "accel_limit_mps2 and jerk_limit_mps3 (or the same keys here)");
+    }
+    const DriveParams& d = crane.drive;
+    if (crane.drive.has_speed_loop) {
+      c.speed_lag_s = r.number_or("speed_lag_s", d.speed_lag_s, Range::closed(0.001, 2.0));
+      c.accel_limit_mps2 =
+          r.number_or("accel_limit_mps2", d.accel_limit_mps2, Range::open_closed(0.0, 20.0));
+      c.jerk_limit_mps3 =
+          r.number_or("jerk_limit_mps3", d.jerk_limit_mps3, Range::open_closed(0.0, 1e4));
+    } else {  // no defaults: all three here
+      c.speed_lag_s = r.number("speed_lag_s", Range::closed(0.001, 2.0));
+      c.accel_limit_mps2 = r.number("accel_limit_mps2", Range::open_closed(0.0, 20.0));
+      c.jerk_limit_mps3 = r.number("jerk_limit_mps3", Range::open_closed(0.0, 1e4));
+    }
+  }
   c.force_limit_n = r.number_or("force_limit_n", crane.force_max_n, Range::open_closed(0.0, 1e7));
   c.velocity_limit_mps =
       r.number_or("velocity_limit_mps", crane.v_max_mps, Range::open_closed(0.0, 20.0));
@@ -66,8 +90,9 @@ void SimDrive::configure(const SimDriveConfig& c) {
   if (!(c.feedback_period_s > 0.0) ||
       c.feedback_period_s + c.feedback_latency_s > world_->history_s() ||
       !(c.overspeed_mps > c.velocity_limit_mps) || !(c.feedback_latency_s >= 0.0) ||
-      !(c.command_delay_s >= 0.0 && c.command_delay_s <= 0.1)) {
-    throw std::invalid_argument("SimDrive: feedback period, latency, delay or speed limits out of range");
+      !(c.command_delay_s >= 0.0 && c.command_delay_s <= 0.1) || !(c.speed_lag_s > 0.0) ||
+      !(c.accel_limit_mps2 > 0.0) || !(c.jerk_limit_mps3 > 0.0)) {
+    throw std::invalid_argument("SimDrive: feedback period, latency, delay, speed limits or speed loop out of range");
   }
   if (const std::string why = check_stall_timeout(c.command_timeout_s, world_->crane().period_s);
       !why.empty()) {
@@ -87,6 +112,9 @@ void SimDrive::configure(const SimDriveConfig& c) {
   a.feedforward_mass_kg = world_->crane().trolley_mass_kg + world_->crane().payload_mass_kg;
   a.force_limit_n = c.force_limit_n;
   a.rest_velocity_mps = c.stop_velocity_mps;
+  a.speed_loop.speed_lag_s = c.speed_lag_s;
+  a.speed_loop.accel_limit_mps2 = c.accel_limit_mps2;
+  a.speed_loop.jerk_limit_mps3 = c.jerk_limit_mps3;
   power_off();
   configured_ = true;
 }
@@ -130,6 +158,7 @@ void SimDrive::power_on(TimeNs now) {
   a.mode = config_.velocity_mode ? Actuator::Mode::kVelocity : Actuator::Mode::kForce;
   a.force_n = 0.0;
   a.velocity_mps = 0.0;
+  a.accel_mps2 = 0.0;
   a.timed_out_at_ns = Actuator::kNoDeadline;
   arm_deadline(now);
 }

@@ -35,9 +35,17 @@ double Actuator::force_for(const State& s, double dt_s) {
     case Mode::kForce:
       f = force_n;
       break;
-    case Mode::kVelocity:
-      f = gain_n_per_mps * (velocity_mps - s[kV]);
-      break;
+    case Mode::kVelocity: {
+      // The inverter's speed loop sets the acceleration; the force is what
+      // that acceleration needs (eq. 3), within the drive's torque limit.
+      accel_mps2 = speed_loop_acceleration(speed_loop, velocity_mps, s[kV], accel_mps2, dt_s);
+      f = plant.force_for_acceleration(s, accel_mps2);
+      if (std::abs(f) > force_limit_n) {
+        f = std::copysign(force_limit_n, f);
+        accel_mps2 = plant.trolley_acceleration(s, f);
+      }
+      return f;
+    }
     case Mode::kQuickStop: {
       const double step = decel_mps2 * dt_s;
       double feedforward = 0.0;
@@ -101,6 +109,8 @@ SimWorld::SimWorld(const CraneParams& crane, SimWorldConfig config)
   const auto n = static_cast<std::size_t>(std::ceil(config_.history_s / config_.tick_s)) + 2;
   ring_.assign(n, Entry{config_.initial_state, 0.0});
   actuator_.force_limit_n = crane.force_max_n;
+  actuator_.plant = plant_;
+  actuator_.speed_loop = crane.drive;
 }
 
 void SimWorld::start(TimeNs epoch) {

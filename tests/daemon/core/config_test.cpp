@@ -107,6 +107,33 @@ TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {
   }
 }
 
+// The loop sends the controllers' command as a force or as a speed
+// setpoint, by crane.drive.mode: a trolley drive of the other mode would
+// refuse every command, so it is a configuration error naming the driver's
+// mode and the crane's.
+TEST(DaemonConfig, TheTrolleyDrivesModeMustBeTheCranes) {
+  ConfigFixture f;
+  YAML::Node drive = f.crane()["crane"]["drive"];
+  drive["mode"] = "velocity";
+  drive["speed_lag_s"] = 0.05;
+  drive["accel_limit_mps2"] = 0.4;
+  drive["jerk_limit_mps3"] = 100.0;
+  f.root()["drivers"]["trolley_drive"]["parameters"]["mode"] = "force";
+  const config::ConfigError e = expect_error(f);
+  EXPECT_EQ(e.key_path(), "drivers.trolley_drive.parameters.mode");
+  EXPECT_THAT(e.what(), HasSubstr("velocity mode (crane.drive.mode)"));
+  EXPECT_THAT(e.what(), HasSubstr("must run in velocity"));
+  // A CANopen drive: cst is the force mode, csv the velocity mode.
+  ConfigFixture hw;
+  YAML::Node td = hw.root()["drivers"]["trolley_drive"];
+  td["type"] = "canopen_cia402";
+  td["parameters"] = YAML::Node(YAML::NodeType::Map);
+  td["parameters"]["mode"] = "csv";
+  const config::ConfigError e2 = expect_error(hw);
+  EXPECT_EQ(e2.key_path(), "drivers.trolley_drive.parameters.mode");
+  EXPECT_THAT(e2.what(), HasSubstr("must run in cst"));
+}
+
 TEST(DaemonConfig, TheCraneFileIsReadFromTheNamedPath) {
   ConfigFixture f;
   f.crane()["crane"]["rope_length_m"] = 2.5;

@@ -48,6 +48,18 @@ class NonlinearPlant {
   CraneParams p_;
 };
 
+/// One servo tick of a speed-controlled drive (DriveParams, velocity mode):
+/// the trolley acceleration the drive applies over the next tick of `dt_s`,
+/// from the speed setpoint, the trolley speed and the acceleration applied
+/// over the last tick. The loop asks for a* = (u - v) (1 - exp(-h / tau)) / h
+/// (the first-order lag, exact at the ticks), clipped to +-accel_limit; the
+/// applied acceleration moves towards a* by at most jerk_limit h. The force
+/// limit is the caller's (NonlinearPlant::force_for_acceleration). Shared by
+/// DrivenPlant and the simulated drive (drivers/sim), so that the offline
+/// tools and the daemon's simulated world run the same inverter. RT.
+double speed_loop_acceleration(const DriveParams& drive, double setpoint_mps, double v_mps,
+                               double previous_accel_mps2, double dt_s);
+
 /// The crane with its travel drive (CraneParams::drive), as a stateful
 /// simulation: the command is held over advance()'s duration, and the drive
 /// runs in servo ticks of at most NonlinearPlant::kMaxSubstep_s (1 ms), as a
@@ -63,7 +75,9 @@ class NonlinearPlant {
 ///                  by at most jerk_limit h (the jerk limit); if holding it
 ///                  needs more than force_max_n, the force saturates there
 ///                  and the trolley gets what that force gives (eq. 3).
-///                  The acceleration is held over the tick.
+///                  The force that gives the acceleration at the tick's
+///                  start is held over the tick (the drive's torque
+///                  setpoint per servo tick), as the simulated drive does.
 ///
 /// Ticks driven by a force (tick_force) are possible in either mode: a
 /// drive that is off lets the trolley coast (force 0).

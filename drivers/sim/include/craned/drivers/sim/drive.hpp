@@ -19,9 +19,14 @@
 //   kFault    --fault_reset()--> kDisabled        (then enable() again)
 //
 // activate() enables at once (kEnabled). The drive runs in one mode, set by
-// configuration: in "force" mode command_force() sets the force (clipped to
-// force_limit_n) and command_velocity() is rejected (counted); in "velocity"
-// mode the other way round, with a P velocity loop at every world tick.
+// configuration (by default crane.drive.mode): in "force" mode
+// command_force() sets the force (clipped to force_limit_n) and
+// command_velocity() is rejected (counted); in "velocity" mode the other way
+// round: a speed-controlled inverter (CiA 402 CSV) whose speed loop tracks
+// the setpoint at every world tick as craned::speed_loop_acceleration does
+// (first-order lag speed_lag_s, acceleration limit accel_limit_mps2, jerk
+// limit jerk_limit_mps3), the force it needs within force_limit_n: the same
+// drive as the offline tools' DrivenPlant.
 // Commands are ignored unless kEnabled. Every error path ends with the power
 // stage off.
 //
@@ -50,10 +55,13 @@
 // once and drop the forces still in flight.
 //
 // YAML (the driver's mapping; every key optional):
-//   mode: force                    # force | velocity
+//   mode: <crane.drive.mode>       # force | velocity
 //   force_limit_n: <crane.force_max_n>
 //   velocity_limit_mps: <crane.v_max_mps>   # velocity setpoints are clipped to it
-//   velocity_gain_n_per_mps: 400.0 # velocity loop (velocity mode and quick stop)
+//   velocity_gain_n_per_mps: 400.0 # the quick stop's velocity loop
+//   speed_lag_s, accel_limit_mps2, jerk_limit_mps3: <crane.drive's>  # velocity mode:
+//                                  # the inverter's speed loop (required here when
+//                                  # crane.drive gives none)
 //   quick_stop_decel_mps2: 0.3     # with the force limit: (M + m) * 0.3 = 7.5 N for the paper's
 //   crane stop_velocity_mps: 0.01        # the quick stop is complete below this speed
 //   quick_stop_hold: false         # true: hold at rest in kQuickStop instead of disabling
@@ -93,7 +101,11 @@ struct SimDriveConfig {
   bool velocity_mode = false;
   double force_limit_n = 10.0;
   double velocity_limit_mps = 0.3;
-  double velocity_gain_n_per_mps = 400.0;
+  double velocity_gain_n_per_mps = 400.0;  ///< the quick stop's P loop
+  /// Velocity mode: the inverter's speed loop (Actuator::kVelocity).
+  double speed_lag_s = 0.05;
+  double accel_limit_mps2 = 0.4;
+  double jerk_limit_mps3 = 100.0;
   double quick_stop_decel_mps2 = 0.3;
   double stop_velocity_mps = 0.01;
   bool quick_stop_hold = false;

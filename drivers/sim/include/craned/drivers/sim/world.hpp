@@ -72,7 +72,9 @@ struct Actuator {
   enum class Mode {
     kOff,        ///< no force: the trolley coasts
     kForce,      ///< force_n, clipped to +-force_limit_n
-    kVelocity,   ///< P loop on velocity_mps
+    kVelocity,   ///< the inverter's speed loop on the setpoint velocity_mps (speed_loop:
+                 ///< lag, acceleration and jerk limits; craned::speed_loop_acceleration),
+                 ///< its force within +-force_limit_n
     kQuickStop,  ///< P loop on a setpoint ramping to 0 at decel_mps2 (plus the ramp's
                  ///< feed-forward force), then holding 0
   };
@@ -83,6 +85,13 @@ struct Actuator {
   double decel_mps2 = 0.3;        ///< quick-stop ramp
   double feedforward_mass_kg = 0.0;  ///< the ramp's feed-forward force is this times decel_mps2
   double force_limit_n = 10.0;
+  /// kVelocity: the drive's speed loop (mode ignored: speed_lag_s,
+  /// accel_limit_mps2, jerk_limit_mps3) and the acceleration it applied over
+  /// the last tick (reset to 0 when the power stage switches to kVelocity).
+  DriveParams speed_loop;
+  double accel_mps2 = 0.0;
+  /// The crane (set by SimWorld): the force an acceleration needs.
+  NonlinearPlant plant{CraneParams{}};
   /// kQuickStop: once the ramp reached 0 and |v| <= rest_velocity_mps, switch
   /// the power off (kOff) at that tick and store its start in stopped_at_ns;
   /// false: hold the trolley at rest on the velocity loop.
