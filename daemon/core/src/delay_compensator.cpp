@@ -64,6 +64,21 @@ double DelayCompensator::trolley_x_at(TimeNs t, TimeNs now, double x_now, double
   return oldest.x_m - oldest.v_mps * drivers::to_seconds(oldest.stamp_ns - t);
 }
 
+double DelayCompensator::trolley_v_at(TimeNs t) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (samples_.size() == 0 || t > samples_.at(0).stamp_ns) return nan;
+  if (t == samples_.at(0).stamp_ns) return samples_.at(0).v_mps;
+  for (int age = 1; age < samples_.size(); ++age) {
+    const DriveSample& a = samples_.at(age);
+    if (a.stamp_ns <= t) {
+      const DriveSample& b = samples_.at(age - 1);
+      const double span = static_cast<double>(b.stamp_ns - a.stamp_ns);
+      return a.v_mps + (b.v_mps - a.v_mps) * static_cast<double>(t - a.stamp_ns) / span;
+    }
+  }
+  return nan;
+}
+
 State DelayCompensator::carry(const State& s, TimeNs from, TimeNs to) {
   if (!config_.enabled || to <= from) return s;
   if (to - from > max_horizon_ns_) {

@@ -33,6 +33,7 @@ StateEstimator::StateEstimator(const CraneParams& crane, const SwingObserverConf
                                const DelayCompensationConfig& compensation,
                                const StateEstimatorLimits& limits)
     : limits_(limits), observer_(crane, observer), compensator_(crane, compensation) {
+  velocity_mode_ = crane.velocity_mode();
   auto in_range = [](TimeNs t) { return t > 0 && t <= kMaxPredictionStepNs; };
   if (!in_range(limits.swing_max_gap_ns) || !in_range(limits.drive_max_gap_ns)) {
     throw std::invalid_argument("StateEstimator: the gap bounds must be in (0, 1] s");
@@ -65,8 +66,22 @@ void StateEstimator::take_swing(TimeNs now, const drivers::SwingSample& swing) {
   }
   if (stamp > observer_time_ns_) {
     // Each piece is shorter than the gap bound (<= 1 s).
-    compensator_.for_each_piece(observer_time_ns_, stamp, [this](double dt_s, double force_n) {
-      observer_.predict(dt_s, force_n);
+    // With a speed-controlled drive the swing's input is the trolley's
+    // acceleration: over each piece, the drive's measured speed change
+    // (exact, whatever its speed loop did), else what its loop makes of the
+    // command (SwingObserver::input_for).
+    TimeNs t = observer_time_ns_;
+    compensator_.for_each_piece(observer_time_ns_, stamp, [this, &t](double dt_s, double force_n) {
+      double input = force_n;
+      if (velocity_mode_ && dt_s > 0.0) {
+        const TimeNs end = t + drivers::from_seconds(dt_s);
+        const double v0 = compensator_.trolley_v_at(t), v1 = compensator_.trolley_v_at(end);
+        input = std::isfinite(v0) && std::isfinite(v1)
+                    ? (v1 - v0) / dt_s
+                    : observer_.input_for(force_n, v_mps_, dt_s);
+        t = end;
+      }
+      observer_.predict(dt_s, input);
     });
   }
   observer_.correct(theta);  // same stamp as before: no time to predict over

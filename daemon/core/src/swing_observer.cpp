@@ -1,13 +1,31 @@
 #include "craned/daemon/swing_observer.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "craned/model/linear_model.hpp"
 #include "craned/model/state.hpp"
 
 namespace craned::daemon {
 
+namespace {
+// The pendulum's linear model with the input the observer takes: the force
+// (force mode: linearise()), or the trolley acceleration (velocity mode).
+LinearModel pendulum_model(const CraneParams& crane) {
+  if (!crane.velocity_mode()) return linearise(crane);
+  LinearModel c;
+  c.A.setZero();
+  c.A(kX, kV) = 1.0;
+  c.A(kTheta, kThetaDot) = 1.0;
+  c.A(kThetaDot, kTheta) = -crane.gravity_mps2 / crane.rope_length_m;
+  c.B << 0.0, 1.0, 0.0, -1.0 / crane.rope_length_m;
+  return c;
+}
+}  // namespace
+
 SwingObserver::SwingObserver(const CraneParams& crane, const SwingObserverConfig& config)
-    : continuous_(linearise(crane)) {
-  const LinearModel d = discrete_model(crane);
+    : continuous_(pendulum_model(crane)), drive_(crane.drive) {
+  const LinearModel d = discretise_zoh(continuous_, crane.period_s);
   a_ = d.A.block<2, 2>(kTheta, kTheta);
   b_ = d.B.segment<2>(kTheta);
 
@@ -49,6 +67,13 @@ bool SwingObserver::predict(double dt_s, double force_n) {
   const LinearModel d = zoh_step(continuous_, dt_s);
   x_ = d.A.block<2, 2>(kTheta, kTheta) * x_ + d.B.segment<2>(kTheta) * force_n;
   return true;
+}
+
+double SwingObserver::input_for(double command, double v_mps, double dt_s) const {
+  if (drive_.mode != DriveParams::Mode::kVelocity) return command;
+  if (!(dt_s > 0.0)) return 0.0;
+  const double a = (command - v_mps) * -std::expm1(-dt_s / drive_.speed_lag_s) / dt_s;
+  return std::clamp(a, -drive_.accel_limit_mps2, drive_.accel_limit_mps2);
 }
 
 void SwingObserver::correct(double theta_measured_rad) {

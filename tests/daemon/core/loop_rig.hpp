@@ -30,7 +30,9 @@ inline void make_ideal_sensors(YAML::Node& root) {
 
 class LoopRig {
  public:
-  explicit LoopRig(const std::function<void(YAML::Node&)>& edit = {}) {
+  explicit LoopRig(const std::function<void(YAML::Node&)>& edit = {},
+                   const std::string& crane_file = "config/crane.yaml")
+      : fixture_(crane_file) {
     if (edit) edit(fixture_.root());
     config_ = fixture_.load();
     system_ = build_system(config_);

@@ -74,9 +74,16 @@ inline safety::LearnedModel paper_model(const DaemonConfig& config) {
 /// crane.yaml (craned.yaml's crane_config names that copy).
 class ConfigFixture {
  public:
-  ConfigFixture()
+  /// `crane_file`: the crane file copied beside it (source-relative), e.g.
+  /// config/crane-velocity.yaml for the speed-controlled drive; the trolley
+  /// drive's mode follows the crane's.
+  explicit ConfigFixture(const std::string& crane_file = "config/crane.yaml")
       : root_(YAML::LoadFile(source_path("config/craned.yaml"))),
-        crane_(YAML::LoadFile(source_path("config/crane.yaml"))) {
+        crane_(YAML::LoadFile(source_path(crane_file))) {
+    if (crane_["crane"]["drive"] && crane_["crane"]["drive"]["mode"]) {
+      root_["drivers"]["trolley_drive"]["parameters"]["mode"] =
+          crane_["crane"]["drive"]["mode"].as<std::string>();
+    }
     root_["dds"]["config_file"] = source_path("config/cyclonedds.xml");
     root_["safe_distance"]["model"] = "velocity";
     root_["safe_distance"]["file"] = dir_.file("safe-distance.yaml");

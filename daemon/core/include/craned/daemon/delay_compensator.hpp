@@ -93,6 +93,9 @@ class DelayCompensator {
 
   /// A fresh drive sample (stamps must not go back; a repeated stamp is ignored).
   void record_drive_sample(TimeNs stamp, double x_m, double v_mps);
+  /// The trolley's speed at `t`, linear between the drive samples kept; NaN
+  /// outside them (before the oldest, after the newest). RT.
+  double trolley_v_at(TimeNs t) const;
   /// The trolley's x at `t` from the drive samples kept and, after the
   /// newest, the present state (x_now, v_now at `now`: carried by the
   /// model); before the oldest, back at its speed. NaN before any sample.

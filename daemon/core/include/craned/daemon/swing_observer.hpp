@@ -6,7 +6,11 @@
 //
 //   theta_dd = -((M + m) g / (l M)) theta - F / (l M)
 //
-// discretised by zero-order hold.
+// discretised by zero-order hold. With a speed-controlled drive
+// (crane.drive.mode velocity) the input is the trolley's acceleration a
+// instead (theta_dd = -(g / l) theta - a / l): the swing then depends on the
+// setpoint's lead over the trolley speed, and input_for() turns the drive's
+// command into that input.
 //
 // The control loop's StateEstimator (state_estimator.hpp) predicts to each
 // fresh sample's own stamp (predict() over each constant-force piece, every
@@ -55,6 +59,12 @@ class SwingObserver {
   /// leaves the estimate as it is when `dt_s` is not in (0, 1] s (zoh_step's
   /// range: a longer step would make it NaN); dt_s == 0 is a no-op (true).
   bool predict(double dt_s, double force_n);
+  /// The observer's input over a piece of `dt_s` for the drive's command:
+  /// the force itself (force mode), or with a speed-controlled drive the
+  /// mean acceleration its speed loop gives over the piece from the trolley
+  /// speed `v_mps`, (u - v)(1 - exp(-dt / tau)) / dt within +-accel_limit.
+  /// RT.
+  double input_for(double command, double v_mps, double dt_s) const;
   /// Correction with a fresh sample taken at the estimate's time.
   void correct(double theta_measured_rad);
 
@@ -68,6 +78,7 @@ class SwingObserver {
 
  private:
   LinearModel continuous_;
+  DriveParams drive_;
   Matrix2 a_;
   Vector2 b_;
   Vector2 gain_;
