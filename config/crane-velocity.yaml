@@ -4,8 +4,9 @@
 # loop (time constant 0.05 s), acceleration limit (0.4 m/s^2) and jerk limit
 # (100 m/s^3) are the drive's commissioning values. BrakingMpc's horizon is
 # derived from the crane (no block_lengths). docs/drivers.md "Force or speed
-# mode". Read by crane-brake, crane-move, crane-learn and
-# config/scenarios/paper-sim-speed-drive.yaml.
+# mode". Read by crane-brake, crane-limit, crane-move, crane-learn, the
+# controller tests (tests/controllers/test_velocity_mode.cpp) and the
+# daemon's SimVsScenario test in velocity mode.
 crane:
   trolley_mass_kg: 20.0   # M
   payload_mass_kg: 5.0    # m
