@@ -37,28 +37,6 @@ State NonlinearPlant::step(const State& s, double force_n, double duration_s) co
   return y;
 }
 
-State NonlinearPlant::derivative_with_acceleration(const State& s, double a) const {
-  State d;
-  d << s[kV], a, s[kThetaDot],
-      -(p_.gravity_mps2 * std::sin(s[kTheta]) + a * std::cos(s[kTheta])) / p_.rope_length_m;
-  return d;
-}
-
-State NonlinearPlant::step_with_acceleration(const State& s, double a, double duration_s) const {
-  if (!(duration_s > 0.0)) return s;
-  const int n = static_cast<int>(std::ceil(duration_s / kMaxSubstep_s - 1e-9));
-  const double h = duration_s / n;
-  State y = s;
-  for (int i = 0; i < n; ++i) {
-    const State k1 = derivative_with_acceleration(y, a);
-    const State k2 = derivative_with_acceleration(y + 0.5 * h * k1, a);
-    const State k3 = derivative_with_acceleration(y + 0.5 * h * k2, a);
-    const State k4 = derivative_with_acceleration(y + h * k3, a);
-    y += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  }
-  return y;
-}
-
 double NonlinearPlant::force_for_acceleration(const State& s, double a) const {
   const double M = p_.trolley_mass_kg, m = p_.payload_mass_kg, l = p_.rope_length_m,
                g = p_.gravity_mps2;

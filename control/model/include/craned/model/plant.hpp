@@ -25,12 +25,6 @@ class NonlinearPlant {
   /// most kMaxSubstep_s. Allocation-free.
   State step(const State& s, double force_n, double duration_s) const;
 
-  /// With the trolley's acceleration prescribed (a drive whose speed loop
-  /// holds it): theta'' = -(g sin theta + a cos theta) / l, x'' = a.
-  State derivative_with_acceleration(const State& s, double accel_mps2) const;
-  /// Advances `s` by `duration_s` with the trolley acceleration held, RK4
-  /// substeps of at most kMaxSubstep_s. Allocation-free.
-  State step_with_acceleration(const State& s, double accel_mps2, double duration_s) const;
   /// The force on the trolley that gives it acceleration `accel_mps2` in
   /// state `s` (eq. 3 solved for F), N.
   double force_for_acceleration(const State& s, double accel_mps2) const;
