@@ -76,7 +76,7 @@ TEST(CraneBrakeCli, PrintsExactlyTheIssuesKeys) {
   EXPECT_EQ(top_level_keys(r.out),
             keys({"controller", "v0", "theta0", "thetadot0", "trolley_distance_m",
                   "payload_reach_m", "stop_time_s", "max_swing_rad", "residual_swing_rad",
-                  "max_force_n", "solve_us_p50", "solve_us_p99"}))
+                  "max_force_n", "solve_us_p50", "solve_us_p99", "max_speed_mps"}))
       << r.out;
   EXPECT_THAT(r.out, ::testing::HasSubstr("\"controller\": \"optimal\""));
 }
