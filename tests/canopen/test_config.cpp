@@ -1,9 +1,9 @@
 // Strict parameters of the CANopen drivers: every bad value names its key.
 #include <gtest/gtest.h>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/canopen/cia402_drive.hpp"
 #include "craned/drivers/canopen/cia406_encoder.hpp"
-#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {

@@ -17,12 +17,11 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/utsname.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
-
-#include <sys/stat.h>
-#include <sys/utsname.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -33,12 +32,12 @@
 #include <utility>
 #include <vector>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/canopen/cia402_drive.hpp"
 #include "craned/drivers/canopen/cia406_encoder.hpp"
 #include "craned/drivers/canopen/error_frame.hpp"
 #include "craned/drivers/canopen/factory.hpp"
 #include "craned/drivers/canopen/socketcan.hpp"
-#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::canopen {
 namespace {
@@ -223,7 +222,7 @@ struct SocketCanQueueFull : ::testing::Test {
         << "not inside user-mode Linux: run it with tools/uml/run-uml-tests (ctest uml_can)";
     // sch_tbf from the UML kernel's own module tree (modprobe would look in
     // the host's /lib/modules, which has no such release).
-    struct stat st{};
+    struct stat st {};
     if (::stat("/sys/module/sch_tbf", &st) != 0) {
       utsname u{};
       ASSERT_EQ(::uname(&u), 0);
@@ -282,12 +281,13 @@ TEST_F(SocketCanQueueFull, QdiscDropIsQueueFullAfterBoundedRetriesThenSendingRec
   }
   const std::string after = stats();
   const long dropped = qdisc_dropped(after);
-  std::printf("[ info ] %s root %s: %d sends -> %d kOk, %d kQueueFull, %d kError in %.1f ms; "
-              "counters tx_frames %llu tx_queue_full %llu tx_errors %llu; qdisc dropped %ld\n",
-              kQueueIface, kTbf, kBurst, ok, full, error, burst_ns / 1e6,
-              static_cast<unsigned long long>(tx->counters().tx_frames),
-              static_cast<unsigned long long>(tx->counters().tx_queue_full),
-              static_cast<unsigned long long>(tx->counters().tx_errors), dropped);
+  std::printf(
+      "[ info ] %s root %s: %d sends -> %d kOk, %d kQueueFull, %d kError in %.1f ms; "
+      "counters tx_frames %llu tx_queue_full %llu tx_errors %llu; qdisc dropped %ld\n",
+      kQueueIface, kTbf, kBurst, ok, full, error, burst_ns / 1e6,
+      static_cast<unsigned long long>(tx->counters().tx_frames),
+      static_cast<unsigned long long>(tx->counters().tx_queue_full),
+      static_cast<unsigned long long>(tx->counters().tx_errors), dropped);
   std::printf("[ info ] tc -s qdisc show dev %s:\n%s", kQueueIface, after.c_str());
 
   EXPECT_EQ(error, 0) << "ENOBUFS is a full queue (kQueueFull), not a broken interface";
@@ -335,10 +335,11 @@ TEST_F(SocketCanQueueFull, QdiscDropIsQueueFullAfterBoundedRetriesThenSendingRec
   EXPECT_EQ(tx->counters().tx_frames, static_cast<std::uint64_t>(ok) + 1);
   EXPECT_EQ(tx->counters().tx_queue_full, static_cast<std::uint64_t>(full)) << "unchanged";
   EXPECT_EQ(qdisc_dropped(stats()), dropped) << "the send after the drain was not refused";
-  std::printf("[ info ] after %d ms: send kOk, frame 0x%03X arrived; tx_frames %llu "
-              "tx_queue_full %llu\n",
-              300, probe->can_id, static_cast<unsigned long long>(tx->counters().tx_frames),
-              static_cast<unsigned long long>(tx->counters().tx_queue_full));
+  std::printf(
+      "[ info ] after %d ms: send kOk, frame 0x%03X arrived; tx_frames %llu "
+      "tx_queue_full %llu\n",
+      300, probe->can_id, static_cast<unsigned long long>(tx->counters().tx_frames),
+      static_cast<unsigned long long>(tx->counters().tx_queue_full));
 }
 
 // ------------------------------------------------------------------ drivers vs. crane-drive-sim
@@ -543,7 +544,8 @@ TEST_F(DriveOnSim, EncoderReportsTheSwingAngle) {
     sleep_ms(5);
     after = enc->read(monotonic_now_ns());
   }
-  EXPECT_EQ(cia406.counters().implausible, 1U) << "1 rad at once is implausible at 1 rad/s (unless the sim stalled > 1 s)";
+  EXPECT_EQ(cia406.counters().implausible, 1U)
+      << "1 rad at once is implausible at 1 rad/s (unless the sim stalled > 1 s)";
   sleep_ms(100);
   after = enc->read(monotonic_now_ns());
   EXPECT_TRUE(after.header.valid) << "steady again at the new value";

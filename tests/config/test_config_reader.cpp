@@ -23,7 +23,8 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 TEST(ConfigReader, ReadsValuesOfEachType) {
-  auto r = MapReader::from_string("a: 1.5\nb: 7\nc: true\nd: hello\ne: [1, 2, 3]\nf: {g: 2}\n", "t.yaml");
+  auto r = MapReader::from_string("a: 1.5\nb: 7\nc: true\nd: hello\ne: [1, 2, 3]\nf: {g: 2}\n",
+                                  "t.yaml");
   EXPECT_DOUBLE_EQ(r.number("a"), 1.5);
   EXPECT_EQ(r.integer("b", 0, 10), 7);
   EXPECT_TRUE(r.boolean("c"));
@@ -87,7 +88,9 @@ TEST(ConfigReader, OutOfRangeAndNonFinite) {
 
 TEST(ConfigReader, ChoiceListsTheAlternatives) {
   auto r = MapReader::from_string("kind: fancy\n", "t.yaml");
-  EXPECT_THAT(error_of([&] { r.choice("kind", {"mpc", "ua"}); }),
+  EXPECT_THAT(error_of([&] {
+                r.choice("kind", {"mpc", "ua"});
+              }),
               HasSubstr("must be one of mpc, ua, got 'fancy'"));
 }
 

@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/controllers/fast_positioning_mpc.hpp"
 #include "craned/controllers/move_limit.hpp"
 #include "craned/controllers/move_sim.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/plant.hpp"
 #include "test_support.hpp"
 

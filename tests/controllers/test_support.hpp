@@ -5,8 +5,8 @@
 #include <memory>
 #include <string>
 
-#include "craned/controllers/factory.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/controllers/factory.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned::test {

@@ -15,11 +15,11 @@
 #include <sstream>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/braking_limit.hpp"
 #include "craned/controllers/braking_mpc.hpp"
 #include "craned/controllers/braking_sim.hpp"
 #include "craned/controllers/factory.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/plant.hpp"
 
 namespace craned {
@@ -196,14 +196,13 @@ TEST_P(OtherCranes, OptimalStopsWithinTwoPercentOfTheLimit) {
 
 INSTANTIATE_TEST_SUITE_P(
     Set, OtherCranes,
-    ::testing::Values(OtherCrane{"tests/data/cranes/short-rope-1m.yaml", DriveParams::Mode::kForce},
-                      OtherCrane{"tests/data/cranes/short-rope-1m.yaml", DriveParams::Mode::kVelocity},
-                      OtherCrane{"tests/data/cranes/heavy-payload-5m.yaml", DriveParams::Mode::kForce},
-                      OtherCrane{"tests/data/cranes/heavy-payload-5m.yaml",
-                                 DriveParams::Mode::kVelocity},
-                      OtherCrane{"tests/data/cranes/weak-drive-10m.yaml", DriveParams::Mode::kForce},
-                      OtherCrane{"tests/data/cranes/weak-drive-10m.yaml",
-                                 DriveParams::Mode::kVelocity}));
+    ::testing::Values(
+        OtherCrane{"tests/data/cranes/short-rope-1m.yaml", DriveParams::Mode::kForce},
+        OtherCrane{"tests/data/cranes/short-rope-1m.yaml", DriveParams::Mode::kVelocity},
+        OtherCrane{"tests/data/cranes/heavy-payload-5m.yaml", DriveParams::Mode::kForce},
+        OtherCrane{"tests/data/cranes/heavy-payload-5m.yaml", DriveParams::Mode::kVelocity},
+        OtherCrane{"tests/data/cranes/weak-drive-10m.yaml", DriveParams::Mode::kForce},
+        OtherCrane{"tests/data/cranes/weak-drive-10m.yaml", DriveParams::Mode::kVelocity}));
 
 }  // namespace
 }  // namespace craned

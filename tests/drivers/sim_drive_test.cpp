@@ -401,7 +401,8 @@ INSTANTIATE_TEST_SUITE_P(Stalls, SimDriveStall, ::testing::Values(0.1, 0.3, 1.1,
 
 TEST(SimDrive, CommandTimeoutIsArmedByTheEnableAndWorksInVelocityMode) {
   // Enabled, but the controller never commands: 3 periods later it stops.
-  const std::string speed = "mode: velocity\nspeed_lag_s: 0.05\naccel_limit_mps2: 0.4\njerk_limit_mps3: 100";
+  const std::string speed =
+      "mode: velocity\nspeed_lag_s: 0.05\naccel_limit_mps2: 0.4\njerk_limit_mps3: 100";
   StallRig rig(speed);
   rig.drive.read(140 * kMs);
   EXPECT_EQ(rig.drive.state(), DriveState::kEnabled);

@@ -5,9 +5,9 @@
 #include <memory>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/parameters.hpp"
 #include "craned/drivers/sim/world.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned::drivers::test {

@@ -46,12 +46,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <memory>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -317,40 +317,22 @@ struct Devices {
 
   explicit Devices(const std::string& tag, const std::vector<std::string>& fault = {}) {
     lidar = std::make_unique<Proc>(
-        std::vector<std::string>{kBin + "/sick-sim", "--port", "2111", "--craned-world",
-                                 kSimConfig, "--follow-udp", std::to_string(kUdpPort),
+        std::vector<std::string>{kBin + "/sick-sim", "--port", "2111", "--craned-world", kSimConfig,
+                                 "--follow-udp", std::to_string(kUdpPort),
                                  // the sim range_scanner of config/craned.yaml
                                  "--fov-deg", "180", "--resolution-deg", "0.5", "--frequency-hz",
                                  "25", "--range-max-m", "20", "--noise-m", "0.003", "--seed", "2"},
         tag + "-sick-sim");
     EXPECT_TRUE(lidar->wait_output("\"event\":\"listening\"", 10.0))
         << "sick-sim did not listen: " << lidar->err();
-    std::vector<std::string> args = {kBin + "/crane-drive-sim",
-                                     "--iface",
-                                     "vcan0",
-                                     "--drive-node",
-                                     "1",
-                                     "--encoder-node",
-                                     "2",
-                                     "--crane",
-                                     kSrc + "/config/crane.yaml",  // craned-hw.yaml's crane_config
-                                     // the drive and encoder of config/craned-hw.yaml
-                                     "--drum-radius-m",
-                                     "0.05",
-                                     "--gear-ratio",
-                                     "10",
-                                     "--rated-torque-nm",
-                                     "0.5",
-                                     "--counts-per-motor-rev",
-                                     "4096",
-                                     "--encoder-steps",
-                                     "65536",
-                                     "--encoder-zero",
-                                     "1000",
-                                     "--state-udp",
-                                     std::to_string(kUdpPort),
-                                     "--status-period",
-                                     "0.02"};
+    std::vector<std::string> args = {
+        kBin + "/crane-drive-sim", "--iface", "vcan0", "--drive-node", "1", "--encoder-node", "2",
+        "--crane",
+        kSrc + "/config/crane.yaml",  // craned-hw.yaml's crane_config
+        // the drive and encoder of config/craned-hw.yaml
+        "--drum-radius-m", "0.05", "--gear-ratio", "10", "--rated-torque-nm", "0.5",
+        "--counts-per-motor-rev", "4096", "--encoder-steps", "65536", "--encoder-zero", "1000",
+        "--state-udp", std::to_string(kUdpPort), "--status-period", "0.02"};
     args.insert(args.end(), fault.begin(), fault.end());
     drive = std::make_unique<Proc>(args, tag + "-drive-sim");
     EXPECT_TRUE(drive->wait_output("\"node\":2,\"event\":\"boot-up\"", 10.0))
@@ -370,9 +352,17 @@ std::unique_ptr<Proc> start_craned(const std::string& tag, double duration_s,
   const std::string dir = log_dir();
   ::unlink((dir + "/" + tag + ".json").c_str());
   ::unlink((dir + "/" + tag + ".csv").c_str());
-  std::vector<std::string> args{kBin + "/craned", "--config", config, "--clock", clock,
-                                "--duration", std::to_string(duration_s), "--summary",
-                                dir + "/" + tag + ".json", "--log", dir + "/" + tag + ".csv"};
+  std::vector<std::string> args{kBin + "/craned",
+                                "--config",
+                                config,
+                                "--clock",
+                                clock,
+                                "--duration",
+                                std::to_string(duration_s),
+                                "--summary",
+                                dir + "/" + tag + ".json",
+                                "--log",
+                                dir + "/" + tag + ".csv"};
   if (!dds) args.push_back("--no-dds");
   return std::make_unique<Proc>(args, tag + "-craned");
 }
@@ -421,8 +411,8 @@ double disturbance_us(const std::string& csv) {
   const auto drive_age = csv_column(csv, "drive_age_ms");
   const auto swing_age = csv_column(csv, "swing_age_ms");
   double worst = 0.0;
-  for (std::size_t i = 0; i < modes.size() && i < latency.size() && i < drive_age.size() &&
-                          i < swing_age.size();
+  for (std::size_t i = 0;
+       i < modes.size() && i < latency.size() && i < drive_age.size() && i < swing_age.size();
        ++i) {
     // Cycle 0's wake-up is late by craned's start-up, before anything moves.
     if (i == 0 || (modes[i] != "MOVING" && modes[i] != "BRAKING")) continue;
@@ -456,9 +446,10 @@ void judge_with_retries(const std::string& name, Attempt&& attempt) {
       for (const std::string& p : problems) ADD_FAILURE() << tag << ": " << p;
       return;
     }
-    std::printf("[ warn ] %s: the guest stalled %.0f ms while the trolley moved (or overran "
-                "its cycles in a row); not judged:\n",
-                tag.c_str(), stall_us * 1e-3);
+    std::printf(
+        "[ warn ] %s: the guest stalled %.0f ms while the trolley moved (or overran "
+        "its cycles in a row); not judged:\n",
+        tag.c_str(), stall_us * 1e-3);
     for (const std::string& p : problems) std::printf("[ warn ]   %s\n", p.c_str());
   }
   FAIL() << "all " << kScenarioAttempts << " " << name << " runs were disturbed by guest stalls"
@@ -501,9 +492,11 @@ std::vector<std::string> hardware_scenario(const std::string& tag, const Referen
     return problems;
   check(*collision == 0.0, "collision: " + json);
   check(*stop < kPersonFaceM, "stopped at the person: " + json);
-  check(*swing <= kSwingBoundRad, "max_swing_rad above " + std::to_string(kSwingBoundRad) + ": " + json);
+  check(*swing <= kSwingBoundRad,
+        "max_swing_rad above " + std::to_string(kSwingBoundRad) + ": " + json);
   const std::string final = final_mode(csv, 10.0);
-  check(final == "HOLDING", "final mode (before the stop at --duration) " + final + ", not HOLDING");
+  check(final == "HOLDING",
+        "final mode (before the stop at --duration) " + final + ", not HOLDING");
   check(std::count(modes.begin(), modes.end(), "FAULT") == 0, "FAULT cycles");
   check(std::count(modes.begin(), modes.end(), "BRAKING") > 0, "never braked");
   // Against the sim drivers: never later, never farther (early is safe).
@@ -522,12 +515,12 @@ std::vector<std::string> hardware_scenario(const std::string& tag, const Referen
   const Truth t = truth(dev.drive->out());
   if (!check(t.samples > 200, "too few status events from crane-drive-sim")) return problems;
   check(t.max_front_m < kPersonFaceM, "the payload reached the person (true state)");
-  check(t.max_abs_theta <= kTrueSwingBoundRad,
-        "true swing between the cycles " + std::to_string(t.max_abs_theta) + " rad above " +
-            std::to_string(kTrueSwingBoundRad));
-  check(std::abs(t.last_x - *stop) <= 0.03, "craned's stop position vs the plant's: " +
-                                                std::to_string(*stop) + " vs " +
-                                                std::to_string(t.last_x));
+  check(t.max_abs_theta <= kTrueSwingBoundRad, "true swing between the cycles " +
+                                                   std::to_string(t.max_abs_theta) + " rad above " +
+                                                   std::to_string(kTrueSwingBoundRad));
+  check(std::abs(t.last_x - *stop) <= 0.03,
+        "craned's stop position vs the plant's: " + std::to_string(*stop) + " vs " +
+            std::to_string(t.last_x));
   std::printf(
       "[ info ] %s: sim drivers: decision %.3f s after the first cycle, stop %.4f m | hw drivers: "
       "decision %.3f s, stop %.4f m, max swing %.5f rad (true %.5f), true front max %.4f m, "
@@ -600,8 +593,8 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   auto monitor = tool("crane-monitor", {"--once", "--json", "--timeout", "40"});
   const auto mon_rc = monitor->wait(50.0);
   if (!check(mon_rc.has_value(), "crane-monitor did not exit")) return problems;
-  if (!check(*mon_rc == 0, "no craned/state sample over DDS: " + monitor->err() +
-                               "\ncraned: " + craned->err()))
+  if (!check(*mon_rc == 0,
+             "no craned/state sample over DDS: " + monitor->err() + "\ncraned: " + craned->err()))
     return problems;
   const std::string sample = monitor->out();
   check(sample.find("\"crane_id\":\"crane-1\"") != std::string::npos, "sample: " + sample);
@@ -616,8 +609,8 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   const auto cmd_rc = cmd->wait(25.0);
   if (!check(cmd_rc.has_value(), "crane-cmd did not exit")) return problems;
   const std::string answer = cmd->out();
-  if (!check(*cmd_rc == 0, "stop not applied: " + answer + cmd->err() + "\ncraned: " +
-                               craned->err())) {
+  if (!check(*cmd_rc == 0,
+             "stop not applied: " + answer + cmd->err() + "\ncraned: " + craned->err())) {
     // The loop's verdict is honest: a STOP refused because a guest stall
     // latched a FAULT is a disturbed run (retried), not a failed one.
     if (craned->wait(40.0)) *stall_us = disturbance_us(read_file(log_dir() + "/" + tag + ".csv"));
@@ -665,11 +658,13 @@ std::vector<std::string> dds_run(const std::string& tag, double* stall_us) {
   check(*collision == 0.0, "collision: " + json);
   check(std::count(modes.begin(), modes.end(), "FAULT") == 0, "FAULT cycles");
   const std::string final = final_mode(csv, 7.0);
-  check(final == "IDLE", "final mode " + final + ": a STOP ends IDLE (a brake for the person: HOLDING)");
-  std::printf("[ info ] %s: STOP accepted at t=%.3f s, first BRAKING cycle at t=%.3f s, decision "
-              "%.3f s after the first cycle, stop %.4f m\n[ info ] dds sample: %s[ info ] dds "
-              "answer: %s",
-              tag.c_str(), accept_t, *braking_t, decision, *stop, sample.c_str(), answer.c_str());
+  check(final == "IDLE",
+        "final mode " + final + ": a STOP ends IDLE (a brake for the person: HOLDING)");
+  std::printf(
+      "[ info ] %s: STOP accepted at t=%.3f s, first BRAKING cycle at t=%.3f s, decision "
+      "%.3f s after the first cycle, stop %.4f m\n[ info ] dds sample: %s[ info ] dds "
+      "answer: %s",
+      tag.c_str(), accept_t, *braking_t, decision, *stop, sample.c_str(), answer.c_str());
   return problems;
 }
 
@@ -705,7 +700,8 @@ TEST_P(UmlE2eFault, EndsInFaultWithTheDriveNotEnabled) {
   }
   const bool craned_alive = craned->running();
   EXPECT_NE(state, "operation enabled") << kind << ": the drive stayed enabled";
-  EXPECT_TRUE(craned_alive) << "observed after craned's exit: proves nothing about its FAULT handling";
+  EXPECT_TRUE(craned_alive)
+      << "observed after craned's exit: proves nothing about its FAULT handling";
 
   const auto rc = craned->wait(30.0);
   ASSERT_TRUE(rc.has_value()) << "craned did not stop";
@@ -725,9 +721,10 @@ TEST_P(UmlE2eFault, EndsInFaultWithTheDriveNotEnabled) {
   EXPECT_EQ(json_number(json, "collision").value_or(1.0), 0.0) << json;
   const std::string final_state = drive_state(*dev.drive);
   EXPECT_NE(final_state, "operation enabled") << kind << ": after craned's exit";
-  std::printf("[ info ] %s: craned final mode %s, fault_flags %s, drive %s (while craned ran), %s (after)\n",
-              kind.c_str(), last_mode.c_str(), last_flags.c_str(), state.c_str(),
-              final_state.c_str());
+  std::printf(
+      "[ info ] %s: craned final mode %s, fault_flags %s, drive %s (while craned ran), %s "
+      "(after)\n",
+      kind.c_str(), last_mode.c_str(), last_flags.c_str(), state.c_str(), final_state.c_str());
 }
 
 INSTANTIATE_TEST_SUITE_P(Faults, UmlE2eFault,

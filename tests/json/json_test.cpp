@@ -42,7 +42,8 @@ TEST(Json, NonFiniteValuesAreNull) {
   j["minus_inf"] = number(-std::numeric_limits<double>::infinity());
   j["raw_nan"] = std::nan("");  // even without number()
   j["x"] = number(0.25);
-  EXPECT_EQ(dump(j), R"({"nan": null, "inf": null, "minus_inf": null, "raw_nan": null, "x": 0.25})");
+  EXPECT_EQ(dump(j),
+            R"({"nan": null, "inf": null, "minus_inf": null, "raw_nan": null, "x": 0.25})");
   EXPECT_EQ(dump_compact(j), R"({"nan":null,"inf":null,"minus_inf":null,"raw_nan":null,"x":0.25})");
 }
 

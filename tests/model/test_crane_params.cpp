@@ -77,16 +77,15 @@ TEST_P(CraneParamsBad, ErrorNamesKeyAndValue) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    EveryField, CraneParamsBad,
-    ::testing::Values(BadCase{"trolley_mass_kg", "0", "got 0"},
-                      BadCase{"payload_mass_kg", "-5", "got -5"},
-                      BadCase{"rope_length_m", ".nan", "must be finite"},
-                      BadCase{"gravity_mps2", "98", "got 98"},
-                      BadCase{"period_s", "0", "got 0"},
-                      BadCase{"theta_max_rad", "1.2", "got 1.2"},
-                      BadCase{"force_max_n", "ten", "got 'ten'"},
-                      BadCase{"v_max_mps", "-0.3", "got -0.3"}));
+INSTANTIATE_TEST_SUITE_P(EveryField, CraneParamsBad,
+                         ::testing::Values(BadCase{"trolley_mass_kg", "0", "got 0"},
+                                           BadCase{"payload_mass_kg", "-5", "got -5"},
+                                           BadCase{"rope_length_m", ".nan", "must be finite"},
+                                           BadCase{"gravity_mps2", "98", "got 98"},
+                                           BadCase{"period_s", "0", "got 0"},
+                                           BadCase{"theta_max_rad", "1.2", "got 1.2"},
+                                           BadCase{"force_max_n", "ten", "got 'ten'"},
+                                           BadCase{"v_max_mps", "-0.3", "got -0.3"}));
 
 TEST(CraneParams, MissingAndUnknownKeys) {
   std::string missing = kValid;

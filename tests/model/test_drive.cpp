@@ -51,7 +51,9 @@ const std::string kSpeedDrive =
     "    accel_limit_mps2: 0.3\n"
     "    jerk_limit_mps3: 100.0\n";
 
-CraneParams speed_crane() { return parse(kSpeedDrive); }
+CraneParams speed_crane() {
+  return parse(kSpeedDrive);
+}
 
 TEST(DriveConfig, ForceIsTheDefaultAndVelocityReadsTheSpeedLoop) {
   EXPECT_FALSE(parse("").velocity_mode());
@@ -127,8 +129,8 @@ TEST(SpeedDrive, LargeStepRampsAtTheLimitsAndSwingsThePayloadBack) {
     min_theta = std::min(min_theta, d.state()[kTheta]);
     EXPECT_LE(std::abs(d.force_n()), p.force_max_n + 1e-12);
   }
-  EXPECT_NEAR(max_a, 0.3, 1e-12);               // the ramp acts ...
-  EXPECT_LE(max_jerk, 100.0 * (1.0 + 1e-9));    // ... rounded by the jerk limit
+  EXPECT_NEAR(max_a, 0.3, 1e-12);             // the ramp acts ...
+  EXPECT_LE(max_jerk, 100.0 * (1.0 + 1e-9));  // ... rounded by the jerk limit
   EXPECT_NEAR(d.state()[kV], 0.3, 1e-3);
   // Accelerating at a swings the payload back to about -2 a / g at most.
   EXPECT_LT(min_theta, -0.3 / 9.8);

@@ -15,7 +15,8 @@ TEST(LinearModel, ContinuousMatricesMatchTheCorrectedEquations) {
   const LinearModel c = linearise(p);
   EXPECT_DOUBLE_EQ(c.A(kX, kV), 1.0);
   EXPECT_DOUBLE_EQ(c.A(kV, kTheta), 5.0 * 9.8 / 20.0);
-  EXPECT_DOUBLE_EQ(c.A(kThetaDot, kTheta), -25.0 * 9.8 / (1.6 * 20.0));  // with l (erratum of eq. 7)
+  EXPECT_DOUBLE_EQ(c.A(kThetaDot, kTheta),
+                   -25.0 * 9.8 / (1.6 * 20.0));  // with l (erratum of eq. 7)
   EXPECT_DOUBLE_EQ(c.B[kV], 1.0 / 20.0);
   EXPECT_DOUBLE_EQ(c.B[kThetaDot], -1.0 / (1.6 * 20.0));
 }

@@ -12,7 +12,9 @@ using namespace craned;
 
 namespace {
 
-CraneParams paper_crane() { return CraneParams{}; }
+CraneParams paper_crane() {
+  return CraneParams{};
+}
 
 TEST(NonlinearPlant, EnergyAndMomentumAreConservedWithoutForce) {
   const NonlinearPlant plant(paper_crane());

@@ -9,7 +9,9 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double inf_norm(const Eigen::VectorXd& v) { return v.size() ? v.cwiseAbs().maxCoeff() : 0.0; }
+double inf_norm(const Eigen::VectorXd& v) {
+  return v.size() ? v.cwiseAbs().maxCoeff() : 0.0;
+}
 
 struct Side {
   double value, lower, upper, multiplier;
@@ -19,32 +21,40 @@ struct Side {
 // > 0 only at upper, < 0 only at lower) to the residuals.
 void check_constraint(const Side& c, double multiplier_scale, Kkt& k) {
   const double value_scale = 1.0 + std::abs(c.value);
-  k.primal = std::max({k.primal, (c.value - c.upper) / value_scale, (c.lower - c.value) / value_scale});
+  k.primal =
+      std::max({k.primal, (c.value - c.upper) / value_scale, (c.lower - c.value) / value_scale});
   const double mu = c.multiplier / multiplier_scale;
   if (mu > 0) {
-    if (!std::isfinite(c.upper)) k.dual_sign = std::max(k.dual_sign, mu);
-    else k.complementarity = std::max(k.complementarity, mu * (c.upper - c.value) / value_scale);
+    if (!std::isfinite(c.upper))
+      k.dual_sign = std::max(k.dual_sign, mu);
+    else
+      k.complementarity = std::max(k.complementarity, mu * (c.upper - c.value) / value_scale);
   } else if (mu < 0) {
-    if (!std::isfinite(c.lower)) k.dual_sign = std::max(k.dual_sign, -mu);
-    else k.complementarity = std::max(k.complementarity, -mu * (c.value - c.lower) / value_scale);
+    if (!std::isfinite(c.lower))
+      k.dual_sign = std::max(k.dual_sign, -mu);
+    else
+      k.complementarity = std::max(k.complementarity, -mu * (c.value - c.lower) / value_scale);
   }
 }
 
 }  // namespace
 
-double Kkt::worst() const { return std::max({stationarity, primal, dual_sign, complementarity}); }
+double Kkt::worst() const {
+  return std::max({stationarity, primal, dual_sign, complementarity});
+}
 
 Kkt check_kkt(const Problem& p, const Eigen::VectorXd& x, const Eigen::VectorXd& w,
               const Eigen::VectorXd& z) {
   Kkt k;
   const Eigen::VectorXd hx = p.H * x;
   const Eigen::VectorXd atz = p.A.transpose() * z;
-  const double scale =
-      1.0 + std::max({inf_norm(hx), inf_norm(p.g), inf_norm(atz), inf_norm(w)});
+  const double scale = 1.0 + std::max({inf_norm(hx), inf_norm(p.g), inf_norm(atz), inf_norm(w)});
   k.stationarity = inf_norm(hx + p.g + atz + w) / scale;
   const Eigen::VectorXd ax = p.A * x;
-  for (int j = 0; j < p.n(); ++j) check_constraint({x(j), p.x_lower(j), p.x_upper(j), w(j)}, scale, k);
-  for (int i = 0; i < p.m(); ++i) check_constraint({ax(i), p.a_lower(i), p.a_upper(i), z(i)}, scale, k);
+  for (int j = 0; j < p.n(); ++j)
+    check_constraint({x(j), p.x_lower(j), p.x_upper(j), w(j)}, scale, k);
+  for (int i = 0; i < p.m(); ++i)
+    check_constraint({ax(i), p.a_lower(i), p.a_upper(i), z(i)}, scale, k);
   return k;
 }
 

@@ -43,7 +43,9 @@ class ProblemGenerator {
   /// never past p.x_feasible (so the problem stays feasible).
   Problem perturbed(const Problem& p, double size);
   int uniform_int(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng_); }
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng_);
+  }
   double normal() { return std::normal_distribution<double>(0.0, 1.0)(rng_); }
   Eigen::MatrixXd normal_matrix(int rows, int cols);
   Eigen::MatrixXd spd_matrix(int n);

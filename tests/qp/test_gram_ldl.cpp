@@ -19,13 +19,15 @@ TEST(GramLdl, AppendAndRemoveMatchADirectFactorisation) {
   std::vector<int> members;
   Eigen::VectorXd cross(n), b(n);
   for (int step = 0; step < 200; ++step) {
-    const bool add = members.empty() || (static_cast<int>(members.size()) < n && gen.uniform_int(0, 2) > 0);
+    const bool add =
+        members.empty() || (static_cast<int>(members.size()) < n && gen.uniform_int(0, 2) > 0);
     if (add) {
       const int j = gen.uniform_int(0, 29);
       bool present = false;
       for (int i : members) present = present || i == j;
       if (present) continue;
-      for (std::size_t k = 0; k < members.size(); ++k) cross(static_cast<Eigen::Index>(k)) = gram(members[k], j);
+      for (std::size_t k = 0; k < members.size(); ++k)
+        cross(static_cast<Eigen::Index>(k)) = gram(members[k], j);
       ASSERT_GT(ldl.stage(cross, gram(j, j)), 0.0);
       ldl.append_staged();
       members.push_back(j);
@@ -38,7 +40,9 @@ TEST(GramLdl, AppendAndRemoveMatchADirectFactorisation) {
     ASSERT_EQ(ldl.size(), w);
     Eigen::MatrixXd g_ww(w, w);
     for (int r = 0; r < w; ++r)
-      for (int c = 0; c < w; ++c) g_ww(r, c) = gram(members[static_cast<std::size_t>(r)], members[static_cast<std::size_t>(c)]);
+      for (int c = 0; c < w; ++c)
+        g_ww(r, c) =
+            gram(members[static_cast<std::size_t>(r)], members[static_cast<std::size_t>(c)]);
     const Eigen::VectorXd rhs = gen.normal_matrix(w, 1);
     b.head(w) = rhs;
     ldl.solve_in_place(b);

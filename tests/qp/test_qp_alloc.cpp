@@ -18,7 +18,8 @@ TEST(QpAllocation, SolveAllocatesNothing) {
   const int n = 40, m = 50;
   const Problem base = gen.feasible(n, m);
   std::vector<Problem> sequence;
-  for (int k = 0; k < 200; ++k) sequence.push_back(gen.perturbed(k == 0 ? base : sequence.back(), 0.1));
+  for (int k = 0; k < 200; ++k)
+    sequence.push_back(gen.perturbed(k == 0 ? base : sequence.back(), 0.1));
   Problem infeasible = base;
   infeasible.x_lower.setConstant(-1.0);
   infeasible.x_upper.setConstant(1.0);

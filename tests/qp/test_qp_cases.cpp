@@ -55,8 +55,8 @@ void expect_solution(const Problem& p, const Eigen::VectorXd& expected) {
 }
 
 TEST(QpCases, UnconstrainedMinimiser) {
-  const Problem p = distance_problem(vec({1.0, -2.0, 3.0}), Eigen::MatrixXd(0, 3), Eigen::VectorXd(0),
-                                     Eigen::VectorXd(0));
+  const Problem p = distance_problem(vec({1.0, -2.0, 3.0}), Eigen::MatrixXd(0, 3),
+                                     Eigen::VectorXd(0), Eigen::VectorXd(0));
   QpSolver solver(3, 0);
   ASSERT_EQ(setup_and_solve(solver, p), QpStatus::kSolved);
   EXPECT_LE((solver.x() - vec({1.0, -2.0, 3.0})).norm(), 1e-14);
@@ -66,7 +66,8 @@ TEST(QpCases, UnconstrainedMinimiser) {
 
 TEST(QpCases, MultiplierSignsFollowTheHeaderConvention) {
   // min 1/2 x^2 - 2 x with x <= 1 as a bound: H x + g + w = 0 gives w = +1.
-  Problem p = distance_problem(vec({2.0}), Eigen::MatrixXd(0, 1), Eigen::VectorXd(0), Eigen::VectorXd(0));
+  Problem p =
+      distance_problem(vec({2.0}), Eigen::MatrixXd(0, 1), Eigen::VectorXd(0), Eigen::VectorXd(0));
   p.x_upper(0) = 1.0;
   QpSolver bound(1, 0);
   ASSERT_EQ(setup_and_solve(bound, p), QpStatus::kSolved);
@@ -97,18 +98,20 @@ TEST(QpCases, DuplicatedRows) {
 
 TEST(QpCases, LinearlyDependentActiveRows) {
   // Row 3 = row 1 + row 2, and all three hold with equality at (1, 1, z).
-  const Problem p = distance_problem(vec({3.0, 3.0, 0.5}), rows(3, {{1, 0, 0}, {0, 1, 0}, {1, 1, 0}}),
-                                     vec({-kInf, -kInf, -kInf}), vec({1.0, 1.0, 2.0}));
+  const Problem p =
+      distance_problem(vec({3.0, 3.0, 0.5}), rows(3, {{1, 0, 0}, {0, 1, 0}, {1, 1, 0}}),
+                       vec({-kInf, -kInf, -kInf}), vec({1.0, 1.0, 2.0}));
   expect_solution(p, vec({1.0, 1.0, 0.5}));
   // Ordered so that the dependent row is the most violated and enters first.
-  const Problem q = distance_problem(vec({3.0, 3.0, 0.5}), rows(3, {{1, 1, 0}, {1, 0, 0}, {0, 1, 0}}),
-                                     vec({-kInf, -kInf, -kInf}), vec({2.0, 1.0, 1.0}));
+  const Problem q =
+      distance_problem(vec({3.0, 3.0, 0.5}), rows(3, {{1, 1, 0}, {1, 0, 0}, {0, 1, 0}}),
+                       vec({-kInf, -kInf, -kInf}), vec({2.0, 1.0, 1.0}));
   expect_solution(q, vec({1.0, 1.0, 0.5}));
 }
 
 TEST(QpCases, DependentEqualities) {
-  const Problem p = distance_problem(vec({2.0, 2.0}), rows(2, {{1, 1}, {2, 2}, {1, 1}}), vec({1.0, 2.0, 1.0}),
-                                     vec({1.0, 2.0, 1.0}));
+  const Problem p = distance_problem(vec({2.0, 2.0}), rows(2, {{1, 1}, {2, 2}, {1, 1}}),
+                                     vec({1.0, 2.0, 1.0}), vec({1.0, 2.0, 1.0}));
   expect_solution(p, vec({0.5, 0.5}));
 }
 
@@ -137,8 +140,9 @@ TEST(QpCases, DegenerateConstructedOptimum) {
     p.A.resize(m, n);
     p.A.topRows(n) = base;
     for (int k = 0; k < extra; ++k) {
-      p.A.row(n + k) = base.row(gen.uniform_int(0, n - 1));                                          // duplicate
-      p.A.row(n + extra + k) = base.row(gen.uniform_int(0, n - 1)) + base.row(gen.uniform_int(0, n - 1));  // sum
+      p.A.row(n + k) = base.row(gen.uniform_int(0, n - 1));  // duplicate
+      p.A.row(n + extra + k) =
+          base.row(gen.uniform_int(0, n - 1)) + base.row(gen.uniform_int(0, n - 1));  // sum
     }
     p.A.bottomRows(5) = gen.normal_matrix(5, n);  // inactive
     const Eigen::VectorXd v = p.A * x_star;
@@ -173,14 +177,15 @@ TEST(QpCases, ContradictoryBoundAndRowIsInfeasible) {
 }
 
 TEST(QpCases, ContradictoryRowsAreInfeasible) {
-  const Problem p = distance_problem(vec({0.0, 0.0}), rows(2, {{1, 1}, {1, 1}}), vec({3.0, -kInf}), vec({kInf, 1.0}));
+  const Problem p = distance_problem(vec({0.0, 0.0}), rows(2, {{1, 1}, {1, 1}}), vec({3.0, -kInf}),
+                                     vec({kInf, 1.0}));
   QpSolver solver(2, 2);
   EXPECT_EQ(setup_and_solve(solver, p), QpStatus::kInfeasible);
 }
 
 TEST(QpCases, InconsistentEqualitiesAreInfeasible) {
-  const Problem p = distance_problem(vec({0.0, 0.0}), rows(2, {{1, 1}, {1, -1}, {1, 0}}), vec({1.0, 0.0, 0.9}),
-                                     vec({1.0, 0.0, 0.9}));
+  const Problem p = distance_problem(vec({0.0, 0.0}), rows(2, {{1, 1}, {1, -1}, {1, 0}}),
+                                     vec({1.0, 0.0, 0.9}), vec({1.0, 0.0, 0.9}));
   QpSolver solver(2, 3);
   EXPECT_EQ(setup_and_solve(solver, p), QpStatus::kInfeasible);
 }
@@ -235,13 +240,15 @@ TEST(QpCases, IterationCapGivesMaxIterations) {
 TEST(QpCases, NonPositiveDefiniteHessianIsNotConvex) {
   QpSolver solver(2, 0);
   const Eigen::MatrixXd none(0, 2);
-  EXPECT_EQ(solver.setup(vec({1.0, -1.0}).asDiagonal().toDenseMatrix(), none), QpStatus::kNotConvex);
+  EXPECT_EQ(solver.setup(vec({1.0, -1.0}).asDiagonal().toDenseMatrix(), none),
+            QpStatus::kNotConvex);
   EXPECT_EQ(solver.setup(rows(2, {{1, 1}, {1, 1}}), none), QpStatus::kNotConvex);  // singular
   EXPECT_EQ(solver.setup(rows(2, {{2, 1}, {0, 2}}), none), QpStatus::kNotConvex);  // not symmetric
   EXPECT_EQ(solver.setup(Eigen::MatrixXd::Zero(2, 2), none), QpStatus::kNotConvex);
   // A failed setup leaves no problem to solve.
-  EXPECT_EQ(solver.solve(vec({0, 0}), vec({-1, -1}), vec({1, 1}), Eigen::VectorXd(0), Eigen::VectorXd(0)),
-            QpStatus::kInvalidInput);
+  EXPECT_EQ(
+      solver.solve(vec({0, 0}), vec({-1, -1}), vec({1, 1}), Eigen::VectorXd(0), Eigen::VectorXd(0)),
+      QpStatus::kInvalidInput);
 }
 
 TEST(QpCases, BadInputIsInvalid) {
@@ -266,7 +273,8 @@ TEST(QpCases, BadInputIsInvalid) {
   EXPECT_EQ(solve_with([](Problem& q) { q.a_upper = vec({1, 1}); }), QpStatus::kInvalidInput);
   EXPECT_EQ(solve_with([](Problem& q) { q.x_upper(0) = kNaN; }), QpStatus::kInvalidInput);
   EXPECT_EQ(solve_with([](Problem& q) { q.a_lower(0) = kNaN; }), QpStatus::kInvalidInput);
-  EXPECT_EQ(solve_with([](Problem& q) { q.x_lower(0) = 2.0, q.x_upper(0) = 1.0; }), QpStatus::kInvalidInput);
+  EXPECT_EQ(solve_with([](Problem& q) { q.x_lower(0) = 2.0, q.x_upper(0) = 1.0; }),
+            QpStatus::kInvalidInput);
   EXPECT_EQ(solve_with([](Problem& q) { q.a_lower(0) = 2.0; }), QpStatus::kInvalidInput);
   EXPECT_EQ(solve_with([](Problem& q) { q.x_lower(1) = kInf; }), QpStatus::kInvalidInput);
   EXPECT_EQ(solve_with([](Problem& q) { q.a_upper(0) = -kInf; }), QpStatus::kInvalidInput);

@@ -21,7 +21,8 @@ TEST(QpRandom, SatisfiesKktOnHundredsOfProblems) {
     const int m = gen.uniform_int(0, 3 * n / 2);
     const Problem p = gen.feasible(n, m);
     QpSolver solver(n, m);
-    ASSERT_EQ(setup_and_solve(solver, p), QpStatus::kSolved) << "trial " << trial << " n " << n << " m " << m;
+    ASSERT_EQ(setup_and_solve(solver, p), QpStatus::kSolved)
+        << "trial " << trial << " n " << n << " m " << m;
     const Kkt k = check_kkt(p, solver);
     EXPECT_LE(k.stationarity, kKktTolerance) << "trial " << trial;
     EXPECT_LE(k.primal, kKktTolerance) << "trial " << trial;
@@ -106,7 +107,8 @@ TEST(QpRandom, WarmStartSurvivesChangedLimitKinds) {
     EXPECT_LE(check_kkt(q, warm).worst(), kKktTolerance) << "round " << round;
     QpSolver cold(n, m);
     ASSERT_EQ(setup_and_solve(cold, q), QpStatus::kSolved);
-    EXPECT_LE((warm.x() - cold.x()).cwiseAbs().maxCoeff(), 1e-8 * (1.0 + cold.x().cwiseAbs().maxCoeff()));
+    EXPECT_LE((warm.x() - cold.x()).cwiseAbs().maxCoeff(),
+              1e-8 * (1.0 + cold.x().cwiseAbs().maxCoeff()));
   }
 }
 

@@ -1,9 +1,9 @@
 // DangerZone: the corrected eq. (21) with the latency term.
+#include "craned/safety/danger_zone.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "craned/safety/danger_zone.hpp"
 
 using namespace craned::safety;
 

@@ -1,10 +1,11 @@
 // The learned-model file: round trip, fingerprints refused, bad YAML named.
+#include "craned/safety/learned_model.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <string>
 
-#include "craned/safety/learned_model.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/safety/offline/model_fitting.hpp"
 
@@ -75,8 +76,10 @@ TEST(LearnedModel, RoundTripKeepsEverything) {
   EXPECT_EQ(back.velocity.samples().size(), 12u);
   EXPECT_NEAR(back.velocity.margin_m(), m.velocity.margin_m(), 1e-12);
   ASSERT_TRUE(back.state.has_value());
-  EXPECT_NEAR(back.state->predict(0.1, 0.005, 0.01).reach_m, m.state->predict(0.1, 0.005, 0.01).reach_m, 1e-9);
-  for (double v : {0.0, 0.1, 0.25}) EXPECT_NEAR(back.velocity.predict(v), m.velocity.predict(v), 1e-9);
+  EXPECT_NEAR(back.state->predict(0.1, 0.005, 0.01).reach_m,
+              m.state->predict(0.1, 0.005, 0.01).reach_m, 1e-9);
+  for (double v : {0.0, 0.1, 0.25})
+    EXPECT_NEAR(back.velocity.predict(v), m.velocity.predict(v), 1e-9);
 }
 
 TEST(LearnedModel, ModelOfAnotherCraneIsRefusedNamingBothFingerprints) {
@@ -120,7 +123,8 @@ TEST(LearnedModel, BadYamlNamesTheKey) {
   };
   const Case cases[] = {
       {"degree: 3", "degree: 9", "safe_distance_model.velocity.degree"},
-      {"through_origin: true", "through_origin: maybe", "safe_distance_model.velocity.through_origin"},
+      {"through_origin: true", "through_origin: maybe",
+       "safe_distance_model.velocity.through_origin"},
       {"margin_m: ", "margin_m: -1 #", "safe_distance_model.velocity.margin_m"},
       {"  dv_mps: ", "  surprise: 1\n  dv_mps: ", "safe_distance_model.surprise"},
       {"phase_nodes: 4", "phase_nodes: 5", "safe_distance_model.state.reach_m"},

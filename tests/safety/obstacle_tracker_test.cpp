@@ -1,17 +1,19 @@
 // ObstacleTracker: alpha-beta filter with a gate.
+#include "craned/safety/obstacle_tracker.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
-
-#include "craned/safety/obstacle_tracker.hpp"
 
 using namespace craned::safety;
 
 namespace {
 constexpr double kT = 0.05;
 /// A measurement `d` ahead of the trolley, which stood at `x` at the stamp.
-ObstacleMeasurement at(double d, double stamp, double x = 0.0) { return {true, d, stamp, x}; }
+ObstacleMeasurement at(double d, double stamp, double x = 0.0) {
+  return {true, d, stamp, x};
+}
 }  // namespace
 
 TEST(ObstacleTracker, StationaryObstacleWithNoiseHasNearZeroVelocity) {
@@ -119,8 +121,12 @@ ObstacleEstimate brake_towards_a_standing_obstacle(bool extrapolate, double (*ag
   }
   return e;
 }
-double steady_100ms(int) { return 0.1; }
-double growing_staler(int k) { return 0.02 * k; }  // 80, 100, 120 ms
+double steady_100ms(int) {
+  return 0.1;
+}
+double growing_staler(int k) {
+  return 0.02 * k;
+}  // 80, 100, 120 ms
 }  // namespace
 
 TEST(ObstacleTracker, AnOldScanWhileTheTrolleyBrakesStaysWhereTheObstacleStands) {

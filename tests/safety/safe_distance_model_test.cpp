@@ -1,11 +1,12 @@
 // SafeDistanceModel: least-squares fit, conservative margin, monotonicity.
+#include "craned/safety/safe_distance_model.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
-#include "craned/safety/safe_distance_model.hpp"
 #include "craned/safety/offline/model_fitting.hpp"
 
 using craned::safety::PolynomialSpec;
@@ -52,7 +53,7 @@ TEST(SafeDistanceModel, RecoversAPolynomialWithAConstantTerm) {
 TEST(SafeDistanceModel, MarginCoversEverySampleOfTable1) {
   // The paper's Table 1 (real crane): noisy, not a polynomial.
   const double v[] = {0, 0.08, 0.10, 0.12, 0.15, 0.17, 0.20, 0.23, 0.25, 0.27, 0.28, 0.30};
-  const double d[] = {0, 0.051142, 0.057208, 0.102379, 0.119768, 0.157508,
+  const double d[] = {0,        0.051142, 0.057208, 0.102379, 0.119768, 0.157508,
                       0.226850, 0.253211, 0.244853, 0.361999, 0.416513, 0.487209};
   std::vector<VelocitySample> samples;
   for (int i = 0; i < 12; ++i) {
@@ -76,9 +77,11 @@ TEST(SafeDistanceModel, MarginCoversEverySampleOfTable1) {
   EXPECT_NEAR(m.coefficients()[1], -4.87, 1.0);
   EXPECT_NEAR(m.coefficients()[0], 1.06, 0.1);
   std::printf("Table 1 fit: %.4f v + %.4f v^2 + %.4f v^3, rms %.4f m, margin %.4f m\n",
-              m.coefficients()[0], m.coefficients()[1], m.coefficients()[2], m.rms_m(), m.margin_m());
+              m.coefficients()[0], m.coefficients()[1], m.coefficients()[2], m.rms_m(),
+              m.margin_m());
   EXPECT_GT(m.margin_m(), 0.0);
-  for (const auto& s : samples) EXPECT_GE(m.predict(s.v_mps), s.payload_reach_m) << "v = " << s.v_mps;
+  for (const auto& s : samples)
+    EXPECT_GE(m.predict(s.v_mps), s.payload_reach_m) << "v = " << s.v_mps;
   double worst = 0.0;
   for (const auto& s : samples) worst = std::max(worst, s.payload_reach_m - m.fitted(s.v_mps));
   EXPECT_DOUBLE_EQ(m.margin_m(), worst);
@@ -101,8 +104,10 @@ TEST(SafeDistanceModel, ADippingFitIsPredictedByItsRunningMaximum) {
   // Samples whose cubic fit through the origin has a negative linear term and
   // a hump: the fit falls on parts of [0, v_max], the prediction must not.
   std::vector<VelocitySample> samples;
-  const double v[] = {0.0, 0.025, 0.05, 0.075, 0.10, 0.125, 0.15, 0.175, 0.20, 0.225, 0.25, 0.275, 0.30};
-  const double d[] = {0.0, 0.002, 0.010, 0.022, 0.039, 0.059, 0.151, 0.190, 0.218, 0.248, 0.280, 0.313, 0.446};
+  const double v[] = {0.0,   0.025, 0.05,  0.075, 0.10,  0.125, 0.15,
+                      0.175, 0.20,  0.225, 0.25,  0.275, 0.30};
+  const double d[] = {0.0,   0.002, 0.010, 0.022, 0.039, 0.059, 0.151,
+                      0.190, 0.218, 0.248, 0.280, 0.313, 0.446};
   for (int i = 0; i < 13; ++i) {
     VelocitySample s;
     s.v_mps = v[i];

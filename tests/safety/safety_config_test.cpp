@@ -1,9 +1,9 @@
 // The strict reader of the safe_distance: and supervisor: sections.
+#include "craned/safety/safety_config.hpp"
+
 #include <gtest/gtest.h>
 
 #include <string>
-
-#include "craned/safety/safety_config.hpp"
 
 using namespace craned::safety;
 using craned::config::ConfigError;
@@ -64,14 +64,17 @@ TEST(SafetyConfig, ErrorsNameTheKeyAndValue) {
     std::string from, to, expect;
   };
   const Case cases[] = {
-      {"model: state", "model: guess", "craned.yaml:2: safe_distance.model: must be one of velocity, state, got 'guess'"},
-      {"expansion_k: 0.8", "expansion_k: -0.8", "safe_distance.expansion_k: must be in [0, 10], got -0.8"},
+      {"model: state", "model: guess",
+       "craned.yaml:2: safe_distance.model: must be one of velocity, state, got 'guess'"},
+      {"expansion_k: 0.8", "expansion_k: -0.8",
+       "safe_distance.expansion_k: must be in [0, 10], got -0.8"},
       {"  sensor_latency_s: 0.05\n", "", "safe_distance.sensor_latency_s: required key is missing"},
       {"gate_m: 0.4", "gate_m: 0", "safe_distance.tracker.gate_m: must be > 0, got 0"},
       {"gate_m: 0.4", "gate: 0.4", "safe_distance.tracker.gate: unknown key"},
       {"auto_resume: true", "auto_resume: yes", "supervisor.auto_resume: must be true or false"},
       {"clear_time_s: 1.5", "clear_time_s: -1", "supervisor.clear_time_s: must be >= 0, got -1"},
-      {"sensor_latency_s: 0.05", "sensor_latency_s: 0.5", "safe_distance.tracker.coast_time_s: must exceed"},
+      {"sensor_latency_s: 0.05", "sensor_latency_s: 0.5",
+       "safe_distance.tracker.coast_time_s: must exceed"},
   };
   for (const Case& c : cases) {
     const std::string what = error_of(replace(good, c.from, c.to));

@@ -44,7 +44,8 @@ void run_through_every_mode(PredictorKind kind) {
   }
   EXPECT_EQ(allocations, 0u);
   // The run really went through every mode.
-  for (Mode m : {Mode::kIdle, Mode::kMoving, Mode::kBraking, Mode::kHolding, Mode::kFault, Mode::kEstop}) {
+  for (Mode m :
+       {Mode::kIdle, Mode::kMoving, Mode::kBraking, Mode::kHolding, Mode::kFault, Mode::kEstop}) {
     EXPECT_TRUE(modes_seen & (1 << static_cast<int>(m))) << to_string(m);
   }
 }

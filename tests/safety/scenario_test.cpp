@@ -1,10 +1,11 @@
 // The paper's scenarios closed-loop on the nonlinear plant with SafetyCycle
 // and the committed learned models (config/scenarios, config/safe-distance*.yaml).
+#include "craned/safety/offline/scenario.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "craned/safety/offline/scenario.hpp"
 #include "test_models.hpp"
 
 using namespace craned::safety;

@@ -1,7 +1,7 @@
 // Supervisor: every mode transition of supervisor.hpp.
-#include <gtest/gtest.h>
-
 #include "craned/safety/supervisor.hpp"
+
+#include <gtest/gtest.h>
 
 using namespace craned::safety;
 
@@ -295,7 +295,8 @@ TEST(Supervisor, EstopFromEveryModeBrakesAndLatches) {
     EXPECT_EQ(out.mode, Mode::kEstop) << to_string(from);
     EXPECT_EQ(out.actuation, Actuation::kBraking);
     // Start the braking controller unless it is already running.
-    const bool braking_ran = from == Mode::kBraking || from == Mode::kHolding || from == Mode::kFault;
+    const bool braking_ran =
+        from == Mode::kBraking || from == Mode::kHolding || from == Mode::kFault;
     EXPECT_EQ(out.start_braking, !braking_ran) << to_string(from);
     // Latched: rest, clear obstacles, goto do not release it.
     r.in.at_rest = true;

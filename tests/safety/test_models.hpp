@@ -7,8 +7,8 @@
 
 #include "craned/controllers/factory.hpp"
 #include "craned/safety/learned_model.hpp"
-#include "craned/safety/safety_cycle.hpp"
 #include "craned/safety/offline/model_fitting.hpp"
+#include "craned/safety/safety_cycle.hpp"
 
 namespace craned::safety::test {
 
@@ -60,8 +60,8 @@ inline LearnedModel synthetic_model(const CraneSetup& c, const std::string& norm
       stop[static_cast<std::size_t>(iv * 8 + k)] = 10.0 * std::abs(v);
     }
   }
-  m.state = StatePredictor::from_parts(c.crane.v_max_mps, c.crane.rope_length_m, c.crane.gravity_mps2,
-                                       g, reach, stop, 0.01, 0.2, 0.0);
+  m.state = StatePredictor::from_parts(c.crane.v_max_mps, c.crane.rope_length_m,
+                                       c.crane.gravity_mps2, g, reach, stop, 0.01, 0.2, 0.0);
   return m;
 }
 

@@ -9,9 +9,9 @@
 #include <thread>
 
 #include "alloc_counter.hpp"
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sick/cola_scanner.hpp"
-#include "craned/config/config_reader.hpp"
 #include "telegram_builder.hpp"
 
 namespace craned::drivers::sick {

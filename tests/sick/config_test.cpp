@@ -4,9 +4,9 @@
 
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/sick/cola_scanner.hpp"
 #include "craned/drivers/sick/factory.hpp"
-#include "craned/config/config_reader.hpp"
 
 namespace craned::drivers::sick {
 namespace {

@@ -15,8 +15,8 @@
 #include <thread>
 #include <vector>
 
-#include "craned/drivers/sick/cola_scanner.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/drivers/sick/cola_scanner.hpp"
 #include "sim_process.hpp"
 
 namespace craned::drivers::sick {

@@ -7,8 +7,8 @@
 #include <thread>
 
 #include "alloc_counter.hpp"
-#include "craned/drivers/sick/cola_scanner.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/drivers/sick/cola_scanner.hpp"
 #include "sim_process.hpp"
 
 namespace craned::drivers::sick {

@@ -3,6 +3,7 @@
 // done-when). Its own DDS domain (97) keeps it apart from the other tests.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <chrono>
@@ -12,7 +13,6 @@
 #include <regex>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <thread>
 
 namespace {
@@ -88,9 +88,8 @@ TEST(CranedOverDds, MonitorSeesTheDaemonAndAStopCommandBrakesItEarly) {
                          "--duration 10 --summary " + summary + " >" + log + " 2>&1 &")
                             .c_str()),
             0);
-  ASSERT_TRUE(eventually([&] { return read_file(log).find("control loop running") !=
-                                      std::string::npos; },
-                         20s))
+  ASSERT_TRUE(eventually(
+      [&] { return read_file(log).find("control loop running") != std::string::npos; }, 20s))
       << read_file(log);
 
   // From another process, a state sample within 2 s.

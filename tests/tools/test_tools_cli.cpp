@@ -3,13 +3,13 @@
 // arguments a message naming the flag or value with a non-zero exit.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
 #include <regex>
 #include <set>
 #include <string>
-#include <sys/wait.h>
 
 namespace {
 
@@ -85,7 +85,8 @@ TEST(CraneBrakeCli, BadArgumentsNameTheFlagAndFail) {
   const ToolRun bad_number = run("crane-brake --config config/crane.yaml --v0 fast");
   EXPECT_NE(bad_number.exit_code, 0);
   EXPECT_THAT(bad_number.out, ::testing::HasSubstr("v0"));
-  const ToolRun bad_kind = run("crane-brake --config config/crane.yaml --v0 0.2 --controller fancy");
+  const ToolRun bad_kind =
+      run("crane-brake --config config/crane.yaml --v0 0.2 --controller fancy");
   EXPECT_NE(bad_kind.exit_code, 0);
   EXPECT_THAT(bad_kind.out, ::testing::HasSubstr("fancy"));
   const ToolRun too_fast = run("crane-brake --config config/crane.yaml --v0 0.5");
@@ -119,7 +120,8 @@ TEST(CraneLimitCli, MovePrintsExactlyTheIssuesKeys) {
 
 TEST(CraneMoveCli, PrintsExactlyTheIssuesKeys) {
   for (const char* c : {"fast", "mpc", "ua"}) {
-    const ToolRun r = run(std::string("crane-move --config config/crane.yaml --distance 0.5 --controller ") + c);
+    const ToolRun r =
+        run(std::string("crane-move --config config/crane.yaml --distance 0.5 --controller ") + c);
     ASSERT_EQ(r.exit_code, 0) << r.out;
     EXPECT_EQ(top_level_keys(r.out),
               keys({"controller", "distance_m", "arrive_time_s", "max_swing_rad",
@@ -128,8 +130,8 @@ TEST(CraneMoveCli, PrintsExactlyTheIssuesKeys) {
     EXPECT_THAT(r.out, ::testing::HasSubstr(std::string("\"controller\": \"") + c + "\""));
     EXPECT_THAT(r.out, ::testing::Not(::testing::HasSubstr("\"arrive_time_s\": null"))) << r.out;
   }
-  const ToolRun moving = run(
-      "crane-move --config config/crane.yaml --distance -1 --v0 0.3 --theta0 0.015");
+  const ToolRun moving =
+      run("crane-move --config config/crane.yaml --distance -1 --v0 0.3 --theta0 0.015");
   ASSERT_EQ(moving.exit_code, 0) << moving.out;
 }
 
@@ -165,10 +167,9 @@ TEST(CraneBenchCli, ReferencePrintsExactlyTheIssuesKeys) {
 TEST(CraneScenarioCli, PaperScenarioSummaryHasExactlyTheIssuesKeys) {
   const ToolRun r = run("crane-scenario --scenario config/scenarios/paper-sim.yaml 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(top_level_keys(r.out),
-            keys({"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m",
-                  "min_clearance_m", "collision", "max_swing_rad", "max_swing_braking_rad",
-                  "stop_time_s"}))
+  EXPECT_EQ(top_level_keys(r.out), keys({"brake_time_s", "brake_velocity_mps", "zone_length_m",
+                                         "stop_position_m", "min_clearance_m", "collision",
+                                         "max_swing_rad", "max_swing_braking_rad", "stop_time_s"}))
       << r.out;
   EXPECT_THAT(r.out, ::testing::HasSubstr("\"collision\": false"));
   const ToolRun missing = run("crane-scenario --scenario /nonexistent.yaml");
@@ -178,8 +179,8 @@ TEST(CraneScenarioCli, PaperScenarioSummaryHasExactlyTheIssuesKeys) {
 
 TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   const std::string out = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_learned.yaml";
-  const ToolRun r = run("crane-learn --config config/crane.yaml --dv 0.05 --json --out " + out +
-                    " 2>/dev/null");
+  const ToolRun r =
+      run("crane-learn --config config/crane.yaml --dv 0.05 --json --out " + out + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(top_level_keys(r.out),
             keys({"samples", "coefficients", "rms_m", "max_residual_m", "margin_m"}))
@@ -188,8 +189,8 @@ TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   const std::size_t first = r.out.find("\"samples\"");
   ASSERT_NE(first, std::string::npos);
   const std::string sample = r.out.substr(r.out.find('{', first));
-  EXPECT_EQ(top_level_keys(sample), keys({"v", "trolley_distance_m", "payload_reach_m",
-                                          "stop_time_s", "max_swing_rad"}))
+  EXPECT_EQ(top_level_keys(sample),
+            keys({"v", "trolley_distance_m", "payload_reach_m", "stop_time_s", "max_swing_rad"}))
       << sample.substr(0, 200);
   const ToolRun bad = run("crane-learn --config config/crane.yaml --normal fancy --out " + out);
   EXPECT_NE(bad.exit_code, 0);

@@ -11,7 +11,9 @@ constexpr double kForceLimitN = 10.0;
 constexpr double kSwingLimitRad = 0.02;
 constexpr double kInputWeight = 0.01;
 
-State initial_state() { return make_state(0.0, 0.3, 0.01, 0.0); }
+State initial_state() {
+  return make_state(0.0, 0.3, 0.01, 0.0);
+}
 
 /// Qbar = blockdiag(diag(0, 100, 1000, 10)) over the horizon.
 Eigen::VectorXd state_weights(int horizon) {
@@ -42,9 +44,8 @@ ReferenceLoop::ReferenceLoop()
   const Eigen::VectorXd q = state_weights(kHorizon);
   // J = (P s0 + Psi U)' Qbar (P s0 + Psi U) + 0.01 U'U = 1/2 U' H U + g' U + const.
   const Eigen::MatrixXd q_psi = q.asDiagonal() * pred.Psi;
-  const Eigen::MatrixXd H =
-      2.0 * (pred.Psi.transpose() * q_psi +
-             kInputWeight * Eigen::MatrixXd::Identity(kHorizon, kHorizon));
+  const Eigen::MatrixXd H = 2.0 * (pred.Psi.transpose() * q_psi +
+                                   kInputWeight * Eigen::MatrixXd::Identity(kHorizon, kHorizon));
   gradient_of_state_ = 2.0 * q_psi.transpose() * pred.P;
 
   A_.resize(kHorizon, kHorizon);
@@ -67,7 +68,9 @@ ReferenceLoop::ReferenceLoop()
   start_episode();
 }
 
-void ReferenceLoop::start_episode() { state_ = initial_state(); }
+void ReferenceLoop::start_episode() {
+  state_ = initial_state();
+}
 
 void ReferenceLoop::load_state_dependent_terms() {
   g_.noalias() = gradient_of_state_ * state_;

@@ -39,7 +39,7 @@ struct BaselineSample {
 
 class ReferenceLoop {
  public:
-  static constexpr int kHorizon = 40;       ///< Np = Nc
+  static constexpr int kHorizon = 40;  ///< Np = Nc
   static constexpr int kStepsPerEpisode = 100;
   static constexpr int kEpisodes = 20;
 
@@ -59,9 +59,9 @@ class ReferenceLoop {
 
   LinearModel model_;
   Eigen::MatrixXd gradient_of_state_;  ///< g = gradient_of_state_ * s0
-  Eigen::MatrixXd theta_of_state_;     ///< scaled theta rows: row_k(U) = theta_of_state_ * s0 + A_k U
-  Eigen::MatrixXd A_;                  ///< scaled theta rows
-  Eigen::VectorXd row_scale_;          ///< 1 / |Psi_theta_k|
+  Eigen::MatrixXd theta_of_state_;  ///< scaled theta rows: row_k(U) = theta_of_state_ * s0 + A_k U
+  Eigen::MatrixXd A_;               ///< scaled theta rows
+  Eigen::VectorXd row_scale_;       ///< 1 / |Psi_theta_k|
   qp::QpSolver solver_;
   qp::QpSolver cold_solver_;
   Eigen::LLT<Eigen::MatrixXd> hessian_llt_;

@@ -25,10 +25,10 @@
 #include <exception>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/braking_sim.hpp"
 #include "craned/controllers/controllers_config.hpp"
 #include "craned/controllers/factory.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
@@ -63,8 +63,9 @@ int main(int argc, char** argv) {
   flags.add_to(app);
   app.add_option("--controller", controller_kind, "braking controller: optimal, paper or ua");
   overrides.add_to(app);
-  app.add_option("--speed-bound", speed_bound,
-                 "optimal: initial (|v| never above |v0|) or vmax, overriding braking_mpc.speed_bound");
+  app.add_option(
+      "--speed-bound", speed_bound,
+      "optimal: initial (|v| never above |v0|) or vmax, overriding braking_mpc.speed_bound");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
   try {
     app.parse(argc, argv);

@@ -230,8 +230,7 @@ int main(int argc, char** argv) {
     if (udp_fd < 0) return;
     char buf[128];
     const int n = std::snprintf(buf, sizeof buf, "%.6f %.6f %.7f %.7f", state[craned::kX],
-                                state[craned::kV], state[craned::kTheta],
-                                state[craned::kThetaDot]);
+                                state[craned::kV], state[craned::kTheta], state[craned::kThetaDot]);
     // Nobody listening (ECONNREFUSED) or a full buffer: the next tick sends again.
     (void)::sendto(udp_fd, buf, static_cast<std::size_t>(n), 0,
                    reinterpret_cast<const sockaddr*>(&udp_to), sizeof udp_to);

@@ -11,7 +11,6 @@
 // "rms_m", "max_residual_m", "margin_m"}; evaluation prints the error
 // distributions (predicted - actual) of both predictors.
 #include <CLI/CLI.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -24,10 +23,10 @@
 #include "craned/json/json.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/safety/learned_model.hpp"
-#include "craned/safety/offline/learning.hpp"
-#include "craned/safety/safety_cycle.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/learning.hpp"
 #include "craned/safety/offline/model_fitting.hpp"
+#include "craned/safety/safety_cycle.hpp"
 
 namespace {
 
@@ -66,8 +65,10 @@ json::Json samples_json(const SafeDistanceModel& m) {
 
 json::Json stats_json(const ErrorStats& s) {
   using json::number;
-  return {{"min_m", number(s.min_m)},   {"median_m", number(s.median_m)},
-          {"p95_m", number(s.p95_m)},   {"max_m", number(s.max_m)},
+  return {{"min_m", number(s.min_m)},
+          {"median_m", number(s.median_m)},
+          {"p95_m", number(s.p95_m)},
+          {"max_m", number(s.max_m)},
           {"optimistic", s.optimistic}};
 }
 
@@ -89,8 +90,8 @@ void plot(const SafeDistanceModel& m, const std::string& png, const std::string&
   for (std::size_t i = 0; i < m.coefficients().size(); ++i) {
     const int power = static_cast<int>(i) + (m.spec().through_origin ? 1 : 0);
     const double c = m.coefficients()[i];
-    coeffs += std::string(i == 0 ? (c < 0 ? "-" : "") : (c < 0 ? " - " : " + ")) + num(std::abs(c)) +
-              (power ? " v^" + std::to_string(power) : "");
+    coeffs += std::string(i == 0 ? (c < 0 ? "-" : "") : (c < 0 ? " - " : " + ")) +
+              num(std::abs(c)) + (power ? " v^" + std::to_string(power) : "");
   }
   std::ofstream gp(dir / "plot.gp");
   gp << "set terminal pngcairo size 900,600\n"
@@ -98,9 +99,12 @@ void plot(const SafeDistanceModel& m, const std::string& png, const std::string&
      << "set title \"" << title << "\\nx_d = " << coeffs << "\"\n"
      << "set xlabel 'braking speed v (m/s)'\nset ylabel 'payload reach x_d (m)'\nset grid\n"
      << "set key left top\n"
-     << "plot '" << (dir / "samples.dat").string() << "' with points pt 3 ps 2 lc 'black' title 'samples (nonlinear plant)', "
-     << "'" << (dir / "curve.dat").string() << "' using 1:2 with lines lw 2 lc 'red' title 'least-squares fit', "
-     << "'" << (dir / "curve.dat").string() << "' using 1:3 with lines dt 2 lc 'red' title 'fit + margin (used online)'\n";
+     << "plot '" << (dir / "samples.dat").string()
+     << "' with points pt 3 ps 2 lc 'black' title 'samples (nonlinear plant)', "
+     << "'" << (dir / "curve.dat").string()
+     << "' using 1:2 with lines lw 2 lc 'red' title 'least-squares fit', "
+     << "'" << (dir / "curve.dat").string()
+     << "' using 1:3 with lines dt 2 lc 'red' title 'fit + margin (used online)'\n";
   gp.close();
   const std::string cmd = "gnuplot '" + (dir / "plot.gp").string() + "'";
   const int rc = std::system(cmd.c_str());
@@ -118,8 +122,11 @@ int main(int argc, char** argv) {
   int degree = 3, evaluate = 0;
   std::uint64_t seed = 2026;
   StateGridSpec grid;
-  app.add_option("--config", config_file, "crane configuration (crane: and the controller sections)")->required();
-  app.add_option("--normal", normal, "normal controller that accelerates the crane: fast | mpc | ua");
+  app.add_option("--config", config_file,
+                 "crane configuration (crane: and the controller sections)")
+      ->required();
+  app.add_option("--normal", normal,
+                 "normal controller that accelerates the crane: fast | mpc | ua");
   app.add_option("--braking", braking, "braking controller: optimal | paper | ua");
   app.add_option("--vmax", vmax, "largest braking speed sampled, m/s (default: crane.v_max_mps)");
   app.add_option("--dv", dv, "speed step between samples, m/s");
@@ -127,7 +134,8 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_file, "PNG of the samples and the fitted curve");
   app.add_flag("--json", print_json, "print the samples and the fit as JSON");
   app.add_option("--degree", degree, "polynomial degree (1..6)");
-  app.add_flag("--free-intercept", free_intercept, "fit a constant term too (default: through the origin)");
+  app.add_flag("--free-intercept", free_intercept,
+               "fit a constant term too (default: through the origin)");
   app.add_flag("--velocity-only", velocity_only, "do not learn the state-aware grid");
   app.add_option("--grid-v", grid.v_nodes, "state grid: speed nodes over [-v_max, v_max]");
   app.add_option("--grid-amplitude", grid.amplitude_nodes, "state grid: swing amplitude nodes");
@@ -142,7 +150,8 @@ int main(int argc, char** argv) {
   try {
     const CraneParams crane = load_crane_params(config_file);
     config::MapReader root = config::MapReader::from_file(config_file);
-    const std::shared_ptr<const ControllersConfig> controllers = read_controllers_config(root, crane);
+    const std::shared_ptr<const ControllersConfig> controllers =
+        read_controllers_config(root, crane);
     if (normal != "fast" && normal != "mpc" && normal != "ua") {
       fail("--normal must be fast, mpc or ua, got '" + normal + "'");
     }
@@ -157,8 +166,8 @@ int main(int argc, char** argv) {
       const ModelFingerprints expected =
           SafetyCycle::expected_fingerprints(crane, *controllers, normal, braking);
       const LearnedModel model = load_learned_model(model_file, &expected);
-      const PredictorEvaluation e =
-          evaluate_predictors(crane, *controllers, braking, model, evaluate, seed, amplitude_max, run);
+      const PredictorEvaluation e = evaluate_predictors(crane, *controllers, braking, model,
+                                                        evaluate, seed, amplitude_max, run);
       json::Json j;
       j["states"] = evaluate;
       j["seed"] = seed;
@@ -173,7 +182,8 @@ int main(int argc, char** argv) {
     if (out_file.empty()) fail("--out FILE.yaml is required (or --evaluate N)");
     if (vmax < 0.0) vmax = crane.v_max_mps;
     if (!(vmax > 0.0) || vmax > crane.v_max_mps + 1e-12) {
-      fail("--vmax must be in (0, crane.v_max_mps = " + num(crane.v_max_mps) + "], got " + num(vmax));
+      fail("--vmax must be in (0, crane.v_max_mps = " + num(crane.v_max_mps) + "], got " +
+           num(vmax));
     }
     if (!(dv > 0.0) || dv > vmax) fail("--dv must be in (0, --vmax], got " + num(dv));
     if (degree < 1 || degree > 6) fail("--degree must be in [1, 6], got " + std::to_string(degree));
@@ -182,7 +192,8 @@ int main(int argc, char** argv) {
     learn.v_max_mps = vmax;
     learn.dv_mps = dv;
     learn.run = run;
-    const LearnedSamples learned = learn_velocity_samples(crane, *controllers, normal, braking, learn);
+    const LearnedSamples learned =
+        learn_velocity_samples(crane, *controllers, normal, braking, learn);
     const std::vector<VelocitySample>& samples = learned.samples;
     for (double v_k : learned.merged_targets) {
       std::cerr << "crane-learn: v_k = " << num(v_k)

@@ -27,8 +27,8 @@
 #include <cstdio>
 #include <string>
 
-#include "craned/controllers/braking_limit.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/controllers/braking_limit.hpp"
 #include "craned/controllers/move_limit.hpp"
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
@@ -98,8 +98,8 @@ int main(int argc, char** argv) {
                 ": swing amplitude above theta_max = " + number_text(crane.theta_max_rad) + " rad");
   }
   if (move) {
-    const craned::MoveLimit limit = craned::compute_move_limit(
-        crane, craned::make_state(0.0, v0, theta0, thetadot0), move_m);
+    const craned::MoveLimit limit =
+        craned::compute_move_limit(crane, craned::make_state(0.0, v0, theta0, thetadot0), move_m);
     if (!limit.ok) {
       std::fprintf(stderr, "crane-limit: --move %s: no verified rest-to-rest plan was found\n",
                    number_text(move_m).c_str());

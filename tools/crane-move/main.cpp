@@ -26,9 +26,9 @@
 #include <exception>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/controllers/move_sim.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
 

@@ -7,10 +7,9 @@
 // "stop_position_m", "min_clearance_m", "collision", "max_swing_rad",
 // "max_swing_braking_rad", "stop_time_s"} (null where not applicable).
 // stderr: the supervisor's events, one per line.
-#include <CLI/CLI.hpp>
-
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -60,7 +59,9 @@ void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& 
      << "set key inside right top opaque\nset ylabel 'velocity (m/s)'\n"
      << "plot '" << data << "' using 1:3 with lines lw 2 title 'trolley v'\n"
      << "set ylabel 'swing (rad)'\nset yrange [-0.025:0.025]\n"
-     << "plot '" << data << "' using 1:4 with lines lw 2 title 'theta', 0.02 dt 2 lc 'red' title 'swing limit', -0.02 dt 2 lc 'red' notitle\n"
+     << "plot '" << data
+     << "' using 1:4 with lines lw 2 title 'theta', 0.02 dt 2 lc 'red' title 'swing limit', -0.02 "
+        "dt 2 lc 'red' notitle\n"
      << "set autoscale y\nset ylabel 'distance (m)'\nset xlabel 't (s)'\n"
      << "plot '" << data << "' using 1:8 with lines lw 2 title 'danger zone length L', "
      << "'' using 1:10 with lines title 'obstacle distance d (filtered)'\n"
@@ -70,7 +71,8 @@ void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& 
   const int rc = std::system(cmd.c_str());
   fs::remove_all(dir);
   if (rc != 0) {
-    std::cerr << "crane-scenario: gnuplot failed (exit status " << rc << ") writing " << png << "\n";
+    std::cerr << "crane-scenario: gnuplot failed (exit status " << rc << ") writing " << png
+              << "\n";
     std::exit(2);
   }
 }
@@ -80,7 +82,8 @@ void plot(const ScenarioSpec& spec, const ScenarioResult& r, const std::string& 
 int main(int argc, char** argv) {
   CLI::App app{"crane-scenario: closed-loop scenario with the safety supervisor"};
   std::string scenario_file, csv_file, plot_file;
-  app.add_option("--scenario", scenario_file, "scenario file (config/scenarios/*.yaml)")->required();
+  app.add_option("--scenario", scenario_file, "scenario file (config/scenarios/*.yaml)")
+      ->required();
   app.add_option("--csv", csv_file, "write the trace as CSV");
   app.add_option("--plot", plot_file, "PNG of position, velocity, swing and zone against time");
   CLI11_PARSE(app, argc, argv);
@@ -91,7 +94,8 @@ int main(int argc, char** argv) {
       char line[200];
       std::snprintf(line, sizeof line, "t=%.2f %s %s->%s %s value=%.4g value2=%.4g\n", e.t_s,
                     to_string(e.type), to_string(e.from), to_string(e.to),
-                    e.type == EventType::kCommandRejected ? to_string(e.command) : "", e.value, e.value2);
+                    e.type == EventType::kCommandRejected ? to_string(e.command) : "", e.value,
+                    e.value2);
       std::cerr << line;
     }
     if (!csv_file.empty()) {

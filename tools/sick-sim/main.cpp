@@ -46,9 +46,9 @@
 #include <thread>
 #include <vector>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sim/world.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/json/json.hpp"
 #include "sim_world.hpp"
 
@@ -405,7 +405,9 @@ int main(int argc, char** argv) {
                  std::strerror(errno));
     return 1;
   }
-  print_line({{"event", "listening"}, {"host", "127.0.0.1"}, {"port", port},
+  print_line({{"event", "listening"},
+              {"host", "127.0.0.1"},
+              {"port", port},
               {"beams", world.scanner.beams()}});
   std::fflush(stdout);
 
@@ -472,7 +474,8 @@ int main(int argc, char** argv) {
       world.scanner.x_m = base_x_m + trolley_x_m;
       if (!following) {
         following = true;
-        print_line({{"event", "following"}, {"udp_port", o.follow_udp_port},
+        print_line({{"event", "following"},
+                    {"udp_port", o.follow_udp_port},
                     {"x_m", craned::json::number(trolley_x_m)}});
         std::fflush(stdout);
       }
@@ -512,7 +515,8 @@ int main(int argc, char** argv) {
   client.reset();
   ::close(listen_fd);
   if (follow_fd >= 0) {
-    print_line({{"event", "exit"}, {"scanner_x_m", craned::json::number(world.scanner.x_m)},
+    print_line({{"event", "exit"},
+                {"scanner_x_m", craned::json::number(world.scanner.x_m)},
                 {"following", following}});
     ::close(follow_fd);
   }

@@ -62,9 +62,9 @@ MapReader::MapReader(const YAML::Node& node, std::string source, std::string pat
     const std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
     if (!seen.insert(key).second) {
       const int line = it->first.Mark().line + 1;
-      throw ConfigError(key_path(key), line,
-                        source_ + ":" + std::to_string(line) + ": " + key_path(key) +
-                            ": duplicate key");
+      throw ConfigError(
+          key_path(key), line,
+          source_ + ":" + std::to_string(line) + ": " + key_path(key) + ": duplicate key");
     }
   }
 }
@@ -82,8 +82,9 @@ MapReader MapReader::from_string(const std::string& text, const std::string& sou
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError("", e.mark.line + 1,
-                      source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+    throw ConfigError(
+        "", e.mark.line + 1,
+        source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   return MapReader(root, source, "");
 }
@@ -120,9 +121,9 @@ YAML::Node MapReader::require(const std::string& key) {
   YAML::Node n = cnode[key];
   if (!n) {
     const int line = node_.Mark().line >= 0 ? node_.Mark().line + 1 : 0;
-    throw ConfigError(key_path(key), line,
-                      source_ + ":" + std::to_string(line) + ": " + key_path(key) +
-                          ": required key is missing");
+    throw ConfigError(
+        key_path(key), line,
+        source_ + ":" + std::to_string(line) + ": " + key_path(key) + ": required key is missing");
   }
   used_->insert(key);
   return n;
@@ -162,8 +163,8 @@ std::int64_t MapReader::integer(const std::string& key, std::int64_t min, std::i
   return v;
 }
 
-std::int64_t MapReader::integer_or(const std::string& key, std::int64_t fallback,
-                                   std::int64_t min, std::int64_t max) {
+std::int64_t MapReader::integer_or(const std::string& key, std::int64_t fallback, std::int64_t min,
+                                   std::int64_t max) {
   return has(key) ? integer(key, min, max) : fallback;
 }
 
@@ -247,16 +248,18 @@ std::vector<MapReader> MapReader::maps(const std::string& key) {
   return out;
 }
 
-YAML::Node MapReader::node(const std::string& key) { return require(key); }
+YAML::Node MapReader::node(const std::string& key) {
+  return require(key);
+}
 
 void MapReader::finish() const {
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
     if (used_->count(key) == 0) {
       const int line = it->first.Mark().line + 1;
-      throw ConfigError(key_path(key), line,
-                        source_ + ":" + std::to_string(line) + ": " + key_path(key) +
-                            ": unknown key");
+      throw ConfigError(
+          key_path(key), line,
+          source_ + ":" + std::to_string(line) + ": " + key_path(key) + ": unknown key");
     }
   }
 }

@@ -30,8 +30,8 @@ BrakingLimit limit_for_horizon(const CraneParams& crane, const State& initial, i
   using SB = BrakingLimitOptions::SpeedBound;
   const double v0 = std::abs(initial[kV]);
   const double speed_cap = options.speed_bound == SB::kInitial ? v0
-                           : options.speed_bound == SB::kVmax ? std::max(crane.v_max_mps, v0)
-                                                              : kInf;
+                           : options.speed_bound == SB::kVmax  ? std::max(crane.v_max_mps, v0)
+                                                               : kInf;
 
   // Feasibility of "payload reach <= R" is a QP with the smallest forces as
   // objective (well conditioned, H = 2 I); the limit is the smallest feasible
@@ -148,13 +148,14 @@ BrakingLimit limit_for_horizon(const CraneParams& crane, const State& initial, i
 int default_limit_horizon_steps(const CraneParams& crane) {
   const double swing_period_s = 2.0 * std::numbers::pi / crane.swing_frequency_radps();
   const double stop_s = crane.v_max_mps / crane.stopping_deceleration_mps2();
-  return std::max(120, static_cast<int>(std::ceil(1.5 * (swing_period_s + stop_s) / crane.period_s)));
+  return std::max(120,
+                  static_cast<int>(std::ceil(1.5 * (swing_period_s + stop_s) / crane.period_s)));
 }
 
 BrakingLimit compute_braking_limit(const CraneParams& crane, const State& initial,
                                    const BrakingLimitOptions& options) {
-  const int N = options.horizon_steps > 0 ? options.horizon_steps
-                                          : default_limit_horizon_steps(crane);
+  const int N =
+      options.horizon_steps > 0 ? options.horizon_steps : default_limit_horizon_steps(crane);
   return limit_for_horizon(crane, initial, std::max(2, N), options);
 }
 

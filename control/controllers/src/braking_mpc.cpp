@@ -75,8 +75,10 @@ std::vector<int> BrakingMpc::block_lengths(const CraneParams& crane,
   const double swing_period_s = 2.0 * std::numbers::pi / crane.swing_frequency_radps();
   const double stop_s = crane.v_max_mps / crane.stopping_deceleration_mps2();
   const double T = crane.period_s;
-  const int N = static_cast<int>(std::ceil(kDerivedHorizonFactor * (swing_period_s + stop_s) / T - 1e-9));
-  const int fine_length = std::max(1, static_cast<int>(std::lround(swing_period_s / kDerivedFinePerSwing / T)));
+  const int N =
+      static_cast<int>(std::ceil(kDerivedHorizonFactor * (swing_period_s + stop_s) / T - 1e-9));
+  const int fine_length =
+      std::max(1, static_cast<int>(std::lround(swing_period_s / kDerivedFinePerSwing / T)));
   const int fine_until = static_cast<int>(std::lround(kDerivedFineSwings * swing_period_s / T));
   std::vector<int> blocks;
   int t = 0;
@@ -231,8 +233,8 @@ void BrakingMpc::check_horizon() {
   if (horizon_ < minimum) {
     throw std::invalid_argument(
         "the horizon of " + std::to_string(horizon_) + " periods (" + seconds(horizon_) +
-        " s) is shorter than one swing period of this crane (" +
-        std::to_string(minimum) + " periods, " + seconds(minimum) +
+        " s) is shorter than one swing period of this crane (" + std::to_string(minimum) +
+        " periods, " + seconds(minimum) +
         " s); lengthen it, or leave block_lengths out to derive it from the crane");
   }
   // From v_max at the edge of the envelope, in 8 swing phases, the plan
@@ -267,8 +269,7 @@ void BrakingMpc::prime() {
   const double hold = hold_speed_, cap = speed_cap_;
   ramp_active_ = false;
   hold_speed_ = speed_cap_ = crane_.v_max_mps;
-  if (solve_from(make_state(0.0, 0.5 * crane_.v_max_mps, 0.0, 0.0), 0.0) !=
-      qp::QpStatus::kSolved) {
+  if (solve_from(make_state(0.0, 0.5 * crane_.v_max_mps, 0.0, 0.0), 0.0) != qp::QpStatus::kSolved) {
     solver_->clear_warm_start();
   }
   ramp_active_ = ramp_active;

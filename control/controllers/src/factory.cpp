@@ -48,8 +48,8 @@ BrakingMpcConfig read_braking(MapReader r, const CraneParams& crane) {
       horizon += c.block_lengths.back();
     }
     if (horizon < 2 || horizon > 2000) {
-      r.fail("block_lengths",
-             "the horizon (their sum) must be in [2, 2000] periods, got " + std::to_string(horizon));
+      r.fail("block_lengths", "the horizon (their sum) must be in [2, 2000] periods, got " +
+                                  std::to_string(horizon));
     }
   }
   c.swing_margin_rad = r.number("swing_margin_rad", below(crane.theta_max_rad));
@@ -75,9 +75,10 @@ BrakingMpcConfig read_braking(MapReader r, const CraneParams& crane) {
   for (int b : blocks) horizon += b;
   const auto refuse = [&r](const std::string& why) {
     if (r.has("block_lengths")) r.fail("block_lengths", why);
-    throw config::ConfigError(r.path(), 0,
-                              r.source() + ": " + r.path() +
-                                  ": the horizon derived for this crane (no block_lengths): " + why);
+    throw config::ConfigError(
+        r.path(), 0,
+        r.source() + ": " + r.path() +
+            ": the horizon derived for this crane (no block_lengths): " + why);
   };
   if (horizon > 2000) {
     refuse(std::to_string(horizon) + " periods, above 2000; raise crane.period_s");
@@ -163,7 +164,8 @@ FastPositioningConfig read_fast(MapReader r, const CraneParams& crane) {
   for (int b : blocks) horizon += b;
   if (horizon > 600) {
     r.fail("horizon_swing_periods",
-           "gives a horizon of " + std::to_string(horizon) + " periods for this crane (swing period " +
+           "gives a horizon of " + std::to_string(horizon) +
+               " periods for this crane (swing period " +
                fmt_number(2.0 * 3.14159265358979 / crane.swing_frequency_radps()) +
                " s, T = " + fmt_number(crane.period_s) +
                " s); at most 600 periods: lower it or raise crane.period_s");
@@ -233,7 +235,8 @@ std::unique_ptr<NominalController> make_nominal_controller(const std::string& ki
     return std::make_unique<UniformAcceleration>(crane, config.uniform_acceleration,
                                                  UniformAcceleration::Mode::kPositioning);
   }
-  throw std::invalid_argument("unknown nominal controller '" + kind + "' (expected fast, mpc or ua)");
+  throw std::invalid_argument("unknown nominal controller '" + kind +
+                              "' (expected fast, mpc or ua)");
 }
 
 // The revision of each controller's behaviour. Bump it whenever a change to a

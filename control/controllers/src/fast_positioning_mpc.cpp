@@ -288,7 +288,8 @@ double FastPositioningMpc::step(const State& state, double /*t_s*/) {
     // Hold: a position loop through the drive's speed loop (time constant
     // hold_time_s), within the speed a slow hold needs.
     info_.at_rest = true;
-    const double v_hold = std::min(crane_.v_max_mps, 3.0 * config_.arrive_tolerance_m / config_.hold_time_s);
+    const double v_hold =
+        std::min(crane_.v_max_mps, 3.0 * config_.arrive_tolerance_m / config_.hold_time_s);
     return std::clamp(to_go / config_.hold_time_s, -v_hold, v_hold);
   }
   if (mode_ == Mode::kHold) {

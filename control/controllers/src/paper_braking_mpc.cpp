@@ -29,9 +29,8 @@ PaperBrakingMpc::PaperBrakingMpc(const CraneParams& crane, const PaperBrakingMpc
   // J = (R - P s0 - Psi U)' Q (...) + r U'U = 1/2 U' H U + g' U + const.
   const Eigen::MatrixXd QPsi = weights_.asDiagonal() * Psi;
   const double e = planning_input_force_scale(crane_);  // N per unit of input
-  const Eigen::MatrixXd H =
-      2.0 * (Psi.transpose() * QPsi +
-             config_.input_weight_per_n2 * e * e * Eigen::MatrixXd::Identity(Nc, Nc));
+  const Eigen::MatrixXd H = 2.0 * (Psi.transpose() * QPsi + config_.input_weight_per_n2 * e * e *
+                                                                Eigen::MatrixXd::Identity(Nc, Nc));
   G_ = -2.0 * QPsi.transpose();
   residual_.setZero(4 * Np);
   g_.setZero(Nc);

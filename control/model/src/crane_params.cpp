@@ -18,8 +18,8 @@ double CraneParams::swing_frequency_radps() const {
 }
 
 double CraneParams::stopping_deceleration_mps2() const {
-  const double drive_limit = velocity_mode() ? drive.accel_limit_mps2
-                                             : force_max_n / (trolley_mass_kg + payload_mass_kg);
+  const double drive_limit =
+      velocity_mode() ? drive.accel_limit_mps2 : force_max_n / (trolley_mass_kg + payload_mass_kg);
   return std::min(drive_limit, gravity_mps2 * theta_max_rad);
 }
 
@@ -80,12 +80,12 @@ std::string check_speed_loop(const CraneParams& p) {
                         p.payload_mass_kg * p.gravity_mps2 * p.theta_max_rad;
   if (needed <= p.force_max_n * (1.0 + 1e-12)) return "";
   char buf[240];
-  std::snprintf(buf, sizeof buf,
-                "= %.6g m/s^2 needs up to M a + m g theta_max = %.6g N of the drive, above "
-                "crane.force_max_n = %.6g N (lower it to %.6g m/s^2 or raise force_max_n)",
-                p.drive.accel_limit_mps2, needed, p.force_max_n,
-                (p.force_max_n - p.payload_mass_kg * p.gravity_mps2 * p.theta_max_rad) /
-                    p.trolley_mass_kg);
+  std::snprintf(
+      buf, sizeof buf,
+      "= %.6g m/s^2 needs up to M a + m g theta_max = %.6g N of the drive, above "
+      "crane.force_max_n = %.6g N (lower it to %.6g m/s^2 or raise force_max_n)",
+      p.drive.accel_limit_mps2, needed, p.force_max_n,
+      (p.force_max_n - p.payload_mass_kg * p.gravity_mps2 * p.theta_max_rad) / p.trolley_mass_kg);
   return buf;
 }
 
@@ -110,7 +110,8 @@ CraneParams load_crane_params(const std::string& file) {
 
 std::string fingerprint(const CraneParams& p) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "M=%.6g m=%.6g l=%.6g g=%.6g T=%.6g theta_max=%.6g F_max=%.6g v_max=%.6g",
+  std::snprintf(buf, sizeof buf,
+                "M=%.6g m=%.6g l=%.6g g=%.6g T=%.6g theta_max=%.6g F_max=%.6g v_max=%.6g",
                 p.trolley_mass_kg, p.payload_mass_kg, p.rope_length_m, p.gravity_mps2, p.period_s,
                 p.theta_max_rad, p.force_max_n, p.v_max_mps);
   std::string f = buf;

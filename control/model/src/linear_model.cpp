@@ -8,7 +8,9 @@
 
 namespace craned {
 
-LinearModel linearise(const CraneParams& p) { return linearise(p, p.rope_length_m); }
+LinearModel linearise(const CraneParams& p) {
+  return linearise(p, p.rope_length_m);
+}
 
 LinearModel linearise(const CraneParams& p, double l) {
   const double M = p.trolley_mass_kg, m = p.payload_mass_kg, g = p.gravity_mps2;
@@ -42,7 +44,9 @@ LinearModel discretise_zoh(const LinearModel& c, double period_s) {
   return d;
 }
 
-LinearModel discrete_model(const CraneParams& p) { return discretise_zoh(linearise(p), p.period_s); }
+LinearModel discrete_model(const CraneParams& p) {
+  return discretise_zoh(linearise(p), p.period_s);
+}
 
 LinearModel zoh_step(const LinearModel& c, double dt_s) {
   using Matrix5 = Eigen::Matrix<double, 5, 5>;
@@ -94,7 +98,9 @@ Prediction predict_blocked(const LinearModel& d, const std::vector<int>& block_l
   pr.Psi = Eigen::MatrixXd::Zero(4 * Np, nu);
   // move_of[k]: which free move acts during period k (0-based).
   std::vector<int> move_of;
-  for (int j = 0; j < nu; ++j) move_of.insert(move_of.end(), static_cast<std::size_t>(block_lengths[static_cast<std::size_t>(j)]), j);
+  for (int j = 0; j < nu; ++j)
+    move_of.insert(move_of.end(),
+                   static_cast<std::size_t>(block_lengths[static_cast<std::size_t>(j)]), j);
   Matrix4 Ak = Matrix4::Identity();
   // Impulse responses A^i B, i = 0..Np-1.
   std::vector<Vector4> AiB(static_cast<std::size_t>(Np));

@@ -90,8 +90,7 @@ void DrivenPlant::tick_force(double force_n, double dt_s) {
 
 void DrivenPlant::tick_speed(double setpoint_mps, double dt_s) {
   if (!(dt_s > 0.0)) return;
-  const double a =
-      speed_loop_acceleration(params().drive, setpoint_mps, state_[kV], accel_, dt_s);
+  const double a = speed_loop_acceleration(params().drive, setpoint_mps, state_[kV], accel_, dt_s);
   // The torque the speed loop sets for that acceleration, held over the tick
   // (a digital drive's torque setpoint per servo tick), within the drive's
   // torque limit: beyond it the trolley gets what F_max gives.

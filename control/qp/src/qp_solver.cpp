@@ -69,11 +69,16 @@ bool symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H) {
 
 const char* to_string(QpStatus s) {
   switch (s) {
-    case QpStatus::kSolved: return "solved";
-    case QpStatus::kInfeasible: return "infeasible";
-    case QpStatus::kMaxIterations: return "max_iterations";
-    case QpStatus::kNotConvex: return "not_convex";
-    case QpStatus::kInvalidInput: return "invalid_input";
+    case QpStatus::kSolved:
+      return "solved";
+    case QpStatus::kInfeasible:
+      return "infeasible";
+    case QpStatus::kMaxIterations:
+      return "max_iterations";
+    case QpStatus::kNotConvex:
+      return "not_convex";
+    case QpStatus::kInvalidInput:
+      return "invalid_input";
   }
   return "unknown";
 }
@@ -280,7 +285,9 @@ bool QpSolver::most_violated(int& index, int& direction) {
   // the one farthest away in the metric of H: violation / |H^{-1/2} c_i|.
   // Infinite limits give -inf, active ones are masked to -inf.
   const double tolerance = settings_.primal_tolerance;
-  score_ = ((value_ - upper_).cwiseMax(lower_ - value_).array() - tolerance).matrix().cwiseProduct(inverse_norm_) +
+  score_ = ((value_ - upper_).cwiseMax(lower_ - value_).array() - tolerance)
+               .matrix()
+               .cwiseProduct(inverse_norm_) +
            active_mask_;
   Eigen::Index best = 0;
   if (!(score_.maxCoeff(&best) > 0.0)) return false;
@@ -392,9 +399,12 @@ void QpSolver::write_multipliers() {
   }
 }
 
-int QpSolver::active_count() const { return ldl_.size(); }
+int QpSolver::active_count() const {
+  return ldl_.size();
+}
 
-bool QpSolver::active_set(Eigen::Ref<Eigen::VectorXi> bound_sides, Eigen::Ref<Eigen::VectorXi> row_sides) const {
+bool QpSolver::active_set(Eigen::Ref<Eigen::VectorXi> bound_sides,
+                          Eigen::Ref<Eigen::VectorXi> row_sides) const {
   if (bound_sides.size() != n_ || row_sides.size() != m_) return false;
   bound_sides.setZero();
   row_sides.setZero();

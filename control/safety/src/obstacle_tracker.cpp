@@ -60,7 +60,8 @@ ObstacleEstimate ObstacleTracker::update(double t_s, double trolley_x_m,
         const double since = m.stamp_s - outlier_stamp_;
         const bool agrees =
             outliers_ > 0 && std::abs(z - outlier_z_) <= s_.gate_m + s_.max_speed_mps * since;
-        const double implied_velocity = outliers_ > 0 && since > 0.0 ? (z - outlier_z_) / since : 0.0;
+        const double implied_velocity =
+            outliers_ > 0 && since > 0.0 ? (z - outlier_z_) / since : 0.0;
         outliers_ = agrees ? outliers_ + 1 : 1;
         outlier_z_ = z;
         outlier_stamp_ = m.stamp_s;

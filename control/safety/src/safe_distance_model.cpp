@@ -21,12 +21,14 @@ std::string num(double v) {
 
 }  // namespace
 
-void check_velocity_samples(const std::vector<VelocitySample>& samples, const PolynomialSpec& spec) {
+void check_velocity_samples(const std::vector<VelocitySample>& samples,
+                            const PolynomialSpec& spec) {
   if (spec.degree < 1 || spec.degree > 6) {
     throw std::invalid_argument("polynomial degree must be in [1, 6], got " +
                                 std::to_string(spec.degree));
   }
-  const std::size_t unknowns = static_cast<std::size_t>(spec.degree) + (spec.through_origin ? 0 : 1);
+  const std::size_t unknowns =
+      static_cast<std::size_t>(spec.degree) + (spec.through_origin ? 0 : 1);
   if (samples.size() < unknowns) {
     throw std::invalid_argument("need at least " + std::to_string(unknowns) +
                                 " samples for a degree-" + std::to_string(spec.degree) +
@@ -69,10 +71,10 @@ double SafeDistanceModel::derivative(double v) const {
 
 SafeDistanceModel SafeDistanceModel::from_parts(std::vector<VelocitySample> samples,
                                                 PolynomialSpec spec,
-                                                std::vector<double> coefficients,
-                                                double margin_m) {
+                                                std::vector<double> coefficients, double margin_m) {
   check_velocity_samples(samples, spec);
-  const std::size_t unknowns = static_cast<std::size_t>(spec.degree) + (spec.through_origin ? 0 : 1);
+  const std::size_t unknowns =
+      static_cast<std::size_t>(spec.degree) + (spec.through_origin ? 0 : 1);
   if (coefficients.size() != unknowns) {
     throw std::invalid_argument("a degree-" + std::to_string(spec.degree) + " polynomial" +
                                 (spec.through_origin ? " through the origin" : "") + " has " +
@@ -90,8 +92,9 @@ SafeDistanceModel SafeDistanceModel::from_parts(std::vector<VelocitySample> samp
   for (const VelocitySample& s : m.samples_) {
     const double shortfall = s.payload_reach_m - m.polynomial(s.v_mps);
     if (shortfall > margin_m + kStoredTolerance_m) {
-      throw std::invalid_argument("margin " + num(margin_m) + " m does not cover the sample at v = " +
-                                  num(s.v_mps) + " m/s (needs " + num(shortfall) + " m)");
+      throw std::invalid_argument("margin " + num(margin_m) +
+                                  " m does not cover the sample at v = " + num(s.v_mps) +
+                                  " m/s (needs " + num(shortfall) + " m)");
     }
   }
   m.finish_checks();
@@ -140,7 +143,9 @@ void SafeDistanceModel::finish_checks() {
   slope_at_vmax_ = std::max(0.0, derivative(v_max_mps_));
 }
 
-double SafeDistanceModel::fitted(double v_mps) const { return polynomial(v_mps); }
+double SafeDistanceModel::fitted(double v_mps) const {
+  return polynomial(v_mps);
+}
 
 double SafeDistanceModel::predict(double v_mps) const {
   const double v = std::abs(v_mps);

@@ -5,7 +5,9 @@ namespace craned::safety {
 using config::MapReader;
 using config::Range;
 
-const char* to_string(PredictorKind k) { return k == PredictorKind::kState ? "state" : "velocity"; }
+const char* to_string(PredictorKind k) {
+  return k == PredictorKind::kState ? "state" : "velocity";
+}
 
 std::string folder_of(const std::string& file) {
   const std::size_t slash = file.find_last_of('/');
@@ -20,7 +22,7 @@ std::string resolve_path(const std::string& base_dir, const std::string& path) {
 SafeDistanceSettings read_safe_distance_settings(MapReader& r, const std::string& base_dir) {
   SafeDistanceSettings s;
   s.model = r.choice("model", {"velocity", "state"}) == "state" ? PredictorKind::kState
-                                                              : PredictorKind::kVelocity;
+                                                                : PredictorKind::kVelocity;
   const std::string file = r.string("file");
   if (file.empty()) r.fail("file", "must name the learned model file");
   s.file = resolve_path(base_dir, file);
@@ -34,16 +36,19 @@ SafeDistanceSettings read_safe_distance_settings(MapReader& r, const std::string
     k.alpha = t.number_or("alpha", k.alpha, Range::open_closed(0.0, 1.0));
     k.beta = t.number_or("beta", k.beta, {0.0, 2.0, true, true});
     k.gate_m = t.number_or("gate_m", k.gate_m, Range::positive());
-    k.reacquire_count = static_cast<int>(t.integer_or("reacquire_count", k.reacquire_count, 1, 100));
+    k.reacquire_count =
+        static_cast<int>(t.integer_or("reacquire_count", k.reacquire_count, 1, 100));
     k.coast_time_s = t.number_or("coast_time_s", k.coast_time_s, Range::positive());
     k.max_speed_mps = t.number_or("max_speed_mps", k.max_speed_mps, Range::positive());
     if (k.coast_time_s <= s.sensor_latency_s) {
-      t.fail("coast_time_s", "must exceed safe_distance.sensor_latency_s = " +
-                                 std::to_string(s.sensor_latency_s) + " s, or every track is dropped");
+      t.fail("coast_time_s",
+             "must exceed safe_distance.sensor_latency_s = " + std::to_string(s.sensor_latency_s) +
+                 " s, or every track is dropped");
     }
     t.finish();
   } else if (s.tracker.coast_time_s <= s.sensor_latency_s) {
-    r.fail("sensor_latency_s", "must be below the tracker's coast_time_s (default 0.25 s); set tracker.coast_time_s");
+    r.fail("sensor_latency_s",
+           "must be below the tracker's coast_time_s (default 0.25 s); set tracker.coast_time_s");
   }
   r.finish();
   return s;

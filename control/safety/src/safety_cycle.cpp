@@ -45,7 +45,8 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
       zone_(zone_settings(crane, settings.safe_distance)),
       tracker_(settings.safe_distance.tracker),
       supervisor_(settings.supervisor) {
-  if (!controllers_config_) throw std::invalid_argument("SafetyCycle: no controllers configuration");
+  if (!controllers_config_)
+    throw std::invalid_argument("SafetyCycle: no controllers configuration");
   nominal_ = make_nominal_controller(normal_kind, crane_, *controllers_config_);
   braking_ = make_braking_controller(braking_kind, crane_, *controllers_config_);
   if (settings_.safe_distance.model == PredictorKind::kState && !model_.state) {
@@ -106,7 +107,8 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     nominal_->start(s, in.t_s);
     arrived_ = false;
   }
-  if (sup_out_.start_braking || (braking_start_pending_ && sup_out_.actuation == Actuation::kBraking)) {
+  if (sup_out_.start_braking ||
+      (braking_start_pending_ && sup_out_.actuation == Actuation::kBraking)) {
     braking_->start(s, in.t_s);
   }
   braking_start_pending_ = false;
@@ -133,9 +135,8 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
   // The command is of the drive's kind (both controllers share it): a force,
   // or a speed setpoint (velocity mode: within the speed the braking keeps).
   out.command_kind = command_kind_for(crane_);
-  const double limit = crane_.velocity_mode()
-                           ? std::max(crane_.v_max_mps, std::abs(s[kV]))
-                           : crane_.force_max_n;
+  const double limit =
+      crane_.velocity_mode() ? std::max(crane_.v_max_mps, std::abs(s[kV])) : crane_.force_max_n;
   out.force_n = std::clamp(force, -limit, limit);
 
   out.mode = sup_out_.mode;

@@ -35,7 +35,9 @@ double StatePredictor::node_v(int iv) const {
 double StatePredictor::node_amplitude(int ir) const {
   return spec_.amplitude_max_rad * ir / (spec_.amplitude_nodes - 1);
 }
-double StatePredictor::node_phase(int iphi) const { return kTwoPi * iphi / spec_.phase_nodes; }
+double StatePredictor::node_phase(int iphi) const {
+  return kTwoPi * iphi / spec_.phase_nodes;
+}
 
 State StatePredictor::node_state(int iv, int ir, int iphi) const {
   const double r = node_amplitude(ir), phi = node_phase(iphi);
@@ -51,12 +53,14 @@ std::size_t StatePredictor::index(int iv, int ir, int iphi) const {
 
 void StatePredictor::check() const {
   if (spec_.v_nodes < 2 || spec_.amplitude_nodes < 2 || spec_.phase_nodes < 3) {
-    throw std::invalid_argument("state grid needs >= 2 speed nodes, >= 2 amplitude nodes and >= 3 phase nodes");
+    throw std::invalid_argument(
+        "state grid needs >= 2 speed nodes, >= 2 amplitude nodes and >= 3 phase nodes");
   }
   if (!(v_max_mps_ > 0.0) || !(spec_.amplitude_max_rad > 0.0) || !(sqrt_l_over_g_ > 0.0)) {
     throw std::invalid_argument("state grid: v_max and the amplitude range must be > 0");
   }
-  const std::size_t n = static_cast<std::size_t>(spec_.v_nodes * spec_.amplitude_nodes * spec_.phase_nodes);
+  const std::size_t n =
+      static_cast<std::size_t>(spec_.v_nodes * spec_.amplitude_nodes * spec_.phase_nodes);
   if (reach_.size() != n || stop_.size() != n) {
     throw std::invalid_argument("state grid: expected " + std::to_string(n) +
                                 " node values (speed x amplitude x phase), got " +
@@ -80,8 +84,10 @@ StatePrediction StatePredictor::interpolate(double v_mps, double theta_rad,
   double phi = std::atan2(omega, theta_rad);
   if (phi < 0.0) phi += kTwoPi;
 
-  const Axis av = locate((v_mps + v_max_mps_) / (2.0 * v_max_mps_) * (spec_.v_nodes - 1), spec_.v_nodes);
-  const Axis ar = locate(r / spec_.amplitude_max_rad * (spec_.amplitude_nodes - 1), spec_.amplitude_nodes);
+  const Axis av =
+      locate((v_mps + v_max_mps_) / (2.0 * v_max_mps_) * (spec_.v_nodes - 1), spec_.v_nodes);
+  const Axis ar =
+      locate(r / spec_.amplitude_max_rad * (spec_.amplitude_nodes - 1), spec_.amplitude_nodes);
   const double uphi = phi / kTwoPi * spec_.phase_nodes;
   const int ip0 = std::clamp(static_cast<int>(std::floor(uphi)), 0, spec_.phase_nodes - 1);
   const int ip1 = (ip0 + 1) % spec_.phase_nodes;

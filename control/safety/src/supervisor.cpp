@@ -4,35 +4,52 @@ namespace craned::safety {
 
 const char* to_string(Mode m) {
   switch (m) {
-    case Mode::kIdle: return "IDLE";
-    case Mode::kMoving: return "MOVING";
-    case Mode::kBraking: return "BRAKING";
-    case Mode::kHolding: return "HOLDING";
-    case Mode::kFault: return "FAULT";
-    case Mode::kEstop: return "ESTOP";
+    case Mode::kIdle:
+      return "IDLE";
+    case Mode::kMoving:
+      return "MOVING";
+    case Mode::kBraking:
+      return "BRAKING";
+    case Mode::kHolding:
+      return "HOLDING";
+    case Mode::kFault:
+      return "FAULT";
+    case Mode::kEstop:
+      return "ESTOP";
   }
   return "?";
 }
 
 const char* to_string(Command c) {
   switch (c) {
-    case Command::kNone: return "NONE";
-    case Command::kGoto: return "GOTO";
-    case Command::kStop: return "STOP";
-    case Command::kResume: return "RESUME";
-    case Command::kEstop: return "ESTOP";
-    case Command::kReset: return "RESET";
+    case Command::kNone:
+      return "NONE";
+    case Command::kGoto:
+      return "GOTO";
+    case Command::kStop:
+      return "STOP";
+    case Command::kResume:
+      return "RESUME";
+    case Command::kEstop:
+      return "ESTOP";
+    case Command::kReset:
+      return "RESET";
   }
   return "?";
 }
 
 const char* to_string(EventType e) {
   switch (e) {
-    case EventType::kModeChange: return "MODE_CHANGE";
-    case EventType::kBrakeDecision: return "BRAKE_DECISION";
-    case EventType::kUnavoidable: return "UNAVOIDABLE";
-    case EventType::kArrived: return "ARRIVED";
-    case EventType::kCommandRejected: return "COMMAND_REJECTED";
+    case EventType::kModeChange:
+      return "MODE_CHANGE";
+    case EventType::kBrakeDecision:
+      return "BRAKE_DECISION";
+    case EventType::kUnavoidable:
+      return "UNAVOIDABLE";
+    case EventType::kArrived:
+      return "ARRIVED";
+    case EventType::kCommandRejected:
+      return "COMMAND_REJECTED";
   }
   return "?";
 }
@@ -71,8 +88,7 @@ void Supervisor::reject(Command c, const SupervisorInput& in, SupervisorOutput& 
 }
 
 bool Supervisor::obstacle_clear(const SupervisorInput& in) const {
-  return !in.obstacle_present ||
-         in.obstacle_distance_m > in.zone_length_m + s_.clear_hysteresis_m;
+  return !in.obstacle_present || in.obstacle_distance_m > in.zone_length_m + s_.clear_hysteresis_m;
 }
 
 void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
@@ -152,7 +168,8 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
         if (c.resume) reject(Command::kResume, in, out);
         if (c.reset) reject(Command::kReset, in, out);
         if (c.stop) reason_ = BrakeReason::kStop;
-        if (in.at_rest) enter(reason_ == BrakeReason::kStop ? Mode::kIdle : Mode::kHolding, in, out);
+        if (in.at_rest)
+          enter(reason_ == BrakeReason::kStop ? Mode::kIdle : Mode::kHolding, in, out);
         break;
 
       case Mode::kHolding: {
@@ -209,9 +226,15 @@ void Supervisor::step(const SupervisorInput& in, SupervisorOutput& out) {
   out.has_target = has_target_;
   out.target_m = target_m_;
   switch (mode_) {
-    case Mode::kIdle: out.actuation = Actuation::kHold; break;
-    case Mode::kMoving: out.actuation = Actuation::kNominal; break;
-    default: out.actuation = Actuation::kBraking; break;
+    case Mode::kIdle:
+      out.actuation = Actuation::kHold;
+      break;
+    case Mode::kMoving:
+      out.actuation = Actuation::kNominal;
+      break;
+    default:
+      out.actuation = Actuation::kBraking;
+      break;
   }
 }
 

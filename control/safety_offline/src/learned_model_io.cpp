@@ -20,8 +20,8 @@ void emit_numbers(YAML::Emitter& e, const std::vector<double>& values) {
 void check_fingerprint(MapReader& r, const std::string& key, const std::string& expected) {
   const std::string found = r.string(key);
   if (found != expected) {
-    r.fail(key, "the model was learned for '" + found + "' but this configuration is '" +
-                    expected + "'; learn it again with crane-learn for this crane and controllers");
+    r.fail(key, "the model was learned for '" + found + "' but this configuration is '" + expected +
+                    "'; learn it again with crane-learn for this crane and controllers");
   }
 }
 
@@ -151,7 +151,8 @@ LearnedModel read_learned_model(MapReader& root, const ModelFingerprints* expect
       samples.push_back(b);
     }
     try {
-      m.velocity = SafeDistanceModel::from_parts(std::move(samples), spec, std::move(coefficients), margin);
+      m.velocity =
+          SafeDistanceModel::from_parts(std::move(samples), spec, std::move(coefficients), margin);
     } catch (const std::invalid_argument& e) {
       v.fail("coefficients", e.what());
     }

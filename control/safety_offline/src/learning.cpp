@@ -12,10 +12,10 @@
 namespace craned::safety {
 
 LearnedSamples learn_velocity_samples(const CraneParams& crane,
-                                                   const ControllersConfig& controllers,
-                                                   const std::string& normal_kind,
-                                                   const std::string& braking_kind,
-                                                   const VelocityLearnSettings& settings) {
+                                      const ControllersConfig& controllers,
+                                      const std::string& normal_kind,
+                                      const std::string& braking_kind,
+                                      const VelocityLearnSettings& settings) {
   if (!(settings.dv_mps > 0.0) || !(settings.v_max_mps > 0.0)) {
     throw std::invalid_argument("learning needs dv > 0 and v_max > 0");
   }
@@ -36,12 +36,14 @@ LearnedSamples learn_velocity_samples(const CraneParams& crane,
     const State rest = make_state(0.0, 0.0, 0.0, 0.0);
     AccelerationRun acc{rest, 0.0, true};
     if (v_k > 0.0) {
-      acc = accelerate_until(*normal, plant, rest, settings.far_target_m, v_k, settings.accel_timeout_s);
+      acc = accelerate_until(*normal, plant, rest, settings.far_target_m, v_k,
+                             settings.accel_timeout_s);
       if (!acc.reached && acc.state[kV] < v_k - settings.speed_tolerance_mps) {
         char msg[160];
-        std::snprintf(msg, sizeof msg,
-                      "the normal controller '%s' reached only %.4f m/s of v_k = %.4f m/s in %.0f s",
-                      normal_kind.c_str(), acc.state[kV], v_k, settings.accel_timeout_s);
+        std::snprintf(
+            msg, sizeof msg,
+            "the normal controller '%s' reached only %.4f m/s of v_k = %.4f m/s in %.0f s",
+            normal_kind.c_str(), acc.state[kV], v_k, settings.accel_timeout_s);
         throw std::runtime_error(msg);
       }
     }
@@ -53,7 +55,8 @@ LearnedSamples learn_velocity_samples(const CraneParams& crane,
     const BrakingRun run = run_braking(*braking, plant, acc.state, acc.t_s, settings.run);
     if (!run.reached_rest) {
       char msg[160];
-      std::snprintf(msg, sizeof msg, "braking with '%s' from %.4f m/s did not come to rest in %.0f s",
+      std::snprintf(msg, sizeof msg,
+                    "braking with '%s' from %.4f m/s did not come to rest in %.0f s",
                     braking_kind.c_str(), acc.state[kV], settings.run.max_time_s);
       throw std::runtime_error(msg);
     }
@@ -79,7 +82,8 @@ PredictorEvaluation evaluate_predictors(const CraneParams& crane,
     e.actual_m.push_back(actual);
     e.velocity_error_m.push_back(model.velocity.predict(std::max(s[kV], 0.0)) - actual);
     if (model.state) {
-      e.state_error_m.push_back(model.state->predict(s[kV], s[kTheta], s[kThetaDot]).reach_m - actual);
+      e.state_error_m.push_back(model.state->predict(s[kV], s[kTheta], s[kThetaDot]).reach_m -
+                                actual);
     }
   }
   return e;
@@ -100,7 +104,8 @@ ErrorStats error_stats(std::vector<double> errors) {
   st.max_m = errors.back();
   st.median_m = quantile(0.5);
   st.p95_m = quantile(0.95);
-  st.optimistic = static_cast<int>(std::count_if(errors.begin(), errors.end(), [](double x) { return x < 0.0; }));
+  st.optimistic = static_cast<int>(
+      std::count_if(errors.begin(), errors.end(), [](double x) { return x < 0.0; }));
   return st;
 }
 

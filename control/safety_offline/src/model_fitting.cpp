@@ -26,17 +26,19 @@ SafeDistanceModel fit_safe_distance_model(const std::vector<VelocitySample>& sam
 
   // The fit without a margin first (a margin that covers anything), then the
   // margin that covers every sample.
-  const SafeDistanceModel fit = SafeDistanceModel::from_parts(
-      samples, spec, coefficients, std::numeric_limits<double>::max());
+  const SafeDistanceModel fit = SafeDistanceModel::from_parts(samples, spec, coefficients,
+                                                              std::numeric_limits<double>::max());
   double margin = 0.0;
-  for (const VelocitySample& s : samples) margin = std::max(margin, s.payload_reach_m - fit.fitted(s.v_mps));
+  for (const VelocitySample& s : samples)
+    margin = std::max(margin, s.payload_reach_m - fit.fitted(s.v_mps));
   return SafeDistanceModel::from_parts(samples, spec, std::move(coefficients), margin);
 }
 
 StatePredictor learn_state_predictor(Controller& braking, const NonlinearPlant& plant,
                                      const StateGridSpec& spec, const BrakingRunSettings& run) {
   const CraneParams& p = plant.params();
-  const std::size_t n = static_cast<std::size_t>(spec.v_nodes * spec.amplitude_nodes * spec.phase_nodes);
+  const std::size_t n =
+      static_cast<std::size_t>(spec.v_nodes * spec.amplitude_nodes * spec.phase_nodes);
   std::vector<double> reach(n, 0.0), stop(n, 0.0);
   // The grid's layout and node states (checks the spec).
   const StatePredictor grid = StatePredictor::from_parts(
@@ -67,10 +69,9 @@ StatePredictor learn_state_predictor(Controller& braking, const NonlinearPlant& 
     worst_reach = std::max(worst_reach, r.sample.payload_reach_m - std::max(0.0, guess.reach_m));
     worst_stop = std::max(worst_stop, r.sample.stop_time_s - std::max(0.0, guess.stop_time_s));
   }
-  return StatePredictor::from_parts(p.v_max_mps, p.rope_length_m, p.gravity_mps2, spec,
-                                    std::move(reach), std::move(stop),
-                                    worst_reach + spec.margin_extra_m,
-                                    worst_stop + spec.stop_time_extra_s, worst_reach);
+  return StatePredictor::from_parts(
+      p.v_max_mps, p.rope_length_m, p.gravity_mps2, spec, std::move(reach), std::move(stop),
+      worst_reach + spec.margin_extra_m, worst_stop + spec.stop_time_extra_s, worst_reach);
 }
 
 }  // namespace craned::safety

@@ -78,13 +78,13 @@ ScenarioSpec load_scenario(const std::string& file) {
 ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
                             std::shared_ptr<const ControllersConfig> controllers,
                             const LearnedModel& model) {
-  SafetyCycle cycle(crane, std::move(controllers), spec.normal_kind, spec.braking_kind,
-                    spec.safety, model);
+  SafetyCycle cycle(crane, std::move(controllers), spec.normal_kind, spec.braking_kind, spec.safety,
+                    model);
   DrivenPlant plant(crane);  // the crane with its drive: out.force_n is the command
   const double T = crane.period_s;
   const double l = crane.rope_length_m;
-  const double half_width =
-      0.5 * spec.safety.safe_distance.payload_width_m * (1.0 + spec.safety.safe_distance.expansion_k);
+  const double half_width = 0.5 * spec.safety.safe_distance.payload_width_m *
+                            (1.0 + spec.safety.safe_distance.expansion_k);
   const int lag = static_cast<int>(std::lround(spec.sensor_latency_s / T));
   const int steps = static_cast<int>(std::ceil(spec.duration_s / T - 1e-9));
   std::mt19937_64 rng(spec.sensor_seed);
@@ -107,7 +107,8 @@ ScenarioResult run_scenario(const ScenarioSpec& spec, const CraneParams& crane,
 
   auto observe = [&](double t, const State& st) {
     sum.max_swing_rad = std::max(sum.max_swing_rad, std::abs(st[kTheta]));
-    if (braking && !stopped) sum.max_swing_braking_rad = std::max(sum.max_swing_braking_rad, std::abs(st[kTheta]));
+    if (braking && !stopped)
+      sum.max_swing_braking_rad = std::max(sum.max_swing_braking_rad, std::abs(st[kTheta]));
     const double front = st[kX] + l * std::sin(st[kTheta]) + half_width;
     for (const world::Obstacle& o : spec.world.obstacles) {
       if (!world::WorldLayout::in_lane_ahead(o, st[kX], t, lane, kScenarioTimeTolerance_s))
@@ -219,8 +220,9 @@ std::string trace_csv(const ScenarioResult& r) {
         "obstacle_distance_m,obstacle_velocity_mps,true_distance_m,v_rel_mps,payload_front_m\n";
   char buf[512];
   for (const TraceRow& row : r.trace) {
-    std::snprintf(buf, sizeof buf, "%.3f,%.6f,%.6f,%.6f,%.6f,%.4f,%s,%.6f,%.6f,%s,%s,%s,%.6f,%.6f\n",
-                  row.t_s, row.state[kX], row.state[kV], row.state[kTheta], row.state[kThetaDot],
+    std::snprintf(buf, sizeof buf,
+                  "%.3f,%.6f,%.6f,%.6f,%.6f,%.4f,%s,%.6f,%.6f,%s,%s,%s,%.6f,%.6f\n", row.t_s,
+                  row.state[kX], row.state[kV], row.state[kTheta], row.state[kThetaDot],
                   row.force_n, to_string(row.mode), row.zone_length_m, row.x_d_m,
                   row.obstacle_present ? csv_number(row.obstacle_distance_m).c_str() : "nan",
                   row.obstacle_present ? csv_number(row.obstacle_velocity_mps).c_str() : "nan",

@@ -7,16 +7,14 @@
 // Exit status: 0 after a controlled stop (or a valid --check-config); 2 for
 // a configuration or command-line error, including a --duration out of
 // range and a --log / --summary file that cannot be created (nothing was
-// started, nothing moved); 1 for any other start-up failure; 3 when another craned already runs with the
-// same dds.crane_id on the DDS domain (nothing was started); 4 after a
-// controlled stop when the CSV log or the summary could not be written in
-// full (a write, flush or close failed: disk full, /dev/full, I/O error;
-// the message names the file). A write error does not stop the crane: the
-// log is a record, not a safety function. 5 after a --clock sim run that
-// ended latched in FAULT or ESTOP (the summary's final_mode; a write error's
-// 4 takes precedence). A start is latched in FAULT until an operator's
-// RESET unless the configuration has startup.armed: true (the simulated
-// demo, config/craned.yaml).
+// started, nothing moved); 1 for any other start-up failure; 3 when another craned already runs
+// with the same dds.crane_id on the DDS domain (nothing was started); 4 after a controlled stop
+// when the CSV log or the summary could not be written in full (a write, flush or close failed:
+// disk full, /dev/full, I/O error; the message names the file). A write error does not stop the
+// crane: the log is a record, not a safety function. 5 after a --clock sim run that ended latched
+// in FAULT or ESTOP (the summary's final_mode; a write error's 4 takes precedence). A start is
+// latched in FAULT until an operator's RESET unless the configuration has startup.armed: true (the
+// simulated demo, config/craned.yaml).
 //
 // Start-up order: configuration, output files, DDS and telemetry threads,
 // then the drivers' activation (the drive is enabled at its end), then the

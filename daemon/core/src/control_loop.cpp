@@ -47,7 +47,8 @@ template <std::size_t N>
 void append_fixed(char (&dst)[N], double v, int decimals) {
   char tmp[32];
   const auto r = std::to_chars(tmp, tmp + sizeof tmp, v, std::chars_format::fixed, decimals);
-  rt::append_text(dst, std::string_view(tmp, r.ec == std::errc() ? static_cast<std::size_t>(r.ptr - tmp) : 0u));
+  rt::append_text(
+      dst, std::string_view(tmp, r.ec == std::errc() ? static_cast<std::size_t>(r.ptr - tmp) : 0u));
 }
 
 }  // namespace
@@ -111,18 +112,30 @@ void refusal_text(char (&reason)[N], const safety::Event& e, const CycleRecord& 
 
 const char* fault_flag_name(std::uint32_t flag) {
   switch (flag) {
-    case kFaultSwingStale: return "swing_stale";
-    case kFaultSwingImplausible: return "swing_implausible";
-    case kFaultScannerStale: return "scanner_stale";
-    case kFaultDriveStale: return "drive_stale";
-    case kFaultDriveImplausible: return "drive_implausible";
-    case kFaultDriveState: return "drive_state";
-    case kFaultOverruns: return "overruns";
-    case kFaultEstimateInvalid: return "estimate_invalid";
-    case kFaultController: return "controller";
-    case kFaultDriveCommandTimeout: return "drive_command_timeout";
-    case kFaultDriveHeartbeat: return "drive_heartbeat";
-    default: return "fault";
+    case kFaultSwingStale:
+      return "swing_stale";
+    case kFaultSwingImplausible:
+      return "swing_implausible";
+    case kFaultScannerStale:
+      return "scanner_stale";
+    case kFaultDriveStale:
+      return "drive_stale";
+    case kFaultDriveImplausible:
+      return "drive_implausible";
+    case kFaultDriveState:
+      return "drive_state";
+    case kFaultOverruns:
+      return "overruns";
+    case kFaultEstimateInvalid:
+      return "estimate_invalid";
+    case kFaultController:
+      return "controller";
+    case kFaultDriveCommandTimeout:
+      return "drive_command_timeout";
+    case kFaultDriveHeartbeat:
+      return "drive_heartbeat";
+    default:
+      return "fault";
   }
 }
 
@@ -246,9 +259,9 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
       ++counters_.commands_invalid;
       dds::StateRecord at;
       at.mode = to_dds_mode(last_mode_);
-      dds::EventRecord r = dds::make_event(dds::EventKind::kCommandRejected,
-                                           static_cast<std::uint64_t>(now_ns), at.mode, at.mode,
-                                           at, static_cast<double>(kind), "unknown command kind");
+      dds::EventRecord r =
+          dds::make_event(dds::EventKind::kCommandRejected, static_cast<std::uint64_t>(now_ns),
+                          at.mode, at.mode, at, static_cast<double>(kind), "unknown command kind");
       r.command_sequence = c.sequence;
       for (std::size_t i = 0; i < sizeof r.command_sender; ++i) r.command_sender[i] = c.sender[i];
       r.command_sender[sizeof r.command_sender - 1] = '\0';
@@ -294,8 +307,9 @@ void ControlLoop::report_faults(std::uint32_t flags, TimeNs now_ns, const dds::S
                                at.mode, at, 0.0, fault_flag_text(f)));
   }
   if (fault_flags_ != 0 && flags == 0) {
-    push_event(dds::make_event(dds::EventKind::kFaultInputsClear, static_cast<std::uint64_t>(now_ns),
-                               at.mode, at.mode, at, 0.0, "fault inputs cleared"));
+    push_event(dds::make_event(dds::EventKind::kFaultInputsClear,
+                               static_cast<std::uint64_t>(now_ns), at.mode, at.mode, at, 0.0,
+                               "fault inputs cleared"));
   }
   fault_flags_ = flags;
 }
@@ -331,8 +345,9 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
         char reason[dds::kReasonMaxLength + 1] = {};
         refusal_text(reason, e, rec);
         if (rearmed_this_cycle_ && e.command == safety::Command::kReset) {
-          rt::append_text(reason, "; the drive is re-armed: the braking controller brings the "
-                                  "crane to rest, RESET again then");
+          rt::append_text(reason,
+                          "; the drive is re-armed: the braking controller brings the "
+                          "crane to rest, RESET again then");
         }
         cycle_commands_.refuse(kind, reason);
         break;
@@ -442,9 +457,8 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   d.fault_flags = fault_input(inputs);
   safety::CycleInput in;
   d.t_solve = clock_ != nullptr ? std::max(clock_->now(), now_ns) : now_ns;
-  d.t_act = estimator_.compensator().enabled()
-                ? estimator_.compensator().acting_time(d.t_solve)
-                : now_ns;
+  d.t_act =
+      estimator_.compensator().enabled() ? estimator_.compensator().acting_time(d.t_solve) : now_ns;
   in.t_s = drivers::to_seconds(d.t_act - epoch_ns_);
   // Never a controller on an invalid state: the safety cycle gets the last
   // valid one (its supervisor must still step, latch and answer), and
@@ -472,8 +486,8 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   // the drive is re-armed (FAULT stays until a RESET at rest).
   std::uint32_t supervisor_faults = d.fault_flags;
   const bool trolley_still =
-      d.estimate_ok && std::abs(estimator_.state()(kV)) <= kRearmSpeedFactor *
-                                                               config_.safety.rest.velocity_mps;
+      d.estimate_ok &&
+      std::abs(estimator_.state()(kV)) <= kRearmSpeedFactor * config_.safety.rest.velocity_mps;
   if (in.commands.reset && !shutdown_requested() && trolley_still &&
       (d.fault_flags & ~kFaultsDriveOwn) == 0 &&
       (quick_stopped_ || estop_disabled_ || (d.fault_flags & kFaultsDriveOwn) != 0)) {
@@ -497,7 +511,8 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   } else {
     controller_failures_ = 0;
   }
-  if (controller_failures_ >= config_.loop.controller_fault_cycles) d.fault_flags |= kFaultController;
+  if (controller_failures_ >= config_.loop.controller_fault_cycles)
+    d.fault_flags |= kFaultController;
   last_mode_ = d.out.mode;
   have_target_ = d.out.has_target && moving(d.out.mode);
   target_m_ = d.out.target_m;
@@ -565,9 +580,9 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
   if (!shutdown_requested() || drive_disabled_) return true;
   const bool braked = rec.at_rest && !moving(d.out.mode);
   const bool ramp_done =
-      quick_stopped_ && (drive.state == DriveState::kDisabled ||
-                         drive.state == DriveState::kFault || drive_monitor_.tripped() ||
-                         (d.at_rest && drive.state == DriveState::kQuickStop));
+      quick_stopped_ &&
+      (drive.state == DriveState::kDisabled || drive.state == DriveState::kFault ||
+       drive_monitor_.tripped() || (d.at_rest && drive.state == DriveState::kQuickStop));
   const bool timed_out = now_ns - shutdown_started_ns_ >= shutdown_timeout_ns_;
   if (timed_out && !quick_stopped_ && !braked) {
     system_.trolley_drive->quick_stop(now_ns);
@@ -577,8 +592,8 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
     return true;
   }
   const bool allowance_over =
-      timed_out && (shutdown_quick_stop_ns_ < 0 ||
-                    now_ns - shutdown_quick_stop_ns_ >= drivers::from_seconds(kQuickStopAllowanceS));
+      timed_out && (shutdown_quick_stop_ns_ < 0 || now_ns - shutdown_quick_stop_ns_ >=
+                                                       drivers::from_seconds(kQuickStopAllowanceS));
   if (braked || ramp_done || allowance_over || estop_disabled_) {
     system_.trolley_drive->disable(now_ns);
     drive_disabled_ = true;

@@ -135,8 +135,8 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
   c.cpu = static_cast<int>(r.integer("cpu", -1, 1023));
   c.overrun_fault_count =
       static_cast<int>(r.integer("overrun_fault_count", 1, kMaxOverrunFaultCount));
-  c.controller_fault_cycles = static_cast<int>(
-      r.integer_or("controller_fault_cycles", c.controller_fault_cycles, 1, 10));
+  c.controller_fault_cycles =
+      static_cast<int>(r.integer_or("controller_fault_cycles", c.controller_fault_cycles, 1, 10));
   c.heap_prefault_bytes =
       static_cast<std::size_t>(r.integer_or(
           "heap_prefault_mb", static_cast<std::int64_t>(c.heap_prefault_bytes >> 20), 0, 4096))
@@ -172,9 +172,9 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
     q.enabled = d.boolean("enabled");
     q.actuation_delay_s = d.number("actuation_delay_s", Range::closed(0.0, 0.1));
     if (q.actuation_delay_s >= c.period_s) {
-      d.fail("actuation_delay_s", "= " + std::to_string(q.actuation_delay_s) +
-                                      " s must be below loop.period_s = " +
-                                      std::to_string(c.period_s) + " s");
+      d.fail("actuation_delay_s",
+             "= " + std::to_string(q.actuation_delay_s) +
+                 " s must be below loop.period_s = " + std::to_string(c.period_s) + " s");
     }
     q.max_horizon_s = d.number("max_horizon_s", Range::open_closed(0.0, 0.5));
     d.finish();
@@ -187,19 +187,18 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
   // beyond the pendulum model's range, a swing step larger than the swing
   // allowed: none of them is plausible any more.
   if (c.plausibility.max_speed_mps > 2.0 * crane.v_max_mps + 1e-12) {
-    r.fail("plausibility", "max_speed_mps = " + std::to_string(c.plausibility.max_speed_mps) +
-                               " must be at most 2 x crane.v_max_mps = " +
-                               std::to_string(2.0 * crane.v_max_mps));
+    r.fail("plausibility",
+           "max_speed_mps = " + std::to_string(c.plausibility.max_speed_mps) +
+               " must be at most 2 x crane.v_max_mps = " + std::to_string(2.0 * crane.v_max_mps));
   }
   if (c.plausibility.max_swing_rad > 0.5) {
     r.fail("plausibility", "max_swing_rad = " + std::to_string(c.plausibility.max_swing_rad) +
                                " must be at most 0.5 rad (the swing models' range)");
   }
   if (c.plausibility.max_swing_step_rad > c.plausibility.max_swing_rad) {
-    r.fail("plausibility", "max_swing_step_rad = " +
-                               std::to_string(c.plausibility.max_swing_step_rad) +
-                               " must be at most max_swing_rad = " +
-                               std::to_string(c.plausibility.max_swing_rad));
+    r.fail("plausibility",
+           "max_swing_step_rad = " + std::to_string(c.plausibility.max_swing_step_rad) +
+               " must be at most max_swing_rad = " + std::to_string(c.plausibility.max_swing_rad));
   }
   r.finish();
   return c;
@@ -245,9 +244,10 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     if (r.has("goto_m")) {
       const double target = r.number("goto_m", Range::closed(c.travel.x_min_m, c.travel.x_max_m));
       if (!c.startup_armed) {
-        r.fail("goto_m", "needs startup.armed: true (craned starts latched in FAULT and refuses "
-                         "every motion until an operator's RESET), got goto_m = " +
-                             std::to_string(target) + " without it");
+        r.fail("goto_m",
+               "needs startup.armed: true (craned starts latched in FAULT and refuses "
+               "every motion until an operator's RESET), got goto_m = " +
+                   std::to_string(target) + " without it");
       }
       c.startup_goto_m = target;
     }

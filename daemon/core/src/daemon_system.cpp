@@ -4,10 +4,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "craned/safety/danger_zone.hpp"
-
 #include "craned/drivers/builtin.hpp"
 #include "craned/drivers/sim/lidar.hpp"
+#include "craned/safety/danger_zone.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
 
 namespace craned::daemon {
@@ -68,8 +67,8 @@ DaemonSystem build_system(const DaemonConfig& c) {
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).
   try {
-    s.safety = safety::load_safety_cycle(c.crane, c.controllers, c.normal_kind, c.braking_kind,
-                                           c.safety);
+    s.safety =
+        safety::load_safety_cycle(c.crane, c.controllers, c.normal_kind, c.braking_kind, c.safety);
   } catch (const std::exception& e) {
     const int line = c.safe_distance_file_line;
     throw config::ConfigError(

@@ -5,8 +5,7 @@
 
 namespace craned::daemon {
 
-DelayCompensator::DelayCompensator(const CraneParams& crane,
-                                   const DelayCompensationConfig& config)
+DelayCompensator::DelayCompensator(const CraneParams& crane, const DelayCompensationConfig& config)
     : config_(config),
       continuous_(linearise(crane)),
       delay_ns_(drivers::from_seconds(config.actuation_delay_s)),
@@ -94,8 +93,7 @@ State DelayCompensator::carry(const State& s, TimeNs from, TimeNs to) {
   return out;
 }
 
-State DelayCompensator::align(const State& s, TimeNs drive_stamp, TimeNs swing_stamp,
-                              TimeNs to) {
+State DelayCompensator::align(const State& s, TimeNs drive_stamp, TimeNs swing_stamp, TimeNs to) {
   if (!config_.enabled) return s;
   const State from_drive = carry(s, drive_stamp, to);
   const State from_swing = carry(s, swing_stamp, to);

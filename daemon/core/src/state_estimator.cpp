@@ -55,8 +55,8 @@ void StateEstimator::take_swing(TimeNs now, const drivers::SwingSample& swing) {
     observer_time_ns_ = stamp;
     return;
   }
-  const bool broken = !std::isfinite(observer_.theta_rad()) ||
-                      !std::isfinite(observer_.theta_dot_radps());
+  const bool broken =
+      !std::isfinite(observer_.theta_rad()) || !std::isfinite(observer_.theta_dot_radps());
   if (broken || stamp - observer_time_ns_ > limits_.swing_max_gap_ns) {
     // Never predict across a gap: start again from the fresh sample.
     observer_.reset(theta, 0.0);
@@ -76,9 +76,8 @@ void StateEstimator::take_swing(TimeNs now, const drivers::SwingSample& swing) {
       if (velocity_mode_ && dt_s > 0.0) {
         const TimeNs end = t + drivers::from_seconds(dt_s);
         const double v0 = compensator_.trolley_v_at(t), v1 = compensator_.trolley_v_at(end);
-        input = std::isfinite(v0) && std::isfinite(v1)
-                    ? (v1 - v0) / dt_s
-                    : observer_.input_for(force_n, v_mps_, dt_s);
+        input = std::isfinite(v0) && std::isfinite(v1) ? (v1 - v0) / dt_s
+                                                       : observer_.input_for(force_n, v_mps_, dt_s);
         t = end;
       }
       observer_.predict(dt_s, input);

@@ -15,11 +15,21 @@ std::string text(const char (&s)[N]) {
 }
 
 // One State member of each type.
-Json value(double v) { return json::number(v); }
-Json value(std::uint64_t v) { return v; }
-Json value(std::uint32_t v) { return v; }
-Json value(bool v) { return v; }
-Json value(craned_Mode v) { return mode_name(v); }
+Json value(double v) {
+  return json::number(v);
+}
+Json value(std::uint64_t v) {
+  return v;
+}
+Json value(std::uint32_t v) {
+  return v;
+}
+Json value(bool v) {
+  return v;
+}
+Json value(craned_Mode v) {
+  return mode_name(v);
+}
 
 }  // namespace
 
@@ -40,9 +50,8 @@ const char* event_kind_name(craned_EventKind kind) {
 Json to_json_object(const craned_State& s) {
   Json j;
   j["crane_id"] = text(s.crane_id);
-  records::for_each_dds_field(s, [&](const records::FieldInfo& f, const auto& v) {
-    j[f.name] = value(v);
-  });
+  records::for_each_dds_field(
+      s, [&](const records::FieldInfo& f, const auto& v) { j[f.name] = value(v); });
   return j;
 }
 

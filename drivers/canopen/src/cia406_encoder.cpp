@@ -5,9 +5,9 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/canopen/emcy.hpp"
 #include "craned/drivers/canopen/nmt.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/drivers/parameter_reader.hpp"
 
 namespace craned::drivers::canopen {

@@ -85,8 +85,7 @@ ObstacleDetector::Corridor ObstacleDetector::corridor(double theta_rad, int dire
   return c;
 }
 
-ObstacleDetection ObstacleDetector::detect(const RangeScan& scan, double theta_rad,
-                                             int direction) {
+ObstacleDetection ObstacleDetector::detect(const RangeScan& scan, double theta_rad, int direction) {
   ObstacleDetection out;
   out.stamp_ns = scan.header.stamp_ns;
   out.sequence = scan.header.sequence;

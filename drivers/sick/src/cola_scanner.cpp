@@ -21,9 +21,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "craned/drivers/sick/factory.hpp"
 #include "craned/config/config_reader.hpp"
 #include "craned/drivers/parameter_reader.hpp"
+#include "craned/drivers/sick/factory.hpp"
 
 namespace craned::drivers::sick {
 

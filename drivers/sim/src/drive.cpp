@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "craned/drivers/sim/noise.hpp"
 #include "craned/drivers/parameter_reader.hpp"
+#include "craned/drivers/sim/noise.hpp"
 #include "craned/drivers/stall_timeout.hpp"
 
 namespace craned::drivers::sim {
@@ -25,16 +25,17 @@ void SimDrive::configure(const DriverParameters& parameters) {
   const CraneParams& crane = world_->crane();
   SimDriveConfig c;
   // The drive's mode follows the crane's (crane.drive.mode) unless given.
-  c.velocity_mode = r.choice_or("mode", to_string(crane.drive.mode), {"force", "velocity"}) ==
-                    "velocity";
+  c.velocity_mode =
+      r.choice_or("mode", to_string(crane.drive.mode), {"force", "velocity"}) == "velocity";
   // The inverter's speed loop (velocity mode): crane.drive's commissioning
   // values unless given here (a test's drive that differs from the model).
   const bool speed_keys =
       r.has("speed_lag_s") || r.has("accel_limit_mps2") || r.has("jerk_limit_mps3");
   if (c.velocity_mode || speed_keys) {
     if (!crane.drive.has_speed_loop && !speed_keys) {
-      r.fail("mode", "velocity needs the drive's speed loop: crane.drive.speed_lag_s, "
-                     "accel_limit_mps2 and jerk_limit_mps3 (or the same keys here)");
+      r.fail("mode",
+             "velocity needs the drive's speed loop: crane.drive.speed_lag_s, "
+             "accel_limit_mps2 and jerk_limit_mps3 (or the same keys here)");
     }
     const DriveParams& d = crane.drive;
     if (crane.drive.has_speed_loop) {
@@ -80,7 +81,8 @@ void SimDrive::configure(const DriverParameters& parameters) {
   if (!(c.overspeed_mps > c.velocity_limit_mps))
     r.fail("overspeed_mps", "must be above velocity_limit_mps");
   if (c.feedback_period_s + c.feedback_latency_s > world_->history_s()) {
-    r.fail("feedback_period_s", "plus feedback_latency_s is longer than the simulated world keeps (world.history_s)");
+    r.fail("feedback_period_s",
+           "plus feedback_latency_s is longer than the simulated world keeps (world.history_s)");
   }
   r.finish();
   configure(c);
@@ -92,7 +94,8 @@ void SimDrive::configure(const SimDriveConfig& c) {
       !(c.overspeed_mps > c.velocity_limit_mps) || !(c.feedback_latency_s >= 0.0) ||
       !(c.command_delay_s >= 0.0 && c.command_delay_s <= 0.1) || !(c.speed_lag_s > 0.0) ||
       !(c.accel_limit_mps2 > 0.0) || !(c.jerk_limit_mps3 > 0.0)) {
-    throw std::invalid_argument("SimDrive: feedback period, latency, delay, speed limits or speed loop out of range");
+    throw std::invalid_argument(
+        "SimDrive: feedback period, latency, delay, speed limits or speed loop out of range");
   }
   if (const std::string why = check_stall_timeout(c.command_timeout_s, world_->crane().period_s);
       !why.empty()) {

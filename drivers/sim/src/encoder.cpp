@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "craned/drivers/sim/noise.hpp"
 #include "craned/drivers/parameter_reader.hpp"
+#include "craned/drivers/sim/noise.hpp"
 
 namespace craned::drivers::sim {
 namespace {

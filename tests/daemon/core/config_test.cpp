@@ -1,15 +1,14 @@
 // Every bad-configuration case of the daemon's reader and of build_system():
 // each must be a config::ConfigError whose message names the file, the line,
 // the key path and (where there is one) the offending value.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "craned/controllers/crane_file.hpp"
 #include "craned/daemon/daemon_config.hpp"
@@ -93,8 +92,8 @@ TEST(DaemonConfig, BothShippedConfigsNameTheOneCraneFile) {
   std::ofstream(dir / "craned-hw.yaml") << hw;
 
   const CraneFile crane = load_crane_file(testing::source_path("config/crane.yaml"));
-  for (const fs::path& name : {fs::path(testing::source_path("config/craned.yaml")),
-                               dir / "craned-hw.yaml"}) {
+  for (const fs::path& name :
+       {fs::path(testing::source_path("config/craned.yaml")), dir / "craned-hw.yaml"}) {
     const DaemonConfig c = load_daemon_config(name.string());
     EXPECT_EQ(std::filesystem::weakly_canonical(c.crane_file),
               std::filesystem::weakly_canonical(testing::source_path("config/crane.yaml")))
@@ -374,7 +373,8 @@ TEST(DaemonConfig, DelayCompensationIsCheckedKeyByKey) {
       {"actuation_delay_s", "0.05",
        "loop.delay_compensation.actuation_delay_s: = 0.050000 s must be below loop.period_s"},
       {"max_horizon_s", "0", "loop.delay_compensation.max_horizon_s: must be in (0, 0.5], got 0"},
-      {"enabled", "sometimes", "loop.delay_compensation.enabled: must be true or false, got 'sometimes'"},
+      {"enabled", "sometimes",
+       "loop.delay_compensation.enabled: must be true or false, got 'sometimes'"},
       {"colour", "1", "loop.delay_compensation.colour: unknown key"},
   };
   for (const Case& c : cases) {
@@ -411,8 +411,10 @@ TEST(DaemonConfig, OutOfRangeValues) {
       {"loop", "period_s", "0.02", "loop.period_s: = 0.020000 s must equal crane.period_s"},
       {"estimator", "angle_noise_rad", "0", "estimator.angle_noise_rad: must be in (0, 0.1]"},
       {"startup", "goto_m", "7.5", "startup.goto_m: must be in [-0.5, 3], got 7.5"},
-      {"loop", "controller_fault_cycles", "0", "loop.controller_fault_cycles: must be in [1, 10], got 0"},
-      {"loop", "controller_fault_cycles", "11", "loop.controller_fault_cycles: must be in [1, 10], got 11"},
+      {"loop", "controller_fault_cycles", "0",
+       "loop.controller_fault_cycles: must be in [1, 10], got 0"},
+      {"loop", "controller_fault_cycles", "11",
+       "loop.controller_fault_cycles: must be in [1, 10], got 11"},
       {"loop", "overrun_fault_count", "11", "loop.overrun_fault_count: must be in [1, 10], got 11"},
       {"travel", "x_max_m", "-1", "travel.x_max_m: must be greater than x_min_m"},
       {"dds", "domain_id", "400", "dds.domain_id: must be in [0, 230], got 400"},
@@ -442,7 +444,6 @@ TEST(DaemonConfig, OutOfRangeValues) {
   }
 }
 
-
 // Issue 9, item 5: the values that would switch safety off are refused, each
 // with its field and value.
 TEST(DaemonConfig, CeilingsThatKeepTheMonitorsSafe) {
@@ -460,7 +461,8 @@ TEST(DaemonConfig, CeilingsThatKeepTheMonitorsSafe) {
        "loop.staleness.range_scanner.max_stale_cycles: must be in [1, 10], got 1000"},
       {"loop.plausibility.max_speed_mps", "100",
        "max_speed_mps = 100.000000 must be at most 2 x crane.v_max_mps = 0.600000"},
-      {"loop.plausibility.max_swing_rad", "1.2", "max_swing_rad = 1.200000 must be at most 0.5 rad"},
+      {"loop.plausibility.max_swing_rad", "1.2",
+       "max_swing_rad = 1.200000 must be at most 0.5 rad"},
       {"loop.plausibility.max_swing_step_rad", "0.4",
        "max_swing_step_rad = 0.400000 must be at most max_swing_rad = 0.350000"},
   };
@@ -533,7 +535,8 @@ TEST(DaemonConfig, StartupGotoNeedsArmedAndTheCraneConfigHasNoStartup) {
   // The crane's configuration never arms itself.
   std::ifstream in(testing::source_path("config/craned-hw.yaml"));
   const YAML::Node hw = YAML::Load(in);
-  EXPECT_FALSE(hw["startup"].IsDefined()) << "config/craned-hw.yaml must not have a startup section";
+  EXPECT_FALSE(hw["startup"].IsDefined())
+      << "config/craned-hw.yaml must not have a startup section";
   const DaemonConfig sim = load_daemon_config(testing::source_path("config/craned.yaml"));
   EXPECT_TRUE(sim.startup_armed) << "the simulated demo arms itself";
 }

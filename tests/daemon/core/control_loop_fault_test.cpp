@@ -21,8 +21,8 @@
 namespace craned::daemon {
 namespace {
 
-using ::testing::HasSubstr;
 using safety::Mode;
+using ::testing::HasSubstr;
 using testing::LoopRig;
 
 dds::CommandRecord command(dds::CommandKind kind, std::uint32_t seq, double target = 0.0) {
@@ -134,10 +134,10 @@ TEST(FailSafeLoop, ASilentEncoderEndsInTheDrivesQuickStopNeverAControllerOnAnOld
   EXPECT_LT(std::abs(rig.truth()(kV)), 0.01) << "the drive's own ramp stopped the trolley";
   EXPECT_EQ(rig.loop().mode(), Mode::kFault);
   EXPECT_EQ(rig.loop().counters().drive_quick_stops, 1u) << "once";
-  record_fault_row("swing encoder silent (estimate too old)",
-                   "swing stream stale, then the estimate invalid", "drive quick stop",
-                   "FAULT latched, drive stopped", 
-                   "FailSafeLoop.ASilentEncoderEndsInTheDrivesQuickStopNeverAControllerOnAnOldState");
+  record_fault_row(
+      "swing encoder silent (estimate too old)", "swing stream stale, then the estimate invalid",
+      "drive quick stop", "FAULT latched, drive stopped",
+      "FailSafeLoop.ASilentEncoderEndsInTheDrivesQuickStopNeverAControllerOnAnOldState");
 }
 
 /// Forwards to the real encoder, but reports `theta_rad` once armed (a
@@ -193,8 +193,9 @@ TEST(FailSafeLoop, TheControllerFailingNCyclesInARowIsAFaultWithAQuickStop) {
   }
   EXPECT_LT(slowest, 0.01) << "the drive's own ramp stopped the trolley";
   EXPECT_EQ(rig.loop().mode(), Mode::kFault);
-  record_fault_row("controller failure", "controller_ok false loop.controller_fault_cycles in a row",
-                   "drive quick stop", "FAULT latched, drive stopped",
+  record_fault_row("controller failure",
+                   "controller_ok false loop.controller_fault_cycles in a row", "drive quick stop",
+                   "FAULT latched, drive stopped",
                    "FailSafeLoop.TheControllerFailingNCyclesInARowIsAFaultWithAQuickStop");
 }
 
@@ -352,10 +353,11 @@ TEST(FailSafeLoop, TheDrivesCommandTimeoutCodeIsAFaultOfItsOwnAndOneResetAtRestR
   // the drive, the braking controller damps the swing, a second RESET at
   // rest leaves FAULT.
   expect_reset_rearms_then_clears(rig, 1);
-  record_fault_row("drive command timeout (EMCY 0x8250)", "DriveFeedback.fault_code 0x8250",
-                   "the drive's own quick stop, held; the loop commands nothing",
-                   "FAULT until RESET at rest (re-arms the drive)",
-                   "FailSafeLoop.TheDrivesCommandTimeoutCodeIsAFaultOfItsOwnAndOneResetAtRestReArms");
+  record_fault_row(
+      "drive command timeout (EMCY 0x8250)", "DriveFeedback.fault_code 0x8250",
+      "the drive's own quick stop, held; the loop commands nothing",
+      "FAULT until RESET at rest (re-arms the drive)",
+      "FailSafeLoop.TheDrivesCommandTimeoutCodeIsAFaultOfItsOwnAndOneResetAtRestReArms");
 }
 
 TEST(FailSafeLoop, TheDrivesHeartbeatCodeIsAFaultOfItsOwn) {
@@ -400,8 +402,8 @@ void expect_stall_ends_safe(double t_stall_s, double gap_s) {
   // checked at the cycles and at rest.
   front = std::max(front, step_tracking_front(rig, 200));
   front = std::max(front, payload_front(rig, rig.truth()));
-  const std::string label = "stall " + std::to_string(gap_s) + " s at t = " +
-                            std::to_string(t_stall_s) + " s";
+  const std::string label =
+      "stall " + std::to_string(gap_s) + " s at t = " + std::to_string(t_stall_s) + " s";
   EXPECT_LT(front, kPersonFaceM) << label << ": collision";
   EXPECT_LT(std::abs(rig.truth()(kV)), 0.01) << label;
   for (const CycleRecord& r : rig.records()) {

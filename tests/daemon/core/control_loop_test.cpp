@@ -123,8 +123,7 @@ TEST(ControlLoop, AStaleEncoderTripsAfterMaxStaleCyclesAndBrakes) {
   EXPECT_EQ(rig.records().back().mode, Mode::kFault);
   record_fault_row("swing encoder stale (late or repeated samples)",
                    "loop.staleness.swing_sensor.max_stale_cycles stale samples in a row",
-                   "braking MPC",
-                   "FAULT until RESET at rest",
+                   "braking MPC", "FAULT until RESET at rest",
                    "ControlLoop.AStaleEncoderTripsAfterMaxStaleCyclesAndBrakes");
 }
 
@@ -253,8 +252,9 @@ TEST(ControlLoop, AnImplausibleSwingAngleFaultsAtOnce) {
   // The implausible value was not used by the estimate.
   EXPECT_LT(std::abs(rig.records().back().theta_rad), 0.05);
   record_fault_row("swing angle implausible (|theta| > max_swing_rad)",
-                   "loop.plausibility.max_swing_rad, at once", "the sample is not used; braking MPC",
-                   "FAULT until RESET at rest", "ControlLoop.AnImplausibleSwingAngleFaultsAtOnce");
+                   "loop.plausibility.max_swing_rad, at once",
+                   "the sample is not used; braking MPC", "FAULT until RESET at rest",
+                   "ControlLoop.AnImplausibleSwingAngleFaultsAtOnce");
 }
 
 TEST(ControlLoop, AJumpOfTheSwingAngleIsImplausible) {

@@ -119,11 +119,11 @@ TEST(CranedCli, SimulatedTimeRunWritesTheSummaryAndTheLog) {
                         summary + " --log " + csv);
   ASSERT_EQ(o.exit_code, 0) << o.output;
   const std::string json = read_file(summary);
-  for (const char* key : {"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m",
-                          "min_clearance_m", "collision", "max_swing_rad", "max_swing_braking_rad",
-                          "stop_time_s", "cycles", "overruns", "latency_us_p50", "latency_us_p99",
-                          "latency_us_max", "exec_us_p50", "exec_us_p99", "exec_us_max",
-                          "final_mode", "faults_by_cause"}) {
+  for (const char* key :
+       {"brake_time_s", "brake_velocity_mps", "zone_length_m", "stop_position_m", "min_clearance_m",
+        "collision", "max_swing_rad", "max_swing_braking_rad", "stop_time_s", "cycles", "overruns",
+        "latency_us_p50", "latency_us_p99", "latency_us_max", "exec_us_p50", "exec_us_p99",
+        "exec_us_max", "final_mode", "faults_by_cause"}) {
     EXPECT_THAT(json, HasSubstr(std::string("\"") + key + "\": ")) << key;
   }
   // The demo arms itself, holds in front of the person, and the shutdown's

@@ -1,11 +1,12 @@
 // DelayCompensator: carrying a sampled state over the time to the force's
 // acting instant, with the forces that really act in between.
+#include "craned/daemon/delay_compensator.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
-#include "craned/daemon/delay_compensator.hpp"
 #include "craned/model/plant.hpp"
 
 namespace craned::daemon {
@@ -40,8 +41,7 @@ TEST(DelayCompensator, ForcesActOneDelayAfterTheirCommand) {
   EXPECT_EQ(dc.force_at(10'000 * kMs), -2.0);
 
   std::vector<std::pair<double, double>> pieces;
-  dc.for_each_piece(90 * kMs, 160 * kMs,
-                    [&](double dt, double f) { pieces.emplace_back(dt, f); });
+  dc.for_each_piece(90 * kMs, 160 * kMs, [&](double dt, double f) { pieces.emplace_back(dt, f); });
   ASSERT_EQ(pieces.size(), 3u);
   EXPECT_NEAR(pieces[0].first, 0.014, 1e-12);
   EXPECT_EQ(pieces[0].second, 0.0);
@@ -68,7 +68,8 @@ TEST(DelayCompensator, TheCarryFollowsTheNonlinearPlantThroughAForceChange) {
   dc.record(10 * kMs, -9.0);  // acts from 13 ms
   const State s0 = make_state(0.2, 0.28, 0.018, -0.02);
   State truth = s0;
-  for (int ms = 0; ms < 30; ++ms) truth = plant.step(truth, ms < 3 ? 0.0 : ms < 13 ? 8.0 : -9.0, 1e-3);
+  for (int ms = 0; ms < 30; ++ms)
+    truth = plant.step(truth, ms < 3 ? 0.0 : ms < 13 ? 8.0 : -9.0, 1e-3);
   const State carried = dc.carry(s0, 0, 30 * kMs);
   EXPECT_NEAR(carried(kX), truth(kX), 2e-6);
   EXPECT_NEAR(carried(kV), truth(kV), 2e-5);

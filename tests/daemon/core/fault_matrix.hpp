@@ -27,18 +27,18 @@ inline void record_fault_row(const std::string& fault, const std::string& detect
 #endif
   if (dir_name == nullptr) return;
   {
-  namespace fs = std::filesystem;
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the fault: one file per row
-  for (const char c : fault) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-  const fs::path dir = dir_name;
-  fs::create_directories(dir);
-  const fs::path file = dir / (std::to_string(h) + ".tsv");
-  if (::testing::Test::HasFailure()) {
-    fs::remove(file);  // a failed test shows nothing
-    return;
-  }
-  std::ofstream(file) << fault << '\t' << detection << '\t' << reaction << '\t' << final_state
-                      << '\t' << test << '\n';
+    namespace fs = std::filesystem;
+    std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the fault: one file per row
+    for (const char c : fault) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+    const fs::path dir = dir_name;
+    fs::create_directories(dir);
+    const fs::path file = dir / (std::to_string(h) + ".tsv");
+    if (::testing::Test::HasFailure()) {
+      fs::remove(file);  // a failed test shows nothing
+      return;
+    }
+    std::ofstream(file) << fault << '\t' << detection << '\t' << reaction << '\t' << final_state
+                        << '\t' << test << '\n';
   }
 }
 

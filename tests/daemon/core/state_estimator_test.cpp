@@ -88,8 +88,8 @@ TEST(StateEstimator, IsInvalidUntilBothStreamsDelivered) {
   EXPECT_FALSE(rig.est.valid());
   rig.est.update(0, swing_sample(0, 0.01, 1), true, drive_sample(0, 0, 0, 1), false);
   EXPECT_FALSE(rig.est.valid()) << "no drive sample yet";
-  rig.est.update(kPeriod, swing_sample(kPeriod, 0.01, 2), true,
-                 drive_sample(kPeriod, 0, 0, 2), true);
+  rig.est.update(kPeriod, swing_sample(kPeriod, 0.01, 2), true, drive_sample(kPeriod, 0, 0, 2),
+                 true);
   EXPECT_TRUE(rig.est.valid());
 }
 

@@ -13,13 +13,13 @@
 #include <sstream>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/factory.hpp"
 #include "craned/daemon/daemon_config.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/safety/learned_model.hpp"
-#include "craned/safety/safety_cycle.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
 #include "craned/safety/offline/model_fitting.hpp"
+#include "craned/safety/safety_cycle.hpp"
 
 namespace craned::daemon::testing {
 

@@ -58,7 +58,8 @@ std::vector<Member> idl_state_members() {
   std::istringstream body(idl.substr(begin, end - begin));
   std::vector<Member> out;
   std::string line;
-  const std::regex member(R"(^\s*(@key\s+)?([A-Za-z_][A-Za-z0-9_<>]*)\s+([A-Za-z_][A-Za-z0-9_]*)\s*;)");
+  const std::regex member(
+      R"(^\s*(@key\s+)?([A-Za-z_][A-Za-z0-9_<>]*)\s+([A-Za-z_][A-Za-z0-9_]*)\s*;)");
   while (std::getline(body, line)) {
     std::smatch m;
     if (std::regex_search(line, m, member)) out.push_back({m[2], m[3]});
@@ -91,11 +92,12 @@ TEST(StateFields, EveryFieldHasAnSiNameAUnitWhereItNeedsOneAndADescription) {
       EXPECT_FALSE(std::string(f.unit).empty()) << name << ": a quantity needs its unit";
       // The unit is the name's suffix.
       static const std::vector<std::pair<std::string, std::string>> suffix = {
-          {"_m", "m"},     {"_mps", "m/s"}, {"_rad", "rad"}, {"_radps", "rad/s"},
-          {"_n", "N"},     {"_s", "s"},     {"_us", "us"},   {"_ms", "ms"}};
+          {"_m", "m"}, {"_mps", "m/s"}, {"_rad", "rad"}, {"_radps", "rad/s"},
+          {"_n", "N"}, {"_s", "s"},     {"_us", "us"},   {"_ms", "ms"}};
       bool matched = false;
       for (const auto& [end, unit] : suffix) {
-        if (name.size() > end.size() && name.compare(name.size() - end.size(), end.size(), end) == 0) {
+        if (name.size() > end.size() &&
+            name.compare(name.size() - end.size(), end.size(), end) == 0) {
           EXPECT_EQ(std::string(f.unit), unit) << name;
           matched = true;
         }

@@ -13,8 +13,12 @@ namespace craned::drivers {
 using TimeNs = std::int64_t;
 
 inline constexpr TimeNs kNsPerSecond = 1'000'000'000;
-inline constexpr double to_seconds(TimeNs t) { return static_cast<double>(t) * 1e-9; }
-inline constexpr TimeNs from_seconds(double s) { return static_cast<TimeNs>(s * 1e9); }
+inline constexpr double to_seconds(TimeNs t) {
+  return static_cast<double>(t) * 1e-9;
+}
+inline constexpr TimeNs from_seconds(double s) {
+  return static_cast<TimeNs>(s * 1e9);
+}
 
 struct SampleHeader {
   TimeNs stamp_ns = 0;         ///< when the quantity was measured (not when it was read)
@@ -33,11 +37,11 @@ struct SwingSample {
 struct RangeScan {
   static constexpr int kMaxBeams = 1441;  ///< 0.25 deg over 360 deg
   SampleHeader header;
-  int count = 0;                ///< beams used in range_m
+  int count = 0;  ///< beams used in range_m
   float angle_start_rad = 0.0f;
   float angle_step_rad = 0.0f;
-  float range_min_m = 0.0f;     ///< closer returns are not trusted
-  float range_max_m = 0.0f;     ///< beyond this the scanner sees nothing
+  float range_min_m = 0.0f;  ///< closer returns are not trusted
+  float range_max_m = 0.0f;  ///< beyond this the scanner sees nothing
   /// Range per beam, m. 0, negative or NaN: no echo (invalid, never "clear").
   std::array<float, kMaxBeams> range_m{};
 };
@@ -57,9 +61,9 @@ struct DriveFeedback {
   SampleHeader header;
   double position_m = 0.0;
   double velocity_mps = 0.0;
-  double force_n = 0.0;         ///< actual force if the drive reports it, else the last command
+  double force_n = 0.0;  ///< actual force if the drive reports it, else the last command
   DriveState state = DriveState::kDisabled;
-  std::uint32_t fault_code = 0; ///< driver-specific (e.g. CiA 301 EMCY code), 0 = none
+  std::uint32_t fault_code = 0;  ///< driver-specific (e.g. CiA 301 EMCY code), 0 = none
 };
 
 }  // namespace craned::drivers

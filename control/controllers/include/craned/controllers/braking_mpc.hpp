@@ -153,13 +153,13 @@ class BrakingMpc final : public Controller {
   int horizon_ = 0;
   int moves_ = 0;
   int is_ = 0, ir_ = 0, iv_ = -1;  ///< columns: swing slack, reach, speed slack
-  int ramp_row_ = 0;  ///< first row of the ramp rows
+  int ramp_row_ = 0;               ///< first row of the ramp rows
   Eigen::MatrixXd Pv_, Ptheta_, Pthetadot_, Ppayload_;  ///< N x 4 free response rows
   Eigen::MatrixXd Psi_v_;                               ///< N x nu: v_k's response to the moves
-  Eigen::MatrixXd state_gradient_;  ///< nu x 4: energy cost gradient per state
+  Eigen::MatrixXd state_gradient_;                      ///< nu x 4: energy cost gradient per state
   Eigen::VectorXd g_, lower_, upper_, a_lower_, a_upper_;
   Eigen::VectorXd pv_, ptheta_, pthetadot_, ppayload_;  ///< free responses at the state
-  Eigen::VectorXd previous_;                                 ///< last solution (fallback)
+  Eigen::VectorXd previous_;                            ///< last solution (fallback)
   std::unique_ptr<qp::QpSolver> solver_;
   double direction_ = 1.0;
   double speed_cap_ = 0.0;   ///< max(v_max, |v| at the braking decision), m/s

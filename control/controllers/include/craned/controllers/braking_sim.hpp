@@ -30,8 +30,8 @@ struct BrakingSimOptions {
 struct BrakingSample {
   double t_s = 0.0;
   State state = State::Zero();  ///< at t_s, x relative to the braking point
-  double command = 0.0;  ///< held over [t_s, t_s + T): N or m/s (Controller::command_kind())
-  double force_n = 0.0;  ///< the force on the trolley in the first tick after t_s
+  double command = 0.0;         ///< held over [t_s, t_s + T): N or m/s (Controller::command_kind())
+  double force_n = 0.0;         ///< the force on the trolley in the first tick after t_s
 };
 
 /// Distances are measured in the braking direction (the sign of v0; +x when
@@ -50,9 +50,9 @@ struct BrakingResult {
   /// With a monitored ramp (Controller::speed_ramp()): the largest |v| - ramp
   /// limit over the run (<= 0: never above the ramp); 0 without one.
   double ramp_excess_mps = 0.0;
-  SpeedRamp ramp;                   ///< the controller's ramp after start()
-  int failed_steps = 0;             ///< steps whose StepInfo::ok was false
-  double solve_us_p50 = 0.0;        ///< step() time percentiles (0 without a clock)
+  SpeedRamp ramp;             ///< the controller's ramp after start()
+  int failed_steps = 0;       ///< steps whose StepInfo::ok was false
+  double solve_us_p50 = 0.0;  ///< step() time percentiles (0 without a clock)
   double solve_us_p99 = 0.0;
   double solve_us_max = 0.0;
   std::vector<BrakingSample> trajectory;  ///< when record_trajectory

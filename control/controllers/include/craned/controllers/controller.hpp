@@ -28,14 +28,16 @@ inline CommandKind command_kind_for(const CraneParams& crane) {
 inline const char* to_string(CommandKind k) {
   return k == CommandKind::kVelocity ? "velocity" : "force";
 }
-inline const char* unit(CommandKind k) { return k == CommandKind::kVelocity ? "m/s" : "N"; }
+inline const char* unit(CommandKind k) {
+  return k == CommandKind::kVelocity ? "m/s" : "N";
+}
 
 /// What the last step did, for monitoring and tests.
 struct StepInfo {
-  bool ok = true;           ///< false: the optimiser failed and a fallback force was used
-  int qp_iterations = 0;    ///< 0 for controllers without an optimiser
-  int qp_status = 0;        ///< craned::qp::QpStatus as an integer (0 = solved)
-  bool at_rest = false;     ///< the manoeuvre is complete (stopped / arrived)
+  bool ok = true;         ///< false: the optimiser failed and a fallback force was used
+  int qp_iterations = 0;  ///< 0 for controllers without an optimiser
+  int qp_status = 0;      ///< craned::qp::QpStatus as an integer (0 = solved)
+  bool at_rest = false;   ///< the manoeuvre is complete (stopped / arrived)
 };
 
 /// The speed a braking keeps below, as a function of the time since its
@@ -56,8 +58,7 @@ struct SpeedRamp {
     if (!valid) return 1e300;
     if (t_s <= hold_s) return hold_speed_mps;
     if (t_s >= stop_s) return standstill_mps;
-    return standstill_mps +
-           (hold_speed_mps - standstill_mps) * (stop_s - t_s) / (stop_s - hold_s);
+    return standstill_mps + (hold_speed_mps - standstill_mps) * (stop_s - t_s) / (stop_s - hold_s);
   }
 };
 

@@ -93,8 +93,8 @@ struct FastPositioningConfig {
   /// quasi-static stopping time v_max / min(F_max / (M + m), g theta_max),
   /// so it follows the crane (a longer rope, a weaker drive: a longer horizon).
   double horizon_swing_periods = 1.5;
-  int control_moves = 24;  ///< free moves over the horizon (input blocking)
-  int fine_moves = 12;     ///< the first fine_moves moves last one period each
+  int control_moves = 24;                 ///< free moves over the horizon (input blocking)
+  int fine_moves = 12;                    ///< the first fine_moves moves last one period each
   double swing_margin_rad = 0.0003;       ///< sampled swing bound is theta_max - margin
   double swing_penalty_per_rad = 1.0e7;   ///< exact penalty on the swing slack
   double position_penalty_per_m = 1.0e6;  ///< exact penalty on overshoot / travel slack
@@ -103,10 +103,10 @@ struct FastPositioningConfig {
   /// it weighs the same against the progress term on every crane; much
   /// smaller makes the QP LP-like and the active set cycles at cruise).
   double input_weight_per_fmax2 = 1.0;
-  double arrive_tolerance_m = 0.002;      ///< at rest: within this of the target ...
-  double rest_velocity_mps = 0.001;       ///< ... |v| below this ...
-  double rest_swing_rad = 0.001;          ///< ... and swing amplitude below this
-  double hold_time_s = 1.0;  ///< at rest: position/velocity hold time constant
+  double arrive_tolerance_m = 0.002;  ///< at rest: within this of the target ...
+  double rest_velocity_mps = 0.001;   ///< ... |v| below this ...
+  double rest_swing_rad = 0.001;      ///< ... and swing amplitude below this
+  double hold_time_s = 1.0;           ///< at rest: position/velocity hold time constant
 };
 
 struct ControllersConfig {

@@ -14,9 +14,9 @@
 #include <memory>
 #include <string>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/controllers/controller.hpp"
 #include "craned/controllers/controllers_config.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned {

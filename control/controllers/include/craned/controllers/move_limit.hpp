@@ -41,12 +41,13 @@ struct MoveLimitOptions {
 };
 
 struct MoveLimit {
-  bool ok = false;               ///< a verified plan was found
-  int periods = 0;               ///< N*: the fewest periods that reach D and rest there
-  double min_time_s = 0.0;       ///< N* T
-  double max_violation = 0.0;    ///< largest bound or rest-row violation of the plan (SI units)
-  int lp_solves = 0;             ///< LPs solved by the search
-  std::vector<double> forces_n;  ///< the plan: one input per period (N* entries; velocity mode: setpoints, m/s)
+  bool ok = false;             ///< a verified plan was found
+  int periods = 0;             ///< N*: the fewest periods that reach D and rest there
+  double min_time_s = 0.0;     ///< N* T
+  double max_violation = 0.0;  ///< largest bound or rest-row violation of the plan (SI units)
+  int lp_solves = 0;           ///< LPs solved by the search
+  std::vector<double>
+      forces_n;  ///< the plan: one input per period (N* entries; velocity mode: setpoints, m/s)
 };
 
 /// The largest and smallest distance reachable in `periods` periods from

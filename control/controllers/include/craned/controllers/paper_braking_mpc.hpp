@@ -60,7 +60,7 @@ class PaperBrakingMpc final : public Controller {
   CraneParams crane_;
   PaperBrakingMpcConfig config_;
   CommandKind kind_ = CommandKind::kForce;
-  double speed_cap_ = 0.0;  ///< velocity mode: max(v_max, |v| at start())
+  double speed_cap_ = 0.0;   ///< velocity mode: max(v_max, |v| at start())
   Eigen::MatrixXd P_;        ///< 4 Np x 4 free response
   Eigen::MatrixXd G_;        ///< Nc x 4 Np: g = G (R - P s0)
   Eigen::VectorXd weights_;  ///< 4 Np diagonal of Q

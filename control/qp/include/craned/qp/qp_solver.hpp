@@ -78,7 +78,8 @@ class QpSolver {
   /// per bound / row, +1 at the upper limit (and at an equality), -1 at the
   /// lower limit, 0 inactive. Sizes n and m, else nothing is written and false
   /// is returned. Real-time safe.
-  bool active_set(Eigen::Ref<Eigen::VectorXi> bound_sides, Eigen::Ref<Eigen::VectorXi> row_sides) const;
+  bool active_set(Eigen::Ref<Eigen::VectorXi> bound_sides,
+                  Eigen::Ref<Eigen::VectorXi> row_sides) const;
   /// Replaces the warm start of the next solve by the given sides (encoding as
   /// in active_set()), e.g. the last active set shifted one step along an MPC
   /// horizon. Constraints linearly dependent on earlier ones (bounds first,
@@ -133,11 +134,11 @@ class QpSolver {
 
   // Fixed by setup().
   using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  RowMajorMatrix c_;         ///< (n+m) x n: C = [I; A]
-  Eigen::MatrixXd h_;        ///< n x n: H
-  Eigen::MatrixXd factor_;   ///< n x n: Cholesky factor storage of H
-  Eigen::MatrixXd h_inv_c_;  ///< n x (n+m): H^{-1} C'
-  Eigen::MatrixXd gram_;     ///< (n+m) x (n+m): G = C H^{-1} C'
+  RowMajorMatrix c_;              ///< (n+m) x n: C = [I; A]
+  Eigen::MatrixXd h_;             ///< n x n: H
+  Eigen::MatrixXd factor_;        ///< n x n: Cholesky factor storage of H
+  Eigen::MatrixXd h_inv_c_;       ///< n x (n+m): H^{-1} C'
+  Eigen::MatrixXd gram_;          ///< (n+m) x (n+m): G = C H^{-1} C'
   Eigen::VectorXd inverse_norm_;  ///< n+m: 1 / sqrt(G_ii), to rank violations
 
   // Per solve.
@@ -148,17 +149,17 @@ class QpSolver {
 
   // The active set W, in the order of the factorisation (kept between solves).
   detail::GramLdl ldl_;
-  Eigen::VectorXi active_;            ///< constraint index of each active position
-  Eigen::VectorXi active_side_;       ///< -1 lower, +1 upper, 0 equality
-  Eigen::VectorXd active_mask_;       ///< n+m: -inf where active, else 0 (masks the scan)
-  Eigen::MatrixXd active_gram_;       ///< (n+m) x n: G(:, W) in active order
-  Eigen::VectorXd score_;             ///< n+m: violation scan buffer
-  Eigen::VectorXd lambda_;            ///< multiplier of each active position
-  Eigen::VectorXd lambda_target_;     ///< G_WW^{-1}(C_W x_free - b_W)
-  Eigen::VectorXd cross_;             ///< G(W, j) of a candidate row j
-  Eigen::VectorXd coefficients_;      ///< G_WW^{-1} G(W, j) of a dependent row j
-  Eigen::VectorXd residual_;          ///< n: stationarity residual (refinement)
-  Eigen::VectorXd correction_;        ///< n: H^{-1} residual_ (refinement)
+  Eigen::VectorXi active_;         ///< constraint index of each active position
+  Eigen::VectorXi active_side_;    ///< -1 lower, +1 upper, 0 equality
+  Eigen::VectorXd active_mask_;    ///< n+m: -inf where active, else 0 (masks the scan)
+  Eigen::MatrixXd active_gram_;    ///< (n+m) x n: G(:, W) in active order
+  Eigen::VectorXd score_;          ///< n+m: violation scan buffer
+  Eigen::VectorXd lambda_;         ///< multiplier of each active position
+  Eigen::VectorXd lambda_target_;  ///< G_WW^{-1}(C_W x_free - b_W)
+  Eigen::VectorXd cross_;          ///< G(W, j) of a candidate row j
+  Eigen::VectorXd coefficients_;   ///< G_WW^{-1} G(W, j) of a dependent row j
+  Eigen::VectorXd residual_;       ///< n: stationarity residual (refinement)
+  Eigen::VectorXd correction_;     ///< n: H^{-1} residual_ (refinement)
 };
 
 }  // namespace craned::qp

@@ -18,19 +18,19 @@ namespace craned::safety {
 
 /// Who the model was learned for.
 struct ModelFingerprints {
-  std::string crane;           ///< craned::fingerprint(CraneParams)
-  std::string normal_kind;     ///< "mpc" | "ua": accelerated the crane before braking
-  std::string normal;          ///< craned::fingerprint(normal_kind, ControllersConfig)
-  std::string braking_kind;    ///< "optimal" | "paper" | "ua"
-  std::string braking;         ///< craned::fingerprint(braking_kind, ControllersConfig)
+  std::string crane;         ///< craned::fingerprint(CraneParams)
+  std::string normal_kind;   ///< "mpc" | "ua": accelerated the crane before braking
+  std::string normal;        ///< craned::fingerprint(normal_kind, ControllersConfig)
+  std::string braking_kind;  ///< "optimal" | "paper" | "ua"
+  std::string braking;       ///< craned::fingerprint(braking_kind, ControllersConfig)
 };
 
 struct LearnedModel {
   ModelFingerprints fingerprints;
-  double rope_length_m = 0.0;   ///< copied from the crane, for the state grid
+  double rope_length_m = 0.0;  ///< copied from the crane, for the state grid
   double gravity_mps2 = 0.0;
   double v_max_mps = 0.0;
-  double dv_mps = 0.0;          ///< sample spacing used by crane-learn
+  double dv_mps = 0.0;  ///< sample spacing used by crane-learn
   SafeDistanceModel velocity;
   std::optional<StatePredictor> state;
 };

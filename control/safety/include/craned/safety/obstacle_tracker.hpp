@@ -28,28 +28,28 @@
 namespace craned::safety {
 
 struct TrackerSettings {
-  double alpha = 0.5;            ///< position gain, (0, 1]
-  double beta = 0.1;             ///< velocity gain, (0, 2)
-  double gate_m = 0.3;           ///< innovation gate
-  int reacquire_count = 2;       ///< consecutive agreeing outliers that restart the track
-  double coast_time_s = 0.25;    ///< keep a track this long without measurements
-  double max_speed_mps = 2.0;    ///< |obstacle velocity| limit (ISO 13855 walking: 1.6)
+  double alpha = 0.5;          ///< position gain, (0, 1]
+  double beta = 0.1;           ///< velocity gain, (0, 2)
+  double gate_m = 0.3;         ///< innovation gate
+  int reacquire_count = 2;     ///< consecutive agreeing outliers that restart the track
+  double coast_time_s = 0.25;  ///< keep a track this long without measurements
+  double max_speed_mps = 2.0;  ///< |obstacle velocity| limit (ISO 13855 walking: 1.6)
 };
 
 struct ObstacleMeasurement {
-  bool present = false;     ///< an obstacle is in the corridor ahead
-  double distance_m = 0.0;  ///< from the trolley position x to its nearest point
-  double stamp_s = 0.0;     ///< when it was measured (same clock as the cycle)
-  double trolley_x_m = 0.0; ///< the trolley's x at stamp_s
+  bool present = false;      ///< an obstacle is in the corridor ahead
+  double distance_m = 0.0;   ///< from the trolley position x to its nearest point
+  double stamp_s = 0.0;      ///< when it was measured (same clock as the cycle)
+  double trolley_x_m = 0.0;  ///< the trolley's x at stamp_s
 };
 
 struct ObstacleEstimate {
   bool present = false;
-  double position_m = 0.0;   ///< world frame, at t_s
-  double distance_m = 0.0;   ///< position_m - trolley x at t_s
-  double velocity_mps = 0.0; ///< world frame, +x away from the crane
-  bool gated = false;        ///< this cycle's measurement was rejected
-  bool restarted = false;    ///< the track (re)started this cycle
+  double position_m = 0.0;    ///< world frame, at t_s
+  double distance_m = 0.0;    ///< position_m - trolley x at t_s
+  double velocity_mps = 0.0;  ///< world frame, +x away from the crane
+  bool gated = false;         ///< this cycle's measurement was rejected
+  bool restarted = false;     ///< the track (re)started this cycle
 };
 
 class ObstacleTracker {
@@ -66,15 +66,15 @@ class ObstacleTracker {
 
   TrackerSettings s_;
   bool tracking_ = false;
-  double position_ = 0.0;     // world position at stamp_
+  double position_ = 0.0;  // world position at stamp_
   double velocity_ = 0.0;
-  double stamp_ = 0.0;        // time of the last accepted measurement
+  double stamp_ = 0.0;  // time of the last accepted measurement
   bool have_last_stamp_ = false;
-  double last_stamp_ = 0.0;   // the last stamp seen (accepted or not)
+  double last_stamp_ = 0.0;  // the last stamp seen (accepted or not)
   int outliers_ = 0;
   double outlier_z_ = 0.0;
   double outlier_stamp_ = 0.0;
-  int samples_ = 0;           // accepted measurements in this track
+  int samples_ = 0;  // accepted measurements in this track
 };
 
 }  // namespace craned::safety

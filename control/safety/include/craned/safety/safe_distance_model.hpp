@@ -24,11 +24,11 @@ namespace craned::safety {
 
 /// One braking run of the offline learning (a row of the paper's Table 1).
 struct VelocitySample {
-  double v_mps = 0.0;                ///< trolley speed at the braking decision
-  double trolley_distance_m = 0.0;   ///< trolley travel from decision to rest
-  double payload_reach_m = 0.0;      ///< max(x + l sin theta) - its value at the decision
-  double stop_time_s = 0.0;          ///< decision to rest
-  double max_swing_rad = 0.0;        ///< largest |theta| while braking
+  double v_mps = 0.0;               ///< trolley speed at the braking decision
+  double trolley_distance_m = 0.0;  ///< trolley travel from decision to rest
+  double payload_reach_m = 0.0;     ///< max(x + l sin theta) - its value at the decision
+  double stop_time_s = 0.0;         ///< decision to rest
+  double max_swing_rad = 0.0;       ///< largest |theta| while braking
 };
 
 struct PolynomialSpec {

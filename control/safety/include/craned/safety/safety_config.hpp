@@ -28,8 +28,8 @@
 #include <string>
 
 #include "craned/config/config_reader.hpp"
-#include "craned/safety/rest_criterion.hpp"
 #include "craned/safety/obstacle_tracker.hpp"
+#include "craned/safety/rest_criterion.hpp"
 #include "craned/safety/supervisor.hpp"
 
 namespace craned::safety {
@@ -39,7 +39,7 @@ const char* to_string(PredictorKind k);
 
 struct SafeDistanceSettings {
   PredictorKind model = PredictorKind::kState;
-  std::string file;               ///< resolved path of the learned model
+  std::string file;  ///< resolved path of the learned model
   double payload_width_m = 0.1;
   double payload_height_m = 0.1;
   double expansion_k = 0.8;

@@ -31,11 +31,11 @@
 namespace craned::safety {
 
 struct CycleInput {
-  double t_s = 0.0;                ///< cycle time (the caller's clock)
-  State state = State::Zero();     ///< measured [x, v, theta, theta_dot]
-  ObstacleMeasurement obstacle;    ///< nearest obstacle in the payload's corridor
-  Commands commands;               ///< one-shot commands of this cycle
-  bool fault = false;              ///< a fault input (drive, sensor staleness, ...), level
+  double t_s = 0.0;              ///< cycle time (the caller's clock)
+  State state = State::Zero();   ///< measured [x, v, theta, theta_dot]
+  ObstacleMeasurement obstacle;  ///< nearest obstacle in the payload's corridor
+  Commands commands;             ///< one-shot commands of this cycle
+  bool fault = false;            ///< a fault input (drive, sensor staleness, ...), level
 };
 
 struct CycleOutput {
@@ -47,25 +47,26 @@ struct CycleOutput {
   Mode mode = Mode::kIdle;
   Actuation actuation = Actuation::kNone;
   BrakeReason reason = BrakeReason::kNone;
-  bool braking_started = false;    ///< the braking decision was taken this cycle
+  bool braking_started = false;  ///< the braking decision was taken this cycle
 
-  double x_d_m = 0.0;              ///< predicted braking reach used in the zone
+  double x_d_m = 0.0;                  ///< predicted braking reach used in the zone
   double predicted_stop_time_s = 0.0;  ///< state model: time to rest; velocity model: 0
-  double predicted_reach_m = 0.0;  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
-  bool in_envelope = true;         ///< state model: the state is inside its learned envelope
-  double zone_length_m = 0.0;      ///< L (from the trolley position x)
+  double predicted_reach_m =
+      0.0;                     ///< x + l sin(theta) + x_d: furthest payload centre if braking now
+  bool in_envelope = true;     ///< state model: the state is inside its learned envelope
+  double zone_length_m = 0.0;  ///< L (from the trolley position x)
 
-  bool obstacle_present = false;   ///< a tracked obstacle
-  double obstacle_distance_m = 0.0;   ///< filtered d, from x to its nearest point
-  double obstacle_velocity_mps = 0.0; ///< filtered, world frame
-  bool obstacle_gated = false;     ///< this cycle's measurement was rejected as a jump
-  double v_rel_mps = 0.0;          ///< trolley velocity - obstacle velocity
+  bool obstacle_present = false;       ///< a tracked obstacle
+  double obstacle_distance_m = 0.0;    ///< filtered d, from x to its nearest point
+  double obstacle_velocity_mps = 0.0;  ///< filtered, world frame
+  bool obstacle_gated = false;         ///< this cycle's measurement was rejected as a jump
+  double v_rel_mps = 0.0;              ///< trolley velocity - obstacle velocity
 
   bool has_target = false;
   double target_m = 0.0;
-  bool controller_ok = true;       ///< the active controller's StepInfo::ok
-  int qp_iterations = 0;           ///< of the active controller's step
-  EventList events;                ///< this cycle's supervisor events
+  bool controller_ok = true;  ///< the active controller's StepInfo::ok
+  int qp_iterations = 0;      ///< of the active controller's step
+  EventList events;           ///< this cycle's supervisor events
 };
 
 class SafetyCycle {
@@ -109,8 +110,8 @@ class SafetyCycle {
   Supervisor supervisor_;
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold
-  bool arrived_ = false;                        // the nominal controller's at_rest, last step
-  bool braking_start_pending_ = false;          // started latched: start braking at the first step
+  bool arrived_ = false;                         // the nominal controller's at_rest, last step
+  bool braking_start_pending_ = false;           // started latched: start braking at the first step
 };
 
 }  // namespace craned::safety

@@ -30,14 +30,14 @@
 namespace craned::safety {
 
 struct StateGridSpec {
-  int v_nodes = 49;          ///< over [-v_max, v_max]
-  int amplitude_nodes = 6;   ///< over [0, amplitude_max_rad]
-  int phase_nodes = 16;      ///< over [0, 2 pi)
+  int v_nodes = 49;         ///< over [-v_max, v_max]
+  int amplitude_nodes = 6;  ///< over [0, amplitude_max_rad]
+  int phase_nodes = 16;     ///< over [0, 2 pi)
   double amplitude_max_rad = 0.015;
   int calibration_states = 500;
   std::uint64_t calibration_seed = 7;
-  double margin_extra_m = 0.002;       ///< added to the calibrated reach margin
-  double stop_time_extra_s = 0.1;      ///< added to the calibrated stop-time margin
+  double margin_extra_m = 0.002;   ///< added to the calibrated reach margin
+  double stop_time_extra_s = 0.1;  ///< added to the calibrated stop-time margin
 };
 
 struct StatePrediction {

@@ -21,8 +21,8 @@
 //   any     --estop command---------------------------------------> ESTOP  (brakes, latched)
 //   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
 //   FAULT   --reset, at rest and the fault input cleared------------> IDLE
-//   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input is set)
-//   (start) --start_latched(): FAULT before the first step, so that a
+//   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input
+//   is set) (start) --start_latched(): FAULT before the first step, so that a
 //             daemon comes up (and restarts) with no motion until a RESET
 // A command that does not apply in the current mode is rejected with an
 // event that says why (Refusal, and for RESUME how long the corridor has
@@ -45,7 +45,7 @@ enum class Command : std::uint8_t { kNone, kGoto, kStop, kResume, kEstop, kReset
 const char* to_string(Command c);
 
 enum class EventType : std::uint8_t {
-  kModeChange,      ///< from -> to
+  kModeChange,       ///< from -> to
   kBrakeDecision,    ///< value: obstacle distance d (m), value2: zone length L (m)
   kUnavoidable,      ///< value: predicted impact speed (m/s), value2: d (m)
   kArrived,          ///< the nominal controller reached its target
@@ -57,11 +57,11 @@ const char* to_string(EventType e);
 
 /// Why a command was rejected (EventType::kCommandRejected).
 enum class Refusal : std::uint8_t {
-  kNotInMode,      ///< the command does not apply in this mode
-  kTripped,        ///< an ESTOP or a fault took over in this very cycle
-  kLatched,        ///< FAULT / ESTOP: only RESET applies
-  kNotAtRest,      ///< RESET while the crane still moves or swings
-  kFaultPresent,   ///< RESET of FAULT while the fault input is still set
+  kNotInMode,           ///< the command does not apply in this mode
+  kTripped,             ///< an ESTOP or a fault took over in this very cycle
+  kLatched,             ///< FAULT / ESTOP: only RESET applies
+  kNotAtRest,           ///< RESET while the crane still moves or swings
+  kFaultPresent,        ///< RESET of FAULT while the fault input is still set
   kNotClearLongEnough,  ///< RESUME: value = clear so far (s), value2 = clear_time_s
 };
 
@@ -113,9 +113,9 @@ struct SupervisorSettings {
 struct SupervisorInput {
   double t_s = 0.0;
   Commands commands;
-  bool fault = false;            ///< the fault input (level)
-  bool at_rest = false;          ///< the measured state is at rest
-  bool arrived = false;          ///< the nominal controller completed its move
+  bool fault = false;    ///< the fault input (level)
+  bool at_rest = false;  ///< the measured state is at rest
+  bool arrived = false;  ///< the nominal controller completed its move
   bool obstacle_present = false;
   double obstacle_distance_m = 0.0;  ///< d
   double zone_length_m = 0.0;        ///< L

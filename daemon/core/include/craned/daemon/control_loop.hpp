@@ -82,13 +82,13 @@ struct LoopCounters {
   std::uint64_t swing_stale = 0;            ///< stale cycles, per stream
   std::uint64_t scanner_stale = 0;
   std::uint64_t drive_stale = 0;
-  std::uint64_t swing_lost = 0;             ///< samples skipped by the sequence, per stream
+  std::uint64_t swing_lost = 0;  ///< samples skipped by the sequence, per stream
   std::uint64_t scanner_lost = 0;
   std::uint64_t drive_lost = 0;
   std::uint64_t estimator_reinitialisations = 0;  ///< after a gap or a non-finite estimate
-  std::uint64_t carries_cut = 0;            ///< carries cut to max_horizon_s (DelayCompensator)
+  std::uint64_t carries_cut = 0;                ///< carries cut to max_horizon_s (DelayCompensator)
   std::uint64_t supervisor_events_dropped = 0;  ///< more events in one cycle than EventList holds
-  std::uint64_t drive_quick_stops = 0;      ///< quick stops the loop ordered
+  std::uint64_t drive_quick_stops = 0;          ///< quick stops the loop ordered
   /// Raises of each fault input (index = the FaultFlag's bit).
   std::array<std::uint64_t, kFaultFlagCount> faults_raised{};
 };
@@ -157,11 +157,11 @@ class ControlLoop {
   /// What decide() gives act() and publish().
   struct Decision {
     std::uint32_t fault_flags = 0;
-    bool estimate_ok = false;  ///< the estimate was valid: the safety cycle ran on it
-    bool at_rest = false;      ///< the valid estimate is at rest
-    bool rearm = false;        ///< a RESET at rest re-arms the drive this cycle
-    TimeNs t_solve = 0;  ///< when the solve started (the loop's clock)
-    TimeNs t_act = 0;    ///< when this cycle's force takes over
+    bool estimate_ok = false;        ///< the estimate was valid: the safety cycle ran on it
+    bool at_rest = false;            ///< the valid estimate is at rest
+    bool rearm = false;              ///< a RESET at rest re-arms the drive this cycle
+    TimeNs t_solve = 0;              ///< when the solve started (the loop's clock)
+    TimeNs t_act = 0;                ///< when this cycle's force takes over
     TimeNs solve_start_wall_ns = 0;  ///< CLOCK_MONOTONIC at the solve's start (timing only)
     safety::CycleOutput out;
   };
@@ -205,15 +205,16 @@ class ControlLoop {
   safety::ObstacleMeasurement obstacle_;
   bool have_target_ = false;
   double target_m_ = 0.0;
-  bool quick_stopped_ = false;  // the loop quick-stopped the drive: latched until a re-arm
-  bool estop_disabled_ = false;  // ESTOP at rest: the drive disabled until a RESET
-  bool drive_disabled_ = false;  // the shutdown disabled the drive for good
+  bool quick_stopped_ = false;          // the loop quick-stopped the drive: latched until a re-arm
+  bool estop_disabled_ = false;         // ESTOP at rest: the drive disabled until a RESET
+  bool drive_disabled_ = false;         // the shutdown disabled the drive for good
   TimeNs shutdown_quick_stop_ns_ = -1;  // when the shutdown timeout quick-stopped the drive
-  State last_valid_state_ = State::Zero();  // what the safety cycle gets while the estimate is invalid
+  State last_valid_state_ =
+      State::Zero();  // what the safety cycle gets while the estimate is invalid
   bool estimate_seen_valid_ = false;
   std::uint64_t estimate_grace_cycles_ = 0;  // start-up: cycles before an invalid estimate faults
-  int controller_failures_ = 0;  // the active controller's failed steps in a row
-  bool rearmed_this_cycle_ = false;  // for the RESET's verdict
+  int controller_failures_ = 0;              // the active controller's failed steps in a row
+  bool rearmed_this_cycle_ = false;          // for the RESET's verdict
   bool stop_issued_ = false;
   bool backpressure_ = false;
   std::uint32_t fault_flags_ = 0;

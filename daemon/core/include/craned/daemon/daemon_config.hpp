@@ -67,9 +67,9 @@ struct DriverSpec {
   /// The `parameters:` mapping, as the driver receives it in configure()
   /// (the configuration's text and the keys to the mapping; no text when absent).
   drivers::DriverParameters parameters;
-  std::string source;       ///< the configuration file, for messages
-  std::string key_path;     ///< "drivers.swing_sensor"
-  int line = 0;             ///< line of `type:` / `plugin:`
+  std::string source;    ///< the configuration file, for messages
+  std::string key_path;  ///< "drivers.swing_sensor"
+  int line = 0;          ///< line of `type:` / `plugin:`
   /// A range scanner's mounting pose on the trolley (its required `mount:`;
   /// absent for the other kinds, where `mount:` is an unknown key). The one
   /// place the pose is configured: perception and the sim lidar use it.
@@ -105,7 +105,8 @@ struct LoopConfig {
   int priority = 80;            ///< SCHED_FIFO 1..99; 0 = normal scheduling on purpose
   int cpu = -1;                 ///< CPU of the control thread; -1 = any
   int overrun_fault_count = 3;  ///< this many overruns in a row: FAULT
-  int controller_fault_cycles = 3;  ///< the active controller failing this many cycles in a row: FAULT
+  int controller_fault_cycles =
+      3;  ///< the active controller failing this many cycles in a row: FAULT
   std::size_t heap_prefault_bytes = 16u << 20;
   std::size_t stack_prefault_bytes = 256u << 10;
   StalenessConfig staleness;
@@ -119,8 +120,8 @@ struct TravelLimits {
 };
 
 struct DaemonConfig {
-  std::string file;      ///< the configuration file
-  std::string base_dir;  ///< its folder: relative paths are resolved against it
+  std::string file;        ///< the configuration file
+  std::string base_dir;    ///< its folder: relative paths are resolved against it
   std::string crane_file;  ///< the crane-and-controllers file named by crane_config (resolved)
   CraneParams crane;
   std::shared_ptr<const ControllersConfig> controllers;
@@ -135,7 +136,8 @@ struct DaemonConfig {
   DriversConfig drivers;
   std::optional<drivers::sim::SimWorldConfig> world;  ///< present iff `world:` is
   perception::ObstacleDetectorConfig perception;
-  int look_ahead_line = 0;  ///< line of perception.look_ahead_m (checked against the model in build_system)
+  int look_ahead_line =
+      0;  ///< line of perception.look_ahead_m (checked against the model in build_system)
   SwingObserverConfig estimator;
   LoopConfig loop;
   TravelLimits travel;

@@ -48,10 +48,10 @@
 #include <cstdint>
 
 #include "craned/drivers/types.hpp"
-#include "craned/rt/history.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/model/linear_model.hpp"
 #include "craned/model/state.hpp"
+#include "craned/rt/history.hpp"
 
 namespace craned::daemon {
 

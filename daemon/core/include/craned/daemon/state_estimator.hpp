@@ -117,7 +117,8 @@ class StateEstimator {
   TimeNs now_ = 0;
   State state_ = State::Zero();
   // Swing.
-  bool velocity_mode_ = false;  ///< crane.drive.mode velocity: the swing's input is the acceleration
+  bool velocity_mode_ =
+      false;  ///< crane.drive.mode velocity: the swing's input is the acceleration
   bool observer_initialised_ = false;
   bool have_theta_ = false;
   double last_theta_sample_ = 0.0;

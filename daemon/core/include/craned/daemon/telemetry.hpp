@@ -27,10 +27,14 @@ enum FaultFlag : std::uint32_t {
   kFaultDriveImplausible = 1u << 4,  ///< |v| or x out of bounds
   kFaultDriveState = 1u << 5,        ///< the drive is not enabled (tripped, disabled)
   kFaultOverruns = 1u << 6,          ///< overrun_fault_count overruns in a row
-  kFaultEstimateInvalid = 1u << 7,   ///< the state estimate is not finite or too old (never controlled on)
-  kFaultController = 1u << 8,        ///< the active controller failed loop.controller_fault_cycles in a row
-  kFaultDriveCommandTimeout = 1u << 9,   ///< the drive stopped itself: no command in time (EMCY 0x8250)
-  kFaultDriveHeartbeat = 1u << 10,   ///< the drive stopped itself: craned's heartbeat lost (EMCY 0x8130)
+  kFaultEstimateInvalid =
+      1u << 7,  ///< the state estimate is not finite or too old (never controlled on)
+  kFaultController =
+      1u << 8,  ///< the active controller failed loop.controller_fault_cycles in a row
+  kFaultDriveCommandTimeout =
+      1u << 9,  ///< the drive stopped itself: no command in time (EMCY 0x8250)
+  kFaultDriveHeartbeat =
+      1u << 10,  ///< the drive stopped itself: craned's heartbeat lost (EMCY 0x8130)
 };
 inline constexpr int kFaultFlagCount = 11;
 /// The drive's fault codes (DriveFeedback::fault_code, CiA 301 EMCY codes)
@@ -40,9 +44,9 @@ inline constexpr std::uint32_t kDriveCodeHeartbeat = 0x8130;       ///< heartbea
 /// The flags after which the loop never controls again until a RESET: the
 /// drive's own quick stop instead of any controller (the state or the
 /// drive cannot be trusted).
-inline constexpr std::uint32_t kFaultsQuickStop =
-    kFaultDriveStale | kFaultDriveImplausible | kFaultEstimateInvalid | kFaultController |
-    kFaultDriveCommandTimeout | kFaultDriveHeartbeat;
+inline constexpr std::uint32_t kFaultsQuickStop = kFaultDriveStale | kFaultDriveImplausible |
+                                                  kFaultEstimateInvalid | kFaultController |
+                                                  kFaultDriveCommandTimeout | kFaultDriveHeartbeat;
 /// The flags that are the drive's own state: a RESET at rest re-arms the
 /// drive (fault_reset, enable) and so clears them.
 inline constexpr std::uint32_t kFaultsDriveOwn =

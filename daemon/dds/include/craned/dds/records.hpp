@@ -50,9 +50,9 @@ enum class EventKind : std::uint8_t {
   kModeChange = 3,        ///< mode_from -> mode_to
   kFault = 4,             ///< a fault input was raised; reason names the cause
   kFaultInputsClear = 5,  ///< every fault input is clear; the FAULT mode stays latched until RESET
-  kBrakeDecision = 6,                 ///< value = obstacle distance, m; zone_length_m = L
-  kUnavoidable = 7,                   ///< value = predicted impact speed, m/s
-  kCommandApplied = 8,                ///< the loop applied command_*; value = GOTO target, m
+  kBrakeDecision = 6,     ///< value = obstacle distance, m; zone_length_m = L
+  kUnavoidable = 7,       ///< value = predicted impact speed, m/s
+  kCommandApplied = 8,    ///< the loop applied command_*; value = GOTO target, m
   kCommandRejected = 9,   ///< the command reader refused command_* (never reached the loop)
   kOverrun = 10,          ///< value = lateness of the cycle, s
   kCommandRefused = 11,   ///< the loop refused command_* in its mode; reason = the loop's reason

@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "craned/dds/bridge.hpp"
 #include "craned/config/config_reader.hpp"
+#include "craned/dds/bridge.hpp"
 
 namespace craned::dds {
 

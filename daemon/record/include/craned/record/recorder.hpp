@@ -72,9 +72,9 @@
 #include <utility>
 #include <vector>
 
-#include "craned/rt/spsc_queue.hpp"
 #include "craned/record/json_writer.hpp"
 #include "craned/record/mcap.hpp"
+#include "craned/rt/spsc_queue.hpp"
 
 namespace craned::record {
 

@@ -112,12 +112,12 @@ namespace craned::records {
 enum class FieldType : std::uint8_t { kUInt64, kUInt32, kDouble, kBool, kMode };
 
 struct FieldInfo {
-  const char* name;         ///< as in the CSV header, the IDL and the JSON key
-  const char* unit;         ///< SI unit ("" for counts, flags and the mode)
+  const char* name;  ///< as in the CSV header, the IDL and the JSON key
+  const char* unit;  ///< SI unit ("" for counts, flags and the mode)
   FieldType type;
-  bool dds;                 ///< published in craned/state
-  int csv_precision;        ///< digits after the point in the CSV (doubles)
-  const char* valid_if;     ///< the boolean field that makes it meaningful, or nullptr
+  bool dds;              ///< published in craned/state
+  int csv_precision;     ///< digits after the point in the CSV (doubles)
+  const char* valid_if;  ///< the boolean field that makes it meaningful, or nullptr
   const char* description;
 };
 
@@ -134,9 +134,14 @@ constexpr const char* valid_name(const char* name) {
 }
 }  // namespace detail
 
-#define CRANED_RECORD_FIELD_INFO(type, name, unit, where, precision, valid, description)   \
-  FieldInfo{#name, unit, detail::field_type_##type, detail::is_dds_##where, precision, \
-            detail::valid_name(#valid), description},
+#define CRANED_RECORD_FIELD_INFO(type, name, unit, where, precision, valid, description) \
+  FieldInfo{#name,                                                                       \
+            unit,                                                                        \
+            detail::field_type_##type,                                                   \
+            detail::is_dds_##where,                                                      \
+            precision,                                                                   \
+            detail::valid_name(#valid),                                                  \
+            description},
 /// Every field of the cycle record, in the table's order.
 inline constexpr FieldInfo kCycleFields[] = {CRANED_CYCLE_FIELDS(CRANED_RECORD_FIELD_INFO)};
 #undef CRANED_RECORD_FIELD_INFO
@@ -160,7 +165,7 @@ template <class Record, class Fn>
 void for_each_dds_field(Record& r, Fn&& fn) {
   std::size_t i = 0;
 #define CRANED_RECORD_VISIT(type, name, unit, where, precision, valid, description) \
-  CRANED_RECORD_IF_DDS(where, fn(kCycleFields[i], r.name);)                        \
+  CRANED_RECORD_IF_DDS(where, fn(kCycleFields[i], r.name);)                         \
   ++i;
   CRANED_CYCLE_FIELDS(CRANED_RECORD_VISIT)
 #undef CRANED_RECORD_VISIT

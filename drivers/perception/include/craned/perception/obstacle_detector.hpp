@@ -57,9 +57,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "craned/config/config_reader.hpp"
 #include "craned/drivers/scanner_mount.hpp"
 #include "craned/drivers/types.hpp"
-#include "craned/config/config_reader.hpp"
 #include "craned/model/crane_params.hpp"
 
 namespace craned::perception {

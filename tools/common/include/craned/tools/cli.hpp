@@ -66,18 +66,21 @@ struct CraneOverrideFlags {
     app.add_option("--drive", drive,
                    "drive mode, overriding crane.drive.mode: force (CiA 402 CST) or velocity "
                    "(CSV: the speed loop of crane.drive)");
-    app.add_option("--rope-length", rope_length_m, "rope length l, m, overriding crane.rope_length_m");
+    app.add_option("--rope-length", rope_length_m,
+                   "rope length l, m, overriding crane.rope_length_m");
   }
   /// Applies the flags given, or exits with a usage error naming the flag.
   void apply(const std::string& program, const CLI::App& app, CraneParams& crane) const {
     if (app.count("--rope-length") > 0) {
       if (!std::isfinite(rope_length_m) || rope_length_m <= 0.0 || rope_length_m > 100.0) {
-        usage_error(program, "--rope-length: must be in (0, 100] m, got " + number_text(rope_length_m));
+        usage_error(program,
+                    "--rope-length: must be in (0, 100] m, got " + number_text(rope_length_m));
       }
       crane.rope_length_m = rope_length_m;
       if (crane.velocity_mode()) {
         const std::string why = check_speed_loop(crane);
-        if (!why.empty()) usage_error(program, "--rope-length: crane.drive.accel_limit_mps2 " + why);
+        if (!why.empty())
+          usage_error(program, "--rope-length: crane.drive.accel_limit_mps2 " + why);
       }
     }
     if (app.count("--drive") > 0) {
@@ -85,8 +88,8 @@ struct CraneOverrideFlags {
         usage_error(program, "--drive: must be force or velocity, got '" + drive + "'");
       }
       try {
-        set_drive_mode(crane, drive == "velocity" ? DriveParams::Mode::kVelocity
-                                                   : DriveParams::Mode::kForce);
+        set_drive_mode(
+            crane, drive == "velocity" ? DriveParams::Mode::kVelocity : DriveParams::Mode::kForce);
       } catch (const std::invalid_argument& e) {
         usage_error(program, "--drive " + drive + ": " + e.what());
       }

@@ -7,8 +7,8 @@
 // the drive's speed setpoint: plant.params().drive) held over the period, on
 // the plant with its drive (DrivenPlant), exactly as the real-time loop does.
 //
-// Library craned_safety_offline. Threads: offline tools and tests only (they allocate nothing per step, but
-// a run takes many periods of computation).
+// Library craned_safety_offline. Threads: offline tools and tests only (they allocate nothing per
+// step, but a run takes many periods of computation).
 #pragma once
 
 #include <random>
@@ -30,7 +30,7 @@ struct BrakingRunSettings {
 };
 
 struct BrakingRun {
-  VelocitySample sample;      ///< v, trolley distance, payload reach, stop time, max swing
+  VelocitySample sample;  ///< v, trolley distance, payload reach, stop time, max swing
   State final_state;
   bool reached_rest = false;
   double max_abs_force_n = 0.0;
@@ -43,8 +43,8 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
                        double t0_s, const BrakingRunSettings& settings);
 
 struct AccelerationRun {
-  State state;            ///< state at the first period with v >= v_target
-  double t_s = 0.0;       ///< its time (from the start at rest)
+  State state;       ///< state at the first period with v >= v_target
+  double t_s = 0.0;  ///< its time (from the start at rest)
   bool reached = false;
 };
 

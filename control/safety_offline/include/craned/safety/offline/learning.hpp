@@ -11,8 +11,8 @@
 
 #include "craned/controllers/controllers_config.hpp"
 #include "craned/model/crane_params.hpp"
-#include "craned/safety/offline/braking_run.hpp"
 #include "craned/safety/learned_model.hpp"
+#include "craned/safety/offline/braking_run.hpp"
 
 namespace craned::safety {
 
@@ -42,10 +42,10 @@ struct LearnedSamples {
 /// braking controller. Throws std::runtime_error naming v_k when the normal
 /// controller cannot reach a speed or the braking never comes to rest.
 LearnedSamples learn_velocity_samples(const CraneParams& crane,
-                                                   const ControllersConfig& controllers,
-                                                   const std::string& normal_kind,
-                                                   const std::string& braking_kind,
-                                                   const VelocityLearnSettings& settings);
+                                      const ControllersConfig& controllers,
+                                      const std::string& normal_kind,
+                                      const std::string& braking_kind,
+                                      const VelocityLearnSettings& settings);
 
 /// predicted - actual for each held-out state (actual: run_braking on the
 /// nonlinear plant with the braking controller; obstacle at rest, v_rel = v).
@@ -68,7 +68,7 @@ struct ErrorStats {
   double median_m = 0.0;
   double p95_m = 0.0;
   double max_m = 0.0;
-  int optimistic = 0;   ///< how many errors are < 0 (predicted less than actual)
+  int optimistic = 0;  ///< how many errors are < 0 (predicted less than actual)
   int count = 0;
 };
 ErrorStats error_stats(std::vector<double> errors);

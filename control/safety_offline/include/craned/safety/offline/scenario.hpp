@@ -58,7 +58,7 @@
 namespace craned::safety {
 
 struct ScenarioSpec {
-  std::string file;           ///< where it was read from
+  std::string file;  ///< where it was read from
   std::string name;
   std::string crane_config;  ///< the crane file, resolved path
   std::string normal_kind = "mpc";
@@ -90,13 +90,13 @@ struct TraceRow {
   Mode mode = Mode::kIdle;
   double zone_length_m = 0.0;
   double x_d_m = 0.0;
-  bool obstacle_present = false;      ///< tracked by the cycle
-  double obstacle_distance_m = 0.0;   ///< filtered
-  double obstacle_velocity_mps = 0.0; ///< filtered
+  bool obstacle_present = false;       ///< tracked by the cycle
+  double obstacle_distance_m = 0.0;    ///< filtered
+  double obstacle_velocity_mps = 0.0;  ///< filtered
   double true_distance_m =
       std::numeric_limits<double>::quiet_NaN();  ///< nearest face in the lane - x
   double v_rel_mps = 0.0;
-  double payload_front_m = 0.0;       ///< x + l sin(theta) + w(1+K)/2
+  double payload_front_m = 0.0;  ///< x + l sin(theta) + w(1+K)/2
 };
 
 /// Figures of one run; NaN where a figure does not apply (no braking).
@@ -104,21 +104,24 @@ struct ScenarioSummary {
   double brake_time_s = std::numeric_limits<double>::quiet_NaN();        ///< first braking decision
   double brake_velocity_mps = std::numeric_limits<double>::quiet_NaN();  ///< v at that cycle
   double zone_length_m = std::numeric_limits<double>::quiet_NaN();       ///< L at that cycle
-  double stop_position_m = std::numeric_limits<double>::quiet_NaN();     ///< x at rest after braking (else at the end)
-  double min_clearance_m = std::numeric_limits<double>::infinity();      ///< obstacle face - expanded payload front edge
-  bool collision = false;                                                ///< min_clearance_m < 0
+  double stop_position_m =
+      std::numeric_limits<double>::quiet_NaN();  ///< x at rest after braking (else at the end)
+  double min_clearance_m =
+      std::numeric_limits<double>::infinity();  ///< obstacle face - expanded payload front edge
+  bool collision = false;                       ///< min_clearance_m < 0
   double max_swing_rad = 0.0;
-  double max_swing_braking_rad = 0.0;   ///< from the decision to rest
-  double stop_time_s = std::numeric_limits<double>::quiet_NaN();         ///< decision to rest
+  double max_swing_braking_rad = 0.0;                             ///< from the decision to rest
+  double stop_time_s = std::numeric_limits<double>::quiet_NaN();  ///< decision to rest
   int unavoidable_events = 0;
-  double impact_speed_mps = std::numeric_limits<double>::quiet_NaN();    ///< of the first unavoidable event
+  double impact_speed_mps =
+      std::numeric_limits<double>::quiet_NaN();  ///< of the first unavoidable event
   Mode final_mode = Mode::kIdle;
 };
 
 struct ScenarioResult {
   ScenarioSummary summary;
-  std::vector<TraceRow> trace;   ///< one row per period
-  std::vector<Event> events;     ///< every supervisor event, in order
+  std::vector<TraceRow> trace;  ///< one row per period
+  std::vector<Event> events;    ///< every supervisor event, in order
 };
 
 /// Runs with given crane, controllers and model (tests, the daemon's check).

@@ -71,10 +71,8 @@
 //   overspeed_mps: <2 * crane.v_max_mps>   # faster than this trips kFault
 //   feedback_period_s: 0.001
 //   feedback_latency_s: 0.0        # a sample is readable this long after its stamp, [0, 0.1]
-//   command_delay_s: 0.0           # dead time: a force acts this long after command_force(), [0, 0.1]
-//   position_noise_std_m: 0.0
-//   velocity_noise_std_mps: 0.0
-//   seed: 3
+//   command_delay_s: 0.0           # dead time: a force acts this long after command_force(), [0,
+//   0.1] position_noise_std_m: 0.0 velocity_noise_std_mps: 0.0 seed: 3
 //
 // One SimDrive per SimWorld: it owns the world's Actuator.
 //
