@@ -13,8 +13,9 @@
 # world: (no sim driver), loop.staleness.trolley_drive.max_age_s 0.03 (the
 # drive's feedback comes every 10 ms over the bus, not every 1 ms), the
 # CAN timeouts below, relaxed for user-mode Linux (see "Timeouts" in
-# docs/drivers.md for the values on a real crane), and dds.security: this
-# configuration runs with DDS Security on.
+# docs/drivers.md for the values on a real crane), dds.security: this
+# configuration runs with DDS Security on, and metrics.enabled: true (the
+# Prometheus endpoint on loopback; off in the simulated demo).
 #
 # Check: craned --check-config config/craned-hw.yaml (needs the DDS Security
 # files in /etc/craned/security: docs/security.md)
@@ -67,26 +68,32 @@ drivers:
       sdo_timeout_ms: 1000
       start_timeout_ms: 3000
   # 2D lidar on the trolley, CoLa A over TCP (drivers/sick/.../cola_scanner.hpp).
-  range_scanner:
-    type: sick_cola
-    # Where the scanner sits on the trolley: configured here only, used by the
-    # driver and the perception alike (craned/drivers/scanner_mount.hpp).
-    mount:
-      x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
-      y_offset_m: 0.0   # to the left of the rail axis
-      yaw_rad: 0.0      # its x axis against +x, counter-clockwise
-    parameters:
-      host: "127.0.0.1"
-      port: 2111
-      connect_timeout_s: 2.0
-      reply_timeout_s: 2.0
-      activate_timeout_s: 10.0
-      stale_after_s: 0.25
-      range_min_m: 0.05
-      range_max_m: 20.0
-      x_axis_angle_deg: 90.0        # LMS1xx: the scanner's x axis at telegram angle 90 deg
-      expected_angle_step_deg: 0.5
-      expected_fov_deg: 180.0       # sick-sim --fov-deg 180 (the sim scanner's -90..90 deg)
+  # The range scanners, a list (see config/craned.yaml). This template has
+  # ONE scanner, looking along +x: the -x corridor is then not covered and
+  # every move towards -x is refused ("no usable scanner covers the corridor
+  # towards -x"). Add a second entry (name: rear, yaw_rad: 3.14159265, its
+  # own host/port) on a crane with a scanner at each end.
+  range_scanners:
+    - name: front
+      type: sick_cola
+      # Where the scanner sits on the trolley: configured here only, used by the
+      # driver and the perception alike (craned/drivers/scanner_mount.hpp).
+      mount:
+        x_offset_m: 0.0   # ahead of the trolley's reference point (the rope's suspension)
+        y_offset_m: 0.0   # to the left of the rail axis
+        yaw_rad: 0.0      # its x axis against +x, counter-clockwise
+      parameters:
+        host: "127.0.0.1"
+        port: 2111
+        connect_timeout_s: 2.0
+        reply_timeout_s: 2.0
+        activate_timeout_s: 10.0
+        stale_after_s: 0.25
+        range_min_m: 0.05
+        range_max_m: 20.0
+        x_axis_angle_deg: 90.0        # LMS1xx: the scanner's x axis at telegram angle 90 deg
+        expected_angle_step_deg: 0.5
+        expected_fov_deg: 180.0       # sick-sim --fov-deg 180 (the sim scanner's -90..90 deg)
   # CiA 402 servo drive on the trolley's drum, cyclic synchronous torque.
   trolley_drive:
     type: canopen_cia402
@@ -116,7 +123,7 @@ drivers:
       configure_pdos: true
 
 # Obstacle detection in the payload's corridor (craned/perception/obstacle_detector.hpp).
-# The scanner's pose is drivers.range_scanner.mount.
+# Each scanner's pose is its drivers.range_scanners entry's mount.
 perception:
   lateral_margin_m: 0.1
   look_ahead_m: 4.0
@@ -124,6 +131,7 @@ perception:
   min_cluster_points: 3
   min_object_width_m: 0.2
   max_blind_fraction: 0.2
+  fusion_tolerance_m: 0.05   # several scanners: nearest points this close are one object
 
 # The swing-rate observer (steady-state Kalman filter on theta, theta_dot).
 estimator:
@@ -177,3 +185,11 @@ dds:
     private_key: /etc/craned/security/key.pem
     permissions: /etc/craned/security/permissions.p7s
     crl: /etc/craned/security/crl.pem
+
+# The Prometheus endpoint (docs/daemon.md, "Metrics"): on, on loopback only
+# (the endpoint has no authentication; a Prometheus or node-exporter-style
+# agent on the crane PC scrapes it: curl -s 127.0.0.1:9464/metrics). A port
+# already in use is a start-up error (exit 1) naming the address.
+metrics:
+  enabled: true
+  listen: 127.0.0.1:9464   # IPv4 address:port

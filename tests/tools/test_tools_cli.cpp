@@ -4,12 +4,21 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <yaml-cpp/yaml.h>
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <regex>
 #include <set>
 #include <string>
+
+#include "craned/controllers/factory.hpp"
+#include "craned/json/json.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "craned/safety/offline/stop_monitor.hpp"
+#include "craned/safety/safety_cycle.hpp"
 
 namespace {
 
@@ -179,8 +188,11 @@ TEST(CraneScenarioCli, PaperScenarioSummaryHasExactlyTheIssuesKeys) {
 
 TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   const std::string out = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_learned.yaml";
+  // A small state grid keeps it short (the shipped grids take minutes).
   const ToolRun r =
-      run("crane-learn --config config/crane.yaml --dv 0.05 --json --out " + out + " 2>/dev/null");
+      run("crane-learn --config config/crane.yaml --dv 0.05 --grid-v 3 --grid-theta 2 "
+          "--grid-omega 2 --json --out " +
+          out + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(top_level_keys(r.out),
             keys({"samples", "coefficients", "rms_m", "max_residual_m", "margin_m"}))
@@ -197,4 +209,136 @@ TEST(CraneLearnCli, JsonHasExactlyTheIssuesKeys) {
   EXPECT_THAT(bad.out, ::testing::HasSubstr("fancy"));
 }
 
+// The evaluation's JSON keys (docs/safe-distance.md), and the seed chosen at
+// run time is printed when none is given.
+TEST(CraneLearnCli, EvaluateJsonHasTheDocumentedKeys) {
+  const ToolRun r =
+      run("crane-learn --config config/crane.yaml --evaluate 20 --model "
+          "config/safe-distance.yaml --adversarial-starts 1 --adversarial-evaluations 8");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("held-out states, seed [0-9]+"));
+  const std::string json = r.out.substr(r.out.find("{\"states\""));
+  EXPECT_EQ(top_level_keys(json),
+            keys({"states", "seed", "amplitude_max_rad", "v_max_mps", "normal", "braking",
+                  "envelope", "velocity", "state", "state_stop_time", "margin_use", "state_target",
+                  "adversarial", "physics_check"}))
+      << json;
+  const ToolRun seeded =
+      run("crane-learn --config config/crane.yaml --evaluate 5 --model "
+          "config/safe-distance.yaml --seed 77 --adversarial-starts 0");
+  EXPECT_THAT(seeded.out, ::testing::HasSubstr("\"seed\": 77"));
+  const ToolRun bad =
+      run("crane-learn --config config/crane.yaml --evaluate 5 --model "
+          "config/safe-distance.yaml --normal ua");
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
+  EXPECT_THAT(bad.out, ::testing::HasSubstr("normal_controller"));
+}
+
+// Issue 9: state.reach_m scaled by 0.3 and given a fresh digest passed
+// --check-config and the scenario then collided. Now both refuse it, naming
+// the key; the unscaled copy of the same model passes (so the refusal is the
+// scale's doing).
+TEST(ToolsCli, AScaledLearnedModelIsRefusedByCheckConfigAndCraneScenario) {
+  using namespace craned;
+  const std::string src = CRANED_SOURCE_DIR;
+  const std::string dir = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_scaled";
+  std::filesystem::create_directories(dir);
+  const CraneParams crane = load_crane_params(src + "/config/crane.yaml");
+  config::MapReader root = config::MapReader::from_file(src + "/config/crane.yaml");
+  const auto controllers = read_controllers_config(root, crane);
+  const safety::ModelFingerprints expected =
+      safety::SafetyCycle::expected_fingerprints(crane, *controllers, "mpc", "optimal");
+  const safety::LearnedModel model =
+      safety::load_learned_model(src + "/config/safe-distance.yaml", &expected);
+  ASSERT_TRUE(model.state.has_value());
+  for (const double factor : {1.0, 0.3}) {
+    safety::LearnedModel m = model;
+    safety::StateGridData d = m.state->data();
+    for (double& r : d.reach_m) r *= factor;
+    for (double& r : d.sub_reach_m) r *= factor;
+    m.state = safety::StatePredictor::from_parts(
+        m.rope_length_m, m.gravity_mps2, m.state->envelope(), m.state->spec(), std::move(d));
+    const std::string model_file = dir + "/model.yaml";
+    safety::save_learned_model(m, model_file);  // a fresh digest
+    YAML::Node daemon = YAML::LoadFile(src + "/config/craned.yaml");
+    daemon["safe_distance"]["file"] = model_file;
+    daemon["crane_config"] = src + "/config/crane.yaml";
+    daemon["dds"]["config_file"] = src + "/config/cyclonedds.xml";
+    std::ofstream(dir + "/craned.yaml") << daemon;
+    YAML::Node scenario = YAML::LoadFile(src + "/config/scenarios/paper-sim.yaml");
+    scenario["scenario"]["crane_config"] = src + "/config/crane.yaml";
+    scenario["safe_distance"]["file"] = model_file;
+    std::ofstream(dir + "/scenario.yaml") << scenario;
+
+    const ToolRun check = run("craned --config " + dir + "/craned.yaml --check-config");
+    const ToolRun sim = run("crane-scenario --scenario " + dir + "/scenario.yaml");
+    if (factor == 1.0) {
+      EXPECT_EQ(check.exit_code, 0) << check.out;
+      EXPECT_EQ(sim.exit_code, 0) << sim.out;
+    } else {
+      EXPECT_EQ(check.exit_code, 2) << check.out;
+      EXPECT_THAT(check.out, ::testing::HasSubstr("safe_distance_model.state.reach_m"));
+      EXPECT_THAT(check.out, ::testing::HasSubstr("physically impossible"));
+      EXPECT_NE(sim.exit_code, 0) << sim.out;
+      EXPECT_THAT(sim.out, ::testing::HasSubstr("safe_distance_model.state.reach_m"));
+    }
+  }
+}
+
 }  // namespace
+
+// crane-stops lists what the stop-performance monitor wrote: the stops with
+// predicted and observed reach (text and --json), a plot, and a clear error
+// for a broken history.
+TEST(ToolsCli, CraneStopsListsPlotsAndRefusesABrokenHistory) {
+  using namespace craned::safety;
+  const std::string dir = std::string(CRANED_BINARY_DIR) + "/test_tools_cli_stops";
+  std::filesystem::create_directories(dir);
+  const std::string file = dir + "/stop-history.json";
+  std::filesystem::remove(file);
+  {
+    StopMonitor m(file, "feed", 4);
+    StopRecord a;
+    a.v_mps = 0.2;
+    a.predicted_reach_m = 0.25;
+    a.observed_reach_m = 0.27;  // short by 2 cm
+    a.region = 2;
+    a.stop_time_s = 2.0;
+    a.predicted_stop_time_s = 1.9;  // late by 0.1 s
+    m.record(a);
+    a.predicted_reach_m = 0.295;
+    a.predicted_stop_time_s = 2.2;
+    m.record(a);
+    m.reset("tester");
+  }
+  const ToolRun text = run("crane-stops --history " + file);
+  EXPECT_EQ(text.exit_code, 0) << text.out;
+  EXPECT_THAT(text.out, ::testing::HasSubstr("2 stops, 1 resets"));
+  EXPECT_THAT(text.out, ::testing::HasSubstr("SHORT"));
+  EXPECT_THAT(text.out, ::testing::HasSubstr("by tester"));
+  EXPECT_THAT(text.out, ::testing::HasSubstr("LATE"));
+  const ToolRun j = run("crane-stops --history " + file + " --json");
+  ASSERT_EQ(j.exit_code, 0) << j.out;
+  const craned::json::Json parsed = craned::json::Json::parse(j.out);
+  ASSERT_EQ(parsed["stops"].size(), 2u);
+  EXPECT_EQ(parsed["stops"][0]["short"], true);
+  EXPECT_NEAR(parsed["stops"][0]["shortfall_m"].get<double>(), 0.02, 1e-12);
+  EXPECT_NEAR(parsed["stops"][0]["region_margin_m"].get<double>(), 0.025, 1e-12);
+  EXPECT_EQ(parsed["stops"][1]["short"], false);
+  EXPECT_EQ(parsed["stops"][0]["late"], true);
+  EXPECT_NEAR(parsed["stops"][0]["stop_time_excess_s"].get<double>(), 0.1, 1e-12);
+  EXPECT_NEAR(parsed["stops"][0]["region_stop_time_margin_s"].get<double>(), 0.15, 1e-12);
+  EXPECT_EQ(parsed["stops"][1]["late"], false);
+  EXPECT_NEAR(parsed["resets"][0]["region_stop_time_margin_s"][2].get<double>(), 0.15, 1e-12);
+  EXPECT_EQ(parsed["resets"][0]["by"], "tester");
+  const std::string png = dir + "/stops.png";
+  std::filesystem::remove(png);
+  const ToolRun p = run("crane-stops --history " + file + " --plot " + png);
+  EXPECT_EQ(p.exit_code, 0) << p.out;
+  EXPECT_GT(std::filesystem::file_size(png), 1000u);
+  std::ofstream(file) << R"({"format": 1, "model_sha256": "feed", "region_margin_m": [0, 0],
+                          "stops": [{"t_s": 0}], "resets": []})";
+  const ToolRun broken = run("crane-stops --history " + file);
+  EXPECT_EQ(broken.exit_code, 1) << broken.out;
+  EXPECT_THAT(broken.out, ::testing::HasSubstr("stops[0].v_mps"));
+}

@@ -32,6 +32,7 @@
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
+#include "craned/tools/crane_input.hpp"
 
 namespace {
 
@@ -67,6 +68,10 @@ int main(int argc, char** argv) {
       "--speed-bound", speed_bound,
       "optimal: initial (|v| never above |v0|) or vmax, overriding braking_mpc.speed_bound");
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
+  craned::tools::add_standard_flags(
+      app, "crane-brake",
+      {{0, "the braking ran; its JSON on stdout"},
+       {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -82,36 +87,18 @@ int main(int argc, char** argv) {
     usage_error("--speed-bound: must be initial or vmax, got '" + speed_bound + "'");
   }
 
-  craned::CraneParams crane;
-  std::shared_ptr<const craned::ControllersConfig> config;
-  try {
-    auto root = craned::config::MapReader::from_file(config_file);
-    auto section = root.map("crane");
-    crane = craned::read_crane_params(section);
-    overrides.apply("crane-brake", app, crane);
-    config = craned::read_controllers_config(root, crane);
-  } catch (const craned::config::ConfigError& e) {
-    usage_error(std::string("--config ") + config_file + ": " + e.what());
-  }
+  const craned::CraneFile crane_file = craned::tools::load_crane_or_exit(
+      "crane-brake", config_file,
+      [&](craned::CraneParams& c) { overrides.apply("crane-brake", app, c); });
+  const craned::CraneParams& crane = crane_file.crane;
+  std::shared_ptr<const craned::ControllersConfig> config = crane_file.controllers;
+  craned::tools::require_in_envelope("crane-brake", crane, flags);
   if (!speed_bound.empty()) {
     auto changed = std::make_shared<craned::ControllersConfig>(*config);
     changed->braking_mpc.speed_bound = speed_bound == "initial"
                                            ? craned::BrakingMpcConfig::SpeedBound::kInitial
                                            : craned::BrakingMpcConfig::SpeedBound::kVmax;
     config = changed;
-  }
-
-  if (std::abs(v0) > crane.v_max_mps) {
-    usage_error("--v0: |v0| must be <= v_max = " + number_text(crane.v_max_mps) + " m/s, got " +
-                number_text(v0));
-  }
-  const double amplitude = crane.swing_amplitude_rad(theta0, thetadot0);
-  const double envelope = 0.75 * crane.theta_max_rad;
-  if (amplitude > envelope * (1.0 + 1e-9)) {
-    usage_error("--theta0 " + number_text(theta0) + " --thetadot0 " + number_text(thetadot0) +
-                ": swing amplitude sqrt(theta^2 + l/g theta_dot^2) = " + number_text(amplitude) +
-                " rad is outside the operating envelope (<= 0.75 theta_max = " +
-                number_text(envelope) + " rad)");
   }
 
   std::unique_ptr<craned::Controller> controller;

@@ -31,6 +31,7 @@
 #include "craned/dds/json.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/dds/records.hpp"
+#include "craned/tools/cli.hpp"
 
 namespace {
 
@@ -178,12 +179,15 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   CLI::App app{"crane-cmd: send one command to craned and print its verdict as JSON"};
-  app.footer(
+  craned::tools::add_standard_flags(
+      app, "crane-cmd",
+      {{0, "applied (COMMAND_APPLIED)"},
+       {1, "refused or rejected (the reason on stderr)"},
+       {2, "bad arguments or DDS configuration"},
+       {3, "timeout: no verdict within --timeout"},
+       {4, "DDS error (also: the DDS Security permissions do not allow this command)"}},
       "Waits for the verdict that carries this command's sequence: COMMAND_APPLIED or\n"
-      "COMMAND_REFUSED (the control loop), COMMAND_REJECTED (craned's command reader).\n"
-      "Exit codes: 0 applied; 1 refused or rejected (the reason on stderr); 2 bad arguments\n"
-      "or DDS configuration; 3 timeout (no verdict within --timeout); 4 DDS error (also:\n"
-      "the DDS Security permissions do not allow this command).");
+      "COMMAND_REFUSED (the control loop), COMMAND_REJECTED (craned's command reader).");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--crane-id", o.crane_id, "the crane that must execute the command")
       ->capture_default_str();
@@ -206,6 +210,9 @@ int main(int argc, char** argv) {
   app.add_subcommand("resume", "continue after HOLDING");
   app.add_subcommand("estop", "emergency stop (stop category 1: braking, then the drive off)");
   app.add_subcommand("reset", "acknowledge a FAULT or ESTOP, or arm after craned's start");
+  app.add_subcommand("reset-stop-margins",
+                     "the stop monitor's widened region margins back to the learned model "
+                     "(at rest only; logged with the sender)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -233,6 +240,8 @@ int main(int argc, char** argv) {
     o.kind = CommandKind::kResume;
   } else if (action == "estop") {
     o.kind = CommandKind::kEstop;
+  } else if (action == "reset-stop-margins") {
+    o.kind = CommandKind::kResetStopMargins;
   } else {
     o.kind = CommandKind::kReset;
   }

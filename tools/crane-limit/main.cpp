@@ -33,6 +33,7 @@
 #include "craned/json/json.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
+#include "craned/tools/crane_input.hpp"
 
 namespace {
 
@@ -58,6 +59,11 @@ int main(int argc, char** argv) {
   app.add_option("--speed-bound", speed_bound, "braking: none, vmax or initial");
   overrides.add_to(app);
   app.add_option("--move", move_m, "minimum rest-to-rest time over this distance, m (signed)");
+  craned::tools::add_standard_flags(
+      app, "crane-limit",
+      {{0, "the limit was found; its JSON on stdout"},
+       {1, "the LP has no solution (no feasible braking or move)"},
+       {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

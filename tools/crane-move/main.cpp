@@ -31,6 +31,7 @@
 #include "craned/controllers/move_sim.hpp"
 #include "craned/model/crane_params.hpp"
 #include "craned/tools/cli.hpp"
+#include "craned/tools/crane_input.hpp"
 
 namespace {
 
@@ -66,6 +67,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-duration", max_duration_s, "longest simulated time, s");
   overrides.add_to(app);
   app.add_option("--csv", csv_file, "write t,x,v,theta,theta_dot,force per period to FILE");
+  craned::tools::add_standard_flags(
+      app, "crane-move",
+      {{0, "the move ran; its JSON on stdout"},
+       {2, "bad arguments or configuration (the message names the flag or file:line: key)"}});
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -86,29 +91,12 @@ int main(int argc, char** argv) {
   flags.require_finite("crane-move");
   const double v0 = flags.v0, theta0 = flags.theta0, thetadot0 = flags.thetadot0;
 
-  craned::CraneParams crane;
-  std::shared_ptr<const craned::ControllersConfig> config;
-  try {
-    auto root = craned::config::MapReader::from_file(config_file);
-    auto section = root.map("crane");
-    crane = craned::read_crane_params(section);
-    overrides.apply("crane-move", app, crane);
-    config = craned::read_controllers_config(root, crane);
-  } catch (const craned::config::ConfigError& e) {
-    usage_error(std::string("--config ") + config_file + ": " + e.what());
-  }
-  if (std::abs(v0) > crane.v_max_mps) {
-    usage_error("--v0: |v0| must be <= v_max = " + number_text(crane.v_max_mps) + " m/s, got " +
-                number_text(v0));
-  }
-  const double amplitude = crane.swing_amplitude_rad(theta0, thetadot0);
-  const double envelope = 0.75 * crane.theta_max_rad;
-  if (amplitude > envelope * (1.0 + 1e-9)) {
-    usage_error("--theta0 " + number_text(theta0) + " --thetadot0 " + number_text(thetadot0) +
-                ": swing amplitude sqrt(theta^2 + l/g theta_dot^2) = " + number_text(amplitude) +
-                " rad is outside the operating envelope (<= 0.75 theta_max = " +
-                number_text(envelope) + " rad)");
-  }
+  const craned::CraneFile crane_file = craned::tools::load_crane_or_exit(
+      "crane-move", config_file,
+      [&](craned::CraneParams& c) { overrides.apply("crane-move", app, c); });
+  const craned::CraneParams& crane = crane_file.crane;
+  const std::shared_ptr<const craned::ControllersConfig>& config = crane_file.controllers;
+  craned::tools::require_in_envelope("crane-move", crane, flags);
 
   std::unique_ptr<craned::NominalController> controller;
   try {

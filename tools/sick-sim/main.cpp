@@ -14,7 +14,7 @@
 // sick-sim world file (`scanner:` and `world:`, example-world.yaml);
 // --craned-world adds the `world:` of a craned configuration (or of a
 // scenario), so that the lidar sees exactly the obstacles the sim drivers
-// see, and, when that file has drivers.range_scanner.mount, puts the scanner
+// see, and, when that file has drivers.range_scanners[i].mount, puts the scanner
 // at that mount on the trolley. --follow-udp moves the scanner with the
 // trolley: crane-drive-sim --state-udp PORT sends the plant's state every
 // millisecond, and each scan is cast from x = trolley x + the pose's x
@@ -50,6 +50,7 @@
 #include "craned/drivers/sick/cola.hpp"
 #include "craned/drivers/sim/world.hpp"
 #include "craned/json/json.hpp"
+#include "craned/tools/cli.hpp"
 #include "sim_world.hpp"
 
 namespace {
@@ -296,7 +297,7 @@ int main(int argc, char** argv) {
   double trolley_x_m = 0.0;  // the trolley, on which the scanner rides with --follow-udp
   app.add_option("--craned-world", craned_world_file,
                  "add the obstacles and walls of this craned configuration's world: section, and "
-                 "mount the scanner at its drivers.range_scanner.mount")
+                 "mount the scanner at its drivers.range_scanners[i].mount")
       ->check(CLI::ExistingFile);
   app.add_option("--follow-udp", o.follow_udp_port,
                  "move the scanner with the trolley x received on UDP 127.0.0.1:PORT "
@@ -343,7 +344,11 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", o.duration_s, "exit after this long (0: run until SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--verbose", o.verbose, "log requests and connections to stderr");
-  CLI11_PARSE(app, argc, argv);
+  craned::tools::add_standard_flags(app, "sick-sim",
+                                    {{0, "stopped by SIGINT/SIGTERM"},
+                                     {1, "cannot listen on the port, or a socket error"},
+                                     {2, "bad arguments or world file"}});
+  CRANED_TOOL_PARSE(app, argc, argv);
 
   try {
     if (!world_file.empty()) world = craned::sicksim::load_world_file(world_file);
@@ -352,8 +357,9 @@ int main(int argc, char** argv) {
           craned::sicksim::add_craned_world(craned_world_file, world);
       trolley_x_m = cw.trolley_x0_m;
       if (cw.has_mount && !pose.empty()) {
-        throw CLI::ValidationError("--pose", "the scanner's pose is " + craned_world_file +
-                                                 "'s drivers.range_scanner.mount; give it once");
+        throw CLI::ValidationError("--pose",
+                                   "the scanner's pose is " + craned_world_file +
+                                       "'s drivers.range_scanners[i].mount; give it once");
       }
     }
     auto& s = world.scanner;
@@ -386,7 +392,7 @@ int main(int argc, char** argv) {
     }
     if (s.beams() > 1441) throw CLI::ValidationError("--fov-deg", "more than 1441 beams");
   } catch (const CLI::Error& e) {
-    return app.exit(e);
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sick-sim: %s\n", e.what());
     return 2;

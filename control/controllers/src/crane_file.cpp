@@ -7,6 +7,11 @@
 namespace craned {
 
 CraneFile load_crane_file(const std::string& file) {
+  return load_crane_file(file, {});
+}
+
+CraneFile load_crane_file(const std::string& file,
+                          const std::function<void(CraneParams&)>& adjust) {
   config::MapReader root = config::MapReader::from_file(file);
   CraneFile c;
   c.file = file;
@@ -14,6 +19,7 @@ CraneFile load_crane_file(const std::string& file) {
     config::MapReader section = root.map("crane");
     c.crane = read_crane_params(section);
   }
+  if (adjust) adjust(c.crane);
   c.controllers = read_controllers_config(root, c.crane);
   root.finish();  // anything but the crane file's sections is an unknown key
   return c;

@@ -9,4 +9,9 @@ bool RestCriterion::at_rest(const CraneParams& p, const State& s) const {
          p.swing_amplitude_rad(s[kTheta], s[kThetaDot]) <= swing_rad;
 }
 
+bool RestCriterion::still_at_rest(const CraneParams& p, const State& s) const {
+  return std::abs(s[kV]) <= leave_factor * velocity_mps &&
+         p.swing_amplitude_rad(s[kTheta], s[kThetaDot]) <= leave_factor * swing_rad;
+}
+
 }  // namespace craned::safety

@@ -15,17 +15,25 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
   const double T = p.period_s;
   BrakingRun run;
   run.sample.v_mps = s0[kV];
+  run.sample.theta_rad = s0[kTheta];
+  run.sample.theta_dot_radps = s0[kThetaDot];
   const double front0 = plant.payload_position(s0);
   double front_max = front0;
   double swing_max = std::abs(s0[kTheta]);
   double rest_since = -1.0;  // elapsed time at which rest began, < 0: moving
+  const double direction = s0[kV] < 0.0 ? -1.0 : 1.0;
+  const int max_steps = static_cast<int>(std::ceil(settings.max_time_s / T));
+  // The furthest payload position when the settle window began.
+  const int window_start = max_steps - static_cast<int>(std::ceil(settings.settle_window_s / T));
+  double front_max_at_window = front0;
   State s = s0;
   DrivenPlant driven(p, s0);  // the crane with its drive (force or speed setpoint)
   braking.start(s, t0_s);
-  const int max_steps = static_cast<int>(std::ceil(settings.max_time_s / T));
-  for (int k = 0; k < max_steps; ++k) {
+  int k = 0;
+  for (; k < max_steps; ++k) {
     const double elapsed = k * T;
-    if (settings.rest.at_rest(p, s)) {
+    if (k == window_start) front_max_at_window = front_max;
+    if (rest_since >= 0.0 ? settings.rest.still_at_rest(p, s) : settings.rest.at_rest(p, s)) {
       if (rest_since < 0.0) rest_since = elapsed;
       if (elapsed - rest_since >= settings.settle_s) break;
     } else {
@@ -38,14 +46,29 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
       run.max_abs_force_n = std::max(run.max_abs_force_n, std::abs(driven.force_n()));
       front_max = std::max(front_max, plant.payload_position(s));
       swing_max = std::max(swing_max, std::abs(s[kTheta]));
+      run.reversal_mps = std::max(run.reversal_mps, -direction * s[kV]);
     }
   }
   run.reached_rest = rest_since >= 0.0;
+  if (run.reached_rest) {
+    // The run stops at rest, the payload does not: it keeps swinging about
+    // the (held) trolley with its amplitude at rest, up to 1.5 mrad (still_at_rest),
+    // l x 1.5 mrad = 2.4 mm on a 1.6 m rope, more than the settle time may
+    // have shown. Its furthest point from here on is at most x + l sin(A).
+    const double amplitude =
+        std::min(std::hypot(s[kTheta], std::sqrt(p.rope_length_m / p.gravity_mps2) * s[kThetaDot]),
+                 M_PI / 2.0);
+    front_max = std::max(front_max, s[kX] + p.rope_length_m * std::sin(amplitude));
+  }
+  run.reach_settled =
+      run.reached_rest || (k >= max_steps && window_start > 0 &&
+                           front_max - front_max_at_window <= settings.settle_tolerance_m);
   run.final_state = s;
   run.sample.trolley_distance_m = s[kX] - s0[kX];
   run.sample.payload_reach_m = front_max - front0;
   run.sample.stop_time_s = run.reached_rest ? rest_since : settings.max_time_s;
   run.sample.max_swing_rad = swing_max;
+  run.sample.reversal_mps = run.reversal_mps;
   return run;
 }
 
@@ -71,15 +94,6 @@ AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant
     s = driven.state();
   }
   return best;
-}
-
-State random_envelope_state(std::mt19937_64& rng, const CraneParams& p, double amplitude_max_rad) {
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double v = (2.0 * unit(rng) - 1.0) * p.v_max_mps;
-  const double r = amplitude_max_rad * std::sqrt(unit(rng));  // uniform over the disc
-  const double phi = 2.0 * M_PI * unit(rng);
-  const double sqrt_l_over_g = std::sqrt(p.rope_length_m / p.gravity_mps2);
-  return make_state(0.0, v, r * std::cos(phi), r * std::sin(phi) / sqrt_l_over_g);
 }
 
 }  // namespace craned::safety

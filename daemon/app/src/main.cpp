@@ -1,5 +1,6 @@
 // craned: the crane's real-time servo daemon.
 //
+//   craned --check-config FILE | --version
 //   craned --config FILE [--check-config] [--clock real|sim] [--duration S]
 //          [--log run.csv] [--summary run.json] [--status] [--no-dds]
 //          [--stop-timeout S]
@@ -37,7 +38,9 @@
 // advances and prints the status lines. The control thread runs
 // ControlLoop::run; the telemetry thread writes the CSV and the summary; the
 // event thread (dds::EventHub) gives every event to the journal and, with DDS,
-// to the DDS bridge, which has its publisher and command threads.
+// to the DDS bridge, which has its publisher and command threads. With
+// metrics.enabled the metrics thread feeds the Prometheus endpoint from the
+// loop's MetricsQueue (its HTTP server has threads of its own).
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -53,6 +56,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "craned/daemon/clock.hpp"
 #include "craned/daemon/control_loop.hpp"
@@ -60,15 +64,19 @@
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/daemon/rt_setup.hpp"
 #include "craned/daemon/run_summary.hpp"
+#include "craned/daemon/stop_monitor_service.hpp"
 #include "craned/daemon/telemetry_sink.hpp"
 #include "craned/dds/bridge.hpp"
 #include "craned/dds/event_hub.hpp"
 #include "craned/dds/journal.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/dds/settings.hpp"
+#include "craned/metrics/metrics_service.hpp"
 #include "craned/service/logging.hpp"
 #include "craned/service/notify.hpp"
 #include "craned/service/watchdog_gate.hpp"
+#include "craned/tools/cli.hpp"
+#include "craned/version/version.hpp"
 
 namespace {
 
@@ -160,7 +168,7 @@ class SummaryFile {
 
 void deactivate_all(DaemonSystem& s, TimeNs now) {
   s.trolley_drive->deactivate(now);  // the drive first: it ends disabled
-  s.range_scanner->deactivate(now);
+  for (auto& scanner : s.range_scanners) scanner->deactivate(now);
   s.swing_sensor->deactivate(now);
 }
 
@@ -171,9 +179,9 @@ bool activate_all(DaemonSystem& s, LoopClock& clock) {
     const char* name;
     drivers::Driver* driver;
   };
-  const Step steps[] = {{"swing_sensor", s.swing_sensor.get()},
-                        {"range_scanner", s.range_scanner.get()},
-                        {"trolley_drive", s.trolley_drive.get()}};
+  std::vector<Step> steps = {{"swing_sensor", s.swing_sensor.get()}};
+  for (auto& scanner : s.range_scanners) steps.push_back({"range_scanners", scanner.get()});
+  steps.push_back({"trolley_drive", s.trolley_drive.get()});
   for (const Step& step : steps) {
     const drivers::Result r = step.driver->activate(clock.now());
     if (!r.ok) {
@@ -193,10 +201,8 @@ int run(const Options& opt) {
   try {
     config = load_daemon_config(opt.config);
     system = build_system(config);
-    if (opt.clock == "sim" &&
-        !(config.drivers.swing_sensor.is_sim() && config.drivers.range_scanner.is_sim() &&
-          config.drivers.trolley_drive.is_sim())) {
-      std::fprintf(stderr, "craned: --clock sim needs all three drivers of type sim (%s)\n",
+    if (opt.clock == "sim" && !config.drivers.all_sim()) {
+      std::fprintf(stderr, "craned: --clock sim needs every driver of type sim (%s)\n",
                    opt.config.c_str());
       return kExitConfig;
     }
@@ -245,7 +251,8 @@ int run(const Options& opt) {
   std::unique_ptr<TelemetrySink> sink;
   try {
     summary_file = std::make_unique<SummaryFile>(opt.summary);
-    const perception::ObstacleDetector::Corridor corridor = system.detector->corridor(0.0, 1);
+    const perception::ObstacleDetector::Corridor corridor =
+        system.detectors.front()->corridor(0.0, 1);
     SummaryAccumulator summary(config.crane, config.safety, system.world ? &*config.world : nullptr,
                                corridor.half_width_m);
     sink = std::make_unique<TelemetrySink>(*telemetry, std::move(summary), opt.csv);
@@ -306,6 +313,76 @@ int run(const Options& opt) {
   // 4. The other threads first (the DDS bridge, telemetry): nothing slow
   // may come between the drive's activation and the first cycle.
   ControlLoop loop(config, system, *channels, *telemetry);
+  // The stop-performance monitor (state model only): its history read now
+  // (a corrupt file is a start-up error naming it), this model's persisted
+  // region margins onto the predictor before the first cycle.
+  std::unique_ptr<StopMonitorService> stop_monitor;
+  if (safety::StatePredictor* predictor = system.safety->state_predictor();
+      predictor != nullptr && system.safety->uses_state_model()) {
+    try {
+      stop_monitor = std::make_unique<StopMonitorService>(
+          stop_history_file(config.stop_state_directory), system.safety->model().content_sha256,
+          predictor->region_count(), loop.stop_channels(), events);
+    } catch (const std::exception& e) {
+      spdlog::error("stop monitor: {}; not starting", e.what());
+      return kExitFailure;
+    }
+    const int widened = stop_monitor->apply_startup_margins(*predictor);
+    if (stop_monitor->monitor().leftover_removed()) {
+      spdlog::warn(
+          "stop monitor: removed {}.tmp, left by a write that a crash or power loss "
+          "interrupted (never read: the history is the file it was to replace)",
+          stop_monitor->history_file());
+    }
+    if (config.stop_state_directory.empty()) {
+      const std::string what =
+          "stop monitor: no stop_monitor.state_directory: the stop history and its widened "
+          "margins are kept in memory only and lost at exit";
+      if (config.drivers.all_sim()) {
+        spdlog::info("{}", what);
+      } else {
+        spdlog::warn("{} (set it to systemd's StateDirectory, /var/lib/craned)", what);
+      }
+    } else if (stop_monitor->monitor().margins_from_other_model()) {
+      spdlog::warn(
+          "stop monitor: {} was written for another model: its history is kept, its region "
+          "margins are not applied (this model starts from its learned margins)",
+          stop_monitor->history_file());
+    } else {
+      spdlog::info("stop monitor: {}: {} stops, {} region margin(s) widened applied",
+                   stop_monitor->history_file(), stop_monitor->monitor().history().size(), widened);
+    }
+  }
+  // The Prometheus endpoint (metrics:): bound now, so that a port in use
+  // fails the start before anything moves. It reads what the loop pushes
+  // into its own queue (never waited for), the events and the DDS counters.
+  std::unique_ptr<MetricsQueue> metrics_queue;
+  std::unique_ptr<metrics::MetricsService> metrics_service;
+  if (config.metrics.enabled) {
+    metrics_queue = std::make_unique<MetricsQueue>();
+    try {
+      metrics_service =
+          std::make_unique<metrics::MetricsService>(*metrics_queue, config.loop.period_s);
+      metrics_service->serve(config.metrics);
+    } catch (const std::exception& e) {
+      spdlog::error("{}; not starting (exit {})", e.what(), kExitFailure);
+      return kExitFailure;
+    }
+    metrics_service->add_poller([&bridge, &events](metrics::MetricsSink& m) {
+      if (bridge) m.update_dds(bridge->stats());
+      m.update_event_posts_dropped(events.dropped());
+    });
+    events.add_sink(metrics_service->sink());
+    loop.set_metrics_queue(metrics_queue.get());
+    if (config.metrics.loopback()) {
+      spdlog::info("metrics: Prometheus endpoint on http://{}/metrics", metrics_service->address());
+    } else {
+      spdlog::warn(
+          "metrics: Prometheus endpoint on http://{}/metrics, NOT on loopback: anyone who "
+          "reaches this address reads the crane's state (no authentication)",
+          metrics_service->address());
+    }
+  }
   if (sim_clock) loop.set_backpressure(true);  // never drop telemetry in simulated time
   loop.set_shutdown_timeout(opt.stop_timeout_s);
   // The event and DDS threads start before the drivers, so that nothing but
@@ -315,8 +392,12 @@ int run(const Options& opt) {
   events.start();
   sink->start();
   if (bridge) bridge->start();
+  if (stop_monitor) stop_monitor->start();
+  if (metrics_service) metrics_service->start();
   const auto stop_threads = [&] {
+    if (stop_monitor) stop_monitor->stop();  // its last events before the hub stops
     events.stop();
+    if (metrics_service) metrics_service->stop();  // it polls the bridge: before it goes
     if (bridge) bridge->stop();
     bridge.reset();  // before the hub it posts into
   };
@@ -347,7 +428,7 @@ int run(const Options& opt) {
     // The supervisor's mode before the first cycle (IDLE), not a default.
     const dds::StateRecord none;
     const dds::Mode initial = to_dds_mode(loop.mode());
-    std::string what = "craned started";
+    std::string what = version::version_line("craned") + " started";
     if (bridge) {
       what += ": crane " + config.dds.crane_id + " on DDS domain " +
               std::to_string(config.dds.domain_id) +
@@ -475,6 +556,18 @@ int run(const Options& opt) {
       n.event_records_dropped, n.telemetry_dropped, n.supervisor_events_dropped, n.swing_stale,
       n.swing_lost, n.scanner_stale, n.scanner_lost, n.drive_stale, n.drive_lost, n.commands,
       n.commands_invalid, n.estimator_reinitialisations, n.carries_cut);
+  if (metrics_service) {
+    spdlog::info("metrics: {} cycle records taken, {} dropped (queue full{})",
+                 metrics_service->sink().records(), n.metrics_dropped,
+                 sim_clock ? "; simulated time runs faster than the metrics thread" : "");
+  }
+  if (stop_monitor) {
+    spdlog::info(
+        "stop monitor: {} stops judged ({} short, {} late), {} abandoned (quick stop, invalid "
+        "estimate), {} lost (queue full), {} region margins applied, {} resets",
+        stop_monitor->stops(), stop_monitor->short_stops(), stop_monitor->late_stops(),
+        n.stops_abandoned, n.stops_dropped, n.stop_margins_applied, n.stop_margins_resets);
+  }
   std::string causes;
   for (int bit = 0; bit < kFaultFlagCount; ++bit) {
     const auto count = n.faults_raised[static_cast<std::size_t>(bit)];
@@ -508,19 +601,17 @@ int run(const Options& opt) {
 
 int main(int argc, char** argv) {
   CLI::App app{"craned: real-time servo daemon of a bridge crane"};
-  app.footer(
-      "Starts latched in FAULT (no motion) until an operator's RESET at rest with every fault\n"
-      "input clear, unless the configuration says startup.armed: true (the simulated demo).\n"
-      "Exit status: 0 after a controlled stop (or a valid --check-config); 1 start-up failure;\n"
-      "2 configuration or command-line error; 3 another craned runs with this dds.crane_id;\n"
-      "4 the CSV log or the summary could not be written in full; 5 a --clock sim run ended\n"
-      "latched in FAULT or ESTOP.");
   Options opt;
   std::string level = "info";
-  app.add_option("--config", opt.config, "configuration file (config/craned.yaml)")
-      ->required()
+  app.add_option("--config", opt.config, "configuration file (config/craned.yaml); required")
       ->check(CLI::ExistingFile);
-  app.add_flag("--check-config", opt.check_only, "validate the configuration and exit (0 / 2)");
+  // Both forms: `--check-config FILE` and `--config FILE --check-config`.
+  std::string check_file;
+  app.add_option("--check-config", check_file,
+                 "validate the configuration (FILE, else --config's) and exit (0 / 2); "
+                 "nothing is started")
+      ->expected(0, 1)
+      ->check(CLI::ExistingFile);
   app.add_option("--clock", opt.clock, "real: CLOCK_MONOTONIC; sim: simulated time, no sleeping")
       ->check(CLI::IsMember({"real", "sim"}));
   app.add_option("--duration", opt.duration_s,
@@ -536,11 +627,36 @@ int main(int argc, char** argv) {
   app.add_flag("--no-dds", no_dds, "do not start DDS (simulation runs)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitConfig;
+  tools::add_standard_flags(
+      app, "craned",
+      {{kExitOk, "a controlled stop (SIGTERM, --duration), or a valid --check-config"},
+       {kExitFailure, "a start-up failure (a driver that does not activate, DDS)"},
+       {kExitConfig,
+        "a configuration or command-line error (file:line: key: problem); "
+        "nothing was started"},
+       {kExitCraneIdConflict, "another craned runs with the same dds.crane_id on the domain"},
+       {kExitOutput,
+        "after a controlled stop: the CSV log or the summary could not be "
+        "written in full"},
+       {kExitLatched, "a --clock sim run that ended latched in FAULT or ESTOP"}},
+      "Starts latched in FAULT (no motion) until an operator's RESET at rest with every fault\n"
+      "input clear, unless the configuration says startup.armed: true (the simulated demo).\n"
+      "docs/daemon.md (/usr/share/doc/craned/daemon.md) describes every option.");
+  CRANED_TOOL_PARSE(app, argc, argv);
+  if (app.count("--check-config") > 0) {
+    opt.check_only = true;
+    if (!check_file.empty()) {
+      if (!opt.config.empty() && opt.config != check_file) {
+        std::fprintf(stderr, "craned: --check-config %s and --config %s name different files\n",
+                     check_file.c_str(), opt.config.c_str());
+        return kExitConfig;
+      }
+      opt.config = check_file;
+    }
+  }
+  if (opt.config.empty()) {
+    std::fprintf(stderr, "craned: --config FILE is required (or --check-config FILE)\n");
+    return kExitConfig;
   }
   opt.dds = !no_dds;
   service::setup_logging("craned", spdlog::level::from_str(level));

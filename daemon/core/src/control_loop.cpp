@@ -106,6 +106,11 @@ void refusal_text(char (&reason)[N], const safety::Event& e, const CycleRecord& 
       append_fixed(reason, e.value2, 2);
       rt::append_text(reason, " s");
       break;
+    case safety::Refusal::kNotCovered:
+      rt::append_text(reason, "no usable scanner covers the corridor towards ");
+      rt::append_text(reason, e.value < 0.0 ? "-x" : "+x");
+      rt::append_text(reason, " out to the look-ahead");
+      break;
   }
 }
 }  // namespace
@@ -134,6 +139,8 @@ const char* fault_flag_name(std::uint32_t flag) {
       return "drive_command_timeout";
     case kFaultDriveHeartbeat:
       return "drive_heartbeat";
+    case kFaultOutsideEnvelope:
+      return "outside_envelope";
     default:
       return "fault";
   }
@@ -163,6 +170,8 @@ const char* fault_flag_text(std::uint32_t flag) {
       return "drive stopped itself: command timeout (EMCY 0x8250)";
     case kFaultDriveHeartbeat:
       return "drive stopped itself: heartbeat lost (EMCY 0x8130)";
+    case kFaultOutsideEnvelope:
+      return "state outside the learned envelope";
     default:
       return "fault";
   }
@@ -210,7 +219,6 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       channels_(channels),
       telemetry_(telemetry),
       swing_monitor_(config.loop.staleness.swing_sensor),
-      scanner_monitor_(config.loop.staleness.range_scanner),
       drive_monitor_(config.loop.staleness.trolley_drive),
       estimator_(config.crane, config.estimator, config.loop.delay_compensation,
                  StateEstimatorLimits::from_staleness(config.loop.period_s,
@@ -221,6 +229,17 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
   const auto& st = config.loop.staleness;
   estimate_grace_cycles_ = static_cast<std::uint64_t>(
       std::max(st.swing_sensor.max_stale_cycles, st.trolley_drive.max_stale_cycles) + 1);
+  scanners_.resize(system_.range_scanners.size());
+  fuse_buffer_.resize(scanners_.size());
+  for (ScannerState& k : scanners_)
+    k.monitor = FreshnessMonitor(config.loop.staleness.range_scanner);
+}
+
+bool ControlLoop::all_scanners_tripped() const {
+  for (const ScannerState& k : scanners_) {
+    if (!k.monitor.tripped()) return false;
+  }
+  return true;
 }
 
 void ControlLoop::start(TimeNs epoch_ns) {
@@ -240,7 +259,14 @@ void ControlLoop::push_event(const dds::EventRecord& e) {
 }
 
 void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
-  if (startup_goto_pending_) {
+  // The start-up GOTO waits for a scan of every scanner (one with latency
+  // or a longer period comes later): until then its direction may not be
+  // covered, and it would be refused (craned/safety/safety_cycle.hpp); a
+  // scanner that never delivers holds it back at most kStartupScanWaitS.
+  bool every_scan = true;
+  for (const ScannerState& k : scanners_) every_scan = every_scan && k.have_scan;
+  if (startup_goto_pending_ && have_scan_ &&
+      (every_scan || now_ns - epoch_ns_ >= drivers::from_seconds(kStartupScanWaitS))) {
     commands.go_to = true;
     commands.target_m = *config_.startup_goto_m;
     startup_goto_pending_ = false;
@@ -288,6 +314,13 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
         // that tripped or was stopped (never by itself): decide().
         commands.reset = true;
         break;
+      case dds::CommandKind::kResetStopMargins:
+        // Not the supervisor's: the loop answers it (reset_stop_margins()).
+        margins_reset_requested_ = true;
+        for (std::size_t i = 0; i < sizeof margins_reset_by_; ++i)
+          margins_reset_by_[i] = c.sender[i];
+        margins_reset_by_[sizeof margins_reset_by_ - 1] = '\0';
+        break;
     }
   }
   if (shutdown_requested() && !stop_issued_) {
@@ -303,6 +336,15 @@ void ControlLoop::report_faults(std::uint32_t flags, TimeNs now_ns, const dds::S
     const std::uint32_t f = 1u << bit;
     if ((raised & f) == 0) continue;
     ++counters_.faults_raised[static_cast<std::size_t>(bit)];
+    if (f == kFaultOutsideEnvelope) {
+      // Which bound, and the value beyond it.
+      char reason[dds::kReasonMaxLength + 1] = {};
+      double value = 0.0;
+      envelope_text(reason, value);
+      push_event(dds::make_event(dds::EventKind::kFault, static_cast<std::uint64_t>(now_ns),
+                                 at.mode, at.mode, at, value, reason));
+      continue;
+    }
     push_event(dds::make_event(dds::EventKind::kFault, static_cast<std::uint64_t>(now_ns), at.mode,
                                at.mode, at, 0.0, fault_flag_text(f)));
   }
@@ -312,6 +354,184 @@ void ControlLoop::report_faults(std::uint32_t flags, TimeNs now_ns, const dds::S
                                "fault inputs cleared"));
   }
   fault_flags_ = flags;
+}
+
+void ControlLoop::envelope_text(char (&reason)[dds::kReasonMaxLength + 1], double& value) const {
+  rt::append_text(reason, fault_flag_text(kFaultOutsideEnvelope));
+  const State& s = envelope_state_;
+  const safety::SafetyCycle& cycle = *system_.safety;
+  const bool state_model = cycle.uses_state_model() && cycle.model().state.has_value();
+  const safety::StateEnvelope box =
+      state_model ? cycle.model().state->envelope()
+                  : safety::StateEnvelope{cycle.model().velocity.v_max_mps(), 0.0, 0.0};
+  const double scale = std::sqrt(config_.crane.rope_length_m / config_.crane.gravity_mps2);
+  const char* name = "";
+  double bound = 0.0;
+  int decimals = 3;
+  if ((envelope_exit_ & safety::kNotFinite) != 0) {
+    rt::append_text(reason, ": a state value is not finite");
+    value = 0.0;
+    return;
+  }
+  if ((envelope_exit_ & safety::kSpeedOutside) != 0) {
+    name = ": |v| = ";
+    value = std::abs(s(kV));
+    bound = box.v_mps;
+  } else if ((envelope_exit_ & safety::kSwingAngleOutside) != 0) {
+    name = ": |theta| = ";
+    value = std::abs(s(kTheta));
+    bound = box.theta_rad;
+    decimals = 4;
+  } else {
+    name = ": |sqrt(l/g) theta_dot| = ";
+    value = scale * std::abs(s(kThetaDot));
+    bound = box.omega_rad;
+    decimals = 4;
+  }
+  const bool speed = (envelope_exit_ & safety::kSpeedOutside) != 0;
+  rt::append_text(reason, name);
+  append_fixed(reason, value, decimals);
+  rt::append_text(reason, speed ? " m/s > " : " rad > ");
+  append_fixed(reason, bound, decimals);
+  rt::append_text(reason, speed ? " m/s" : " rad");
+}
+
+bool ControlLoop::push_stop_item(const StopItem& item) {
+  if (stop_channels_.items.try_push(item)) return true;
+  ++counters_.stops_dropped;
+  stop_channels_.items_dropped.fetch_add(1, std::memory_order_relaxed);
+  return false;
+}
+
+// RESET_STOP_MARGINS: the predictor's region margins back to the learned
+// model, only at rest (a valid estimate, not MOVING or BRAKING: no braking
+// decision may rest on a margin that changes under it) and only when the
+// monitor's queue takes the reset, so that it is logged (who, when) before
+// it acts. Refused otherwise, with the reason; answered like every command.
+void ControlLoop::reset_stop_margins(const Decision& d, TimeNs now_ns) {
+  if (!margins_reset_requested_) return;
+  margins_reset_requested_ = false;
+  constexpr auto kind = dds::CommandKind::kResetStopMargins;
+  safety::StatePredictor* predictor = system_.safety->state_predictor();
+  char reason[dds::kReasonMaxLength + 1] = {};
+  rt::append_text(reason, "RESET_STOP_MARGINS refused: ");
+  if (predictor == nullptr || !system_.safety->uses_state_model()) {
+    rt::append_text(reason, "the velocity model has no region margins");
+    cycle_commands_.refuse(kind, reason);
+    return;
+  }
+  if (!d.at_rest || moving(d.out.mode)) {
+    rt::append_text(reason, "not at rest (mode ");
+    rt::append_text(reason, safety::to_string(d.out.mode));
+    if (d.estimate_ok) {
+      rt::append_text(reason, ", v = ");
+      append_fixed(reason, estimator_.state()(kV), 3);
+      rt::append_text(reason, " m/s");
+    } else {
+      rt::append_text(reason, ", estimate invalid");
+    }
+    rt::append_text(reason, ")");
+    cycle_commands_.refuse(kind, reason);
+    return;
+  }
+  StopItem item;
+  item.kind = StopItem::Kind::kReset;
+  for (std::size_t i = 0; i < sizeof item.by; ++i) item.by[i] = margins_reset_by_[i];
+  item.by[sizeof item.by - 1] = '\0';
+  item.stamp_ns = static_cast<std::uint64_t>(now_ns);
+  item.mode = to_dds_mode(d.out.mode);
+  if (!push_stop_item(item)) {
+    rt::append_text(reason,
+                    "the stop monitor's queue is full (the reset could not be logged); "
+                    "send it again");
+    cycle_commands_.refuse(kind, reason);
+    return;
+  }
+  predictor->reset_region_margins();
+  ++margin_reset_generation_;
+  ++counters_.stop_margins_resets;
+}
+
+void ControlLoop::apply_stop_margins() {
+  safety::StatePredictor* predictor = system_.safety->state_predictor();
+  MarginUpdate u;
+  while (stop_channels_.margins.try_pop(u)) {
+    // Judged before the last reset: that reset removed it.
+    if (u.reset_generation < margin_reset_generation_) continue;
+    if (predictor == nullptr) continue;
+    const bool reach = predictor->widen_region(u.region, u.margin_m);
+    const bool time = predictor->widen_region_stop_time(u.region, u.stop_time_margin_s);
+    if (reach || time) ++counters_.stop_margins_applied;
+  }
+}
+
+// The stop-performance monitor's part of the cycle: follow a real braking
+// from its decision to rest and hand the record to the monitor's thread.
+// A braking is followed only with the state model. It starts at the braking
+// decision (braking_started) of a valid estimate that is not at rest; the
+// prediction is the state predictor's on the state the safety cycle got,
+// in the frame of the side the cycle watched (CycleOutput::obstacle_side).
+// Each cycle the payload's advance x + l sin(theta) of the loop's own
+// estimate (in that frame, from its value at the decision) raises the
+// observed reach; at rest the remaining free swing counts too (the payload
+// of a held trolley swings out to x + l sin(amplitude)), and the record is
+// queued. A braking that ends otherwise is abandoned and counted, never
+// judged: the drive's own quick stop (not the braking controller's stop),
+// an invalid estimate, a new motion or the drive disabled; so is one decided
+// outside the envelope (no bound was predicted). An ESTOP or a
+// FAULT during the braking keeps it followed while the braking controller
+// drives the trolley (those modes brake with it).
+void ControlLoop::monitor_stop(const Decision& d, TimeNs now_ns) {
+  StopTrack& k = stop_track_;
+  safety::StatePredictor* predictor = system_.safety->state_predictor();
+  if (predictor == nullptr || !system_.safety->uses_state_model()) return;
+  const double l = config_.crane.rope_length_m;
+  if (!k.active && d.out.braking_started && d.estimate_ok && !d.at_rest) {
+    const double ds = safety::side_sign(d.out.obstacle_side);
+    const State& s = d.state;
+    const safety::StatePrediction p =
+        predictor->predict(ds * s(kV), ds * s(kTheta), ds * s(kThetaDot));
+    if (!p.in_envelope) {
+      // Its prediction was no bound (the envelope fault brakes it): judging
+      // it would widen a region for a promise never made.
+      ++counters_.stops_abandoned;
+      return;
+    }
+    k = StopTrack{};
+    k.active = true;
+    k.side_sign = ds;
+    k.start_m = ds * (s(kX) + l * std::sin(s(kTheta)));
+    k.record.decision_t_s = drivers::to_seconds(d.t_act - epoch_ns_);
+    k.record.v_mps = ds * s(kV);
+    k.record.theta_rad = ds * s(kTheta);
+    k.record.theta_dot_radps = ds * s(kThetaDot);
+    k.record.predicted_reach_m = p.reach_m;
+    k.record.predicted_stop_time_s = p.stop_time_s;
+    k.record.region = p.region;
+  }
+  if (!k.active) return;
+  if (!d.estimate_ok || quick_stopped_ || drive_disabled_ || d.out.mode == Mode::kMoving ||
+      d.out.actuation == safety::Actuation::kNominal) {
+    k.active = false;
+    ++counters_.stops_abandoned;
+    return;
+  }
+  const State& e = estimator_.state();
+  const double ds = k.side_sign;
+  k.max_m = std::max(k.max_m, ds * (e(kX) + l * std::sin(e(kTheta))) - k.start_m);
+  if (!d.at_rest) return;
+  const double amplitude = std::sqrt(e(kTheta) * e(kTheta) +
+                                     l / config_.crane.gravity_mps2 * e(kThetaDot) * e(kThetaDot));
+  k.max_m = std::max(k.max_m, ds * e(kX) + l * std::sin(amplitude) - k.start_m);
+  k.record.observed_reach_m = k.max_m;
+  k.record.stop_time_s = drivers::to_seconds(now_ns - epoch_ns_) - k.record.decision_t_s;
+  StopItem item;
+  item.kind = StopItem::Kind::kStop;
+  item.record = k.record;
+  item.stamp_ns = static_cast<std::uint64_t>(now_ns);
+  item.mode = to_dds_mode(d.out.mode);
+  if (push_stop_item(item)) ++counters_.stops_recorded;
+  k.active = false;
 }
 
 void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out, TimeNs now_ns) {
@@ -334,6 +554,10 @@ void ControlLoop::publish(const CycleRecord& rec, const safety::CycleOutput& out
       case safety::EventType::kUnavoidable:
         push_event(dds::make_event(dds::EventKind::kUnavoidable, stamp, s.mode, s.mode, s, e.value,
                                    "obstacle closer than the braking reach"));
+        break;
+      case safety::EventType::kCoverageLost:
+        push_event(dds::make_event(dds::EventKind::kBrakeDecision, stamp, s.mode, s.mode, s, 0.0,
+                                   "no usable scanner covers the direction of travel"));
         break;
       case safety::EventType::kArrived:
         push_event(dds::make_event(dds::EventKind::kInfo, stamp, s.mode, s.mode, s, rec.target_m,
@@ -372,10 +596,14 @@ ControlLoop::Inputs ControlLoop::read_inputs(TimeNs now_ns) {
   Inputs in;
   in.swing = system_.swing_sensor->read(now_ns);
   in.drive = system_.trolley_drive->read(now_ns);
-  const std::uint32_t last_scan_sequence = scan_.header.sequence;
-  const bool had_scan = have_scan_;
-  if (system_.range_scanner->read(now_ns, scan_)) have_scan_ = true;
-  in.new_scan = have_scan_ && (!had_scan || scan_.header.sequence != last_scan_sequence);
+  for (std::size_t i = 0; i < scanners_.size(); ++i) {
+    ScannerState& k = scanners_[i];
+    const std::uint32_t last_scan_sequence = k.scan.header.sequence;
+    const bool had_scan = k.have_scan;
+    if (system_.range_scanners[i]->read(now_ns, k.scan)) k.have_scan = true;
+    k.new_scan = k.have_scan && (!had_scan || k.scan.header.sequence != last_scan_sequence);
+    have_scan_ = have_scan_ || k.have_scan;
+  }
 
   const double theta = in.swing.theta_rad;
   const bool swing_plausible = std::isfinite(theta) && std::abs(theta) <= pl.max_swing_rad &&
@@ -408,38 +636,48 @@ void ControlLoop::estimate(const Inputs& in, TimeNs now_ns) {
 }
 
 // 3. The obstacle from the newest scan (detected once per new scan).
-void ControlLoop::perceive(const Inputs& in, TimeNs now_ns) {
+void ControlLoop::perceive(const Inputs& /*in*/, TimeNs now_ns) {
+  // Every scanner's new scan, both corridors: which side can brake the crane
+  // is the safety cycle's choice, from the commanded motion (never from the
+  // sign of a noisy speed; craned/safety/safety_cycle.hpp).
   const State& state = estimator_.state();
-  const double v = estimator_.sampled_v_mps();
-  if (std::abs(v) > 1e-3) direction_ = v > 0.0 ? 1 : -1;
-  if (have_target_) direction_ = target_m_ >= estimator_.sampled_x_m() ? 1 : -1;
-  bool scan_usable = true;
-  if (have_scan_) {
-    if (in.new_scan) {
-      const perception::ObstacleDetection m =
-          system_.detector->detect(scan_, state(kTheta), direction_);
-      scan_degraded_ = m.degraded;
-      obstacle_.present = m.present;
-      obstacle_.distance_m = m.distance_m;
-      obstacle_.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
-      // Where the trolley was when the scan was taken (not extrapolated
-      // back at today's speed: that is wrong while it brakes).
-      obstacle_.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
+  for (std::size_t i = 0; i < scanners_.size(); ++i) {
+    ScannerState& k = scanners_[i];
+    perception::ObstacleDetector& detector = *system_.detectors[i];
+    if (k.have_scan && k.new_scan) {
+      k.degraded = false;
+      for (int side = 0; side < safety::kSides; ++side) {
+        const auto j = static_cast<std::size_t>(side);
+        const int direction = side == 0 ? 1 : -1;
+        const perception::ObstacleDetection m = detector.detect(k.scan, state(kTheta), direction);
+        // Blind where it looks (its field of view reaches that corridor): unusable.
+        if (m.degraded && detector.coverage_mask(k.scan, direction) != 0) k.degraded = true;
+        k.coverage[j] = m.coverage_mask;
+        safety::ObstacleMeasurement& o = k.obstacles[j];
+        o.present = m.present;
+        o.distance_m = m.distance_m;
+        o.stamp_s = drivers::to_seconds(m.stamp_ns - epoch_ns_);
+        // Where the trolley was when the scan was taken (not extrapolated
+        // back at today's speed: that is wrong while it brakes).
+        o.trolley_x_m = estimator_.trolley_x_at(m.stamp_ns);
+      }
     }
-    scan_usable = !scan_degraded_;
+    k.monitor.check(k.have_scan, k.scan.header, now_ns, !k.have_scan || !k.degraded);
   }
-  scanner_monitor_.check(have_scan_, scan_.header, now_ns, scan_usable);
 }
 
 std::uint32_t ControlLoop::fault_input(const Inputs& in) const {
   std::uint32_t flags = 0;
   if (swing_monitor_.tripped()) flags |= kFaultSwingStale;
   if (in.swing_implausible) flags |= kFaultSwingImplausible;
-  if (scanner_monitor_.tripped()) flags |= kFaultScannerStale;
+  if (all_scanners_tripped()) flags |= kFaultScannerStale;
   if (drive_monitor_.tripped()) flags |= kFaultDriveStale;
   if (in.drive_implausible) flags |= kFaultDriveImplausible;
-  // The drive off on purpose (shutdown, ESTOP at rest) is no fault.
-  if (!in.drive_state_ok && !drive_disabled_ && !estop_disabled_) flags |= kFaultDriveState;
+  // The drive off on purpose (shutdown, ESTOP at rest, the shutdown's own
+  // quick stop when time ran out) is no fault.
+  const bool stopped_on_purpose =
+      drive_disabled_ || estop_disabled_ || (shutdown_requested() && shutdown_quick_stop_ns_ >= 0);
+  if (!in.drive_state_ok && !stopped_on_purpose) flags |= kFaultDriveState;
   if (in.drive.fault_code == kDriveCodeCommandTimeout) flags |= kFaultDriveCommandTimeout;
   if (in.drive.fault_code == kDriveCodeHeartbeat) flags |= kFaultDriveHeartbeat;
   if (schedule_ != nullptr &&
@@ -472,8 +710,50 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
     d.fault_flags |= kFaultEstimateInvalid;
   }
   in.state = d.estimate_ok ? state : last_valid_state_;
+  d.state = in.state;
+  // Outside the learned envelope the predictor's reach is no bound (it is
+  // the value at the nearest state of the box): a fault input, in this very
+  // cycle, wherever a braking decision may still rest on it (IDLE, MOVING,
+  // HOLDING). Not once the braking controller already brings the crane to
+  // rest (BRAKING, FAULT, ESTOP): that braking's reach was bounded at its
+  // decision, and its own run leaves the box on the way (the swing rate
+  // peaks while it brakes; the learning ran it from inside to rest). Not a
+  // quick stop: the estimate is valid and the drive controllable, so the
+  // supervisor latches FAULT and the braking controller brings the crane to
+  // rest (stop category 1), the shortest payload stop there is
+  // (docs/safety.md, "Outside the envelope"). The state model only: the
+  // velocity model (the paper's method, safe_distance.model: velocity) is
+  // no bound anywhere (docs/safe-distance.md), its |v| <= v_max flag
+  // (speed noise at cruise crosses it) stays in the record.
+  const Mode mode_now = system_.safety->mode();
+  const bool braking_now =
+      mode_now == Mode::kBraking || mode_now == Mode::kFault || mode_now == Mode::kEstop;
+  envelope_exit_ = d.estimate_ok && !braking_now && system_.safety->uses_state_model()
+                       ? system_.safety->envelope_exit(state)
+                       : 0;
+  if (envelope_exit_ != 0) {
+    d.fault_flags |= kFaultOutsideEnvelope;
+    envelope_state_ = state;
+  }
+  apply_stop_margins();
   d.at_rest = d.estimate_ok && config_.safety.rest.at_rest(config_.crane, estimator_.state());
-  in.obstacle = obstacle_;
+  // Fused in crane coordinates, each scan with its own stamp and the
+  // trolley's x at it: per side the nearest obstacle in the world frame
+  // among the scanners that are not tripped (of the same object, the newest
+  // scan; safety::fuse_measurements), and the OR of their coverage.
+  for (int side = 0; side < safety::kSides; ++side) {
+    const auto j = static_cast<std::size_t>(side);
+    std::uint64_t mask = 0;
+    std::size_t n = 0;
+    for (const ScannerState& k : scanners_) {
+      if (!k.have_scan || k.monitor.tripped()) continue;
+      mask |= k.coverage[j];
+      fuse_buffer_[n++] = k.obstacles[j];
+    }
+    in.obstacles[j] = safety::fuse_measurements(fuse_buffer_.data(), n, safety::side_sign(side),
+                                                config_.perception.fusion_tolerance_m);
+    in.covered[j] = perception::ObstacleDetector::covered(mask);
+  }
   take_commands(in.commands, now_ns);
 
   // A RESET at rest with nothing wrong but the drive's own state (tripped,
@@ -501,11 +781,7 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   d.out = system_.safety->step(in);
   rec.solve_us = ns_to_us(monotonic_now_ns() - d.solve_start_wall_ns);
   // The controller's verdict acts in this very cycle (act() quick-stops);
-  // the supervisor latches it from the next. (A state outside the learned
-  // envelope is not a fault: the shipped state model's grid ends at a swing
-  // amplitude of 0.015 rad, below theta_max, so every acceleration leaves
-  // it, and the predictor extrapolates from the edge, never below it; the
-  // record's in_envelope says so.)
+  // the supervisor latches it from the next.
   if (d.out.actuation != safety::Actuation::kNone && !d.out.controller_ok) {
     ++controller_failures_;
   } else {
@@ -576,7 +852,7 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
   // Shutdown: disable the drive once the crane is at rest (or it is
   // quick-stopping by itself and has finished). Out of time: the drive's
   // quick stop, then disabled at rest or kQuickStopAllowanceS later.
-  rec.at_rest = config_.safety.rest.at_rest(config_.crane, estimator_.state());
+  rec.at_rest = d.at_rest;  // of a valid estimate only: a stale one never proves rest
   if (!shutdown_requested() || drive_disabled_) return true;
   const bool braked = rec.at_rest && !moving(d.out.mode);
   const bool ramp_done =
@@ -591,9 +867,10 @@ bool ControlLoop::act(const Inputs& in, const Decision& d, TimeNs now_ns, CycleR
     shutdown_quick_stop_ns_ = now_ns;
     return true;
   }
+  // A quick stop still ramping from before the time was up gets the same allowance.
+  if (timed_out && quick_stopped_ && shutdown_quick_stop_ns_ < 0) shutdown_quick_stop_ns_ = now_ns;
   const bool allowance_over =
-      timed_out && (shutdown_quick_stop_ns_ < 0 || now_ns - shutdown_quick_stop_ns_ >=
-                                                       drivers::from_seconds(kQuickStopAllowanceS));
+      timed_out && now_ns - shutdown_quick_stop_ns_ >= drivers::from_seconds(kQuickStopAllowanceS);
   if (braked || ramp_done || allowance_over || estop_disabled_) {
     system_.trolley_drive->disable(now_ns);
     drive_disabled_ = true;
@@ -619,6 +896,17 @@ void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns
   rec.obstacle_distance_m = out.obstacle_distance_m;
   rec.obstacle_velocity_mps = out.obstacle_velocity_mps;
   rec.obstacle_gated = out.obstacle_gated;
+  rec.obstacle_side = static_cast<std::uint32_t>(out.obstacle_side);
+  const safety::CycleOutput::Side& plus = out.sides[0];
+  const safety::CycleOutput::Side& minus = out.sides[1];
+  rec.plus_x_covered = plus.covered;
+  rec.plus_x_obstacle_present = plus.present;
+  rec.plus_x_obstacle_distance_m = plus.distance_m;
+  rec.plus_x_obstacle_velocity_mps = plus.velocity_mps;
+  rec.minus_x_covered = minus.covered;
+  rec.minus_x_obstacle_present = minus.present;
+  rec.minus_x_obstacle_distance_m = minus.distance_m;
+  rec.minus_x_obstacle_velocity_mps = minus.velocity_mps;
   rec.zone_length_m = out.zone_length_m;
   rec.x_d_m = out.x_d_m;
   rec.predicted_reach_m = out.predicted_reach_m;
@@ -657,17 +945,27 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   perceive(in, now_ns);
   const Decision d = decide(in, now_ns, rec);
   const bool keep_running = act(in, d, now_ns, rec);
+  monitor_stop(d, now_ns);
+  reset_stop_margins(d, now_ns);
   fill_record(in, d, now_ns, rec);
 
   counters_.swing_stale = swing_monitor_.stale_total();
-  counters_.scanner_stale = scanner_monitor_.stale_total();
+  counters_.scanner_stale = 0;
+  counters_.scanner_lost = 0;
+  for (const ScannerState& k : scanners_) {
+    counters_.scanner_stale += k.monitor.stale_total();
+    counters_.scanner_lost += k.monitor.lost_total();
+  }
   counters_.drive_stale = drive_monitor_.stale_total();
   counters_.swing_lost = swing_monitor_.lost_total();
-  counters_.scanner_lost = scanner_monitor_.lost_total();
   counters_.drive_lost = drive_monitor_.lost_total();
   counters_.estimator_reinitialisations = estimator_.reinitialisations();
   counters_.carries_cut = estimator_.compensator().horizon_limited();
   counters_.supervisor_events_dropped += static_cast<std::uint64_t>(d.out.events.dropped);
+  if (d.out.braking_started) {
+    const auto reason = static_cast<std::size_t>(d.out.reason);
+    if (reason < counters_.brake_decisions.size()) ++counters_.brake_decisions[reason];
+  }
   const TimeNs exec_ns = monotonic_now_ns() - wake_ns;
   rec.latency_us = ns_to_us(latency_ns);
   rec.exec_us = ns_to_us(exec_ns);
@@ -677,6 +975,15 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
 
   ++counters_.cycles;
   cycle_count_.store(counters_.cycles, std::memory_order_relaxed);
+  if (metrics_ != nullptr) {  // never waits, not even with backpressure
+    MetricsRecord m;
+    m.latency_us = rec.latency_us;
+    m.exec_us = rec.exec_us;
+    m.mode = rec.mode;
+    m.fault_flags = rec.fault_flags;
+    m.counters = counters_;
+    if (!metrics_->try_push(m)) ++counters_.metrics_dropped;
+  }
   return keep_running;
 }
 

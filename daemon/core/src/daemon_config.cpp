@@ -1,5 +1,7 @@
 #include "craned/daemon/daemon_config.hpp"
 
+#include <arpa/inet.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -18,20 +20,22 @@ TimeNs seconds_to_ns(double s) {
   return drivers::from_seconds(s);
 }
 
-DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
-                       const std::string& base_dir, const std::string& document) {
-  const std::string name = drivers::to_string(kind);
-  MapReader r = drivers_section.map(name);
+// One driver entry: `r` is its mapping, `keys` the path to it from the root.
+DriverSpec read_driver_entry(MapReader& r, drivers::DriverKind kind, const std::string& base_dir,
+                             const std::string& document, std::vector<std::string> keys) {
   DriverSpec spec;
   spec.kind = kind;
+  spec.name = drivers::to_string(kind);
   spec.source = r.source();
   spec.key_path = r.path();
   const bool has_type = r.has("type");
   const bool has_plugin = r.has("plugin");
   if (has_type == has_plugin) {
-    drivers_section.fail(name, has_type ? "give either type (a built-in driver) or plugin (a "
-                                          "shared object), not both"
-                                        : "needs type: <built-in driver> or plugin: <path.so>");
+    const char* why =
+        has_type ? "give either type (a built-in driver) or plugin (a shared object), not both"
+                 : "needs type: <built-in driver> or plugin: <path.so>";
+    if (has_type) r.fail("plugin", why);
+    r.fail("name", why);  // (a line near the entry)
   }
   if (has_type) {
     spec.type = r.string("type");
@@ -48,7 +52,8 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   // The driver reads its parameters itself (configure(), in build_system());
   // it gets the text and where the mapping is in it, nothing of our reader.
   spec.parameters.source = r.source();
-  spec.parameters.keys = {"drivers", name, "parameters"};
+  keys.push_back("parameters");
+  spec.parameters.keys = std::move(keys);
   if (r.has("parameters")) {
     const YAML::Node parameters = r.node("parameters");
     if (!parameters.IsMap() && !parameters.IsNull()) {
@@ -57,6 +62,8 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
     if (parameters.IsMap()) spec.parameters.document = document;
   }
   if (kind == drivers::DriverKind::kRangeScanner) {
+    spec.name = r.string("name");
+    if (spec.name.empty()) r.fail("name", "must name the scanner (e.g. front, rear)");
     MapReader m = r.map("mount");
     spec.mount = drivers::read_scanner_mount(m);
   }
@@ -64,6 +71,47 @@ DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
   spec.line = r.node(has_type ? "type" : "plugin").Mark().line + 1;
   r.finish();
   return spec;
+}
+
+DriverSpec read_driver(MapReader& drivers_section, drivers::DriverKind kind,
+                       const std::string& base_dir, const std::string& document) {
+  const std::string name = drivers::to_string(kind);
+  MapReader r = drivers_section.map(name);
+  if (r.has("type") == r.has("plugin")) {
+    drivers_section.fail(name, r.has("type")
+                                   ? "give either type (a built-in driver) or plugin (a "
+                                     "shared object), not both"
+                                   : "needs type: <built-in driver> or plugin: <path.so>");
+  }
+  return read_driver_entry(r, kind, base_dir, document, {"drivers", name});
+}
+
+// drivers.range_scanners: a non-empty list, names unique, at most kMaxScanners.
+std::vector<DriverSpec> read_range_scanners(MapReader& drivers_section, const std::string& base_dir,
+                                            const std::string& document) {
+  if (drivers_section.has("range_scanner")) {
+    drivers_section.fail("range_scanner",
+                         "is now drivers.range_scanners, a list with one entry (name, type or "
+                         "plugin, mount, parameters) per scanner");
+  }
+  std::vector<MapReader> entries = drivers_section.maps("range_scanners");
+  if (entries.empty() || entries.size() > static_cast<std::size_t>(kMaxScanners)) {
+    drivers_section.fail("range_scanners", "must list 1 to " + std::to_string(kMaxScanners) +
+                                               " scanners, got " + std::to_string(entries.size()));
+  }
+  std::vector<DriverSpec> out;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    DriverSpec spec =
+        read_driver_entry(entries[i], drivers::DriverKind::kRangeScanner, base_dir, document,
+                          {"drivers", "range_scanners[" + std::to_string(i) + "]"});
+    for (const DriverSpec& other : out) {
+      if (other.name == spec.name) {
+        entries[i].fail("name", "'" + spec.name + "' is already the name of " + other.key_path);
+      }
+    }
+    out.push_back(std::move(spec));
+  }
+  return out;
 }
 
 // The trolley drive's mode must be the crane's (crane.drive.mode): the loop
@@ -204,7 +252,44 @@ LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
   return c;
 }
 
+MetricsConfig read_metrics(MapReader& r) {
+  MetricsConfig c;
+  c.enabled = r.boolean("enabled");
+  c.listen = r.string_or("listen", MetricsConfig::kDefaultListen);
+  if (const std::string why = parse_listen_address(c.listen, c.host, c.port); !why.empty()) {
+    r.fail(r.has("listen") ? "listen" : "enabled", why);
+  }
+  r.finish();
+  return c;
+}
+
 }  // namespace
+
+std::string parse_listen_address(const std::string& text, std::string& host, int& port) {
+  const std::string quoted = "'" + text + "'";
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos) {
+    return quoted + ": must be HOST:PORT, an IPv4 address and a port (e.g. 127.0.0.1:9464)";
+  }
+  const std::string h = text.substr(0, colon);
+  const std::string p = text.substr(colon + 1);
+  in_addr addr{};
+  if (h.empty() || inet_pton(AF_INET, h.c_str(), &addr) != 1) {
+    return quoted + ": the host '" + h +
+           "' must be an IPv4 address in dotted form (127.0.0.1 for loopback, 0.0.0.0 for every "
+           "interface; no names, no IPv6)";
+  }
+  if (p.empty() || p.size() > 5 || p.find_first_not_of("0123456789") != std::string::npos) {
+    return quoted + ": the port '" + p + "' must be a decimal number in [1, 65535]";
+  }
+  const int value = std::stoi(p);
+  if (value < 1 || value > 65535) {
+    return quoted + ": the port " + std::to_string(value) + " is out of range [1, 65535]";
+  }
+  host = h;
+  port = value;
+  return {};
+}
 
 DaemonConfig read_daemon_config(const std::string& text, const std::string& source) {
   MapReader root = MapReader::from_string(text, source);
@@ -257,7 +342,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   {
     MapReader r = root.map("drivers");
     c.drivers.swing_sensor = read_driver(r, drivers::DriverKind::kSwingSensor, c.base_dir, text);
-    c.drivers.range_scanner = read_driver(r, drivers::DriverKind::kRangeScanner, c.base_dir, text);
+    c.drivers.range_scanners = read_range_scanners(r, c.base_dir, text);
     c.drivers.trolley_drive = read_driver(r, drivers::DriverKind::kTrolleyDrive, c.base_dir, text);
     check_drive_mode(r, c.crane);
     r.finish();
@@ -273,7 +358,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   {
     MapReader r = root.map("perception");
     c.perception = perception::read_obstacle_detector_config(r);
-    c.perception.mount = *c.drivers.range_scanner.mount;  // the scanner's pose, configured once
+    // Each scanner's detector takes that scanner's mount (build_system()).
     c.look_ahead_line = r.node("look_ahead_m").Mark().line + 1;
   }
 
@@ -295,6 +380,19 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   {
     MapReader r = root.map("dds");
     c.dds = dds::read_dds_settings(r);
+  }
+
+  if (root.has("stop_monitor")) {
+    MapReader r = root.map("stop_monitor");
+    const std::string dir = r.string("state_directory");
+    if (dir.empty()) r.fail("state_directory", "must not be empty");
+    c.stop_state_directory = safety::resolve_path(c.base_dir, dir);
+    r.finish();
+  }
+
+  if (root.has("metrics")) {
+    MapReader r = root.map("metrics");
+    c.metrics = read_metrics(r);
   }
 
   root.finish();

@@ -21,8 +21,13 @@ static_assert(craned_EVENT_COMMAND_REJECTED == static_cast<int>(EventKind::kComm
 static_assert(craned_EVENT_COMMAND_REFUSED == static_cast<int>(EventKind::kCommandRefused));
 static_assert(craned_EVENT_FAULT_INPUTS_CLEAR == static_cast<int>(EventKind::kFaultInputsClear));
 static_assert(craned_EVENT_CRANE_ID_CONFLICT == static_cast<int>(EventKind::kCraneIdConflict));
-static_assert(craned_EVENT_CRANE_ID_CONFLICT + 1 == kEventKinds);
+static_assert(craned_EVENT_STOP_SHORT == static_cast<int>(EventKind::kStopShort));
+static_assert(craned_EVENT_STOP_LATE == static_cast<int>(EventKind::kStopLate));
+static_assert(craned_EVENT_STOP_HISTORY_ERROR == static_cast<int>(EventKind::kStopHistoryError));
+static_assert(craned_EVENT_STOP_HISTORY_ERROR + 1 == kEventKinds);
 static_assert(craned_COMMAND_RESET == static_cast<int>(CommandKind::kReset));
+static_assert(craned_COMMAND_RESET_STOP_MARGINS ==
+              static_cast<int>(CommandKind::kResetStopMargins));
 static_assert(sizeof(craned_Event::reason) == kReasonMaxLength + 1);
 static_assert(sizeof(craned_Command::sender) == kIdMaxLength + 1);
 
@@ -68,8 +73,8 @@ bool is_stop(std::uint8_t kind) {
 }
 
 std::string kind_name(std::uint8_t kind) {
-  return kind <= craned_COMMAND_RESET ? to_string(static_cast<CommandKind>(kind))
-                                      : "kind " + std::to_string(kind);
+  return kind <= craned_COMMAND_RESET_STOP_MARGINS ? to_string(static_cast<CommandKind>(kind))
+                                                   : "kind " + std::to_string(kind);
 }
 
 }  // namespace

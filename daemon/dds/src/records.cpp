@@ -46,6 +46,14 @@ const char* to_string(EventKind kind) noexcept {
       return "OVERRUN";
     case EventKind::kCommandRefused:
       return "COMMAND_REFUSED";
+    case EventKind::kStopReport:
+      return "STOP_REPORT";
+    case EventKind::kStopShort:
+      return "STOP_SHORT";
+    case EventKind::kStopLate:
+      return "STOP_LATE";
+    case EventKind::kStopHistoryError:
+      return "STOP_HISTORY_ERROR";
     case EventKind::kCraneIdConflict:
       return "CRANE_ID_CONFLICT";
   }
@@ -64,6 +72,8 @@ const char* to_string(CommandKind kind) noexcept {
       return "ESTOP";
     case CommandKind::kReset:
       return "RESET";
+    case CommandKind::kResetStopMargins:
+      return "RESET_STOP_MARGINS";
   }
   return "?";
 }

@@ -12,6 +12,19 @@
 namespace craned::daemon {
 namespace {
 
+/// Consumes what the other threads would (popping never allocates).
+template <typename OnRecord>
+void consume(testing::LoopRig& rig, OnRecord&& on_record) {
+  CycleRecord r;
+  while (rig.telemetry().try_pop(r)) on_record(r);
+  dds::EventRecord e;
+  while (rig.channels().events.try_pop(e)) {
+  }
+  dds::StateRecord s;
+  while (rig.channels().state.try_pop(s)) {
+  }
+}
+
 TEST(ControlLoopAllocations, ThousandCyclesWithABrakingAllocateNothing) {
   testing::LoopRig rig;
   int braking_decisions = 0, braking_cycles = 0, holding_cycles = 0;
@@ -22,19 +35,11 @@ TEST(ControlLoopAllocations, ThousandCyclesWithABrakingAllocateNothing) {
     for (int i = 0; i < 1000; ++i) {
       rig.loop().step(now);
       now += rig.period_ns();
-      // Consume what the other threads would (popping never allocates).
-      CycleRecord r;
-      while (rig.telemetry().try_pop(r)) {
+      consume(rig, [&](const CycleRecord& r) {
         braking_decisions += r.braking_started ? 1 : 0;
         braking_cycles += r.mode == safety::Mode::kBraking ? 1 : 0;
         holding_cycles += r.mode == safety::Mode::kHolding ? 1 : 0;
-      }
-      dds::EventRecord e;
-      while (rig.channels().events.try_pop(e)) {
-      }
-      dds::StateRecord s;
-      while (rig.channels().state.try_pop(s)) {
-      }
+      });
     }
     allocations = scope.count();
   }
@@ -47,6 +52,8 @@ TEST(ControlLoopAllocations, ThousandCyclesWithABrakingAllocateNothing) {
 TEST(ControlLoopAllocations, TheTimedLoopWithFullQueuesAndShutdownAllocatesNothing) {
   testing::LoopRig rig;
   SimulatedClock clock(0);
+  auto metrics = std::make_unique<MetricsQueue>();  // the metrics thread's queue, too
+  rig.loop().set_metrics_queue(metrics.get());
   std::size_t allocations = 0;
   {
     craned::testing::AllocationScope scope;
@@ -57,7 +64,36 @@ TEST(ControlLoopAllocations, TheTimedLoopWithFullQueuesAndShutdownAllocatesNothi
   EXPECT_EQ(allocations, 0u);
   EXPECT_GE(rig.loop().counters().cycles, 1000u);
   EXPECT_GT(rig.loop().counters().telemetry_dropped, 0u);
+  EXPECT_GT(rig.loop().counters().metrics_dropped, 0u);
   EXPECT_TRUE(rig.loop().drive_disabled());
+}
+
+// The stop-performance monitor's part of the cycle (the state model): a
+// braking followed to rest, its record queued, region margins applied.
+TEST(ControlLoopAllocations, TheStopMonitorsPartOfTheCycleAllocatesNothing) {
+  testing::LoopRig rig([](YAML::Node& root) {
+    root["safe_distance"]["model"] = "state";
+    root["safe_distance"]["file"] = testing::source_path("config/safe-distance.yaml");
+  });
+  StopChannels& ch = rig.loop().stop_channels();
+  ASSERT_TRUE(ch.margins.try_push({3, 0.004, 0}));
+  ASSERT_TRUE(ch.margins.try_push({5, 0.002, 0}));
+  TimeNs now = 0;
+  std::size_t allocations = 0;
+  {
+    craned::testing::AllocationScope scope;
+    for (int i = 0; i < 1000; ++i) {
+      rig.loop().step(now);
+      now += rig.period_ns();
+      consume(rig, [](const CycleRecord&) {});
+    }
+    allocations = scope.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(rig.loop().counters().stops_recorded, 1u) << "the braking to the hold";
+  EXPECT_EQ(rig.loop().counters().stop_margins_applied, 2u);
+  StopItem item;
+  EXPECT_TRUE(ch.items.try_pop(item));
 }
 
 TEST(ControlLoopAllocations, TheCounterSeesAnAllocation) {

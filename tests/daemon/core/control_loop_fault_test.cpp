@@ -10,6 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <string>
 
@@ -269,7 +270,7 @@ TEST(FailSafeLoop, EstopWithAnInvalidStateIsTheDrivesQuickStop) {
 TEST(FailSafeLoop, ResetWhileTheFaultIsPresentNamesTheCause) {
   LoopRig rig([](YAML::Node& root) { root.remove("startup"); });
   rig.step();
-  rig.lidar().inject_fault(drivers::sim::SensorFault::kStale);
+  rig.fault_all_lidars(drivers::sim::SensorFault::kStale);
   for (int i = 0; i < 10; ++i) rig.step();
   send(rig, dds::CommandKind::kReset, 1);
   rig.step();
@@ -294,9 +295,9 @@ TEST(FailSafeLoop, ResumeRefusedSaysHowLongTheCorridorHasBeenClear) {
 TEST(FailSafeLoop, ResetWhileMovingSaysNotAtRest) {
   LoopRig rig;
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps > 0.25; }, 200));
-  rig.lidar().inject_fault(drivers::sim::SensorFault::kStale);
+  rig.fault_all_lidars(drivers::sim::SensorFault::kStale);
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kFault; }, 20));
-  rig.lidar().inject_fault(drivers::sim::SensorFault::kNone);
+  rig.fault_all_lidars(drivers::sim::SensorFault::kNone);
   send(rig, dds::CommandKind::kReset, 1);
   rig.step();
   ASSERT_NE(verdict(rig, 1), nullptr);
@@ -468,6 +469,11 @@ TEST(FailSafeLoop, AtTheStopTimeoutTheDriveIsQuickStoppedNotDisabledWhileMoving)
   }
   ASSERT_FALSE(running);
   EXPECT_EQ(rig.loop().counters().drive_quick_stops, 1u);
+  // The shutdown's own quick stop leaves the drive not enabled on purpose: no fault.
+  EXPECT_EQ(rig.loop().counters().faults_raised[static_cast<std::size_t>(
+                std::countr_zero(static_cast<std::uint32_t>(kFaultDriveState)))],
+            0u);
+  EXPECT_NE(rig.loop().mode(), Mode::kFault);
   EXPECT_LT(std::abs(rig.truth()(kV)), 0.02) << "disabled only once the ramp had stopped it";
   EXPECT_LE(cycles, 2 + static_cast<int>((0.1 + ControlLoop::kQuickStopAllowanceS) / 0.05) + 1);
   record_fault_row("SIGTERM, not at rest after --stop-timeout", "the shutdown's time is up",

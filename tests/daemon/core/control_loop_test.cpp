@@ -70,6 +70,10 @@ TEST(ControlLoop, TheRecordCarriesTheControllersAndTheEstimatesStatus) {
     EXPECT_EQ(s.in_envelope, r.in_envelope);
     EXPECT_EQ(s.predicted_reach_m, r.predicted_reach_m);
     EXPECT_EQ(s.solve_us, r.solve_us);
+    EXPECT_EQ(s.plus_x_obstacle_present, r.plus_x_obstacle_present);
+    EXPECT_EQ(s.plus_x_obstacle_distance_m, r.plus_x_obstacle_distance_m);
+    EXPECT_EQ(s.minus_x_covered, r.minus_x_covered);
+    EXPECT_EQ(s.obstacle_side, r.obstacle_side);
     if (r.mode == Mode::kBraking) {
       saw_braking = true;
       EXPECT_EQ(r.actuation, static_cast<std::uint32_t>(safety::Actuation::kBraking));
@@ -141,11 +145,15 @@ TEST(ControlLoop, InvalidEncoderSamplesFault) {
 }
 
 TEST(ControlLoop, AStaleLidarFaults) {
-  LoopRig rig;
+  LoopRig rig([](YAML::Node& root) {  // the only scanner (two: tests/.../perception_loop_test.cpp)
+    YAML::Node one(YAML::NodeType::Sequence);
+    one.push_back(root["drivers"]["range_scanners"][0]);
+    root["drivers"]["range_scanners"] = one;
+  });
   expect_fault_stop(
       rig, [&] { rig.lidar().inject_fault(drivers::sim::SensorFault::kStale); },
       kFaultScannerStale);
-  record_fault_row("range scanner stale or blind",
+  record_fault_row("every range scanner stale or blind (the only one here)",
                    "loop.staleness.range_scanner.max_stale_cycles stale or degraded scans",
                    "braking MPC (state valid, drive controllable)",
                    "FAULT until RESET at rest, drive enabled holding",
@@ -459,7 +467,7 @@ TEST(ControlLoop, ACommandOfAnUnknownKindIsAnsweredAndNeverIndexedWith) {
   // index its table with a value from another thread.
   LoopRig rig(testing::armed_without_goto);
   rig.step();
-  for (const int kind : {5, 200, 255}) {
+  for (const int kind : {6, 200, 255}) {
     dds::CommandRecord c = command(dds::CommandKind::kGoto, 10 + kind, 0.5);
     c.kind = static_cast<dds::CommandKind>(kind);
     ASSERT_TRUE(rig.channels().commands.try_push(c));
@@ -471,7 +479,7 @@ TEST(ControlLoop, ACommandOfAnUnknownKindIsAnsweredAndNeverIndexedWith) {
     ++answered;
     EXPECT_STREQ(e.command_sender, "operator-7");
     EXPECT_THAT(e.reason, ::testing::HasSubstr("unknown command kind"));
-    EXPECT_TRUE(e.value == 5.0 || e.value == 200.0 || e.value == 255.0) << e.value;
+    EXPECT_TRUE(e.value == 6.0 || e.value == 200.0 || e.value == 255.0) << e.value;
   }
   EXPECT_EQ(answered, 3);
   EXPECT_EQ(rig.loop().counters().commands_invalid, 3u);
@@ -641,7 +649,9 @@ struct TrackedRun {
 TrackedRun run_with_ages(double scan_latency_s, double drive_latency_s) {
   LoopRig rig([&](YAML::Node& root) {
     testing::make_ideal_sensors(root);
-    root["drivers"]["range_scanner"]["parameters"]["latency_s"] = scan_latency_s;
+    for (YAML::Node scanner : root["drivers"]["range_scanners"]) {
+      scanner["parameters"]["latency_s"] = scan_latency_s;
+    }
     root["drivers"]["trolley_drive"]["parameters"]["feedback_latency_s"] = drive_latency_s;
     root["loop"]["staleness"]["trolley_drive"]["max_age_s"] = drive_latency_s + 0.01;
     root["loop"]["staleness"]["range_scanner"]["max_age_s"] = scan_latency_s + 0.06;

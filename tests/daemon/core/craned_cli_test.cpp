@@ -13,10 +13,14 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
+#include "craned/version/version.hpp"
 #include "test_config.hpp"
 
 namespace craned::daemon {
@@ -82,6 +86,49 @@ TEST(CranedCli, ABadDriverTypeStopsTheDaemonBeforeAnythingStarts) {
   EXPECT_FALSE(std::filesystem::exists(csv)) << "nothing was started";
 }
 
+// README's form, --check-config FILE, and the flag form with --config give
+// the same verdict; two different files are a usage error.
+TEST(CranedCli, CheckConfigTakesTheFileOrTheConfigOption) {
+  ConfigFixture f;
+  const std::string file = f.write();
+  const Outcome own = run("--check-config " + file);
+  EXPECT_EQ(own.exit_code, 0) << own.output;
+  EXPECT_THAT(own.output, HasSubstr("configuration OK"));
+  f.root()["loop"]["prioritee"] = 80;
+  const std::string bad = f.write();
+  const Outcome refused = run("--check-config " + bad);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.output, HasSubstr("loop.prioritee: unknown key"));
+  const Outcome both = run("--config " + bad + " --check-config");
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_THAT(both.output, HasSubstr("loop.prioritee: unknown key"));
+  ConfigFixture other;
+  const Outcome two = run("--config " + other.write() + " --check-config " + bad);
+  EXPECT_EQ(two.exit_code, 2);
+  EXPECT_THAT(two.output, HasSubstr("name different files"));
+  const Outcome none = run("--clock sim");
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_THAT(none.output, HasSubstr("--config FILE is required"));
+}
+
+// --version: the project version and git describe of this build; --help
+// ends with every exit code.
+TEST(CranedCli, VersionAndExitCodesInHelp) {
+  const Outcome v = run("--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_EQ(v.output, std::string("craned ") + version::project_version() + " (git " +
+                          version::git_describe() + ")\n");
+  const Outcome h = run("--help");
+  EXPECT_EQ(h.exit_code, 0);
+  EXPECT_THAT(h.output, HasSubstr("Exit status:"));
+  for (const char* code :
+       {"  0  a controlled stop", "  1  a start-up failure",
+        "  2  a configuration or command-line error", "  3  another craned runs",
+        "  4  after a controlled stop", "  5  a --clock sim run that ended latched"}) {
+    EXPECT_THAT(h.output, HasSubstr(code)) << code;
+  }
+}
+
 TEST(CranedCli, BadCommandLineIsExitCode2) {
   EXPECT_EQ(run("--config /nonexistent.yaml").exit_code, 2);
   ConfigFixture f;
@@ -104,10 +151,36 @@ TEST(CranedCli, ASimulatedRunThatEndsLatchedInFaultExits5) {
   EXPECT_THAT(json, HasSubstr("\"final_mode\": \"FAULT\""));
 }
 
+// The stop monitor's history end to end (the state model): the demo's
+// braking is judged and persisted in stop_monitor.state_directory; a corrupt
+// history there is a start-up error naming the file and the field (exit 1).
+TEST(CranedCli, TheStopHistoryIsPersistedAndACorruptOneStopsTheStart) {
+  ConfigFixture f;
+  f.root()["safe_distance"]["model"] = "state";
+  f.root()["safe_distance"]["file"] = testing::source_path("config/safe-distance.yaml");
+  const std::string state = f.dir().file("state");
+  std::filesystem::create_directory(state);
+  f.root()["stop_monitor"]["state_directory"] = state;
+  const std::string config = f.write();
+  const std::string history = state + "/stop-history.json";
+  const Outcome o = run("--config " + config + " --clock sim --duration 20 --no-dds");
+  EXPECT_EQ(o.exit_code, 0) << o.output;
+  EXPECT_THAT(o.output, HasSubstr("stop: predicted reach"));
+  const std::string json = read_file(history);
+  EXPECT_THAT(json, HasSubstr("\"stops\": [{"));
+  EXPECT_THAT(json, HasSubstr("\"predicted_reach_m\""));
+
+  std::ofstream(history) << R"({"format": 1, "model_sha256": "x", "region_margin_m": [1, "a"]})";
+  const Outcome bad = run("--config " + config + " --clock sim --duration 2 --no-dds");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_THAT(bad.output, HasSubstr(history));
+  EXPECT_THAT(bad.output, HasSubstr("region_margin_m"));
+}
+
 TEST(CranedCli, HelpDocumentsTheExitCodes) {
   const Outcome o = run("--help");
   EXPECT_EQ(o.exit_code, 0);
-  EXPECT_THAT(o.output, HasSubstr("5 a --clock sim run ended"));
+  EXPECT_THAT(o.output, HasSubstr("  5  a --clock sim run that ended latched in FAULT or ESTOP"));
   EXPECT_THAT(o.output, HasSubstr("startup.armed"));
 }
 
@@ -131,6 +204,9 @@ TEST(CranedCli, SimulatedTimeRunWritesTheSummaryAndTheLog) {
   EXPECT_THAT(json, HasSubstr("\"final_mode\": \"IDLE\""));
   EXPECT_THAT(json, HasSubstr("\"drive_command_timeout\": 0"));
   EXPECT_THAT(json, HasSubstr("\"estimate_invalid\": 0"));
+  EXPECT_THAT(json, HasSubstr(std::string("\"version\": \"") + version::project_version() + "\""));
+  EXPECT_THAT(json,
+              HasSubstr(std::string("\"git_describe\": \"") + version::git_describe() + "\""));
   EXPECT_THAT(json, HasSubstr("\"collision\": false"));
   EXPECT_THAT(json, HasSubstr("\"overruns\": 0"));
   EXPECT_THAT(json, ::testing::Not(HasSubstr("\"brake_time_s\": null")));
@@ -177,6 +253,72 @@ TEST(CranedCli, SigtermInRealTimeIsAControlledStopWithExitCode0) {
   std::string line, last;
   while (std::getline(in, line)) last = line;
   EXPECT_THAT(last, ::testing::AnyOf(HasSubstr(",IDLE,"), HasSubstr(",HOLDING,"))) << last;
+}
+
+// Issue 9, item 1, as the issue tried it: the real process stopped by
+// SIGSTOP while it moves towards the person, then continued. The sim drive's
+// command timeout stops the trolley during the stall; the loop comes back
+// to FAULT latched with that cause, never a NaN state, no collision.
+TEST(CranedCli, ASigstopOfTheRealProcessWhileMovingEndsLatchedWithoutCollision) {
+  for (const int stall_ms : {300, 1100}) {
+    SCOPED_TRACE("SIGSTOP for " + std::to_string(stall_ms) + " ms");
+    ConfigFixture f;
+    const std::string summary = f.dir().file("run.json");
+    const std::string csv = f.dir().file("run.csv");
+    const std::string config = f.write();
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      execl(kCraned.c_str(), "craned", "--config", config.c_str(), "--clock", "real", "--no-dds",
+            "--duration", "7", "--summary", summary.c_str(), "--log", csv.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    // About 1.75 s in (35 cycles logged): moving at speed towards the person.
+    for (int i = 0; i < 400; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      std::ifstream in(csv);
+      std::string line;
+      int rows = 0;
+      while (std::getline(in, line)) ++rows;
+      if (rows > 35) break;
+    }
+    ASSERT_EQ(kill(pid, SIGSTOP), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(stall_ms));
+    ASSERT_EQ(kill(pid, SIGCONT), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << "a real-time run: the final mode does not set the code";
+    const std::string json = read_file(summary);
+    EXPECT_THAT(json, HasSubstr("\"collision\": false")) << json;
+    EXPECT_THAT(json, HasSubstr("\"final_mode\": \"FAULT\"")) << json;
+    EXPECT_THAT(json, HasSubstr("\"drive_command_timeout\": 1")) << json;
+    // The estimate and the force stay finite in every cycle (the obstacle
+    // columns are NaN by design while nothing is tracked).
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> header;
+    for (std::stringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+    std::vector<std::size_t> columns;
+    for (const char* name : {"x_m", "v_mps", "theta_rad", "theta_dot_radps", "force_n"}) {
+      const auto it = std::find(header.begin(), header.end(), name);
+      ASSERT_NE(it, header.end()) << name;
+      columns.push_back(static_cast<std::size_t>(it - header.begin()));
+    }
+    int rows = 0;
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells;
+      for (std::stringstream r(line); std::getline(r, line, ',');) cells.push_back(line);
+      for (const std::size_t c : columns) {
+        ASSERT_LT(c, cells.size());
+        EXPECT_TRUE(std::isfinite(std::stod(cells[c]))) << header[c] << " in row " << rows;
+      }
+      ++rows;
+    }
+    EXPECT_GT(rows, 100);
+  }
 }
 
 TEST(CranedCli, ADurationOutOfRangeIsRefusedBeforeAnythingStarts) {

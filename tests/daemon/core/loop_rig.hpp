@@ -22,8 +22,10 @@ namespace craned::daemon::testing {
 inline void make_ideal_sensors(YAML::Node& root) {
   YAML::Node d = root["drivers"];
   d["swing_sensor"]["parameters"]["noise_std_rad"] = 0.0;
-  d["range_scanner"]["parameters"]["range_noise_std_m"] = 0.0;
-  d["range_scanner"]["parameters"]["scan_period_s"] = 0.05;
+  for (YAML::Node scanner : d["range_scanners"]) {
+    scanner["parameters"]["range_noise_std_m"] = 0.0;
+    scanner["parameters"]["scan_period_s"] = 0.05;
+  }
   d["trolley_drive"]["parameters"]["position_noise_std_m"] = 0.0;
   d["trolley_drive"]["parameters"]["velocity_noise_std_mps"] = 0.0;
 }
@@ -53,7 +55,7 @@ class LoopRig {
 
   void activate(TimeNs now) {
     system_.swing_sensor->activate(now);
-    system_.range_scanner->activate(now);
+    for (auto& scanner : system_.range_scanners) scanner->activate(now);
     system_.trolley_drive->activate(now);
   }
 
@@ -85,6 +87,12 @@ class LoopRig {
     dds::StateRecord s;
     while (channels_->state.try_pop(s)) states_.push_back(s);
   }
+  /// Forgets what was collected (a long run keeps only the newest cycle).
+  void clear_collected() {
+    records_.clear();
+    events_.clear();
+    states_.clear();
+  }
   bool has_event(dds::EventKind kind) const {
     for (const auto& e : events_) {
       if (e.kind == kind) return true;
@@ -100,8 +108,13 @@ class LoopRig {
   drivers::sim::SimEncoder& encoder() {
     return dynamic_cast<drivers::sim::SimEncoder&>(*system_.swing_sensor);
   }
-  drivers::sim::SimLidar& lidar() {
-    return dynamic_cast<drivers::sim::SimLidar&>(*system_.range_scanner);
+  /// Scanner i of drivers.range_scanners (0: front, 1: rear in config/craned.yaml).
+  drivers::sim::SimLidar& lidar(std::size_t i = 0) {
+    return dynamic_cast<drivers::sim::SimLidar&>(*system_.range_scanners.at(i));
+  }
+  /// The same fault in every scanner (all of them stale: no perception at all).
+  void fault_all_lidars(drivers::sim::SensorFault fault) {
+    for (std::size_t i = 0; i < system_.range_scanners.size(); ++i) lidar(i).inject_fault(fault);
   }
   drivers::sim::SimDrive& drive() {
     return dynamic_cast<drivers::sim::SimDrive&>(*system_.trolley_drive);

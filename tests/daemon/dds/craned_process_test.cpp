@@ -35,22 +35,8 @@ Result run(const std::string& command) {
   return craned::dds::testing::run(command + " 2>&1");
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-template <typename Pred>
-bool eventually(Pred pred, std::chrono::milliseconds limit) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(50ms);
-  }
-  return pred();
-}
+using craned::dds::testing::eventually;
+using craned::dds::testing::read_file;
 
 // A folder with config/craned.yaml on `domain` (plus `extra_dds` lines in
 // its dds: section) and the files it names.
@@ -175,7 +161,10 @@ TEST(CranedProcess, WithoutDdsTheJournalStillTellsTheStory) {
   const Result r =
       run(kBin + "craned --config " + dir + "/craned.yaml --clock sim --duration 8 --no-dds");
   EXPECT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr("craned started without DDS (mode IDLE)"));
+  // The STARTED event carries the version (craned X.Y.Z (git DESCRIBE) started ...).
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("craned [0-9]+\\.[0-9]+\\.[0-9]+ \\(git [^)]+\\) "
+                                              "started without DDS; armed at start "
+                                              "\\(startup.armed\\) \\(mode IDLE\\)"));
   EXPECT_THAT(r.out, HasSubstr("mode IDLE -> MOVING"));
   EXPECT_THAT(r.out, HasSubstr("brake decision: obstacle at"));
   EXPECT_THAT(r.out, HasSubstr("inside the danger zone of"));

@@ -15,6 +15,11 @@ struct RestCriterion {
   double velocity_mps = 0.002;
   double swing_rad = 0.001;
   bool at_rest(const CraneParams& p, const State& s) const;
+  /// Once at rest, a braking run (run_braking) counts as moving again only
+  /// beyond leave_factor times these bounds: a payload held within 1 mrad
+  /// whose measured amplitude flickers about the bound is at rest.
+  double leave_factor = 1.5;
+  bool still_at_rest(const CraneParams& p, const State& s) const;
 };
 
 }  // namespace craned::safety

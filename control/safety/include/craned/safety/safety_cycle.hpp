@@ -12,11 +12,41 @@
 // step() is allocation-free, lock-free and does no I/O; time comes only from
 // CycleInput::t_s. This library (craned_safety) does no file I/O at all.
 //
+// Both directions of travel. The caller measures both corridors on every
+// cycle (CycleInput::obstacles[side], side 0 = towards +x, 1 = towards -x,
+// with distance_m measured along that direction) and says whether some
+// usable scanner covers each (CycleInput::covered). Each side has its own
+// tracker (world frame), so an obstacle in either corridor stays tracked
+// whatever the crane does. Which side can brake the crane is chosen from
+// the commanded motion, never from the sign of a noisy speed:
+//   * MOVING: the side of the target (sign of target - x; kept while
+//     |target - x| <= kTargetDeadbandM, e.g. on the final approach);
+//   * and any side the trolley actually moves towards: side d is "moving"
+//     once d v > kMovingOnMps and stops being so only when d v < kMovingOffMps
+//     (hysteresis far above speed noise; an overshoot is watched too).
+// For a watched side the zone, the braking reach and the relative speed are
+// computed in that side's frame (the state mirrored: d v, d theta,
+// d theta_dot), and the side with the least margin d - L drives the
+// supervisor. A watched side that is not covered brakes the crane
+// (BrakeReason::kUncovered); a GOTO towards a side that is not covered is
+// refused.
+// HOLDING: the way to the target is clear when the corridor towards it is
+// covered and has been clear for clear_time_s: no obstacle, or d >
+// L_cruise + clear_hysteresis_m, L_cruise the zone at v_max (so the zone of
+// the new motion fits whatever speed it reaches: it would not brake again at
+// once). RESUME and auto_resume need it for the present target, a GOTO for
+// its own target (a GOTO away from the obstacle is accepted, towards it
+// refused with the reason).
+//
 // Threads: construct at start-up; step() from the real-time thread only.
 #pragma once
 
+#include <array>
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "craned/controllers/controller.hpp"
 #include "craned/controllers/controllers_config.hpp"
@@ -30,12 +60,32 @@
 
 namespace craned::safety {
 
+/// Side 0: the corridor towards +x; side 1: towards -x.
+inline constexpr int kSides = 2;
+inline constexpr int side_index(int direction) {
+  return direction < 0 ? 1 : 0;
+}
+inline constexpr double side_sign(int side) {
+  return side == 1 ? -1.0 : 1.0;
+}
+/// "+x" / "-x".
+const char* side_name(int side);
+
+inline constexpr double kMovingOnMps = 0.01;    ///< d v above this: moving towards d
+inline constexpr double kMovingOffMps = 0.003;  ///< ... until d v falls below this
+inline constexpr double kTargetDeadbandM = 0.005;
+
 struct CycleInput {
-  double t_s = 0.0;              ///< cycle time (the caller's clock)
-  State state = State::Zero();   ///< measured [x, v, theta, theta_dot]
-  ObstacleMeasurement obstacle;  ///< nearest obstacle in the payload's corridor
-  Commands commands;             ///< one-shot commands of this cycle
-  bool fault = false;            ///< a fault input (drive, sensor staleness, ...), level
+  double t_s = 0.0;             ///< cycle time (the caller's clock)
+  State state = State::Zero();  ///< measured [x, v, theta, theta_dot]
+  /// The nearest obstacle in each corridor; distance_m along that side's
+  /// direction (positive ahead of the trolley in it).
+  std::array<ObstacleMeasurement, kSides> obstacles{};
+  /// Some usable scanner covers that side's corridor out to the look-ahead.
+  /// Never assumed: false unless the caller says so.
+  std::array<bool, kSides> covered{};
+  Commands commands;   ///< one-shot commands of this cycle
+  bool fault = false;  ///< a fault input (drive, sensor staleness, ...), level
 };
 
 struct CycleOutput {
@@ -52,15 +102,32 @@ struct CycleOutput {
   double x_d_m = 0.0;                  ///< predicted braking reach used in the zone
   double predicted_stop_time_s = 0.0;  ///< state model: time to rest; velocity model: 0
   double predicted_reach_m =
-      0.0;                     ///< x + l sin(theta) + x_d: furthest payload centre if braking now
-  bool in_envelope = true;     ///< state model: the state is inside its learned envelope
-  double zone_length_m = 0.0;  ///< L (from the trolley position x)
+      0.0;                  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
+  bool in_envelope = true;  ///< the state is inside the predictor's learned envelope
+  std::uint8_t envelope_exit = 0;  ///< EnvelopeExit bits (state_predictor.hpp), 0 inside
+  int prediction_region = -1;      ///< state model: region of the envelope (monitor margins)
+  double zone_length_m = 0.0;      ///< L (from the trolley position x)
 
+  /// The obstacle of the side watched (the one driving the supervisor while
+  /// moving, else the last direction of travel):
+  int obstacle_side = 0;               ///< side_index
+  int travel_side = 0;                 ///< the side of the commanded (else last) motion
   bool obstacle_present = false;       ///< a tracked obstacle
-  double obstacle_distance_m = 0.0;    ///< filtered d, from x to its nearest point
-  double obstacle_velocity_mps = 0.0;  ///< filtered, world frame
-  bool obstacle_gated = false;         ///< this cycle's measurement was rejected as a jump
-  double v_rel_mps = 0.0;              ///< trolley velocity - obstacle velocity
+  double obstacle_distance_m = 0.0;    ///< filtered d, from x to its nearest point, along the side
+  double obstacle_velocity_mps = 0.0;  ///< filtered, world frame (+x)
+  /// Both corridors, every cycle.
+  struct Side {
+    bool present = false;
+    double distance_m = 0.0;    ///< along the side's direction
+    double velocity_mps = 0.0;  ///< world frame (+x)
+    bool covered = false;
+    bool watched = false;      ///< this side can brake the crane now
+    bool clear = false;        ///< covered and clear (d > L_cruise + hysteresis), now
+    double clear_for_s = 0.0;  ///< how long it has been clear
+  };
+  std::array<Side, kSides> sides{};
+  bool obstacle_gated = false;  ///< this cycle's measurement was rejected as a jump
+  double v_rel_mps = 0.0;       ///< trolley velocity - obstacle velocity
 
   bool has_target = false;
   double target_m = 0.0;
@@ -95,8 +162,27 @@ class SafetyCycle {
     braking_start_pending_ = true;  // the braking controller holds it from the first step
   }
   const LearnedModel& model() const { return model_; }
+  /// The state predictor's region margins are widened through this (the
+  /// stop-performance monitor; nullptr for a velocity-only model). From the
+  /// thread that calls step().
+  StatePredictor* state_predictor() { return model_.state ? &*model_.state : nullptr; }
+  /// The predictor in use is the state model (safe_distance.model: state).
+  bool uses_state_model() const { return settings_.safe_distance.model == PredictorKind::kState; }
+  /// EnvelopeExit bits of `s` for the predictor in use (0: inside; the
+  /// velocity model's envelope is |v| <= its v_max). The same test that sets
+  /// CycleOutput::in_envelope, before step(). Allocation-free.
+  std::uint8_t envelope_exit(const State& s) const;
   const SafetySettings& settings() const { return settings_; }
   const CraneParams& crane() const { return crane_; }
+  /// The trolley's travel limits, handed to the nominal controller
+  /// (NominalController::set_travel_limits: "fast" keeps every predicted
+  /// position inside them, "mpc" and "ua" ignore them). At start-up, before
+  /// step(); throws std::invalid_argument naming both values unless they are
+  /// finite with x_min_m < x_max_m.
+  void set_travel_limits(double x_min_m, double x_max_m);
+  /// What set_travel_limits gave: {x_min_m, x_max_m}; unlimited (-inf, +inf)
+  /// until then.
+  std::pair<double, double> travel_limits() const { return travel_limits_; }
 
  private:
   CraneParams crane_;
@@ -106,12 +192,30 @@ class SafetyCycle {
   std::unique_ptr<NominalController> nominal_;
   std::unique_ptr<Controller> braking_;
   DangerZone zone_;
-  ObstacleTracker tracker_;
+  struct SideZone {
+    double x_d_m, stop_time_s, v_rel_mps;
+    bool in_envelope;
+    std::uint8_t envelope_exit;  // EnvelopeExit bits, 0 inside
+    int region;                  // state model: the envelope region (monitor margins); else -1
+    Zone zone;
+  };
+  SideZone side_zone(int side, const State& s, double obstacle_velocity_mps) const;
+  /// Is the way to `target_m` clear (HOLDING)? Sets `why` when not.
+  bool way_clear(double target_m, double x_m, const CycleOutput& out, RefusalInfo& why) const;
+
+  std::array<ObstacleTracker, kSides> trackers_;
+  std::array<bool, kSides> moving_towards_{};
+  int commanded_side_ = -1;  // MOVING: the target's side; -1 none yet
+  int travel_side_ = 0;      // the last side travelled towards
+  std::array<double, kSides> clear_since_s_{-1.0, -1.0};
+  std::array<double, kSides> zone_cruise_m_{};  // L at v_max per side
   Supervisor supervisor_;
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold
   bool arrived_ = false;                         // the nominal controller's at_rest, last step
-  bool braking_start_pending_ = false;           // started latched: start braking at the first step
+  std::pair<double, double> travel_limits_{-std::numeric_limits<double>::infinity(),
+                                           std::numeric_limits<double>::infinity()};
+  bool braking_start_pending_ = false;  // started latched: start braking at the first step
 };
 
 }  // namespace craned::safety

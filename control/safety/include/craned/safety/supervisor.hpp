@@ -8,22 +8,32 @@
 //   MOVING  --obstacle distance d <= zone length L-----------------> BRAKING (obstacle)
 //           (also raises "unavoidable" with the predicted impact speed
 //            when d < the front reach: the payload would get there anyway)
+//   MOVING  --travelling towards a side no scanner covers-----------> BRAKING (uncovered)
+//           (raises "coverage lost")
 //   MOVING  --stop-------------------------------------------------> BRAKING (stop)
 //   MOVING  --the nominal controller arrived------------------------> IDLE
-//   MOVING  --goto: new target, stays MOVING
-//   BRAKING --at rest, braking for an obstacle----------------------> HOLDING
+//   MOVING  --goto: new target, stays MOVING (refused when its direction is
+//             not covered)
+//   IDLE    --goto towards a side no scanner covers: refused with the reason
+//   BRAKING --at rest, braking for an obstacle or lost coverage------> HOLDING
 //   BRAKING --at rest, braking on a stop command---------------------> IDLE
 //   BRAKING --stop: the reason becomes "stop"
-//   HOLDING --clear (no obstacle, or d > L + clear_hysteresis_m) for
-//             clear_time_s AND (auto_resume or a resume command)----> MOVING
+//   HOLDING --the way to the target is clear (path_clear: the corridor
+//             towards it covered and clear for clear_time_s, and the zone
+//             of the new motion fits; SafetyCycle decides) AND
+//             (auto_resume or a resume command)---------------------> MOVING
+//   HOLDING --goto whose way is clear (goto_allowed: e.g. away from the
+//             obstacle)---------------------------------------------> MOVING (new target)
+//   HOLDING --goto whose way is not clear: refused with the reason, stays HOLDING
+//   HOLDING --resume while the way is not clear: refused with the reason
 //   HOLDING --stop-------------------------------------------------> IDLE
-//   HOLDING --goto: new target, stays HOLDING
 //   any     --estop command---------------------------------------> ESTOP  (brakes, latched)
 //   any but ESTOP --fault input------------------------------------> FAULT  (brakes, latched)
 //   FAULT   --reset, at rest and the fault input cleared------------> IDLE
 //   ESTOP   --reset, at rest-------------------------------------> IDLE (FAULT if the fault input
-//   is set) (start) --start_latched(): FAULT before the first step, so that a
-//             daemon comes up (and restarts) with no motion until a RESET
+//   is set) (start) --start_latched()------------------------------------> FAULT before the first
+//   step:
+//             a daemon comes up (and restarts) with no motion until a RESET
 // A command that does not apply in the current mode is rejected with an
 // event that says why (Refusal, and for RESUME how long the corridor has
 // been clear of how long it must be).
@@ -49,10 +59,11 @@ enum class EventType : std::uint8_t {
   kBrakeDecision,    ///< value: obstacle distance d (m), value2: zone length L (m)
   kUnavoidable,      ///< value: predicted impact speed (m/s), value2: d (m)
   kArrived,          ///< the nominal controller reached its target
-  kCommandRejected,  ///< command: which one
+  kCommandRejected,  ///< command: which one; refusal: why
+  kCoverageLost,     ///< braking: the direction of travel is not covered by any scanner
 };
 /// "MODE_CHANGE", "BRAKE_DECISION", "UNAVOIDABLE", "ARRIVED",
-/// "COMMAND_REJECTED" (the IDL's EVENT_* names where it has one).
+/// "COMMAND_REJECTED", "COVERAGE_LOST" (the IDL's EVENT_* names where it has one).
 const char* to_string(EventType e);
 
 /// Why a command was rejected (EventType::kCommandRejected).
@@ -62,7 +73,17 @@ enum class Refusal : std::uint8_t {
   kLatched,             ///< FAULT / ESTOP: only RESET applies
   kNotAtRest,           ///< RESET while the crane still moves or swings
   kFaultPresent,        ///< RESET of FAULT while the fault input is still set
-  kNotClearLongEnough,  ///< RESUME: value = clear so far (s), value2 = clear_time_s
+  kNotClearLongEnough,  ///< RESUME, GOTO while HOLDING: the corridor towards the target;
+                        ///< value = clear so far (s), value2 = clear_time_s
+  kNotCovered,          ///< GOTO, RESUME: no usable scanner covers the corridor towards the
+                        ///< target; value = its direction (+1: +x, -1: -x)
+};
+
+/// A refusal with its values (as in Event), for SupervisorInput.
+struct RefusalInfo {
+  Refusal why = Refusal::kNotInMode;
+  double value = 0.0;
+  double value2 = 0.0;
 };
 
 struct Event {
@@ -106,8 +127,8 @@ struct Commands {
 
 struct SupervisorSettings {
   bool auto_resume = false;
-  double clear_hysteresis_m = 0.2;
-  double clear_time_s = 2.0;
+  double clear_hysteresis_m = 0.2;  ///< clear = no obstacle or d > L + this (SafetyCycle) ...
+  double clear_time_s = 2.0;        ///< ... for this long
 };
 
 struct SupervisorInput {
@@ -121,6 +142,13 @@ struct SupervisorInput {
   double zone_length_m = 0.0;        ///< L
   double front_reach_m = 0.0;        ///< unavoidable when d < this
   double impact_speed_mps = 0.0;     ///< reported with "unavoidable"
+  // The directions of travel (SafetyCycle watches both corridors and says):
+  bool uncovered = false;    ///< MOVING: travelling towards a side no scanner covers
+  bool goto_allowed = true;  ///< this cycle's GOTO: IDLE/MOVING its direction is
+                             ///< covered; HOLDING its way is clear (as path_clear)
+  RefusalInfo goto_refusal;  ///< why not
+  bool path_clear = false;   ///< HOLDING: the way to the present target is clear
+  RefusalInfo path_refusal;  ///< why not
 };
 
 /// Which controller drives the trolley this cycle.
@@ -131,7 +159,8 @@ enum class Actuation : std::uint8_t {
   kHold,     ///< IDLE: keep the last controller that ran (holds the crane where it is)
 };
 
-enum class BrakeReason : std::uint8_t { kNone, kObstacle, kStop, kFault, kEstop };
+/// kUncovered: the direction of travel lost its scanner coverage.
+enum class BrakeReason : std::uint8_t { kNone, kObstacle, kStop, kFault, kEstop, kUncovered };
 
 struct SupervisorOutput {
   Mode mode = Mode::kIdle;
@@ -169,14 +198,12 @@ class Supervisor {
   void enter(Mode to, const SupervisorInput& in, SupervisorOutput& out);
   void reject(Command c, const SupervisorInput& in, SupervisorOutput& out,
               Refusal why = Refusal::kNotInMode, double value = 0.0, double value2 = 0.0);
-  bool obstacle_clear(const SupervisorInput& in) const;
 
   SupervisorSettings s_;
   Mode mode_ = Mode::kIdle;
   BrakeReason reason_ = BrakeReason::kNone;
   bool has_target_ = false;
   double target_m_ = 0.0;
-  double clear_since_s_ = -1.0;  // < 0: not clear
 };
 
 }  // namespace craned::safety

@@ -7,7 +7,8 @@
 //             theta_dot from the swing observer at the encoder's stamp; each
 //             carried from its own stamp to the cycle's time; re-initialised
 //             instead of predicted across a gap;
-//   perceive  the nearest obstacle in the corridor from the newest scan;
+//   perceive  the nearest obstacle in both corridors (+x, -x) from every
+//             scanner's newest scan, and which corridors are covered;
 //   decide    the fault input (stale streams, implausible values, drive not
 //             enabled or stopped by itself (EMCY 0x8250 / 0x8130), overruns
 //             in a row, an invalid estimate, a state outside the learned
@@ -27,9 +28,10 @@
 //             valid and the drive controllable (else the quick stop), then
 //             the drive disabled at rest, until a RESET at rest. The
 //             shutdown sequence;
-//   publish   the cycle's StateRecord and EventRecords to the DDS publisher
-//             and a CycleRecord to the telemetry thread (SpscQueue, never
-//             blocking).
+//   publish   the cycle's StateRecord and EventRecords to the DDS publisher,
+//             a CycleRecord to the telemetry thread and, with metrics on, a
+//             MetricsRecord to the metrics thread (SpscQueue, never
+//             blocking; metrics_record.hpp).
 //
 // run() adds the timing: absolute deadlines on the LoopClock (next += period),
 // wake-up latency and execution time into fixed-size histograms, overruns
@@ -61,37 +63,16 @@
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/daemon/delay_compensator.hpp"
 #include "craned/daemon/latency_histogram.hpp"
+#include "craned/daemon/metrics_record.hpp"
 #include "craned/daemon/periodic_schedule.hpp"
 #include "craned/daemon/sample_monitor.hpp"
 #include "craned/daemon/state_estimator.hpp"
+#include "craned/daemon/stop_channels.hpp"
 #include "craned/daemon/telemetry.hpp"
 #include "craned/dds/records.hpp"
 #include "craned/dds/verdicts.hpp"
 
 namespace craned::daemon {
-
-struct LoopCounters {
-  std::uint64_t cycles = 0;
-  std::uint64_t overruns = 0;
-  std::uint64_t skipped_releases = 0;
-  std::uint64_t state_records_dropped = 0;  ///< DDS state queue full
-  std::uint64_t event_records_dropped = 0;  ///< DDS event queue full
-  std::uint64_t telemetry_dropped = 0;      ///< telemetry queue full
-  std::uint64_t commands = 0;               ///< taken from the command queue
-  std::uint64_t commands_invalid = 0;       ///< of those: an unknown kind (dropped, answered)
-  std::uint64_t swing_stale = 0;            ///< stale cycles, per stream
-  std::uint64_t scanner_stale = 0;
-  std::uint64_t drive_stale = 0;
-  std::uint64_t swing_lost = 0;  ///< samples skipped by the sequence, per stream
-  std::uint64_t scanner_lost = 0;
-  std::uint64_t drive_lost = 0;
-  std::uint64_t estimator_reinitialisations = 0;  ///< after a gap or a non-finite estimate
-  std::uint64_t carries_cut = 0;                ///< carries cut to max_horizon_s (DelayCompensator)
-  std::uint64_t supervisor_events_dropped = 0;  ///< more events in one cycle than EventList holds
-  std::uint64_t drive_quick_stops = 0;          ///< quick stops the loop ordered
-  /// Raises of each fault input (index = the FaultFlag's bit).
-  std::array<std::uint64_t, kFaultFlagCount> faults_raised{};
-};
 
 class ControlLoop {
  public:
@@ -123,6 +104,12 @@ class ControlLoop {
   /// dropping a record (the loop then runs as fast as the telemetry thread).
   void set_backpressure(bool on) { backpressure_ = on; }
 
+  /// Before run(): every cycle then pushes a MetricsRecord (its timing, mode,
+  /// fault inputs and a copy of the counters) to `queue` for the metrics
+  /// thread; a full queue drops it and counts LoopCounters::metrics_dropped
+  /// (never blocks, also with set_backpressure). nullptr (the default): none.
+  void set_metrics_queue(MetricsQueue* queue) { metrics_ = queue; }
+
   /// Allowed time from request_shutdown() to rest before the drive is disabled anyway.
   void set_shutdown_timeout(double seconds) {
     shutdown_timeout_ns_ = drivers::from_seconds(seconds);
@@ -137,10 +124,15 @@ class ControlLoop {
   /// A RESET re-arms a stopped drive once |v| <= this x the rest velocity
   /// (its own ramp is over; the payload may still swing).
   static constexpr double kRearmSpeedFactor = 10.0;
+  /// The start-up GOTO waits at most this long for a scan of every scanner.
+  static constexpr double kStartupScanWaitS = 1.0;
   const DelayCompensator& compensator() const { return estimator_.compensator(); }
   const StateEstimator& estimator() const { return estimator_; }
   safety::Mode mode() const { return last_mode_; }
   bool drive_disabled() const { return drive_disabled_; }
+  /// The stop-performance monitor's queues (the monitor thread pops the
+  /// stops and pushes the widened margins; StopMonitorService).
+  StopChannels& stop_channels() { return stop_channels_; }
 
  private:
   /// This cycle's samples as read and judged.
@@ -152,7 +144,6 @@ class ControlLoop {
     bool drive_fresh = false;
     bool drive_implausible = false;
     bool drive_state_ok = false;  ///< enabled or enabling
-    bool new_scan = false;        ///< scan_ holds a scan not seen before
   };
   /// What decide() gives act() and publish().
   struct Decision {
@@ -163,6 +154,7 @@ class ControlLoop {
     TimeNs t_solve = 0;              ///< when the solve started (the loop's clock)
     TimeNs t_act = 0;                ///< when this cycle's force takes over
     TimeNs solve_start_wall_ns = 0;  ///< CLOCK_MONOTONIC at the solve's start (timing only)
+    State state = State::Zero();     ///< what the safety cycle got (carried on to t_act)
     safety::CycleOutput out;
   };
 
@@ -179,13 +171,19 @@ class ControlLoop {
   void push_event(const dds::EventRecord& e);
   void publish(const CycleRecord& rec, const safety::CycleOutput& out, TimeNs now_ns);
   void report_faults(std::uint32_t flags, TimeNs now_ns, const dds::StateRecord& at);
+  // The stop-performance monitor's part of the cycle (allocation-free).
+  void apply_stop_margins();
+  void monitor_stop(const Decision& d, TimeNs now_ns);
+  bool push_stop_item(const StopItem& item);  ///< false: full, dropped and counted
+  /// "state outside the learned envelope: |v| = 0.312 m/s > 0.301 m/s" (the first bound exceeded).
+  void envelope_text(char (&reason)[dds::kReasonMaxLength + 1], double& value) const;
 
   const DaemonConfig& config_;
   DaemonSystem& system_;
   dds::RtChannels& channels_;
   TelemetryQueue& telemetry_;
+  MetricsQueue* metrics_ = nullptr;
   FreshnessMonitor swing_monitor_;
-  FreshnessMonitor scanner_monitor_;
   FreshnessMonitor drive_monitor_;
   StateEstimator estimator_;
   PeriodicSchedule* schedule_ = nullptr;  // set while run() is active
@@ -198,11 +196,23 @@ class ControlLoop {
   TimeNs shutdown_timeout_ns_ = 15 * drivers::kNsPerSecond;
   TimeNs shutdown_started_ns_ = -1;
   bool startup_goto_pending_ = false;
-  int direction_ = 1;
-  drivers::RangeScan scan_;  // the newest scan (fixed size, ~6 KB)
-  bool have_scan_ = false;
-  bool scan_degraded_ = true;
-  safety::ObstacleMeasurement obstacle_;
+  /// One per range scanner (sized at construction): its newest scan, what
+  /// was seen in it towards +x and -x, and its own freshness monitor. A
+  /// scanner that is stale or blind (tripped) contributes neither obstacles
+  /// nor coverage; only when every scanner has tripped is it a loop fault.
+  struct ScannerState {
+    drivers::RangeScan scan;  // the newest scan (fixed size, ~6 KB)
+    bool have_scan = false;
+    bool new_scan = false;  // scan holds a scan not seen before
+    bool degraded = true;   // a corridor it looks into is too blind
+    FreshnessMonitor monitor;
+    std::array<safety::ObstacleMeasurement, safety::kSides> obstacles{};  // +x, -x
+    std::array<std::uint64_t, safety::kSides> coverage{};                 // its masks
+  };
+  std::vector<ScannerState> scanners_;
+  std::vector<safety::ObstacleMeasurement> fuse_buffer_;  // one per scanner (sized at start-up)
+  bool have_scan_ = false;                                // some scanner has delivered a scan
+  bool all_scanners_tripped() const;
   bool have_target_ = false;
   double target_m_ = 0.0;
   bool quick_stopped_ = false;          // the loop quick-stopped the drive: latched until a re-arm
@@ -220,12 +230,30 @@ class ControlLoop {
   std::uint32_t fault_flags_ = 0;
   safety::Mode last_mode_ = safety::Mode::kIdle;
   // Command kinds inside the enum (a record comes from another thread: checked).
-  static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kReset) + 1;
+  static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kResetStopMargins) + 1;
   // The commands taken this cycle, answered by one verdict each in publish().
   dds::CycleCommands cycle_commands_;
   safety::Mode mode_before_commands_ = safety::Mode::kIdle;
   std::atomic<bool> shutdown_requested_{false};
   std::atomic<std::uint64_t> cycle_count_{0};
+
+  // Outside the envelope: the exit bits and the state of the cycle that raised it.
+  std::uint8_t envelope_exit_ = 0;
+  State envelope_state_ = State::Zero();
+  // The braking the stop monitor follows (from its decision to rest).
+  struct StopTrack {
+    bool active = false;
+    double side_sign = 1.0;  ///< the braking's side frame (+1: towards +x)
+    double start_m = 0.0;    ///< payload x + l sin(theta) at the decision, in that frame
+    double max_m = 0.0;      ///< largest payload advance since (observed reach)
+    safety::StopRecord record;
+  };
+  StopTrack stop_track_;
+  std::uint64_t margin_reset_generation_ = 0;          ///< RESET_STOP_MARGINS applied so far
+  bool margins_reset_requested_ = false;               ///< this cycle's RESET_STOP_MARGINS ...
+  char margins_reset_by_[dds::kIdMaxLength + 1] = {};  ///< ... and its sender
+  void reset_stop_margins(const Decision& d, TimeNs now_ns);
+  StopChannels stop_channels_;
 };
 
 /// safety::Mode -> the DDS mode (same meaning).

@@ -76,8 +76,9 @@ struct LoopTiming {
 
 /// One JSON object: the keys of crane-scenario's summary, then cycles,
 /// overruns, latency_us_p50/p99/max, exec_us_p50/p99/max, final_mode ("IDLE",
-/// ... "FAULT", "ESTOP") and faults_by_cause ({"swing_stale": n, ...}: how
-/// often each fault input was raised, every cause listed).
+/// ... "FAULT", "ESTOP"), faults_by_cause ({"swing_stale": n, ...}: how
+/// often each fault input was raised, every cause listed), version (project
+/// version) and git_describe (craned/version/version.hpp).
 std::string summary_json(const safety::ScenarioSummary& s, const LoopTiming& timing);
 
 }  // namespace craned::daemon

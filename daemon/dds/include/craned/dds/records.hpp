@@ -57,8 +57,12 @@ enum class EventKind : std::uint8_t {
   kOverrun = 10,          ///< value = lateness of the cycle, s
   kCommandRefused = 11,   ///< the loop refused command_* in its mode; reason = the loop's reason
   kCraneIdConflict = 12,  ///< another participant writes craned/state for our crane id
+  kStopReport = 13,  ///< a real braking ended at rest; value = observed reach, m (reason: both)
+  kStopShort = 14,   ///< the diagnostic: that stop needed more than predicted; value = shortfall, m
+  kStopLate = 15,    ///< the diagnostic: that stop took longer than predicted; value = excess, s
+  kStopHistoryError = 16,  ///< the stop history cannot be written; reason: file, cause, margins
 };
-inline constexpr int kEventKinds = 13;
+inline constexpr int kEventKinds = 17;
 
 /// Command kinds (the IDL's COMMAND_* constants, same values).
 enum class CommandKind : std::uint8_t {
@@ -67,6 +71,7 @@ enum class CommandKind : std::uint8_t {
   kResume = 2,
   kEstop = 3,
   kReset = 4,
+  kResetStopMargins = 5,  ///< the stop monitor's widened region margins back to the learned model
 };
 
 /// "IDLE", "MOVING", ... ("?" for a value outside the enum).
