@@ -3,6 +3,7 @@
 # swing encoder. See include/craned/drivers/canopen/*.hpp.
 add_library(craned_drivers_canopen
   src/bus_factory.cpp
+  src/can_log.cpp
   src/cia402.cpp
   src/cia402_drive.cpp
   src/cia406.cpp
@@ -14,7 +15,7 @@ add_library(craned_drivers_canopen
   src/socketcan.cpp
   src/virtual_bus.cpp)
 target_include_directories(craned_drivers_canopen PUBLIC include)
-target_link_libraries(craned_drivers_canopen PUBLIC craned_driver_api craned_config)
+target_link_libraries(craned_drivers_canopen PUBLIC craned_driver_api craned_config craned_rt Threads::Threads)
 
 # craned_canopen_sim: simulated CiA 402 drive and CiA 406 encoder (object
 # dictionary, SDO server, PDOs, heartbeat, EMCY, fault injection). Used by

@@ -116,6 +116,7 @@ Cia402Config read_cia402_config(config::MapReader& p, double T) {
     p.fail("interface",
            "'" + c.interface + "' must be a network interface name of 1..15 characters");
   }
+  c.can_log = read_can_log_key(p);
   c.node_id = static_cast<std::uint8_t>(p.integer("node_id", kMinNodeId, kMaxNodeId));
   c.master_node_id =
       static_cast<std::uint8_t>(p.integer_or("master_node_id", 127, kMinNodeId, kMaxNodeId));
@@ -486,6 +487,7 @@ Result Cia402Drive::activate(TimeNs now) {
       static_cast<std::uint16_t>(kCobHeartbeat + n)};
   try {
     bus_ = env_.open_bus(cfg_.interface, rx_ids);
+    bus_ = with_can_log(std::move(bus_), cfg_.interface, cfg_.can_log, can_log_opened_);
   } catch (const std::exception& e) {
     return fail_activation(now, e.what());
   }

@@ -25,6 +25,7 @@ Cia406Config read_cia406_config(config::MapReader& p) {
     p.fail("interface",
            "'" + c.interface + "' must be a network interface name of 1..15 characters");
   }
+  c.can_log = read_can_log_key(p);
   c.node_id = static_cast<std::uint8_t>(p.integer("node_id", kMinNodeId, kMaxNodeId));
   c.scaling.steps_per_rev = static_cast<std::uint32_t>(p.integer("steps_per_rev", 4, 1LL << 30));
   c.scaling.total_range = static_cast<std::uint32_t>(
@@ -153,6 +154,7 @@ Result Cia406Encoder::activate(TimeNs now) {
                                   static_cast<std::uint16_t>(kCobSdoTx + n)};
   try {
     bus_ = env_.open_bus(cfg_.interface, rx_ids);
+    bus_ = with_can_log(std::move(bus_), cfg_.interface, cfg_.can_log, can_log_opened_);
   } catch (const std::exception& e) {
     return fail(e.what());
   }

@@ -48,6 +48,7 @@
 
 #include "craned/config/config_reader.hpp"
 #include "craned/drivers/canopen/bus_factory.hpp"
+#include "craned/drivers/canopen/can_log.hpp"
 #include "craned/drivers/canopen/cia402.hpp"
 #include "craned/drivers/canopen/emcy.hpp"
 #include "craned/drivers/canopen/error_frame.hpp"
@@ -80,6 +81,8 @@ const char* fault_text(std::uint32_t fault_code);
 
 struct Cia402Config {
   std::string interface = "can0";
+  /// candump -l file of every frame this driver receives and sends ("" none).
+  std::string can_log;
   std::uint8_t node_id = 1;
   std::uint8_t master_node_id = 127;  ///< our heartbeat is 0x700 + this
   std::int8_t mode = kModeCst;
@@ -148,6 +151,11 @@ class Cia402Drive final : public TrolleyDrive {
   const Cia402Config& config() const { return cfg_; }
   const Cia402Counters& counters() const { return counters_; }
   const BusHealth& bus_health() const { return health_; }
+  /// The can_log's counters while the bus is open with a log; nullopt otherwise.
+  std::optional<CanLogCounters> can_log_counters() const {
+    const auto* log = dynamic_cast<const LoggedCanBus*>(bus_.get());
+    return log ? std::optional<CanLogCounters>(log->log_counters()) : std::nullopt;
+  }
   /// The last controlword sent (for tests and diagnostics).
   std::uint16_t last_controlword() const { return sent_cw_; }
   Cia402State drive_state() const { return drive_state_; }
@@ -174,6 +182,7 @@ class Cia402Drive final : public TrolleyDrive {
   Cia402Config cfg_;
   bool configured_ = false;
   std::unique_ptr<CanBus> bus_;
+  bool can_log_opened_ = false;  // the first activate truncates, later ones append
   bool active_ = false;
 
   HeartbeatProducer hb_producer_{127, 0};

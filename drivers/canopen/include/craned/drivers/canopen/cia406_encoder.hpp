@@ -11,10 +11,12 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "craned/config/config_reader.hpp"
 #include "craned/drivers/canopen/bus_factory.hpp"
+#include "craned/drivers/canopen/can_log.hpp"
 #include "craned/drivers/canopen/cia406.hpp"
 #include "craned/drivers/canopen/error_frame.hpp"
 #include "craned/drivers/canopen/sdo.hpp"
@@ -24,6 +26,8 @@ namespace craned::drivers::canopen {
 
 struct Cia406Config {
   std::string interface = "can0";
+  /// candump -l file of every frame this driver receives and sends ("" none).
+  std::string can_log;
   std::uint8_t node_id = 2;
   EncoderScaling scaling;
   double max_rate_radps = 5.0;          ///< faster changes are implausible
@@ -59,6 +63,11 @@ class Cia406Encoder final : public SwingAngleSensor {
   const Cia406Config& config() const { return cfg_; }
   const Cia406Counters& counters() const { return counters_; }
   const BusHealth& bus_health() const { return health_; }
+  /// The can_log's counters while the bus is open with a log; nullopt otherwise.
+  std::optional<CanLogCounters> can_log_counters() const {
+    const auto* log = dynamic_cast<const LoggedCanBus*>(bus_.get());
+    return log ? std::optional<CanLogCounters>(log->log_counters()) : std::nullopt;
+  }
   std::uint16_t active_emcy() const { return emcy_code_; }
 
  private:
@@ -69,6 +78,7 @@ class Cia406Encoder final : public SwingAngleSensor {
   Cia406Config cfg_;
   bool configured_ = false;
   std::unique_ptr<CanBus> bus_;
+  bool can_log_opened_ = false;  // the first activate truncates, later ones append
   SdoClient sdo_;
   BusHealth health_;
   RatePlausibility plausibility_;
