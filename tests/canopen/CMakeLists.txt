@@ -27,4 +27,15 @@ if(NOT CRANED_UNIT_TESTS_ONLY)
   # Serial: a loaded host stalls the guest (it is one process), and the drivers
   # rightly trip on a stalled heartbeat.
   set_tests_properties(uml_can PROPERTIES LABELS integration TIMEOUT 150 RUN_SERIAL TRUE)
+
+  # Wire-level replay (issue 14): the encoder driver's candump -l log played
+  # back with can-utils' canplayer gives the same samples.
+  add_executable(canopen_uml_replay_tests test_uml_replay.cpp)
+  target_link_libraries(canopen_uml_replay_tests PRIVATE craned_drivers_canopen GTest::gtest_main)
+  target_compile_definitions(canopen_uml_replay_tests PRIVATE CRANED_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_test(NAME uml_can_replay
+           COMMAND ${_uml_runner} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/uml-replay
+                   --env CRANED_DRIVE_SIM=$<TARGET_FILE:crane-drive-sim>
+                   -- $<TARGET_FILE:canopen_uml_replay_tests>)
+  set_tests_properties(uml_can_replay PROPERTIES LABELS integration TIMEOUT 150 RUN_SERIAL TRUE)
 endif()

@@ -82,7 +82,8 @@ void expect_same(const CanLogRecord& a, const CanLogRecord& b, const std::string
   EXPECT_EQ(a.can_id, b.can_id) << what;
   EXPECT_EQ(a.len, b.len) << what;
   if ((a.can_id & kCanRtrFlag) == 0) {
-    for (std::size_t i = 0; i < a.len; ++i) EXPECT_EQ(a.data[i], b.data[i]) << what << " byte " << i;
+    for (std::size_t i = 0; i < a.len; ++i)
+      EXPECT_EQ(a.data[i], b.data[i]) << what << " byte " << i;
   }
   EXPECT_EQ(a.realtime_ns / 1000, b.realtime_ns / 1000) << what << ": the log keeps microseconds";
 }
@@ -91,11 +92,14 @@ TEST(CandumpParse, RoundTripOfRandomFrames) {
   std::mt19937 rng(406);
   for (int k = 0; k < 2000; ++k) {
     CanLogRecord r;
-    r.realtime_ns = std::uniform_int_distribution<std::int64_t>(0, 4'000'000'000LL * 1'000'000'000LL)(rng);
+    r.realtime_ns =
+        std::uniform_int_distribution<std::int64_t>(0, 4'000'000'000LL * 1'000'000'000LL)(rng);
     const int kind = static_cast<int>(rng() % 4);
     if (kind == 0) r.can_id = rng() & kCanSffMask;
     if (kind == 1) r.can_id = kCanEffFlag | (rng() & kCanEffMask);
-    if (kind == 2) r.can_id = kCanRtrFlag | ((rng() % 2) ? kCanEffFlag | (rng() & kCanEffMask) : rng() & kCanSffMask);
+    if (kind == 2)
+      r.can_id =
+          kCanRtrFlag | ((rng() % 2) ? kCanEffFlag | (rng() & kCanEffMask) : rng() & kCanSffMask);
     if (kind == 3) r.can_id = kCanErrFlag | (rng() & 0x1FF);
     r.len = static_cast<std::uint8_t>(rng() % 9);
     for (std::size_t i = 0; i < r.len; ++i) r.data[i] = static_cast<std::uint8_t>(rng());

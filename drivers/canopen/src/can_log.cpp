@@ -31,7 +31,9 @@ int hex_value(char c) {
   return -1;
 }
 
-bool is_blank(char c) { return c == ' ' || c == '\t'; }
+bool is_blank(char c) {
+  return c == ' ' || c == '\t';
+}
 
 [[noreturn]] void bad_line(std::string_view line, std::size_t line_number, const std::string& why) {
   throw std::runtime_error("candump line " + std::to_string(line_number) + ": '" +
@@ -76,7 +78,8 @@ CandumpLine parse_candump_line(std::string_view line, std::size_t n) {
   std::string_view s = line;
   while (!s.empty() && (is_blank(s.back()) || s.back() == '\r')) s.remove_suffix(1);
   std::size_t i = 0;
-  if (s.empty() || s[0] != '(') bad_line(line, n, "expected '(' and the time (seconds.microseconds)");
+  if (s.empty() || s[0] != '(')
+    bad_line(line, n, "expected '(' and the time (seconds.microseconds)");
   ++i;
   std::int64_t sec = 0;
   const std::size_t sec_start = i;
@@ -106,7 +109,8 @@ CandumpLine parse_candump_line(std::string_view line, std::size_t n) {
   CandumpLine out;
   out.iface = std::string(s.substr(if_start, i - if_start));
   if (out.iface.empty() || i >= s.size()) bad_line(line, n, "expected the interface and the frame");
-  if (out.iface.size() > 15) bad_line(line, n, "interface name '" + out.iface + "' is longer than 15 characters");
+  if (out.iface.size() > 15)
+    bad_line(line, n, "interface name '" + out.iface + "' is longer than 15 characters");
   while (i < s.size() && is_blank(s[i])) ++i;
   const std::string_view frame = s.substr(i);
   for (char c : frame) {
@@ -123,23 +127,28 @@ CandumpLine parse_candump_line(std::string_view line, std::size_t n) {
   }
   CanLogRecord& r = out.record;
   if (id_text.size() == 3) {
-    if (id > kCanSffMask) bad_line(line, n, "standard id 0x" + std::string(id_text) + " is above 0x7FF");
+    if (id > kCanSffMask)
+      bad_line(line, n, "standard id 0x" + std::string(id_text) + " is above 0x7FF");
     r.can_id = id;
   } else if (id_text.size() == 8) {
     if ((id & kCanErrFlag) != 0) {
-      if ((id & ~(kErrMask | kCanErrFlag)) != 0) bad_line(line, n, "error frame id with EFF/RTR bits");
+      if ((id & ~(kErrMask | kCanErrFlag)) != 0)
+        bad_line(line, n, "error frame id with EFF/RTR bits");
       r.can_id = id;
     } else {
-      if (id > kCanEffMask) bad_line(line, n, "extended id 0x" + std::string(id_text) + " is above 0x1FFFFFFF");
+      if (id > kCanEffMask)
+        bad_line(line, n, "extended id 0x" + std::string(id_text) + " is above 0x1FFFFFFF");
       r.can_id = id | kCanEffFlag;
     }
   } else {
-    bad_line(line, n, "the id '" + std::string(id_text) +
-                          "' must have 3 (standard) or 8 (extended) hex digits");
+    bad_line(
+        line, n,
+        "the id '" + std::string(id_text) + "' must have 3 (standard) or 8 (extended) hex digits");
   }
   std::string_view data = frame.substr(hash + 1);
   if (!data.empty() && data[0] == '#') {
-    bad_line(line, n, "a CAN FD frame (ID##FLAGS DATA): the CANopen transport carries classic frames only");
+    bad_line(line, n,
+             "a CAN FD frame (ID##FLAGS DATA): the CANopen transport carries classic frames only");
   }
   if (!data.empty() && (data[0] == 'R' || data[0] == 'r')) {
     if ((r.can_id & kCanErrFlag) != 0) bad_line(line, n, "an error frame cannot be a remote frame");
@@ -159,8 +168,10 @@ CandumpLine parse_candump_line(std::string_view line, std::size_t n) {
       if (k + 1 >= data.size()) bad_line(line, n, "the data has an odd number of hex digits");
       const int hi = hex_value(data[k]);
       const int lo = hex_value(data[k + 1]);
-      if (hi < 0 || lo < 0) bad_line(line, n, "the data '" + std::string(data) + "' is not hexadecimal");
-      if (r.len == kCanMaxDlen) bad_line(line, n, "more than 8 data bytes (a classic CAN frame has 0..8)");
+      if (hi < 0 || lo < 0)
+        bad_line(line, n, "the data '" + std::string(data) + "' is not hexadecimal");
+      if (r.len == kCanMaxDlen)
+        bad_line(line, n, "more than 8 data bytes (a classic CAN frame has 0..8)");
       r.data[r.len++] = static_cast<std::uint8_t>((hi << 4) | lo);
       k += 2;
     }
@@ -229,8 +240,12 @@ void LoggedCanBus::push(const CanFrame& f, std::int64_t realtime_ns) {
 }
 
 TxStatus LoggedCanBus::send(const CanFrame& frame) {
+  // Stamped before the write: the peer may answer (and the answer be stamped
+  // by the kernel) before write() returns to us, and the log must keep cause
+  // before effect for canplayer.
+  const std::int64_t t = realtime_now_ns();
   const TxStatus st = inner_->send(frame);
-  if (st == TxStatus::kOk) push(frame, realtime_now_ns());
+  if (st == TxStatus::kOk) push(frame, t);
   return st;
 }
 

@@ -10,7 +10,8 @@
 //
 // The time is CLOCK_REALTIME in seconds with 10 digits and microseconds with
 // 6, as candump writes it (for a received frame the kernel's receive time,
-// for a sent one the time of the send). Hex digits are upper case. The
+// for a sent one the time just before its write, so that an answer to it is
+// never stamped earlier). Hex digits are upper case. The
 // CANopen transport carries classic frames only (len <= 8): it writes no CAN
 // FD lines (`123##<flags><data>`), and the parser refuses them by name.
 //
