@@ -24,6 +24,14 @@ if(TARGET test_sick_integration AND TARGET sick-sim)
   add_dependencies(test_sick_integration sick-sim)
 endif()
 
+# sick-sim --replay: recorded foxglove.LaserScan messages to the driver (issue 14).
+craned_integration_test(test_sick_replay
+  SOURCES replay_test.cpp
+  LIBS craned_drivers_sick craned_config craned_mcap Threads::Threads)
+if(TARGET test_sick_replay AND TARGET sick-sim)
+  add_dependencies(test_sick_replay sick-sim)
+endif()
+
 # Fuzz targets (tests/fuzz/cola_*): only with clang and -DCRANED_FUZZ=ON.
 # The codec sources are compiled into the target itself so that libFuzzer's
 # coverage instrumentation sees them. Shared with the CAN fuzz targets.

@@ -20,6 +20,18 @@
 // millisecond, and each scan is cast from x = trolley x + the pose's x
 // (prints {"event":"following",...} on the first state received).
 //
+// --replay FILE.mcap serves a recording's scans instead of a simulated world:
+// every foxglove.LaserScan message of the file (--replay-topic when it has
+// several such channels), in log-time order, at the recorded pace (the log
+// time gaps, divided by --replay-rate; --frequency-hz: a fixed period
+// instead). The replay starts when the client enables the stream (and
+// pauses while it is off); a poll (sRN LMDscandata) is answered with the next
+// scan. After the last scan it prints {"event":"replay-end","scans":N} and
+// sends no more (--replay-loop: starts again). The fault switches apply.
+// Ranges go out in whole mm (replay.hpp).
+//
+//   sick-sim --port 0 --replay run.mcap --replay-topic /scan
+//
 // One client at a time; after a disconnect the next connection is accepted.
 // Single-threaded: poll() on the sockets, a monotonic clock for the scan timer.
 #include <arpa/inet.h>
@@ -37,6 +49,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -51,6 +64,7 @@
 #include "craned/drivers/sim/world.hpp"
 #include "craned/json/json.hpp"
 #include "craned/tools/cli.hpp"
+#include "replay.hpp"
 #include "sim_world.hpp"
 
 namespace {
@@ -93,6 +107,10 @@ struct Options {
   int wrong_count_every = 0;
   int follow_udp_port = 0;
 };
+
+/// Answers a poll (sRN LMDscandata) in --replay mode: the payload of the
+/// next recorded scan, sent as "sRA", with this telegram counter.
+using PollAnswer = std::function<std::string(std::uint32_t telegram_counter)>;
 
 /// The newest trolley position sent by crane-drive-sim --state-udp (text
 /// "x v theta theta_dot"); drains the socket.
@@ -144,8 +162,8 @@ craned::world::Obstacle circle(double x_m, double y_m, double radius_m, double v
 /// One client connection and the protocol state on it.
 class Session {
  public:
-  Session(int fd, const Options& options, std::mt19937& rng)
-      : fd_(fd), options_(options), rng_(rng) {}
+  Session(int fd, const Options& options, std::mt19937& rng, PollAnswer poll_answer = nullptr)
+      : fd_(fd), options_(options), rng_(rng), poll_answer_(std::move(poll_answer)) {}
   ~Session() { ::close(fd_); }
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -243,6 +261,8 @@ class Session {
     } else if (type == "sEN" && name == "LMDscandata") {
       streaming_ = arg1 == "1";
       send_telegram(std::string("sEA LMDscandata ") + (streaming_ ? "1" : "0"));
+    } else if (type == "sRN" && name == "LMDscandata" && poll_answer_) {
+      send_telegram(poll_answer_(++telegram_counter));
     } else if (type == "sRN" && name == "LMDscandata") {
       std::mt19937 rng(static_cast<unsigned>(scan_index));
       const auto ranges = craned::sicksim::simulate_ranges_mm(world, scan_index, rng);
@@ -256,6 +276,7 @@ class Session {
   int fd_;
   const Options& options_;
   std::mt19937& rng_;
+  PollAnswer poll_answer_;
   Framer framer_{4096};
   bool streaming_ = false;
   bool ok_ = true;
@@ -295,6 +316,7 @@ int main(int argc, char** argv) {
   bool rssi = false;
   std::string craned_world_file;
   double trolley_x_m = 0.0;  // the trolley, on which the scanner rides with --follow-udp
+  std::optional<craned::sicksim::Replay> replay;
   app.add_option("--craned-world", craned_world_file,
                  "add the obstacles and walls of this craned configuration's world: section, and "
                  "mount the scanner at its drivers.range_scanners[i].mount")
@@ -343,6 +365,25 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--duration-s", o.duration_s, "exit after this long (0: run until SIGTERM)")
       ->check(CLI::NonNegativeNumber);
+  std::string replay_file, replay_topic;
+  double replay_rate = 1.0;
+  bool replay_loop = false;
+  auto* replay_opt =
+      app.add_option("--replay", replay_file,
+                     "serve the foxglove.LaserScan messages of this MCAP recording instead of a "
+                     "simulated world, at their recorded pace");
+  app.add_option("--replay-topic", replay_topic,
+                 "the LaserScan topic to serve when the recording has several")
+      ->needs(replay_opt);
+  app.add_option("--replay-rate", replay_rate, "play the recorded pace this many times faster")
+      ->check(CLI::Range(0.01, 100.0))
+      ->needs(replay_opt);
+  app.add_flag("--replay-loop", replay_loop, "start again after the last scan")->needs(replay_opt);
+  for (const char* world_option :
+       {"--world", "--craned-world", "--person", "--circle", "--pose", "--follow-udp",
+        "--resolution-deg", "--fov-deg", "--range-max-m", "--noise-m", "--missing"}) {
+    replay_opt->excludes(world_option);
+  }
   app.add_flag("--verbose", o.verbose, "log requests and connections to stderr");
   craned::tools::add_standard_flags(app, "sick-sim",
                                     {{0, "stopped by SIGINT/SIGTERM"},
@@ -391,6 +432,7 @@ int main(int argc, char** argv) {
           circle(p[0], p[1], p[2], p.size() == 5 ? p[3] : 0.0, p.size() == 5 ? p[4] : 0.0));
     }
     if (s.beams() > 1441) throw CLI::ValidationError("--fov-deg", "more than 1441 beams");
+    if (!replay_file.empty()) replay = craned::sicksim::load_replay(replay_file, replay_topic);
   } catch (const CLI::Error& e) {
     return app.exit(e) == 0 ? 0 : 2;
   } catch (const std::exception& e) {
@@ -414,7 +456,14 @@ int main(int argc, char** argv) {
   print_line({{"event", "listening"},
               {"host", "127.0.0.1"},
               {"port", port},
-              {"beams", world.scanner.beams()}});
+              {"beams", replay ? static_cast<int>(replay->scans.front().ranges_mm.size())
+                               : world.scanner.beams()}});
+  if (replay) {
+    print_line({{"event", "replay"},
+                {"file", replay_file},
+                {"topic", replay->topic},
+                {"scans", replay->scans.size()}});
+  }
   std::fflush(stdout);
 
   int follow_fd = -1;
@@ -436,7 +485,7 @@ int main(int argc, char** argv) {
 
   std::mt19937 rng(o.seed);
   std::optional<Session> client;
-  const auto period = std::chrono::duration_cast<Clock::duration>(
+  auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / world.scanner.frequency_hz));
   const auto started = Clock::now();
   auto next_scan = started + period;
@@ -445,6 +494,59 @@ int main(int argc, char** argv) {
   std::uint64_t scan_index = 0;
   std::uint32_t telegram_counter = 0;
   std::uint64_t telegrams_total = 0;
+
+  // --replay: the next recorded scan, when it is due (unset while no client
+  // streams), and whether the end was announced.
+  std::size_t replay_next = 0;
+  Clock::time_point replay_due{};
+  bool replay_running = false;
+  bool replay_ended = false;
+  const bool fixed_pace = app.count("--frequency-hz") > 0;
+  const auto replay_payload = [&](std::uint32_t counter, const char* type) {
+    if (replay_next >= replay->scans.size()) {
+      if (!replay_loop) return std::string();
+      replay_next = 0;
+    }
+    const auto& scan = replay->scans[replay_next];
+    craned::sicksim::TelegramFaults faults;
+    const std::uint64_t k = telegrams_total + 1;
+    faults.bad_status =
+        o.bad_status_every > 0 && k % static_cast<std::uint64_t>(o.bad_status_every) == 0;
+    faults.count_error =
+        o.wrong_count_every > 0 && k % static_cast<std::uint64_t>(o.wrong_count_every) == 0;
+    const auto time_us =
+        static_cast<std::uint32_t>((scan.log_time_ns - replay->scans.front().log_time_ns) / 1000);
+    ++replay_next;
+    return craned::sicksim::encode_scandata(scan.geometry, scan.ranges_mm, counter,
+                                            static_cast<std::uint32_t>(replay_next), time_us,
+                                            faults, type);
+  };
+  // The wait after scan `i` (just sent) before the next one.
+  const auto replay_gap = [&](std::size_t i) -> Clock::duration {
+    const auto& scans = replay->scans;
+    if (fixed_pace || i + 1 >= scans.size()) return period;
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+        1e-9 * static_cast<double>(scans[i + 1].log_time_ns - scans[i].log_time_ns) / replay_rate));
+  };
+  const auto announce_end = [&] {
+    if (replay_ended) return;
+    replay_ended = true;
+    print_line({{"event", "replay-end"}, {"scans", replay->scans.size()}});
+    std::fflush(stdout);
+  };
+  const PollAnswer poll_answer = replay ? PollAnswer([&](std::uint32_t counter) {
+    std::string p = replay_payload(counter, "sRA");
+    if (p.empty()) announce_end();
+    return p.empty() ? std::string("sFA 2") : p;  // nothing left to send
+  })
+                                        : PollAnswer();
+  if (replay) {
+    const double mean_hz = replay->scans.front().geometry.frequency_hz;
+    if (!fixed_pace) {
+      period = std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(1.0 / (mean_hz * replay_rate)));
+    }
+  }
 
   while (!g_quit) {
     const auto now = Clock::now();
@@ -462,7 +564,7 @@ int main(int argc, char** argv) {
         ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
         timeval tv{2, 0};
         ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
-        client.emplace(fd, o, rng);
+        client.emplace(fd, o, rng, poll_answer);
         if (o.verbose) std::fprintf(stderr, "sick-sim: client connected\n");
       }
     }
@@ -471,36 +573,62 @@ int main(int argc, char** argv) {
       client.reset();
     }
 
-    if (Clock::now() < next_scan) continue;
-    // One scan period passed: the scanner measured, whether anyone listens or not.
-    next_scan += period;
-    if (next_scan < Clock::now()) next_scan = Clock::now() + period;  // re-sync after a stall
-    ++scan_index;
-    if (follow_fd >= 0 && read_trolley_x(follow_fd, trolley_x_m)) {
-      world.scanner.x_m = base_x_m + trolley_x_m;
-      if (!following) {
-        following = true;
-        print_line({{"event", "following"},
-                    {"udp_port", o.follow_udp_port},
-                    {"x_m", craned::json::number(trolley_x_m)}});
-        std::fflush(stdout);
+    if (replay) {
+      // The recording's clock runs while the client streams.
+      if (!client || !client->streaming()) {
+        replay_running = false;
+        next_scan = Clock::now() + std::chrono::milliseconds(100);
+        continue;
       }
-    }
-    if (!client || !client->streaming()) continue;
-    if (Clock::now() < silence_until) continue;
+      if (!replay_running) {
+        replay_running = true;
+        replay_due = Clock::now();
+      }
+      next_scan = replay_due;
+      if (Clock::now() < replay_due) continue;
+      if (Clock::now() < silence_until) continue;
+      const std::size_t index = replay_next;
+      const std::string payload = replay_payload(++telegram_counter, "sSN");
+      if (payload.empty()) {
+        --telegram_counter;
+        announce_end();
+        replay_due = Clock::now() + std::chrono::hours(24);
+        continue;
+      }
+      replay_due += replay_gap(index % replay->scans.size());
+      client->send_scan(payload);
+    } else {
+      if (Clock::now() < next_scan) continue;
+      // One scan period passed: the scanner measured, whether anyone listens or not.
+      next_scan += period;
+      if (next_scan < Clock::now()) next_scan = Clock::now() + period;  // re-sync after a stall
+      ++scan_index;
+      if (follow_fd >= 0 && read_trolley_x(follow_fd, trolley_x_m)) {
+        world.scanner.x_m = base_x_m + trolley_x_m;
+        if (!following) {
+          following = true;
+          print_line({{"event", "following"},
+                      {"udp_port", o.follow_udp_port},
+                      {"x_m", craned::json::number(trolley_x_m)}});
+          std::fflush(stdout);
+        }
+      }
+      if (!client || !client->streaming()) continue;
+      if (Clock::now() < silence_until) continue;
 
-    craned::sicksim::TelegramFaults faults;
-    const std::uint64_t k = telegrams_total + 1;
-    faults.bad_status =
-        o.bad_status_every > 0 && k % static_cast<std::uint64_t>(o.bad_status_every) == 0;
-    faults.count_error =
-        o.wrong_count_every > 0 && k % static_cast<std::uint64_t>(o.wrong_count_every) == 0;
-    const auto ranges = craned::sicksim::simulate_ranges_mm(world, scan_index, rng);
-    const auto time_us = static_cast<std::uint32_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - started).count());
-    client->send_scan(craned::sicksim::encode_scandata(world, ranges, ++telegram_counter,
-                                                       static_cast<std::uint32_t>(scan_index),
-                                                       time_us, faults));
+      craned::sicksim::TelegramFaults faults;
+      const std::uint64_t k = telegrams_total + 1;
+      faults.bad_status =
+          o.bad_status_every > 0 && k % static_cast<std::uint64_t>(o.bad_status_every) == 0;
+      faults.count_error =
+          o.wrong_count_every > 0 && k % static_cast<std::uint64_t>(o.wrong_count_every) == 0;
+      const auto ranges = craned::sicksim::simulate_ranges_mm(world, scan_index, rng);
+      const auto time_us = static_cast<std::uint32_t>(
+          std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - started).count());
+      client->send_scan(craned::sicksim::encode_scandata(world, ranges, ++telegram_counter,
+                                                         static_cast<std::uint32_t>(scan_index),
+                                                         time_us, faults));
+    }
     ++telegrams_total;
     if (!client->ok()) {
       client.reset();

@@ -142,6 +142,17 @@ std::string encode_scandata(const World& world, const std::vector<std::uint32_t>
                             std::uint32_t telegram_counter, std::uint32_t scan_counter,
                             std::uint32_t time_us, const TelegramFaults& faults, const char* type) {
   const ScannerModel& s = world.scanner;
+  TelegramGeometry g;
+  g.start_angle_e4 = start_angle_e4(s);
+  g.step_e4 = static_cast<std::uint32_t>(std::lround(s.resolution_deg * 1e4));
+  g.frequency_hz = s.frequency_hz;
+  g.rssi = s.rssi;
+  return encode_scandata(g, ranges_mm, telegram_counter, scan_counter, time_us, faults, type);
+}
+
+std::string encode_scandata(const TelegramGeometry& s, const std::vector<std::uint32_t>& ranges_mm,
+                            std::uint32_t telegram_counter, std::uint32_t scan_counter,
+                            std::uint32_t time_us, const TelegramFaults& faults, const char* type) {
   std::string t;
   t.reserve(64 + ranges_mm.size() * 10);
   t += type;
@@ -154,16 +165,16 @@ std::string encode_scandata(const World& world, const std::vector<std::uint32_t>
   t += " 0 0 0 0 0";             // inputs, outputs, reserved
   append_hex(t, static_cast<std::uint32_t>(std::lround(s.frequency_hz * 100.0)));
   // measurement frequency (100 Hz units): shots per second over a full turn
-  append_hex(t, static_cast<std::uint32_t>(
-                    std::lround(s.frequency_hz * 360.0 / s.resolution_deg / 100.0)));
+  append_hex(t, static_cast<std::uint32_t>(std::lround(
+                    s.frequency_hz * 360.0 / (static_cast<double>(s.step_e4) * 1e-4) / 100.0)));
   t += " 0 1";  // encoders, 16-bit channels
 
   const auto channel = [&](const char* name, bool distance) {
     t += ' ';
     t += name;
     t += " 3F800000 00000000";  // scale 1.0, offset 0
-    append_hex(t, static_cast<std::uint32_t>(start_angle_e4(s)));
-    append_hex(t, static_cast<std::uint32_t>(std::lround(s.resolution_deg * 1e4)));
+    append_hex(t, static_cast<std::uint32_t>(s.start_angle_e4));
+    append_hex(t, s.step_e4);
     append_hex(t, static_cast<std::uint32_t>(static_cast<int>(ranges_mm.size()) +
                                              (distance ? faults.count_error : 0)));
     for (const std::uint32_t mm : ranges_mm) append_hex(t, distance ? mm : (mm == 0 ? 0u : 200u));

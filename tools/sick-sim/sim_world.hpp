@@ -71,4 +71,19 @@ std::string encode_scandata(const World& world, const std::vector<std::uint32_t>
                             std::uint32_t time_us, const TelegramFaults& faults,
                             const char* type = "sSN");
 
+/// A telegram's beam geometry in its own units.
+struct TelegramGeometry {
+  std::int32_t start_angle_e4 = 0;  ///< first beam, 1/10000 deg, scanner x axis at +90 deg
+  std::uint32_t step_e4 = 0;        ///< angular step, 1/10000 deg
+  double frequency_hz = 25.0;       ///< scan frequency (informative in the telegram)
+  bool rssi = false;                ///< append an 8-bit RSSI1 channel (200 per echo)
+};
+
+/// As above, with the geometry given (sick-sim --replay: a recording's scans).
+std::string encode_scandata(const TelegramGeometry& geometry,
+                            const std::vector<std::uint32_t>& ranges_mm,
+                            std::uint32_t telegram_counter, std::uint32_t scan_counter,
+                            std::uint32_t time_us, const TelegramFaults& faults,
+                            const char* type = "sSN");
+
 }  // namespace craned::sicksim
