@@ -120,8 +120,7 @@ void expect_same_ranges(const RangeScan& s, int k) {
 
 /// Serves `file` (extra sick-sim arguments) to the driver and returns the
 /// distinct scans it delivered, by index, in the order they came.
-std::vector<int> serve_and_read(const std::vector<std::string>& args, int expected_scans,
-                                int k0) {
+std::vector<int> serve_and_read(const std::vector<std::string>& args, int expected_scans, int k0) {
   Simulator sim(args);
   EXPECT_GT(sim.port(), 0) << "sick-sim did not start";
   if (sim.port() <= 0) return {};
@@ -171,9 +170,8 @@ TEST(SickReplay, TheDriverDeliversTheRecordedRanges) {
 TEST(SickReplay, ATopicIsPickedAmongSeveralAndTheRateIsHonoured) {
   const std::string file = temp_file("two.mcap");
   write_recording(file, {{"/scan_front", 5, 0}, {"/scan_rear", 6, 20}});
-  const std::vector<int> seen =
-      serve_and_read({"--replay", file, "--replay-topic", "/scan_rear", "--replay-rate", "4"}, 6,
-                     20);
+  const std::vector<int> seen = serve_and_read(
+      {"--replay", file, "--replay-topic", "/scan_rear", "--replay-rate", "4"}, 6, 20);
   ASSERT_FALSE(seen.empty());
   for (int k : seen) EXPECT_GE(k, 20) << "only /scan_rear's scans";
   EXPECT_EQ(seen.back(), 25);
@@ -183,8 +181,8 @@ TEST(SickReplay, ATopicIsPickedAmongSeveralAndTheRateIsHonoured) {
 /// sick-sim's exit status and stderr for `args` (it must fail at start-up).
 std::pair<int, std::string> run_failing(const std::string& args) {
   const std::string err = temp_file("stderr.txt");
-  const std::string cmd = std::string(CRANED_BINARY_DIR) + "/bin/sick-sim --port 0 " + args +
-                          " >/dev/null 2>" + err;
+  const std::string cmd =
+      std::string(CRANED_BINARY_DIR) + "/bin/sick-sim --port 0 " + args + " >/dev/null 2>" + err;
   const int status = std::system(cmd.c_str());
   std::string text;
   if (FILE* f = std::fopen(err.c_str(), "r")) {
@@ -219,8 +217,8 @@ TEST(SickReplay, BadRecordingsAreClearErrors) {
   {
     record::mcap::McapWriter w;
     w.open(far);
-    const auto schema = w.add_schema(record::kLaserScanSchemaName, "jsonschema",
-                                     record::laser_scan_json_schema());
+    const auto schema =
+        w.add_schema(record::kLaserScanSchemaName, "jsonschema", record::laser_scan_json_schema());
     const auto ch = w.add_channel(schema, "/scan", "json");
     w.write_message(ch, 0, 1, 1,
                     std::string_view(R"({"start_angle":-1,"end_angle":1,"ranges":[1.0,70.0]})"));

@@ -502,18 +502,23 @@ int main(int argc, char** argv) {
   bool replay_running = false;
   bool replay_ended = false;
   const bool fixed_pace = app.count("--frequency-hz") > 0;
-  const auto replay_payload = [&](std::uint32_t counter, const char* type) {
-    if (replay_next >= replay->scans.size()) {
-      if (!replay_loop) return std::string();
-      replay_next = 0;
-    }
-    const auto& scan = replay->scans[replay_next];
+  // The faults of the next telegram (--bad-status-every, --wrong-count-every).
+  const auto next_faults = [&] {
     craned::sicksim::TelegramFaults faults;
     const std::uint64_t k = telegrams_total + 1;
     faults.bad_status =
         o.bad_status_every > 0 && k % static_cast<std::uint64_t>(o.bad_status_every) == 0;
     faults.count_error =
         o.wrong_count_every > 0 && k % static_cast<std::uint64_t>(o.wrong_count_every) == 0;
+    return faults;
+  };
+  const auto replay_payload = [&](std::uint32_t counter, const char* type) {
+    if (replay_next >= replay->scans.size()) {
+      if (!replay_loop) return std::string();
+      replay_next = 0;
+    }
+    const auto& scan = replay->scans[replay_next];
+    const craned::sicksim::TelegramFaults faults = next_faults();
     const auto time_us =
         static_cast<std::uint32_t>((scan.log_time_ns - replay->scans.front().log_time_ns) / 1000);
     ++replay_next;
@@ -616,12 +621,7 @@ int main(int argc, char** argv) {
       if (!client || !client->streaming()) continue;
       if (Clock::now() < silence_until) continue;
 
-      craned::sicksim::TelegramFaults faults;
-      const std::uint64_t k = telegrams_total + 1;
-      faults.bad_status =
-          o.bad_status_every > 0 && k % static_cast<std::uint64_t>(o.bad_status_every) == 0;
-      faults.count_error =
-          o.wrong_count_every > 0 && k % static_cast<std::uint64_t>(o.wrong_count_every) == 0;
+      const craned::sicksim::TelegramFaults faults = next_faults();
       const auto ranges = craned::sicksim::simulate_ranges_mm(world, scan_index, rng);
       const auto time_us = static_cast<std::uint32_t>(
           std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - started).count());

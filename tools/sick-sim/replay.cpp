@@ -116,8 +116,8 @@ Replay load_replay(const std::string& path, const std::string& topic) {
   std::string all;
   for (const auto& [id, ch] : reader->channels()) {
     const auto schema = reader->schemas().find(ch.schema_id);
-    const bool is_scan = schema != reader->schemas().end() &&
-                         schema->second.name == record::kLaserScanSchemaName;
+    const bool is_scan =
+        schema != reader->schemas().end() && schema->second.name == record::kLaserScanSchemaName;
     if (is_scan) {
       scans.push_back(&ch);
       all += (all.empty() ? "" : ", ") + ch.topic;
@@ -135,8 +135,8 @@ Replay load_replay(const std::string& path, const std::string& topic) {
       if (ch->topic == topic) chosen = ch;
     }
     if (chosen == nullptr) {
-      fail("no foxglove.LaserScan channel on topic '" + topic + "' (there are: " +
-           (all.empty() ? "none" : all) + ")");
+      fail("no foxglove.LaserScan channel on topic '" + topic +
+           "' (there are: " + (all.empty() ? "none" : all) + ")");
     }
   }
   if (chosen->message_encoding != "json") {
@@ -156,24 +156,23 @@ Replay load_replay(const std::string& path, const std::string& topic) {
         s.log_time_ns = m.log_time;
         out.scans.push_back(std::move(s));
       } catch (const std::runtime_error& e) {
-        throw std::runtime_error("topic '" + chosen->topic + "', message " +
-                                 std::to_string(index) + " (log time " +
-                                 std::to_string(m.log_time) + " ns): " + e.what());
+        throw std::runtime_error("topic '" + chosen->topic + "', message " + std::to_string(index) +
+                                 " (log time " + std::to_string(m.log_time) + " ns): " + e.what());
       }
     });
   } catch (const std::exception& e) {
     fail(e.what());
   }
   if (out.scans.empty()) fail("topic '" + chosen->topic + "' has no messages");
-  std::stable_sort(out.scans.begin(), out.scans.end(),
-                   [](const ReplayScan& a, const ReplayScan& b) {
-                     return a.log_time_ns < b.log_time_ns;
-                   });
+  std::stable_sort(
+      out.scans.begin(), out.scans.end(),
+      [](const ReplayScan& a, const ReplayScan& b) { return a.log_time_ns < b.log_time_ns; });
   // The telegram's scan frequency field: the recording's mean rate.
   const double span_s =
       1e-9 * static_cast<double>(out.scans.back().log_time_ns - out.scans.front().log_time_ns);
-  const double hz =
-      out.scans.size() > 1 && span_s > 0 ? static_cast<double>(out.scans.size() - 1) / span_s : 25.0;
+  const double hz = out.scans.size() > 1 && span_s > 0
+                        ? static_cast<double>(out.scans.size() - 1) / span_s
+                        : 25.0;
   for (auto& s : out.scans) s.geometry.frequency_hz = std::clamp(hz, 0.01, 1000.0);
   return out;
 }
