@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 #include "craned/model/linear_model.hpp"
@@ -27,13 +28,16 @@ const char* to_string(Feasibility f) {
   return "?";
 }
 
-// Feasibility of "payload reach <= R" is a QP with the smallest forces as
+// Feasibility of "payload reach <= R" is a QP with the smallest inputs as
 // objective (well conditioned, H = 2 I); the limit is the smallest feasible
 // R, found by bisection. (Minimising R directly needs a tiny regularisation
 // of the forces, which conditions the QP badly; bisection keeps every QP
 // well conditioned and every accepted answer checkable.)
-// Rows: theta_k (k < N) both sides; v_k >= -reversal (k < N); payload_k <= R
-// (k = 1..N); terminal v, theta, theta_dot = 0 (or free).
+// Rows: theta_k (k < N) both sides; -reversal <= v_k <= the speed cap (k <
+// N); payload_k <= R (k = 1..N); terminal v, theta, theta_dot = 0 (or free).
+// The input is the planning model's (linear_model.hpp): a force, or in
+// velocity mode the setpoint's lead w = u - v with |w| <= tau a_max (the
+// acceleration limit of every period).
 struct BrakingLimitProblem::Impl {
   Prediction pr;
   Eigen::MatrixXd H, A;
@@ -49,12 +53,13 @@ BrakingLimitProblem::BrakingLimitProblem(const CraneParams& crane,
                                          const BrakingLimitOptions& options, bool warm_start)
     : crane_(crane),
       options_(options),
-      horizon_(std::max(2, options.horizon_steps)),
+      horizon_(std::max(2, options.horizon_steps > 0 ? options.horizon_steps
+                                                     : default_limit_horizon_steps(crane))),
       impl_(std::make_unique<Impl>()) {
   Impl& p = *impl_;
   const int N = horizon_;
   const double l = crane.rope_length_m;
-  p.pr = predict(discrete_model(crane), N, N);
+  p.pr = predict(planning_model(crane), N, N);
   const int n = N, m = 3 * N + 1;
   p.H = 2.0 * Eigen::MatrixXd::Identity(n, n);
   p.g = Eigen::VectorXd::Zero(n);
@@ -71,8 +76,9 @@ BrakingLimitProblem::BrakingLimitProblem(const CraneParams& crane,
   }
   for (int c : {kV, kTheta, kThetaDot}) p.A.row(row++) = p.pr.Psi.row(Prediction::row(N, c));
   if (row != m) throw std::logic_error("BrakingLimitProblem: row count mismatch");
-  p.xl = Eigen::VectorXd::Constant(n, -crane.force_max_n);
-  p.xu = Eigen::VectorXd::Constant(n, crane.force_max_n);
+  const double input_limit = planning_input_limit(crane);
+  p.xl = Eigen::VectorXd::Constant(n, -input_limit);
+  p.xu = Eigen::VectorXd::Constant(n, input_limit);
   p.plan = Eigen::VectorXd::Zero(n);
   qp::QpSettings settings;
   settings.max_iterations = 20000;
@@ -92,6 +98,11 @@ void BrakingLimitProblem::load_state(const State& initial, const LimitConstraint
   p.Y0 = p.pr.P * p.s;
   const double theta_max =
       limits.theta_bound_rad > 0.0 ? limits.theta_bound_rad : crane_.theta_max_rad;
+  using SB = BrakingLimitOptions::SpeedBound;
+  const double v0 = std::abs(initial[kV]);
+  const double speed_cap = options_.speed_bound == SB::kInitial ? v0
+                           : options_.speed_bound == SB::kVmax  ? std::max(crane_.v_max_mps, v0)
+                                                                : kInf;
   int row = 0;
   for (int k = 1; k < N; ++k, ++row) {
     p.lo[row] = -theta_max - p.Y0[Prediction::row(k, kTheta)];
@@ -99,7 +110,7 @@ void BrakingLimitProblem::load_state(const State& initial, const LimitConstraint
   }
   for (int k = 1; k < N; ++k, ++row) {
     p.lo[row] = -std::max(0.0, limits.reversal_mps) - p.Y0[Prediction::row(k, kV)];
-    p.hi[row] = kInf;
+    p.hi[row] = speed_cap - p.Y0[Prediction::row(k, kV)];
   }
   row += N;  // payload rows: set per reach
   for (int c : {kV, kTheta, kThetaDot}) {
@@ -184,13 +195,30 @@ BrakingLimit BrakingLimitProblem::limit(const State& initial, const LimitConstra
   // The reach includes the start (the payload may already be ahead).
   double reach = l * p.s[kTheta];
   int moving_until = 0;
+  out.max_speed_mps = std::abs(p.s[kV]);
   for (int k = 1; k <= N; ++k) {
     reach = std::max(reach, Y[Prediction::row(k, kX)] + l * Y[Prediction::row(k, kTheta)]);
     if (std::abs(Y[Prediction::row(k, kV)]) > 1e-3) moving_until = k;
+    out.max_speed_mps = std::max(out.max_speed_mps, std::abs(Y[Prediction::row(k, kV)]));
   }
   out.payload_reach_m = reach;
   out.stop_time_s = moving_until * crane_.period_s;
+  out.horizon_steps = N;
+  out.plan.resize(static_cast<std::size_t>(N));
+  for (int k = 0; k < N; ++k) {
+    // Velocity mode: the setpoint u_k = v_k + w_k (v_k at the period's start).
+    const double v_k = k == 0 ? p.s[kV] : Y[Prediction::row(k, kV)];
+    out.plan[static_cast<std::size_t>(k)] =
+        drive_command(crane_, make_state(0, v_k, 0, 0), p.plan[k]);
+  }
   return out;
+}
+
+int default_limit_horizon_steps(const CraneParams& crane) {
+  const double swing_period_s = 2.0 * std::numbers::pi / crane.swing_frequency_radps();
+  const double stop_s = crane.v_max_mps / crane.stopping_deceleration_mps2();
+  return std::max(120,
+                  static_cast<int>(std::ceil(1.5 * (swing_period_s + stop_s) / crane.period_s)));
 }
 
 BrakingLimit compute_braking_limit(const CraneParams& crane, const State& initial,

@@ -1,5 +1,6 @@
 #include "craned/model/plant.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace craned {
@@ -36,6 +37,14 @@ State NonlinearPlant::step(const State& s, double force_n, double duration_s) co
   return y;
 }
 
+double NonlinearPlant::force_for_acceleration(const State& s, double a) const {
+  const double M = p_.trolley_mass_kg, m = p_.payload_mass_kg, l = p_.rope_length_m,
+               g = p_.gravity_mps2;
+  const double st = std::sin(s[kTheta]), ct = std::cos(s[kTheta]);
+  const double td = s[kThetaDot];
+  return a * (M + m * st * st) - m * g * st * ct - m * l * td * td * st;
+}
+
 double NonlinearPlant::energy(const State& s) const {
   const double M = p_.trolley_mass_kg, m = p_.payload_mass_kg, l = p_.rope_length_m,
                g = p_.gravity_mps2;
@@ -51,6 +60,63 @@ double NonlinearPlant::momentum(const State& s) const {
 
 double NonlinearPlant::payload_position(const State& s) const {
   return s[kX] + p_.rope_length_m * std::sin(s[kTheta]);
+}
+
+double speed_loop_acceleration(const DriveParams& d, double setpoint_mps, double v_mps,
+                               double previous_accel_mps2, double dt_s) {
+  if (!(dt_s > 0.0)) return previous_accel_mps2;
+  // The lag, exact at the ticks: v(t + h) = u - (u - v) exp(-h / tau).
+  const double wanted = (setpoint_mps - v_mps) * -std::expm1(-dt_s / d.speed_lag_s) / dt_s;
+  const double limited = std::clamp(wanted, -d.accel_limit_mps2, d.accel_limit_mps2);
+  const double slew = d.jerk_limit_mps3 * dt_s;
+  return previous_accel_mps2 + std::clamp(limited - previous_accel_mps2, -slew, slew);
+}
+
+DrivenPlant::DrivenPlant(const CraneParams& params, const State& initial)
+    : plant_(params), state_(initial) {}
+
+void DrivenPlant::reset(const State& s) {
+  state_ = s;
+  accel_ = 0.0;
+  force_n_ = 0.0;
+}
+
+void DrivenPlant::tick_force(double force_n, double dt_s) {
+  const double f = std::clamp(force_n, -params().force_max_n, params().force_max_n);
+  force_n_ = f;
+  accel_ = plant_.trolley_acceleration(state_, f);
+  state_ = plant_.step(state_, f, dt_s);
+}
+
+void DrivenPlant::tick_speed(double setpoint_mps, double dt_s) {
+  if (!(dt_s > 0.0)) return;
+  const double a = speed_loop_acceleration(params().drive, setpoint_mps, state_[kV], accel_, dt_s);
+  // The torque the speed loop sets for that acceleration, held over the tick
+  // (a digital drive's torque setpoint per servo tick), within the drive's
+  // torque limit: beyond it the trolley gets what F_max gives.
+  double f = plant_.force_for_acceleration(state_, a);
+  const double f_max = params().force_max_n;
+  accel_ = a;
+  if (std::abs(f) > f_max) {
+    f = std::copysign(f_max, f);
+    accel_ = plant_.trolley_acceleration(state_, f);
+  }
+  force_n_ = f;
+  state_ = plant_.step(state_, f, dt_s);
+}
+
+void DrivenPlant::advance(double command, double duration_s) {
+  if (!(duration_s > 0.0)) return;
+  const int n = static_cast<int>(std::ceil(duration_s / NonlinearPlant::kMaxSubstep_s - 1e-9));
+  const double h = duration_s / n;
+  const bool speed = params().velocity_mode();
+  for (int i = 0; i < n; ++i) {
+    if (speed) {
+      tick_speed(command, h);
+    } else {
+      tick_force(command, h);
+    }
+  }
 }
 
 }  // namespace craned

@@ -27,6 +27,7 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
   const int window_start = max_steps - static_cast<int>(std::ceil(settings.settle_window_s / T));
   double front_max_at_window = front0;
   State s = s0;
+  DrivenPlant driven(p, s0);  // the crane with its drive (force or speed setpoint)
   braking.start(s, t0_s);
   int k = 0;
   for (; k < max_steps; ++k) {
@@ -38,10 +39,11 @@ BrakingRun run_braking(Controller& braking, const NonlinearPlant& plant, const S
     } else {
       rest_since = -1.0;
     }
-    const double force = braking.step(s, t0_s + elapsed);
-    run.max_abs_force_n = std::max(run.max_abs_force_n, std::abs(force));
+    const double command = braking.step(s, t0_s + elapsed);
     for (int j = 0; j < kObservationsPerPeriod; ++j) {  // the peaks between periods too
-      s = plant.step(s, force, T / kObservationsPerPeriod);
+      driven.advance(command, T / kObservationsPerPeriod);
+      s = driven.state();
+      run.max_abs_force_n = std::max(run.max_abs_force_n, std::abs(driven.force_n()));
       front_max = std::max(front_max, plant.payload_position(s));
       swing_max = std::max(swing_max, std::abs(s[kTheta]));
       run.reversal_mps = std::max(run.reversal_mps, -direction * s[kV]);
@@ -77,6 +79,7 @@ AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant
   AccelerationRun best;
   best.state = s0;
   State s = s0;
+  DrivenPlant driven(plant.params(), s0);
   normal.set_target(target_m);
   normal.start(s, 0.0);
   const int max_steps = static_cast<int>(std::ceil(max_time_s / T));
@@ -87,7 +90,8 @@ AccelerationRun accelerate_until(NominalController& normal, const NonlinearPlant
       best.state = s;
       best.t_s = t;
     }
-    s = plant.step(s, normal.step(s, t), T);
+    driven.advance(normal.step(s, t), T);
+    s = driven.state();
   }
   return best;
 }

@@ -1,10 +1,20 @@
 // The physical limit of braking (paper-notes.md): the shortest payload reach
-// max_k (x_k + l theta_k) - x_0 over piecewise-constant forces (one per period
-// T) on the linearised ZOH model, subject to |F| <= F_max, |theta_k| <=
-// theta_max at every sample, no reversing (v_k >= 0 in the braking direction)
-// and rest (v = theta = theta_dot = 0) at the end of the horizon. A linear
-// program, solved here by bisection on the reach R, each step a feasibility
-// QP (smallest forces subject to reach <= R) with the QP solver.
+// max_k (x_k + l theta_k) - x_0 over piecewise-constant inputs (one per period
+// T) on the linearised ZOH model, subject to |theta_k| <= theta_max at every
+// sample, no reversing (v_k >= 0 in the braking direction), rest (v = theta
+// = theta_dot = 0) at the end of the horizon, and the drive's limit:
+//   force mode:    |F| <= F_max;
+//   velocity mode: the input is the speed setpoint u_k of the drive's speed
+//                  loop, the lag included in the model, with |u_k - v_k| /
+//                  tau <= accel_limit (the acceleration is largest at the
+//                  start of each period; planning_model() of linear_model.hpp);
+//                  the jerk limit is not in the LP (it can only lengthen
+//                  the stop, so the LP stays a lower bound);
+// and, by SpeedBound, no cap on v (the paper's LP), v_k <= max(v_max, |v0|)
+// (BrakingMpc's default), or v_k <= |v0| (speed_bound initial: the stop a
+// drive's SS1 / SBR monitoring accepts). A linear program, solved here by
+// bisection on the reach R, each step a feasibility QP (smallest inputs
+// subject to reach <= R) with the QP solver.
 //
 // BrakingLimitProblem builds the QP once for a crane and a horizon (the
 // state and the limits enter only the QP's bounds) and answers many
@@ -20,7 +30,9 @@
 // allocates at construction, a bisection takes milliseconds.
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "craned/model/crane_params.hpp"
 #include "craned/model/state.hpp"
@@ -32,11 +44,21 @@ class QpSolver;
 }
 
 struct BrakingLimitOptions {
-  /// Periods until rest is required (6 s at T = 0.05). Longer horizons can
-  /// only lower the limit; 120 is within 0.1 % of 200 from every tested state.
-  int horizon_steps = 120;
+  enum class SpeedBound : std::uint8_t { kNone, kVmax, kInitial };
+  /// Periods until rest is required; 0: default_limit_horizon_steps(crane) (120 =
+  /// 6 s for the paper's crane, longer for a longer swing period). Longer
+  /// horizons can only lower the limit; 120 is within 0.1 % of 200 from
+  /// every tested state of the paper's crane.
+  int horizon_steps = 0;
   double tolerance_m = 1.0e-6;  ///< bisection tolerance on the reach
+  /// The cap on v in every question of a BrakingLimitProblem (relative to
+  /// each question's |v0|).
+  SpeedBound speed_bound = SpeedBound::kNone;
 };
+
+/// max(120, 1.5 x (one swing period + v_max / a_stop) / T): the default
+/// horizon of the limit, periods.
+int default_limit_horizon_steps(const CraneParams& crane);
 
 struct BrakingLimit {
   bool ok = false;    ///< a verified plan was found
@@ -46,6 +68,11 @@ struct BrakingLimit {
   int unproven_steps = 0;
   double payload_reach_m = 0.0;  ///< max_k (x_k + l theta_k) - x_0, braking direction
   double stop_time_s = 0.0;      ///< first sample from which |v| stays <= 1 mm/s
+  double max_speed_mps = 0.0;    ///< the plan's largest |v| at the samples
+  int horizon_steps = 0;         ///< the horizon used
+  /// The verified plan: one input per period in the braking direction's
+  /// frame (a force, or in velocity mode the drive's speed setpoint).
+  std::vector<double> plan;
 };
 
 /// The constraints of one question (the LP of paper-notes.md by default).
@@ -63,9 +90,10 @@ const char* to_string(Feasibility f);
 
 class BrakingLimitProblem {
  public:
-  /// Builds and factorises the QP (horizon N = options.horizon_steps, N
-  /// forces, 3N + 1 rows). `warm_start`: each solve starts from the previous
-  /// one's active set (faster for many neighbouring states; the bisection of
+  /// Builds and factorises the QP on the crane's planning model (horizon N =
+  /// options.horizon_steps or the default, N inputs: forces, or in velocity
+  /// mode the setpoint's lead over v; 3N + 1 rows). `warm_start`: each solve starts from the
+  /// previous one's active set (faster for many neighbouring states; the bisection of
   /// compute_braking_limit runs cold).
   BrakingLimitProblem(const CraneParams& crane, const BrakingLimitOptions& options = {},
                       bool warm_start = false);

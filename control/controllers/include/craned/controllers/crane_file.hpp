@@ -18,6 +18,7 @@
 // Threads: start-up only.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -41,6 +42,10 @@ inline constexpr const char* kCraneFileSections[] = {
 /// Reads a crane file strictly. Throws config::ConfigError (missing file,
 /// invalid YAML, a missing, unknown or bad key: each names file:line: key).
 CraneFile load_crane_file(const std::string& file);
+/// The same, with `adjust` applied to the crane before the controllers'
+/// settings are read (they depend on it: e.g. the braking horizon on the
+/// swing period); the offline tools' --drive / --rope-length overrides.
+CraneFile load_crane_file(const std::string& file, const std::function<void(CraneParams&)>& adjust);
 
 /// Reads `holder.key` (a path relative to `base_dir`) and loads the crane file
 /// it names. Errors inside that file name it (file:line: key) and end with
