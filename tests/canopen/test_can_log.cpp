@@ -246,7 +246,9 @@ TEST(LoggedCanBus, AnUnwritableFileIsAClearError) {
 }
 
 TEST(LoggedCanBus, AFailedWriteIsCountedNotFatal) {
-  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  // Linux's /dev/full makes every write fail with ENOSPC; without it the
+  // test cannot make a write fail, and says so instead of skipping.
+  ASSERT_TRUE(std::filesystem::exists("/dev/full")) << "this test needs Linux's /dev/full";
   VirtualCanNetwork net;
   LoggedCanBus bus(net.borrowed_endpoint(), "vcan0", "/dev/full", true);
   ASSERT_EQ(bus.send(make_frame(0x80, {})), TxStatus::kOk) << "the frame still goes out";
