@@ -11,7 +11,8 @@ add_library(craned_mcap
   src/reader.cpp
   src/json_writer.cpp
   src/schema.cpp
-  src/recorder.cpp)
+  src/recorder.cpp
+  src/attachment.cpp)
 target_include_directories(craned_mcap PUBLIC include)
 target_compile_definitions(craned_mcap PRIVATE CRANED_VERSION="${PROJECT_VERSION}")
 target_link_libraries(craned_mcap PRIVATE PkgConfig::ZSTD PUBLIC craned_rt Threads::Threads)

@@ -12,7 +12,8 @@ if(CRANED_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
   add_executable(mcap_reader_fuzz ${CMAKE_CURRENT_LIST_DIR}/mcap_reader_fuzz.cpp
-                                  ${record_dir}/src/records.cpp ${record_dir}/src/reader.cpp)
+                                  ${record_dir}/src/records.cpp ${record_dir}/src/reader.cpp
+                                  ${record_dir}/src/attachment.cpp)
   target_include_directories(mcap_reader_fuzz PRIVATE ${record_dir}/include)
   target_link_libraries(mcap_reader_fuzz PRIVATE PkgConfig::ZSTD)
   target_compile_options(mcap_reader_fuzz PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)

@@ -2,7 +2,9 @@
 // small valid files (uncompressed, zstd, empty) written by McapWriter, and
 // broken ones: truncated (inside a chunk, before the summary), CRC-broken
 // (a chunk, the summary), wrong-length records, an absurd length, unknown
-// opcodes and a message outside any chunk. Each under 20000 bytes (tools/fuzz
+// opcodes and a message outside any chunk; a zstd-compressed attachment
+// (craned/record/attachment.hpp), valid, with a corrupt frame and with a
+// size that differs from its metadata. Each under 20000 bytes (tools/fuzz
 // runs with -max_len=20000). Checked in as tests/fuzz/mcap_reader_corpus.
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "craned/record/attachment.hpp"
 #include "craned/record/mcap.hpp"
 
 using namespace craned::record::mcap;
@@ -36,6 +39,26 @@ Bytes sample(Compression c, int messages) {
     w.write_message(i % 3 == 0 ? b : a, static_cast<std::uint32_t>(i), 1000 + 50 * i, 1000 + 50 * i,
                     data);
   }
+  w.close();
+  return out;
+}
+
+/// A small file with one compressed attachment; `corrupt` flips a byte of
+/// its zstd frame (the record's CRC stays right: the decoder must notice),
+/// `size_delta` changes the size its metadata gives.
+Bytes compressed_attachment(bool corrupt, int size_delta) {
+  Bytes out;
+  McapWriter w;
+  w.open_memory(&out);
+  std::string text;
+  for (int i = 0; i < 200; ++i) text += "v_mps: " + std::to_string(0.01 * i) + "\n";
+  craned::record::StoredAttachment a =
+      craned::record::compress_attachment("safe-distance.yaml", "application/yaml", text, 3);
+  if (corrupt) a.data[a.data.size() / 2] ^= 0x5A;
+  a.metadata["size"] = std::to_string(static_cast<long>(text.size()) + size_delta);
+  w.write_metadata(craned::record::kAttachmentMetadataName, a.metadata);
+  w.write_attachment(a.name, a.media_type, 0, 1,
+                     {reinterpret_cast<const std::uint8_t*>(a.data.data()), a.data.size()});
   w.close();
   return out;
 }
@@ -115,5 +138,8 @@ int main(int argc, char** argv) {
   add(record(0x05, msg));
   add(record(0x10, {}));
   save(dir, "hand_unknown_opcodes_no_footer", hand);
+  save(dir, "attachment_zstd", compressed_attachment(false, 0));
+  save(dir, "attachment_zstd_corrupt", compressed_attachment(true, 0));
+  save(dir, "attachment_zstd_wrong_size", compressed_attachment(false, 7));
   return 0;
 }

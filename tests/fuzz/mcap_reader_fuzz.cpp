@@ -1,6 +1,7 @@
 // libFuzzer target: craned's MCAP reader. Each input is read as a whole file
 // twice: through its summary (McapReader::open, every chunk through
-// for_each_message, metadata, attachments, validate()) and record by record
+// for_each_message, metadata, attachments, the compressed attachments
+// decoded by read_attachments(), validate()) and record by record
 // (mcap::recover(), the path of a recording cut short by a crash). Every bad
 // input must end in an McapError (or a recovery report that names where the
 // scan stopped); a crash, a sanitizer report, another exception or a broken
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <span>
 
+#include "craned/record/attachment.hpp"
 #include "craned/record/mcap.hpp"
 
 using namespace craned::record::mcap;
@@ -45,6 +47,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const AttachmentIndex& ai : r.attachment_indexes()) {
       const Attachment a = r.read_attachment(ai);
       check(a.data.size() == ai.data_size);
+    }
+    for (const auto& c : craned::record::read_attachments(r, std::size_t{1} << 20)) {
+      check(c.data.size() <= (std::size_t{1} << 20) && !c.name.empty() == !c.stored_name.empty());
     }
     r.validate();
     if (r.statistics()) check(r.statistics()->message_count == n);  // validate() proved it

@@ -4,7 +4,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 craned_unit_test(record_mcap_test
-  SOURCES mcap_test.cpp json_test.cpp recorder_test.cpp
+  SOURCES mcap_test.cpp json_test.cpp recorder_test.cpp attachment_test.cpp
   LIBS craned_mcap nlohmann_json::nlohmann_json)
 
 # push() allocates nothing (the allocation counter is left out of sanitizer builds).

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "craned/drivers/replay/recorded_samples.hpp"
+#include "craned/record/attachment.hpp"
 #include "craned/record/mcap.hpp"
 #include "craned/recording/daemon_recorder.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
@@ -134,11 +135,23 @@ TEST(CranedRecord, ASimulatedRunIsRecordedCompletely) {
   EXPECT_EQ(meta["model_sha256"], craned::safety::sha256_hex(model_text));
   EXPECT_EQ(meta["scanners"], "front,rear");
   EXPECT_FALSE(meta["start_time_utc"].empty()) << "the wall-clock start";
+  // The configuration texts raw, the model (4.8 MB) zstd-compressed and
+  // decoded to the same bytes, with its digest.
   std::map<std::string, std::string> attached;
-  for (const auto& ai : r.attachment_indexes()) {
-    const auto a = r.read_attachment(ai);
-    attached[a.name] = std::string(a.data.begin(), a.data.end());
+  std::map<std::string, std::string> stored_type;
+  for (const auto& ai : r.attachment_indexes()) stored_type[ai.name] = ai.media_type;
+  for (auto& a : craned::record::read_attachments(r)) {
+    EXPECT_EQ(a.compressed, a.name == rc::kModelAttachment) << a.name;
+    if (a.compressed) {
+      EXPECT_EQ(a.sha256, craned::safety::sha256_hex(model_text));
+    }
+    EXPECT_EQ(a.media_type, "application/yaml");
+    attached[a.name] = std::move(a.data);
   }
+  EXPECT_EQ(stored_type["safe-distance.yaml.zst"], "application/zstd");
+  EXPECT_EQ(stored_type[rc::kConfigAttachment], "application/yaml");
+  EXPECT_LT(std::filesystem::file_size(file), 2'000'000u)
+      << "a few seconds with the model compressed stay under 2 MB";
   EXPECT_EQ(attached[rc::kConfigAttachment], config_text);
   EXPECT_EQ(attached[rc::kCraneAttachment], crane_text);
   EXPECT_EQ(attached[rc::kModelAttachment], model_text);

@@ -18,6 +18,7 @@
 
 #include "../daemon/core/loop_rig.hpp"
 #include "craned/drivers/replay/replay_drivers.hpp"
+#include "craned/record/attachment.hpp"
 #include "craned/recording/daemon_recorder.hpp"
 
 namespace craned::daemon::testing {
@@ -31,12 +32,13 @@ namespace rp = drivers::replay;
 struct Recorded {
   std::unique_ptr<LoopRig> rig = std::make_unique<LoopRig>();
   std::string file;
-  explicit Recorded(int cycles) {
+  explicit Recorded(int cycles, const std::function<void(recording::RecordingSetup&)>& edit = {}) {
     file = rig->config().file + ".mcap";
     recording::RecordingSetup setup;
     setup.file = file;
     setup.clock = "sim";
     setup.backpressure = true;
+    if (edit) edit(setup);
     recording::DaemonRecorder rec(rig->config(), setup);
     rec.wrap(rig->system());
     rig->loop().set_tap(&rec);
@@ -199,6 +201,110 @@ TEST(ReplayDrivers, PastTheEndOfTheRecordingTheStreamsGoStaleAndTheLoopFaults) {
   EXPECT_NE(last.fault_flags & kFaultSwingStale, 0u);
   EXPECT_NE(last.fault_flags & kFaultDriveStale, 0u);
   EXPECT_EQ(last.mode, safety::Mode::kFault);
+}
+
+/// A copy of `from` with every record as it is except the attachments,
+/// which `edit` may change (name, media type, data: the record's CRC is
+/// written new, so only the content check can notice).
+void rewrite(const std::string& from, const std::string& to,
+             const std::function<void(record::mcap::Attachment&)>& edit) {
+  namespace m = record::mcap;
+  const m::McapReader r = m::McapReader::open(from);
+  m::McapWriter w;
+  w.open(to);
+  std::map<std::uint16_t, std::uint16_t> channel;
+  for (const auto& [id, c] : r.channels()) {
+    const m::Schema& sc = r.schemas().at(c.schema_id);
+    const std::uint16_t s = w.add_schema(sc.name, sc.encoding, sc.data);
+    channel[id] = w.add_channel(s, c.topic, c.message_encoding, c.metadata);
+  }
+  for (const auto& mi : r.metadata_indexes()) {
+    const m::Metadata md = r.read_metadata(mi);
+    w.write_metadata(md.name, md.metadata);
+  }
+  for (const auto& ai : r.attachment_indexes()) {
+    m::Attachment a = r.read_attachment(ai);
+    edit(a);
+    w.write_attachment(a.name, a.media_type, a.log_time, a.create_time, a.data);
+  }
+  r.for_each_message([&](const m::MessageView& v) {
+    w.write_message(channel.at(v.channel->id), v.sequence, v.log_time, v.publish_time, v.data);
+  });
+  w.close();
+}
+
+std::string replay_error(const std::string& file) {
+  try {
+    (void)recording::replay(file);
+  } catch (const recording::ReplayInputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(CraneReplay, TheModelIsStoredCompressedAndARawOneOfAnOlderRecordingStillReplays) {
+  constexpr int kCycles = 80;
+  // (The rig's model is small: every attachment over 0 bytes compressed.)
+  Recorded compressed(kCycles,
+                      [](recording::RecordingSetup& s) { s.compress_attachments_over_bytes = 0; });
+  Recorded raw(kCycles, [](recording::RecordingSetup& s) {
+    s.compress_attachments_over_bytes = ~std::uint64_t{0};  // as craned before compression
+  });
+  auto stored = [](const std::string& file) {
+    std::map<std::string, std::string> types;
+    const auto reader = record::mcap::McapReader::open(file);
+    for (const auto& ai : reader.attachment_indexes()) {
+      types[ai.name] = ai.media_type;
+    }
+    return types;
+  };
+  EXPECT_EQ(stored(compressed.file)["safe-distance.yaml.zst"], "application/zstd");
+  EXPECT_EQ(stored(raw.file)["safe-distance.yaml"], "application/yaml");
+  EXPECT_EQ(stored(compressed.file)["craned.yaml.zst"], "application/zstd");
+  EXPECT_EQ(stored(raw.file)["craned.yaml"], "application/yaml");
+  for (const std::string& file : {compressed.file, raw.file}) {
+    const recording::ReplayResult r = recording::replay(file);
+    // (The rig activated its drivers before the recorder wrapped them: the
+    // drive's activate and deactivate are not in the recording, so only
+    // the cycles are compared here; crane_replay_paper compares it all.)
+    EXPECT_EQ(r.cycles_differing, 0u) << file << ": " << recording::replay_json(r);
+    EXPECT_EQ(r.cycles_replayed, static_cast<std::uint64_t>(kCycles)) << file;
+    EXPECT_EQ(r.max_force_difference_n, 0.0) << file;
+  }
+}
+
+TEST(CraneReplay, ACorruptOrAlteredAttachmentIsBadInputNamingIt) {
+  Recorded rec(20, [](recording::RecordingSetup& s) { s.compress_attachments_over_bytes = 0; });
+  Recorded raw(20, [](recording::RecordingSetup& s) {
+    s.compress_attachments_over_bytes = ~std::uint64_t{0};
+  });
+  const std::string corrupt = rec.file + ".corrupt.mcap";
+  rewrite(rec.file, corrupt, [](record::mcap::Attachment& a) {
+    if (a.name == "safe-distance.yaml.zst") a.data[a.data.size() / 3] ^= 0x41;
+  });
+  std::string e = replay_error(corrupt);
+  EXPECT_THAT(e, HasSubstr(corrupt));
+  EXPECT_THAT(e, HasSubstr("'safe-distance.yaml.zst'"));
+
+  // Raw but altered (one byte of the configuration): its digest says so.
+  const std::string altered = raw.file + ".altered.mcap";
+  rewrite(raw.file, altered, [](record::mcap::Attachment& a) {
+    if (a.name == "craned.yaml") a.data.back() ^= 0x01;
+  });
+  e = replay_error(altered);
+  EXPECT_THAT(e, HasSubstr("attachment craned.yaml: content SHA-256"));
+  EXPECT_THAT(e, HasSubstr("config_sha256"));
+
+  // Compressed, decoding well, but another content than its digest.
+  const std::string other = rec.file + ".other.mcap";
+  rewrite(rec.file, other, [](record::mcap::Attachment& a) {
+    if (a.name != "safe-distance.yaml.zst") return;
+    const auto s =
+        record::compress_attachment("safe-distance.yaml", "application/yaml", "not the model\n", 3);
+    a.data.assign(s.data.begin(), s.data.end());
+  });
+  e = replay_error(other);
+  EXPECT_THAT(e, HasSubstr("safe-distance.yaml.zst"));  // size differs from its metadata
 }
 
 }  // namespace

@@ -123,6 +123,9 @@ void validate(const RecorderOptions& o) {
   for (const AttachmentSpec& a : o.attachments) {
     if (a.name.empty()) bad("attachments: an attachment without a name");
   }
+  if (o.attachment_zstd_level < 1 || o.attachment_zstd_level > 19) {
+    bad("attachment_zstd_level = " + std::to_string(o.attachment_zstd_level) + ": outside [1, 19]");
+  }
 }
 
 Recorder::Recorder(RecorderOptions options) : options_(std::move(options)) {
@@ -130,6 +133,14 @@ Recorder::Recorder(RecorderOptions options) : options_(std::move(options)) {
   if (!options_.wall_clock_ns) options_.wall_clock_ns = [] { return clock_ns(CLOCK_REALTIME); };
   if (!options_.steady_clock_ns) {
     options_.steady_clock_ns = [] { return clock_ns(CLOCK_MONOTONIC); };
+  }
+  for (const AttachmentSpec& a : options_.attachments) {
+    if (a.compress) {
+      stored_attachments_.push_back(compress_attachment(a.name, a.media_type, a.data,
+                                                        options_.attachment_zstd_level, a.sha256));
+    } else {
+      stored_attachments_.push_back({a.name, a.media_type, a.data, {}});
+    }
   }
 }
 
@@ -225,7 +236,8 @@ void Recorder::open_file() {
   meta["file_index"] = std::to_string(file_index_);
   meta["previous_file"] = previous_file_.string();
   writer->write_metadata("craned.recording", meta);
-  for (const AttachmentSpec& a : options_.attachments) {
+  for (const StoredAttachment& a : stored_attachments_) {
+    if (!a.metadata.empty()) writer->write_metadata(kAttachmentMetadataName, a.metadata);
     writer->write_attachment(
         a.name, a.media_type, 0, static_cast<std::uint64_t>(std::max<std::int64_t>(wall, 0)),
         std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(a.data.data()),

@@ -370,9 +370,19 @@ record::RecorderOptions recorder_options(const daemon::DaemonConfig& config,
     names += (names.empty() ? "" : ",") + d.name;
   }
   o.metadata["scanners"] = names;
-  o.attachments.push_back({kConfigAttachment, "application/yaml", config.text});
-  o.attachments.push_back({kCraneAttachment, "application/yaml", crane_text});
-  o.attachments.push_back({kModelAttachment, "application/yaml", model_text});
+  // The learned model (4.8 MB of YAML) is stored compressed: a recording
+  // stays small and self-contained; the small texts stay readable as they are.
+  for (const auto& [name, text] :
+       {std::pair<const char*, const std::string&>{kConfigAttachment, config.text},
+        {kCraneAttachment, crane_text},
+        {kModelAttachment, model_text}}) {
+    record::AttachmentSpec a{name, "application/yaml", text};
+    a.compress = text.size() > setup.compress_attachments_over_bytes;
+    a.sha256 = sha256_hex(text);
+    o.attachments.push_back(std::move(a));
+  }
+  o.attachment_zstd_level = setup.attachment_zstd_level;
+  if (setup.chunk_zstd_level != 0) o.zstd_level = setup.chunk_zstd_level;
   return o;
 }
 

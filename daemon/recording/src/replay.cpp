@@ -17,8 +17,10 @@
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/dds/participant.hpp"
 #include "craned/drivers/replay/replay_drivers.hpp"
+#include "craned/record/attachment.hpp"
 #include "craned/record/mcap.hpp"
 #include "craned/recording/daemon_recorder.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
 
 namespace craned::recording {
 
@@ -161,9 +163,35 @@ ReplayResult replay(const std::string& file, const std::string& config_file) {
   std::optional<TimeNs> shutdown_at;
   try {
     const auto reader = record::mcap::McapReader::open(file);
-    for (const auto& ai : reader.attachment_indexes()) {
-      const auto a = reader.read_attachment(ai);
-      attachments[a.name] = std::string(a.data.begin(), a.data.end());
+    // The attachments as their content (the model is stored compressed;
+    // older recordings store it raw), each checked against the digest the
+    // recording gives for it: its own metadata's, and craned.recording's.
+    record::mcap::KeyValueMap run;
+    for (const auto& mi : reader.metadata_indexes()) {
+      if (mi.name == "craned.recording") run = reader.read_metadata(mi).metadata;
+    }
+    const std::map<std::string, std::string> digest_key = {
+        {kConfigAttachment, "config_sha256"},
+        {kCraneAttachment, "crane_config_sha256"},
+        {kModelAttachment, "model_sha256"}};
+    for (record::AttachmentContent& a : record::read_attachments(reader)) {
+      std::vector<std::pair<std::string, std::string>> digests;
+      if (!a.sha256.empty()) digests.emplace_back("its craned.attachment metadata", a.sha256);
+      if (const auto k = digest_key.find(a.name); k != digest_key.end()) {
+        if (const auto d = run.find(k->second); d != run.end()) {
+          digests.emplace_back("craned.recording " + k->second, d->second);
+        }
+      }
+      if (!digests.empty()) {
+        const std::string got = safety::sha256_hex(a.data);
+        for (const auto& [from, want] : digests) {
+          if (got != want) {
+            throw ReplayInputError(file + ": attachment " + a.stored_name + ": content SHA-256 " +
+                                   got + " differs from " + from + " (" + want + ")");
+          }
+        }
+      }
+      attachments[a.name] = std::move(a.data);
     }
     reader.for_each_message([&](const record::mcap::MessageView& m) {
       const std::string& topic = m.channel->topic;

@@ -72,6 +72,7 @@
 #include <utility>
 #include <vector>
 
+#include "craned/record/attachment.hpp"
 #include "craned/record/json_writer.hpp"
 #include "craned/record/mcap.hpp"
 #include "craned/rt/spsc_queue.hpp"
@@ -102,6 +103,11 @@ struct AttachmentSpec {
   std::string name;        ///< e.g. "craned.yaml"
   std::string media_type;  ///< e.g. "application/yaml"
   std::string data;
+  /// Stored zstd-compressed ("<name>.zst", "application/zstd", described by
+  /// a "craned.attachment" metadata record: craned/record/attachment.hpp),
+  /// compressed once when the Recorder is made.
+  bool compress = false;
+  std::string sha256 = {};  ///< the content's SHA-256 (hex) for that record; may be empty
 };
 
 struct RecorderOptions {
@@ -121,6 +127,7 @@ struct RecorderOptions {
   bool sync_each_chunk = true;                  ///< fdatasync after every chunk
   mcap::KeyValueMap metadata;                   ///< added to "craned.recording"
   std::vector<AttachmentSpec> attachments;      ///< written into every file
+  int attachment_zstd_level = 9;                ///< for AttachmentSpec::compress (1..19)
   /// Wall clock (ns since the Unix epoch): file names, start_time_*.
   /// Default CLOCK_REALTIME.
   std::function<std::int64_t()> wall_clock_ns;
@@ -325,6 +332,7 @@ class Recorder {
   std::int64_t steady_now() const;
 
   RecorderOptions options_;
+  std::vector<StoredAttachment> stored_attachments_;  // as written into every file
   detail::PushOrder order_;
   std::vector<std::unique_ptr<detail::ChannelBase>> channels_;
 

@@ -69,6 +69,11 @@ struct RecordingSetup {
   std::string file;           ///< craned --record FILE (one file); empty: config.record
   std::string clock;          ///< "real" | "sim" (metadata)
   bool backpressure = false;  ///< simulated time: wait for room instead of dropping
+  /// Attachments larger than this are stored zstd-compressed (the learned
+  /// model; craned/record/attachment.hpp); the configuration texts stay raw.
+  std::uint64_t compress_attachments_over_bytes = 64 * 1024;
+  int attachment_zstd_level = 9;  ///< 1..19 (19: 15 % smaller, 25x slower)
+  int chunk_zstd_level = 0;       ///< 0: the recorder's default
 };
 
 /// The RecorderOptions of a setup (file, or the record: section's folder and
