@@ -23,8 +23,8 @@ using ::testing::HasSubstr;
 std::string model_like_text() {  // repetitive YAML, like a learned table
   std::string t = "sections:\n";
   for (int i = 0; i < 20000; ++i) {
-    t += "  - {v_mps: " + std::to_string(0.001 * i) + ", x_d_m: " + std::to_string(0.37 * i) +
-         "}\n";
+    t +=
+        "  - {v_mps: " + std::to_string(0.001 * i) + ", x_d_m: " + std::to_string(0.37 * i) + "}\n";
   }
   return t;
 }

@@ -189,6 +189,19 @@ int write_expect(const std::string& file, const std::string& expect,
     for (const auto& [k, v] : c.metadata) w.field(k, v);
     w.end_object().end_object();
   }
+  w.end_array();
+  // The attachments as craned reads them (compressed ones decoded).
+  w.key("attachments").begin_array();
+  for (const craned::record::AttachmentContent& a : craned::record::read_attachments(r)) {
+    w.begin_object()
+        .field("stored_name", a.stored_name)
+        .field("name", a.name)
+        .field("media_type", a.media_type)
+        .field("compressed", a.compressed)
+        .field("size", static_cast<std::uint64_t>(a.data.size()))
+        .field("sha256", a.sha256)
+        .end_object();
+  }
   w.end_array().end_object();
   std::ofstream(expect) << j << "\n";
   std::printf("%s\n", j.c_str());

@@ -3,6 +3,7 @@
 // what was recorded (craned/recording/replay.hpp; docs/replay.md):
 //
 //   crane-replay FILE.mcap [--config FILE] [--json] [--plot FILE.png]
+//                [--force-tolerance-n N]
 //
 // Without --config the recorded configuration (attached to the file, with
 // its crane file and learned model) is used: the same build gives the same
@@ -10,8 +11,13 @@
 // would this one have done on that run" (the drive feedback stays the
 // recorded one: the replay is open loop).
 //
-// Exit status: 0 identical, 1 they differ, 2 bad input (a file that is not a
-// complete recording, a configuration that does not fit it, bad arguments).
+// --force-tolerance-n N (another compiler or flags than the recording's):
+// exit 0 also when the decisions are the same (mode sequence, brake
+// decision, cycles, drive calls) and every force within N newtons
+// (recording::within_tolerance).
+//
+// Exit status: 0 identical (or within the tolerance), 1 they differ, 2 bad input (a file that is
+// not a complete recording, a configuration that does not fit it, bad arguments).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
@@ -92,6 +98,7 @@ int main(int argc, char** argv) {
   CLI::App app{"crane-replay: rerun a craned recording through this build's loop and compare"};
   std::string file, config, png;
   bool json = false;
+  double tolerance_n = 0.0;
   app.add_option("file", file, "the recording (craned --record FILE.mcap)")->required();
   app.add_option("--config", config,
                  "another craned configuration (its drivers are replaced by replay drivers); "
@@ -99,9 +106,15 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_flag("--json", json, "print one JSON object (keys: docs/replay.md)");
   app.add_option("--plot", png, "position, speed, swing and force, recorded and replayed (PNG)");
+  app.add_option("--force-tolerance-n", tolerance_n,
+                 "exit 0 also when the decisions are the same and every force is within N "
+                 "newtons (another compiler or flags than the recording's); default 0: bit for bit")
+      ->check(CLI::Range(0.0, 1.0e6));
   craned::tools::add_standard_flags(
       app, "crane-replay",
-      {{0, "identical: every compared field of every cycle and every drive command"},
+      {{0,
+        "identical: every compared field of every cycle and every drive command (or the same "
+        "decisions and forces within --force-tolerance-n)"},
        {1, "they differ (the first divergent cycle and its fields are printed)"},
        {2, "bad input: not a complete recording, a configuration that does not fit it"}});
   CRANED_TOOL_PARSE(app, argc, argv);
@@ -112,10 +125,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "crane-replay: %s\n", e.what());
     return 2;
   }
+  const bool ok = craned::recording::within_tolerance(r, tolerance_n);
   if (json) {
-    std::printf("%s\n", craned::recording::replay_json(r).c_str());
+    std::printf("%s\n", craned::recording::replay_json(r, tolerance_n).c_str());
   } else {
     print_text(r);
+    if (tolerance_n > 0.0 && !r.identical) {
+      std::printf("within --force-tolerance-n %g: %s\n", tolerance_n,
+                  ok ? "yes (the same decisions, every force within it)" : "no");
+    }
   }
   if (!png.empty()) {
     try {
@@ -125,5 +143,5 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  return r.identical ? 0 : 1;
+  return ok ? 0 : 1;
 }

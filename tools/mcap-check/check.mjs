@@ -9,11 +9,16 @@
 //     indexes (chunk CRCs checked) and the messages of a linear stream read
 //     all count what craned counts, per topic;
 //   * every message is JSON that parses, each channel's sequence increases,
-//     and foxglove.LaserScan messages have Foxglove's fields.
+//     and foxglove.LaserScan messages have Foxglove's fields;
+//   * the attachments (when EXPECT.json lists them): a compressed one
+//     ("application/zstd", described by a "craned.attachment" metadata
+//     record) decoded by fzstd to the size its metadata and craned give,
+//     with the SHA-256 (node:crypto) its metadata gives.
 //
 //   node check.mjs FILE.mcap EXPECT.json
 // Prints one JSON object; exit 0 when everything matches, 1 when not, 2 on
 // bad arguments.
+import { createHash } from "node:crypto";
 import { readFile } from "node:fs/promises";
 
 import { crc32 } from "@foxglove/crc";
@@ -142,8 +147,14 @@ stream.append(bytes);
 const streamed = {};
 const streamTopics = new Map();
 const recordTypes = {};
+const attachments = [];
+const described = new Map();
 for (let r; (r = stream.nextRecord()); ) {
   recordTypes[r.type] = (recordTypes[r.type] ?? 0) + 1;
+  if (r.type === "Metadata" && r.name === "craned.attachment") {
+    described.set(r.metadata.get("attachment"), r.metadata);
+  }
+  if (r.type === "Attachment") attachments.push(r);
   if (r.type === "Channel") streamTopics.set(r.id, r.topic);
   if (r.type === "Message") {
     const topic = streamTopics.get(r.channelId);
@@ -155,6 +166,41 @@ if (!sameJson(sortObj(streamed), expected.messages_per_topic)) {
   fail(`stream read ${JSON.stringify(streamed)} != ${JSON.stringify(expected.messages_per_topic)}`);
 }
 
+// The attachments, decoded by this reader.
+const attachmentsRead = [];
+for (const a of attachments) {
+  const meta = described.get(a.name);
+  let content = a.data;
+  const compressed = a.mediaType === "application/zstd";
+  if (compressed) {
+    try {
+      content = decompress(a.data);
+    } catch (e) {
+      fail(`attachment ${a.name}: fzstd: ${e.message}`);
+      continue;
+    }
+  }
+  const sha256 = createHash("sha256").update(content).digest("hex");
+  const entry = {
+    stored_name: a.name,
+    name: compressed ? meta?.get("name") ?? a.name.replace(/\.zst$/, "") : a.name,
+    media_type: compressed ? meta?.get("media_type") ?? "application/octet-stream" : a.mediaType,
+    compressed,
+    size: content.length,
+    sha256: compressed ? meta?.get("sha256") ?? "" : "",
+  };
+  if (compressed && meta && Number(meta.get("size")) !== content.length) {
+    fail(`attachment ${a.name}: ${content.length} bytes decoded, its metadata says ${meta.get("size")}`);
+  }
+  if (entry.sha256 !== "" && entry.sha256 !== sha256) {
+    fail(`attachment ${a.name}: SHA-256 ${sha256}, its metadata says ${entry.sha256}`);
+  }
+  attachmentsRead.push(entry);
+}
+if (expected.attachments !== undefined && !sameJson(attachmentsRead, expected.attachments)) {
+  fail(`attachments ${JSON.stringify(attachmentsRead)} != craned's ${JSON.stringify(expected.attachments)}`);
+}
+
 const result = {
   file,
   ok: problems.length === 0,
@@ -163,6 +209,7 @@ const result = {
   messages: Object.values(indexed).reduce((a, b) => a + b, 0),
   messages_per_topic: sortObj(indexed),
   record_types: sortObj(recordTypes),
+  attachments: attachmentsRead.map((a) => `${a.stored_name} -> ${a.name} (${a.size} bytes)`),
   problems,
 };
 console.log(JSON.stringify(result));

@@ -135,8 +135,8 @@ std::vector<AttachmentContent> read_attachments(const mcap::McapReader& reader,
     mcap::Metadata m = reader.read_metadata(mi);
     const auto it = m.metadata.find("attachment");
     if (it == m.metadata.end()) {
-      throw mcap::McapError(mi.offset, std::string("Metadata record '") + kAttachmentMetadataName +
-                                           "'",
+      throw mcap::McapError(mi.offset,
+                            std::string("Metadata record '") + kAttachmentMetadataName + "'",
                             "no 'attachment' key (the Attachment record it describes)");
     }
     described[it->second] = std::move(m.metadata);

@@ -370,6 +370,7 @@ record::RecorderOptions recorder_options(const daemon::DaemonConfig& config,
     names += (names.empty() ? "" : ",") + d.name;
   }
   o.metadata["scanners"] = names;
+  for (const auto& [k, v] : setup.extra_metadata) o.metadata[k] = v;
   // The learned model (4.8 MB of YAML) is stored compressed: a recording
   // stays small and self-contained; the small texts stay readable as they are.
   for (const auto& [name, text] :

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -350,8 +351,12 @@ ReplayResult replay(const std::string& file, const std::string& config_file) {
       res.brake_decision_t_s_replayed = t_s;
     }
     const double fa = number(a, "force_n"), fb = number(b, "force_n");
-    const double df = std::abs(fa - fb);
-    if (std::isfinite(df) && df > res.max_force_difference_n) {
+    // A force that is not finite on one side only is an infinite difference.
+    const double df = std::isnan(fa) && std::isnan(fb) ? 0.0
+                      : fa == fb                       ? 0.0
+                      : std::isfinite(fa - fb)         ? std::abs(fa - fb)
+                                                       : std::numeric_limits<double>::infinity();
+    if (df > res.max_force_difference_n) {
       res.max_force_difference_n = df;
       res.max_force_difference_cycle = cycle_no;
     }
@@ -376,20 +381,45 @@ ReplayResult replay(const std::string& file, const std::string& config_file) {
     const auto& got = drive->captured();
     res.drive_commands_recorded = rec.size();
     res.drive_commands_replayed = got.size();
-    bool same = rec.size() == got.size() && drive->captured_dropped() == 0;
-    for (std::size_t i = 0; same && i < rec.size(); ++i) {
-      same = rec[i].first == got[i].first && rec[i].second.kind == got[i].second.kind &&
-             std::bit_cast<std::uint64_t>(rec[i].second.value) ==
-                 std::bit_cast<std::uint64_t>(got[i].second.value);
+    bool kinds = rec.size() == got.size() && drive->captured_dropped() == 0;
+    bool same = kinds;
+    for (std::size_t i = 0; kinds && i < rec.size(); ++i) {
+      kinds = rec[i].first == got[i].first && rec[i].second.kind == got[i].second.kind;
+      const bool bits = std::bit_cast<std::uint64_t>(rec[i].second.value) ==
+                        std::bit_cast<std::uint64_t>(got[i].second.value);
+      same = same && kinds && bits;
+      if (!bits) {
+        const double d = std::abs(rec[i].second.value - got[i].second.value);
+        res.max_drive_command_difference = std::isfinite(d)
+                                               ? std::max(res.max_drive_command_difference, d)
+                                               : std::numeric_limits<double>::infinity();
+      }
     }
     res.drive_commands_identical = same;
+    res.drive_command_kinds_identical = kinds;
   }
   res.identical = res.cycles_differing == 0 && res.cycles_replayed == res.cycles_recorded &&
                   res.drive_commands_identical;
   return res;
 }
 
-std::string replay_json(const ReplayResult& r) {
+bool within_tolerance(const ReplayResult& r, double force_tolerance_n) {
+  if (r.identical) return true;
+  if (!(force_tolerance_n > 0.0)) return false;
+  auto same_modes = [](const std::vector<ModeChange>& a, const std::vector<ModeChange>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (a[i].cycle != b[i].cycle || a[i].mode != b[i].mode) return false;
+    }
+    return true;
+  };
+  return r.cycles_replayed == r.cycles_recorded && same_modes(r.modes_recorded, r.modes_replayed) &&
+         r.brake_decision_t_s_recorded == r.brake_decision_t_s_replayed &&
+         r.drive_command_kinds_identical && r.max_force_difference_n <= force_tolerance_n &&
+         r.max_drive_command_difference <= force_tolerance_n;
+}
+
+std::string replay_json(const ReplayResult& r, double force_tolerance_n) {
   using J = nlohmann::ordered_json;
   auto opt = [](const auto& o) { return o ? J(*o) : J(); };
   J j;
@@ -420,6 +450,9 @@ std::string replay_json(const ReplayResult& r) {
   j["drive_commands_identical"] = r.drive_commands_identical;
   j["drive_commands_recorded"] = r.drive_commands_recorded;
   j["drive_commands_replayed"] = r.drive_commands_replayed;
+  j["max_drive_command_difference"] = r.max_drive_command_difference;
+  j["force_tolerance_n"] = force_tolerance_n;
+  j["within_tolerance"] = within_tolerance(r, force_tolerance_n);
   j["wall_s"] = r.wall_s;
   return j.dump();
 }

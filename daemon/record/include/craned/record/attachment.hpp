@@ -70,17 +70,16 @@ struct AttachmentContent {
 /// attachment without its metadata record is named "<name>" without the
 /// suffix, media type "application/octet-stream".
 std::vector<AttachmentContent> read_attachments(const mcap::McapReader& reader,
-                                                std::uint64_t max_bytes = std::uint64_t{256}
-                                                                          << 20);
+                                                std::uint64_t max_bytes = std::uint64_t{256} << 20);
 
 /// Decodes one stored attachment (the part of read_attachments() after the
 /// file: the fuzz target and tests call it on bytes). `metadata` is its
 /// "craned.attachment" record's map, or null. `offset` names the record in
 /// errors.
 AttachmentContent decode_attachment(const std::string& stored_name,
-                                    const std::string& stored_media_type,
-                                    const std::uint8_t* data, std::size_t size,
-                                    const mcap::KeyValueMap* metadata, std::uint64_t offset,
+                                    const std::string& stored_media_type, const std::uint8_t* data,
+                                    std::size_t size, const mcap::KeyValueMap* metadata,
+                                    std::uint64_t offset,
                                     std::uint64_t max_bytes = std::uint64_t{256} << 20);
 
 }  // namespace craned::record

@@ -43,6 +43,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -74,6 +75,8 @@ struct RecordingSetup {
   std::uint64_t compress_attachments_over_bytes = 64 * 1024;
   int attachment_zstd_level = 9;  ///< 1..19 (19: 15 % smaller, 25x slower)
   int chunk_zstd_level = 0;       ///< 0: the recorder's default
+  /// Added to "craned.recording" (e.g. record-library's recorded_by).
+  std::map<std::string, std::string> extra_metadata;
 };
 
 /// The RecorderOptions of a setup (file, or the record: section's folder and

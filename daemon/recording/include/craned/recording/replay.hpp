@@ -61,18 +61,30 @@ struct ReplayResult {
   std::optional<std::uint64_t> max_force_difference_cycle;
   bool drive_commands_identical = false;
   std::uint64_t drive_commands_recorded = 0, drive_commands_replayed = 0;
+  /// The same calls at the same times, their values apart; and the largest
+  /// |value recorded - replayed| (N or m/s) over them (0 when identical).
+  bool drive_command_kinds_identical = false;
+  double max_drive_command_difference = 0.0;
   double wall_s = 0.0;  ///< the rerun's wall time (not compared)
   // For the plot: per compared cycle.
   std::vector<double> t_s, x_recorded, x_replayed, v_recorded, v_replayed, theta_recorded,
       theta_replayed, force_recorded, force_replayed;
 };
 
+/// The decisions are the same: the mode sequence (each change at the same
+/// cycle), the brake decision's time, the cycle count and the drive calls
+/// (kinds and times); and every force (the cycle record's force_n and each
+/// drive call's value) within `force_tolerance_n` of the recorded one. With
+/// tolerance 0 this is r.identical (every compared field bit for bit).
+bool within_tolerance(const ReplayResult& r, double force_tolerance_n);
+
 /// Reruns `file` (with `config_file`, or the recorded configuration when
 /// empty). Throws ReplayInputError for bad input (naming the file and why).
 ReplayResult replay(const std::string& file, const std::string& config_file = {});
 
 /// The JSON object of crane-replay --json (keys: docs/replay.md).
-std::string replay_json(const ReplayResult& r);
+/// `force_tolerance_n` and `within_tolerance` (within_tolerance()) too.
+std::string replay_json(const ReplayResult& r, double force_tolerance_n = 0.0);
 /// The fields of the cycle record the comparison leaves out.
 bool replay_ignores_field(const std::string& name);
 
