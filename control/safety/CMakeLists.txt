@@ -12,6 +12,7 @@ add_library(craned_safety
   src/obstacle_tracker.cpp
   src/supervisor.cpp
   src/safety_config.cpp
-  src/safety_cycle.cpp)
+  src/safety_cycle.cpp
+  src/lookahead.cpp)
 target_include_directories(craned_safety PUBLIC include)
 target_link_libraries(craned_safety PUBLIC craned_model craned_controllers)

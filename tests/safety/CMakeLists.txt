@@ -21,5 +21,5 @@ craned_unit_test(safety_stop_history_test
 # Closed loop on the nonlinear plant with the committed learned models.
 craned_integration_test(safety_scenario_test
   SOURCES scenario_test.cpp scenario_fast_test.cpp predictor_test.cpp model_integrity_test.cpp
-          stop_monitor_test.cpp
+          stop_monitor_test.cpp lookahead_test.cpp
   LIBS craned_safety craned_safety_offline)

@@ -48,6 +48,7 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
       settings_(settings),
       model_(std::move(model)),
       zone_(zone_settings(crane, settings.safe_distance)),
+      lookahead_(crane),
       trackers_{ObstacleTracker(settings.safe_distance.tracker),
                 ObstacleTracker(settings.safe_distance.tracker)},
       supervisor_(settings.supervisor) {
@@ -81,7 +82,16 @@ SafetyCycle::SideZone SafetyCycle::side_zone(int side, const State& s,
   SideZone z{};
   z.v_rel_mps = v - d * obstacle_velocity_mps;
   if (settings_.safe_distance.model == PredictorKind::kState) {
-    const StatePrediction p = model_.state->predict(v, theta, theta_dot);
+    // The envelope is judged at the measured state; the reach and the stop
+    // time are the larger of braking now and braking at the next cycle
+    // after any force of this period (lookahead.hpp).
+    StatePrediction p = model_.state->predict(v, theta, theta_dot);
+    if (p.in_envelope) {
+      const ReachableBox box = lookahead_.reachable(v, theta, theta_dot);
+      const StatePrediction q = model_.state->bound_over_box(box.lo, box.hi);
+      p.reach_m = std::max(p.reach_m, box.shift_max_m + q.reach_m);
+      p.stop_time_s = std::max(p.stop_time_s, q.stop_time_s);
+    }
     // An approaching obstacle keeps coming while the crane brakes.
     const double closing_mps = std::max(z.v_rel_mps - v, 0.0);
     z.x_d_m = p.reach_m + closing_mps * p.stop_time_s;
@@ -90,7 +100,16 @@ SafetyCycle::SideZone SafetyCycle::side_zone(int side, const State& s,
     z.in_envelope = p.in_envelope;
     z.region = p.region;
   } else {
+    // The paper's curve of the relative speed, with the same look-ahead.
     z.x_d_m = model_.velocity.predict(std::max(z.v_rel_mps, 0.0));
+    if (std::isfinite(v) && std::isfinite(theta) && std::isfinite(theta_dot)) {
+      const ReachableBox box = lookahead_.reachable(v, theta, theta_dot);
+      for (const double v_next : {box.lo[0], box.hi[0]}) {
+        const double v_rel_next = v_next - d * obstacle_velocity_mps;
+        z.x_d_m =
+            std::max(z.x_d_m, box.shift_max_m + model_.velocity.predict(std::max(v_rel_next, 0.0)));
+      }
+    }
     z.stop_time_s = 0.0;
     z.envelope_exit = !std::isfinite(v)                            ? kNotFinite
                       : std::abs(v) <= model_.velocity.v_max_mps() ? kInsideEnvelope

@@ -254,6 +254,75 @@ StatePrediction StatePredictor::predict(double v_mps, double theta_rad,
   return predict_side(v_mps, theta_rad, theta_dot_radps, 0, true);
 }
 
+StatePrediction StatePredictor::bound_over_box(const std::array<double, 3>& lo,
+                                               const std::array<double, 3>& hi) const {
+  StatePrediction p;
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]) || !(lo[a] <= hi[a])) {
+      p = predict(std::nan(""), 0.0, 0.0);  // the largest prediction of the envelope
+      return p;
+    }
+  }
+  const double half[3] = {envelope_.v_mps, envelope_.theta_rad, envelope_.omega_rad};
+  const std::uint8_t bit[3] = {kSpeedOutside, kSwingAngleOutside, kSwingRateOutside};
+  for (std::size_t a = 0; a < 3; ++a) {
+    const double scale = a == 2 ? sqrt_l_over_g_ : 1.0;
+    if (std::abs(lo[a] * scale) > half[a] || std::abs(hi[a] * scale) > half[a])
+      p.outside = static_cast<std::uint8_t>(p.outside | bit[a]);
+  }
+  p.in_envelope = p.outside == kInsideEnvelope;
+  // The cells each axis range meets (clamped to the box of the envelope).
+  auto cells = [](double x_lo, double x_hi, double origin, double width, int n, int& first,
+                  int& last) {
+    auto cell = [&](double x) {
+      const double u = std::clamp((x - origin) / width * (n - 1), 0.0, static_cast<double>(n - 1));
+      return std::min(static_cast<int>(u), n - 2);
+    };
+    first = cell(x_lo);
+    last = cell(x_hi);
+  };
+  int t0 = 0, t1 = 0, o0 = 0, o1 = 0;
+  cells(lo[1], hi[1], -half[1], 2.0 * half[1], spec_.theta_nodes, t0, t1);
+  cells(lo[2] * sqrt_l_over_g_, hi[2] * sqrt_l_over_g_, -half[2], 2.0 * half[2], spec_.omega_nodes,
+        o0, o1);
+  const int h = spec_.v_nodes;
+  int v_ranges[2][2] = {{0, -1}, {0, -1}};  // negative half, positive half (flat v cells)
+  if (lo[0] <= kZeroSpeedBandMps) {
+    int a = 0, b = 0;
+    cells(std::max(lo[0], -half[0]), std::min(hi[0], 0.0), -half[0], half[0], h, a, b);
+    v_ranges[0][0] = a;
+    v_ranges[0][1] = b;
+  }
+  if (hi[0] >= -kZeroSpeedBandMps) {
+    int a = 0, b = 0;
+    cells(std::max(lo[0], 0.0), std::min(hi[0], half[0]), 0.0, half[0], h, a, b);
+    v_ranges[1][0] = h - 1 + a;
+    v_ranges[1][1] = h - 1 + b;
+  }
+  p.reach_m = 0.0;
+  p.stop_time_s = 0.0;
+  for (const auto& vr : v_ranges) {
+    for (int iv = vr[0]; iv <= vr[1]; ++iv) {
+      for (int it = t0; it <= t1; ++it) {
+        for (int io = o0; io <= o1; ++io) {
+          const std::size_t c = cell_index(iv, it, io);
+          const auto r = static_cast<std::size_t>(cell_region_[c]);
+          const double reach = cell_reach_bound_m_[c] + region_margin_m_[r];
+          if (reach >= p.reach_m) {
+            p.reach_m = reach;
+            p.cell = static_cast<int>(c);
+            p.region = cell_region_[c];
+            p.region_margin_m = region_margin_m_[r];
+          }
+          p.stop_time_s =
+              std::max(p.stop_time_s, cell_stop_bound_s_[c] + region_stop_time_margin_s_[r]);
+        }
+      }
+    }
+  }
+  return p;
+}
+
 // --- regions ------------------------------------------------------------
 
 int StatePredictor::region_of(double v_mps, double theta_rad, double theta_dot_radps) const {
@@ -465,6 +534,8 @@ void StatePredictor::check_and_finish() {
   }
 
   cell_region_.assign(cells, 0);
+  cell_reach_bound_m_.assign(cells, 0.0);
+  cell_stop_bound_s_.assign(cells, 0.0);
   max_reach_m_ = 0.0;
   max_stop_s_ = 0.0;
   const int cv = v_cell_count(), ct = g.theta_nodes - 1, co = g.omega_nodes - 1;
@@ -482,17 +553,25 @@ void StatePredictor::check_and_finish() {
           corner_reach = std::max(corner_reach, data_.reach_m[n]);
           corner_stop = std::max(corner_stop, data_.stop_time_s[n]);
         }
-        if (cell_refined_[c] < 0)
+        if (cell_refined_[c] < 0) {
           max_reach_m_ = std::max(max_reach_m_, corner_reach + data_.reach_margin_m[c]);
+          cell_reach_bound_m_[c] = std::max(0.0, corner_reach + data_.reach_margin_m[c]);
+        }
         max_stop_s_ = std::max(max_stop_s_, corner_stop + data_.stop_time_margin_s[c]);
+        cell_stop_bound_s_[c] = std::max(0.0, corner_stop + data_.stop_time_margin_s[c]);
       }
     }
   }
   for (std::size_t b = 0; b < blocks; ++b) {  // every block, a bound on its cells' predictions
     const auto first = data_.sub_reach_m.begin() + static_cast<std::ptrdiff_t>(27 * b);
     const auto margins = data_.sub_reach_margin_m.begin() + static_cast<std::ptrdiff_t>(8 * b);
-    max_reach_m_ = std::max(max_reach_m_, *std::max_element(first, first + 27) +
-                                              *std::max_element(margins, margins + 8));
+    const double bound =
+        *std::max_element(first, first + 27) + *std::max_element(margins, margins + 8);
+    max_reach_m_ = std::max(max_reach_m_, bound);
+    // A refined cell's predictions are its blocks' sub-cell values (each at
+    // most its block's largest sub-node plus its largest sub-cell margin).
+    double& cell_bound = cell_reach_bound_m_[static_cast<std::size_t>(block_cell_[b])];
+    cell_bound = std::max(cell_bound, std::max(0.0, bound));
   }
   region_margin_m_.assign(static_cast<std::size_t>(region_count()), 0.0);
   max_region_margin_m_ = 0.0;

@@ -54,6 +54,7 @@
 #include "craned/model/state.hpp"
 #include "craned/safety/danger_zone.hpp"
 #include "craned/safety/learned_model.hpp"
+#include "craned/safety/lookahead.hpp"
 #include "craned/safety/obstacle_tracker.hpp"
 #include "craned/safety/safety_config.hpp"
 #include "craned/safety/supervisor.hpp"
@@ -95,11 +96,14 @@ struct CycleOutput {
   BrakeReason reason = BrakeReason::kNone;
   bool braking_started = false;  ///< the braking decision was taken this cycle
 
-  double x_d_m = 0.0;                  ///< predicted braking reach used in the zone
-  double predicted_stop_time_s = 0.0;  ///< state model: time to rest; velocity model: 0
-  double predicted_reach_m =
-      0.0;                  ///< x + l sin(theta) + x_d: furthest payload centre if braking now
-  bool in_envelope = true;  ///< the state is inside the predictor's learned envelope
+  /// Predicted braking reach used in the zone: the larger of braking now and
+  /// braking at the next cycle after any force of this period (lookahead.hpp).
+  double x_d_m = 0.0;
+  double predicted_stop_time_s = 0.0;  ///< state model: time to rest (as x_d_m); velocity model: 0
+  /// x + l sin(theta) + x_d: the furthest payload centre if braking starts
+  /// now or at the next cycle.
+  double predicted_reach_m = 0.0;
+  bool in_envelope = true;         ///< the state is inside the predictor's learned envelope
   std::uint8_t envelope_exit = 0;  ///< EnvelopeExit bits (state_predictor.hpp), 0 inside
   int prediction_region = -1;      ///< state model: region of the envelope (monitor margins)
   double zone_length_m = 0.0;      ///< L (from the trolley position x)
@@ -188,6 +192,7 @@ class SafetyCycle {
   std::unique_ptr<NominalController> nominal_;
   std::unique_ptr<Controller> braking_;
   DangerZone zone_;
+  OnePeriodLookahead lookahead_;  // the zone's reach if braking starts one period later
   struct SideZone {
     double x_d_m, stop_time_s, v_rel_mps;
     bool in_envelope;
@@ -196,6 +201,7 @@ class SafetyCycle {
     Zone zone;
   };
   SideZone side_zone(int side, const State& s, double obstacle_velocity_mps) const;
+
   /// Is the way to `target_m` clear (HOLDING)? Sets `why` when not.
   bool way_clear(double target_m, double x_m, const CycleOutput& out, RefusalInfo& why) const;
 

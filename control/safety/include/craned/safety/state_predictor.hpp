@@ -211,6 +211,17 @@ class StatePredictor {
   double gravity_mps2() const { return gravity_mps2_; }
   int node_count() const;
   int cell_count() const;
+  /// RT, allocation-free. An upper bound of predict() over every state of
+  /// the box lo <= (v, theta, theta_dot) <= hi (theta_dot in rad/s, not
+  /// omega): the largest cell bound (a multilinear interpolant peaks at a
+  /// corner: the cell's largest node plus its margin; a refined cell's
+  /// blocks' largest sub-node plus largest sub-margin) plus its region's
+  /// margin, over the cells the box meets. in_envelope: the box lies inside
+  /// the envelope (the part outside is bounded by the edge cells, no bound
+  /// for the states there). Non-finite or empty bounds: the envelope's
+  /// largest prediction, not in the envelope.
+  StatePrediction bound_over_box(const std::array<double, 3>& lo,
+                                 const std::array<double, 3>& hi) const;
   /// Largest predict() over the whole envelope (without region margins).
   double envelope_max_reach_m() const { return max_reach_m_; }
   double envelope_max_stop_time_s() const { return max_stop_s_; }
@@ -259,10 +270,13 @@ class StatePredictor {
   StateEnvelope envelope_;
   StateGridSpec spec_;
   StateGridData data_;
-  std::vector<int> cell_region_;   ///< region of each cell
-  std::vector<int> cell_refined_;  ///< per cell: index into refined_cells, -1 if coarse
-  std::vector<int> block_level_;   ///< per block: 1 for a root
-  std::vector<int> block_cell_;    ///< per block: the coarse cell it lies in
+  std::vector<int> cell_region_;  ///< region of each cell
+  std::vector<double>
+      cell_reach_bound_m_;  ///< per cell: the most predict() gives in it (no region margin)
+  std::vector<double> cell_stop_bound_s_;  ///< per cell: the same for the stop time
+  std::vector<int> cell_refined_;          ///< per cell: index into refined_cells, -1 if coarse
+  std::vector<int> block_level_;           ///< per block: 1 for a root
+  std::vector<int> block_cell_;            ///< per block: the coarse cell it lies in
   std::vector<std::array<double, 3>>
       block_origin_;                     ///< per block: lower corner, fractions of the cell
   std::vector<double> block_size_;       ///< per block: edge, fraction of the cell

@@ -57,9 +57,9 @@
     "the obstacle's filtered velocity, world frame (positive: away from the crane)")            \
   X(boolean, obstacle_gated, "", local, 0, kAlways, "this cycle's measurement was rejected as a jump by the tracker") \
   X(f64, zone_length_m, "m", dds, 4, kAlways, "length L of the danger zone from x")             \
-  X(f64, x_d_m, "m", local, 4, kAlways, "predicted braking reach x_d used in the zone")           \
+  X(f64, x_d_m, "m", local, 4, kAlways, "predicted braking reach x_d used in the zone (braking now or at the next cycle)")           \
   X(f64, predicted_reach_m, "m", dds, 4, kAlways,                                                \
-    "x + l sin(theta) + x_d: the furthest payload centre position if braking started now")     \
+    "x + l sin(theta) + x_d: the furthest payload centre if braking starts now or at the next cycle")     \
   X(f64, predicted_stop_time_s, "s", local, 3, kAlways, "state predictor: time to rest if braking now (velocity model: 0)") \
   X(boolean, in_envelope, "", dds, 0, kAlways,                                                  \
     "the state is inside the envelope the safe-distance model was learned on (no guarantee outside)") \

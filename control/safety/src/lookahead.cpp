@@ -1,0 +1,32 @@
+#include "craned/safety/lookahead.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace craned::safety {
+
+OnePeriodLookahead::OnePeriodLookahead(const CraneParams& crane)
+    : model_(discrete_model(crane)),
+      period_s_(crane.period_s),
+      rope_length_m_(crane.rope_length_m),
+      force_max_n_(crane.force_max_n) {}
+
+ReachableBox OnePeriodLookahead::reachable(double v_mps, double theta_rad,
+                                           double theta_dot_radps) const {
+  State s;
+  s << 0.0, v_mps, theta_rad, theta_dot_radps;
+  const State free = model_.A * s;
+  const State a = free - model_.B * force_max_n_, b = free + model_.B * force_max_n_;
+  ReachableBox r;
+  for (int i = 0; i < 3; ++i) {
+    r.lo[static_cast<std::size_t>(i)] = std::min(a[i + 1], b[i + 1]);
+    r.hi[static_cast<std::size_t>(i)] = std::max(a[i + 1], b[i + 1]);
+  }
+  auto shift = [&](const State& n) {
+    return n[kX] - v_mps * period_s_ + rope_length_m_ * (std::sin(n[kTheta]) - std::sin(theta_rad));
+  };
+  r.shift_max_m = std::max(shift(a), shift(b));
+  return r;
+}
+
+}  // namespace craned::safety

@@ -1,0 +1,160 @@
+// The danger zone's one-period look-ahead (lookahead.hpp) with the shipped
+// learned models, on the nonlinear plant: not braking now and braking at the
+// next cycle instead, after any force of this period, ends with the payload
+// no further than the reach the zone counted; and without the look-ahead the
+// reach of braking now is short of that in a sizeable share of states (on
+// the plant by up to about 70 mm for the shipped cranes). The seed is chosen
+// at run time and printed (CRANED_TEST_SEED=S repeats it).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <random>
+
+#include "craned/model/plant.hpp"
+#include "craned/safety/lookahead.hpp"
+#include "craned/controllers/factory.hpp"
+#include "craned/safety/offline/braking_run.hpp"
+#include "craned/safety/offline/learned_model_io.hpp"
+#include "test_models.hpp"
+
+using namespace craned;
+using namespace craned::safety;
+
+namespace {
+
+std::uint64_t run_time_seed() {
+  if (const char* s = std::getenv("CRANED_TEST_SEED")) return std::strtoull(s, nullptr, 10);
+  return std::random_device{}();
+}
+
+struct Shipped {
+  const char* crane_file;
+  const char* model_file;
+  const char* normal;
+};
+
+void PrintTo(const Shipped& s, std::ostream* os) {
+  *os << s.model_file;
+}
+
+class LookaheadWithModel : public ::testing::TestWithParam<Shipped> {};
+
+// The learned reach of a side-frame state (the envelope's edge when it is
+// outside: the crane that leaves the box faults at the next cycle).
+double reach_m(const StatePredictor& p, const State& s) {
+  return p.predict(s[kV], s[kTheta], s[kThetaDot]).reach_m;
+}
+
+}  // namespace
+
+TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
+  const Shipped sh = GetParam();
+  const std::string crane_file = test::source_path(sh.crane_file);
+  const CraneParams crane = load_crane_params(crane_file);
+  config::MapReader root = config::MapReader::from_file(crane_file);
+  const auto controllers = read_controllers_config(root, crane);
+  const LearnedModel model = load_checked_model(
+      test::source_path(sh.model_file), crane,
+      SafetyCycle::expected_fingerprints(crane, *controllers, sh.normal, "optimal"));
+  ASSERT_TRUE(model.state.has_value());
+  const StatePredictor& pred = *model.state;
+  const StateEnvelope env = pred.envelope();
+  const NonlinearPlant plant(crane);
+  const OnePeriodLookahead look(crane);
+  SafetyCycle cycle(crane, controllers, sh.normal, "optimal",
+                    test::default_settings(PredictorKind::kState), model);
+
+  const std::uint64_t seed = run_time_seed();
+  std::cout << "[ seed     ] " << sh.model_file << ": CRANED_TEST_SEED=" << seed << "\n";
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double theta_dot_scale = std::sqrt(crane.gravity_mps2 / crane.rope_length_m);
+  const double T = crane.period_s, l = crane.rope_length_m;
+
+  double worst_excess_m = -1.0;  // with the look-ahead: must stay <= tolerance
+  int short_without = 0;         // braking-now reach alone short of braking next cycle
+  double most_short_without_m = 0.0;
+  const int n = 3000;
+  const int kPhysicalRuns = 300;
+  int physically_short_without = 0;  // braking one period later beyond x_d(s_k) by > 1 mm
+  for (int i = 0; i < n; ++i) {
+    // A state inside the box, and the force this period holds: the extremes
+    // and anything between.
+    const double v = env.v_mps * unit(rng);
+    const double theta = env.theta_rad * unit(rng);
+    const double theta_dot = theta_dot_scale * env.omega_rad * unit(rng);
+    const double f = i % 4 == 0   ? crane.force_max_n
+                     : i % 4 == 1 ? -crane.force_max_n
+                                  : crane.force_max_n * unit(rng);
+    State s0;
+    s0 << 0.0, v, theta, theta_dot;
+    if (!pred.predict(v, theta, theta_dot).in_envelope) continue;
+    // What the cycle counts (the same rule as SafetyCycle::side_zone).
+    const ReachableBox box = look.reachable(v, theta, theta_dot);
+    const double counted_m =
+        std::max(reach_m(pred, s0), box.shift_max_m + pred.bound_over_box(box.lo, box.hi).reach_m);
+    // What braking at the next cycle needs, from the nonlinear plant's state.
+    const State s1 = plant.step(s0, f, T);
+    const double needed_m =
+        s1[kX] - v * T + l * (std::sin(s1[kTheta]) - std::sin(theta)) + reach_m(pred, s1);
+    worst_excess_m = std::max(worst_excess_m, needed_m - counted_m);
+    // On the plant: brake one period later with the braking controller, for
+    // the first states (each run simulates the whole stop).
+    if (i < kPhysicalRuns) {
+      const auto braking = make_braking_controller("optimal", crane, *controllers);
+      const BrakingRun run = run_braking(*braking, plant, s1, 0.0, BrakingRunSettings{});
+      const double actual_m = s1[kX] - v * T + l * (std::sin(s1[kTheta]) - std::sin(theta)) +
+                              run.sample.payload_reach_m;
+      EXPECT_LE(actual_m, counted_m) << "seed " << seed << ": state " << s0.transpose()
+                                     << ", force " << f << " N";
+      if (actual_m > reach_m(pred, s0) + 1e-3) ++physically_short_without;
+    }
+    const double short_m = needed_m - reach_m(pred, s0);
+    if (short_m > 1e-4) ++short_without;
+    most_short_without_m = std::max(most_short_without_m, short_m);
+
+    // The cycle's zone uses that reach: for a state moving towards +x (the
+    // side the cycle shows when nothing is in sight), its x_d is counted_m.
+    if (v > 2.0 * kMovingOnMps) {
+      CycleInput in;
+      in.t_s = i * T;
+      in.state = s0;
+      in.covered = {true, true};
+      const CycleOutput out = cycle.step(in);
+      ASSERT_EQ(out.travel_side, 0);
+      EXPECT_NEAR(out.x_d_m, counted_m, 1e-12) << "state " << s0.transpose();
+    }
+  }
+  std::cout << "[ measured ] worst (needed - counted) " << worst_excess_m * 1e3
+            << " mm; the learned reach of braking now is short of braking one period later in "
+            << short_without << " of " << n << " states, by up to " << most_short_without_m * 1e3
+            << " mm; on the plant in " << physically_short_without << " of " << kPhysicalRuns
+            << "\n";
+  // The box bound holds up to the linear model's one-period error on the
+  // nonlinear plant (micrometres).
+  EXPECT_LE(worst_excess_m, 1e-5) << "seed " << seed;
+  // And the look-ahead is needed: without it the zone would count less than
+  // braking one period later needs, in the learned reach and on the plant.
+  EXPECT_GT(short_without, n / 20) << "seed " << seed;
+  EXPECT_GT(most_short_without_m, 1e-2) << "seed " << seed;
+  EXPECT_GT(physically_short_without, kPhysicalRuns / 20) << "seed " << seed;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cranes, LookaheadWithModel,
+    ::testing::Values(Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc"},
+                      Shipped{"config/crane.yaml", "config/safe-distance-fast.yaml", "fast"},
+                      Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml",
+                              "mpc"}),
+    [](const ::testing::TestParamInfo<Shipped>& shipped) {
+      std::string name = shipped.param.model_file;
+      name = name.substr(name.rfind('/') + 1);
+      name = name.substr(0, name.find('.'));
+      for (char& c : name) {
+        if (c == '-') c = '_';
+      }
+      return name;
+    });
