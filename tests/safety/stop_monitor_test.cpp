@@ -40,6 +40,7 @@ class WeakDrive final : public Controller {
   double step(const State& s, double t_s) override {
     return std::clamp(inner_->step(s, t_s), -share_ * force_max_n_, share_ * force_max_n_);
   }
+  CommandKind command_kind() const override { return inner_->command_kind(); }
   StepInfo last_step() const override { return inner_->last_step(); }
 
  private:

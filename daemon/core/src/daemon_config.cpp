@@ -114,6 +114,36 @@ std::vector<DriverSpec> read_range_scanners(MapReader& drivers_section, const st
   return out;
 }
 
+// The trolley drive's mode must be the crane's (crane.drive.mode): the loop
+// sends the controllers' command as a force (CiA 402 CST) or as a speed
+// setpoint (CSV), and a drive of the other mode refuses every command (the
+// loop would only find out from the drive's command timeout). Checked for
+// the built-in drives (sim: mode, default the crane's; canopen_cia402: mode
+// cst | csv); a plugin answers for itself.
+void check_drive_mode(MapReader& drivers_section, const CraneParams& crane) {
+  MapReader d = drivers_section.map("trolley_drive");
+  if (!d.has("type") || !d.has("parameters") || !d.node("parameters").IsMap()) return;
+  const std::string type = d.node("type").as<std::string>();
+  MapReader parameters = d.map("parameters");
+  if (!parameters.has("mode") || !parameters.node("mode").IsScalar()) return;
+  const std::string mode = parameters.node("mode").as<std::string>();
+  const bool speed = crane.velocity_mode();
+  std::string wanted;
+  if (type == "sim") {
+    wanted = speed ? "velocity" : "force";
+  } else if (type == "canopen_cia402") {
+    if (mode != "cst" && mode != "csv") return;  // the driver names the bad value
+    wanted = speed ? "csv" : "cst";
+  } else {
+    return;
+  }
+  if (mode != wanted) {
+    parameters.fail("mode", "= " + mode + ": the crane's drive is in " +
+                                std::string(to_string(crane.drive.mode)) +
+                                " mode (crane.drive.mode), so the drive must run in " + wanted);
+  }
+}
+
 // Ceilings that keep a stream's monitor a safety function: a sample may be
 // at most kMaxAgePeriods periods old, and a stream silent for at most
 // (kMaxStaleCycles + 1) periods + max_age before it trips (at 20 Hz 0.8 s,
@@ -233,6 +263,33 @@ MetricsConfig read_metrics(MapReader& r) {
   return c;
 }
 
+RecordConfig read_record(MapReader& r, const std::string& base_dir) {
+  RecordConfig c;
+  c.enabled = r.boolean("enabled");
+  if (r.has("folder")) {
+    const std::string dir = r.string("folder");
+    if (dir.empty()) r.fail("folder", "must not be empty");
+    c.folder = safety::resolve_path(base_dir, dir);
+  } else if (c.enabled) {
+    r.fail("enabled", "record.enabled: true needs record.folder (where the files are written)");
+  }
+  constexpr std::int64_t kMiB = 1 << 20;
+  c.max_file_bytes = static_cast<std::uint64_t>(r.integer_or(
+      "max_file_bytes", static_cast<std::int64_t>(c.max_file_bytes), kMiB, std::int64_t{64} << 30));
+  c.max_files = static_cast<std::uint32_t>(r.integer_or("max_files", c.max_files, 0, 1'000'000));
+  c.max_total_bytes = static_cast<std::uint64_t>(r.integer_or(
+      "max_total_bytes", static_cast<std::int64_t>(c.max_total_bytes), 0, std::int64_t{1} << 50));
+  if (c.max_total_bytes != 0 && c.max_total_bytes < c.max_file_bytes) {
+    r.fail(r.has("max_total_bytes") ? "max_total_bytes" : "max_file_bytes",
+           "max_total_bytes = " + std::to_string(c.max_total_bytes) +
+               " must be 0 (no limit) or at least max_file_bytes = " +
+               std::to_string(c.max_file_bytes) + " (else the open file alone exceeds it)");
+  }
+  c.zstd = r.choice_or("compression", "zstd", {"none", "zstd"}) == "zstd";
+  r.finish();
+  return c;
+}
+
 }  // namespace
 
 std::string parse_listen_address(const std::string& text, std::string& host, int& port) {
@@ -265,6 +322,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   MapReader root = MapReader::from_string(text, source);
   DaemonConfig c;
   c.file = source;
+  c.text = text;
   c.base_dir = safety::folder_of(source);
 
   {
@@ -314,6 +372,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     c.drivers.swing_sensor = read_driver(r, drivers::DriverKind::kSwingSensor, c.base_dir, text);
     c.drivers.range_scanners = read_range_scanners(r, c.base_dir, text);
     c.drivers.trolley_drive = read_driver(r, drivers::DriverKind::kTrolleyDrive, c.base_dir, text);
+    check_drive_mode(r, c.crane);
     r.finish();
   }
 
@@ -362,6 +421,11 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
   if (root.has("metrics")) {
     MapReader r = root.map("metrics");
     c.metrics = read_metrics(r);
+  }
+
+  if (root.has("record")) {
+    MapReader r = root.map("record");
+    c.record = read_record(r, c.base_dir);
   }
 
   root.finish();
