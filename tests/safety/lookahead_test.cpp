@@ -5,6 +5,8 @@
 // reach of braking now is short of that in a sizeable share of states (on
 // the plant by up to about 70 mm for the shipped cranes). The seed is chosen
 // at run time and printed (CRANED_TEST_SEED=S repeats it).
+#include "craned/safety/lookahead.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,9 +15,8 @@
 #include <iostream>
 #include <random>
 
-#include "craned/model/plant.hpp"
-#include "craned/safety/lookahead.hpp"
 #include "craned/controllers/factory.hpp"
+#include "craned/model/plant.hpp"
 #include "craned/safety/offline/braking_run.hpp"
 #include "craned/safety/offline/learned_model_io.hpp"
 #include "test_models.hpp"
@@ -108,8 +109,8 @@ TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
       const BrakingRun run = run_braking(*braking, plant, s1, 0.0, BrakingRunSettings{});
       const double actual_m = s1[kX] - v * T + l * (std::sin(s1[kTheta]) - std::sin(theta)) +
                               run.sample.payload_reach_m;
-      EXPECT_LE(actual_m, counted_m) << "seed " << seed << ": state " << s0.transpose()
-                                     << ", force " << f << " N";
+      EXPECT_LE(actual_m, counted_m)
+          << "seed " << seed << ": state " << s0.transpose() << ", force " << f << " N";
       if (actual_m > reach_m(pred, s0) + 1e-3) ++physically_short_without;
     }
     const double short_m = needed_m - reach_m(pred, s0);
@@ -143,12 +144,82 @@ TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
   EXPECT_GT(physically_short_without, kPhysicalRuns / 20) << "seed " << seed;
 }
 
+// StatePredictor::set_speed_tolerance on the nonlinear plant: a state
+// whose speed is up to the tolerance beyond the learned box (the speed
+// noise at cruise) is inside, and its extrapolated reach is never short of
+// what the braking controller needs from it.
+TEST_P(LookaheadWithModel, SpeedsWithinTheToleranceBeyondTheBoxArePredictedNeverShort) {
+  const Shipped sh = GetParam();
+  const std::string crane_file = test::source_path(sh.crane_file);
+  const CraneParams crane = load_crane_params(crane_file);
+  config::MapReader root = config::MapReader::from_file(crane_file);
+  const auto controllers = read_controllers_config(root, crane);
+  LearnedModel model = load_checked_model(
+      test::source_path(sh.model_file), crane,
+      SafetyCycle::expected_fingerprints(crane, *controllers, sh.normal, "optimal"));
+  ASSERT_TRUE(model.state.has_value());
+  StatePredictor& pred = *model.state;
+  const StateEnvelope env = pred.envelope();
+  const double tolerance_mps = 0.002;
+  // Without the tolerance (as learned) such a state is outside.
+  EXPECT_EQ(pred.envelope_exit(env.v_mps + 0.5 * tolerance_mps, 0.0, 0.0), kSpeedOutside);
+  pred.set_speed_tolerance(tolerance_mps);
+  EXPECT_EQ(pred.envelope_exit(env.v_mps + 0.5 * tolerance_mps, 0.0, 0.0), kInsideEnvelope);
+  EXPECT_EQ(pred.envelope_exit(-env.v_mps - tolerance_mps, 0.0, 0.0), kInsideEnvelope);
+  EXPECT_EQ(pred.envelope_exit(env.v_mps + 1.01 * tolerance_mps, 0.0, 0.0), kSpeedOutside);
+
+  const NonlinearPlant plant(crane);
+  const std::uint64_t seed = run_time_seed();
+  std::cout << "[ seed     ] " << sh.model_file << ": CRANED_TEST_SEED=" << seed << "\n";
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), fraction(0.0, 1.0);
+  const double theta_dot_scale = std::sqrt(crane.gravity_mps2 / crane.rope_length_m);
+  double least_spare_m = 1e9;
+  for (int i = 0; i < 120; ++i) {
+    const double sign = i % 2 == 0 ? 1.0 : -1.0;
+    const double v = sign * (env.v_mps + tolerance_mps * fraction(rng));
+    const double theta = env.theta_rad * unit(rng);
+    const double theta_dot = theta_dot_scale * env.omega_rad * unit(rng);
+    const StatePrediction p = pred.predict(v, theta, theta_dot);
+    ASSERT_TRUE(p.in_envelope) << "v " << v;
+    // Never below the prediction at the box's face.
+    EXPECT_GE(p.reach_m, pred.predict(sign * env.v_mps, theta, theta_dot).reach_m);
+    // As learned: the state itself (run_braking measures the reach in the
+    // braking direction, the sign of v).
+    State s0;
+    s0 << 0.0, v, theta, theta_dot;
+    const auto braking = make_braking_controller("optimal", crane, *controllers);
+    const BrakingRun run = run_braking(*braking, plant, s0, 0.0, BrakingRunSettings{});
+    EXPECT_LE(run.sample.payload_reach_m, p.reach_m)
+        << "seed " << seed << ": state " << s0.transpose();
+    EXPECT_LE(run.sample.stop_time_s, p.stop_time_s)
+        << "seed " << seed << ": state " << s0.transpose();
+    least_spare_m = std::min(least_spare_m, p.reach_m - run.sample.payload_reach_m);
+  }
+  std::cout << "[ measured ] least spare reach beyond the box: " << least_spare_m * 1e3 << " mm\n";
+
+  // A tolerance beyond a quarter of the speed node spacing is refused.
+  const double dv_mps = env.v_mps / (pred.spec().v_nodes - 1);
+  EXPECT_THROW(pred.set_speed_tolerance(0.3 * dv_mps), std::invalid_argument);
+  EXPECT_THROW(pred.set_speed_tolerance(-1e-4), std::invalid_argument);
+  EXPECT_THROW(pred.set_speed_tolerance(std::nan("")), std::invalid_argument);
+  // Through the configuration: the error names the key.
+  SafetySettings settings = test::default_settings(PredictorKind::kState);
+  settings.safe_distance.envelope_speed_tolerance_mps = 0.3 * dv_mps;
+  try {
+    SafetyCycle cycle(crane, controllers, sh.normal, "optimal", settings, model);
+    ADD_FAILURE() << "a tolerance of 0.3 dv was accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("envelope_speed_tolerance_mps"), std::string::npos)
+        << e.what();
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Cranes, LookaheadWithModel,
     ::testing::Values(Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc"},
                       Shipped{"config/crane.yaml", "config/safe-distance-fast.yaml", "fast"},
-                      Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml",
-                              "mpc"}),
+                      Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc"}),
     [](const ::testing::TestParamInfo<Shipped>& shipped) {
       std::string name = shipped.param.model_file;
       name = name.substr(name.rfind('/') + 1);

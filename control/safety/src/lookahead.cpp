@@ -6,17 +6,17 @@
 namespace craned::safety {
 
 OnePeriodLookahead::OnePeriodLookahead(const CraneParams& crane)
-    : model_(discrete_model(crane)),
+    : model_(planning_model(crane)),
       period_s_(crane.period_s),
       rope_length_m_(crane.rope_length_m),
-      force_max_n_(crane.force_max_n) {}
+      input_limit_(planning_input_limit(crane)) {}
 
 ReachableBox OnePeriodLookahead::reachable(double v_mps, double theta_rad,
                                            double theta_dot_radps) const {
   State s;
   s << 0.0, v_mps, theta_rad, theta_dot_radps;
   const State free = model_.A * s;
-  const State a = free - model_.B * force_max_n_, b = free + model_.B * force_max_n_;
+  const State a = free - model_.B * input_limit_, b = free + model_.B * input_limit_;
   ReachableBox r;
   for (int i = 0; i < 3; ++i) {
     r.lo[static_cast<std::size_t>(i)] = std::min(a[i + 1], b[i + 1]);

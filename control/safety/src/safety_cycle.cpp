@@ -62,6 +62,14 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
                                   ": safe_distance.model = state, but the learned model has no "
                                   "state grid (learn it with crane-learn without --velocity-only)");
   }
+  if (model_.state) {
+    try {
+      model_.state->set_speed_tolerance(settings_.safe_distance.envelope_speed_tolerance_mps);
+    } catch (const std::invalid_argument& e) {
+      throw config::ConfigError("safe_distance.envelope_speed_tolerance_mps", 0,
+                                settings_.safe_distance.file + ": " + e.what());
+    }
+  }
 }
 
 void SafetyCycle::set_travel_limits(double x_min_m, double x_max_m) {

@@ -83,7 +83,10 @@ StatePredictor::Locate StatePredictor::locate(double v_mps, double theta_rad,
   Locate l{};
   l.outside = kInsideEnvelope;
   for (int a = 0; a < 3; ++a) {
-    if (std::abs(x[a]) > half[a]) l.outside = static_cast<std::uint8_t>(l.outside | bit[a]);
+    const double tolerance = a == 0 ? speed_tolerance_mps_ : 0.0;  // set_speed_tolerance()
+    if (std::abs(x[a]) > half[a] + tolerance) {
+      l.outside = static_cast<std::uint8_t>(l.outside | bit[a]);
+    }
   }
   // Speed: one half of the axis, [-v, -0] or [+0, v], each with v_nodes nodes.
   const bool negative = v_side < 0 || (v_side == 0 && v_mps < 0.0);
@@ -207,8 +210,28 @@ StatePrediction StatePredictor::predict_side(double v_mps, double theta_rad, dou
     p.region_stop_time_margin_s = region_stop_time_margin_s_[static_cast<std::size_t>(p.region)];
     p.stop_time_s =
         std::max(0.0, p.stop_time_s + data_.stop_time_margin_s[c]) + p.region_stop_time_margin_s;
+    // Within the speed tolerance beyond the box (set_speed_tolerance()):
+    // the edge cell's value extrapolated with twice the steepest slope of the
+    // edge node layer.
+    const double excess_mps = std::abs(v_mps) - envelope_.v_mps;
+    if (p.in_envelope && excess_mps > 0.0) {
+      const std::size_t k = l.node[0] < spec_.v_nodes ? 0 : 1;
+      p.reach_m += 2.0 * edge_reach_slope_[k] * excess_mps;
+      p.stop_time_s += 2.0 * edge_stop_slope_[k] * excess_mps;
+    }
   }
   return p;
+}
+
+void StatePredictor::set_speed_tolerance(double tolerance_mps) {
+  const double dv_mps = envelope_.v_mps / (spec_.v_nodes - 1);
+  if (!std::isfinite(tolerance_mps) || tolerance_mps < 0.0 || tolerance_mps > 0.25 * dv_mps) {
+    throw std::invalid_argument("envelope_speed_tolerance_mps = " + std::to_string(tolerance_mps) +
+                                ": must be in [0, a quarter of the model's speed node spacing = " +
+                                std::to_string(0.25 * dv_mps) +
+                                " m/s] (beyond, the extrapolation is not argued)");
+  }
+  speed_tolerance_mps_ = tolerance_mps;
 }
 
 namespace {
@@ -572,6 +595,27 @@ void StatePredictor::check_and_finish() {
     // most its block's largest sub-node plus its largest sub-cell margin).
     double& cell_bound = cell_reach_bound_m_[static_cast<std::size_t>(block_cell_[b])];
     cell_bound = std::max(cell_bound, std::max(0.0, bound));
+  }
+  // The steepest rise of the node values towards each speed face of the
+  // box (negative half: node 0 against node 1; positive half: the last node
+  // against the one before), for set_speed_tolerance()'s extrapolation.
+  {
+    const int h = g.v_nodes;
+    const double dv_mps = envelope_.v_mps / (h - 1);
+    const int edge[2][2] = {{0, 1}, {2 * h - 1, 2 * h - 2}};
+    for (std::size_t k = 0; k < 2; ++k) {
+      edge_reach_slope_[k] = 0.0;
+      edge_stop_slope_[k] = 0.0;
+      for (int it = 0; it < g.theta_nodes; ++it) {
+        for (int io = 0; io < g.omega_nodes; ++io) {
+          const std::size_t a = node_index(edge[k][0], it, io), b = node_index(edge[k][1], it, io);
+          edge_reach_slope_[k] =
+              std::max(edge_reach_slope_[k], (data_.reach_m[a] - data_.reach_m[b]) / dv_mps);
+          edge_stop_slope_[k] =
+              std::max(edge_stop_slope_[k], (data_.stop_time_s[a] - data_.stop_time_s[b]) / dv_mps);
+        }
+      }
+    }
   }
   region_margin_m_.assign(static_cast<std::size_t>(region_count()), 0.0);
   max_region_margin_m_ = 0.0;

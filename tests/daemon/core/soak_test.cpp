@@ -154,12 +154,19 @@ TEST(BusySoak, OneSimulatedHourWithRandomObstaclesAndGotosInBothDirections) {
       const double near = o.x_near_at(t), far = o.x_far_at(t);
       const double gap = std::max(near - (centre + half_w), (centre - half_w) - far);
       if (!appeared[i]) {
-        // Unavoidable: it appeared on the payload, or inside the largest
-        // zone while the trolley was moving towards it. One that appeared
-        // close behind, or beside a crane at rest, must be avoided later.
+        // Unavoidable: it appeared on the payload, inside the largest zone
+        // while the trolley was moving towards it, or, beside a crane at
+        // rest, within the swing a held payload keeps (the rest criterion's
+        // amplitude, leave_factor x swing_rad: it touches with no motion of
+        // the crane's). One that appeared close behind, or further beside a
+        // crane at rest, must be avoided later.
         appeared[i] = true;
         const double towards = (0.5 * (near + far) > centre ? 1.0 : -1.0) * r.true_v_mps;
-        unavoidable[i] = gap < 0.0 || (gap < zone_m && towards > 0.01);
+        const safety::RestCriterion& rest = c.safety.rest;
+        const bool crane_at_rest = std::abs(r.true_v_mps) <= rest.leave_factor * rest.velocity_mps;
+        const double rest_swing_m = l * rest.leave_factor * rest.swing_rad;
+        unavoidable[i] =
+            gap < 0.0 || (gap < zone_m && towards > 0.01) || (crane_at_rest && gap < rest_swing_m);
       }
       if (gap < 0.0 && !collided[i]) {
         collided[i] = true;

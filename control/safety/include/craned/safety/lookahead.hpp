@@ -16,7 +16,12 @@
 //   shift(F) = x_{k+1}(F) - v_k T + l (sin theta_{k+1}(F) - sin theta_k)
 //
 // with s_{k+1}(F) = A s_k + B F, the exact zero-order-hold discretisation of
-// the linearised plant over one period, and x_d the learned reach. s_{k+1}
+// the linearised plant over one period, and x_d the learned reach. In
+// velocity mode (crane.drive.mode: velocity) A, B and the bound are
+// planning_model's and planning_input_limit's (linear_model.hpp): the input
+// is the speed setpoint's lead w, |w| <= tau accel_limit, which the drive's
+// acceleration limit enforces whatever the controller commands; "F" below
+// reads "w" there. s_{k+1}
 // is linear in F, so over |F| <= F_max it runs along a segment whose
 // bounding box (v, theta, theta_dot) reachable() returns; shift is monotone
 // in F (sin is, over the swing range), so its largest value is at one end.
@@ -62,7 +67,7 @@ class OnePeriodLookahead {
   LinearModel model_;
   double period_s_;
   double rope_length_m_;
-  double force_max_n_;
+  double input_limit_;  // planning_input_limit: F_max, or tau accel_limit in velocity mode
 };
 
 }  // namespace craned::safety

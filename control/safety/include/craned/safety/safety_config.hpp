@@ -44,6 +44,9 @@ struct SafeDistanceSettings {
   double payload_height_m = 0.1;
   double expansion_k = 0.8;
   double sensor_latency_s = 0.0;
+  /// State model: a speed this far beyond the learned envelope's box is
+  /// still inside, predicted by extrapolation (StatePredictor::set_speed_tolerance).
+  double envelope_speed_tolerance_mps = 0.002;
   TrackerSettings tracker;
 };
 

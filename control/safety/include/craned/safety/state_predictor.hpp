@@ -49,7 +49,8 @@
 // The claim "never short" is then tested independently on random held-out
 // states and by an adversarial search (crane-learn --evaluate, tests/safety).
 //
-// Outside the envelope (|v|, |theta| or |omega| beyond the box, or a
+// Outside the envelope (|v|, |theta| or |omega| beyond the box, |v| beyond
+// it by more than the speed tolerance (set_speed_tolerance()), or a
 // non-finite input) predict() says so: in_envelope = false and `outside`
 // names the cause. The value it returns there is NOT a bound: it is the
 // prediction at the nearest state of the box (non-finite input: the largest
@@ -187,6 +188,19 @@ class StatePredictor {
   double stop_time_in_cell(std::size_t cell, const std::array<double, 3>& f) const;
   /// EnvelopeExit bits of a state (0: inside).
   std::uint8_t envelope_exit(double v_mps, double theta_rad, double theta_dot_radps) const;
+  /// A speed within `tolerance_mps` beyond the box (|v| <= v_mps +
+  /// tolerance) is inside: the speed estimate's noise at cruise and the
+  /// normal controller's soft speed limit cross the box's 1 mm/s headroom
+  /// by a fraction of a mm/s, which must not be a fault. predict() there is
+  /// the edge cell's value plus 2 s_max (|v| - v_mps), s_max the steepest
+  /// rise of the reach (of the stop time) from the last speed node layer to
+  /// the edge one: a linear extrapolation over at most a quarter of a node
+  /// spacing, with twice the edge's slope for its curvature
+  /// (tests/safety/state_predictor_test.cpp checks it on the nonlinear
+  /// plant for the shipped models). Throws std::invalid_argument naming the
+  /// value outside [0, dv / 4]. Start-up only (0: the box, as learned).
+  void set_speed_tolerance(double tolerance_mps);
+  double speed_tolerance_mps() const { return speed_tolerance_mps_; }
 
   // --- regions (stop-performance monitor) ---
   int region_count() const { return spec_.region_v * spec_.region_theta * spec_.region_omega; }
@@ -286,6 +300,9 @@ class StatePredictor {
   double max_region_stop_time_margin_s_ = 0.0;
   double max_reach_m_ = 0.0;
   double max_stop_s_ = 0.0;
+  double speed_tolerance_mps_ = 0.0;          ///< set_speed_tolerance()
+  std::array<double, 2> edge_reach_slope_{};  ///< m per m/s: negative, positive face
+  std::array<double, 2> edge_stop_slope_{};   ///< s per m/s
 };
 
 /// Deepest refinement predict() descends (bounds its cost).
