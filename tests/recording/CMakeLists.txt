@@ -39,7 +39,7 @@ endif()
 # configure time (CONFIGURE_DEPENDS: a file added later is picked up by the
 # next build). With crane-replay (the Release build) the test runs it;
 # in the sanitizer build (no tools) the same rerun through recording::replay
-# in recording_library_test, which proves it bit-exact at -O1 as well.
+# in recording_library_test, with the stated tolerance (below).
 add_executable(recording_library_test library_test.cpp)
 target_link_libraries(recording_library_test PRIVATE craned_daemon_recording
                       nlohmann_json::nlohmann_json GTest::gtest_main)
@@ -57,8 +57,11 @@ foreach(recording ${library_recordings})
   else()
     add_test(NAME recording_library_${name}
              COMMAND recording_library_test --gtest_filter=RecordingLibrary.Replays*)
+    # The recordings are made by the Release build (-O2); bit-exactness at
+    # the sanitizer build's -O1 is not established, so there the stated
+    # tolerance applies: the same decisions, every force within 0.01 N.
     set_tests_properties(recording_library_${name} PROPERTIES ENVIRONMENT
-                         CRANED_RECORDING=${recording})
+                         "CRANED_RECORDING=${recording};CRANED_FORCE_TOLERANCE_N=0.01")
   endif()
   set_tests_properties(recording_library_${name} PROPERTIES LABELS "unit;recording_library"
                        TIMEOUT 120)

@@ -2,9 +2,10 @@
 // library of recordings"):
 //   RecordingLibrary.ReplaysWithTheSameDecisionsAndForces: the recording in
 //     $CRANED_RECORDING (ctest recording_library_<NAME> of the sanitizer
-//     build, at -O1: it proves the replay bit-exact there too) rerun by
-//     recording::replay, as crane-replay does; $CRANED_FORCE_TOLERANCE_N
-//     (default 0: bit for bit) as crane-replay --force-tolerance-n.
+//     build, at -O1) rerun by recording::replay, as crane-replay does;
+//     $CRANED_FORCE_TOLERANCE_N (default 0: bit for bit; 0.01 in the
+//     sanitizer build) as crane-replay --force-tolerance-n. It prints
+//     whether the rerun was bit for bit.
 //   RecordingLibrary.EveryRecordingIsSmallAndTheRequiredOnesAreThere: each
 //     file < 2 MB; the paper's scenario, a walking person, a person stepping
 //     in and a DDS STOP are in the library.
@@ -14,6 +15,7 @@
 //     the cycle records' wall-clock timing apart.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -51,6 +53,9 @@ TEST(RecordingLibrary, ReplaysWithTheSameDecisionsAndForces) {
   const double tolerance_n = tol.empty() ? 0.0 : std::stod(tol);
   const ReplayResult r = craned::recording::replay(file);
   const bool ok = craned::recording::within_tolerance(r, tolerance_n);
+  std::printf("%s: %s (largest force difference %.3g N, %llu cycles differ)\n", file.c_str(),
+              r.identical ? "bit for bit" : ok ? "within the tolerance" : "DIFFERENT",
+              r.max_force_difference_n, static_cast<unsigned long long>(r.cycles_differing));
   std::string why;
   if (r.first_divergent_cycle) {
     why += "first divergent cycle " + std::to_string(*r.first_divergent_cycle) + ":";

@@ -40,9 +40,9 @@
 //
 // About 12 s per recording on the 2-core host, most of it zstd level 19
 // (--zstd-level 3: under 1 s; the same decisions, larger files).
-#include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -110,8 +110,8 @@ Library read_library(const fs::path& dir) {
   for (craned::config::MapReader e : root.maps("recordings")) {
     Entry en;
     en.name = e.string("name");
-    if (en.name.empty() || en.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-") !=
-                               std::string::npos) {
+    if (en.name.empty() ||
+        en.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-") != std::string::npos) {
       e.fail("name", "'" + en.name + "': use [a-z0-9-] (it names the file and the ctest)");
     }
     if (!names.insert(en.name).second) e.fail("name", "'" + en.name + "' twice");
@@ -223,7 +223,8 @@ Outcome record_one(const Library& lib, const Entry& e, const fs::path& out_dir, 
     const bool have = f.driver == "swing_sensor"    ? encoder != nullptr
                       : f.driver == "trolley_drive" ? drive != nullptr
                                                     : !lidars.empty();
-    if (!have) throw std::runtime_error(e.name + ": a fault of " + f.driver + " needs a sim driver");
+    if (!have)
+      throw std::runtime_error(e.name + ": a fault of " + f.driver + " needs a sim driver");
   }
 
   craned::recording::RecordingSetup setup;
@@ -232,9 +233,8 @@ Outcome record_one(const Library& lib, const Entry& e, const fs::path& out_dir, 
   setup.backpressure = true;  // complete, as craned --clock sim
   setup.attachment_zstd_level = zstd_level;
   setup.chunk_zstd_level = zstd_level;
-  setup.extra_metadata = {{"recorded_by", "record-library"},
-                          {"library_entry", e.name},
-                          {"description", e.description}};
+  setup.extra_metadata = {
+      {"recorded_by", "record-library"}, {"library_entry", e.name}, {"description", e.description}};
   craned::recording::DaemonRecorder recorder(config, setup);
   recorder.wrap(system);
   auto channels = std::make_unique<dds::RtChannels>();
@@ -256,7 +256,8 @@ Outcome record_one(const Library& lib, const Entry& e, const fs::path& out_dir, 
     }
   }
   loop.start(0);
-  const auto max_cycles = static_cast<std::uint64_t>(std::llround(e.duration_s / config.loop.period_s));
+  const auto max_cycles =
+      static_cast<std::uint64_t>(std::llround(e.duration_s / config.loop.period_s));
   std::size_t next_command = 0, next_fault = 0;
   std::vector<Command> commands = e.commands;
   std::vector<Fault> faults = e.faults;
@@ -285,7 +286,8 @@ Outcome record_one(const Library& lib, const Entry& e, const fs::path& out_dir, 
         throw std::runtime_error(e.name + ": more commands in one cycle than the queue holds");
       }
     }
-    for (; next_fault < faults.size() && craned::drivers::from_seconds(faults[next_fault].t_s) <= now;
+    for (;
+         next_fault < faults.size() && craned::drivers::from_seconds(faults[next_fault].t_s) <= now;
          ++next_fault) {
       const Fault& f = faults[next_fault];
       const sim::SensorFault kind = f.fault == "stale"     ? sim::SensorFault::kStale
@@ -299,7 +301,8 @@ Outcome record_one(const Library& lib, const Entry& e, const fs::path& out_dir, 
         bool found = false;
         for (auto& [name, lidar] : lidars) {
           if (!f.scanner.empty() && name != f.scanner) continue;
-          if (lidar == nullptr) throw std::runtime_error(e.name + ": scanner " + name + " is not sim");
+          if (lidar == nullptr)
+            throw std::runtime_error(e.name + ": scanner " + name + " is not sim");
           lidar->inject_fault(kind);
           found = true;
         }
