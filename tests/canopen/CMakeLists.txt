@@ -2,7 +2,7 @@
 # SocketCAN tests that run inside a user-mode Linux kernel (integration).
 craned_unit_test(canopen_unit_tests
   SOURCES test_frames.cpp test_nmt.cpp test_sdo.cpp test_cia402.cpp test_cia406.cpp
-          test_cia402_drive.cpp test_cia406_encoder.cpp test_config.cpp test_can_log.cpp
+          test_cia402_drive.cpp test_cia402_homing.cpp test_cia406_encoder.cpp test_config.cpp test_can_log.cpp
   LIBS craned_canopen_sim)
 target_include_directories(canopen_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 

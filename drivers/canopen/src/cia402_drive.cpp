@@ -67,6 +67,14 @@ const char* fault_text(std::uint32_t code) {
       return "drive NMT state is not operational";
     case kFaultDriveRebooted:
       return "drive rebooted (re-activate)";
+    case kFaultHomingError:
+      return "homing error (statusword bit 13)";
+    case kFaultHomingTimeout:
+      return "homing did not finish in time";
+    case kFaultHomingMode:
+      return "homing: mode of operation 0x6060 could not be switched";
+    case kFaultHomingAborted:
+      return "homing aborted (quick stop or disable)";
     default:
       return code <= 0xFFFF ? emcy_text(static_cast<std::uint16_t>(code)) : "unknown fault";
   }
@@ -335,6 +343,14 @@ std::uint32_t Cia402Drive::current_cause(TimeNs now) const {
 
 void Cia402Drive::latch(std::uint32_t code) {
   if (fault_code_ == 0) fault_code_ = code;  // keep the first cause
+  // A reboot loses the reference; so does a restarted bus (the drive may
+  // have been reset meanwhile): homed again only after a new homing.
+  if (code == kFaultDriveRebooted || code == kFaultBusRestarted) homing_ = DriveHoming::kIdle;
+  if (homing_phase_ != HomingPhase::kIdle && homing_phase_ != HomingPhase::kRecover) {
+    homing_ = DriveHoming::kError;
+    homing_phase_ = HomingPhase::kRecover;
+    homing_recover_sent_ = false;
+  }
   want_ = Want::kDisabled;
   was_enabled_ = false;
   reset_window_until_ns_ = 0;
@@ -344,7 +360,8 @@ void Cia402Drive::supervise(TimeNs now) {
   const std::uint32_t cause = current_cause(now);
   if (fault_code_ != 0) {
     // Cleared only inside the window opened by fault_reset(), once nothing is wrong.
-    if (!needs_reactivation_ && now <= reset_window_until_ns_ && cause == 0) {
+    if (!needs_reactivation_ && now <= reset_window_until_ns_ && cause == 0 &&
+        homing_phase_ == HomingPhase::kIdle) {
       fault_code_ = 0;
       reset_window_until_ns_ = 0;
     }
@@ -380,7 +397,13 @@ std::uint16_t Cia402Drive::choose_controlword() const {
     if (want_ == Want::kQuickStop || moving) return kCwQuickStop;
     return kCwDisableVoltage;
   }
-  if (want_ == Want::kEnabled) return enable_walk_controlword(drive_state_);
+  if (want_ == Want::kEnabled) {
+    const std::uint16_t cw = enable_walk_controlword(drive_state_);
+    if (cw == kCwEnableOperation && homing_phase_ == HomingPhase::kRunning) {
+      return cw | kCwHomingStart;
+    }
+    return cw;
+  }
   return kCwDisableVoltage;
 }
 
@@ -389,9 +412,9 @@ void Cia402Drive::send_rpdo(TimeNs now, bool always) {
   if (!bus_) return;
   const std::uint16_t cw = choose_controlword();
   if (!always && cw_sent_once_ && cw == sent_cw_) return;
-  const bool drive_targets = fault_code_ == 0 && want_ == Want::kEnabled &&
-                             drive_state_ == Cia402State::kOperationEnabled &&
-                             cw == kCwEnableOperation;
+  const bool drive_targets =
+      fault_code_ == 0 && want_ == Want::kEnabled && homing_phase_ == HomingPhase::kIdle &&
+      drive_state_ == Cia402State::kOperationEnabled && cw == kCwEnableOperation;
   CanFrame f;
   f.can_id = kCobRpdo1 + cfg_.node_id;
   put_u16(&f.data[0], cw);
@@ -430,7 +453,126 @@ void Cia402Drive::produce(TimeNs now) {
 void Cia402Drive::after_drain(TimeNs now) {
   produce(now);
   supervise(now);
+  if (active_) homing_step(now);
   send_rpdo(now, false);
+}
+
+// ---------------------------------------------------------------- homing
+
+Result Cia402Drive::configure_homing(const HomingParameters& h) {
+  if (h.method < -128 || h.method > 127 || h.method == 0 || !(h.switch_speed_mps > 0.0) ||
+      !(h.zero_speed_mps > 0.0) || !(h.acceleration_mps2 > 0.0) || !(h.timeout_s > 0.0) ||
+      !std::isfinite(h.home_offset_m)) {
+    return Result::failure(
+        "canopen_cia402: homing method must be -128..127 and not 0, speeds, acceleration and "
+        "timeout positive, home offset finite");
+  }
+  homing_params_ = h;
+  homing_configured_ = true;
+  return Result::success();
+}
+
+bool Cia402Drive::start_homing(TimeNs now) {
+  service(now);
+  if (!active_ || !bus_ || !homing_configured_ || fault_code_ != 0 || want_ != Want::kEnabled ||
+      drive_state_ != Cia402State::kOperationEnabled || homing_phase_ != HomingPhase::kIdle ||
+      sdo_.state() == SdoClient::State::kBusy) {
+    ++counters_.ignored_commands;
+    return false;
+  }
+  target_force_n_ = 0.0;
+  target_velocity_mps_ = 0.0;
+  homing_ = DriveHoming::kRunning;
+  homing_phase_ = HomingPhase::kSetMode;
+  homing_deadline_ns_ = now + from_seconds(homing_params_.timeout_s);
+  if (!sdo_.start_download(now, *bus_, kObjModeOfOperation, 0,
+                           static_cast<std::uint8_t>(kModeHoming), 1)) {
+    homing_fail(kFaultHomingMode);
+    return true;
+  }
+  send_rpdo(now, true);
+  return true;
+}
+
+void Cia402Drive::homing_fail(std::uint32_t code) {
+  latch(code);  // the drive stops (quick stop / disable voltage); homing_ = kError, kRecover
+  homing_ = DriveHoming::kError;
+  homing_phase_ = HomingPhase::kRecover;
+  homing_recover_sent_ = false;
+}
+
+void Cia402Drive::homing_step(TimeNs now) {
+  if (homing_phase_ == HomingPhase::kIdle) return;
+  sdo_.step(now, *bus_);
+  const SdoClient::State sdo = sdo_.state();
+  if (homing_phase_ == HomingPhase::kRecover) {
+    // Back to the cyclic mode so that a fault reset can bring the drive
+    // under command again; until then the latch cannot be cleared.
+    if (sdo == SdoClient::State::kBusy) return;
+    if (!homing_recover_sent_) {
+      homing_recover_sent_ = sdo_.start_download(now, *bus_, kObjModeOfOperation, 0,
+                                                 static_cast<std::uint8_t>(cfg_.mode), 1);
+      if (!homing_recover_sent_) needs_reactivation_ = true;  // cannot even ask: re-activate
+      return;
+    }
+    if (sdo == SdoClient::State::kFailed) needs_reactivation_ = true;
+    homing_phase_ = HomingPhase::kIdle;
+    return;
+  }
+  if (now > homing_deadline_ns_) {
+    homing_fail(kFaultHomingTimeout);
+    return;
+  }
+  if (sdo == SdoClient::State::kFailed) {
+    homing_fail(kFaultHomingMode);
+    return;
+  }
+  switch (homing_phase_) {
+    case HomingPhase::kSetMode:
+    case HomingPhase::kRestoreMode:
+      if (sdo != SdoClient::State::kDone) return;
+      homing_phase_ = homing_phase_ == HomingPhase::kSetMode ? HomingPhase::kCheckMode
+                                                             : HomingPhase::kCheckRestore;
+      if (!sdo_.start_upload(now, *bus_, kObjModeDisplay, 0)) homing_fail(kFaultHomingMode);
+      return;
+    case HomingPhase::kCheckMode:
+    case HomingPhase::kCheckRestore: {
+      if (sdo != SdoClient::State::kDone) return;
+      const bool to_homing = homing_phase_ == HomingPhase::kCheckMode;
+      const auto want = to_homing ? kModeHoming : cfg_.mode;
+      if (static_cast<std::int8_t>(sdo_.value() & 0xFF) != want) {
+        homing_fail(kFaultHomingMode);
+        return;
+      }
+      if (to_homing) {
+        homing_phase_ = HomingPhase::kRunning;  // bit 4 rises with the next controlword
+        homing_tpdo2_mark_ = counters_.tpdo2_received;
+      } else {
+        homing_phase_ = HomingPhase::kIdle;
+        homing_ = DriveHoming::kAttained;
+      }
+      return;
+    }
+    case HomingPhase::kRunning: {
+      // Only statuswords sampled after the drive saw bit 4 (two TPDO2 later:
+      // one may have been on its way) tell about this homing.
+      if (counters_.tpdo2_received < homing_tpdo2_mark_ + 2) return;
+      if (statusword_ & kSwHomingError) {
+        homing_fail(kFaultHomingError);
+        return;
+      }
+      if ((statusword_ & kSwHomingAttained) && (statusword_ & kSwTargetReached)) {
+        homing_phase_ = HomingPhase::kRestoreMode;  // bit 4 falls with the next controlword
+        if (!sdo_.start_download(now, *bus_, kObjModeOfOperation, 0,
+                                 static_cast<std::uint8_t>(cfg_.mode), 1)) {
+          homing_fail(kFaultHomingMode);
+        }
+      }
+      return;
+    }
+    default:
+      return;
+  }
 }
 
 void Cia402Drive::service(TimeNs now) {
@@ -479,6 +621,8 @@ Result Cia402Drive::activate(TimeNs now) {
   sent_cw_ = kCwDisableVoltage;
   drive_state_ = Cia402State::kUnknown;
   have_tpdo1_ = have_tpdo2_ = false;
+  homing_ = DriveHoming::kIdle;  // a new activation: not referenced until homed
+  homing_phase_ = HomingPhase::kIdle;
 
   const std::uint8_t n = cfg_.node_id;
   const std::uint16_t rx_ids[] = {
@@ -513,6 +657,25 @@ Result Cia402Drive::activate(TimeNs now) {
   if (cfg_.quick_stop_decel_mps2 > 0.0) {
     writes.push_back(
         {kObjQuickStopDecel, 0, cfg_.scaling.decel_counts_per_s2(cfg_.quick_stop_decel_mps2), 4});
+  }
+  if (homing_configured_) {
+    const DriveScaling& k = cfg_.scaling;
+    writes.push_back({kObjHomingMethod, 0,
+                      static_cast<std::uint8_t>(static_cast<std::int8_t>(homing_params_.method)),
+                      1});
+    writes.push_back({kObjHomingSpeeds, 1,
+                      static_cast<std::uint32_t>(
+                          std::abs(k.velocity_counts_per_s(homing_params_.switch_speed_mps))),
+                      4});
+    writes.push_back({kObjHomingSpeeds, 2,
+                      static_cast<std::uint32_t>(
+                          std::abs(k.velocity_counts_per_s(homing_params_.zero_speed_mps))),
+                      4});
+    writes.push_back(
+        {kObjHomingAccel, 0, k.decel_counts_per_s2(homing_params_.acceleration_mps2), 4});
+    writes.push_back({kObjHomeOffset, 0,
+                      static_cast<std::uint32_t>(k.position_counts(homing_params_.home_offset_m)),
+                      4});
   }
   if (cfg_.configure_pdos) {
     const std::uint32_t rpdo1 = kCobRpdo1 + n, tpdo1 = kCobTpdo1 + n, tpdo2 = kCobTpdo2 + n;
@@ -666,6 +829,9 @@ void Cia402Drive::enable(TimeNs now) {
 
 void Cia402Drive::disable(TimeNs now) {
   service(now);
+  if (homing_phase_ != HomingPhase::kIdle && homing_phase_ != HomingPhase::kRecover) {
+    homing_fail(kFaultHomingAborted);
+  }
   want_ = Want::kDisabled;
   was_enabled_ = false;
   send_rpdo(now, true);
@@ -673,6 +839,9 @@ void Cia402Drive::disable(TimeNs now) {
 
 void Cia402Drive::quick_stop(TimeNs now) {
   service(now);
+  if (homing_phase_ != HomingPhase::kIdle && homing_phase_ != HomingPhase::kRecover) {
+    homing_fail(kFaultHomingAborted);
+  }
   want_ = Want::kQuickStop;
   was_enabled_ = false;
   send_rpdo(now, true);
@@ -693,6 +862,13 @@ void Cia402Drive::fault_reset(TimeNs now) {
 }
 
 void Cia402Drive::command_force(TimeNs now, double force_n) {
+  if (homing_phase_ != HomingPhase::kIdle) {
+    // The drive moves by itself while homing; the command still feeds its RPDO timeout.
+    ++counters_.ignored_commands;
+    service(now);
+    send_rpdo(now, true);
+    return;
+  }
   if (!std::isfinite(force_n)) force_n = 0.0;
   if (cfg_.mode == kModeCst) {
     target_force_n_ = force_n;
@@ -712,6 +888,12 @@ void Cia402Drive::command_velocity(TimeNs now, double velocity_mps) {
   if (cfg_.mode != kModeCsv) {
     ++counters_.ignored_commands;  // a torque drive has no velocity reference
     service(now);
+    return;
+  }
+  if (homing_phase_ != HomingPhase::kIdle) {
+    ++counters_.ignored_commands;
+    service(now);
+    send_rpdo(now, true);
     return;
   }
   if (!std::isfinite(velocity_mps)) velocity_mps = 0.0;
@@ -746,6 +928,7 @@ DriveFeedback Cia402Drive::read(TimeNs now) {
   fb.velocity_mps = cfg_.scaling.velocity_mps(velocity_counts_);
   fb.force_n = cfg_.scaling.force_n(torque_permille_);
   fb.fault_code = fault_code_;
+  fb.homing = homing_;
   if (fault_code_ != 0) {
     fb.state = DriveState::kFault;
   } else {

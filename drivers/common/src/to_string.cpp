@@ -19,6 +19,20 @@ const char* to_string(DriveState s) {
   return "unknown";
 }
 
+const char* to_string(DriveHoming h) {
+  switch (h) {
+    case DriveHoming::kIdle:
+      return "idle";
+    case DriveHoming::kRunning:
+      return "running";
+    case DriveHoming::kAttained:
+      return "attained";
+    case DriveHoming::kError:
+      return "error";
+  }
+  return "unknown";
+}
+
 const char* to_string(DriverKind kind) {
   switch (kind) {
     case DriverKind::kSwingSensor:

@@ -78,6 +78,11 @@ void SimDrive::configure(const DriverParameters& parameters) {
   c.velocity_noise_std_mps = r.number_or("velocity_noise_std_mps", 0.0, Range::closed(0.0, 1.0));
   c.seed = static_cast<std::uint64_t>(
       r.integer_or("seed", 3, 0, std::numeric_limits<std::int64_t>::max()));
+  c.incremental_encoder =
+      r.choice_or("encoder", "absolute", {"absolute", "incremental"}) == "incremental";
+  if (r.has("reference_switch_x_m")) {
+    c.reference_switch_x_m = r.number("reference_switch_x_m", Range::closed(-1e4, 1e4));
+  }
   if (!(c.overspeed_mps > c.velocity_limit_mps))
     r.fail("overspeed_mps", "must be above velocity_limit_mps");
   if (c.feedback_period_s + c.feedback_latency_s > world_->history_s()) {
@@ -132,6 +137,11 @@ Result SimDrive::activate(TimeNs now) {
     return Result::failure(buf);
   }
   active_ = true;
+  // An incremental encoder counts from where the trolley stands; the
+  // reference of an earlier activation is gone.
+  zero_m_ = config_.incremental_encoder ? world_->state()[kX] : 0.0;
+  homing_ = DriveHoming::kIdle;
+  homing_stopping_ = false;
   power_on(now);
   return Result::success();
 }
@@ -176,6 +186,92 @@ void SimDrive::trip(std::uint32_t code) {
   power_off();
 }
 
+Result SimDrive::configure_homing(const HomingParameters& h) {
+  if (!(h.switch_speed_mps > 0.0) || !(h.switch_speed_mps <= config_.velocity_limit_mps) ||
+      !(h.acceleration_mps2 > 0.0) || !(h.timeout_s > 0.0) || !std::isfinite(h.home_offset_m)) {
+    return Result::failure(
+        "sim trolley drive: homing speed must be in (0, velocity_limit_mps], acceleration and "
+        "timeout positive, home offset finite");
+  }
+  homing_params_ = h;
+  homing_configured_ = true;
+  return Result::success();
+}
+
+bool SimDrive::start_homing(TimeNs now) {
+  update(now);
+  if (!active_ || !homing_configured_ || state_ != DriveState::kEnabled ||
+      homing_ == DriveHoming::kRunning ||
+      std::abs(world_->state()[kV]) > config_.stop_velocity_mps) {
+    return false;
+  }
+  homing_ = DriveHoming::kRunning;
+  homing_stopping_ = false;
+  homing_deadline_ns_ = now + from_seconds(homing_params_.timeout_s);
+  Actuator& a = world_->actuator();
+  a.clear_pending();
+  a.mode = Actuator::Mode::kVelocity;
+  a.speed_loop.accel_limit_mps2 =
+      std::min(config_.accel_limit_mps2, homing_params_.acceleration_mps2);
+  a.accel_mps2 = 0.0;
+  a.velocity_mps = 0.0;
+  homing_step(now);
+  return true;
+}
+
+void SimDrive::forget_homing(TimeNs now) {
+  update(now);
+  if (homing_ == DriveHoming::kRunning) homing_fail();
+  zero_m_ = world_->state()[kX];
+  homing_ = DriveHoming::kIdle;
+}
+
+void SimDrive::homing_fail() {
+  homing_ = DriveHoming::kError;
+  homing_stopping_ = false;
+  world_->actuator().speed_loop.accel_limit_mps2 = config_.accel_limit_mps2;
+  if (state_ == DriveState::kEnabled) {
+    // Stopped on the quick-stop ramp and held there, latched like a command timeout.
+    state_ = DriveState::kQuickStop;
+    fault_code_ = kFaultHoming;
+    world_->actuator().begin_quick_stop(world_->state()[kV], false);
+  } else if (fault_code_ == 0) {
+    fault_code_ = kFaultHoming;
+    if (state_ != DriveState::kQuickStop) state_ = DriveState::kFault;
+  }
+}
+
+void SimDrive::homing_step(TimeNs now) {
+  if (homing_ != DriveHoming::kRunning) return;
+  if (state_ != DriveState::kEnabled || now > homing_deadline_ns_) {
+    homing_fail();
+    return;
+  }
+  Actuator& a = world_->actuator();
+  const double x = world_->state()[kX];
+  const double v = world_->state()[kV];
+  if (!homing_stopping_) {
+    const double to_switch = config_.reference_switch_x_m ? *config_.reference_switch_x_m - x : 0.0;
+    // Passed (or on) the switch: the position is referenced at the switch itself.
+    const bool reached = !config_.reference_switch_x_m || std::abs(to_switch) <= 1e-9 ||
+                         (a.velocity_mps != 0.0 && to_switch * a.velocity_mps <= 0.0);
+    if (reached) {
+      const double at = config_.reference_switch_x_m ? *config_.reference_switch_x_m : x;
+      zero_m_ = at - homing_params_.home_offset_m;
+      homing_stopping_ = true;
+      a.velocity_mps = 0.0;
+    } else {
+      a.velocity_mps = std::copysign(homing_params_.switch_speed_mps, to_switch);
+    }
+  }
+  if (homing_stopping_ && std::abs(v) <= config_.stop_velocity_mps) {
+    homing_ = DriveHoming::kAttained;
+    homing_stopping_ = false;
+    a.speed_loop.accel_limit_mps2 = config_.accel_limit_mps2;
+    power_on(now);  // back under command, at rest
+  }
+}
+
 void SimDrive::update(TimeNs now) {
   world_->advance_to(now);
   const double v = world_->state()[kV];
@@ -200,6 +296,7 @@ void SimDrive::update(TimeNs now) {
       std::abs(v) > config_.overspeed_mps) {
     trip(kFaultOverspeed);
   }
+  if (homing_ == DriveHoming::kRunning) homing_step(now);
 }
 
 void SimDrive::enable(TimeNs now) {
@@ -212,6 +309,7 @@ void SimDrive::enable(TimeNs now) {
 
 void SimDrive::disable(TimeNs now) {
   update(now);
+  if (homing_ == DriveHoming::kRunning) homing_fail();
   // A latched fault (a command timeout still ramping, too) stays latched.
   state_ = fault_code_ != 0 ? DriveState::kFault : DriveState::kDisabled;
   power_off();
@@ -219,6 +317,10 @@ void SimDrive::disable(TimeNs now) {
 
 void SimDrive::quick_stop(TimeNs now) {
   update(now);
+  if (homing_ == DriveHoming::kRunning) {
+    homing_fail();  // aborted: on the quick-stop ramp already
+    return;
+  }
   if (state_ == DriveState::kEnabled) {
     state_ = DriveState::kQuickStop;
     const double v = world_->state()[kV];
@@ -250,11 +352,16 @@ void SimDrive::fault_reset(TimeNs now) {
 void SimDrive::inject_fault(TimeNs now, std::uint32_t code) {
   world_->advance_to(now);
   trip(code);
+  if (homing_ == DriveHoming::kRunning) homing_ = DriveHoming::kError;
 }
 
 void SimDrive::command_force(TimeNs now, double force_n) {
   update(now);
   if (!active_ || state_ != DriveState::kEnabled) return;
+  if (homing_ == DriveHoming::kRunning) {
+    arm_deadline(now);  // the drive moves by itself; the caller's commands still feed it
+    return;
+  }
   if (config_.velocity_mode) {
     ++rejected_commands_;
     return;
@@ -275,6 +382,10 @@ void SimDrive::command_force(TimeNs now, double force_n) {
 void SimDrive::command_velocity(TimeNs now, double velocity_mps) {
   update(now);
   if (!active_ || state_ != DriveState::kEnabled) return;
+  if (homing_ == DriveHoming::kRunning) {
+    arm_deadline(now);
+    return;
+  }
   if (!config_.velocity_mode) {
     ++rejected_commands_;
     return;
@@ -297,8 +408,9 @@ DriveFeedback SimDrive::read(TimeNs now) {
   const TimeNs stamp = world_->epoch() + k * period_ns_;
   const State& s = world_->state_at(stamp);
   const auto id = static_cast<std::uint64_t>(k);
-  fb.position_m = s[kX];
+  fb.position_m = s[kX] - zero_m_;
   fb.velocity_mps = s[kV];
+  fb.homing = homing_;
   if (config_.position_noise_std_m > 0.0) {
     fb.position_m += config_.position_noise_std_m * gaussian(config_.seed, kPositionStream, id);
   }

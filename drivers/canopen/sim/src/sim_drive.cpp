@@ -24,20 +24,22 @@ const char* to_string(DriveFault f) {
       return "silence";
     case DriveFault::kBusOff:
       return "bus-off";
+    case DriveFault::kHomingError:
+      return "homing-error";
   }
   return "?";
 }
 
 std::optional<DriveFault> parse_drive_fault(const std::string& s) {
   for (DriveFault f : {DriveFault::kEmcy, DriveFault::kFaultState, DriveFault::kLostHeartbeat,
-                       DriveFault::kSilence, DriveFault::kBusOff}) {
+                       DriveFault::kSilence, DriveFault::kBusOff, DriveFault::kHomingError}) {
     if (s == to_string(f)) return f;
   }
   return std::nullopt;
 }
 
 SimCia402Drive::SimCia402Drive(CanBus& bus, const SimDriveConfig& config)
-    : SimNode(bus, config.node), cfg_(config) {
+    : SimNode(bus, config.node), cfg_(config), zero_m_(config.position_zero_m) {
   od_.set(0x1000, 0, 0x00020192);  // CiA 402 servo drive
   od_.add(kObjControlword, 0, 0, 2, Access::kReadWrite, true);
   od_.add(kObjStatusword, 0, statusword_for(state_), 2, Access::kRead, true);
@@ -52,7 +54,14 @@ SimCia402Drive::SimCia402Drive(CanBus& bus, const SimDriveConfig& config)
   od_.add(0x6076, 0, 1000, 4, Access::kRead);  // rated torque, mNm (informative)
   od_.add(kObjTorqueActual, 0, 0, 2, Access::kRead, true);
   od_.add(kObjTargetVelocity, 0, 0, 4, Access::kReadWrite, true);
-  od_.add(0x6502, 0, (1U << (kModeCsv - 1)) | (1U << (kModeCst - 1)), 4, Access::kRead);
+  od_.add(kObjHomingMethod, 0, 0, 1);
+  od_.add(kObjHomingSpeeds, 0, 2, 1, Access::kRead);
+  od_.add(kObjHomingSpeeds, 1, 0, 4);
+  od_.add(kObjHomingSpeeds, 2, 0, 4);
+  od_.add(kObjHomingAccel, 0, 0, 4);
+  od_.add(kObjHomeOffset, 0, 0, 4);
+  od_.add(0x6502, 0, (1U << (kModeCsv - 1)) | (1U << (kModeCst - 1)) | (1U << (kModeHoming - 1)), 4,
+          Access::kRead);
   // Factory PDO layout differs from the one the master configures, on purpose:
   // the master must map what it uses.
   add_rpdo(1, {0x60400010});
@@ -65,8 +74,8 @@ std::uint32_t SimCia402Drive::check_od_write(std::uint16_t index, std::uint8_t s
   (void)sub;
   if (index == kObjModeOfOperation) {
     const auto m = static_cast<std::int8_t>(value);
-    if (m != kModeCsv && m != kModeCst) return kSdoAbortBadValue;
-    if (state_ == Cia402State::kOperationEnabled) return kSdoAbortDeviceState;
+    if (m != kModeCsv && m != kModeCst && m != kModeHoming) return kSdoAbortBadValue;
+    if (homing_running_) return kSdoAbortDeviceState;  // not while homing runs
   }
   if (index == kObjQuickStopOption && value > 8) return kSdoAbortBadValue;
   if (index == kObjAbortConnection && value > 3) return kSdoAbortBadValue;
@@ -79,6 +88,7 @@ void SimCia402Drive::on_od_write(std::uint16_t index, std::uint8_t sub, std::uin
   (void)sub;
   if (index == kObjModeOfOperation) {
     od_.set(kObjModeDisplay, 0, value & 0xFF);
+    publish_statusword();  // the mode-specific bits
     emit(now, "\"event\":\"mode\",\"mode\":" + std::to_string(static_cast<std::int8_t>(value)));
   }
   if (index == kObjAbortConnection || index == kObjQuickStopDecel ||
@@ -97,7 +107,63 @@ double SimCia402Drive::quick_stop_decel_mps2() const {
 
 void SimCia402Drive::publish_statusword() {
   // Bit 7 ("warning") while a communication error is latched.
-  od_.set(kObjStatusword, 0, statusword_for(state_) | (comm_error_ != 0 ? 0x0080U : 0U));
+  std::uint32_t sw = statusword_for(state_) | (comm_error_ != 0 ? 0x0080U : 0U);
+  if (static_cast<std::int8_t>(od_.get(kObjModeDisplay, 0)) == kModeHoming) {
+    if (homing_attained_) sw |= kSwHomingAttained | kSwTargetReached;
+    if (homing_error_) sw |= kSwHomingError | kSwTargetReached;
+    if (!homing_running_ && !homing_attained_ && !homing_error_) sw |= kSwTargetReached;
+  }
+  od_.set(kObjStatusword, 0, sw);
+}
+
+void SimCia402Drive::homing_step(TimeNs now) {
+  if (!homing_running_) return;
+  if (state_ != Cia402State::kOperationEnabled ||
+      static_cast<std::int8_t>(od_.get(kObjModeDisplay, 0)) != kModeHoming) {
+    homing_running_ = false;  // interrupted (quick stop, disable, mode change)
+    homing_v_ref_mps_ = 0.0;
+    publish_statusword();
+    object_changed(kObjStatusword, now);
+    return;
+  }
+  const auto method = static_cast<std::int8_t>(od_.get(kObjHomingMethod, 0));
+  const double offset_m =
+      cfg_.scaling.position_m(static_cast<std::int32_t>(od_.get(kObjHomeOffset, 0)));
+  bool finished = false;
+  if (homing_error_injected_ || method == 0 ||
+      (method != 35 && method != 37 && !cfg_.home_switch_m)) {
+    homing_error_ = true;
+    homing_error_injected_ = false;
+    finished = true;
+  } else if (method == 35 || method == 37) {
+    zero_m_ = position_m_ - offset_m;
+    homing_attained_ = true;
+    finished = true;
+  } else if (!homing_stopping_) {
+    const double to_switch = *cfg_.home_switch_m - position_m_;
+    if (homing_v_ref_mps_ != 0.0 && to_switch * homing_v_ref_mps_ <= 0.0) {
+      zero_m_ = *cfg_.home_switch_m - offset_m;  // the switch's edge is the reference
+      homing_stopping_ = true;
+      homing_v_ref_mps_ = 0.0;
+    } else {
+      const double speed = std::abs(
+          cfg_.scaling.velocity_mps(static_cast<std::int32_t>(od_.get(kObjHomingSpeeds, 1))));
+      homing_v_ref_mps_ = std::copysign(speed, to_switch);
+    }
+  } else if (std::abs(velocity_mps_) < 0.005) {
+    homing_attained_ = true;
+    finished = true;
+  }
+  if (finished) {
+    homing_running_ = false;
+    homing_stopping_ = false;
+    homing_v_ref_mps_ = 0.0;
+    emit(now, std::string("\"event\":\"homing\",\"result\":\"") +
+                  (homing_attained_ ? "attained" : "error") + "\"");
+    publish_statusword();
+    object_changed(kObjStatusword, now);
+  }
+  update_force();
 }
 
 void SimCia402Drive::set_state(Cia402State s, TimeNs now) {
@@ -130,6 +196,18 @@ void SimCia402Drive::enter_fault(std::uint16_t emcy_code, TimeNs now) {
 
 void SimCia402Drive::apply_controlword(std::uint16_t cw, TimeNs now) {
   const bool reset_edge = (cw & 0x80) && !(last_cw_ & 0x80);
+  const bool homing_edge = (cw & kCwHomingStart) && !(last_cw_ & kCwHomingStart);
+  if (homing_edge && state_ == Cia402State::kOperationEnabled &&
+      static_cast<std::int8_t>(od_.get(kObjModeDisplay, 0)) == kModeHoming) {
+    homing_running_ = true;
+    homing_stopping_ = false;
+    homing_attained_ = false;
+    homing_error_ = false;
+    homing_v_ref_mps_ = 0.0;
+    emit(now, "\"event\":\"homing\",\"result\":\"started\"");
+    publish_statusword();
+    object_changed(kObjStatusword, now);
+  }
   last_cw_ = cw;
   using S = Cia402State;
   // A reset edge acknowledges a latched communication error once its cause
@@ -193,7 +271,11 @@ void SimCia402Drive::on_rpdo(int n, TimeNs now) {
 }
 
 void SimCia402Drive::on_nmt_change(NmtState from, NmtState to, TimeNs now) {
-  (void)from;
+  if (from == NmtState::kBootUp) {
+    // A (re)boot: the incremental position counts from here, unreferenced.
+    zero_m_ = position_m_;
+    homing_attained_ = homing_error_ = homing_running_ = false;
+  }
   if (to == NmtState::kPreOperational && state_ == Cia402State::kNotReadyToSwitchOn) {
     set_state(Cia402State::kSwitchOnDisabled, now);  // self-test done after boot
   }
@@ -269,6 +351,9 @@ void SimCia402Drive::inject(DriveFault fault, TimeNs now) {
     case DriveFault::kSilence:
       silent = true;
       break;
+    case DriveFault::kHomingError:
+      homing_error_injected_ = true;
+      break;
     case DriveFault::kBusOff:
       (void)bus_.send(make_error_frame(kErrBusOff));
       silent = true;  // off the bus: neither sends nor receives
@@ -287,8 +372,9 @@ void SimCia402Drive::clear_comm_faults(TimeNs now) {
 void SimCia402Drive::set_feedback(double position_m, double velocity_mps, TimeNs now) {
   (void)now;
   velocity_mps_ = velocity_mps;
+  position_m_ = position_m;
   od_.set(kObjPositionActual, 0,
-          static_cast<std::uint32_t>(cfg_.scaling.position_counts(position_m)));
+          static_cast<std::uint32_t>(cfg_.scaling.position_counts(position_m - zero_m_)));
   od_.set(kObjVelocityActual, 0,
           static_cast<std::uint32_t>(cfg_.scaling.velocity_counts_per_s(velocity_mps)));
   update_force();
@@ -301,6 +387,10 @@ void SimCia402Drive::update_force() {
     const auto mode = static_cast<std::int8_t>(od_.get(kObjModeDisplay, 0));
     if (mode == kModeCst) {
       f = cfg_.scaling.force_n(static_cast<std::int16_t>(od_.get(kObjTargetTorque, 0)));
+    } else if (mode == kModeHoming) {
+      // The homing run's velocity loop (0 once stopped: holding).
+      f = std::clamp(cfg_.velocity_gain_n_per_mps * (homing_v_ref_mps_ - velocity_mps_),
+                     -cfg_.max_force_n, cfg_.max_force_n);
     } else if (mode == kModeCsv) {
       const double v_ref =
           cfg_.scaling.velocity_mps(static_cast<std::int32_t>(od_.get(kObjTargetVelocity, 0)));
@@ -330,6 +420,7 @@ void SimCia402Drive::on_step(TimeNs now) {
   const double dt = stepped_ ? std::max(0.0, to_seconds(now - last_step_ns_)) : 0.0;
   stepped_ = true;
   last_step_ns_ = now;
+  homing_step(now);
   if (state_ == S::kNotReadyToSwitchOn && nmt_ != NmtState::kBootUp) {
     set_state(S::kSwitchOnDisabled, now);
   }

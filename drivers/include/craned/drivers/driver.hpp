@@ -73,6 +73,23 @@ class TrolleyDrive : public Driver {
   virtual void command_velocity(TimeNs now, double velocity_mps) = 0;
   /// RT. Newest feedback.
   virtual DriveFeedback read(TimeNs now) = 0;
+
+  /// Homing (craned.yaml homing.method: drive). Start-up thread, before
+  /// activate(): the procedure the drive runs on start_homing(). A drive
+  /// without a homing procedure keeps this default and says so.
+  virtual Result configure_homing(const HomingParameters& homing) {
+    (void)homing;
+    return Result::failure("this trolley drive has no homing procedure");
+  }
+  /// RT, non-blocking. Starts the configured procedure on an enabled drive
+  /// at rest; false when it cannot start now (not enabled, faulted, not
+  /// configured, already running). Progress and result in read().homing;
+  /// the drive moves by itself until it ends (force / velocity commands are
+  /// ignored meanwhile); quick_stop() or disable() abort it (kError).
+  virtual bool start_homing(TimeNs now) {
+    (void)now;
+    return false;
+  }
 };
 
 }  // namespace craned::drivers

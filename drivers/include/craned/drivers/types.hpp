@@ -56,6 +56,30 @@ enum class DriveState : std::uint8_t {
 
 const char* to_string(DriveState s);
 
+/// The drive's own homing procedure (CiA 402 homing mode 6, or the sim
+/// drive's), as the drive reports it. A drive without one stays kIdle.
+enum class DriveHoming : std::uint8_t {
+  kIdle = 0,  ///< not homing; the position is not referenced by a homing of this activation
+  kRunning,   ///< started, not finished
+  kAttained,  ///< finished: the position is referenced (statusword bit 12), back in the
+              ///< cyclic mode; lost again on a drive reboot, re-activation or fault
+  kError,     ///< failed (statusword bit 13, an SDO error, the drive's timeout): the
+              ///< driver latched a fault (the drive stopped, fault_code says why)
+};
+
+const char* to_string(DriveHoming h);
+
+/// A homing procedure in SI units at the trolley (craned.yaml homing.drive,
+/// handed to TrolleyDrive::configure_homing; the driver converts to its units).
+struct HomingParameters {
+  int method = 37;                 ///< CiA 402 0x6098 (37: on the current position)
+  double switch_speed_mps = 0.05;  ///< 0x6099:1, search for the switch
+  double zero_speed_mps = 0.01;    ///< 0x6099:2, search for zero (the switch's edge)
+  double acceleration_mps2 = 0.1;  ///< 0x609A
+  double home_offset_m = 0.0;      ///< 0x607C: the drive's position at the home point
+  double timeout_s = 60.0;         ///< the drive's own limit on the whole procedure
+};
+
 /// Trolley drive feedback, SI units at the trolley.
 struct DriveFeedback {
   SampleHeader header;
@@ -63,7 +87,8 @@ struct DriveFeedback {
   double velocity_mps = 0.0;
   double force_n = 0.0;  ///< actual force if the drive reports it, else the last command
   DriveState state = DriveState::kDisabled;
-  std::uint32_t fault_code = 0;  ///< driver-specific (e.g. CiA 301 EMCY code), 0 = none
+  std::uint32_t fault_code = 0;             ///< driver-specific (e.g. CiA 301 EMCY code), 0 = none
+  DriveHoming homing = DriveHoming::kIdle;  ///< the drive's homing procedure
 };
 
 }  // namespace craned::drivers

@@ -28,6 +28,20 @@ inline constexpr std::uint16_t kObjProducerHeartbeat = 0x1017;
 /// RPDO1 communication parameters; sub 5: event timer = receive timeout, ms.
 inline constexpr std::uint16_t kObjRpdo1Comm = 0x1400;
 
+// Homing (CiA 402 homing mode): method I8, speeds U32 (sub 1 search for
+// switch, sub 2 search for zero), acceleration U32, home offset I32.
+inline constexpr std::uint16_t kObjHomeOffset = 0x607C;
+inline constexpr std::uint16_t kObjHomingMethod = 0x6098;
+inline constexpr std::uint16_t kObjHomingSpeeds = 0x6099;
+inline constexpr std::uint16_t kObjHomingAccel = 0x609A;
+inline constexpr std::int8_t kModeHoming = 6;
+/// Controlword bit 4 in homing mode: homing operation start (on its rising edge).
+inline constexpr std::uint16_t kCwHomingStart = 0x0010;
+/// Statusword bits in homing mode.
+inline constexpr std::uint16_t kSwTargetReached = 1U << 10;
+inline constexpr std::uint16_t kSwHomingAttained = 1U << 12;
+inline constexpr std::uint16_t kSwHomingError = 1U << 13;
+
 inline constexpr std::int8_t kModeCsv = 9;   ///< cyclic synchronous velocity
 inline constexpr std::int8_t kModeCst = 10;  ///< cyclic synchronous torque
 

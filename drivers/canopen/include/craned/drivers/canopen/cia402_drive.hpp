@@ -73,6 +73,10 @@ inline constexpr std::uint32_t kFaultLeftOperation =
     0x0001000A;  ///< dropped out of Operation enabled
 inline constexpr std::uint32_t kFaultNodeNotOperational = 0x0001000B;
 inline constexpr std::uint32_t kFaultDriveRebooted = 0x0001000C;  ///< boot-up seen: re-activate
+inline constexpr std::uint32_t kFaultHomingError = 0x0001000D;    ///< statusword bit 13
+inline constexpr std::uint32_t kFaultHomingTimeout = 0x0001000E;  ///< homing.timeout_s passed
+inline constexpr std::uint32_t kFaultHomingMode = 0x0001000F;     ///< 0x6060 switch failed
+inline constexpr std::uint32_t kFaultHomingAborted = 0x00010010;  ///< stopped during homing
 // The drive's own EMCY codes for a stalled master (they are its fault_code as sent):
 //   0x8130 (kEmcyHeartbeat): our heartbeat stopped for drive_consumer_timeout_ms
 //   0x8250 (kEmcyRpdoTimeout): no RPDO1 for rpdo_timeout_ms
@@ -147,6 +151,13 @@ class Cia402Drive final : public TrolleyDrive {
   void command_force(TimeNs now, double force_n) override;
   void command_velocity(TimeNs now, double velocity_mps) override;
   DriveFeedback read(TimeNs now) override;
+  /// Writes 0x6098, 0x6099:1/2, 0x609A and 0x607C at the next activate().
+  Result configure_homing(const HomingParameters& homing) override;
+  /// RT. Homing mode by SDO (0x6060 = 6, checked on 0x6061), controlword
+  /// bit 4 rising, statusword bits 12 + 10 (attained) or 13 (error), then
+  /// the cyclic mode back by SDO (checked), all stepped by the RT calls.
+  bool start_homing(TimeNs now) override;
+  DriveHoming homing() const { return homing_; }
 
   const Cia402Config& config() const { return cfg_; }
   const Cia402Counters& counters() const { return counters_; }
@@ -176,6 +187,8 @@ class Cia402Drive final : public TrolleyDrive {
   void send_rpdo(TimeNs now, bool always);
   std::uint32_t current_cause(TimeNs now) const;  // what would fault now (0: none)
   Result fail_activation(TimeNs now, const std::string& why);
+  void homing_step(TimeNs now);
+  void homing_fail(std::uint32_t code);
   void close_bus();
 
   DriverEnvironment env_;
@@ -224,6 +237,24 @@ class Cia402Drive final : public TrolleyDrive {
   std::int32_t position_counts_ = 0;
   std::uint32_t sequence_ = 0;
   bool rpdo_since_read_ = false;  // an RPDO went out since the last read()
+
+  // Homing (all RT, stepped by service()).
+  enum class HomingPhase : std::uint8_t {
+    kIdle,
+    kSetMode,       // 0x6060 = 6 sent
+    kCheckMode,     // 0x6061 read
+    kRunning,       // controlword bit 4 high; watching the statusword
+    kRestoreMode,   // 0x6060 = the cyclic mode sent
+    kCheckRestore,  // 0x6061 read
+    kRecover,       // after a failure: the cyclic mode back (best effort)
+  };
+  bool homing_configured_ = false;
+  HomingParameters homing_params_;
+  DriveHoming homing_ = DriveHoming::kIdle;
+  HomingPhase homing_phase_ = HomingPhase::kIdle;
+  bool homing_recover_sent_ = false;
+  TimeNs homing_deadline_ns_ = 0;
+  std::uint64_t homing_tpdo2_mark_ = 0;  // TPDO2 count when bit 4 went high
 };
 
 }  // namespace craned::drivers::canopen

@@ -74,6 +74,22 @@
 //   command_delay_s: 0.0           # dead time: a force acts this long after command_force(), [0,
 //   0.1] position_noise_std_m: 0.0 velocity_noise_std_mps: 0.0 seed: 3
 //
+//   encoder: absolute              # absolute: position = the world's x; incremental:
+//                                  # 0 at activate() (an incremental encoder), until homed
+//   reference_switch_x_m: <none>   # homing: the reference switch's world x (none: homing
+//                                  # on the current position, CiA 402 method 37)
+//
+// Homing (configure_homing, start_homing): an enabled drive at rest runs its
+// speed loop at switch_speed_mps towards the reference switch (within the
+// acceleration limit); where it passes the switch the position becomes
+// home_offset_m (position = x - switch + home_offset), it stops on its
+// speed loop and reports kAttained once at rest, back under command. With
+// no switch it homes on the spot (position = home_offset). Commands are
+// ignored meanwhile (the stall deadline stays fed by them). Past timeout_s,
+// or on quick_stop() / disable() / a fault during it: kError, the quick-stop
+// ramp, held at rest with fault_code kFaultHoming (fault_reset() at rest).
+// The reference is kept until activate() (incremental) or forget_homing().
+//
 // One SimDrive per SimWorld: it owns the world's Actuator.
 //
 // Threads: configure/activate/deactivate at start-up and shut-down; every other
@@ -94,6 +110,8 @@ inline constexpr std::uint32_t kFaultOverspeed = 0x8400;  ///< CiA 402 "velocity
 inline constexpr std::uint32_t kFaultCommandNotFinite = 0xFF01;  ///< a NaN/inf command arrived
 /// No command for command_timeout_s while enabled (CiA 301 EMCY "RPDO timeout").
 inline constexpr std::uint32_t kFaultCommandTimeout = 0x8250;
+/// The homing procedure failed or was aborted (manufacturer-specific range).
+inline constexpr std::uint32_t kFaultHoming = 0xFF02;
 
 struct SimDriveConfig {
   bool velocity_mode = false;
@@ -116,6 +134,8 @@ struct SimDriveConfig {
   double position_noise_std_m = 0.0;
   double velocity_noise_std_mps = 0.0;
   std::uint64_t seed = 3;
+  bool incremental_encoder = false;            ///< position 0 at activate() until homed
+  std::optional<double> reference_switch_x_m;  ///< world x of the reference switch
 };
 
 class SimDrive final : public TrolleyDrive {
@@ -136,7 +156,13 @@ class SimDrive final : public TrolleyDrive {
   void command_force(TimeNs now, double force_n) override;
   void command_velocity(TimeNs now, double velocity_mps) override;
   DriveFeedback read(TimeNs now) override;
+  Result configure_homing(const HomingParameters& homing) override;
+  bool start_homing(TimeNs now) override;
 
+  /// Test hook: the drive loses its reference (an encoder reset): position
+  /// 0 here, homing kIdle.
+  void forget_homing(TimeNs now);
+  DriveHoming homing() const { return homing_; }
   /// Test hook: trips the drive now with `code` (kFault, power stage off).
   void inject_fault(TimeNs now, std::uint32_t code);
   /// Start of the world tick where the last command timeout began its quick
@@ -157,6 +183,8 @@ class SimDrive final : public TrolleyDrive {
   /// kEnabled from now on: the power stage follows commands, the deadline is armed.
   void power_on(TimeNs now);
   void arm_deadline(TimeNs now);
+  void homing_step(TimeNs now);
+  void homing_fail();
 
   std::shared_ptr<SimWorld> world_;
   SimDriveConfig config_;
@@ -172,6 +200,13 @@ class SimDrive final : public TrolleyDrive {
   std::uint32_t fault_code_ = 0;
   std::uint64_t rejected_commands_ = 0;
   std::uint64_t dropped_commands_ = 0;
+  // Homing.
+  bool homing_configured_ = false;
+  HomingParameters homing_params_;
+  DriveHoming homing_ = DriveHoming::kIdle;
+  bool homing_stopping_ = false;  // passed the switch: braking to rest
+  TimeNs homing_deadline_ns_ = 0;
+  double zero_m_ = 0.0;  // position = world x - zero_m_
 };
 
 }  // namespace craned::drivers::sim

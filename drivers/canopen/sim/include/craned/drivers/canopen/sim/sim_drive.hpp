@@ -19,6 +19,18 @@
 // drive does not leave switch on disabled until the master sends a fault
 // reset edge (controlword bit 7) with the cause gone (RPDOs arriving, the
 // heartbeat back); then it sends the EMCY error reset 0x0000.
+//
+// Homing mode 6 (0x6060 = 6; mode switches are accepted in Operation
+// enabled, as CiA 402 allows): the rising edge of controlword bit 4 starts
+// the method of 0x6098. 35 and 37 (home on the current position): attained
+// at once. Any other method: the velocity loop runs at 0x6099:1 towards
+// home_switch_m (the plant's x of the reference switch); where the trolley
+// passes it the position becomes the home offset 0x607C (position actual
+// = x - switch + offset, counts), then it stops and reports attained. No
+// home_switch_m, method 0, or an injected homing error: statusword bit 13.
+// Statusword in mode 6: bit 12 attained, bit 13 error, bit 10 target
+// reached (stopped: attained, error, or not started). A boot-up loses the
+// reference (position actual counts from where the trolley stands).
 #pragma once
 
 #include <optional>
@@ -36,6 +48,7 @@ enum class DriveFault : std::uint8_t {
   kLostHeartbeat,  ///< stops its heartbeat, the rest goes on
   kSilence,        ///< stops sending anything (still receives)
   kBusOff,         ///< writes a bus-off error frame, then neither sends nor receives
+  kHomingError,    ///< the running (or next) homing ends with statusword bit 13
 };
 
 const char* to_string(DriveFault f);
@@ -50,6 +63,8 @@ struct SimDriveConfig {
   double brake_gain_n_per_mps = 100.0;     ///< disabled: the holding brake
   double quick_stop_decel_mps2 = 0.3;      ///< 0x6085 until the master writes it
   double ramp_feedforward_kg = 0.0;        ///< quick-stop ramp feed-forward mass (0: none)
+  std::optional<double> home_switch_m;     ///< the reference switch's x (homing methods != 35/37)
+  double position_zero_m = 0.0;            ///< position actual = x - this until homed
 };
 
 class SimCia402Drive final : public SimNode {
@@ -76,6 +91,8 @@ class SimCia402Drive final : public SimNode {
   double quick_stop_decel_mps2() const;
   /// The quick-stop ramp's present velocity setpoint, m/s.
   double ramp_velocity_mps() const { return ramp_v_mps_; }
+  bool homing_attained() const { return homing_attained_; }
+  bool homing_running() const { return homing_running_; }
 
  private:
   void on_nmt_change(NmtState from, NmtState to, TimeNs now) override;
@@ -92,6 +109,7 @@ class SimCia402Drive final : public SimNode {
   void apply_controlword(std::uint16_t cw, TimeNs now);
   void enter_fault(std::uint16_t emcy_code, TimeNs now);
   void update_force();
+  void homing_step(TimeNs now);
 
   SimDriveConfig cfg_;
   Cia402State state_ = Cia402State::kNotReadyToSwitchOn;
@@ -104,6 +122,14 @@ class SimCia402Drive final : public SimNode {
   bool stepped_ = false;
   std::uint16_t comm_error_ = 0;
   std::uint64_t fault_resets_ = 0;
+  double position_m_ = 0.0;
+  double zero_m_ = 0.0;
+  bool homing_running_ = false;
+  bool homing_stopping_ = false;
+  bool homing_attained_ = false;
+  bool homing_error_ = false;
+  bool homing_error_injected_ = false;
+  double homing_v_ref_mps_ = 0.0;
 };
 
 }  // namespace craned::drivers::canopen::sim
