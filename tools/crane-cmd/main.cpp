@@ -213,6 +213,9 @@ int main(int argc, char** argv) {
   app.add_subcommand("reset-stop-margins",
                      "the stop monitor's widened region margins back to the learned model "
                      "(at rest only; logged with the sender)");
+  app.add_subcommand("home",
+                     "run the trolley drive's homing procedure (homing.method: drive; IDLE, at "
+                     "rest): GOTO is refused until the trolley is homed");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -242,6 +245,8 @@ int main(int argc, char** argv) {
     o.kind = CommandKind::kEstop;
   } else if (action == "reset-stop-margins") {
     o.kind = CommandKind::kResetStopMargins;
+  } else if (action == "home") {
+    o.kind = CommandKind::kHome;
   } else {
     o.kind = CommandKind::kReset;
   }

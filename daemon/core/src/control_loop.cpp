@@ -115,6 +115,20 @@ void refusal_text(char (&reason)[N], const safety::Event& e, const CycleRecord& 
 }
 }  // namespace
 
+const char* to_string(HomingState h) {
+  switch (h) {
+    case HomingState::kUnhomed:
+      return "unhomed";
+    case HomingState::kHoming:
+      return "homing";
+    case HomingState::kHomed:
+      return "homed";
+    case HomingState::kFailed:
+      return "homing_failed";
+  }
+  return "unhomed";
+}
+
 const char* fault_flag_name(std::uint32_t flag) {
   switch (flag) {
     case kFaultSwingStale:
@@ -233,6 +247,9 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
   fuse_buffer_.resize(scanners_.size());
   for (ScannerState& k : scanners_)
     k.monitor = FreshnessMonitor(config.loop.staleness.range_scanner);
+  // A drive that needs homing is unhomed at every start of craned (its
+  // reference does not survive a re-activation).
+  homing_ = config.homing.required() ? HomingState::kUnhomed : HomingState::kHomed;
 }
 
 bool ControlLoop::all_scanners_tripped() const {
@@ -267,7 +284,7 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
   // scanner that never delivers holds it back at most kStartupScanWaitS.
   bool every_scan = true;
   for (const ScannerState& k : scanners_) every_scan = every_scan && k.have_scan;
-  if (startup_goto_pending_ && have_scan_ &&
+  if (startup_goto_pending_ && have_scan_ && homing_ == HomingState::kHomed &&
       (every_scan || now_ns - epoch_ns_ >= drivers::from_seconds(kStartupScanWaitS))) {
     commands.go_to = true;
     commands.target_m = *config_.startup_goto_m;
@@ -300,8 +317,23 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
     cycle_commands_.add(c);
     switch (c.kind) {
       case dds::CommandKind::kGoto:
+        if (homing_ != HomingState::kHomed) {
+          // No positioning on a relative position: the travel limits and the
+          // target mean nothing until the trolley is homed.
+          char reason[dds::kReasonMaxLength + 1] = {};
+          rt::append_text(reason, "GOTO refused: the trolley is not homed (homing: ");
+          rt::append_text(reason, to_string(homing_));
+          rt::append_text(reason, homing_ == HomingState::kHoming
+                                      ? "); wait for the homing to finish)"
+                                      : "); send HOME first (docs/drivers.md, Homing)");
+          cycle_commands_.refuse(dds::CommandKind::kGoto, reason);
+          break;
+        }
         commands.go_to = true;
         commands.target_m = c.target_m;
+        break;
+      case dds::CommandKind::kHome:
+        home_requested_ = true;  // answered by update_homing()
         break;
       case dds::CommandKind::kStop:
         commands.stop = true;
@@ -325,6 +357,11 @@ void ControlLoop::take_commands(safety::Commands& commands, TimeNs now_ns) {
         margins_reset_by_[sizeof margins_reset_by_ - 1] = '\0';
         break;
     }
+  }
+  if (stop_for_homing_) {
+    // The reference was lost: a motion on it stops (anti-swing braking).
+    stop_for_homing_ = false;
+    if (moving(last_mode_) || last_mode_ == Mode::kHolding) commands.stop = true;
   }
   if (shutdown_requested() && !stop_issued_) {
     stop_issued_ = true;
@@ -602,6 +639,8 @@ ControlLoop::Inputs ControlLoop::read_inputs(TimeNs now_ns) {
   Inputs in;
   in.swing = system_.swing_sensor->read(now_ns);
   in.drive = system_.trolley_drive->read(now_ns);
+  // The homed frame: the travel limits, targets and the world are in it.
+  in.drive.position_m += config_.homing.position_offset_m;
   for (std::size_t i = 0; i < scanners_.size(); ++i) {
     ScannerState& k = scanners_[i];
     const std::uint32_t last_scan_sequence = k.scan.header.sequence;
@@ -623,10 +662,11 @@ ControlLoop::Inputs ControlLoop::read_inputs(TimeNs now_ns) {
   const drivers::DriveFeedback& drive = in.drive;
   const double x_low = config_.travel.x_min_m - pl.travel_margin_m;
   const double x_high = config_.travel.x_max_m + pl.travel_margin_m;
-  const bool drive_plausible = std::isfinite(drive.position_m) &&
-                               std::isfinite(drive.velocity_mps) &&
-                               std::abs(drive.velocity_mps) <= pl.max_speed_mps &&
-                               drive.position_m >= x_low && drive.position_m <= x_high;
+  const bool drive_plausible =
+      std::isfinite(drive.position_m) && std::isfinite(drive.velocity_mps) &&
+      std::abs(drive.velocity_mps) <= pl.max_speed_mps &&
+      // Before homing the position is relative: no travel check.
+      (homing_ != HomingState::kHomed || (drive.position_m >= x_low && drive.position_m <= x_high));
   const SampleStatus drive_status =
       drive_monitor_.check(true, drive.header, now_ns, drive_plausible);
   in.drive_fresh = drive_status == SampleStatus::kFresh;
@@ -761,6 +801,7 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
     in.covered[j] = perception::ObstacleDetector::covered(mask);
   }
   take_commands(in.commands, now_ns);
+  last_commands_ = in.commands;
 
   // A RESET at rest with nothing wrong but the drive's own state (tripped,
   // stopped by itself, quick-stopped or disabled by the loop) re-arms the
@@ -799,6 +840,106 @@ ControlLoop::Decision ControlLoop::decide(const Inputs& inputs, TimeNs now_ns, C
   have_target_ = d.out.has_target && moving(d.out.mode);
   target_m_ = d.out.target_m;
   return d;
+}
+
+void ControlLoop::homing_event(dds::EventKind kind, TimeNs now_ns, double value,
+                               const char* reason) {
+  dds::StateRecord at;
+  at.mode = to_dds_mode(last_mode_);
+  at.x_m = estimator_.sampled_x_m();
+  at.v_mps = estimator_.sampled_v_mps();
+  at.homing = static_cast<std::uint32_t>(homing_);
+  push_event(dds::make_event(kind, static_cast<std::uint64_t>(now_ns), at.mode, at.mode, at, value,
+                             reason));
+}
+
+// Homing (homing.method: drive). HOME starts the drive's procedure in IDLE
+// at rest with the drive enabled and no fault input; the drive moves by
+// itself until it reports attained (-> homed) or an error (-> failed, the
+// drive stopped itself and latched a fault). A STOP, ESTOP, fault input or
+// homing.timeout_s (+ 1 s: the drive's own timeout comes first) during it
+// quick-stops the drive (-> failed). A homed drive that reports its
+// reference gone (a reboot, re-activation) is unhomed again; a motion then
+// running is stopped.
+void ControlLoop::update_homing(const Inputs& in, const Decision& d,
+                                const safety::Commands& commands, TimeNs now_ns) {
+  const bool requested = home_requested_;
+  home_requested_ = false;
+  constexpr auto kHome = dds::CommandKind::kHome;
+  if (!config_.homing.required()) {
+    if (requested) {
+      char reason[dds::kReasonMaxLength + 1] = {};
+      rt::append_text(reason, "HOME refused: homing.method is ");
+      rt::append_text(reason, to_string(config_.homing.method));
+      rt::append_text(reason, ": the position is absolute, there is nothing to home");
+      cycle_commands_.refuse(kHome, reason);
+    }
+    return;
+  }
+  const drivers::DriveHoming drive = in.drive.homing;
+  switch (homing_) {
+    case HomingState::kHoming: {
+      const bool abort = commands.stop || commands.estop || d.fault_flags != 0;
+      const bool timed_out = now_ns > homing_deadline_ns_;
+      if (drive == drivers::DriveHoming::kAttained) {
+        homing_ = HomingState::kHomed;
+        homing_event(dds::EventKind::kInfo, now_ns, in.drive.position_m,
+                     "homed: the trolley's position is referenced (value = x, m)");
+      } else if (drive == drivers::DriveHoming::kError) {
+        homing_ = HomingState::kFailed;
+        homing_event(dds::EventKind::kFault, now_ns, static_cast<double>(in.drive.fault_code),
+                     "homing failed: the drive reports a homing error (value = its fault code); "
+                     "RESET, then HOME again");
+      } else if (abort || timed_out) {
+        if (!quick_stopped_) {
+          system_.trolley_drive->quick_stop(now_ns);
+          quick_stopped_ = true;
+          ++counters_.drive_quick_stops;
+        }
+        homing_ = HomingState::kFailed;
+        homing_event(dds::EventKind::kFault, now_ns, 0.0,
+                     timed_out ? "homing failed: not finished within homing.timeout_s; the drive "
+                                 "is quick-stopped"
+                               : "homing aborted (STOP, ESTOP or a fault input); the drive is "
+                                 "quick-stopped");
+      }
+      break;
+    }
+    case HomingState::kHomed:
+      if (drive != drivers::DriveHoming::kAttained) {
+        homing_ = HomingState::kUnhomed;
+        stop_for_homing_ = true;  // a motion now running stops (next cycle's STOP)
+        homing_event(dds::EventKind::kFault, now_ns, 0.0,
+                     "homing lost: the drive's position is no longer referenced; HOME again");
+      }
+      break;
+    default:
+      break;
+  }
+  if (!requested) return;
+  char reason[dds::kReasonMaxLength + 1] = {};
+  rt::append_text(reason, "HOME refused: ");
+  const DriveState ds = in.drive.state;
+  if (homing_ == HomingState::kHoming) {
+    rt::append_text(reason, "the homing is already running");
+  } else if (d.out.mode != Mode::kIdle) {
+    rt::append_text(reason, "does not apply in mode ");
+    rt::append_text(reason, safety::to_string(d.out.mode));
+    rt::append_text(reason, " (IDLE only: RESET first)");
+  } else if (!d.at_rest) {
+    rt::append_text(reason, "not at rest");
+  } else if (d.fault_flags != 0 || quick_stopped_ || estop_disabled_ ||
+             ds != DriveState::kEnabled) {
+    rt::append_text(reason, "the drive is not enabled or a fault input is set (RESET first)");
+  } else if (!system_.trolley_drive->start_homing(now_ns)) {
+    rt::append_text(reason, "the drive could not start its homing procedure");
+  } else {
+    homing_ = HomingState::kHoming;
+    homing_deadline_ns_ = now_ns + drivers::from_seconds(config_.homing.drive.timeout_s + 1.0);
+    homing_event(dds::EventKind::kInfo, now_ns, 0.0, "homing started");
+    return;
+  }
+  cycle_commands_.refuse(kHome, reason);
 }
 
 // 5. The drive. When the state or the drive cannot be trusted it stops on
@@ -925,6 +1066,7 @@ void ControlLoop::fill_record(const Inputs& in, const Decision& d, TimeNs now_ns
   rec.has_target = out.has_target;
   rec.target_m = out.target_m;
   rec.fault_flags = d.fault_flags;
+  rec.homing = static_cast<std::uint32_t>(homing_);
   rec.drive_age_ms = drivers::to_seconds(now_ns - estimator_.drive_time()) * 1e3;
   rec.swing_age_ms = drivers::to_seconds(now_ns - estimator_.swing_time()) * 1e3;
   rec.lead_ms = drivers::to_seconds(d.t_act - now_ns) * 1e3;
@@ -951,6 +1093,7 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
   estimate(in, now_ns);
   perceive(in, now_ns);
   const Decision d = decide(in, now_ns, rec);
+  update_homing(in, d, last_commands_, now_ns);
   const bool keep_running = act(in, d, now_ns, rec);
   monitor_stop(d, now_ns);
   reset_stop_margins(d, now_ns);

@@ -351,6 +351,41 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     r.finish();
   }
 
+  if (root.has("homing")) {
+    MapReader r = root.map("homing");
+    const std::string method = r.choice("method", {"none", "offset", "drive"});
+    HomingConfig& h = c.homing;
+    h.method = method == "none"     ? HomingConfig::Method::kNone
+               : method == "offset" ? HomingConfig::Method::kOffset
+                                    : HomingConfig::Method::kDrive;
+    if (h.method == HomingConfig::Method::kNone && r.has("position_offset_m")) {
+      r.fail("position_offset_m",
+             "method none takes the drive's position as it is: use method: offset for an offset");
+    }
+    if (h.method == HomingConfig::Method::kOffset) {
+      h.position_offset_m = r.number("position_offset_m", Range::closed(-1e4, 1e4));
+    } else if (h.method == HomingConfig::Method::kDrive) {
+      h.position_offset_m = r.number_or("position_offset_m", 0.0, Range::closed(-1e4, 1e4));
+      h.drive.timeout_s = r.number("timeout_s", Range::open_closed(0.0, 600.0));
+      MapReader d = r.map("drive");
+      h.drive.method = static_cast<int>(d.integer("method", -128, 127));
+      if (h.drive.method == 0) d.fail("method", "= 0 is 'no homing' in CiA 402 (0x6098)");
+      h.drive.switch_speed_mps = d.number("switch_speed_mps", Range::open_closed(0.0, 1.0));
+      h.drive.zero_speed_mps =
+          d.number_or("zero_speed_mps", h.drive.switch_speed_mps, Range::open_closed(0.0, 1.0));
+      h.drive.acceleration_mps2 = d.number("acceleration_mps2", Range::open_closed(0.0, 10.0));
+      h.drive.home_offset_m = d.number_or("home_offset_m", 0.0, Range::closed(-1e4, 1e4));
+      d.finish();
+    }
+    if (h.method != HomingConfig::Method::kDrive && r.has("timeout_s")) {
+      r.fail("timeout_s", "only method drive runs a homing procedure (method is " + method + ")");
+    }
+    if (h.method != HomingConfig::Method::kDrive && r.has("drive")) {
+      r.fail("drive", "only method drive runs a homing procedure (method is " + method + ")");
+    }
+    r.finish();
+  }
+
   if (root.has("startup")) {
     MapReader r = root.map("startup");
     c.startup_armed = r.boolean_or("armed", false);
@@ -430,6 +465,18 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
 
   root.finish();
   return c;
+}
+
+const char* to_string(HomingConfig::Method m) {
+  switch (m) {
+    case HomingConfig::Method::kNone:
+      return "none";
+    case HomingConfig::Method::kOffset:
+      return "offset";
+    case HomingConfig::Method::kDrive:
+      return "drive";
+  }
+  return "none";
 }
 
 DaemonConfig load_daemon_config(const std::string& file) {

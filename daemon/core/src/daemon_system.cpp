@@ -68,6 +68,17 @@ DaemonSystem build_system(const DaemonConfig& c) {
   s.trolley_drive = make_driver<drivers::TrolleyDrive>(
       d.trolley_drive, [&](const std::string& t) { return registry.make_trolley_drive(t); },
       &drivers::DriverRegistry::load_trolley_drive);
+  if (c.homing.required()) {
+    const drivers::Result r = s.trolley_drive->configure_homing(c.homing.drive);
+    if (!r.ok) {
+      throw config::ConfigError(
+          "homing.method", 0,
+          c.file + ": homing.method: drive: " + r.message + " (" +
+              (d.trolley_drive.plugin_path.empty() ? "type " + d.trolley_drive.type
+                                                   : "plugin " + d.trolley_drive.plugin_path) +
+              ")");
+    }
+  }
 
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).

@@ -28,6 +28,7 @@ static_assert(craned_EVENT_STOP_HISTORY_ERROR + 1 == kEventKinds);
 static_assert(craned_COMMAND_RESET == static_cast<int>(CommandKind::kReset));
 static_assert(craned_COMMAND_RESET_STOP_MARGINS ==
               static_cast<int>(CommandKind::kResetStopMargins));
+static_assert(craned_COMMAND_HOME == static_cast<int>(CommandKind::kHome));
 static_assert(sizeof(craned_Event::reason) == kReasonMaxLength + 1);
 static_assert(sizeof(craned_Command::sender) == kIdMaxLength + 1);
 
@@ -73,8 +74,8 @@ bool is_stop(std::uint8_t kind) {
 }
 
 std::string kind_name(std::uint8_t kind) {
-  return kind <= craned_COMMAND_RESET_STOP_MARGINS ? to_string(static_cast<CommandKind>(kind))
-                                                   : "kind " + std::to_string(kind);
+  return kind <= craned_COMMAND_HOME ? to_string(static_cast<CommandKind>(kind))
+                                     : "kind " + std::to_string(kind);
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ bool newer(std::uint32_t a, std::uint32_t b) {
 }
 
 bool known_kind(std::uint8_t kind) {
-  return kind <= static_cast<std::uint8_t>(CommandKind::kResetStopMargins);
+  return kind <= static_cast<std::uint8_t>(CommandKind::kHome);
 }
 
 Verdict reject(std::string reason) {
@@ -103,7 +103,7 @@ Verdict CommandValidator::check(const CommandInput& c, std::uint64_t now_ns, boo
   if (!known_kind(c.kind)) {
     return reject("kind = " + std::to_string(c.kind) +
                   ": unknown (GOTO 0, STOP 1, RESUME 2, ESTOP 3, RESET 4, "
-                  "RESET_STOP_MARGINS 5)");
+                  "RESET_STOP_MARGINS 5, HOME 6)");
   }
   const auto kind = static_cast<CommandKind>(c.kind);
   const bool valid_sender = !c.sender.empty() && id_problem(std::string(c.sender)).empty();

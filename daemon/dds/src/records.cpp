@@ -74,6 +74,8 @@ const char* to_string(CommandKind kind) noexcept {
       return "RESET";
     case CommandKind::kResetStopMargins:
       return "RESET_STOP_MARGINS";
+    case CommandKind::kHome:
+      return "HOME";
   }
   return "?";
 }

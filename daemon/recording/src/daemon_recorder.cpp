@@ -298,7 +298,7 @@ dds::CommandRecord read_command_json(const std::string& json) {
   if (seq > 0xffffffffu) throw std::runtime_error("field sequence: beyond 32 bits");
   c.sequence = static_cast<std::uint32_t>(seq);
   const std::uint64_t kind = rp::json_u64(j, "kind_code");
-  if (kind > static_cast<std::uint64_t>(dds::CommandKind::kResetStopMargins)) {
+  if (kind > static_cast<std::uint64_t>(dds::CommandKind::kHome)) {
     throw std::runtime_error("field kind_code: " + std::to_string(kind) + " is no command kind");
   }
   c.kind = static_cast<dds::CommandKind>(kind);

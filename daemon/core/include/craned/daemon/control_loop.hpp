@@ -75,6 +75,16 @@
 
 namespace craned::daemon {
 
+/// The trolley's position reference (CycleRecord::homing). Without a
+/// homing procedure (homing.method none / offset) always kHomed.
+enum class HomingState : std::uint32_t {
+  kUnhomed = 0,  ///< the drive's position is relative: GOTO refused until HOME
+  kHoming = 1,   ///< the drive runs its homing procedure (it moves by itself)
+  kHomed = 2,    ///< x = the drive's position + homing.position_offset_m is absolute
+  kFailed = 3,   ///< the last homing failed (the drive stopped; RESET, then HOME again)
+};
+const char* to_string(HomingState h);
+
 class ControlLoop {
  public:
   /// `system`, `channels` and `telemetry` must outlive the loop. The drivers
@@ -135,6 +145,7 @@ class ControlLoop {
   const DelayCompensator& compensator() const { return estimator_.compensator(); }
   const StateEstimator& estimator() const { return estimator_; }
   safety::Mode mode() const { return last_mode_; }
+  HomingState homing() const { return homing_; }
   bool drive_disabled() const { return drive_disabled_; }
   /// The stop-performance monitor's queues (the monitor thread pops the
   /// stops and pushes the widened margins; StopMonitorService).
@@ -174,6 +185,10 @@ class ControlLoop {
 
   std::uint32_t fault_input(const Inputs& in) const;
   void take_commands(safety::Commands& commands, TimeNs now_ns);
+  /// The homing state from the drive's feedback and this cycle's HOME (RT).
+  void update_homing(const Inputs& in, const Decision& d, const safety::Commands& commands,
+                     TimeNs now_ns);
+  void homing_event(dds::EventKind kind, TimeNs now_ns, double value, const char* reason);
   void push_event(const dds::EventRecord& e);
   void publish(const CycleRecord& rec, const safety::CycleOutput& out, TimeNs now_ns);
   void report_faults(std::uint32_t flags, TimeNs now_ns, const dds::StateRecord& at);
@@ -204,6 +219,11 @@ class ControlLoop {
   TimeNs shutdown_timeout_ns_ = 15 * drivers::kNsPerSecond;
   TimeNs shutdown_started_ns_ = -1;
   bool startup_goto_pending_ = false;
+  HomingState homing_ = HomingState::kHomed;
+  TimeNs homing_deadline_ns_ = 0;
+  bool home_requested_ = false;     // this cycle's HOME
+  bool stop_for_homing_ = false;    // the reference was lost: STOP in the next cycle
+  safety::Commands last_commands_;  // this cycle's commands (for the homing)
   /// One per range scanner (sized at construction): its newest scan, what
   /// was seen in it towards +x and -x, and its own freshness monitor. A
   /// scanner that is stale or blind (tripped) contributes neither obstacles
@@ -238,7 +258,7 @@ class ControlLoop {
   std::uint32_t fault_flags_ = 0;
   safety::Mode last_mode_ = safety::Mode::kIdle;
   // Command kinds inside the enum (a record comes from another thread: checked).
-  static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kResetStopMargins) + 1;
+  static constexpr int kCommandKinds = static_cast<int>(dds::CommandKind::kHome) + 1;
   // The commands taken this cycle, answered by one verdict each in publish().
   dds::CycleCommands cycle_commands_;
   safety::Mode mode_before_commands_ = safety::Mode::kIdle;

@@ -32,7 +32,12 @@
 //   estimator:             the swing-rate observer's noise model
 //   loop:                  period, priority, CPU, overrun and staleness limits,
 //                          delay compensation (craned/daemon/delay_compensator.hpp)
-//   travel:                x_min_m, x_max_m (GOTO targets, plausibility)
+//   travel:                x_min_m, x_max_m (GOTO targets, plausibility), in the
+//                          homed frame: x = the drive's position + homing.position_offset_m
+//   homing:                optional (absent: method none): method none | offset |
+//                          drive, position_offset_m, timeout_s and, for drive,
+//                          drive: {method, switch_speed_mps, zero_speed_mps,
+//                          acceleration_mps2, home_offset_m} (docs/drivers.md, "Homing")
 //   dds:                   craned::dds::read_dds_settings
 //   stop_monitor:          optional: state_directory (the stop-performance
 //                          monitor's history; stop_monitor_service.hpp)
@@ -161,6 +166,20 @@ struct TravelLimits {
   double x_max_m = 3.0;
 };
 
+/// homing: how the trolley's position becomes absolute (docs/drivers.md, "Homing").
+///   none:   the drive's position is absolute as it is (the default; today's behaviour)
+///   offset: absolute (an absolute encoder), shifted: x = position + position_offset_m
+///   drive:  relative until the drive's homing procedure (HOME command) has run;
+///           until then GOTO is refused; x = position + position_offset_m after it
+struct HomingConfig {
+  enum class Method : std::uint8_t { kNone, kOffset, kDrive };
+  Method method = Method::kNone;
+  double position_offset_m = 0.0;
+  drivers::HomingParameters drive;  ///< method drive: handed to the drive's configure_homing()
+  bool required() const { return method == Method::kDrive; }
+};
+const char* to_string(HomingConfig::Method m);
+
 /// metrics: the Prometheus endpoint. Its listen address is an IPv4 address
 /// and a port, "127.0.0.1:9464" (loopback by default: the endpoint has no
 /// authentication).
@@ -217,6 +236,7 @@ struct DaemonConfig {
   SwingObserverConfig estimator;
   LoopConfig loop;
   TravelLimits travel;
+  HomingConfig homing;
   dds::DdsSettings dds;
   MetricsConfig metrics;  ///< metrics: (absent: off)
   RecordConfig record;    ///< record: (absent: off)

@@ -72,6 +72,7 @@ enum class CommandKind : std::uint8_t {
   kEstop = 3,
   kReset = 4,
   kResetStopMargins = 5,  ///< the stop monitor's widened region margins back to the learned model
+  kHome = 6,              ///< run the trolley drive's homing procedure (homing.method: drive)
 };
 
 /// "IDLE", "MOVING", ... ("?" for a value outside the enum).

@@ -103,7 +103,9 @@
   X(f64, minus_x_obstacle_distance_m, "m", dds, 4, minus_x_obstacle_present,                     \
     "its filtered distance from x to its nearest point, along -x")                              \
   X(f64, minus_x_obstacle_velocity_mps, "m/s", dds, 4, minus_x_obstacle_present,                 \
-    "its filtered velocity, world frame (+x positive)")
+    "its filtered velocity, world frame (+x positive)")                                         \
+  X(u32, homing, "", dds, 0, kAlways,                                                            \
+    "the trolley's position reference: 0 unhomed, 1 homing, 2 homed (or absolute), 3 homing failed (HomingState)")
 // clang-format on
 
 // The C++ type of each `type` token (Mode: the struct's own mode type).
