@@ -467,7 +467,7 @@ TEST(ControlLoop, ACommandOfAnUnknownKindIsAnsweredAndNeverIndexedWith) {
   // index its table with a value from another thread.
   LoopRig rig(testing::armed_without_goto);
   rig.step();
-  for (const int kind : {6, 200, 255}) {
+  for (const int kind : {7, 200, 255}) {
     dds::CommandRecord c = command(dds::CommandKind::kGoto, 10 + kind, 0.5);
     c.kind = static_cast<dds::CommandKind>(kind);
     ASSERT_TRUE(rig.channels().commands.try_push(c));
@@ -479,7 +479,7 @@ TEST(ControlLoop, ACommandOfAnUnknownKindIsAnsweredAndNeverIndexedWith) {
     ++answered;
     EXPECT_STREQ(e.command_sender, "operator-7");
     EXPECT_THAT(e.reason, ::testing::HasSubstr("unknown command kind"));
-    EXPECT_TRUE(e.value == 6.0 || e.value == 200.0 || e.value == 255.0) << e.value;
+    EXPECT_TRUE(e.value == 7.0 || e.value == 200.0 || e.value == 255.0) << e.value;
   }
   EXPECT_EQ(answered, 3);
   EXPECT_EQ(rig.loop().counters().commands_invalid, 3u);

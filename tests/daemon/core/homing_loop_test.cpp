@@ -93,7 +93,9 @@ TEST(Homing, GotoIsRefusedBeforeHomingAndAcceptedAfter) {
   rig.step();
   EXPECT_EQ(verdict(rig, 4)->kind, dds::EventKind::kCommandRefused);
   ASSERT_TRUE(rig.step_until(
-      [](const CycleRecord& r) { return r.homing != static_cast<std::uint32_t>(HomingState::kHoming); },
+      [](const CycleRecord& r) {
+        return r.homing != static_cast<std::uint32_t>(HomingState::kHoming);
+      },
       600));
   ASSERT_EQ(rig.loop().homing(), HomingState::kHomed);
   EXPECT_EQ(rig.records().back().fault_flags, 0u);
@@ -142,7 +144,9 @@ TEST(Homing, ALostReferenceMakesTheTrolleyUnhomedAgain) {
   rig.step();
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kHome, 1)));
   ASSERT_TRUE(rig.step_until(
-      [](const CycleRecord& r) { return r.homing == static_cast<std::uint32_t>(HomingState::kHomed); },
+      [](const CycleRecord& r) {
+        return r.homing == static_cast<std::uint32_t>(HomingState::kHomed);
+      },
       600));
   rig.drive().forget_homing(rig.now());
   rig.step();
@@ -196,9 +200,9 @@ TEST(Homing, ConfigurationErrorsNameTheFieldAndValue) {
               r["homing"]["position_offset_m"] = 0.1;
             }).find("position_offset_m"),
             std::string::npos);
-  EXPECT_NE(error_of([](YAML::Node& r) { r["homing"]["method"] = "offset"; })
-                .find("position_offset_m"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([](YAML::Node& r) { r["homing"]["method"] = "offset"; }).find("position_offset_m"),
+      std::string::npos);
   EXPECT_NE(error_of([](YAML::Node& r) {
               incremental_with_switch(r);
               r["homing"]["drive"]["method"] = 0;
