@@ -1131,6 +1131,7 @@ bool ControlLoop::step(TimeNs now_ns, TimeNs latency_ns) {
     m.exec_us = rec.exec_us;
     m.mode = rec.mode;
     m.fault_flags = rec.fault_flags;
+    m.homing = rec.homing;
     m.counters = counters_;
     if (!metrics_->try_push(m)) ++counters_.metrics_dropped;
   }

@@ -181,6 +181,13 @@ MetricsSink::MetricsSink(prometheus::Registry& registry, double period_s) {
     mode_[i] = &mode.Add({{"mode", safety::to_string(kModes[i])}});
   }
   // Every mode 0 until the first cycle's record: no mode is claimed before.
+  homing_ = &BuildGauge()
+                 .Name("craned_homing")
+                 .Help(
+                     "The trolley's position reference: 0 unhomed, 1 homing, 2 homed (or "
+                     "absolute), 3 homing failed (HomingState)")
+                 .Register(registry)
+                 .Add({});
   auto& inputs = BuildGauge()
                      .Name("craned_fault_input")
                      .Help("1 while the loop raises this fault input (FaultFlag), by cause")
@@ -223,6 +230,7 @@ void MetricsSink::consume(const daemon::MetricsRecord& r) {
   exec_->Observe(std::max(r.exec_us, 0.0) * 1e-6);
   for (std::size_t i = 0; i < loop_.size(); ++i) loop_[i].update(getters_[i](r.counters));
   for (std::size_t i = 0; i < kModes.size(); ++i) mode_[i]->Set(r.mode == kModes[i] ? 1.0 : 0.0);
+  homing_->Set(static_cast<double>(r.homing));
   for (int bit = 0; bit < daemon::kFaultFlagCount; ++bit) {
     fault_input_[static_cast<std::size_t>(bit)]->Set((r.fault_flags >> bit) & 1u ? 1.0 : 0.0);
   }

@@ -5,6 +5,7 @@
 // homing configuration's errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -160,6 +161,26 @@ TEST(Homing, ALostReferenceMakesTheTrolleyUnhomedAgain) {
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 2, 1.0)));
   rig.step();
   EXPECT_EQ(verdict(rig, 2)->kind, dds::EventKind::kCommandRefused);
+}
+
+TEST(Homing, AReferenceLostWhileMovingStopsTheMotion) {
+  LoopRig rig(incremental_with_switch);
+  rig.step();
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kHome, 1)));
+  ASSERT_TRUE(rig.step_until(
+      [](const CycleRecord& r) {
+        return r.homing == static_cast<std::uint32_t>(HomingState::kHomed);
+      },
+      600));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 2, -0.4)));
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps < -0.05; }, 200));
+  rig.drive().forget_homing(rig.now());
+  rig.step();
+  rig.step();
+  EXPECT_EQ(rig.loop().homing(), HomingState::kUnhomed);
+  EXPECT_NE(rig.loop().mode(), Mode::kMoving) << "the STOP took over";
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kIdle; }, 400));
+  EXPECT_LT(std::abs(rig.truth()(kV)), 0.01);
 }
 
 TEST(Homing, AHomingThatTimesOutEndsWithTheDriveStoppedAndNoMotion) {

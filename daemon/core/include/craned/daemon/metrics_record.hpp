@@ -63,6 +63,7 @@ struct MetricsRecord {
   double exec_us = 0.0;     ///< its execution time (CycleRecord::exec_us)
   safety::Mode mode = safety::Mode::kIdle;  ///< the supervisor's mode after it
   std::uint32_t fault_flags = 0;            ///< the fault inputs raised in it (FaultFlag bits)
+  std::uint32_t homing = 2;                 ///< the position reference (HomingState; 2 homed)
   LoopCounters counters;                    ///< after it (cycles counts it)
 };
 

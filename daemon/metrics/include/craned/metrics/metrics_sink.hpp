@@ -78,6 +78,7 @@ class MetricsSink : public dds::EventSink {
   std::vector<CumulativeCounter> loop_;  // one per series fed from LoopCounters ...
   std::vector<std::uint64_t (*)(const daemon::LoopCounters&)> getters_;  // ... and its count
   std::array<prometheus::Gauge*, 6> mode_{};
+  prometheus::Gauge* homing_ = nullptr;
   std::array<prometheus::Gauge*, daemon::kFaultFlagCount> fault_input_{};
   std::vector<CumulativeCounter> dds_;
   std::vector<CumulativeCounter> event_posts_;
