@@ -415,6 +415,33 @@ TEST_F(DriveOnSim, ActivateReachesOperationEnabledAndForceMovesTheTrolley) {
   EXPECT_NE(sim.drive_state(), "operation enabled");
 }
 
+// Homing over real SocketCAN: 0x6098.. written at activate(), then, stepped
+// by the RT calls, 0x6060 = 6 by SDO, controlword bit 4, statusword bits
+// 12 + 10, the cyclic mode back: method 37 (on the current position).
+TEST_F(DriveOnSim, HomingOnTheCurrentPositionOverCan) {
+  DriveSim sim;
+  HomingParameters h;
+  h.method = 37;
+  h.home_offset_m = 0.75;
+  h.timeout_s = 10.0;
+  ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";
+  drive->configure(DriverParameters::from_text(drive_yaml(), "uml-drive.yaml"));
+  ASSERT_TRUE(drive->configure_homing(h).ok);
+  const Result r = drive->activate(monotonic_now_ns());
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(drive->read(monotonic_now_ns()).homing, DriveHoming::kIdle);
+  ASSERT_TRUE(drive->start_homing(monotonic_now_ns()));
+  DriveFeedback fb =
+      run_until(10.0, [](const DriveFeedback& f) { return f.homing != DriveHoming::kRunning; });
+  ASSERT_EQ(fb.homing, DriveHoming::kAttained) << fault_text(fb.fault_code);
+  EXPECT_EQ(fb.state, DriveState::kEnabled) << fault_text(fb.fault_code);
+  fb = run_until(0.3, [](const DriveFeedback&) { return false; });
+  EXPECT_NEAR(fb.position_m, 0.75, 0.01) << "the home offset is the position at the home point";
+  std::printf("[ info ] homed over CAN: position %.4f m, sim drive: %s\n", fb.position_m,
+              sim.drive_state().c_str());
+  drive->deactivate(monotonic_now_ns());
+}
+
 TEST_F(DriveOnSim, EncoderReportsTheSwingAngle) {
   DriveSim sim;
   ASSERT_TRUE(sim.booted()) << "crane-drive-sim did not start";

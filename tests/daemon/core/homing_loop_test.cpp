@@ -54,6 +54,17 @@ const dds::EventRecord* verdict(const LoopRig& rig, std::uint32_t seq) {
   return nullptr;
 }
 
+/// HOME (sequence 1) and the cycles until homed; false if it never was.
+bool home(LoopRig& rig) {
+  rig.step();
+  if (!rig.channels().commands.try_push(command(dds::CommandKind::kHome, 1))) return false;
+  return rig.step_until(
+      [](const CycleRecord& r) {
+        return r.homing == static_cast<std::uint32_t>(HomingState::kHomed);
+      },
+      600);
+}
+
 TEST(Homing, WithoutAHomingSectionTheTrolleyIsHomedAndHomeIsRefused) {
   LoopRig rig(testing::armed_without_goto);
   rig.step();
@@ -142,13 +153,7 @@ TEST(Homing, TravelLimitsAreCheckedAgainstTheHomedPosition) {
 
 TEST(Homing, ALostReferenceMakesTheTrolleyUnhomedAgain) {
   LoopRig rig(incremental_with_switch);
-  rig.step();
-  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kHome, 1)));
-  ASSERT_TRUE(rig.step_until(
-      [](const CycleRecord& r) {
-        return r.homing == static_cast<std::uint32_t>(HomingState::kHomed);
-      },
-      600));
+  ASSERT_TRUE(home(rig));
   rig.drive().forget_homing(rig.now());
   rig.step();
   EXPECT_EQ(rig.loop().homing(), HomingState::kUnhomed);
@@ -165,13 +170,7 @@ TEST(Homing, ALostReferenceMakesTheTrolleyUnhomedAgain) {
 
 TEST(Homing, AReferenceLostWhileMovingStopsTheMotion) {
   LoopRig rig(incremental_with_switch);
-  rig.step();
-  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kHome, 1)));
-  ASSERT_TRUE(rig.step_until(
-      [](const CycleRecord& r) {
-        return r.homing == static_cast<std::uint32_t>(HomingState::kHomed);
-      },
-      600));
+  ASSERT_TRUE(home(rig));
   ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 2, -0.4)));
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps < -0.05; }, 200));
   rig.drive().forget_homing(rig.now());
