@@ -69,6 +69,28 @@ CraneParams read_crane_params(config::MapReader& r) {
     }
     d.finish();
   }
+  if (r.has("hoist")) {
+    auto h = r.map("hoist");
+    p.hoist.configured = true;
+    p.hoist.min_length_m = h.number("min_length_m", Range::open_closed(0.0, 100.0));
+    p.hoist.max_length_m = h.number("max_length_m", Range::open_closed(0.0, 100.0));
+    p.hoist.speed_max_mps = h.number("speed_max_mps", Range::open_closed(0.0, 10.0));
+    p.hoist.accel_max_mps2 = h.number("accel_max_mps2", Range::open_closed(0.0, 20.0));
+    char buf[200];
+    if (p.hoist.max_length_m < p.hoist.min_length_m) {
+      std::snprintf(buf, sizeof buf, "= %.6g m: below min_length_m = %.6g m", p.hoist.max_length_m,
+                    p.hoist.min_length_m);
+      h.fail("max_length_m", buf);
+    }
+    if (p.rope_length_m < p.hoist.min_length_m || p.rope_length_m > p.hoist.max_length_m) {
+      std::snprintf(buf, sizeof buf,
+                    "= [%.6g, %.6g] m does not hold crane.rope_length_m = %.6g m (the nominal "
+                    "length must lie in the hoist's range)",
+                    p.hoist.min_length_m, p.hoist.max_length_m, p.rope_length_m);
+      h.fail("min_length_m", buf);
+    }
+    h.finish();
+  }
   r.finish();
   return p;
 }

@@ -34,6 +34,21 @@ struct DriveParams {
   double jerk_limit_mps3 = 40.0;  ///< the drive's jerk limit (ramp rounding), m/s^3
 };
 
+/// The hoist (`crane.hoist`, optional): the rope length is not a constant
+/// but a prescribed input l(t) that the hoist's own position/speed loop
+/// makes (craned/model/hoist.hpp; the plant's l' and l'' terms,
+/// docs/control.md "Rope length from the hoist"). Absent (configured false):
+/// the rope has the fixed length crane.rope_length_m, as it always had.
+/// crane.rope_length_m stays the nominal length (the one the learned
+/// safe-distance model is for) and must lie in [min_length_m, max_length_m].
+struct HoistParams {
+  bool configured = false;
+  double min_length_m = 0.0;    ///< shortest rope the hoist makes (upper limit switch), m
+  double max_length_m = 0.0;    ///< longest rope (lower limit switch), m
+  double speed_max_mps = 0.0;   ///< |l'| limit of the hoist drive, m/s
+  double accel_max_mps2 = 0.0;  ///< |l''| limit of the hoist drive's ramp, m/s^2
+};
+
 /// "force" / "velocity".
 const char* to_string(DriveParams::Mode mode);
 
@@ -47,6 +62,7 @@ struct CraneParams {
   double force_max_n = 10.0;      ///< |F| limit on the trolley
   double v_max_mps = 0.3;         ///< trolley speed limit
   DriveParams drive;              ///< the travel drive (crane.drive; default: force)
+  HoistParams hoist;              ///< the hoist (crane.hoist; default: none, fixed rope)
 
   bool velocity_mode() const { return drive.mode == DriveParams::Mode::kVelocity; }
   /// Small-swing angular frequency of the linearised plant, rad/s: with the
@@ -62,7 +78,8 @@ struct CraneParams {
 };
 
 /// Reads and validates the mapping (every key required, finite, in range; no
-/// unknown keys; `drive:` optional, see DriveParams). Throws
+/// unknown keys; `drive:` and `hoist:` optional, see DriveParams and
+/// HoistParams). Throws
 /// config::ConfigError naming the key and value.
 CraneParams read_crane_params(config::MapReader& reader);
 /// Switches the drive to `mode` (a tool's --drive). Velocity mode needs the

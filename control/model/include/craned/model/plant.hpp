@@ -1,15 +1,21 @@
 // The nonlinear trolley-pendulum plant of the paper, eqs. (1)-(4), integrated
-// with fixed-step RK4, and the crane with its travel drive (DrivenPlant):
+// with fixed-step RK4, with the rope length either fixed (crane.rope_length_m)
+// or a prescribed input l(t) from the hoist (RopeMotion: the l' and l''
+// terms, craned/model/hoist.hpp and docs/control.md), and the crane with its travel drive (DrivenPlant):
 // the one plant that crane-brake, crane-move, crane-scenario, the learning
 // and the simulated world run. Every controller is judged on it, not on its
 // own linear model.
 #pragma once
 
 #include "craned/model/crane_params.hpp"
+#include "craned/model/hoist.hpp"
 #include "craned/model/state.hpp"
 
 namespace craned {
 
+/// Every call without a RopeMotion is the fixed rope of crane.rope_length_m
+/// (the same numbers, bit for bit, as before the hoist existed); with one, the
+/// rope is `rope` (its acceleration held over a step()).
 class NonlinearPlant {
  public:
   /// Longest RK4 substep, s.
@@ -25,9 +31,22 @@ class NonlinearPlant {
   /// most kMaxSubstep_s. Allocation-free.
   State step(const State& s, double force_n, double duration_s) const;
 
+  /// The same with the rope moving: `rope` at the start, its acceleration
+  /// held over `duration_s` (the length at each RK4 stage is exact for it).
+  State derivative(const State& s, double force_n, const RopeMotion& rope) const;
+  double trolley_acceleration(const State& s, double force_n, const RopeMotion& rope) const;
+  State step(const State& s, double force_n, double duration_s, const RopeMotion& rope) const;
+
   /// The force on the trolley that gives it acceleration `accel_mps2` in
   /// state `s` (eq. 3 solved for F), N.
   double force_for_acceleration(const State& s, double accel_mps2) const;
+  double force_for_acceleration(const State& s, double accel_mps2, const RopeMotion& rope) const;
+  /// Horizontal momentum (M + m) v + m d/dt(l sin theta) with the rope moving:
+  /// conserved with no force on the trolley, hoisting or not (the rope's pull
+  /// is internal).
+  double momentum(const State& s, const RopeMotion& rope) const;
+  /// The fixed rope (crane.rope_length_m).
+  RopeMotion fixed_rope() const { return RopeMotion::fixed(p_.rope_length_m); }
 
   /// Total mechanical energy (J), potential measured from the payload at rest.
   double energy(const State& s) const;
@@ -76,13 +95,23 @@ double speed_loop_acceleration(const DriveParams& drive, double setpoint_mps, do
 /// Ticks driven by a force (tick_force) are possible in either mode: a
 /// drive that is off lets the trolley coast (force 0).
 ///
-/// Threads: any; advance() and the tick calls are allocation-free (RT).
+/// The rope: fixed at crane.rope_length_m, or, after set_hoist(), the hoist
+/// runs its profile tick by tick alongside (its clock is the time since
+/// set_hoist() or the last reset()).
+///
+/// Threads: any; advance() and the tick calls are allocation-free (RT);
+/// set_hoist() allocates (start-up).
 class DrivenPlant {
  public:
   explicit DrivenPlant(const CraneParams& params, const State& initial = State::Zero());
 
-  /// Puts the crane in `s` with the drive at zero acceleration.
+  /// Puts the crane in `s` with the drive at zero acceleration (and the
+  /// hoist, if any, back at its start length and time 0).
   void reset(const State& s);
+  /// Lets `hoist` make the rope length from now on (time 0 now).
+  void set_hoist(HoistMotion hoist);
+  /// The rope at the latest tick (the fixed rope without a hoist).
+  const RopeMotion& rope() const { return rope_; }
   /// Holds `command` (force_n or speed setpoint m/s, by the drive mode) for
   /// `duration_s`, in ticks of at most 1 ms.
   void advance(double command, double duration_s);
@@ -102,10 +131,18 @@ class DrivenPlant {
   const CraneParams& params() const { return plant_.params(); }
 
  private:
+  /// The rope over the next tick of `dt_s`; advances the hoist's clock.
+  RopeMotion next_rope(double dt_s);
+
   NonlinearPlant plant_;
   State state_;
   double accel_ = 0.0;
   double force_n_ = 0.0;
+  bool has_hoist_ = false;
+  HoistMotion hoist_;
+  double hoist_start_m_ = 0.0;
+  double hoist_time_s_ = 0.0;
+  RopeMotion rope_;
 };
 
 }  // namespace craned
