@@ -92,8 +92,8 @@ TEST(HoistPlant, MomentumIsConservedWhileHoistingWithNoForce) {
   p.hoist = lab_hoist();
   const NonlinearPlant plant(p);
   // A large swing, lowering 1 m -> 8 m and back up with the ramps in between.
-  HoistMotion hoist(p.hoist,
-                    HoistProfile{{{0.5, 0.5, 8.0}, {20.0, 0.4, 1.0}, {40.0, 0.3, 4.0}}}, 1.0);
+  HoistMotion hoist(p.hoist, HoistProfile{{{0.5, 0.5, 8.0}, {20.0, 0.4, 1.0}, {40.0, 0.3, 4.0}}},
+                    1.0);
   State s = make_state(0.0, 0.2, 0.3, -0.4);
   const double dt = 0.001;
   const double p0 = plant.momentum(s, hoist.now());
@@ -166,8 +166,8 @@ TEST(HoistPlant, SlowHoistingKeepsTheAdiabaticInvariant) {
   p.hoist = lab_hoist();
   const NonlinearPlant plant(p);
   const auto amplitude = [&](const State& s, double l) {
-    const double w2 = (p.trolley_mass_kg + p.payload_mass_kg) * p.gravity_mps2 /
-                      (p.trolley_mass_kg * l);
+    const double w2 =
+        (p.trolley_mass_kg + p.payload_mass_kg) * p.gravity_mps2 / (p.trolley_mass_kg * l);
     return std::sqrt(s[kTheta] * s[kTheta] + s[kThetaDot] * s[kThetaDot] / w2);
   };
   for (const auto& [from, to] : {std::pair{2.0, 8.0}, std::pair{8.0, 2.0}}) {
@@ -175,7 +175,8 @@ TEST(HoistPlant, SlowHoistingKeepsTheAdiabaticInvariant) {
     const double speed = (to - from) / 300.0;  // slow: 300 s against periods of 2.6 .. 5.2 s
     const double a0 = amplitude(s, from);
     const double dt = 0.01;
-    for (int k = 0; k < 30000; ++k) s = plant.step(s, 0.0, dt, RopeMotion{from + speed * k * dt, speed, 0.0});
+    for (int k = 0; k < 30000; ++k)
+      s = plant.step(s, 0.0, dt, RopeMotion{from + speed * k * dt, speed, 0.0});
     const double expected = a0 * std::pow(from / to, 0.75);
     EXPECT_NEAR(amplitude(s, to), expected, 0.01 * expected) << from << " -> " << to;
   }
@@ -266,7 +267,8 @@ TEST(HoistConfig, CraneHoistIsOptionalAndStrict) {
               HasSubstr("crane.hoist.max_length_m: = 0.5 m: below min_length_m = 1 m"));
   EXPECT_THAT(bad("min_length_m: 1.0", "min_length_m: 2.0"),
               HasSubstr("crane.hoist.min_length_m: = [2, 8] m does not hold crane.rope_length_m"));
-  EXPECT_THAT(bad("speed_max_mps: 0.5", "speed_max_mps: -1"), HasSubstr("crane.hoist.speed_max_mps"));
+  EXPECT_THAT(bad("speed_max_mps: 0.5", "speed_max_mps: -1"),
+              HasSubstr("crane.hoist.speed_max_mps"));
   EXPECT_THAT(bad("accel_max_mps2: 0.5", "accel_max_mps2: .nan"),
               HasSubstr("crane.hoist.accel_max_mps2"));
   EXPECT_THAT(bad("speed_max_mps: 0.5\n", "speed_max_mps: 0.5\n    sped: 1\n"),
@@ -291,10 +293,12 @@ TEST(HoistConfig, ProfileIsStrict) {
       h);
   ASSERT_EQ(p.segments.size(), 2u);
   EXPECT_EQ(p.segments[1].target_m, 1.0);
-  EXPECT_THAT(error_of([&] { parse_profile("    - {from_s: 0.0, speed_mps: 0.6, target_m: 8.0}\n", h); }),
-              HasSubstr("world.hoist[0].speed_mps"));
-  EXPECT_THAT(error_of([&] { parse_profile("    - {from_s: 0.0, speed_mps: 0.5, target_m: 9.0}\n", h); }),
-              HasSubstr("target_m"));
+  EXPECT_THAT(
+      error_of([&] { parse_profile("    - {from_s: 0.0, speed_mps: 0.6, target_m: 8.0}\n", h); }),
+      HasSubstr("world.hoist[0].speed_mps"));
+  EXPECT_THAT(
+      error_of([&] { parse_profile("    - {from_s: 0.0, speed_mps: 0.5, target_m: 9.0}\n", h); }),
+      HasSubstr("target_m"));
   EXPECT_THAT(error_of([&] {
                 parse_profile(
                     "    - {from_s: 5.0, speed_mps: 0.5, target_m: 8.0}\n"
@@ -307,7 +311,8 @@ TEST(HoistConfig, ProfileIsStrict) {
               }),
               HasSubstr("up: unknown key"));
   EXPECT_THAT(error_of([&] {
-                parse_profile("    - {from_s: 0.0, speed_mps: 0.5, target_m: 8.0}\n", HoistParams{});
+                parse_profile("    - {from_s: 0.0, speed_mps: 0.5, target_m: 8.0}\n",
+                              HoistParams{});
               }),
               HasSubstr("world.hoist: a hoist profile needs the crane's hoist (crane.hoist"));
 }

@@ -25,8 +25,8 @@ HoistProfile read_hoist_profile(config::MapReader& holder, const std::string& ke
     s.target_m = seg.number("target_m", Range::closed(hoist.min_length_m, hoist.max_length_m));
     if (!(s.from_s > previous)) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "= %.6g s: not after the previous segment's %.6g s",
-                    s.from_s, previous);
+      std::snprintf(buf, sizeof buf, "= %.6g s: not after the previous segment's %.6g s", s.from_s,
+                    previous);
       seg.fail("from_s", buf);
     }
     previous = s.from_s;

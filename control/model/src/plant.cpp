@@ -72,8 +72,7 @@ double NonlinearPlant::force_for_acceleration(const State& s, double a,
                g = p_.gravity_mps2;
   const double st = std::sin(s[kTheta]), ct = std::cos(s[kTheta]);
   const double td = s[kThetaDot];
-  return a * (M + m * st * st) - m * g * st * ct - m * l * td * td * st +
-         m * rope.accel_mps2 * st;
+  return a * (M + m * st * st) - m * g * st * ct - m * l * td * td * st + m * rope.accel_mps2 * st;
 }
 
 double NonlinearPlant::energy(const State& s) const {

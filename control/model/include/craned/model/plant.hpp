@@ -1,10 +1,9 @@
 // The nonlinear trolley-pendulum plant of the paper, eqs. (1)-(4), integrated
 // with fixed-step RK4, with the rope length either fixed (crane.rope_length_m)
 // or a prescribed input l(t) from the hoist (RopeMotion: the l' and l''
-// terms, craned/model/hoist.hpp and docs/control.md), and the crane with its travel drive (DrivenPlant):
-// the one plant that crane-brake, crane-move, crane-scenario, the learning
-// and the simulated world run. Every controller is judged on it, not on its
-// own linear model.
+// terms, craned/model/hoist.hpp and docs/control.md), and the crane with its travel drive
+// (DrivenPlant): the one plant that crane-brake, crane-move, crane-scenario, the learning and the
+// simulated world run. Every controller is judged on it, not on its own linear model.
 #pragma once
 
 #include "craned/model/crane_params.hpp"
