@@ -11,7 +11,12 @@ using config::Range;
 }  // namespace
 
 SimWorldConfig read_sim_world_config(config::MapReader& r) {
+  return read_sim_world_config(r, HoistParams{});
+}
+
+SimWorldConfig read_sim_world_config(config::MapReader& r, const HoistParams& hoist) {
   SimWorldConfig c;
+  if (r.has("hoist")) c.hoist = read_hoist_profile(r, "hoist", hoist);
   c.tick_s = r.number_or("tick_s", c.tick_s, Range::open_closed(0.0, 0.01));
   c.history_s = r.number_or("history_s", c.history_s, Range::closed(0.01, 60.0));
   if (r.has("initial_state")) {
@@ -39,10 +44,10 @@ double Actuator::force_for(const State& s, double dt_s) {
       // The inverter's speed loop sets the acceleration; the force is what
       // that acceleration needs (eq. 3), within the drive's torque limit.
       accel_mps2 = speed_loop_acceleration(speed_loop, velocity_mps, s[kV], accel_mps2, dt_s);
-      f = plant.force_for_acceleration(s, accel_mps2);
+      f = plant.force_for_acceleration(s, accel_mps2, rope);
       if (std::abs(f) > force_limit_n) {
         f = std::copysign(force_limit_n, f);
-        accel_mps2 = plant.trolley_acceleration(s, f);
+        accel_mps2 = plant.trolley_acceleration(s, f, rope);
       }
       return f;
     }
@@ -99,17 +104,20 @@ void Actuator::apply_due(TimeNs tick_start_ns) {
 }
 
 SimWorld::SimWorld(const CraneParams& crane, config::MapReader& world_section)
-    : SimWorld(crane, read_sim_world_config(world_section)) {}
+    : SimWorld(crane, read_sim_world_config(world_section, crane.hoist)) {}
 
 SimWorld::SimWorld(const CraneParams& crane, SimWorldConfig config)
     : plant_(crane),
       config_(std::move(config)),
       tick_ns_(std::max<TimeNs>(1, static_cast<TimeNs>(std::llround(config_.tick_s * 1e9)))),
-      state_(config_.initial_state) {
+      state_(config_.initial_state),
+      hoist_(crane.hoist, config_.hoist, crane.rope_length_m),
+      rope_(hoist_.now()) {
   const auto n = static_cast<std::size_t>(std::ceil(config_.history_s / config_.tick_s)) + 2;
-  ring_.assign(n, Entry{config_.initial_state, 0.0});
+  ring_.assign(n, Entry{config_.initial_state, 0.0, rope_});
   actuator_.force_limit_n = crane.force_max_n;
   actuator_.plant = plant_;
+  actuator_.rope = rope_;
   actuator_.speed_loop = crane.drive;
 }
 
@@ -122,7 +130,9 @@ void SimWorld::reset(TimeNs epoch, const State& state) {
   epoch_ = epoch;
   tick_ = 0;
   state_ = state;
-  std::fill(ring_.begin(), ring_.end(), Entry{state, 0.0});
+  hoist_.reset(crane().rope_length_m);
+  rope_ = hoist_.now();
+  std::fill(ring_.begin(), ring_.end(), Entry{state, 0.0, rope_});
   history_misses_ = 0;
 }
 
@@ -136,10 +146,14 @@ void SimWorld::advance_to(TimeNs now) {
     const TimeNs tick_start = epoch_ + tick_ * tick_ns_;
     actuator_.check_tick(tick_start, state_);
     actuator_.apply_due(tick_start);
+    const RopeMotion r = hoist_.tick(to_seconds(tick_start - epoch_), dt);
+    actuator_.rope = r;
     const double f = actuator_.force_for(state_, dt);
-    state_ = plant_.step(state_, f, dt);
+    state_ = plant_.step(state_, f, dt, r);
+    rope_ = hoist_.now();
+    rope_.accel_mps2 = r.accel_mps2;
     ++tick_;
-    ring_[static_cast<std::size_t>(tick_ % n)] = Entry{state_, f};
+    ring_[static_cast<std::size_t>(tick_ % n)] = Entry{state_, f, rope_};
   }
 }
 
@@ -164,6 +178,9 @@ const State& SimWorld::state_at(TimeNs t) const {
 }
 double SimWorld::force_at(TimeNs t) const {
   return entry_at(t).force_n;
+}
+const RopeMotion& SimWorld::rope_at(TimeNs t) const {
+  return entry_at(t).rope;
 }
 
 }  // namespace craned::drivers::sim

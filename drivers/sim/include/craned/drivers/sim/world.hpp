@@ -33,6 +33,13 @@
 //       theta_dot_radps: 0.0
 //     hall: {...}            # world_layout.hpp
 //     obstacles: [...]       # world_layout.hpp
+//     hoist:                 # the hoist's profile (craned/model/hoist.hpp; needs crane.hoist):
+//       - {from_s: 2.0, speed_mps: 0.5, target_m: 6.0}   # s after the epoch, m/s, m
+//
+// The rope starts at crane.rope_length_m; without `hoist:` it keeps that
+// length (the world as it always was, bit for bit). With it, the hoist runs
+// the profile tick by tick (HoistMotion), the plant feels l, l' and l'', and
+// rope_at() reports the length (for the simulated hoist encoder).
 //
 // Threads: construction, start(), reset(), add_obstacle() at start-up (they
 // allocate). advance_to(), state_at(), cast_ray() and the actuator are RT:
@@ -47,6 +54,7 @@
 #include "craned/config/config_reader.hpp"
 #include "craned/drivers/types.hpp"
 #include "craned/model/crane_params.hpp"
+#include "craned/model/hoist.hpp"
 #include "craned/model/plant.hpp"
 #include "craned/model/state.hpp"
 #include "craned/world/world_layout.hpp"
@@ -61,10 +69,15 @@ struct SimWorldConfig : world::WorldLayout {
   double tick_s = 0.001;
   double history_s = 1.0;
   State initial_state = State::Zero();
+  HoistProfile hoist;  ///< empty: the rope keeps crane.rope_length_m
 };
 
-/// Reads the `world:` mapping (strict; calls finish()). Throws config::ConfigError.
+/// Reads the `world:` mapping (strict; calls finish()). Throws
+/// config::ConfigError. `hoist`: the crane's hoist (crane.hoist), which a
+/// `world.hoist` profile needs and is checked against; the first form has
+/// none (a profile is an error).
 SimWorldConfig read_sim_world_config(config::MapReader& world_section);
+SimWorldConfig read_sim_world_config(config::MapReader& world_section, const HoistParams& hoist);
 
 /// The drive's power stage and its inner velocity loop, evaluated by the
 /// world at every tick. Written by SimDrive; a test may write it directly.
@@ -92,6 +105,8 @@ struct Actuator {
   double accel_mps2 = 0.0;
   /// The crane (set by SimWorld): the force an acceleration needs.
   NonlinearPlant plant{CraneParams{}};
+  /// The rope over the next tick (set by SimWorld before force_for()).
+  RopeMotion rope = RopeMotion::fixed(CraneParams{}.rope_length_m);
   /// kQuickStop: once the ramp reached 0 and |v| <= rest_velocity_mps, switch
   /// the power off (kOff) at that tick and store its start in stopped_at_ns;
   /// false: hold the trolley at rest on the velocity loop.
@@ -145,6 +160,7 @@ struct Actuator {
 
 class SimWorld {
  public:
+  /// Reads `world_section` (read_sim_world_config with crane.hoist).
   SimWorld(const CraneParams& crane, config::MapReader& world_section);
   SimWorld(const CraneParams& crane, SimWorldConfig config);
 
@@ -165,6 +181,12 @@ class SimWorld {
   const State& state_at(TimeNs t) const;
   /// RT. The force applied during the tick that ended at the last tick <= t, N.
   double force_at(TimeNs t) const;
+  /// RT. The rope at the last tick <= t (length, speed; the acceleration of
+  /// the tick that ended there). Older than the history: as state_at().
+  const RopeMotion& rope_at(TimeNs t) const;
+  /// RT. The rope at the latest tick.
+  const RopeMotion& rope() const { return rope_; }
+  bool hoisting() const { return hoist_.active(); }
   /// RT. The state at the latest tick.
   const State& state() const { return state_; }
   /// Time of the latest tick.
@@ -194,6 +216,7 @@ class SimWorld {
   struct Entry {
     State state;
     double force_n;
+    RopeMotion rope;
   };
   std::int64_t tick_index(TimeNs t) const;
   const Entry& entry_at(TimeNs t) const;
@@ -206,6 +229,8 @@ class SimWorld {
   TimeNs epoch_ = 0;
   std::int64_t tick_ = 0;  ///< latest tick
   State state_;
+  HoistMotion hoist_;
+  RopeMotion rope_;
   std::vector<Entry> ring_;  ///< sized at construction; entry for tick k at k % size
   mutable std::uint64_t history_misses_ = 0;
 };
