@@ -6,6 +6,7 @@ add_library(craned_daemon_core
   src/latency_histogram.cpp
   src/rt_setup.cpp
   src/sample_monitor.cpp
+  src/rope_length_monitor.cpp
   src/swing_observer.cpp
   src/delay_compensator.cpp
   src/state_estimator.cpp

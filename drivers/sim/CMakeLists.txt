@@ -4,6 +4,7 @@ add_library(craned_drivers_sim
   src/world.cpp
   src/encoder.cpp
   src/lidar.cpp
-  src/drive.cpp)
+  src/drive.cpp
+  src/hoist_encoder.cpp)
 target_include_directories(craned_drivers_sim PUBLIC include)
 target_link_libraries(craned_drivers_sim PUBLIC craned_drivers_common craned_driver_api craned_model craned_world)

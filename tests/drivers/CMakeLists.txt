@@ -11,7 +11,7 @@ foreach(plugin fake_swing bad_abi old_abi no_create)
 endforeach()
 
 craned_unit_test(test_drivers
-  SOURCES registry_test.cpp sim_world_test.cpp sim_encoder_test.cpp sim_lidar_test.cpp
+  SOURCES registry_test.cpp sim_world_test.cpp sim_hoist_test.cpp sim_encoder_test.cpp sim_lidar_test.cpp
           sim_drive_test.cpp perception_test.cpp
   LIBS craned_drivers_builtin craned_drivers_sim craned_drivers_common craned_perception)
 target_compile_definitions(test_drivers PRIVATE

@@ -172,6 +172,7 @@ void deactivate_all(DaemonSystem& s, TimeNs now) {
   s.trolley_drive->deactivate(now);  // the drive first: it ends disabled
   for (auto& scanner : s.range_scanners) scanner->deactivate(now);
   s.swing_sensor->deactivate(now);
+  if (s.rope_length_sensor) s.rope_length_sensor->deactivate(now);
 }
 
 // Each driver gets the time of its own activation (a slow one must not make
@@ -183,6 +184,7 @@ bool activate_all(DaemonSystem& s, LoopClock& clock) {
   };
   std::vector<Step> steps = {{"swing_sensor", s.swing_sensor.get()}};
   for (auto& scanner : s.range_scanners) steps.push_back({"range_scanners", scanner.get()});
+  if (s.rope_length_sensor) steps.push_back({"rope_length_sensor", s.rope_length_sensor.get()});
   steps.push_back({"trolley_drive", s.trolley_drive.get()});
   for (const Step& step : steps) {
     const drivers::Result r = step.driver->activate(clock.now());

@@ -141,6 +141,12 @@ const char* fault_flag_name(std::uint32_t flag) {
       return "drive_heartbeat";
     case kFaultOutsideEnvelope:
       return "outside_envelope";
+    case kFaultRopeStale:
+      return "rope_stale";
+    case kFaultRopeImplausible:
+      return "rope_implausible";
+    case kFaultRopeOutsideModel:
+      return "rope_outside_model";
     default:
       return "fault";
   }
@@ -172,6 +178,12 @@ const char* fault_flag_text(std::uint32_t flag) {
       return "drive stopped itself: heartbeat lost (EMCY 0x8130)";
     case kFaultOutsideEnvelope:
       return "state outside the learned envelope";
+    case kFaultRopeStale:
+      return "rope length sensor stale";
+    case kFaultRopeImplausible:
+      return "rope length implausible";
+    case kFaultRopeOutsideModel:
+      return "rope length outside the learned model";
     default:
       return "fault";
   }
@@ -219,6 +231,9 @@ ControlLoop::ControlLoop(const DaemonConfig& config, DaemonSystem& system,
       channels_(channels),
       telemetry_(telemetry),
       swing_monitor_(config.loop.staleness.swing_sensor),
+      rope_monitor_(
+          rope_length_limits(config.crane, config.hoist.margin_m, config.hoist.covered_tolerance_m),
+          config.hoist.staleness),
       drive_monitor_(config.loop.staleness.trolley_drive),
       estimator_(config.crane, config.estimator, config.loop.delay_compensation,
                  StateEstimatorLimits::from_staleness(config.loop.period_s,
@@ -633,6 +648,15 @@ ControlLoop::Inputs ControlLoop::read_inputs(TimeNs now_ns) {
   in.drive_implausible =
       drive_status == SampleStatus::kInvalid && drive.header.valid && !drive_plausible;
   in.drive_state_ok = drive.state == DriveState::kEnabled || drive.state == DriveState::kEnabling;
+
+  // The rope length (hoist.sensor): judged like the swing (RopeLengthMonitor).
+  if (system_.rope_length_sensor) {
+    in.rope = system_.rope_length_sensor->read(now_ns);
+    const RopeLengthMonitor::Verdict v = rope_monitor_.check(in.rope, now_ns);
+    in.rope_fresh = v.fresh;
+    in.rope_implausible = v.implausible;
+    in.rope_outside_model = v.outside_model;
+  }
   return in;
 }
 
@@ -679,6 +703,11 @@ std::uint32_t ControlLoop::fault_input(const Inputs& in) const {
   if (all_scanners_tripped()) flags |= kFaultScannerStale;
   if (drive_monitor_.tripped()) flags |= kFaultDriveStale;
   if (in.drive_implausible) flags |= kFaultDriveImplausible;
+  if (system_.rope_length_sensor) {
+    if (rope_monitor_.tripped()) flags |= kFaultRopeStale;
+    if (in.rope_implausible) flags |= kFaultRopeImplausible;
+    if (in.rope_outside_model) flags |= kFaultRopeOutsideModel;
+  }
   // The drive off on purpose (shutdown, ESTOP at rest, the shutdown's own
   // quick stop when time ran out) is no fault.
   const bool stopped_on_purpose =

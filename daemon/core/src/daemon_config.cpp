@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -169,6 +170,60 @@ FreshnessLimits read_freshness(MapReader& staleness, const std::string& key,
   f.max_stale_cycles = static_cast<int>(r.integer("max_stale_cycles", 1, kMaxStaleCycles));
   r.finish();
   return f;
+}
+
+// The learned safe-distance model (safe_distance.file) is learned for ONE
+// rope length: its crane fingerprint carries crane.rope_length_m, and
+// build_system() refuses a model of another length. A hoist that changes the
+// rope beyond that length would leave the braking distance unbounded (a
+// longer rope swings slower and stops further), so until the model covers a
+// range of lengths the daemon refuses a crane.hoist whose range is more than
+// that one length (--check-config too). Without crane.hoist the rope is
+// fixed, as it always was. (docs/control.md "Rope length from the hoist".)
+// `tolerance_m`: hoist.covered_tolerance_m (0 without the hoist: section).
+void check_hoist_covered(MapReader& root, const CraneParams& crane, const std::string& file,
+                         double tolerance_m) {
+  const HoistParams& h = crane.hoist;
+  if (!h.configured) return;
+  const double l = crane.rope_length_m;
+  if (h.min_length_m >= l - tolerance_m && h.max_length_m <= l + tolerance_m) return;
+  char buf[700];
+  std::snprintf(buf, sizeof buf,
+                "the crane file %s has a hoist (crane.hoist) of range [%.6g, %.6g] m, but the "
+                "learned safe-distance model covers only the one rope length crane.rope_length_m "
+                "= %.6g m (+- hoist.covered_tolerance_m = %.6g m): the braking distance over the "
+                "hoist's range is not bounded, so craned refuses it (narrow the range to "
+                "rope_length_m, or remove crane.hoist for a fixed rope)",
+                file.c_str(), h.min_length_m, h.max_length_m, l, tolerance_m);
+  root.fail("crane_config", buf);
+}
+
+// hoist: (optional), after loop: (its staleness falls back to the swing
+// sensor's).
+void read_hoist(MapReader& root, DaemonConfig& c) {
+  if (!root.has("hoist")) {
+    check_hoist_covered(root, c.crane, c.crane_file, 0.0);
+    return;
+  }
+  MapReader r = root.map("hoist");
+  if (!c.crane.hoist.configured) {
+    root.fail("hoist",
+              "a rope length input needs the crane's hoist (crane.hoist: min_length_m, "
+              "max_length_m, speed_max_mps, accel_max_mps2) in the crane file " +
+                  c.crane_file);
+  }
+  c.hoist.enabled = true;
+  // A longer tolerance than a tenth of the rope is no "one rope length".
+  c.hoist.covered_tolerance_m =
+      r.number("covered_tolerance_m", Range::closed(0.0, 0.1 * c.crane.rope_length_m));
+  c.hoist.margin_m = r.number("margin_m", Range::closed(0.0, 0.1));
+  c.hoist.staleness =
+      read_freshness(r, "staleness", c.loop.staleness.swing_sensor, c.loop.period_s);
+  MapReader sensor = r.map("sensor");
+  c.drivers.rope_length_sensor = read_driver_entry(sensor, drivers::DriverKind::kRopeLengthSensor,
+                                                   c.base_dir, c.text, {"hoist", "sensor"});
+  r.finish();
+  check_hoist_covered(root, c.crane, c.crane_file, c.hoist.covered_tolerance_m);
 }
 
 LoopConfig read_loop(MapReader& r, const CraneParams& crane) {
@@ -378,7 +433,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
 
   if (root.has("world")) {
     MapReader r = root.map("world");
-    c.world = drivers::sim::read_sim_world_config(r);
+    c.world = drivers::sim::read_sim_world_config(r, c.crane.hoist);
   } else if (c.drivers.any_sim()) {
     root.fail("world", "required key is missing: a driver of type 'sim' needs the simulated world");
   }
@@ -404,6 +459,7 @@ DaemonConfig read_daemon_config(const std::string& text, const std::string& sour
     MapReader r = root.map("loop");
     c.loop = read_loop(r, c.crane);
   }
+  read_hoist(root, c);
 
   {
     MapReader r = root.map("dds");

@@ -68,6 +68,12 @@ DaemonSystem build_system(const DaemonConfig& c) {
   s.trolley_drive = make_driver<drivers::TrolleyDrive>(
       d.trolley_drive, [&](const std::string& t) { return registry.make_trolley_drive(t); },
       &drivers::DriverRegistry::load_trolley_drive);
+  if (d.rope_length_sensor) {
+    s.rope_length_sensor = make_driver<drivers::RopeLengthSensor>(
+        *d.rope_length_sensor,
+        [&](const std::string& t) { return registry.make_rope_length_sensor(t); },
+        &drivers::DriverRegistry::load_rope_length_sensor);
+  }
 
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).

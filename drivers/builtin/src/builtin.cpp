@@ -3,6 +3,7 @@
 #include "craned/drivers/replay/replay_drivers.hpp"
 #include "craned/drivers/sim/drive.hpp"
 #include "craned/drivers/sim/encoder.hpp"
+#include "craned/drivers/sim/hoist_encoder.hpp"
 #include "craned/drivers/sim/lidar.hpp"
 
 #ifdef CRANED_HAVE_CANOPEN
@@ -39,6 +40,8 @@ void register_builtin_drivers(DriverRegistry& registry, std::shared_ptr<sim::Sim
       "sim", sim_factory<sim::SimLidar, RangeScanner>(world, DriverKind::kRangeScanner));
   registry.add_trolley_drive(
       "sim", sim_factory<sim::SimDrive, TrolleyDrive>(world, DriverKind::kTrolleyDrive));
+  registry.add_rope_length_sensor("sim", sim_factory<sim::SimHoistEncoder, RopeLengthSensor>(
+                                             world, DriverKind::kRopeLengthSensor));
   // A recording's samples (craned --record) on the sim clock.
   registry.add_swing_sensor("replay", [] { return std::make_unique<replay::ReplaySwingSensor>(); });
   registry.add_range_scanner("replay",

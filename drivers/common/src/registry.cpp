@@ -74,6 +74,8 @@ bool is_kind(const Driver& d, DriverKind kind) {
       return dynamic_cast<const RangeScanner*>(&d) != nullptr;
     case DriverKind::kTrolleyDrive:
       return dynamic_cast<const TrolleyDrive*>(&d) != nullptr;
+    case DriverKind::kRopeLengthSensor:
+      return dynamic_cast<const RopeLengthSensor*>(&d) != nullptr;
   }
   return false;
 }
@@ -98,6 +100,9 @@ void DriverRegistry::add_range_scanner(const std::string& type, RangeScannerFact
 void DriverRegistry::add_trolley_drive(const std::string& type, TrolleyDriveFactory f) {
   add_to(trolley_drives_, DriverKind::kTrolleyDrive, type, std::move(f));
 }
+void DriverRegistry::add_rope_length_sensor(const std::string& type, RopeLengthSensorFactory f) {
+  add_to(rope_length_sensors_, DriverKind::kRopeLengthSensor, type, std::move(f));
+}
 
 bool DriverRegistry::has(DriverKind kind, const std::string& type) const {
   switch (kind) {
@@ -107,6 +112,8 @@ bool DriverRegistry::has(DriverKind kind, const std::string& type) const {
       return range_scanners_.count(type) != 0;
     case DriverKind::kTrolleyDrive:
       return trolley_drives_.count(type) != 0;
+    case DriverKind::kRopeLengthSensor:
+      return rope_length_sensors_.count(type) != 0;
   }
   return false;
 }
@@ -119,6 +126,8 @@ std::vector<std::string> DriverRegistry::types(DriverKind kind) const {
       return keys_of(range_scanners_);
     case DriverKind::kTrolleyDrive:
       return keys_of(trolley_drives_);
+    case DriverKind::kRopeLengthSensor:
+      return keys_of(rope_length_sensors_);
   }
   return {};
 }
@@ -131,6 +140,9 @@ DriverPtr<RangeScanner> DriverRegistry::make_range_scanner(const std::string& ty
 }
 DriverPtr<TrolleyDrive> DriverRegistry::make_trolley_drive(const std::string& type) const {
   return make_from<TrolleyDrive>(trolley_drives_, DriverKind::kTrolleyDrive, type);
+}
+DriverPtr<RopeLengthSensor> DriverRegistry::make_rope_length_sensor(const std::string& type) const {
+  return make_from<RopeLengthSensor>(rope_length_sensors_, DriverKind::kRopeLengthSensor, type);
 }
 
 DriverPtr<Driver> DriverRegistry::load_plugin(DriverKind kind, const std::string& path) {
@@ -177,6 +189,9 @@ DriverPtr<RangeScanner> DriverRegistry::load_range_scanner(const std::string& pa
 }
 DriverPtr<TrolleyDrive> DriverRegistry::load_trolley_drive(const std::string& path) {
   return load_as<TrolleyDrive>(DriverKind::kTrolleyDrive, path);
+}
+DriverPtr<RopeLengthSensor> DriverRegistry::load_rope_length_sensor(const std::string& path) {
+  return load_as<RopeLengthSensor>(DriverKind::kRopeLengthSensor, path);
 }
 
 }  // namespace craned::drivers

@@ -27,13 +27,15 @@ const char* to_string(DriverKind kind) {
       return "range_scanner";
     case DriverKind::kTrolleyDrive:
       return "trolley_drive";
+    case DriverKind::kRopeLengthSensor:
+      return "rope_length_sensor";
   }
   return "unknown";
 }
 
 std::optional<DriverKind> parse_driver_kind(std::string_view text) {
-  for (DriverKind k :
-       {DriverKind::kSwingSensor, DriverKind::kRangeScanner, DriverKind::kTrolleyDrive}) {
+  for (DriverKind k : {DriverKind::kSwingSensor, DriverKind::kRangeScanner,
+                       DriverKind::kTrolleyDrive, DriverKind::kRopeLengthSensor}) {
     if (text == to_string(k)) return k;
   }
   return std::nullopt;

@@ -9,7 +9,7 @@ craned_unit_test(daemon_config_test
   LIBS craned_daemon_core)
 
 craned_unit_test(daemon_control_loop_test
-  SOURCES control_loop_test.cpp perception_loop_test.cpp
+  SOURCES control_loop_test.cpp perception_loop_test.cpp hoist_loop_test.cpp
   LIBS craned_daemon_core)
 
 # The fail-safe loop (issue 9). This and daemon_control_loop_test write the

@@ -167,6 +167,105 @@ TEST(DaemonConfig, TheCraneFileIsReadFromTheNamedPath) {
   EXPECT_EQ(c.crane_file, f.crane_file());
 }
 
+// The learned model covers one rope length: a hoist whose range goes beyond
+// it is refused (--check-config too: load + build_system), a hoist locked at
+// that length is accepted, and no hoist is today's fixed rope.
+TEST(DaemonConfig, AHoistRangeTheLearnedModelDoesNotCoverIsRefused) {
+  {
+    ConfigFixture f;
+    YAML::Node h = f.crane()["crane"]["hoist"];
+    h["min_length_m"] = 1.0;
+    h["max_length_m"] = 8.0;
+    h["speed_max_mps"] = 0.5;
+    h["accel_max_mps2"] = 0.5;
+    const config::ConfigError e = expect_error(f);
+    EXPECT_THAT(e.what(), HasSubstr("crane_config: the crane file"));
+    EXPECT_THAT(e.what(), HasSubstr("hoist (crane.hoist) of range [1, 8] m"));
+    EXPECT_THAT(e.what(), HasSubstr("covers only the one rope length crane.rope_length_m = 1.6 m"));
+  }
+  {
+    ConfigFixture f;
+    YAML::Node h = f.crane()["crane"]["hoist"];
+    h["min_length_m"] = 1.6;
+    h["max_length_m"] = 1.6;
+    h["speed_max_mps"] = 0.5;
+    h["accel_max_mps2"] = 0.5;
+    const DaemonConfig c = f.load();
+    EXPECT_TRUE(c.crane.hoist.configured);
+    const DaemonSystem s = build_system(c);
+    EXPECT_NE(s.safety, nullptr);
+  }
+  {
+    ConfigFixture f;
+    EXPECT_FALSE(f.load().crane.hoist.configured);
+  }
+}
+
+// craned.yaml hoist: the rope length input, strictly.
+TEST(DaemonConfig, TheHoistSectionIsStrict) {
+  const auto crane_hoist = [](ConfigFixture& f, double lo, double hi) {
+    YAML::Node h = f.crane()["crane"]["hoist"];
+    h["min_length_m"] = lo;
+    h["max_length_m"] = hi;
+    h["speed_max_mps"] = 0.5;
+    h["accel_max_mps2"] = 0.5;
+  };
+  const auto section = [](ConfigFixture& f) {
+    YAML::Node h = f.root()["hoist"];
+    h["sensor"]["type"] = "sim";
+    h["covered_tolerance_m"] = 0.05;
+    h["margin_m"] = 0.01;
+  };
+  {  // accepted: a range within the model's length +- the tolerance
+    ConfigFixture f;
+    crane_hoist(f, 1.55, 1.65);
+    section(f);
+    const DaemonConfig c = f.load();
+    EXPECT_TRUE(c.hoist.enabled);
+    ASSERT_TRUE(c.drivers.rope_length_sensor.has_value());
+    EXPECT_EQ(c.drivers.rope_length_sensor->key_path, "hoist.sensor");
+    EXPECT_EQ(c.hoist.staleness.max_stale_cycles, c.loop.staleness.swing_sensor.max_stale_cycles);
+    const DaemonSystem s = build_system(c);
+    EXPECT_NE(s.rope_length_sensor, nullptr);
+  }
+  {  // beyond the tolerance: refused
+    ConfigFixture f;
+    crane_hoist(f, 1.5, 1.65);
+    section(f);
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("+- hoist.covered_tolerance_m = 0.05 m"));
+  }
+  {  // a rope length input without the crane's hoist
+    ConfigFixture f;
+    section(f);
+    EXPECT_THAT(expect_error(f).what(),
+                HasSubstr("hoist: a rope length input needs the crane's hoist (crane.hoist"));
+  }
+  {  // a tolerance beyond a tenth of the rope
+    ConfigFixture f;
+    crane_hoist(f, 1.6, 1.6);
+    section(f);
+    f.root()["hoist"]["covered_tolerance_m"] = 0.2;
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("hoist.covered_tolerance_m"));
+  }
+  {  // missing and unknown keys
+    ConfigFixture f;
+    crane_hoist(f, 1.6, 1.6);
+    section(f);
+    f.root()["hoist"].remove("margin_m");
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("hoist.margin_m: required key is missing"));
+    section(f);
+    f.root()["hoist"]["covered"] = 1;
+    EXPECT_THAT(expect_error(f).what(), HasSubstr("hoist.covered: unknown key"));
+  }
+  {  // a driver type that is not built in (build_system)
+    ConfigFixture f;
+    crane_hoist(f, 1.6, 1.6);
+    section(f);
+    f.root()["hoist"]["sensor"]["type"] = "laser";
+    EXPECT_THAT(expect_error(f, /*build=*/true).what(), HasSubstr("hoist.sensor.type"));
+  }
+}
+
 TEST(DaemonConfig, ARelativeCraneFileIsRelativeToTheNamingFile) {
   ConfigFixture f;
   std::filesystem::create_directory(f.dir().file("sub"));

@@ -12,6 +12,7 @@
 #include "craned/daemon/daemon_system.hpp"
 #include "craned/drivers/sim/drive.hpp"
 #include "craned/drivers/sim/encoder.hpp"
+#include "craned/drivers/sim/hoist_encoder.hpp"
 #include "craned/drivers/sim/lidar.hpp"
 #include "test_config.hpp"
 
@@ -39,10 +40,14 @@ inline void armed_without_goto(YAML::Node& root) {
 
 class LoopRig {
  public:
+  /// `edit_crane`: edits the crane file's tree (after the learned model was
+  /// written for the unedited one).
   explicit LoopRig(const std::function<void(YAML::Node&)>& edit = {},
-                   const std::string& crane_file = "config/crane.yaml")
+                   const std::string& crane_file = "config/crane.yaml",
+                   const std::function<void(YAML::Node&)>& edit_crane = {})
       : fixture_(crane_file) {
     if (edit) edit(fixture_.root());
+    if (edit_crane) edit_crane(fixture_.crane());
     config_ = fixture_.load();
     system_ = build_system(config_);
     channels_ = std::make_unique<dds::RtChannels>();
@@ -57,6 +62,7 @@ class LoopRig {
     system_.swing_sensor->activate(now);
     for (auto& scanner : system_.range_scanners) scanner->activate(now);
     system_.trolley_drive->activate(now);
+    if (system_.rope_length_sensor) system_.rope_length_sensor->activate(now);
   }
 
   TimeNs period_ns() const { return drivers::from_seconds(config_.loop.period_s); }
@@ -115,6 +121,10 @@ class LoopRig {
   /// The same fault in every scanner (all of them stale: no perception at all).
   void fault_all_lidars(drivers::sim::SensorFault fault) {
     for (std::size_t i = 0; i < system_.range_scanners.size(); ++i) lidar(i).inject_fault(fault);
+  }
+  /// hoist.sensor's simulated drum encoder (a configuration with one).
+  drivers::sim::SimHoistEncoder& hoist_encoder() {
+    return dynamic_cast<drivers::sim::SimHoistEncoder&>(*system_.rope_length_sensor);
   }
   drivers::sim::SimDrive& drive() {
     return dynamic_cast<drivers::sim::SimDrive&>(*system_.trolley_drive);

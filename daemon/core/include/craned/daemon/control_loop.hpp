@@ -1,6 +1,7 @@
 // The 20 Hz real-time control loop. step() is one cycle:
 //
-//   read      the drivers (swing encoder, trolley drive, range scanner) and
+//   read      the drivers (swing encoder, trolley drive, range scanner, the
+//             hoist's rope length when hoist.sensor is configured) and
 //             judge each sample (FreshnessMonitor: late, repeated, invalid =
 //             stale; plausibility);
 //   estimate  the state (StateEstimator): x, v from the drive; theta,
@@ -66,6 +67,7 @@
 #include "craned/daemon/loop_tap.hpp"
 #include "craned/daemon/metrics_record.hpp"
 #include "craned/daemon/periodic_schedule.hpp"
+#include "craned/daemon/rope_length_monitor.hpp"
 #include "craned/daemon/sample_monitor.hpp"
 #include "craned/daemon/state_estimator.hpp"
 #include "craned/daemon/stop_channels.hpp"
@@ -149,7 +151,11 @@ class ControlLoop {
     bool swing_implausible = false;
     bool drive_fresh = false;
     bool drive_implausible = false;
-    bool drive_state_ok = false;  ///< enabled or enabling
+    bool drive_state_ok = false;     ///< enabled or enabling
+    drivers::RopeLengthSample rope;  ///< hoist.sensor's sample (none: not configured)
+    bool rope_fresh = false;
+    bool rope_implausible = false;
+    bool rope_outside_model = false;
   };
   /// What decide() gives act() and publish().
   struct Decision {
@@ -191,6 +197,7 @@ class ControlLoop {
   MetricsQueue* metrics_ = nullptr;
   LoopTap* tap_ = nullptr;
   FreshnessMonitor swing_monitor_;
+  RopeLengthMonitor rope_monitor_;  ///< used only with hoist.sensor
   FreshnessMonitor drive_monitor_;
   StateEstimator estimator_;
   PeriodicSchedule* schedule_ = nullptr;  // set while run() is active

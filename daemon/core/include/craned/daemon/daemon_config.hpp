@@ -27,6 +27,7 @@
 //                          (unique) and `mount:` (its pose on the trolley,
 //                          craned/drivers/scanner_mount.hpp)
 //   world:                 the simulated hall (required when a driver is "sim")
+//   hoist:                 the rope length input (optional; HoistConfig)
 //   perception:            the obstacle detector (corridor, clusters; its scanner
 //                          poses are drivers.range_scanners[i].mount)
 //   estimator:             the swing-rate observer's noise model
@@ -100,10 +101,14 @@ struct DriversConfig {
   /// the perception fuses them and checks that they cover each direction.
   std::vector<DriverSpec> range_scanners;
   DriverSpec trolley_drive;
+  /// The hoist's rope length input (craned.yaml hoist.sensor); absent: the
+  /// rope has the fixed length crane.rope_length_m.
+  std::optional<DriverSpec> rope_length_sensor;
   bool any_sim() const {
     for (const DriverSpec& d : range_scanners) {
       if (d.is_sim()) return true;
     }
+    if (rope_length_sensor && rope_length_sensor->is_sim()) return true;
     return swing_sensor.is_sim() || trolley_drive.is_sim();
   }
   /// Every driver is simulated or replayed (the only drivers for --clock sim).
@@ -111,6 +116,7 @@ struct DriversConfig {
     for (const DriverSpec& d : range_scanners) {
       if (!d.is_sim() && !d.is_replay()) return false;
     }
+    if (rope_length_sensor && !rope_length_sensor->is_sim()) return false;
     return (swing_sensor.is_sim() || swing_sensor.is_replay()) &&
            (trolley_drive.is_sim() || trolley_drive.is_replay());
   }
@@ -126,6 +132,22 @@ struct DriversConfig {
     }
     return swing_sensor.is_sim() && trolley_drive.is_sim();
   }
+};
+
+/// craned.yaml `hoist:` (optional; needs crane.hoist): the rope length input
+/// and how it is judged each cycle (RopeLengthMonitor, rope_length_monitor.hpp).
+///
+///   hoist:
+///     sensor: {type: sim, parameters: {...}}  # a rope_length_sensor driver
+///     covered_tolerance_m: 0.02   # |l - crane.rope_length_m| beyond this: outside
+///                                 # the learned model (a fault that brakes)
+///     margin_m: 0.01              # measurement tolerance of the plausibility checks
+///     staleness: {max_age_s: 0.06, max_stale_cycles: 3}   # optional (the swing sensor's)
+struct HoistConfig {
+  bool enabled = false;              ///< the section is present
+  double covered_tolerance_m = 0.0;  ///< the learned model covers rope_length_m +- this
+  double margin_m = 0.0;             ///< plausibility: range and rate widened by this
+  FreshnessLimits staleness;
 };
 
 struct StalenessConfig {
@@ -216,6 +238,7 @@ struct DaemonConfig {
       0;  ///< line of perception.look_ahead_m (checked against the model in build_system)
   SwingObserverConfig estimator;
   LoopConfig loop;
+  HoistConfig hoist;  ///< hoist: (absent: fixed rope, no rope length input)
   TravelLimits travel;
   dds::DdsSettings dds;
   MetricsConfig metrics;  ///< metrics: (absent: off)

@@ -32,6 +32,8 @@ struct DaemonSystem {
   /// detector (the shared perception settings and that scanner's mount).
   std::vector<drivers::DriverPtr<drivers::RangeScanner>> range_scanners;
   drivers::DriverPtr<drivers::TrolleyDrive> trolley_drive;
+  /// The hoist's rope length input (hoist.sensor); null without it.
+  drivers::DriverPtr<drivers::RopeLengthSensor> rope_length_sensor;
   std::vector<std::unique_ptr<perception::ObstacleDetector>> detectors;
   std::unique_ptr<safety::SafetyCycle> safety;
 };

@@ -37,8 +37,13 @@ enum FaultFlag : std::uint32_t {
       1u << 10,  ///< the drive stopped itself: craned's heartbeat lost (EMCY 0x8130)
   kFaultOutsideEnvelope =
       1u << 11,  ///< the estimate left the learned envelope: the reach is no longer bounded
+  kFaultRopeStale = 1u << 12,  ///< rope length (hoist.sensor): stale samples in a row
+  kFaultRopeImplausible =
+      1u << 13,  ///< rope length not finite, outside the hoist's range or faster than it
+  kFaultRopeOutsideModel =
+      1u << 14,  ///< rope length not one the learned model covers: the reach is not bounded
 };
-inline constexpr int kFaultFlagCount = 12;
+inline constexpr int kFaultFlagCount = 15;
 /// The drive's fault codes (DriveFeedback::fault_code, CiA 301 EMCY codes)
 /// that mean "the drive stopped by itself because craned went silent".
 inline constexpr std::uint32_t kDriveCodeCommandTimeout = 0x8250;  ///< RPDO timeout

@@ -1,7 +1,7 @@
 // Which driver serves which device: the DriverRegistry turns a (kind, type)
 // pair from the configuration into a driver object.
 //
-//   kind: "swing_sensor" | "range_scanner" | "trolley_drive"
+//   kind: "swing_sensor" | "range_scanner" | "trolley_drive" | "rope_length_sensor"
 //   type: the name of a built-in driver ("sim", "canopen_cia402", ...), filled
 //         in by craned::drivers::register_builtin_drivers() (craned_drivers_builtin)
 //
@@ -26,12 +26,14 @@
 #include <vector>
 
 #include "craned/drivers/driver.hpp"
+#include "craned/drivers/rope_length.hpp"
 
 namespace craned::drivers {
 
-enum class DriverKind { kSwingSensor, kRangeScanner, kTrolleyDrive };
+enum class DriverKind { kSwingSensor, kRangeScanner, kTrolleyDrive, kRopeLengthSensor };
 
-/// "swing_sensor", "range_scanner", "trolley_drive".
+/// "swing_sensor", "range_scanner", "trolley_drive", "rope_length_sensor" (the
+/// hoist: optional, craned.yaml `hoist.sensor`).
 const char* to_string(DriverKind kind);
 /// The kind named by `text`, or nothing.
 std::optional<DriverKind> parse_driver_kind(std::string_view text);
@@ -68,12 +70,14 @@ class DriverRegistry {
   using SwingSensorFactory = std::function<std::unique_ptr<SwingAngleSensor>()>;
   using RangeScannerFactory = std::function<std::unique_ptr<RangeScanner>()>;
   using TrolleyDriveFactory = std::function<std::unique_ptr<TrolleyDrive>()>;
+  using RopeLengthSensorFactory = std::function<std::unique_ptr<RopeLengthSensor>()>;
 
   /// Adds a built-in driver. Throws std::invalid_argument when the type is
   /// already in the table for that kind, or the name is empty.
   void add_swing_sensor(const std::string& type, SwingSensorFactory factory);
   void add_range_scanner(const std::string& type, RangeScannerFactory factory);
   void add_trolley_drive(const std::string& type, TrolleyDriveFactory factory);
+  void add_rope_length_sensor(const std::string& type, RopeLengthSensorFactory factory);
 
   bool has(DriverKind kind, const std::string& type) const;
   /// Built-in type names for a kind, sorted.
@@ -85,6 +89,7 @@ class DriverRegistry {
   DriverPtr<SwingAngleSensor> make_swing_sensor(const std::string& type) const;
   DriverPtr<RangeScanner> make_range_scanner(const std::string& type) const;
   DriverPtr<TrolleyDrive> make_trolley_drive(const std::string& type) const;
+  DriverPtr<RopeLengthSensor> make_rope_length_sensor(const std::string& type) const;
 
   /// A new, unconfigured driver from the shared object at `path` (give a path
   /// with a '/', e.g. "/usr/lib/craned/libmy_encoder.so" or "./x.so", so that
@@ -92,6 +97,7 @@ class DriverRegistry {
   static DriverPtr<SwingAngleSensor> load_swing_sensor(const std::string& path);
   static DriverPtr<RangeScanner> load_range_scanner(const std::string& path);
   static DriverPtr<TrolleyDrive> load_trolley_drive(const std::string& path);
+  static DriverPtr<RopeLengthSensor> load_rope_length_sensor(const std::string& path);
 
   /// The untyped loader behind the three above: the driver of `kind` made by
   /// the plugin at `path`, checked to really be of that kind.
@@ -101,6 +107,7 @@ class DriverRegistry {
   std::map<std::string, SwingSensorFactory> swing_sensors_;
   std::map<std::string, RangeScannerFactory> range_scanners_;
   std::map<std::string, TrolleyDriveFactory> trolley_drives_;
+  std::map<std::string, RopeLengthSensorFactory> rope_length_sensors_;
 };
 
 }  // namespace craned::drivers
