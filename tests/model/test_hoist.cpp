@@ -222,6 +222,37 @@ TEST(HoistMotion, DrivenPlantHoistsAlongsideTheTravelDrive) {
   EXPECT_GT(crane.rope().length_m, 1.6);  // the profile's clock restarted
 }
 
+// Velocity mode (the acceleration-input model): the speed loop's force
+// includes the rope's terms, so the trolley gets exactly the acceleration
+// the drive asks for while the hoist accelerates with the payload swinging
+// (without the m l'' sin(theta) term it would be off by ~6e-3 m/s^2 here).
+TEST(HoistPlant, VelocityModeGivesTheDrivesAccelerationWhileHoisting) {
+  CraneParams p;
+  p.hoist = lab_hoist();
+  p.drive.mode = DriveParams::Mode::kVelocity;
+  p.drive.has_speed_loop = true;
+  p.drive.speed_lag_s = 0.05;
+  p.drive.accel_limit_mps2 = 0.4;
+  p.drive.jerk_limit_mps3 = 100.0;
+  DrivenPlant crane(p, make_state(0.0, 0.0, 0.05, 0.0));
+  // Lowering with the ramps (l'' = +-0.5) inside the first seconds.
+  crane.set_hoist(HoistMotion(p.hoist, HoistProfile{{{0.0, 0.5, 2.0}, {1.5, 0.5, 1.2}}}, 1.6));
+  const double h = 1e-4;  // short ticks: the state moves little within one
+  double worst = 0.0, longest = 0.0;
+  for (int k = 0; k < 30000; ++k) {
+    const double setpoint = k < 15000 ? 0.2 : -0.1;
+    const double v0 = crane.state()[kV];
+    crane.tick_speed(setpoint, h);
+    const double realised = (crane.state()[kV] - v0) / h;
+    // Within a tick the state moves a little: compare against the applied
+    // acceleration with a bound far below the rope terms' 6e-3 m/s^2.
+    worst = std::max(worst, std::abs(realised - crane.acceleration_mps2()));
+    longest = std::max(longest, crane.rope().length_m);
+  }
+  EXPECT_LT(worst, 2e-4);
+  EXPECT_GT(longest, 1.95);  // it hoisted
+}
+
 CraneParams parse_crane(const std::string& hoist) {
   const std::string text =
       "crane:\n"

@@ -5,7 +5,7 @@ add_executable(crane-bench main.cpp reference_loop.cpp bench_qp.cpp)
 target_link_libraries(crane-bench PRIVATE craned_tool_cli craned_qp craned_model craned_json benchmark::benchmark)
 # The controllers' benchmarks, once they exist.
 if(TARGET craned_controllers AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_controllers.cpp)
-  target_sources(crane-bench PRIVATE bench_controllers.cpp)
+  target_sources(crane-bench PRIVATE bench_controllers.cpp bench_hoist.cpp)
   target_link_libraries(crane-bench PRIVATE craned_controllers)
 endif()
 # The delay compensation of the control cycle.

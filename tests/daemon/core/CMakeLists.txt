@@ -1,7 +1,7 @@
 craned_unit_test(daemon_core_primitives_test
   SOURCES periodic_schedule_test.cpp latency_histogram_test.cpp clock_test.cpp
           rt_setup_test.cpp swing_observer_test.cpp sample_monitor_test.cpp
-          delay_compensator_test.cpp state_estimator_test.cpp
+          delay_compensator_test.cpp state_estimator_test.cpp rope_length_monitor_test.cpp
   LIBS craned_daemon_core)
 
 craned_unit_test(daemon_config_test

@@ -42,7 +42,8 @@ std::function<void(YAML::Node&)> hoist_section(const std::string& profile = "") 
   };
 }
 
-constexpr std::uint32_t kRopeFlags = kFaultRopeStale | kFaultRopeImplausible | kFaultRopeOutsideModel;
+constexpr std::uint32_t kRopeFlags =
+    kFaultRopeStale | kFaultRopeImplausible | kFaultRopeOutsideModel;
 
 // Moving at > 0.1 m/s, `fault`, then FAULT with `flag` (and no other rope
 // flag but those in `also`), the fault event, the crane at rest, latched, the
@@ -111,11 +112,12 @@ TEST(HoistLoop, ANaNRopeLengthIsImplausibleAtOnce) {
         EXPECT_NE(rig.records().back().fault_flags & kFaultRopeImplausible, 0u);
       },
       kFaultRopeImplausible, /*also=*/kFaultRopeStale);  // implausible samples are stale too
-  record_fault_row("rope length implausible (NaN, outside the hoist's range, faster than the hoist)",
-                   "each new sample: finite, crane.hoist range +- hoist.margin_m, "
-                   "|dl| <= speed_max_mps dt + margin_m",
-                   "braking MPC (state valid, drive controllable)", "FAULT until RESET at rest",
-                   "HoistLoop.ANaNRopeLengthIsImplausibleAtOnce");
+  record_fault_row(
+      "rope length implausible (NaN, outside the hoist's range, faster than the hoist)",
+      "each new sample: finite, crane.hoist range +- hoist.margin_m, "
+      "|dl| <= speed_max_mps dt + margin_m",
+      "braking MPC (state valid, drive controllable)", "FAULT until RESET at rest",
+      "HoistLoop.ANaNRopeLengthIsImplausibleAtOnce");
 }
 
 TEST(HoistLoop, ARopeLengthJumpFasterThanTheHoistIsImplausible) {
@@ -137,8 +139,8 @@ TEST(HoistLoop, ARopeLengthTheLearnedModelDoesNotCoverBrakes) {
   // The hoist lowers to 1.7 m (within its range) and the drum encoder reads
   // 6 mm long: 1.706 m, within the range + margin, plausible, but 0.106 m
   // from the model's 1.6 m, beyond covered_tolerance_m.
-  LoopRig rig(hoist_section("[{from_s: 0.0, speed_mps: 0.05, target_m: 1.7}]"),
-              "config/crane.yaml", with_hoist);
+  LoopRig rig(hoist_section("[{from_s: 0.0, speed_mps: 0.05, target_m: 1.7}]"), "config/crane.yaml",
+              with_hoist);
   rig.hoist_encoder().inject_offset(0.006);
   ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kFault; }, 200));
   const std::uint32_t flags = rig.records().back().fault_flags;
