@@ -76,7 +76,8 @@ LinearModel exact(const CraneParams& p, double l) {
 class Grid {
  public:
   explicit Grid(const CraneParams& p) {
-    for (double l = kMinLength_m; l <= kMaxLength_m + 1e-9; l += kCell_m) cells_.push_back(exact(p, l));
+    for (double l = kMinLength_m; l <= kMaxLength_m + 1e-9; l += kCell_m)
+      cells_.push_back(exact(p, l));
   }
   LinearModel at(double l) const {
     const double u = (l - kMinLength_m) / kCell_m;
