@@ -79,6 +79,12 @@ DaemonSystem build_system(const DaemonConfig& c) {
               ")");
     }
   }
+  if (d.rope_length_sensor) {
+    s.rope_length_sensor = make_driver<drivers::RopeLengthSensor>(
+        *d.rope_length_sensor,
+        [&](const std::string& t) { return registry.make_rope_length_sensor(t); },
+        &drivers::DriverRegistry::load_rope_length_sensor);
+  }
 
   // Loads safe_distance.file and checks that it was learned for this crane
   // and these controllers (config::ConfigError naming both fingerprints).
