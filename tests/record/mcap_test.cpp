@@ -11,6 +11,7 @@
 #include <map>
 #include <set>
 
+#include "craned/record/attachment.hpp"
 #include "mcap_test_util.hpp"
 
 namespace craned::record {
@@ -599,10 +600,23 @@ TEST(McapFuzzSeeds, AreWhatTheirNamesSay) {
       whole = true;
     } catch (const McapError&) {
     }
-    EXPECT_EQ(whole, name.rfind("valid_", 0) == 0);
+    // attachment_*: whole MCAP files whose compressed attachment decodes
+    // (attachment_zstd) or not (its corrupt and wrong-size variants).
+    const bool attachment = name.rfind("attachment_", 0) == 0;
+    EXPECT_EQ(whole, name.rfind("valid_", 0) == 0 || attachment);
+    if (attachment) {
+      bool decodes = false;
+      try {
+        (void)craned::record::read_attachments(McapReader::open(mcap::memory_source(bytes)));
+        decodes = true;
+      } catch (const McapError&) {
+      }
+      EXPECT_EQ(decodes, name == "attachment_zstd");
+    }
     const mcap::RecoveryReport rep = mcap::recover(*mcap::memory_source(bytes));
     // A broken summary leaves the data section whole.
-    const bool data_whole = name.rfind("valid_", 0) == 0 || name == "crc_broken_summary";
+    const bool data_whole =
+        name.rfind("valid_", 0) == 0 || attachment || name == "crc_broken_summary";
     EXPECT_EQ(rep.reached_data_end, data_whole) << rep.stop_reason;
     ++seen;
   }

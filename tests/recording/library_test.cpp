@@ -54,7 +54,9 @@ TEST(RecordingLibrary, ReplaysWithTheSameDecisionsAndForces) {
   const ReplayResult r = craned::recording::replay(file);
   const bool ok = craned::recording::within_tolerance(r, tolerance_n);
   std::printf("%s: %s (largest force difference %.3g N, %llu cycles differ)\n", file.c_str(),
-              r.identical ? "bit for bit" : ok ? "within the tolerance" : "DIFFERENT",
+              r.identical ? "bit for bit"
+              : ok        ? "within the tolerance"
+                          : "DIFFERENT",
               r.max_force_difference_n, static_cast<unsigned long long>(r.cycles_differing));
   std::string why;
   if (r.first_divergent_cycle) {
