@@ -299,6 +299,14 @@ CycleOutput SafetyCycle::step(const CycleInput& in) {
     braking_->start(s, in.t_s);
   }
   braking_start_pending_ = false;
+  if (hold_here_pending_) {
+    hold_here_pending_ = false;
+    if (sup_out_.mode == Mode::kIdle) {  // (a GOTO this cycle started its own move)
+      nominal_->set_target(x);
+      nominal_->start(s, in.t_s);
+      last_actuation_ = Actuation::kNominal;
+    }
+  }
   Actuation act = sup_out_.actuation;
   if (act == Actuation::kHold) act = last_actuation_;
   double force = 0.0;

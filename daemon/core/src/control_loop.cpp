@@ -912,6 +912,7 @@ void ControlLoop::update_homing(const Inputs& in, const Decision& d,
       const bool timed_out = now_ns > homing_deadline_ns_;
       if (drive == drivers::DriveHoming::kAttained) {
         homing_ = HomingState::kHomed;
+        system_.safety->hold_where_it_is();  // a target of the old frame is no target now
         homing_event(dds::EventKind::kInfo, now_ns, in.drive.position_m,
                      "homed: the trolley's position is referenced (value = x, m)");
       } else if (drive == drivers::DriveHoming::kError) {

@@ -182,6 +182,49 @@ TEST(Homing, AReferenceLostWhileMovingStopsTheMotion) {
   EXPECT_LT(std::abs(rig.truth()(kV)), 0.01);
 }
 
+// Homing again after an earlier GOTO: the old target was in the old frame,
+// so nothing may drive towards it in the new one. After the second homing
+// IDLE holds the trolley where the homing left it.
+TEST(Homing, HomingAgainAfterAGotoStartsNoMotionTowardsTheOldTarget) {
+  LoopRig rig(incremental_with_switch);
+  ASSERT_TRUE(home(rig));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kGoto, 2, -0.3)));
+  ASSERT_TRUE(rig.step_until([](const CycleRecord& r) { return r.v_mps < -0.05; }, 200));
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kIdle && r.at_rest; }, 1200))
+      << "mode " << safety::to_string(rig.loop().mode()) << " x " << rig.truth()(kX) << " v "
+      << rig.truth()(kV);
+  ASSERT_NEAR(rig.truth()(kX), -0.3, 0.01);
+  rig.drive().forget_homing(rig.now());  // the drive now reads 0 here: world x = -0.3
+  rig.step();
+  ASSERT_EQ(rig.loop().homing(), HomingState::kUnhomed);
+  // The frame jumped with the lost reference: at rest again before HOME.
+  ASSERT_TRUE(
+      rig.step_until([](const CycleRecord& r) { return r.mode == Mode::kIdle && r.at_rest; }, 200));
+  ASSERT_TRUE(rig.channels().commands.try_push(command(dds::CommandKind::kHome, 3)));
+  rig.step();
+  ASSERT_NE(verdict(rig, 3), nullptr);
+  ASSERT_EQ(verdict(rig, 3)->kind, dds::EventKind::kCommandApplied) << verdict(rig, 3)->reason;
+  ASSERT_TRUE(rig.step_until(
+      [](const CycleRecord& r) {
+        return r.homing == static_cast<std::uint32_t>(HomingState::kHomed);
+      },
+      1200));
+  const double homed_at_m = rig.truth()(kX);
+  ASSERT_NEAR(homed_at_m, 0.5, 0.05) << "homed on the switch";
+  double furthest_m = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    rig.step();
+    furthest_m = std::max(furthest_m, std::abs(rig.truth()(kX) - homed_at_m));
+  }
+  // The homing leaves the trolley creeping (a few cm/s): held, it stops
+  // within a few cm and stays; towards the old target it would travel 0.8 m.
+  EXPECT_LT(furthest_m, 0.05) << "the trolley moved towards the target of the old frame";
+  EXPECT_LT(std::abs(rig.truth()(kX) - homed_at_m), 0.02);
+  EXPECT_LT(std::abs(rig.truth()(kV)), 0.005) << "held at rest";
+  EXPECT_EQ(rig.loop().mode(), Mode::kIdle);
+}
+
 TEST(Homing, AHomingThatTimesOutEndsWithTheDriveStoppedAndNoMotion) {
   LoopRig rig([](YAML::Node& root) {
     incremental_with_switch(root);

@@ -187,6 +187,14 @@ class SafetyCycle {
   /// What set_travel_limits gave: {x_min_m, x_max_m}; unlimited (-inf, +inf)
   /// until then.
   std::pair<double, double> travel_limits() const { return travel_limits_; }
+  /// The position frame changed (a homing referenced the trolley anew): the
+  /// last target lies in the old frame, so IDLE's hold (which keeps stepping
+  /// the controller of the last manoeuvre) must not drive towards it. From
+  /// the next step() on, IDLE holds the trolley where it is then (the normal
+  /// controller started on a target at the measured x), until the next
+  /// GOTO. RT, allocation-free; the loop calls it in the cycle the frame
+  /// changes.
+  void hold_where_it_is() { hold_here_pending_ = true; }
 
  private:
   CraneParams crane_;
@@ -218,6 +226,7 @@ class SafetyCycle {
   Supervisor supervisor_;
   SupervisorOutput sup_out_;
   Actuation last_actuation_ = Actuation::kNone;  // for IDLE's hold
+  bool hold_here_pending_ = false;               // hold_where_it_is()
   bool arrived_ = false;                         // the nominal controller's at_rest, last step
   std::pair<double, double> travel_limits_{-std::numeric_limits<double>::infinity(),
                                            std::numeric_limits<double>::infinity()};
