@@ -81,6 +81,7 @@ TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
   const int n = 3000;
   const int kPhysicalRuns = 300;
   int physically_short_without = 0;  // braking one period later beyond x_d(s_k) by > 1 mm
+  int left_envelope = 0;             // the force took the next state out of the envelope
   for (int i = 0; i < n; ++i) {
     // A state inside the box, and the force this period holds: the extremes
     // and anything between.
@@ -104,7 +105,13 @@ TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
     worst_excess_m = std::max(worst_excess_m, needed_m - counted_m);
     // On the plant: brake one period later with the braking controller, for
     // the first states (each run simulates the whole stop).
-    if (i < kPhysicalRuns) {
+    // Only where the next state is inside the envelope: a force that takes
+    // the crane out of it makes the next cycle fault (outside_envelope) and
+    // brake, and the zone claims no bound for the part of the box beyond it
+    // (docs/safe-distance.md, "The one-period look-ahead").
+    const bool next_inside = pred.predict(s1[kV], s1[kTheta], s1[kThetaDot]).in_envelope;
+    if (!next_inside) ++left_envelope;
+    if (i < kPhysicalRuns && next_inside) {
       const auto braking = make_braking_controller("optimal", crane, *controllers);
       const BrakingRun run = run_braking(*braking, plant, s1, 0.0, BrakingRunSettings{});
       const double actual_m = s1[kX] - v * T + l * (std::sin(s1[kTheta]) - std::sin(theta)) +
@@ -133,7 +140,7 @@ TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
             << " mm; the learned reach of braking now is short of braking one period later in "
             << short_without << " of " << n << " states, by up to " << most_short_without_m * 1e3
             << " mm; on the plant in " << physically_short_without << " of " << kPhysicalRuns
-            << "\n";
+            << "; the next state left the envelope in " << left_envelope << " of " << n << "\n";
   // The box bound holds up to the linear model's one-period error on the
   // nonlinear plant (micrometres).
   EXPECT_LE(worst_excess_m, 1e-5) << "seed " << seed;
