@@ -26,7 +26,7 @@ safe_distance:
   payload_height_m: 0.1       # h
   expansion_k: 0.8            # K
   sensor_latency_s: 0.0       # the lidar's stamp to the cycle, added to the zone
-  envelope_speed_tolerance_mps: 0.002  # state model: |v| this far beyond the learned box is extrapolated, not a fault (speed noise at cruise)
+  # envelope_speed_tolerance_mps: optional (state model): |v| this far beyond the learned box is extrapolated, not a fault (speed noise at cruise); default min(0.002, a quarter of the model's speed node spacing)
 supervisor:
   auto_resume: false          # HOLDING -> MOVING only on a RESUME command
   clear_hysteresis_m: 0.2

@@ -210,6 +210,14 @@ TEST_P(LookaheadWithModel, SpeedsWithinTheToleranceBeyondTheBoxArePredictedNever
   EXPECT_THROW(pred.set_speed_tolerance(0.3 * dv_mps), std::invalid_argument);
   EXPECT_THROW(pred.set_speed_tolerance(-1e-4), std::invalid_argument);
   EXPECT_THROW(pred.set_speed_tolerance(std::nan("")), std::invalid_argument);
+  // Unset, the cycle takes 2 mm/s or a quarter of the spacing, the smaller.
+  {
+    SafetySettings unset = test::default_settings(PredictorKind::kState);
+    ASSERT_FALSE(unset.safe_distance.envelope_speed_tolerance_mps.has_value());
+    const SafetyCycle cycle(crane, controllers, sh.normal, "optimal", unset, model);
+    EXPECT_EQ(cycle.model().state->speed_tolerance_mps(),
+              std::min(kDefaultEnvelopeSpeedToleranceMps, 0.25 * dv_mps));
+  }
   // Through the configuration: the error names the key.
   SafetySettings settings = test::default_settings(PredictorKind::kState);
   settings.safe_distance.envelope_speed_tolerance_mps = 0.3 * dv_mps;

@@ -30,8 +30,10 @@ SafeDistanceSettings read_safe_distance_settings(MapReader& r, const std::string
   s.payload_height_m = r.number("payload_height_m", Range::open_closed(0.0, 100.0));
   s.expansion_k = r.number("expansion_k", Range::closed(0.0, 10.0));
   s.sensor_latency_s = r.number("sensor_latency_s", Range::closed(0.0, 1.0));
-  s.envelope_speed_tolerance_mps = r.number_or(
-      "envelope_speed_tolerance_mps", s.envelope_speed_tolerance_mps, Range::closed(0.0, 0.05));
+  if (r.has("envelope_speed_tolerance_mps")) {
+    s.envelope_speed_tolerance_mps =
+        r.number("envelope_speed_tolerance_mps", Range::closed(0.0, 0.05));
+  }
   if (r.has("tracker")) {
     MapReader t = r.map("tracker");
     TrackerSettings& k = s.tracker;

@@ -64,7 +64,13 @@ SafetyCycle::SafetyCycle(const CraneParams& crane,
   }
   if (model_.state) {
     try {
-      model_.state->set_speed_tolerance(settings_.safe_distance.envelope_speed_tolerance_mps);
+      // Unset: 2 mm/s, or a quarter of the speed node spacing on a fine grid
+      // of a slow crane (the most the extrapolation is argued for).
+      const StatePredictor& p = *model_.state;
+      const double quarter_mps = 0.25 * p.envelope().v_mps / (p.spec().v_nodes - 1);
+      model_.state->set_speed_tolerance(
+          settings_.safe_distance.envelope_speed_tolerance_mps.value_or(
+              std::min(kDefaultEnvelopeSpeedToleranceMps, quarter_mps)));
     } catch (const std::invalid_argument& e) {
       throw config::ConfigError("safe_distance.envelope_speed_tolerance_mps", 0,
                                 settings_.safe_distance.file + ": " + e.what());

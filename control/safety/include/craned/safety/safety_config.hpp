@@ -25,6 +25,7 @@
 // Threads: start-up only.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "craned/config/config_reader.hpp"
@@ -37,6 +38,9 @@ namespace craned::safety {
 enum class PredictorKind { kVelocity, kState };
 const char* to_string(PredictorKind k);
 
+/// The speed estimate's noise at cruise that must not be an envelope exit (m/s).
+inline constexpr double kDefaultEnvelopeSpeedToleranceMps = 0.002;
+
 struct SafeDistanceSettings {
   PredictorKind model = PredictorKind::kState;
   std::string file;  ///< resolved path of the learned model
@@ -46,7 +50,9 @@ struct SafeDistanceSettings {
   double sensor_latency_s = 0.0;
   /// State model: a speed this far beyond the learned envelope's box is
   /// still inside, predicted by extrapolation (StatePredictor::set_speed_tolerance).
-  double envelope_speed_tolerance_mps = 0.002;
+  /// Unset: kDefaultEnvelopeSpeedToleranceMps or a quarter of the model's
+  /// speed node spacing, the smaller; set: refused above that quarter.
+  std::optional<double> envelope_speed_tolerance_mps;
   TrackerSettings tracker;
 };
 
