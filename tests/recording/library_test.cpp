@@ -48,7 +48,9 @@ std::string modes(const std::vector<craned::recording::ModeChange>& v) {
 
 TEST(RecordingLibrary, ReplaysWithTheSameDecisionsAndForces) {
   const std::string file = env("CRANED_RECORDING");
-  if (file.empty()) GTEST_SKIP() << "ctest recording_library_<NAME> sets CRANED_RECORDING";
+  // Run by ctest only (recording_library_<NAME> sets it): without it the
+  // run checked nothing, which must not pass as a check.
+  ASSERT_FALSE(file.empty()) << "CRANED_RECORDING is not set (run ctest -R recording_library_)";
   const std::string tol = env("CRANED_FORCE_TOLERANCE_N");
   const double tolerance_n = tol.empty() ? 0.0 : std::stod(tol);
   const ReplayResult r = craned::recording::replay(file);
@@ -107,7 +109,8 @@ std::map<std::string, std::vector<std::string>> messages(const std::string& file
 
 TEST(RecordingLibrary, TwoRecordingsTakeTheSameDecisions) {
   const std::string a = env("CRANED_RECORDING_A"), b = env("CRANED_RECORDING_B");
-  if (a.empty() || b.empty()) GTEST_SKIP() << "ctest recording_library_reproducible sets them";
+  ASSERT_FALSE(a.empty() || b.empty())
+      << "CRANED_RECORDING_A / _B are not set (run ctest -R recording_library_reproducible)";
   const auto ma = messages(a), mb = messages(b);
   ASSERT_EQ(ma.size(), mb.size());
   for (const auto& [topic, list] : ma) {

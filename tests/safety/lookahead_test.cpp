@@ -26,20 +26,8 @@ using namespace craned::safety;
 
 namespace {
 
-std::uint64_t run_time_seed() {
-  if (const char* s = std::getenv("CRANED_TEST_SEED")) return std::strtoull(s, nullptr, 10);
-  return std::random_device{}();
-}
-
-struct Shipped {
-  const char* crane_file;
-  const char* model_file;
-  const char* normal;
-};
-
-void PrintTo(const Shipped& s, std::ostream* os) {
-  *os << s.model_file;
-}
+using test::run_time_seed;
+using test::Shipped;
 
 class LookaheadWithModel : public ::testing::TestWithParam<Shipped> {};
 
@@ -59,13 +47,13 @@ TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
   const auto controllers = read_controllers_config(root, crane);
   const LearnedModel model = load_checked_model(
       test::source_path(sh.model_file), crane,
-      SafetyCycle::expected_fingerprints(crane, *controllers, sh.normal, "optimal"));
+      SafetyCycle::expected_fingerprints(crane, *controllers, sh.normal, sh.braking));
   ASSERT_TRUE(model.state.has_value());
   const StatePredictor& pred = *model.state;
   const StateEnvelope env = pred.envelope();
   const NonlinearPlant plant(crane);
   const OnePeriodLookahead look(crane);
-  SafetyCycle cycle(crane, controllers, sh.normal, "optimal",
+  SafetyCycle cycle(crane, controllers, sh.normal, sh.braking,
                     test::default_settings(PredictorKind::kState), model);
 
   const std::uint64_t seed = run_time_seed();
@@ -112,7 +100,7 @@ TEST_P(LookaheadWithModel, BrakingOnePeriodLaterEndsInsideTheZoneOfThisPeriod) {
     const bool next_inside = pred.predict(s1[kV], s1[kTheta], s1[kThetaDot]).in_envelope;
     if (!next_inside) ++left_envelope;
     if (i < kPhysicalRuns && next_inside) {
-      const auto braking = make_braking_controller("optimal", crane, *controllers);
+      const auto braking = make_braking_controller(sh.braking, crane, *controllers);
       const BrakingRun run = run_braking(*braking, plant, s1, 0.0, BrakingRunSettings{});
       const double actual_m = s1[kX] - v * T + l * (std::sin(s1[kTheta]) - std::sin(theta)) +
                               run.sample.payload_reach_m;
@@ -163,7 +151,7 @@ TEST_P(LookaheadWithModel, SpeedsWithinTheToleranceBeyondTheBoxArePredictedNever
   const auto controllers = read_controllers_config(root, crane);
   LearnedModel model = load_checked_model(
       test::source_path(sh.model_file), crane,
-      SafetyCycle::expected_fingerprints(crane, *controllers, sh.normal, "optimal"));
+      SafetyCycle::expected_fingerprints(crane, *controllers, sh.normal, sh.braking));
   ASSERT_TRUE(model.state.has_value());
   StatePredictor& pred = *model.state;
   const StateEnvelope env = pred.envelope();
@@ -195,7 +183,7 @@ TEST_P(LookaheadWithModel, SpeedsWithinTheToleranceBeyondTheBoxArePredictedNever
     // braking direction, the sign of v).
     State s0;
     s0 << 0.0, v, theta, theta_dot;
-    const auto braking = make_braking_controller("optimal", crane, *controllers);
+    const auto braking = make_braking_controller(sh.braking, crane, *controllers);
     const BrakingRun run = run_braking(*braking, plant, s0, 0.0, BrakingRunSettings{});
     EXPECT_LE(run.sample.payload_reach_m, p.reach_m)
         << "seed " << seed << ": state " << s0.transpose();
@@ -214,7 +202,7 @@ TEST_P(LookaheadWithModel, SpeedsWithinTheToleranceBeyondTheBoxArePredictedNever
   {
     SafetySettings unset = test::default_settings(PredictorKind::kState);
     ASSERT_FALSE(unset.safe_distance.envelope_speed_tolerance_mps.has_value());
-    const SafetyCycle cycle(crane, controllers, sh.normal, "optimal", unset, model);
+    const SafetyCycle cycle(crane, controllers, sh.normal, sh.braking, unset, model);
     EXPECT_EQ(cycle.model().state->speed_tolerance_mps(),
               std::min(kDefaultEnvelopeSpeedToleranceMps, 0.25 * dv_mps));
   }
@@ -222,7 +210,7 @@ TEST_P(LookaheadWithModel, SpeedsWithinTheToleranceBeyondTheBoxArePredictedNever
   SafetySettings settings = test::default_settings(PredictorKind::kState);
   settings.safe_distance.envelope_speed_tolerance_mps = 0.3 * dv_mps;
   try {
-    SafetyCycle cycle(crane, controllers, sh.normal, "optimal", settings, model);
+    SafetyCycle cycle(crane, controllers, sh.normal, sh.braking, settings, model);
     ADD_FAILURE() << "a tolerance of 0.3 dv was accepted";
   } catch (const config::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("envelope_speed_tolerance_mps"), std::string::npos)
@@ -232,9 +220,10 @@ TEST_P(LookaheadWithModel, SpeedsWithinTheToleranceBeyondTheBoxArePredictedNever
 
 INSTANTIATE_TEST_SUITE_P(
     Cranes, LookaheadWithModel,
-    ::testing::Values(Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc"},
-                      Shipped{"config/crane.yaml", "config/safe-distance-fast.yaml", "fast"},
-                      Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc"}),
+    ::testing::Values(
+        Shipped{"config/crane.yaml", "config/safe-distance.yaml", "mpc", "optimal"},
+        Shipped{"config/crane.yaml", "config/safe-distance-fast.yaml", "fast", "optimal"},
+        Shipped{"config/crane-large.yaml", "config/safe-distance-large.yaml", "mpc", "optimal"}),
     [](const ::testing::TestParamInfo<Shipped>& shipped) {
       std::string name = shipped.param.model_file;
       name = name.substr(name.rfind('/') + 1);

@@ -22,21 +22,8 @@ using namespace craned::safety;
 
 namespace {
 
-std::uint64_t run_time_seed() {
-  if (const char* s = std::getenv("CRANED_TEST_SEED")) return std::strtoull(s, nullptr, 10);
-  return std::random_device{}();
-}
-
-struct Shipped {
-  const char* crane_file;
-  const char* model_file;
-  const char* normal;
-  const char* braking;
-};
-
-void PrintTo(const Shipped& s, std::ostream* os) {
-  *os << s.model_file;
-}
+using test::run_time_seed;
+using test::Shipped;
 
 class ShippedModel : public ::testing::TestWithParam<Shipped> {};
 

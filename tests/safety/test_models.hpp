@@ -3,7 +3,11 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <memory>
+#include <ostream>
+#include <random>
 #include <string>
 
 #include "craned/controllers/factory.hpp"
@@ -12,6 +16,25 @@
 #include "craned/safety/safety_cycle.hpp"
 
 namespace craned::safety::test {
+
+/// The seed of a randomised test: CRANED_TEST_SEED if set (to repeat a run),
+/// else drawn at run time (the test prints it).
+inline std::uint64_t run_time_seed() {
+  if (const char* s = std::getenv("CRANED_TEST_SEED")) return std::strtoull(s, nullptr, 10);
+  return std::random_device{}();
+}
+
+/// A shipped learned model with the crane file and controllers it was learned for.
+struct Shipped {
+  const char* crane_file;
+  const char* model_file;
+  const char* normal;
+  const char* braking;
+};
+
+inline void PrintTo(const Shipped& s, std::ostream* os) {
+  *os << s.model_file;
+}
 
 inline std::string source_path(const std::string& relative) {
   return std::string(CRANED_SOURCE_DIR) + "/" + relative;
